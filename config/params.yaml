@@ -1,0 +1,59 @@
+# Rep-Att parameters: the one place every default lives.
+#
+# Values are SPEC.md's (paper Table I) and the defaults of every [choice].
+# The schema (type, unit, allowed range) is in repatt_ros/params.py; a user
+# file passed with --config overrides any subset of these keys, and
+# `--set section.key=value` (or `--set key=value`) overrides single keys.
+# Unknown keys, wrong types and out-of-range values are refused.
+
+robot:
+  radius: 0.177            # m, Kobuki disc
+  speed: 0.605             # m/s, straight-line speed (0.1 in the single-robot experiment)
+  turn_rate: 1.57          # rad/s, rotations in place; .inf turns in one control step [choice]
+  control_rate: 40.0       # Hz, one control step = 1 / control_rate s
+
+controller:
+  variant: rep_att         # random_walk | repeller | selective_repulsion | selective_attraction | rep_att | global_detector
+  p_base: 0.0025           # P_b, turn probability per control step
+  gain_attract: 10.0       # G_a
+  gain_repel: 10.0         # G_r
+  combine: override        # override (Algorithm 1 literally) | multiply [choice]
+  capacity: 5              # c_m, targets carried at most
+  view_range: 3.0          # V_r, m (Global Detector: infinite)
+  turn_mean_deg: 180.0     # mean of the random-turn angle, degrees
+  turn_std_deg: 90.0       # standard deviation of the random-turn angle, degrees
+  processing_time: 5.0     # T_p, s stationary per pick-up
+  homing_rule: full_or_timeout   # full | full_or_empty_view | full_or_timeout [choice]
+  homing_timeout: 60.0     # T, s of searching with a partial load and no target in view
+  avoid_distance_max: 1.0  # m, avoidance drives U(0, this) straight
+  avoid_spread_deg: 90.0   # degrees, escape heading = outward normal + U(-this, this)
+  heading_tolerance: 0.01  # rad, heading error accepted before driving towards a target or the nest
+
+signal:
+  comm: ideal              # ideal (eq 1) | sound (eq 4) | noisy_sound (eq 4 + 5)
+  c_max: 15.0              # m, range of the signals (eq 1, and eq 4 in the literal model)
+  a0: 140.5193             # A0 of eq 4, intensity units
+  alpha: 0.1193            # alpha of eq 4, 1/m
+  ambient: 48.1824         # Ae of eq 4, intensity units
+  noise_std: 0.06          # standard deviation of N in eq 5
+  sound_model: literal     # literal (ambient per source, cut at c_max) | physical (ambient once, no cut-off, noise on the total) [choice]
+  queue: 1                 # Q, readings averaged per gradient (Q = 1 is eq 3)
+  filter: block            # block (non-overlapping queues) | sliding [choice]
+
+world:
+  size: 50.0               # m, side of the square arena (50 or 100 in the paper)
+  nest_radius: 0.5         # m [choice]
+  robots: 36               # N_R
+  targets: 200             # N_T
+  distribution: two_clusters   # one_cluster | two_clusters | four_clusters | uniform | half_cluster
+  redraw_layout: false     # true: draw a fresh layout per run from the run seed
+  start_spacing: 0.45      # m, spacing of the start rings around the nest
+  cluster_radius: 3.0      # m, radius of a target cluster [choice]
+  cluster_distance: 17.0   # m, distance of the cluster centres from the nest [choice]
+  uniform_margin: 2.0      # m, uniform targets keep this clear of the nest and the walls [choice]
+  layout_seed: 1906070300  # seed of the committed world files (sim_world/worlds/)
+
+run:
+  seed: 0                  # every random draw of a run comes from this seed
+  time_cap: 5000.0         # s simulated; runs short of the goal by then are censored
+  goal_fraction: 0.9       # T90: fraction of targets delivered that ends a run

@@ -1,0 +1,1 @@
+"""sim_world: worlds, target layouts, acoustics and engines for Rep-Att."""

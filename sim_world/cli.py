@@ -1,0 +1,148 @@
+"""``repatt-sim``: one fast-engine run from the command line.
+
+    repatt-sim --distribution two_clusters --variant rep_att --comm ideal --seed 1
+    repatt-sim --variant rep_att --comm noisy_sound --queue 40 --json
+    repatt-sim --snapshots 10,90,390 --out runs/snap --signal-map
+
+Parameters come from config/params.yaml, then ``--config FILE``, then the named
+flags, then ``--set key=value`` (a key given by both a flag and --set with
+different values is refused).  ``--json`` prints one JSON object (see
+:class:`sim_world.simulation.RunResult`); otherwise a progress bar and a summary.
+Bad input exits with status 2 and one line on stderr.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from repatt_ros.params import ParamError, load_params, parse_override, resolve_key
+from repatt_ros.variants import COMM_MODELS, VARIANTS
+from sim_world.layouts import DISTRIBUTIONS
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one clear line, no usage dump
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        sys.exit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="repatt-sim", description="One run of the fast Rep-Att engine.")
+    ap.add_argument("--distribution", choices=DISTRIBUTIONS)
+    ap.add_argument("--variant", choices=tuple(VARIANTS))
+    ap.add_argument("--comm", choices=tuple(COMM_MODELS))
+    ap.add_argument("--queue", type=int, help="Q, readings per averaged gradient")
+    ap.add_argument("--world-size", type=float, help="arena side, m (50 or 100 in the paper)")
+    ap.add_argument("--robots", type=int)
+    ap.add_argument("--targets", type=int)
+    ap.add_argument("--seed", type=int)
+    ap.add_argument("--time-cap", type=float, help="s simulated (default 5000)")
+    ap.add_argument("--config", help="YAML file overriding config/params.yaml")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override one parameter, e.g. --set controller.homing_rule=full")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--snapshots", help="comma-separated times (s) of PNG snapshots, e.g. 10,90,390")
+    ap.add_argument("--out", help="folder for the snapshots (default runs/snapshots)")
+    ap.add_argument("--signal-map", action="store_true", help="shade the signal fields in snapshots")
+    return ap
+
+
+_FLAG_KEYS = {"distribution": "world.distribution", "variant": "controller.variant",
+              "comm": "signal.comm", "queue": "signal.queue", "world_size": "world.size",
+              "robots": "world.robots", "targets": "world.targets", "seed": "run.seed",
+              "time_cap": "run.time_cap"}
+
+
+def params_from_args(args):
+    """Params for parsed arguments (ParamError on bad input)."""
+    overrides = {key: getattr(args, flag) for flag, key in _FLAG_KEYS.items()
+                 if getattr(args, flag) is not None}
+    for item in args.set:
+        key, value = parse_override(item)
+        sec, name = resolve_key(key)
+        full = f"{sec}.{name}"
+        if full in overrides and overrides[full] != value:
+            raise ParamError(f"{full} given twice with different values "
+                             f"({overrides[full]!r} and {value!r})")
+        overrides[full] = value
+    return load_params(args.config, overrides)
+
+
+def _parse_times(text):
+    try:
+        times = sorted(float(t) for t in text.split(",") if t.strip())
+    except ValueError:
+        raise ParamError(f"--snapshots {text!r}: expected comma-separated seconds, e.g. 10,90,390") from None
+    if not times or times[0] < 0:
+        raise ParamError(f"--snapshots {text!r}: expected non-negative seconds")
+    return times
+
+
+def summary_text(res) -> str:
+    t90 = f"{res.t90:.1f} s" if res.t90 is not None else f"censored at {res.sim_time:.0f} s"
+    rtf = res.sim_time / res.wall_time if res.wall_time > 0 else float("inf")
+    return "\n".join([
+        f"{res.variant} / {res.distribution} / comm {res.comm} (Q={res.queue}), "
+        f"{res.robots} robots, {res.world_size:g} m world, seed {res.seed}",
+        f"  T{round(100 * res.goal_fraction)}: {t90}",
+        f"  delivered {res.delivered}/{res.total_targets} in {res.sim_time:.1f} s simulated "
+        f"({res.steps} steps), wall {res.wall_time:.2f} s ({rtf:,.0f}x real time)",
+        f"  layout: {res.layout}",
+    ])
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        params = params_from_args(args)
+        times = _parse_times(args.snapshots) if args.snapshots else []
+        from sim_world.simulation import Simulation
+        sim = Simulation(params)
+    except (ParamError, ValueError, OSError) as exc:
+        sys.stderr.write(f"repatt-sim: error: {exc}\n")
+        return 2
+    out_dir = Path(args.out or "runs/snapshots")
+    written = []
+    bar = None
+    if not args.json:
+        from tqdm import tqdm
+        bar = tqdm(total=params.run.time_cap, unit="sim s", desc="simulating", file=sys.stderr,
+                   bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}{postfix}]")
+
+    def progress(s):
+        if bar is not None:
+            bar.update(s.time - bar.n)
+            bar.set_postfix_str(f"delivered {s.delivered}/{s.total}")
+        for t in times:
+            if abs(s.time - t) < 0.5 * s.core.dt:
+                from sim_world.snapshots import draw_snapshot
+                written.append(draw_snapshot(s, out_dir / f"snapshot_{t:g}s.png", args.signal_map))
+
+    if 0.0 in times:
+        progress(sim)
+    try:
+        res = sim.run(progress=progress, stops=times)
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+        sys.stderr.write(f"repatt-sim: interrupted at {sim.time:.1f} s simulated\n")
+        return 130
+    if bar is not None:
+        bar.close()
+    if args.json:
+        print(json.dumps(res.to_json()))
+    else:
+        print(summary_text(res))
+        for path in written:
+            print(f"  snapshot: {path}")
+        missed = [t for t in times if t > res.sim_time + 1e-9]
+        if missed:
+            print(f"  no snapshot at {', '.join(f'{t:g}' for t in missed)} s: the run ended at "
+                  f"{res.sim_time:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
