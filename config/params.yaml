@@ -57,3 +57,4 @@ run:
   seed: 0                  # every random draw of a run comes from this seed
   time_cap: 5000.0         # s simulated; runs short of the goal by then are censored
   goal_fraction: 0.9       # T90: fraction of targets delivered that ends a run
+  idealized_form: per_trip # eq 6: per_trip (hops counted on every trip) | printed (as printed: once) [choice]

@@ -78,15 +78,13 @@ def filter_update(f, i, k, reading, mode):
     q = f.ring.shape[2] - 1
     if mode == SLIDING:
         pos = f.ring_pos[i, k]
-        oldest = f.ring[i, k, pos]      # x[t - Q] once the ring is full
         f.ring[i, k, pos] = reading
-        f.ring_pos[i, k] = pos + 1 if pos < q else 0
-        if f.fill[i, k] == q + 1:
-            f.gradient[i, k] = (reading - oldest) / q
-        else:
+        nxt = pos + 1 if pos < q else 0
+        f.ring_pos[i, k] = nxt
+        if f.fill[i, k] <= q:
             f.fill[i, k] += 1
-            if f.fill[i, k] == q + 1:
-                f.gradient[i, k] = (reading - oldest) / q
+        if f.fill[i, k] == q + 1:       # x[t - Q] sits in the slot written next
+            f.gradient[i, k] = (reading - f.ring[i, k, nxt]) / q
         return f.gradient[i, k]
     f.block_sum[i, k] += reading
     c = f.fill[i, k] + 1

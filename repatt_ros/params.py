@@ -145,6 +145,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "seed": Spec(int, "", lo=0, hi=2**63 - 1),
         "time_cap": Spec(float, "s", **_POS),
         "goal_fraction": Spec(float, "", lo=0.0, lo_open=True, hi=1.0),
+        "idealized_form": Spec(str, choices=("per_trip", "printed")),
     },
 }
 

@@ -16,7 +16,8 @@ States (SPEC section 2)
 ========== =====================================================================
 SEARCHING  no target in view: random walk; every step not spent rotating, start
            a turn with probability P_t (Algorithm 1), angle ~ N(mean, std),
-           executed as a rotation in place along the shorter way to the new heading.
+           executed as a rotation in place along the shorter way to the new heading
+           (at most ``turn_rate``; it ends within ``heading_tolerance`` of the goal).
 ACQUIRING  targets in view (within V_r): rotate to the nearest, drive to it,
            request a pick-up when it touches the disc, stand still T_p for it.
 HOMING     rotate to the nest, drive to it, deposit on touching it.
