@@ -27,7 +27,7 @@ $(STAMP): requirements.txt requirements-ros.txt setup.py package.xml
 # two clusters, Rep-Att, idealised communication, 50 m world), printing T90.
 run: setup
 	$(BIN)/repatt-sim --distribution two_clusters --variant rep_att --comm ideal --seed 1 \
-		--snapshots 10,90,390 --out runs/latest
+		--snapshots 10,90,200 --out runs/latest
 
 test: setup
 	$(BIN)/python -m pytest -q test
