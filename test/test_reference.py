@@ -28,3 +28,23 @@ def test_engine_matches_reference_step_by_step(variant, comm, extra):
         picks += int(sim.cmd.pickup.sum())
     assert ref.on_ground == sim.world.alive.tolist()
     assert bumps > 0 and picks > 0    # the comparison went through contacts and pick-ups
+
+
+def test_controller_source_runs_without_numba_to_the_same_result():
+    """A robot without numba (REPATT_NO_JIT=1) runs the same source as plain Python."""
+    import json
+    import os
+    import subprocess
+    import sys
+    code = ("import json; from conftest import small; from sim_world.reference import ReferenceWorld\n"
+            "ref = ReferenceWorld(small(world__robots=5, world__targets=20, signal__comm='noisy_sound',"
+            " signal__queue=4), seed=2)\n"
+            "for _ in range(400): a = ref.step()\n"
+            "print(json.dumps([a.tolist(), ref.state.mode.tolist()]))")
+    outs = []
+    for flag in ("1", "0"):
+        env = dict(os.environ, REPATT_NO_JIT=flag, PYTHONPATH=os.path.dirname(__file__))
+        proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                              timeout=300, check=True)
+        outs.append(json.loads(proc.stdout))
+    assert outs[0] == outs[1]
