@@ -38,6 +38,7 @@ setup(
     entry_points={
         "console_scripts": [
             "repatt-sim = sim_world.cli:main",
+            "repatt-experiments = sim_world.experiments.cli:main",
         ],
     },
 )

@@ -1,0 +1,141 @@
+"""``repatt-experiments``: run, report and list the paper's experiments.
+
+    repatt-experiments list
+    repatt-experiments run exp1_idealised [--reps N] [--workers K] [--out DIR] [--dask tcp://host:port]
+    repatt-experiments report exp1_idealised [--out DIR]
+    repatt-experiments command exp1_idealised --cell 'distribution=uniform|algorithm=rep_att' --rep 3
+
+``run`` appends to DIR/results.csv (default reports/NAME) and resumes where an
+earlier run stopped; ``command`` prints the ``repatt-sim`` line that recomputes one
+row exactly.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import shlex
+import sys
+import time
+from pathlib import Path
+
+from repatt_ros.params import ParamError
+from sim_world.experiments.definitions import available, load_experiment, run_seed
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        sys.exit(2)
+
+
+def build_parser():
+    ap = _Parser(prog="repatt-experiments", description="The paper's experiments, fast engine.")
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    sub.add_parser("list", help="the experiments defined in config/experiments/")
+    run = sub.add_parser("run", help="run (or resume) an experiment")
+    run.add_argument("name")
+    run.add_argument("--reps", type=int, help="repetitions per cell (default: the definition's)")
+    run.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    run.add_argument("--out", help="results folder (default reports/NAME)")
+    run.add_argument("--dask", metavar="ADDRESS", help="scheduler of an existing Dask cluster")
+    run.add_argument("--json", action="store_true", help="print the summary as JSON")
+    rep = sub.add_parser("report", help="statistics, figures and REPORT.md from the results")
+    rep.add_argument("name")
+    rep.add_argument("--out", help="results folder (default reports/NAME)")
+    cmd = sub.add_parser("command", help="the repatt-sim command recomputing one row")
+    cmd.add_argument("name")
+    cmd.add_argument("--cell", required=True)
+    cmd.add_argument("--rep", type=int, required=True)
+    return ap
+
+
+def sim_command(exp, cell, rep):
+    seed = run_seed(exp.base_seed, cell.key, rep)
+    parts = ["repatt-sim", "--seed", str(seed)]
+    for key, value in cell.overrides.items():
+        v = {True: "true", False: "false"}.get(value, value) if isinstance(value, bool) else value
+        parts += ["--set", f"{key}={v}"]
+    return " ".join(shlex.quote(p) for p in parts + ["--json"])
+
+
+def idealized_times(exp):
+    """{(distribution, world_size): eq 6 seconds} for the cells of an experiment."""
+    from sim_world.idealized import idealized_for
+    from sim_world.layouts import layout_for
+    out = {}
+    for cell in exp.cells():
+        params = exp.params(cell)
+        key = (params.world.distribution, params.world.size)
+        if key not in out:
+            targets, _ = layout_for(params.world, seed=params.run.seed)
+            out[key] = idealized_for(params, targets)["t_min"]
+    return out
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.cmd == "list":
+            for name in available():
+                exp = load_experiment(name)
+                n = len(exp.cells())
+                print(f"{name:24s} {n:3d} cells x {exp.repetitions} reps  {exp.description.strip()[:60]}")
+            return 0
+        exp = load_experiment(args.name)
+        out = Path(getattr(args, "out", None) or Path("reports") / exp.name)
+        if args.cmd == "command":
+            cells = {c.key: c for c in exp.cells()}
+            if args.cell not in cells:
+                raise ParamError(f"no cell {args.cell!r}; cells are: {', '.join(cells)}")
+            print(sim_command(exp, cells[args.cell], args.rep))
+            return 0
+        if args.cmd == "run":
+            if args.reps is not None and args.reps < 1:
+                raise ParamError("--reps must be >= 1")
+            if args.workers is not None and args.workers < 1:
+                raise ParamError("--workers must be >= 1")
+            from sim_world.experiments.runner import run_experiment
+            summary = run_experiment(exp, out, reps=args.reps, workers=args.workers,
+                                     dask_address=args.dask, progress=not args.json)
+            if args.json:
+                print(json.dumps(summary))
+            else:
+                print(f"{exp.name}: {summary['runs_done_now']} runs done now, "
+                      f"{summary['runs_skipped']} already in {summary['results']}, "
+                      f"{summary['censored_now']} censored; wall {summary['wall_time']:.1f} s "
+                      f"on {os.cpu_count()} cores")
+                if summary["repaired_partial_row"]:
+                    print("  a partial last row (interrupted writer) was discarded and redone")
+            return 0
+        if args.cmd == "report":
+            from sim_world.experiments.report import write_report
+            path = out / "results.csv"
+            if not path.is_file():
+                raise ParamError(f"no results at {path}; run `repatt-experiments run {exp.name}` first")
+            with open(path, newline="") as f:
+                rows = list(csv.DictReader(f))
+            meta_path = out / "run_meta.json"
+            meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+            sessions = meta.get("sessions", [])
+            info = {"command": f"repatt-experiments run {exp.name}", "base seed": exp.base_seed,
+                    "wall time (s, all sessions)": meta.get("wall_time_total_s"),
+                    "cores": sessions[-1]["cores"] if sessions else os.cpu_count(),
+                    "runs": len(rows), "report written": time.strftime("%Y-%m-%d %H:%M")}
+            ideal = idealized_times(exp) if exp.idealized else None
+            written = write_report(exp.name, rows, out, definition=exp, idealized=ideal, meta=info)
+            for p in written:
+                print(p)
+            return 0
+    except (ParamError, ValueError, OSError) as exc:
+        sys.stderr.write(f"repatt-experiments: error: {exc}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("repatt-experiments: interrupted; finished runs are saved, run again to resume\n")
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,160 @@
+"""Experiment definitions: one YAML file per experiment under ``config/experiments/``.
+
+A definition names its cells as the product of *axes*; each level of an axis is a
+set of parameter overrides (``section.key: value``)::
+
+    name: exp1_idealised
+    repetitions: 30
+    base_seed: 1000
+    time_cap: 5000            # s, written to run.time_cap
+    base: {signal.comm: ideal}     # overrides of every cell
+    axes:
+      distribution: {one_cluster: {world.distribution: one_cluster}, ...}
+      algorithm:    {random_walk: {controller.variant: random_walk}, ...}
+    reference: random_walk     # the algorithm level results are normalised by
+    idealized: true            # report eq 6 beside the simulated algorithms
+
+An axis may also be a list of values of one parameter: ``world.size: [50, 100]``
+(levels named by the value).  A cell's key is ``axis=level`` joined by ``|``.
+
+Seeds derive from (base_seed, cell key, repetition) through numpy's SeedSequence
+(:func:`run_seed`), so any single row is recomputed exactly by
+``repatt-sim --seed SEED --set ...`` with the cell's overrides
+(``repatt-experiments command NAME --cell KEY --rep R`` prints that line).
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from repatt_ros.params import ParamError, Params, config_dir, load_params
+
+_TOP_KEYS = {"name", "description", "repetitions", "base_seed", "time_cap", "base", "axes",
+             "reference", "idealized", "figure", "compare"}
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One cell: a level of every axis and the overrides they add up to."""
+
+    key: str                      # "distribution=two_clusters|algorithm=rep_att"
+    levels: dict                  # axis -> level name
+    overrides: dict               # section.key -> value (base, then each axis in order)
+
+
+@dataclass
+class Experiment:
+    name: str
+    description: str
+    repetitions: int
+    base_seed: int
+    time_cap: float
+    base: dict
+    axes: dict                    # axis -> {level: overrides}
+    reference: str | None = None
+    idealized: bool = False
+    figure: str = "bars"
+    compare: list = field(default_factory=list)
+    path: Path | None = None
+
+    def cells(self) -> list[Cell]:
+        names = list(self.axes)
+        out = []
+        for combo in itertools.product(*(list(self.axes[a].items()) for a in names)):
+            overrides = dict(self.base)
+            overrides["run.time_cap"] = self.time_cap
+            levels = {}
+            for axis, (level, ov) in zip(names, combo):
+                levels[axis] = level
+                overrides.update(ov)
+            key = "|".join(f"{a}={levels[a]}" for a in names)
+            out.append(Cell(key, levels, overrides))
+        return out
+
+    def params(self, cell: Cell) -> Params:
+        return load_params(overrides=cell.overrides)
+
+    def runs(self, reps: int | None = None):
+        """(cell, repetition, seed) for every run, in a fixed order."""
+        reps = self.repetitions if reps is None else reps
+        for cell in self.cells():
+            for rep in range(reps):
+                yield cell, rep, run_seed(self.base_seed, cell.key, rep)
+
+
+def run_seed(base_seed: int, cell_key: str, rep: int) -> int:
+    """Seed of one run: SeedSequence([base_seed, crc32(cell key), rep]) -> 63-bit int."""
+    ss = np.random.SeedSequence([int(base_seed), zlib.crc32(cell_key.encode()), int(rep)])
+    return int(ss.generate_state(2, dtype=np.uint32) @ np.array([1 << 31, 1], dtype=np.uint64)
+               % (1 << 63))
+
+
+def config_hash(params: Params) -> str:
+    """Short hash of every parameter of a run except the seed."""
+    d = params.as_dict()
+    d["run"] = {k: v for k, v in d["run"].items() if k != "seed"}
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def experiments_dir() -> Path:
+    return config_dir() / "experiments"
+
+
+def available() -> list[str]:
+    return sorted(p.stem for p in experiments_dir().glob("*.yaml"))
+
+
+def _normalise_axis(name, spec, source):
+    if isinstance(spec, list):
+        return {str(v): {name: v} for v in spec}
+    if isinstance(spec, dict):
+        out = {}
+        for level, ov in spec.items():
+            if ov is None:
+                ov = {}
+            if not isinstance(ov, dict):
+                raise ParamError(f"{source}: axis {name!r} level {level!r} must map keys to values")
+            out[str(level)] = dict(ov)
+        return out
+    raise ParamError(f"{source}: axis {name!r} must be a list of values or a mapping of levels")
+
+
+def load_experiment(name_or_path: str) -> Experiment:
+    """Load and validate an experiment by name (config/experiments/NAME.yaml) or path."""
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = experiments_dir() / f"{name_or_path}.yaml"
+    if not path.is_file():
+        raise ParamError(f"unknown experiment {name_or_path!r}; available: {', '.join(available())}")
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ParamError(f"{path}: not valid YAML: {exc}") from None
+    unknown = set(data) - _TOP_KEYS
+    if unknown:
+        raise ParamError(f"{path}: unknown keys {', '.join(sorted(unknown))}; allowed: {', '.join(sorted(_TOP_KEYS))}")
+    for key in ("name", "repetitions", "base_seed", "time_cap", "axes"):
+        if key not in data:
+            raise ParamError(f"{path}: missing key {key!r}")
+    axes = {a: _normalise_axis(a, s, path) for a, s in data["axes"].items()}
+    exp = Experiment(name=str(data["name"]), description=str(data.get("description", "")),
+                     repetitions=int(data["repetitions"]), base_seed=int(data["base_seed"]),
+                     time_cap=float(data["time_cap"]), base=dict(data.get("base") or {}), axes=axes,
+                     reference=data.get("reference"), idealized=bool(data.get("idealized", False)),
+                     figure=str(data.get("figure", "bars")), compare=list(data.get("compare") or []),
+                     path=path)
+    if exp.repetitions < 1:
+        raise ParamError(f"{path}: repetitions must be >= 1")
+    for cell in exp.cells():           # every cell's parameters must validate
+        try:
+            exp.params(cell)
+        except ParamError as exc:
+            raise ParamError(f"{path}: cell {cell.key}: {exc}") from None
+    return exp

@@ -1,0 +1,214 @@
+"""Run an experiment's cells in parallel and append every finished run to a results table.
+
+``DIR/results.csv`` holds one row per run (:data:`FIXED_COLUMNS` plus one column per
+axis).  Each row is written, flushed and fsynced as soon as its run finishes, so an
+interrupted sweep loses nothing; running again skips every (cell, repetition,
+config hash) already present, and a partial or corrupt last row (a killed writer)
+is cut off and that run redone.  ``DIR/run_meta.json`` accumulates the wall time
+of every session of the sweep.
+
+Runs go to local worker processes (``concurrent.futures``, spawn) or, with
+``dask_address``, to an existing Dask distributed cluster; both call
+:func:`run_one`, so the rows are the same.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import platform
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from multiprocessing import get_context
+from pathlib import Path
+
+from repatt_ros import __version__
+from sim_world.experiments.definitions import Experiment, config_hash
+
+FIXED_COLUMNS = ["experiment", "cell", "rep", "seed", "distribution", "variant", "comm", "queue",
+                 "world_size", "robots", "targets", "t90", "censored", "delivered",
+                 "total_targets", "sim_time", "wall_time", "config_hash", "version"]
+
+
+def columns_for(exp: Experiment) -> list[str]:
+    """The fixed columns with one column per axis (after ``cell``) unless it is one already."""
+    return FIXED_COLUMNS[:2] + [a for a in exp.axes if a not in FIXED_COLUMNS] + FIXED_COLUMNS[2:]
+
+
+def run_one(overrides: dict, seed: int) -> dict:
+    """One fast-engine run of the given parameter overrides; the fields of a row."""
+    from repatt_ros.params import load_params
+    from sim_world.simulation import Simulation
+    params = load_params(overrides=overrides)
+    res = Simulation(params, seed).run()
+    return {"seed": seed, "distribution": res.distribution, "variant": res.variant,
+            "comm": res.comm, "queue": res.queue, "world_size": res.world_size,
+            "robots": res.robots, "targets": res.total_targets,
+            "t90": "" if res.t90 is None else repr(res.t90), "censored": res.censored,
+            "delivered": res.delivered, "total_targets": res.total_targets,
+            "sim_time": repr(res.sim_time), "wall_time": f"{res.wall_time:.4f}",
+            "config_hash": config_hash(params), "version": __version__}
+
+
+def _warm_up():
+    """Worker initialiser: load the compiled engine once."""
+    from repatt_ros.params import load_params
+    from sim_world.simulation import Simulation
+    Simulation(load_params(overrides={"world.robots": 2, "world.targets": 5, "world.size": 10.0}))
+
+
+class ResultsTable:
+    """The append-only CSV of one experiment folder."""
+
+    def __init__(self, path: Path, columns: list[str]):
+        self.path = Path(path)
+        self.columns = columns
+        self.rows: list[dict] = []
+        self.repaired = 0
+        self._load()
+
+    def _load(self):
+        if not self.path.exists() or self.path.stat().st_size == 0:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            with open(self.path, "w", newline="") as f:
+                csv.writer(f).writerow(self.columns)
+            return
+        data = self.path.read_bytes()
+        lines = data.split(b"\n")
+        header = next(csv.reader([lines[0].decode()]))
+        if header != self.columns:
+            raise ValueError(f"{self.path}: its columns {header} are not this experiment's "
+                             f"{self.columns}; use another --out folder")
+        good_end = len(lines[0]) + 1
+        for raw in lines[1:]:
+            end = good_end + len(raw) + 1
+            if end > len(data) + 1 or (end == len(data) + 1 and not data.endswith(b"\n")):
+                break                                   # last line without its newline
+            if not raw:
+                good_end = end
+                continue
+            try:
+                fields = next(csv.reader([raw.decode()]))
+                row = dict(zip(self.columns, fields, strict=True))
+                int(row["rep"]), int(row["seed"]), float(row["sim_time"])
+                if row["t90"]:
+                    float(row["t90"])
+            except (ValueError, UnicodeDecodeError, StopIteration):
+                break
+            self.rows.append(row)
+            good_end = end
+        if good_end < len(data):
+            self.repaired = 1
+            with open(self.path, "r+b") as f:
+                f.truncate(good_end)
+
+    def done_keys(self) -> set:
+        return {(r["cell"], int(r["rep"]), r["config_hash"]) for r in self.rows}
+
+    def append(self, row: dict) -> None:
+        buf = io.StringIO()
+        csv.writer(buf).writerow([row[c] for c in self.columns])
+        with open(self.path, "a", newline="") as f:
+            f.write(buf.getvalue())
+            f.flush()
+            os.fsync(f.fileno())
+        self.rows.append({c: str(row[c]) for c in self.columns})
+
+
+def pending_runs(exp: Experiment, table: ResultsTable, reps: int | None = None):
+    """(cell, rep, seed, overrides) of every run not yet in the table."""
+    done = table.done_keys()
+    hashes = {}
+    out = []
+    for cell, rep, seed in exp.runs(reps):
+        if cell.key not in hashes:
+            hashes[cell.key] = config_hash(exp.params(cell))
+        if (cell.key, rep, hashes[cell.key]) not in done:
+            out.append((cell, rep, seed, cell.overrides))
+    return out
+
+
+def _row(exp, cell, rep, fields):
+    return {"experiment": exp.name, "cell": cell.key, "rep": rep, **cell.levels, **fields}
+
+
+def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, workers: int | None = None,
+                   dask_address: str | None = None, progress: bool = True, client=None) -> dict:
+    """Run every pending run of ``exp``; returns a summary dict."""
+    out_dir = Path(out_dir)
+    table = ResultsTable(out_dir / "results.csv", columns_for(exp))
+    todo = pending_runs(exp, table, reps)
+    total = len(todo) + len(table.rows)
+    t0 = time.perf_counter()
+    bar = None
+    if progress and todo:
+        from tqdm import tqdm
+        bar = tqdm(total=len(todo), unit="run", desc=exp.name, file=sys.stderr, smoothing=0.05)
+    finished = 0
+    censored = 0
+
+    def record(cell, rep, fields):
+        nonlocal finished, censored
+        table.append(_row(exp, cell, rep, fields))
+        finished += 1
+        censored += bool(fields["censored"])
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix_str(f"censored {censored}")
+
+    try:
+        if not todo:
+            pass
+        elif dask_address or client is not None:
+            from distributed import Client
+            from distributed import as_completed as dask_completed
+            own = client is None
+            client = client or Client(dask_address)
+            try:
+                futs = {client.submit(run_one, ov, seed, pure=False): (cell, rep)
+                        for cell, rep, seed, ov in todo}
+                for fut in dask_completed(list(futs)):
+                    cell, rep = futs[fut]
+                    record(cell, rep, fut.result())
+            finally:
+                if own:
+                    client.close()
+        else:
+            workers = workers or os.cpu_count() or 1
+            with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+                                     initializer=_warm_up) as pool:
+                futs = {pool.submit(run_one, ov, seed): (cell, rep) for cell, rep, seed, ov in todo}
+                try:
+                    for fut in as_completed(futs):
+                        cell, rep = futs[fut]
+                        record(cell, rep, fut.result())
+                except KeyboardInterrupt:
+                    for f in futs:
+                        f.cancel()
+                    raise
+    finally:
+        if bar is not None:
+            bar.close()
+        wall = time.perf_counter() - t0
+        _update_meta(out_dir, exp, wall, finished, workers, dask_address)
+    return {"experiment": exp.name, "runs_total": total, "runs_done_now": finished,
+            "runs_skipped": total - len(todo), "censored_now": censored,
+            "repaired_partial_row": bool(table.repaired), "wall_time": wall,
+            "results": str(table.path)}
+
+
+def _update_meta(out_dir, exp, wall, finished, workers, dask_address):
+    path = out_dir / "run_meta.json"
+    meta = json.loads(path.read_text()) if path.exists() else {"sessions": []}
+    meta["sessions"].append({
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"), "wall_time_s": round(wall, 2),
+        "runs": finished, "workers": workers, "dask": dask_address, "cores": os.cpu_count(),
+        "machine": platform.machine(), "python": platform.python_version(),
+        "command": " ".join(["repatt-experiments"] + sys.argv[1:]) if sys.argv else "",
+    })
+    meta["experiment"] = exp.name
+    meta["base_seed"] = exp.base_seed
+    meta["wall_time_total_s"] = round(sum(s["wall_time_s"] for s in meta["sessions"]), 2)
+    path.write_text(json.dumps(meta, indent=1) + "\n")
