@@ -1,0 +1,351 @@
+"""Markdown report and figures of one experiment's results (SPEC section 6).
+
+:func:`write_report` turns the rows of a ``results.csv`` into ``REPORT.md`` (tables of
+per-cell T90 in seconds, 95 % CI, values normalised by the reference level, censored
+counts and Welch t-tests), ``cell_stats.csv`` and figures in PNG and SVG:
+
+- ``<name>_bars``: normalised T90 per distribution (x) and level (bars), 95 % CI
+  error bars, plus an "idealized" bar where eq 6 values are given;
+- ``<name>_queue`` (only for a queue-size axis: levels ``q1``, ``q5``, ... or a
+  numeric ``q`` column): normalised T90 vs Q with reference lines for Random Walk
+  and noiseless Rep-Att.
+
+Levels, distributions and groups are all taken from the rows.  Figures use
+matplotlib's object API (Agg canvas), so no global backend is switched.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import matplotlib
+from matplotlib.figure import Figure
+
+from sim_world.experiments.statistics import (
+    axis_columns, is_q_level, cell_stats, compare, group_rows, normalise, number,
+    ordered_levels, q_value, same, summarise)
+
+DEFAULT_PAIRS = (("rep_att", "random_walk"), ("rep_att", "repeller"))
+MATCH = ("distribution", "world_size")
+
+
+# --------------------------------------------------------------------------- helpers
+def _get(definition, key, default=None):
+    if definition is None:
+        return default
+    if isinstance(definition, dict):
+        return definition.get(key, default)
+    return getattr(definition, key, default)
+
+
+def _fmt(value, digits=1):
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "n/a"
+    return f"{value:.{digits}f}"
+
+
+def _fmt_p(p):
+    if p is None or math.isnan(p):
+        return "n/a"
+    return f"{p:.3g}"
+
+
+def _world(value):
+    v = number(value)
+    if isinstance(v, float):
+        return f"{v:g}"
+    return "" if v is None else str(v)
+
+
+def _table(header, body) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in body]
+    return lines
+
+
+def _level_key(rows) -> str:
+    axes = axis_columns(rows)
+    if "algorithm" in axes:
+        return "algorithm"
+    others = [a for a in axes if a not in ("q",)]
+    return others[0] if others else ("q" if "q" in axes else "variant")
+
+
+def _ideal(idealized, distribution, world):
+    for (d, w), seconds in (idealized or {}).items():
+        if d == distribution and same(w, world):
+            return float(seconds)
+    return None
+
+
+# --------------------------------------------------------------------------- figures
+def _save(fig, out_dir: Path, stem: str) -> list[Path]:
+    paths = [out_dir / f"{stem}.png", out_dir / f"{stem}.svg"]
+    fig.savefig(paths[0], dpi=150, metadata={"Software": None})
+    with matplotlib.rc_context({"svg.fonttype": "none"}):      # text stays searchable
+        fig.savefig(paths[1], metadata={"Date": None})
+    return paths
+
+
+def _bar_figure(stats, level_key, x_keys, levels, idealized, normalised, title):
+    """Grouped bars: x = combinations of ``x_keys``, one bar per level (+ idealized)."""
+    xs = []
+    for s in stats:
+        x = tuple(s.get(k) for k in x_keys)
+        if x not in xs:
+            xs.append(x)
+    series = list(levels)
+    ideal = {}
+    if idealized:
+        for x in xs:
+            members = [s for s in stats if tuple(s.get(k) for k in x_keys) == x]
+            seconds = _ideal(idealized, members[0].get("distribution"), members[0].get("world_size"))
+            if seconds is not None:
+                ref = next((s["ref_mean_t90"] for s in members if s.get("ref_mean_t90")), None)
+                ideal[x] = seconds / ref if normalised and ref else (None if normalised else seconds)
+        if any(v is not None for v in ideal.values()):
+            series.append("idealized")
+    width = 0.8 / max(1, len(series))
+    n_bars = len(xs) * max(1, len(series))
+    fig = Figure(figsize=(min(14.0, max(6.0, 0.18 * n_bars + 3.0)), 4.5), layout="constrained")
+    ax = fig.add_subplot()
+    for j, level in enumerate(series):
+        pos, hts, errs = [], [], []
+        for i, x in enumerate(xs):
+            if level == "idealized":
+                h, e = ideal.get(x), 0.0
+            else:
+                s = next((s for s in stats if s.get(level_key) == level
+                          and tuple(s.get(k) for k in x_keys) == x), None)
+                if s is None:
+                    continue
+                h = s["norm_mean"] if normalised else s["mean_t90"]
+                e = s["norm_ci"] if normalised else s["ci_t90"]
+            if h is None:
+                continue
+            pos.append(i - 0.4 + width * (j + 0.5))
+            hts.append(h)
+            errs.append(e or 0.0)
+        ax.bar(pos, hts, width, yerr=None if level == "idealized" else errs, capsize=2,
+               label=str(level),
+               color="0.25" if level == "idealized" else None)
+    crowded = len(xs) > 6
+    labels = [(" / " if crowded else "\n").join(_world(v) if k == "world_size" else str(v)
+                                               for k, v in zip(x_keys, x)) for x in xs]
+    ax.set_xticks(range(len(xs)), labels, fontsize=7 if crowded else 8,
+                  rotation=40 if crowded else 0, ha="right" if crowded else "center")
+    if normalised:
+        ax.axhline(1.0, color="0.5", lw=0.8, ls="--")
+    ax.set_ylabel("T90 / Random Walk T90" if normalised else "T90 (s)")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    return fig
+
+
+def _queue_rows(rows, level_key):
+    """(Q -> rows of the noisy curve, [rows of other levels]) or None if no Q axis."""
+    q_col = "q" if "q" in axis_columns(rows) and level_key != "q" else None
+
+    def q_of(row):
+        if q_col:
+            return q_value(row.get(q_col))
+        level = row.get(level_key)
+        return q_value(level) if is_q_level(level) else None
+
+    noisy = any(r.get("comm") == "noisy_sound" for r in rows)
+    curve, rest = [], []
+    for r in rows:
+        q = q_of(r)
+        if (q is not None and r.get("variant") != "random_walk"
+                and (not noisy or r.get("comm") == "noisy_sound")):
+            curve.append((q, r))
+        else:
+            rest.append(r)
+    if len({q for q, _ in curve}) < 2:
+        return None
+    return curve, rest
+
+
+def _queue_figure(rows, level_key, reference, title):
+    curve, rest = _queue_rows(rows, level_key)
+    fig = Figure(figsize=(8.0, 4.5), layout="constrained")
+    ax = fig.add_subplot()
+    styles = iter(["--", ":", "-.", (0, (5, 1, 1, 1))] * 8)
+    normalised_all = True
+    def where(r):
+        return tuple(r.get(k) for k in MATCH)
+
+    for (d, w), _ in group_rows([r for _, r in curve], MATCH):
+        group = [(q, r) for q, r in curve if where(r) == (d, w)]
+        others = [r for r in rest if where(r) == (d, w)]
+        ref_rows = [r for r in others if r.get(level_key) == reference] or \
+                   [r for r in others if r.get("variant") == "random_walk"]
+        ref = summarise(ref_rows)["mean_t90"] if ref_rows else None
+        scale = ref if ref else 1.0
+        normalised_all &= bool(ref)
+        qs = sorted({q for q, _ in group})
+        stats = [summarise([r for q2, r in group if q2 == q]) for q in qs]
+        pts = [(q, s["mean_t90"] / scale, (s["ci_t90"] or 0.0) / scale)
+               for q, s in zip(qs, stats) if s["mean_t90"] is not None]
+        label = f"{d}, {_world(w)} m" if d else "noisy Rep-Att"
+        line = ax.errorbar([p[0] for p in pts], [p[1] for p in pts], yerr=[p[2] for p in pts],
+                           marker="o", capsize=3, label=f"noisy Rep-Att ({label})")
+        color = line.lines[0].get_color()
+        refs = []
+        if ref_rows:
+            refs.append((ref_rows[0].get(level_key) or "random_walk", ref_rows))
+        noiseless = [r for r in others if r.get("variant") == "rep_att"
+                     and r.get("comm") != "noisy_sound"]
+        for lvl in ordered_levels([r.get(level_key) for r in noiseless]):
+            refs.append((lvl, [r for r in noiseless if r.get(level_key) == lvl]))
+        for lvl, members_ in refs:
+            m = summarise(members_)["mean_t90"]
+            if m is not None:
+                ax.axhline(m / scale, color=color, ls=next(styles), lw=1.0, label=f"{lvl} ({label})")
+    ax.set_xlabel("queue size Q")
+    ax.set_ylabel("T90 / Random Walk T90" if normalised_all else "T90 (s)")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    return fig
+
+
+# --------------------------------------------------------------------------- report
+def write_report(name, rows, out_dir, definition=None, idealized=None, meta=None) -> list[Path]:
+    """Write REPORT.md, cell_stats.csv and the figures (PNG + SVG) into ``out_dir``.
+
+    ``rows``: results.csv rows (strings); ``definition``: an Experiment or a dict
+    (description, reference, compare, figure); ``idealized``: {(distribution,
+    world_size): T_min in seconds}; ``meta``: run facts printed at the top.
+    Returns the written paths (REPORT.md first).
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows = list(rows)
+    level_key = _level_key(rows)
+    reference = _get(definition, "reference") or "random_walk"
+    other_axes = [a for a in axis_columns(rows) if a != level_key]
+    group_by = ("distribution", "world_size", *other_axes, level_key)
+    stats = normalise(cell_stats(rows, group_by), reference, level_key, MATCH)
+    levels = ordered_levels([r.get(level_key) for r in rows])
+    have_ref = reference in levels
+    worlds = ordered_levels([r.get("world_size") for r in rows])
+    x_keys = ("distribution",) + (("world_size",) if len(worlds) > 1 else ()) + tuple(other_axes)
+    written: list[Path] = []
+
+    lines = [f"# Experiment {name}", ""]
+    description = _get(definition, "description")
+    if description:
+        lines += [str(description).strip(), ""]
+    if meta:
+        for k, v in meta.items():
+            text = v if isinstance(v, (str, int, float)) or v is None else json.dumps(v, default=str)
+            lines.append(f"- **{k}**: {text}")
+        lines.append("")
+    n_cens = sum(s["n_censored"] for s in stats)
+    lines += [f"{len(rows)} runs in {len(stats)} cells; level axis `{level_key}`, "
+              f"reference level `{reference}`; {n_cens} censored run(s) (excluded from the "
+              "means, counted below). T90 in seconds of simulated time; 95 % CI are "
+              "t-distribution half-widths over the runs that reached 90 %.", ""]
+
+    # per-cell table
+    head = ["distribution", "world (m)", *other_axes, level_key, "n", "reached", "censored",
+            "mean T90 (s)", "std (s)", "95 % CI (s)", "normalised", "normalised 95 % CI"]
+    body = [[s["distribution"], _world(s["world_size"]), *(s.get(a) for a in other_axes),
+             s[level_key], s["n"], s["n_reached"], s["n_censored"], _fmt(s["mean_t90"]),
+             _fmt(s["std_t90"]), _fmt(s["ci_t90"]), _fmt(s["norm_mean"], 3), _fmt(s["norm_ci"], 3)]
+            for s in stats]
+    lines += ["## T90 per cell", ""] + _table(head, body) + [""]
+
+    # wide tables: normalised mean +- CI and censored counts, x group by level
+    def wide(cell):
+        out = []
+        seen = []
+        for s in stats:
+            x = tuple(s.get(k) for k in x_keys)
+            if x in seen:
+                continue
+            seen.append(x)
+            row = [_world(v) if k == "world_size" else v for k, v in zip(x_keys, x)]
+            for lvl in levels:
+                s2 = next((t for t in stats if t[level_key] == lvl
+                           and tuple(t.get(k) for k in x_keys) == x), None)
+                row.append(cell(s2) if s2 else "")
+            out.append(row)
+        return out
+
+    lines += ["## Normalised T90", ""]
+    if have_ref:
+        lines += [f"Mean T90 / mean T90 of `{reference}` in the same distribution and world, "
+                  "± normalised 95 % CI.", ""]
+        lines += _table([*x_keys, *levels], wide(
+            lambda s: "n/a" if s["norm_mean"] is None else
+            f"{s['norm_mean']:.3f} ± {_fmt(s['norm_ci'], 3)}")) + [""]
+    else:
+        lines += [f"No `{reference}` level in the rows: nothing to normalise by.", ""]
+    lines += ["## Censored runs", "", "Censored / total runs per cell.", ""]
+    lines += _table([*x_keys, *levels], wide(lambda s: f"{s['n_censored']}/{s['n']}")) + [""]
+
+    # idealized
+    if idealized:
+        lines += ["## Idealized foraging", "", "Eq 6 lower bound (s) and normalised by the "
+                  f"`{reference}` mean.", ""]
+        body = []
+        for (d, w), _ in group_rows(rows, MATCH):
+            seconds = _ideal(idealized, d, w)
+            if seconds is None:
+                continue
+            ref = next((s["ref_mean_t90"] for s in stats if s["distribution"] == d
+                        and same(s["world_size"], w) and s.get("ref_mean_t90")), None)
+            body.append([d, _world(w), _fmt(seconds), _fmt(seconds / ref, 3) if ref else "n/a"])
+        lines += _table(["distribution", "world (m)", "T_min (s)", "normalised"], body) + [""]
+
+    # t-tests
+    pairs = [tuple(p) for p in DEFAULT_PAIRS] + [tuple(p) for p in (_get(definition, "compare") or [])]
+    pairs = [p for i, p in enumerate(pairs) if p not in pairs[:i]
+             and p[0] in levels and p[1] in levels]
+    lines += ["## Welch t-tests", ""]
+    if pairs:
+        lines += ["Welch's t-test (unequal variances, two-sided) on the T90 of the runs that "
+                  "reached 90 %; significant: p < 0.05.", ""]
+        match = MATCH + tuple(other_axes)
+        body = []
+        for a, b in pairs:
+            for c in compare(rows, a, b, level_key, match):
+                body.append([a, b, c["distribution"], _world(c["world_size"]),
+                             *(c.get(k) for k in other_axes), c["n_a"], c["n_b"],
+                             _fmt(c["mean_a"]), _fmt(c["mean_b"]),
+                             _fmt(c["t"], 3), _fmt_p(c["p"]), "yes" if c["significant"] else "no"])
+        lines += _table(["A", "B", "distribution", "world (m)", *other_axes, "n A", "n B", "mean A (s)",
+                         "mean B (s)", "t", "p", "significant"], body) + [""]
+    else:
+        lines += ["No pair of compared levels (e.g. rep_att vs random_walk) in the rows.", ""]
+
+    # figures
+    figures = []
+    title = f"{name}: T90" + (f" normalised by {reference}" if have_ref else " (s)")
+    fig = _bar_figure(stats, level_key, x_keys, levels, idealized, have_ref, title)
+    figures.append(("T90 per distribution and level, 95 % CI", _save(fig, out_dir, f"{name}_bars")))
+    if _queue_rows(rows, level_key) is not None:
+        fig = _queue_figure(rows, level_key, reference, f"{name}: T90 vs queue size")
+        figures.append(("T90 vs queue size Q, with reference levels",
+                        _save(fig, out_dir, f"{name}_queue")))
+    lines += ["## Figures", ""]
+    for caption, (png, svg) in figures:
+        lines += [f"![{caption}]({png.name})", "", f"{caption}: `{png.name}`, vector `{svg.name}` "
+                  f"([SVG]({svg.name})).", ""]
+        written += [png, svg]
+
+    stats_csv = out_dir / "cell_stats.csv"
+    keys = list(stats[0]) if stats else list(group_by)
+    with stats_csv.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows({k: ("" if s.get(k) is None else s.get(k)) for k in keys} for s in stats)
+    lines += ["## Files", "", f"- `{stats_csv.name}`: the per-cell table above, unrounded.", ""]
+    written.append(stats_csv)
+
+    report = out_dir / "REPORT.md"
+    report.write_text("\n".join(lines))
+    return [report] + written
