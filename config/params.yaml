@@ -52,9 +52,19 @@ world:
   cluster_distance: 17.0   # m, distance of the cluster centres from the nest [choice]
   uniform_margin: 2.0      # m, uniform targets keep this clear of the nest and the walls [choice]
   layout_seed: 1906070300  # seed of the committed world files (sim_world/worlds/)
+  arena_height: 0.0        # m, the arena's extent in y; 0 keeps it square (size x size)
+  start_mode: rings        # rings (around the nest, random headings) | pose (every robot at start_x, start_y)
+  start_x: 0.0             # m, start pose for start_mode: pose
+  start_y: 0.0             # m
+  start_heading_deg: 0.0   # degrees, counter-clockwise from +x
+  source_signal: none      # none | repulsion | attraction: one static speaker (single-robot experiment)
+  source_x: -1.5           # m, static speaker position
+  source_y: 0.0            # m
+  source_radius: 0.093     # m, the speaker set-up as an obstacle disc (touches a robot at 0.27 m centre-to-centre)
 
 run:
   seed: 0                  # every random draw of a run comes from this seed
   time_cap: 5000.0         # s simulated; runs short of the goal by then are censored
   goal_fraction: 0.9       # T90: fraction of targets delivered that ends a run
+  band_edges: [0.5, 1.0, 2.0]  # m, distance bands from the static source whose time fractions are measured
   idealized_form: per_trip # eq 6: per_trip (hops counted on every trip) | printed (as printed: once) [choice]

@@ -53,6 +53,8 @@ class Spec:
             return "one of " + ", ".join(self.choices)
         if self.kind is bool:
             return "true or false"
+        if self.kind is list:
+            return f"an increasing list of numbers > {self.lo:g}{' ' + self.unit if self.unit else ''}"
         lo = "(" if self.lo_open else "["
         hi = ")" if self.hi_open else "]"
         unit = f" {self.unit}" if self.unit else ""
@@ -69,6 +71,14 @@ class Spec:
             if not isinstance(value, str) or value not in self.choices:
                 raise ParamError(f"{key}: {value!r} is not allowed; expected {allowed}")
             return value
+        if self.kind is list:
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                value = [value]
+            ok = isinstance(value, (list, tuple)) and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and v > self.lo for v in value)
+            if not ok or any(b <= a for a, b in zip(value, value[1:])):
+                raise ParamError(f"{key}: {value!r} is not allowed; expected {allowed}")
+            return tuple(float(v) for v in value)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParamError(f"{key}: {value!r} is not a number; expected {allowed}")
         if self.kind is int:
@@ -140,11 +150,21 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "cluster_distance": Spec(float, "m", **_NONNEG),
         "uniform_margin": Spec(float, "m", **_NONNEG),
         "layout_seed": Spec(int, "", lo=0, hi=2**63 - 1),
+        "arena_height": Spec(float, "m", lo=0.0, hi=10000.0),
+        "start_mode": Spec(str, choices=("rings", "pose")),
+        "start_x": Spec(float, "m"),
+        "start_y": Spec(float, "m"),
+        "start_heading_deg": Spec(float, "deg", lo=-360.0, hi=360.0),
+        "source_signal": Spec(str, choices=("none", "repulsion", "attraction")),
+        "source_x": Spec(float, "m"),
+        "source_y": Spec(float, "m"),
+        "source_radius": Spec(float, "m", lo=0.0, hi=100.0),
     },
     "run": {
         "seed": Spec(int, "", lo=0, hi=2**63 - 1),
         "time_cap": Spec(float, "s", **_POS),
         "goal_fraction": Spec(float, "", lo=0.0, lo_open=True, hi=1.0),
+        "band_edges": Spec(list, "m", lo=0.0, lo_open=True),
         "idealized_form": Spec(str, choices=("per_trip", "printed")),
     },
 }
@@ -213,8 +233,9 @@ class Params:
             setattr(self, sec, cls(**self._values[sec]))
 
     def as_dict(self) -> dict[str, dict[str, Any]]:
-        """Nested plain dict (a copy), as YAML would hold it."""
-        return {sec: dict(v) for sec, v in self._values.items()}
+        """Nested plain dict (a copy), as YAML would hold it (tuples as lists)."""
+        return {sec: {k: list(x) if isinstance(x, tuple) else x for k, x in v.items()}
+                for sec, v in self._values.items()}
 
     def get(self, key: str) -> Any:
         sec, name = resolve_key(key)

@@ -59,17 +59,39 @@ def start_positions(n, nest_radius, robot_radius, spacing):
 
 
 def build_scenario(params, rng):
-    """The t = 0 world for ``params``; draws the robots' headings from ``rng`` (a numpy Generator)."""
+    """The t = 0 world for ``params``; draws the robots' headings from ``rng`` (a numpy Generator).
+
+    ``world.start_mode: pose`` puts the (single) robot at the configured pose and draws
+    nothing; ``world.source_signal`` other than ``none`` adds one static speaker that is
+    also an obstacle disc of ``world.source_radius``.
+    """
     w, r = params.world, params.robot
-    half = w.size / 2.0
+    half_x = w.size / 2.0
+    half_y = (w.arena_height or w.size) / 2.0
     targets, source = layout_for(w, seed=params.run.seed)
-    pos = start_positions(w.robots, w.nest_radius, r.radius, w.start_spacing)
-    if np.any(np.abs(pos) > half - r.radius):
+    if w.start_mode == "pose":
+        if w.robots != 1:
+            raise ValueError(f"start_mode: pose places one robot, not {w.robots}")
+        pos = np.array([[w.start_x, w.start_y]])
+        heading = np.array([math.radians(w.start_heading_deg)])
+    else:
+        pos = start_positions(w.robots, w.nest_radius, r.radius, w.start_spacing)
+    if np.any(np.abs(pos[:, 0]) > half_x - r.radius) or np.any(np.abs(pos[:, 1]) > half_y - r.radius):
         raise ValueError(f"{w.robots} robots do not fit around the nest in a {w.size:g} m world")
-    outside = np.any(np.abs(targets) > half, axis=1) if len(targets) else np.zeros(0, bool)
+    outside = (np.abs(targets[:, 0]) > half_x) | (np.abs(targets[:, 1]) > half_y) if len(targets) \
+        else np.zeros(0, bool)
     if np.any(outside):
         raise ValueError(f"{int(outside.sum())} targets lie outside the {w.size:g} m world")
-    heading = rng.uniform(-math.pi, math.pi, size=w.robots)
-    return Scenario(half_x=half, half_y=half, nest_radius=w.nest_radius,
+    if w.start_mode != "pose":
+        heading = rng.uniform(-math.pi, math.pi, size=w.robots)
+    obstacles = np.zeros((0, 3))
+    sources = np.zeros((0, 3))
+    if w.source_signal != "none":
+        kind = 0 if w.source_signal == "repulsion" else 1
+        sources = np.array([[w.source_x, w.source_y, kind]], dtype=float)
+        if w.source_radius > 0:
+            obstacles = np.array([[w.source_x, w.source_y, w.source_radius]])
+    return Scenario(half_x=half_x, half_y=half_y, nest_radius=w.nest_radius,
                     robot_x=pos[:, 0].copy(), robot_y=pos[:, 1].copy(), robot_heading=heading,
-                    targets=np.asarray(targets, dtype=float), layout_source=source)
+                    targets=np.asarray(targets, dtype=float).reshape(-1, 2), layout_source=source,
+                    obstacle_xyr=obstacles, sources=sources)
