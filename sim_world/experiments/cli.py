@@ -123,8 +123,12 @@ def main(argv=None) -> int:
                     "wall time (s, all sessions)": meta.get("wall_time_total_s"),
                     "cores": sessions[-1]["cores"] if sessions else os.cpu_count(),
                     "runs": len(rows), "report written": time.strftime("%Y-%m-%d %H:%M")}
-            ideal = idealized_times(exp) if exp.idealized else None
-            written = write_report(exp.name, rows, out, definition=exp, idealized=ideal, meta=info)
+            if "bands" in exp.metrics:
+                from sim_world.experiments.band_report import write_band_report
+                written = write_band_report(exp.name, rows, out, definition=exp, meta=info)
+            else:
+                ideal = idealized_times(exp) if exp.idealized else None
+                written = write_report(exp.name, rows, out, definition=exp, idealized=ideal, meta=info)
             for p in written:
                 print(p)
             return 0

@@ -37,7 +37,8 @@ import yaml
 from repatt_ros.params import ParamError, Params, config_dir, load_params
 
 _TOP_KEYS = {"name", "description", "repetitions", "base_seed", "time_cap", "base", "axes",
-             "reference", "idealized", "figure", "compare"}
+             "reference", "idealized", "figure", "compare", "metrics"}
+METRICS = ("bands",)   # extra measures a definition may ask for
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,14 @@ class Experiment:
     idealized: bool = False
     figure: str = "bars"
     compare: list = field(default_factory=list)
+    metrics: list = field(default_factory=list)
     path: Path | None = None
+
+    def band_columns(self) -> list[str]:
+        """Columns of the time fractions per distance band (metric ``bands``), e.g. ``time_lt_0.5``."""
+        if "bands" not in self.metrics:
+            return []
+        return band_names(self.params(self.cells()[0]).run.band_edges)
 
     def cells(self) -> list[Cell]:
         names = list(self.axes)
@@ -94,6 +102,12 @@ def run_seed(base_seed: int, cell_key: str, rep: int) -> int:
     ss = np.random.SeedSequence([int(base_seed), zlib.crc32(cell_key.encode()), int(rep)])
     return int(ss.generate_state(2, dtype=np.uint32) @ np.array([1 << 31, 1], dtype=np.uint64)
                % (1 << 63))
+
+
+def band_names(edges) -> list[str]:
+    """``[0.5, 1, 2]`` -> ``time_lt_0.5, time_0.5_1, time_1_2, time_gt_2``."""
+    e = [f"{float(x):g}" for x in edges]
+    return ([f"time_lt_{e[0]}"] + [f"time_{a}_{b}" for a, b in zip(e, e[1:])] + [f"time_gt_{e[-1]}"])
 
 
 def config_hash(params: Params) -> str:
@@ -149,7 +163,10 @@ def load_experiment(name_or_path: str) -> Experiment:
                      time_cap=float(data["time_cap"]), base=dict(data.get("base") or {}), axes=axes,
                      reference=data.get("reference"), idealized=bool(data.get("idealized", False)),
                      figure=str(data.get("figure", "bars")), compare=list(data.get("compare") or []),
-                     path=path)
+                     metrics=list(data.get("metrics") or []), path=path)
+    bad = [m for m in exp.metrics if m not in METRICS]
+    if bad:
+        raise ParamError(f"{path}: unknown metrics {', '.join(bad)}; allowed: {', '.join(METRICS)}")
     if exp.repetitions < 1:
         raise ParamError(f"{path}: repetitions must be >= 1")
     for cell in exp.cells():           # every cell's parameters must validate

@@ -212,6 +212,46 @@ def _queue_figure(rows, level_key, reference, title):
 
 
 # --------------------------------------------------------------------------- report
+def choice_effects(rows, level_key="algorithm", baseline="default") -> list[str]:
+    """Markdown section: each choice against ``baseline`` per distribution and level.
+
+    T90 of the reached runs by Welch's t-test, the share of censored runs by Fisher's
+    exact test; a choice changes the outcome when either p < 0.05.
+    """
+    from scipy.stats import fisher_exact
+    choices = [c for c in ordered_levels([r.get("choice") for r in rows]) if c != baseline]
+    match = ("distribution", "world_size", level_key)
+    body, changed = [], {}
+    for choice in choices:
+        for c in compare(rows, choice, baseline, "choice", match):
+            sel = lambda lvl: [r for r in rows if r.get("choice") == lvl and all(  # noqa: E731
+                same(r.get(k), c[k]) for k in match)]
+            ca, cb = summarise(sel(choice)), summarise(sel(baseline))
+            _, p_cens = fisher_exact([[ca["n_censored"], ca["n_reached"]],
+                                      [cb["n_censored"], cb["n_reached"]]])
+            sig = c["significant"] or p_cens < 0.05
+            if sig:
+                changed.setdefault(choice, []).append(f"{c['distribution']}/{c[level_key]}")
+            ratio = (c["mean_a"] / c["mean_b"]) if c["mean_a"] and c["mean_b"] else None
+            body.append([choice, c["distribution"], c[level_key], _fmt(c["mean_a"]), _fmt(c["mean_b"]),
+                         _fmt(ratio, 3), _fmt_p(c["p"]), f"{ca['n_censored']}/{cb['n_censored']}",
+                         _fmt_p(p_cens), "yes" if sig else "no"])
+    lines = ["## Effect of each choice", "",
+             f"Each choice against `{baseline}` for the same distribution and {level_key}: mean T90 "
+             "of the reached runs (Welch's t-test) and censored runs (Fisher's exact test); "
+             "the outcome changes when either p < 0.05.", ""]
+    lines += _table(["choice", "distribution", level_key, "mean T90 (s)", f"mean T90 {baseline} (s)",
+                     "ratio", "p (T90)", f"censored (choice/{baseline})", "p (censored)",
+                     "changes outcome"], body) + [""]
+    if changed:
+        lines += ["Choices that change the outcome significantly:", ""]
+        lines += [f"- `{ch}`: {', '.join(where)}" for ch, where in changed.items()] + [""]
+    unchanged = [c for c in choices if c not in changed]
+    if unchanged:
+        lines += ["No significant change: " + ", ".join(f"`{c}`" for c in unchanged) + ".", ""]
+    return lines
+
+
 def write_report(name, rows, out_dir, definition=None, idealized=None, meta=None) -> list[Path]:
     """Write REPORT.md, cell_stats.csv and the figures (PNG + SVG) into ``out_dir``.
 
@@ -321,6 +361,9 @@ def write_report(name, rows, out_dir, definition=None, idealized=None, meta=None
                          "mean B (s)", "t", "p", "significant"], body) + [""]
     else:
         lines += ["No pair of compared levels (e.g. rep_att vs random_walk) in the rows.", ""]
+
+    if "choice" in other_axes:
+        lines += choice_effects(rows, level_key)
 
     # figures
     figures = []

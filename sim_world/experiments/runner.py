@@ -34,16 +34,20 @@ FIXED_COLUMNS = ["experiment", "cell", "rep", "seed", "distribution", "variant",
 
 def columns_for(exp: Experiment) -> list[str]:
     """The fixed columns with one column per axis (after ``cell``) unless it is one already."""
-    return FIXED_COLUMNS[:2] + [a for a in exp.axes if a not in FIXED_COLUMNS] + FIXED_COLUMNS[2:]
+    return (FIXED_COLUMNS[:2] + [a for a in exp.axes if a not in FIXED_COLUMNS] + FIXED_COLUMNS[2:]
+            + exp.band_columns())
 
 
 def run_one(overrides: dict, seed: int) -> dict:
     """One fast-engine run of the given parameter overrides; the fields of a row."""
     from repatt_ros.params import load_params
     from sim_world.simulation import Simulation
+    from sim_world.experiments.definitions import band_names
     params = load_params(overrides=overrides)
     res = Simulation(params, seed).run()
-    return {"seed": seed, "distribution": res.distribution, "variant": res.variant,
+    bands = dict(zip(band_names(res.band_edges), (repr(f) for f in res.band_fractions))) \
+        if res.band_fractions else {}
+    return {**bands, "seed": seed, "distribution": res.distribution, "variant": res.variant,
             "comm": res.comm, "queue": res.queue, "world_size": res.world_size,
             "robots": res.robots, "targets": res.total_targets,
             "t90": "" if res.t90 is None else repr(res.t90), "censored": res.censored,
