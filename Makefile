@@ -9,7 +9,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export MPLBACKEND := Agg
 
-.PHONY: setup run test bench clean
+.PHONY: setup run test bench experiments clean
 
 setup: $(STAMP)
 
@@ -34,6 +34,14 @@ test: setup
 
 bench: setup
 	$(BIN)/python bench/engine.py
+
+# Every experiment of SPEC section 6 at full size, results and reports under reports/NAME/.
+EXPERIMENTS := exp1_idealised exp2_noise_queue exp3_realistic_sound exp4_large_world \
+	exp5_source_localisation exp6_choices
+experiments: setup
+	@for e in $(EXPERIMENTS); do \
+		$(BIN)/repatt-experiments run $$e && $(BIN)/repatt-experiments report $$e || exit 1; \
+	done
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

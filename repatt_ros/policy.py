@@ -245,46 +245,58 @@ def controller_step(s, obs, cmd, p, rng):
     length; while searching and not rotating U(0,1) for the turn decision, then
     N(0,1) for the turn angle when a turn starts.
     """
-    filt = s.filt  # extracted once: a nested tuple of arrays is costly to unpack per robot
-    for i in range(obs.x.shape[0]):
-        x = obs.x[i]
-        y = obs.y[i]
-        heading = obs.heading[i]
-        carried = obs.carried[i]
-        n_seen = obs.n_seen[i]
+    # Arrays taken out of the tuples once: an attribute look-up on a tuple of arrays
+    # per robot costs an atomic reference-count pair, more than the robot's step.
+    filt = s.filt
+    s_mode, s_rotating, s_goal = s.mode, s.rotating, s.goal_heading
+    s_avoid_x, s_avoid_y, s_avoid_length = s.avoid_x, s.avoid_y, s.avoid_length
+    s_avoid_driving, s_process, s_just, s_search = (s.avoid_driving, s.process_steps,
+                                                    s.just_picked, s.search_time)
+    o_x, o_y, o_heading, o_intensity = obs.x, obs.y, obs.heading, obs.intensity
+    o_bumped, o_normal, o_seen = obs.bumped, obs.bump_normal, obs.n_seen
+    o_tx, o_ty, o_carried, o_processing = obs.target_x, obs.target_y, obs.carried, obs.processing
+    c_linear, c_angular, c_speaker = cmd.linear, cmd.angular, cmd.speaker
+    c_pickup, c_finish, c_deposit = cmd.pickup, cmd.finish_pickup, cmd.deposit
+    c_state, c_pt = cmd.state, cmd.turn_probability
+    for i in range(o_x.shape[0]):
+        x = o_x[i]
+        y = o_y[i]
+        heading = o_heading[i]
+        carried = o_carried[i]
+        n_seen = o_seen[i]
         v = 0.0
         w = 0.0
-        cmd.pickup[i] = False
-        cmd.finish_pickup[i] = False
-        cmd.deposit[i] = False
-        cmd.turn_probability[i] = np.nan
+        c_pickup[i] = False
+        c_finish[i] = False
+        c_deposit[i] = False
+        c_pt[i] = np.nan
 
         # time with a partial load and nothing in view (full_or_timeout)
-        if carried >= 1 and n_seen == 0 and (s.mode[i] == SEARCHING or s.mode[i] == AVOIDING):
-            s.search_time[i] += p.dt
+        if carried >= 1 and n_seen == 0 and (s_mode[i] == SEARCHING or s_mode[i] == AVOIDING):
+            s_search[i] += p.dt
         elif n_seen > 0 or carried == 0:
-            s.search_time[i] = 0.0
+            s_search[i] = 0.0
 
-        if obs.bumped[i] and not obs.processing[i]:
+        if o_bumped[i] and not o_processing[i]:
             _enter(s, filt, i, AVOIDING)
-            s.goal_heading[i] = obs.bump_normal[i] + p.avoid_spread * (2.0 * rng.random() - 1.0)
-            s.avoid_length[i] = p.avoid_distance_max * rng.random()
-            s.rotating[i] = True
+            s_goal[i] = o_normal[i] + p.avoid_spread * (2.0 * rng.random() - 1.0)
+            s_avoid_length[i] = p.avoid_distance_max * rng.random()
+            s_rotating[i] = True
 
         for _ in range(4):  # a mode change is handled in the same step
-            mode = s.mode[i]
+            mode = s_mode[i]
             if mode == AVOIDING:
-                if s.rotating[i]:
-                    if abs(wrap_angle(s.goal_heading[i] - heading)) > p.heading_tolerance:
-                        w = _rotate_towards(s.goal_heading[i], heading, p)
+                if s_rotating[i]:
+                    if abs(wrap_angle(s_goal[i] - heading)) > p.heading_tolerance:
+                        w = _rotate_towards(s_goal[i], heading, p)
                         break
-                    s.rotating[i] = False
-                    s.avoid_driving[i] = True
-                    s.avoid_x[i] = x
-                    s.avoid_y[i] = y
-                dx = x - s.avoid_x[i]
-                dy = y - s.avoid_y[i]
-                if math.sqrt(dx * dx + dy * dy) < s.avoid_length[i]:
+                    s_rotating[i] = False
+                    s_avoid_driving[i] = True
+                    s_avoid_x[i] = x
+                    s_avoid_y[i] = y
+                dx = x - s_avoid_x[i]
+                dy = y - s_avoid_y[i]
+                if math.sqrt(dx * dx + dy * dy) < s_avoid_length[i]:
                     v = p.speed
                     break
                 _enter(s, filt, i, _situation(s, i, obs, p))
@@ -295,7 +307,7 @@ def controller_step(s, obs, cmd, p, rng):
                     _enter(s, filt, i, SEARCHING)
                     continue
                 if math.sqrt(x * x + y * y) <= p.nest_radius + p.radius:
-                    cmd.deposit[i] = True
+                    c_deposit[i] = True
                     break
                 bearing = math.atan2(-y, -x)
                 if abs(wrap_angle(bearing - heading)) > p.heading_tolerance:
@@ -305,26 +317,26 @@ def controller_step(s, obs, cmd, p, rng):
                 break
 
             if mode == ACQUIRING:
-                if obs.processing[i]:
-                    s.process_steps[i] += 1
-                    if s.process_steps[i] >= p.processing_steps:
-                        cmd.finish_pickup[i] = True
-                        s.process_steps[i] = 0
-                        s.just_picked[i] = True
+                if o_processing[i]:
+                    s_process[i] += 1
+                    if s_process[i] >= p.processing_steps:
+                        c_finish[i] = True
+                        s_process[i] = 0
+                        s_just[i] = True
                     break
-                just = s.just_picked[i]
-                s.just_picked[i] = False
-                if should_home(carried, s.search_time[i], just, n_seen, p):
+                just = s_just[i]
+                s_just[i] = False
+                if should_home(carried, s_search[i], just, n_seen, p):
                     _enter(s, filt, i, HOMING)
                     continue
                 if n_seen == 0:
                     _enter(s, filt, i, SEARCHING)
                     continue
-                dx = obs.target_x[i] - x
-                dy = obs.target_y[i] - y
+                dx = o_tx[i] - x
+                dy = o_ty[i] - y
                 if math.sqrt(dx * dx + dy * dy) <= p.radius:
-                    cmd.pickup[i] = True
-                    s.process_steps[i] = 0
+                    c_pickup[i] = True
+                    s_process[i] = 0
                     break
                 bearing = math.atan2(dy, dx)
                 if abs(wrap_angle(bearing - heading)) > p.heading_tolerance:
@@ -337,29 +349,29 @@ def controller_step(s, obs, cmd, p, rng):
             if n_seen > 0 and carried < p.capacity:
                 _enter(s, filt, i, ACQUIRING)
                 continue
-            if should_home(carried, s.search_time[i], False, n_seen, p):
+            if should_home(carried, s_search[i], False, n_seen, p):
                 _enter(s, filt, i, HOMING)
                 continue
-            g_rep = filter_update(filt, i, 0, obs.intensity[i, 0], p.filter_mode)
-            g_att = filter_update(filt, i, 1, obs.intensity[i, 1], p.filter_mode)
-            if not s.rotating[i]:
+            g_rep = filter_update(filt, i, 0, o_intensity[i, 0], p.filter_mode)
+            g_att = filter_update(filt, i, 1, o_intensity[i, 1], p.filter_mode)
+            if not s_rotating[i]:
                 pt = turn_probability(g_rep, g_att, p)
-                cmd.turn_probability[i] = pt
+                c_pt[i] = pt
                 if rng.random() < pt:
                     angle = p.turn_mean + p.turn_std * rng.standard_normal()
-                    s.goal_heading[i] = wrap_angle(heading + angle)
-                    s.rotating[i] = True
-            if s.rotating[i]:
-                if abs(wrap_angle(s.goal_heading[i] - heading)) > p.heading_tolerance:
-                    w = _rotate_towards(s.goal_heading[i], heading, p)
+                    s_goal[i] = wrap_angle(heading + angle)
+                    s_rotating[i] = True
+            if s_rotating[i]:
+                if abs(wrap_angle(s_goal[i] - heading)) > p.heading_tolerance:
+                    w = _rotate_towards(s_goal[i], heading, p)
                     break
-                s.rotating[i] = False
+                s_rotating[i] = False
             v = p.speed
             break
 
-        cmd.linear[i] = v
-        cmd.angular[i] = w
-        cmd.state[i] = s.mode[i]
-        rep, att = broadcasts(s.mode[i], n_seen, p)
-        cmd.speaker[i, 0] = rep
-        cmd.speaker[i, 1] = att
+        c_linear[i] = v
+        c_angular[i] = w
+        c_state[i] = s_mode[i]
+        rep, att = broadcasts(s_mode[i], n_seen, p)
+        c_speaker[i, 0] = rep
+        c_speaker[i, 1] = att

@@ -84,85 +84,44 @@ def _receivers_are_emitters(rx, ry, ex, ey):
 
 
 @njit
-def _sense_swarm(rx, ry, ex, ey, e_on, p, rng, out):
-    """Literal / linear model when receiver i is emitter i (the swarm hearing itself).
+def _sense_swarm_linear(rx, ry, ex, ey, e_on, c_max, out):
+    """Noise-free linear model (eq 1) when receiver i is emitter i: the swarm hearing itself.
 
-    The same sums as the general loop of :func:`sense_intensities`, term for term
-    and in the same order (so bit-identical, noise draws included), but each
-    distance and noise-free amplitude is computed once per pair: only broadcasting
-    emitters are visited, and the amplitude robot i hears from a broadcasting robot
-    j < i is the one robot j heard from i when i broadcasts too (d_ij == d_ji
-    exactly, as ``a - b == -(b - a)`` in floating point).
+    The very sums of the general loop of :func:`sense_intensities`, term for term and
+    in the same order (so the same bits), computed in branch-free loops over the
+    receivers, which vectorise: for each broadcasting emitter in index order, its
+    distance and amplitude at every receiver (``ex[j] - rx[i]``, the same expressions),
+    then added to the sums of the types it broadcasts, with a term of exactly +0.0
+    for a receiver out of range or the emitter itself (adding +0.0 to a sum that
+    starts at +0.0 and has no negative term changes no bit).
     """
     n_r = rx.shape[0]
-    n_e = ex.shape[0]
-    c_max = p.c_max
-    linear = p.signal_model == _LINEAR
-    noisy = p.noisy
-    sigma = p.noise_std
-    a0 = p.a0
-    alpha = p.alpha
-    ambient = p.ambient
-    on = np.empty(n_e, dtype=np.int64)      # broadcasting emitters (either type), in index order
-    on0 = np.empty(n_e, dtype=np.bool_)     # ... and whether each broadcasts type 0 / type 1
-    on1 = np.empty(n_e, dtype=np.bool_)
-    slot = np.full(n_r, -1, dtype=np.int64)  # robot i's place in ``on``, -1 when silent
-    n_on = 0
-    for j in range(n_e):
+    acc0 = np.zeros(n_r)
+    acc1 = np.zeros(n_r)
+    arow = np.empty(n_r)
+    for j in range(ex.shape[0]):
         b0 = e_on[j, 0]
         b1 = e_on[j, 1]
-        if b0 or b1:
-            on[n_on] = j
-            on0[n_on] = b0
-            on1[n_on] = b1
-            if j < n_r:
-                slot[j] = n_on
-            n_on += 1
-    amp = np.zeros((n_r, max(n_on, 1)))        # amp[i, q]: emitter on[q] heard by receiver i
-    hit = np.zeros((n_r, max(n_on, 1)), dtype=np.bool_)  # ... within c_max
-    for i in range(n_r):
-        si = slot[i]
-        xi = rx[i]
-        yi = ry[i]
-        for q in range(n_on):
-            j = on[q]
-            if j == i:
-                continue
-            if j < i and si >= 0:  # j < n_r: computed when j heard i
-                amp[i, q] = amp[j, si]
-                hit[i, q] = hit[j, si]
-                continue
-            dx = ex[j] - xi
-            dy = ey[j] - yi
+        if not (b0 or b1):
+            continue
+        xj = ex[j]
+        yj = ey[j]
+        for i in range(n_r):
+            dx = xj - rx[i]
+            dy = yj - ry[i]
             d = math.sqrt(dx * dx + dy * dy)
-            if d <= c_max:
-                hit[i, q] = True
-                if linear:
-                    amp[i, q] = linear_amplitude(d, c_max)
-                else:
-                    amp[i, q] = sound_amplitude(d, a0, alpha, ambient)
-        if noisy:
-            total = 0.0
-            for q in range(n_on):
-                if on0[q] and hit[i, q] and on[q] != i:
-                    total += noisy_amplitude(amp[i, q], rng.standard_normal(), sigma)
-            out[i, 0] = total
-            total = 0.0
-            for q in range(n_on):
-                if on1[q] and hit[i, q] and on[q] != i:
-                    total += noisy_amplitude(amp[i, q], rng.standard_normal(), sigma)
-            out[i, 1] = total
-        else:
-            t0 = 0.0
-            t1 = 0.0
-            for q in range(n_on):
-                if hit[i, q] and on[q] != i:
-                    if on0[q]:
-                        t0 += amp[i, q]
-                    if on1[q]:
-                        t1 += amp[i, q]
-            out[i, 0] = t0
-            out[i, 1] = t1
+            arow[i] = linear_amplitude(d, c_max) if d <= c_max else 0.0
+        if j < n_r:
+            arow[j] = 0.0  # a robot does not hear itself
+        if b0:
+            for i in range(n_r):
+                acc0[i] += arow[i]
+        if b1:
+            for i in range(n_r):
+                acc1[i] += arow[i]
+    for i in range(n_r):
+        out[i, 0] = acc0[i]
+        out[i, 1] = acc1[i]
 
 
 @njit
@@ -184,8 +143,9 @@ def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out):
     n_r = rx.shape[0]
     n_e = ex.shape[0]
     physical = p.signal_model != _LINEAR and p.sound_model != _LITERAL
-    if not physical and skip_self and _receivers_are_emitters(rx, ry, ex, ey):
-        _sense_swarm(rx, ry, ex, ey, e_on, p, rng, out)
+    if (p.signal_model == _LINEAR and not p.noisy and skip_self
+            and _receivers_are_emitters(rx, ry, ex, ey)):
+        _sense_swarm_linear(rx, ry, ex, ey, e_on, p.c_max, out)
         return
     for i in range(n_r):
         for k in range(2):

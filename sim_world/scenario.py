@@ -33,6 +33,7 @@ class Scenario:
     layout_source: str
     obstacle_xyr: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # [o, 3]: x, y, radius
     sources: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))       # [s, 3]: x, y, type k
+    band_edges: tuple = (0.5, 1.0, 2.0)  # m, bands of distance from the first static source
 
     @property
     def n_robots(self) -> int:
@@ -94,4 +95,5 @@ def build_scenario(params, rng):
     return Scenario(half_x=half_x, half_y=half_y, nest_radius=w.nest_radius,
                     robot_x=pos[:, 0].copy(), robot_y=pos[:, 1].copy(), robot_heading=heading,
                     targets=np.asarray(targets, dtype=float).reshape(-1, 2), layout_source=source,
-                    obstacle_xyr=obstacles, sources=sources)
+                    obstacle_xyr=obstacles, sources=sources,
+                    band_edges=tuple(params.run.band_edges))

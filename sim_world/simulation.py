@@ -53,6 +53,8 @@ class RunResult:
     layout: str
     delivered_times: list = field(default_factory=list)   # s, one per deposit event
     delivered_counts: list = field(default_factory=list)  # cumulative delivered after it
+    band_edges: list = field(default_factory=list)        # m, with a static source
+    band_fractions: list = field(default_factory=list)    # share of robot-time per distance band
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -78,7 +80,8 @@ class Simulation:
         self.obs = make_observation(n)
         self.cmd = make_command(n)
         self.total = len(self.scenario.targets)
-        self.goal = goal_count(self.total, params.run.goal_fraction)
+        # with no targets (the single-robot experiment) the run always goes to the time cap
+        self.goal = goal_count(self.total, params.run.goal_fraction) if self.total else 1
         self.cap_steps = int(round(params.run.time_cap / self.core.dt))
         self.wall_time = 0.0
         t0 = time.perf_counter()  # compile (or load from cache) before any step is timed
@@ -156,7 +159,16 @@ class Simulation:
             layout=self.scenario.layout_source,
             delivered_times=[round(float(t), 9) for t in w.ev_time[:n_ev]],
             delivered_counts=[int(c) for c in w.ev_delivered[:n_ev]],
+            **self._bands(),
         )
+
+    def _bands(self) -> dict:
+        w = self.world
+        if np.isnan(w.band_source[0]) or self.steps == 0:
+            return {}
+        robot_time = self.steps * self.core.dt * len(w.px)
+        return {"band_edges": [float(e) for e in w.band_edges],
+                "band_fractions": [float(t / robot_time) for t in w.band_time]}
 
 
 def run_simulation(params: Params, seed: int | None = None) -> RunResult:

@@ -140,3 +140,52 @@ def test_headings_are_the_first_draws_of_the_seed():
     sim = Simulation(small(), seed=11)
     expect = np.random.default_rng(11).uniform(-math.pi, math.pi, size=8)
     assert np.array_equal(sim.scenario.robot_heading, expect)
+
+
+def test_fine_grid_search_equals_brute_force():
+    p = small(world__targets=300, world__distribution="half_cluster")
+    sim = Simulation(p, seed=0)
+    w = sim.world
+    rng = np.random.default_rng(5)
+    for t in np.flatnonzero(rng.random(len(w.alive)) < 0.3):
+        engine._take_target(w, int(t))          # keeps coarse and fine grids in step
+    pts = rng.uniform(-10, 10, size=(500, 2))
+    for radius in (3.0, 0.177):
+        count = np.zeros(len(pts), dtype=np.int64)
+        best = np.zeros(len(pts), dtype=np.int64)
+        engine._nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
+                             w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
+                             pts[:, 0].copy(), pts[:, 1].copy(), radius, count, best)
+        for (x, y), c, b in zip(pts, count, best):
+            d = np.where(w.alive, np.hypot(w.tx - x, w.ty - y), np.inf)
+            assert c == int((d <= radius).sum())
+            assert b == (int(np.argmin(d)) if c else -1)
+
+
+def single_robot(**kw):
+    from repatt_ros.params import load_params
+    base = {"world.size": 5.0, "world.arena_height": 3.0, "world.robots": 1, "world.targets": 0,
+            "world.nest_radius": 0.0, "world.start_mode": "pose", "world.source_signal": "attraction",
+            "robot.speed": 0.1, "signal.comm": "noisy_sound", "signal.queue": 40,
+            "controller.variant": "selective_attraction", "run.time_cap": 60.0}
+    base.update(kw)
+    return load_params(overrides=base)
+
+
+def test_single_robot_world_bands_and_walls():
+    res = Simulation(single_robot(**{"robot.speed": 1e-4}), seed=1).run()
+    assert res.censored and res.t90 is None and res.sim_time == pytest.approx(60.0)
+    # starting 1.5 m from the source and barely moving: all the time in the 1-2 m band
+    assert res.band_edges == [0.5, 1.0, 2.0]
+    assert res.band_fractions == pytest.approx([0.0, 0.0, 1.0, 0.0])
+    sim = Simulation(single_robot(**{"run.time_cap": 300.0}), seed=2)
+    r = sim.core.radius
+    t = 0.0
+    while not sim.done:
+        t += 1.0
+        sim.advance_to(t)
+        x, y = sim.world.px[0], sim.world.py[0]
+        assert abs(x) <= 2.5 - r + 1e-9 and abs(y) <= 1.5 - r + 1e-9     # 5 m x 3 m walls
+        assert np.hypot(x + 1.5, y) >= 0.27 - 1e-9                       # the speaker is an obstacle
+    res = sim.result()
+    assert sum(res.band_fractions) == pytest.approx(1.0)
