@@ -122,3 +122,18 @@ def test_dask_path_gives_the_same_rows(tmp_path):
     assert s["runs_done_now"] == 4
     srt = lambda rs: sorted((key(x) for x in rs), key=lambda x: x["cell"])  # noqa: E731
     assert srt(read(tmp_path / "dask" / "results.csv")) == srt(read(tmp_path / "local" / "results.csv"))
+
+
+def test_common_seeds_make_inert_choices_identical(tmp_path):
+    text = TINY.read_text().replace("compare:", "common_seeds_over: [q]\ncompare:")
+    path = tmp_path / "crn.yaml"
+    path.write_text(text)
+    exp = load_experiment(str(path))
+    cells = {c.key: c for c in exp.cells()}
+    a = cells["algorithm=random_walk|q=q1"]
+    b = cells["algorithm=random_walk|q=q5"]
+    assert exp.seed(a, 2) == exp.seed(b, 2) != exp.seed(cells["algorithm=rep_att|q=q1"], 2)
+    run_experiment(exp, tmp_path / "out", reps=2, workers=1, progress=False)
+    rows = read(tmp_path / "out" / "results.csv")
+    rw = {(r["q"], r["rep"]): (r["t90"], r["delivered"]) for r in rows if r["algorithm"] == "random_walk"}
+    assert rw[("q1", "0")] == rw[("q5", "0")] and rw[("q1", "1")] == rw[("q5", "1")]

@@ -26,3 +26,4 @@ axes:
     instant_turns: {robot.turn_rate: .inf}
 reference: random_walk
 compare: [[rep_att, random_walk]]
+common_seeds_over: [choice]   # each choice runs on the default's seeds: differences are the choice's

@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from repatt_ros.params import ParamError
-from sim_world.experiments.definitions import available, load_experiment, run_seed
+from sim_world.experiments.definitions import available, load_experiment
 
 
 class _Parser(argparse.ArgumentParser):
@@ -52,7 +52,7 @@ def build_parser():
 
 
 def sim_command(exp, cell, rep):
-    seed = run_seed(exp.base_seed, cell.key, rep)
+    seed = exp.seed(cell, rep)
     parts = ["repatt-sim", "--seed", str(seed)]
     for key, value in cell.overrides.items():
         v = {True: "true", False: "false"}.get(value, value) if isinstance(value, bool) else value
@@ -61,7 +61,7 @@ def sim_command(exp, cell, rep):
 
 
 def idealized_times(exp):
-    """{(distribution, world_size): eq 6 seconds} for the cells of an experiment."""
+    """{(distribution, world_size): {t_min, printed, form}} (eq 6, s) for an experiment's cells."""
     from sim_world.idealized import idealized_for
     from sim_world.layouts import layout_for
     out = {}
@@ -70,7 +70,9 @@ def idealized_times(exp):
         key = (params.world.distribution, params.world.size)
         if key not in out:
             targets, _ = layout_for(params.world, seed=params.run.seed)
-            out[key] = idealized_for(params, targets)["t_min"]
+            ideal = idealized_for(params, targets)
+            out[key] = {"t_min": ideal["t_min"], "printed": ideal["t_min_printed"],
+                        "form": params.run.idealized_form}
     return out
 
 

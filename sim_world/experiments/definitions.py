@@ -18,7 +18,8 @@ An axis may also be a list of values of one parameter: ``world.size: [50, 100]``
 (levels named by the value).  A cell's key is ``axis=level`` joined by ``|``.
 
 Seeds derive from (base_seed, cell key, repetition) through numpy's SeedSequence
-(:func:`run_seed`), so any single row is recomputed exactly by
+(:func:`run_seed`; axes named in ``common_seeds_over`` are left out of the key, so
+their levels run on common random numbers), so any single row is recomputed exactly by
 ``repatt-sim --seed SEED --set ...`` with the cell's overrides
 (``repatt-experiments command NAME --cell KEY --rep R`` prints that line).
 """
@@ -37,7 +38,7 @@ import yaml
 from repatt_ros.params import ParamError, Params, config_dir, load_params
 
 _TOP_KEYS = {"name", "description", "repetitions", "base_seed", "time_cap", "base", "axes",
-             "reference", "idealized", "figure", "compare", "metrics"}
+             "reference", "idealized", "figure", "compare", "metrics", "common_seeds_over"}
 METRICS = ("bands",)   # extra measures a definition may ask for
 
 
@@ -64,6 +65,7 @@ class Experiment:
     figure: str = "bars"
     compare: list = field(default_factory=list)
     metrics: list = field(default_factory=list)
+    common_seeds_over: list = field(default_factory=list)
     path: Path | None = None
 
     def band_columns(self) -> list[str]:
@@ -89,12 +91,23 @@ class Experiment:
     def params(self, cell: Cell) -> Params:
         return load_params(overrides=cell.overrides)
 
+    def seed_key(self, cell: Cell) -> str:
+        """The part of a cell's key its seeds derive from.
+
+        Axes listed in ``common_seeds_over`` are left out, so their levels share
+        seeds (common random numbers: a level that changes nothing gives identical runs).
+        """
+        return "|".join(f"{a}={cell.levels[a]}" for a in self.axes if a not in self.common_seeds_over)
+
+    def seed(self, cell: Cell, rep: int) -> int:
+        return run_seed(self.base_seed, self.seed_key(cell), rep)
+
     def runs(self, reps: int | None = None):
         """(cell, repetition, seed) for every run, in a fixed order."""
         reps = self.repetitions if reps is None else reps
         for cell in self.cells():
             for rep in range(reps):
-                yield cell, rep, run_seed(self.base_seed, cell.key, rep)
+                yield cell, rep, self.seed(cell, rep)
 
 
 def run_seed(base_seed: int, cell_key: str, rep: int) -> int:
@@ -163,7 +176,11 @@ def load_experiment(name_or_path: str) -> Experiment:
                      time_cap=float(data["time_cap"]), base=dict(data.get("base") or {}), axes=axes,
                      reference=data.get("reference"), idealized=bool(data.get("idealized", False)),
                      figure=str(data.get("figure", "bars")), compare=list(data.get("compare") or []),
-                     metrics=list(data.get("metrics") or []), path=path)
+                     metrics=list(data.get("metrics") or []),
+                     common_seeds_over=list(data.get("common_seeds_over") or []), path=path)
+    stray = [a for a in exp.common_seeds_over if a not in axes]
+    if stray:
+        raise ParamError(f"{path}: common_seeds_over names unknown axes {', '.join(stray)}")
     bad = [m for m in exp.metrics if m not in METRICS]
     if bad:
         raise ParamError(f"{path}: unknown metrics {', '.join(bad)}; allowed: {', '.join(METRICS)}")

@@ -73,10 +73,13 @@ def _level_key(rows) -> str:
     return others[0] if others else ("q" if "q" in axes else "variant")
 
 
-def _ideal(idealized, distribution, world):
-    for (d, w), seconds in (idealized or {}).items():
+def _ideal(idealized, distribution, world, form="t_min"):
+    """Eq 6 seconds for a distribution and world; values are seconds or dicts of forms."""
+    for (d, w), value in (idealized or {}).items():
         if d == distribution and same(w, world):
-            return float(seconds)
+            if isinstance(value, dict):
+                return None if value.get(form) is None else float(value[form])
+            return float(value) if form == "t_min" else None
     return None
 
 
@@ -239,7 +242,9 @@ def choice_effects(rows, level_key="algorithm", baseline="default") -> list[str]
     lines = ["## Effect of each choice", "",
              f"Each choice against `{baseline}` for the same distribution and {level_key}: mean T90 "
              "of the reached runs (Welch's t-test) and censored runs (Fisher's exact test); "
-             "the outcome changes when either p < 0.05.", ""]
+             "the outcome changes when either p < 0.05. With many comparisons about one in "
+             "twenty is significant by chance; where the seeds are common to all choices, a "
+             "choice that cannot act on an algorithm gives identical runs (p n/a).", ""]
     lines += _table(["choice", "distribution", level_key, "mean T90 (s)", f"mean T90 {baseline} (s)",
                      "ratio", "p (T90)", f"censored (choice/{baseline})", "p (censored)",
                      "changes outcome"], body) + [""]
@@ -329,17 +334,22 @@ def write_report(name, rows, out_dir, definition=None, idealized=None, meta=None
 
     # idealized
     if idealized:
+        forms = {v.get("form") for v in idealized.values() if isinstance(v, dict)} - {None}
         lines += ["## Idealized foraging", "", "Eq 6 lower bound (s) and normalised by the "
-                  f"`{reference}` mean.", ""]
+                  f"`{reference}` mean" + (f" (form `{', '.join(sorted(forms))}`), beside the "
+                                           "printed form of eq 6" if forms else "") + ".", ""]
         body = []
         for (d, w), _ in group_rows(rows, MATCH):
             seconds = _ideal(idealized, d, w)
             if seconds is None:
                 continue
+            printed = _ideal(idealized, d, w, "printed")
             ref = next((s["ref_mean_t90"] for s in stats if s["distribution"] == d
                         and same(s["world_size"], w) and s.get("ref_mean_t90")), None)
-            body.append([d, _world(w), _fmt(seconds), _fmt(seconds / ref, 3) if ref else "n/a"])
-        lines += _table(["distribution", "world (m)", "T_min (s)", "normalised"], body) + [""]
+            body.append([d, _world(w), _fmt(seconds), _fmt(seconds / ref, 3) if ref else "n/a",
+                         _fmt(printed), _fmt(printed / ref, 3) if ref and printed else "n/a"])
+        lines += _table(["distribution", "world (m)", "T_min (s)", "normalised",
+                         "T_min printed (s)", "printed normalised"], body) + [""]
 
     # t-tests
     pairs = [tuple(p) for p in DEFAULT_PAIRS] + [tuple(p) for p in (_get(definition, "compare") or [])]
