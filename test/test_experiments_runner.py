@@ -137,3 +137,16 @@ def test_common_seeds_make_inert_choices_identical(tmp_path):
     rows = read(tmp_path / "out" / "results.csv")
     rw = {(r["q"], r["rep"]): (r["t90"], r["delivered"]) for r in rows if r["algorithm"] == "random_walk"}
     assert rw[("q1", "0")] == rw[("q5", "0")] and rw[("q1", "1")] == rw[("q5", "1")]
+
+
+def test_changed_definition_redoes_stale_rows_and_reports_ignore_them(tmp_path):
+    from sim_world.experiments.runner import current_rows
+    exp = load_experiment(str(TINY))
+    run_experiment(exp, tmp_path, reps=1, workers=1, progress=False)
+    changed = tmp_path / "changed.yaml"
+    changed.write_text(TINY.read_text().replace("time_cap: 200", "time_cap: 150"))
+    exp2 = load_experiment(str(changed))
+    s = run_experiment(exp2, tmp_path, reps=1, workers=1, progress=False)
+    assert s["runs_done_now"] == 4                # a new config hash: every run again
+    rows, stale = current_rows(exp2, read(tmp_path / "results.csv"))
+    assert len(rows) == 4 and stale == 4

@@ -116,8 +116,13 @@ def main(argv=None) -> int:
             path = out / "results.csv"
             if not path.is_file():
                 raise ParamError(f"no results at {path}; run `repatt-experiments run {exp.name}` first")
+            from sim_world.experiments.runner import current_rows
             with open(path, newline="") as f:
-                rows = list(csv.DictReader(f))
+                rows, stale = current_rows(exp, list(csv.DictReader(f)))
+            if stale:
+                print(f"  {stale} rows from an earlier version of the definition are ignored")
+            if not rows:
+                raise ParamError(f"no results of the current definition in {path}")
             meta_path = out / "run_meta.json"
             meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
             sessions = meta.get("sessions", [])

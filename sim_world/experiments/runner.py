@@ -109,7 +109,7 @@ class ResultsTable:
                 f.truncate(good_end)
 
     def done_keys(self) -> set:
-        return {(r["cell"], int(r["rep"]), r["config_hash"]) for r in self.rows}
+        return {(r["cell"], int(r["rep"]), int(r["seed"]), r["config_hash"]) for r in self.rows}
 
     def append(self, row: dict) -> None:
         buf = io.StringIO()
@@ -121,17 +121,35 @@ class ResultsTable:
         self.rows.append({c: str(row[c]) for c in self.columns})
 
 
-def pending_runs(exp: Experiment, table: ResultsTable, reps: int | None = None):
-    """(cell, rep, seed, overrides) of every run not yet in the table."""
-    done = table.done_keys()
+def run_keys(exp: Experiment, reps: int | None = None) -> dict:
+    """{(cell key, rep, seed, config hash): (cell, rep, seed)} of the definition as it is now."""
     hashes = {}
-    out = []
+    out = {}
     for cell, rep, seed in exp.runs(reps):
         if cell.key not in hashes:
             hashes[cell.key] = config_hash(exp.params(cell))
-        if (cell.key, rep, hashes[cell.key]) not in done:
-            out.append((cell, rep, seed, cell.overrides))
+        out[(cell.key, rep, seed, hashes[cell.key])] = (cell, rep, seed)
     return out
+
+
+def current_rows(exp: Experiment, rows: list[dict]) -> tuple[list[dict], int]:
+    """The rows that belong to the definition as it is now, and how many do not (stale)."""
+    keys = run_keys(exp, None)
+    reps = max([int(r["rep"]) for r in rows] + [exp.repetitions - 1]) + 1
+    keys.update(run_keys(exp, reps))
+    keep = [r for r in rows if (r["cell"], int(r["rep"]), int(r["seed"]), r["config_hash"]) in keys]
+    return keep, len(rows) - len(keep)
+
+
+def pending_runs(exp: Experiment, table: ResultsTable, reps: int | None = None):
+    """(cell, rep, seed, overrides) of every run not yet in the table.
+
+    A row counts as done only with the same cell, repetition, seed and config hash:
+    after a definition changes, its stale rows are redone (and ignored by reports).
+    """
+    done = table.done_keys()
+    return [(cell, rep, seed, cell.overrides)
+            for key, (cell, rep, seed) in run_keys(exp, reps).items() if key not in done]
 
 
 def _row(exp, cell, rep, fields):
