@@ -39,6 +39,7 @@ setup(
         "console_scripts": [
             "repatt-sim = sim_world.cli:main",
             "repatt-experiments = sim_world.experiments.cli:main",
+            "controller_node = repatt_ros.controller_node:main",
         ],
     },
 )

@@ -1,0 +1,11 @@
+# Defaults of the controller node's own parameters (ROS 2 parameter file layout).
+# The Rep-Att parameters themselves (controller.*, signal.*, robot.*, world.nest_radius)
+# are declared by the node with the defaults of config/params.yaml; override them here
+# or with --ros-args -p controller.variant:=random_walk.
+controller_node:
+  ros__parameters:
+    robot_id: 0              # the robot's index (namespace /robot_<id>), also mixed into its seed
+    seed: 0                  # random draws of this robot's controller
+    watchdog_timeout: 0.5    # s without odometry before cmd_vel is set to zero
+    nest_x: 0.0              # m, the nest in the odom frame
+    nest_y: 0.0              # m
