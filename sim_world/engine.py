@@ -91,6 +91,26 @@ class World(NamedTuple):
     band_time: np.ndarray    # float [b + 1], s robots spent at distance < e0, [e0, e1), ..., >= e_last
 
 
+def _bucket(t, half_x, half_y, cell):
+    """Targets float [m, 2] sorted into square cells of side ``cell`` (m) over the arena.
+
+    Returns ``(ncx, ncy, order, start)``: the grid size, the target indices sorted by
+    cell (stable) and the CSR offsets, int [ncx * ncy + 1], of each cell's run in ``order``.
+    """
+    ncx = max(1, int(math.ceil(2.0 * half_x / cell)))
+    ncy = max(1, int(math.ceil(2.0 * half_y / cell)))
+    if len(t):
+        cx = np.clip(((t[:, 0] + half_x) / cell).astype(np.int64), 0, ncx - 1)
+        cy = np.clip(((t[:, 1] + half_y) / cell).astype(np.int64), 0, ncy - 1)
+        cid = cy * ncx + cx
+        order = np.argsort(cid, kind="stable").astype(np.int64)
+        counts = np.bincount(cid, minlength=ncx * ncy)
+    else:
+        order = np.zeros(0, dtype=np.int64)
+        counts = np.zeros(ncx * ncy, dtype=np.int64)
+    return ncx, ncy, order, np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+
+
 def make_world(scn, p):
     """World for a :class:`sim_world.scenario.Scenario` and CoreParams ``p``."""
     n = scn.n_robots
@@ -99,35 +119,14 @@ def make_world(scn, p):
     extent = 2.0 * max(scn.half_x, scn.half_y)
     cell = max(p.view_range, p.radius) if math.isfinite(p.view_range) else extent
     cell = min(max(cell, 1e-3), extent)
-    ncx = max(1, int(math.ceil(2.0 * scn.half_x / cell)))
-    ncy = max(1, int(math.ceil(2.0 * scn.half_y / cell)))
-    if m:
-        cx = np.clip(((t[:, 0] + scn.half_x) / cell).astype(np.int64), 0, ncx - 1)
-        cy = np.clip(((t[:, 1] + scn.half_y) / cell).astype(np.int64), 0, ncy - 1)
-        cid = cy * ncx + cx
-        order = np.argsort(cid, kind="stable").astype(np.int64)
-        counts = np.bincount(cid, minlength=ncx * ncy)
-    else:
-        order = np.zeros(0, dtype=np.int64)
-        counts = np.zeros(ncx * ncy, dtype=np.int64)
-    start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    ncx, ncy, order, start = _bucket(t, scn.half_x, scn.half_y, cell)
+    counts = np.diff(start)
     grid = counts.reshape(ncy, ncx)
     padded = np.pad(grid, 1)
     near = sum(padded[1 + dy:1 + dy + ncy, 1 + dx:1 + dx + ncx]
                for dy in (-1, 0, 1) for dx in (-1, 0, 1)).reshape(-1).astype(np.int64)
     fine = max(cell / FINE_PER_CELL, 1e-3)
-    fncx = max(1, int(math.ceil(2.0 * scn.half_x / fine)))
-    fncy = max(1, int(math.ceil(2.0 * scn.half_y / fine)))
-    if m:
-        fcx = np.clip(((t[:, 0] + scn.half_x) / fine).astype(np.int64), 0, fncx - 1)
-        fcy = np.clip(((t[:, 1] + scn.half_y) / fine).astype(np.int64), 0, fncy - 1)
-        fcid = fcy * fncx + fcx
-        fine_id = np.argsort(fcid, kind="stable").astype(np.int64)
-        fine_counts = np.bincount(fcid, minlength=fncx * fncy)
-    else:
-        fine_id = np.zeros(0, dtype=np.int64)
-        fine_counts = np.zeros(fncx * fncy, dtype=np.int64)
-    fine_start = np.concatenate([[0], np.cumsum(fine_counts)]).astype(np.int64)
+    fncx, fncy, fine_id, fine_start = _bucket(t, scn.half_x, scn.half_y, fine)
     slot_of = np.zeros(m, dtype=np.int64)
     slot_of[fine_id] = np.arange(m, dtype=np.int64)
     s = len(scn.sources)
