@@ -14,7 +14,7 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(include=["repatt_ros", "repatt_ros.*", "sim_world", "sim_world.*"]),
-    package_data={"sim_world": ["worlds/*.json"]},
+    package_data={"sim_world": ["worlds/*.json", "urdf/*.urdf"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
