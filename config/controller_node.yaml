@@ -9,3 +9,5 @@ controller_node:
     watchdog_timeout: 0.5    # s without odometry before cmd_vel is set to zero
     nest_x: 0.0              # m, the nest in the odom frame
     nest_y: 0.0              # m
+    lockstep: false          # true: step once per full set of inputs (mic/*, bumper, targets, carried,
+                             # processing, odom: one each), the world node's lockstep; false: per odom

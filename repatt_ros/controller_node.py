@@ -8,6 +8,12 @@ the core are relative to the nest (``nest_x``, ``nest_y`` in odom).  A watchdog
 publishes a zero ``cmd_vel`` when no odometry arrived for ``watchdog_timeout``
 seconds, as the Kobuki driver does for commands.
 
+With the parameter ``lockstep`` (default false) the node steps instead once it has
+received, since its previous step, one message on each per-step input topic
+(:data:`LOCKSTEP_INPUTS`, in any order: a count barrier for the world node's lockstep
+mode, whatever order DDS delivers the topics in); the watchdog is then off, since
+silence means the world is paused, and an extra cmd_vel would break the world's barrier.
+
 Parameters: the node's own (config/controller_node.yaml) and every Rep-Att key of
 the sections robot, controller and signal plus world.nest_radius, named
 ``section.key`` with the defaults of config/params.yaml; a bad value is refused
@@ -33,6 +39,9 @@ from repatt_ros.policy import (STATE_NAMES, controller_step, make_command, make_
 
 CORE_SECTIONS = ("robot", "controller", "signal")
 CORE_EXTRA = ("world.nest_radius",)
+#: the per-step input topics whose messages the lockstep barrier counts
+LOCKSTEP_INPUTS = (itf.MIC_REPULSION, itf.MIC_ATTRACTION, itf.BUMPER, itf.TARGETS, itf.CARRIED,
+                   itf.PROCESSING, itf.ODOM)
 
 
 def node_defaults() -> dict:
@@ -57,13 +66,20 @@ class ControllerNode(Node):
         self._reset_core()
         self.latest = {"rep": 0.0, "att": 0.0, "bumper": None, "targets": [], "carried": 0,
                        "processing": False}
+        self.lockstep = bool(self.get_parameter("lockstep").value)
+        self.pending = dict.fromkeys(LOCKSTEP_INPUTS, 0)   # lockstep: messages since the last step
+        self._odom = None
         qos = 10
-        self.create_subscription(Float32, itf.MIC_REPULSION, lambda m: self._set("rep", m.data), qos)
-        self.create_subscription(Float32, itf.MIC_ATTRACTION, lambda m: self._set("att", m.data), qos)
+        self.create_subscription(Float32, itf.MIC_REPULSION,
+                                 lambda m: self._set("rep", m.data, itf.MIC_REPULSION), qos)
+        self.create_subscription(Float32, itf.MIC_ATTRACTION,
+                                 lambda m: self._set("att", m.data, itf.MIC_ATTRACTION), qos)
         self.create_subscription(UInt8MultiArray, itf.BUMPER, self._on_bumper, qos)
         self.create_subscription(PoseArray, itf.TARGETS, self._on_targets, qos)
-        self.create_subscription(Int32, itf.CARRIED, lambda m: self._set("carried", m.data), qos)
-        self.create_subscription(Bool, itf.PROCESSING, lambda m: self._set("processing", m.data), qos)
+        self.create_subscription(Int32, itf.CARRIED,
+                                 lambda m: self._set("carried", m.data, itf.CARRIED), qos)
+        self.create_subscription(Bool, itf.PROCESSING,
+                                 lambda m: self._set("processing", m.data, itf.PROCESSING), qos)
         self.create_subscription(Odometry, itf.ODOM, self._on_odom, qos)   # last: the step trigger
         self.cmd_pub = self.create_publisher(Twist, itf.CMD_VEL, qos)
         self.speaker_pub = self.create_publisher(UInt8MultiArray, itf.SPEAKER, qos)
@@ -83,6 +99,9 @@ class ControllerNode(Node):
             elif change.name == "watchdog_timeout" and not (change.value > 0):
                 return SetParametersResult(successful=False,
                                            reason="watchdog_timeout: must be > 0 s")
+            elif change.name == "lockstep" and hasattr(self, "core"):
+                return SetParametersResult(successful=False,
+                                           reason="lockstep: fixed at start-up (restart the node)")
         try:
             new = apply_overrides(self.params, updates) if updates else None
         except ParamError as exc:
@@ -102,17 +121,40 @@ class ControllerNode(Node):
         self.rng = np.random.default_rng([seed, rid])
 
     # --- inputs ------------------------------------------------------------
-    def _set(self, key, value):
+    def _set(self, key, value, topic=None):
         self.latest[key] = value
+        self._arrived(topic)
+
+    def _arrived(self, topic):
+        """Lockstep: count a message of ``topic``; step once every input has one."""
+        if not self.lockstep or topic is None:
+            return
+        self.pending[topic] += 1
+        if all(self.pending.values()):
+            extra = [t for t, k in self.pending.items() if k > 1]
+            if extra:
+                self.get_logger().warn(f"lockstep: more than one message since the last step on "
+                                       f"{', '.join(extra)}; using the latest")
+            self.pending = dict.fromkeys(LOCKSTEP_INPUTS, 0)
+            self._step(self._odom)
 
     def _on_bumper(self, msg):
         if len(msg.data) >= 2 and msg.data[1] == itf.PRESSED:
             self.latest["bumper"] = int(msg.data[0])
+        self._arrived(itf.BUMPER)
 
     def _on_targets(self, msg):
         self.latest["targets"] = [(p.position.x, p.position.y) for p in msg.poses]
+        self._arrived(itf.TARGETS)
 
     def _on_odom(self, msg):
+        if self.lockstep:
+            self._odom = msg
+            self._arrived(itf.ODOM)
+        else:
+            self._step(msg)
+
+    def _step(self, msg):
         p = msg.pose.pose
         nx = float(self.get_parameter("nest_x").value)
         ny = float(self.get_parameter("nest_y").value)
@@ -150,6 +192,8 @@ class ControllerNode(Node):
             data=[int(c.pickup[0]), int(c.finish_pickup[0]), int(c.deposit[0])]))
 
     def _watchdog(self):
+        if self.lockstep:   # the world waits for our commands: silence is a pause, not a fault
+            return
         timeout = float(self.get_parameter("watchdog_timeout").value)
         silent = (self.get_clock().now() - self.last_odom).nanoseconds * 1e-9
         if silent > timeout and not self.stopped:

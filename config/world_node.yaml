@@ -1,0 +1,12 @@
+# Defaults of the world node's own parameters (ROS 2 parameter file layout).
+# The world's shape (robots, targets, world_size, distribution, variant, comm, queue,
+# seed) is declared by the node with the defaults of config/params.yaml (world.robots,
+# world.targets, world.size, world.distribution, controller.variant, signal.comm,
+# signal.queue, run.seed); override them here or with --ros-args -p robots:=8.
+world_node:
+  ros__parameters:
+    lockstep: true           # step k+1 only once every robot sent its step-k commands (count barrier)
+    step_timeout: 5.0        # s of wall time before the laggards of a step are logged
+    fail_on_timeout: false   # true: stop (raise) at the first step_timeout instead of waiting on
+    realtime: false          # true: pace the steps to the wall clock at robot.control_rate (40 Hz)
+    max_steps: 0             # stop after this many steps; 0: no limit

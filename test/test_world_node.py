@@ -1,0 +1,198 @@
+"""world_node by real publish / subscribe on loopback (own ROS_DOMAIN_ID, see conftest)."""
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+pytest.importorskip("pybullet")
+from geometry_msgs.msg import Twist  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from std_msgs.msg import String, UInt8MultiArray  # noqa: E402
+
+from repatt_ros import interfaces as itf  # noqa: E402
+from repatt_ros.controller_node import ControllerNode  # noqa: E402
+from repatt_ros.params import ParamError  # noqa: E402
+from repatt_ros.world_node import INPUTS, OUTPUTS, OUTPUT_TYPES, WorldNode  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def ros():
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+
+
+def overrides(**kw):
+    return [Parameter(k, value=v) for k, v in kw.items()]
+
+
+def wait(cond, timeout=10.0, what="condition"):
+    end = time.time() + timeout
+    while time.time() < end:
+        if cond():
+            return True
+        time.sleep(0.005)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+class Spinner:
+    """Nodes spun by one executor in a thread (no callback blocks, so one thread serves all:
+    rclpy's MultiThreadedExecutor is several times slower here)."""
+
+    def __init__(self, *nodes):
+        self.nodes = list(nodes)
+        self.ex = SingleThreadedExecutor()
+        for n in nodes:
+            self.ex.add_node(n)
+        self.thread = threading.Thread(target=self.ex.spin, daemon=True)
+        self.thread.start()
+
+    def add(self, node):
+        self.nodes.append(node)
+        self.ex.add_node(node)
+
+    def close(self):
+        self.ex.shutdown()
+        self.thread.join(timeout=5.0)
+        for n in self.nodes:
+            n.destroy_node()
+
+
+class Peer:
+    """Plays the controllers' part: answers every odom of robot i with one command set."""
+
+    def __init__(self, n, speaker, answer=None):
+        self.node = rclpy.create_node("world_test_peer")
+        self.rep = [[] for _ in range(n)]
+        self.odom = [[] for _ in range(n)]
+        self.pubs = []
+        answer = range(n) if answer is None else answer
+        for i in range(n):
+            ns = itf.robot_namespace(i)
+            self.pubs.append({
+                itf.CMD_VEL: self.node.create_publisher(Twist, f"{ns}/{itf.CMD_VEL}", 10),
+                itf.SPEAKER: self.node.create_publisher(UInt8MultiArray, f"{ns}/{itf.SPEAKER}", 10),
+                itf.STATE: self.node.create_publisher(String, f"{ns}/{itf.STATE}", 10),
+                itf.REQUESTS: self.node.create_publisher(UInt8MultiArray, f"{ns}/{itf.REQUESTS}", 10),
+            })
+            for t, m in zip(OUTPUTS, OUTPUT_TYPES):   # hold every output topic
+                cb = (lambda msg: None)
+                if t == itf.MIC_REPULSION:
+                    cb = (lambda msg, i=i: self.rep[i].append(msg.data))
+                elif t == itf.ODOM:
+                    cb = ((lambda msg, i=i: self._answer(i, msg, speaker[i])) if i in answer
+                          else (lambda msg, i=i: self.odom[i].append(msg)))
+                self.node.create_subscription(m, f"{ns}/{t}", cb, 10)
+
+    def _answer(self, i, msg, speaker):
+        self.odom[i].append(msg)
+        p = self.pubs[i]
+        p[itf.CMD_VEL].publish(Twist())
+        p[itf.SPEAKER].publish(UInt8MultiArray(data=list(speaker)))
+        p[itf.STATE].publish(String(data="searching"))
+        p[itf.REQUESTS].publish(UInt8MultiArray(data=[0, 0, 0]))
+
+
+def test_acoustics_by_pub_sub(ros):
+    world = WorldNode(parameter_overrides=overrides(robots=2, targets=0, world_size=20.0,
+                                                    comm="ideal", max_steps=1))
+    world.world.place_robot(0, -3.0, 4.0, 0.0)
+    world.world.place_robot(1, 3.0, 4.0, math.pi)
+    peer = Peer(2, speaker=[(1, 0), (0, 0)])
+    sp = Spinner(peer.node, world)
+    try:
+        wait(lambda: world.world.steps == 1 and len(peer.rep[1]) == 2 and len(peer.odom[1]) == 2,
+             what="one step")
+        x0, x1 = (peer.odom[i][1].pose.pose.position.x for i in (0, 1))
+        assert abs((x1 - x0) - 6.0) < 1e-2            # bodies at rest stay 6 m apart
+        assert peer.rep[1][0] == 0.0                  # nobody spoke before step 0
+        assert peer.rep[1][1] == pytest.approx((15.0 - 6.0) / 15.0, abs=1e-3)
+        assert peer.rep[0][1] == 0.0                  # robot 1 stayed silent
+    finally:
+        sp.close()
+
+
+def run_lockstep(seed, steps=200):
+    """World (2 robots, 6 targets, 10 m) and two lockstep controllers: odom poses per step."""
+    world = WorldNode(parameter_overrides=overrides(
+        robots=2, targets=6, world_size=10.0, distribution="uniform", seed=seed, max_steps=steps))
+    ctrls = [ControllerNode(namespace=itf.robot_namespace(i), parameter_overrides=overrides(
+        robot_id=i, seed=seed, lockstep=True)) for i in range(2)]
+    rec = rclpy.create_node("world_test_recorder")
+    poses = [[], []]
+    subs = [rec.create_subscription(
+        Odometry, f"{itf.robot_namespace(i)}/{itf.ODOM}",
+        lambda m, i=i: poses[i].append((m.header.stamp.sec, m.header.stamp.nanosec,
+                                        m.pose.pose.position.x, m.pose.pose.position.y,
+                                        m.pose.pose.orientation.z, m.pose.pose.orientation.w)), 10)
+        for i in range(2)]
+    sp = Spinner(rec, *ctrls)
+    try:
+        # every peer matched before the world starts publishing step 0
+        wait(lambda: all(s.get_publisher_count() >= 1 for s in subs) and not world.unconnected()
+             and all(p[itf.ODOM].get_subscription_count() >= 2 for p in world.pubs),
+             what="discovery")
+        sp.add(world)
+        wait(lambda: world.world.steps == steps and all(len(p) == steps + 1 for p in poses),
+             timeout=40.0, what=f"{steps} lockstep steps")
+        assert all(c.steps == steps + 1 for c in ctrls)   # one control step per observation
+        assert world.world.counts()["total"] == 6
+        return np.array(poses)
+    finally:
+        sp.close()
+
+
+def test_lockstep_runs_are_deterministic(ros):
+    a = run_lockstep(seed=3)
+    b = run_lockstep(seed=3)
+    assert a.shape == (2, 201, 6)
+    assert np.array_equal(a, b)
+    assert np.abs(np.diff(a[:, :, 2:4], axis=1)).sum() > 0.5      # the robots drove
+    c = run_lockstep(seed=4)
+    assert not np.array_equal(a[:, :, 2:], c[:, :, 2:])
+
+
+def test_laggard_is_reported(ros):
+    world = WorldNode(parameter_overrides=overrides(robots=2, targets=0, world_size=10.0,
+                                                    step_timeout=0.5))
+    ctrl = ControllerNode(namespace=itf.robot_namespace(0), parameter_overrides=overrides(
+        robot_id=0, lockstep=True))
+    peer = Peer(2, speaker=[(0, 0), (0, 0)], answer=())   # holds robot_1's topics, never answers
+    sp = Spinner(ctrl, peer.node, world)
+    try:
+        wait(lambda: world.started, what="start")
+        t0 = time.time()
+        wait(lambda: world.laggards, timeout=3.0, what="laggard report")
+        assert time.time() - t0 < 0.5 + 0.3
+        assert world.laggards == {1: list(INPUTS)}
+        assert world.world.steps == 0 and ctrl.steps == 1 and len(peer.odom[1]) == 1
+    finally:
+        sp.close()
+
+
+def test_unconnected_robot_is_reported(ros):
+    world = WorldNode(parameter_overrides=overrides(robots=2, targets=0, world_size=10.0,
+                                                    step_timeout=0.3))
+    ctrl = ControllerNode(namespace=itf.robot_namespace(0), parameter_overrides=overrides(
+        robot_id=0, lockstep=True))
+    sp = Spinner(ctrl, world)
+    try:
+        wait(lambda: world.laggards, timeout=3.0, what="laggard report")
+        assert list(world.laggards) == [1] and not world.started and world.world.steps == 0
+    finally:
+        sp.close()
+
+
+@pytest.mark.parametrize("name, value, text", [
+    ("robots", 0, "parameter robots: world.robots: 0 is out of range"),
+    ("comm", "loud", "parameter comm: signal.comm: 'loud' is not allowed"),
+    ("step_timeout", -1.0, "parameter step_timeout"),
+])
+def test_bad_parameter_is_refused_with_its_name(ros, name, value, text):
+    with pytest.raises(ParamError, match=text):
+        WorldNode(parameter_overrides=overrides(**{name: value}))
