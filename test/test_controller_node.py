@@ -8,7 +8,7 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 from geometry_msgs.msg import Twist  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import Float32, String, UInt8MultiArray  # noqa: E402
 
@@ -45,7 +45,7 @@ class Harness:
         self.peer.create_subscription(String, itf.STATE, lambda m: self.states.append(m.data), 10)
         self.peer.create_subscription(UInt8MultiArray, itf.SPEAKER,
                                       lambda m: self.speakers.append(list(m.data)), 10)
-        self.ex = MultiThreadedExecutor(num_threads=2)
+        self.ex = SingleThreadedExecutor()   # the multi-threaded one is several times slower here
         self.ex.add_node(self.node)
         self.ex.add_node(self.peer)
         self.thread = threading.Thread(target=self.ex.spin, daemon=True)
