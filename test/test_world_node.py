@@ -196,3 +196,35 @@ def test_unconnected_robot_is_reported(ros):
 def test_bad_parameter_is_refused_with_its_name(ros, name, value, text):
     with pytest.raises(ParamError, match=text):
         WorldNode(parameter_overrides=overrides(**{name: value}))
+
+
+def test_fail_on_timeout_raises(ros):
+    from repatt_ros.world_node import LockstepTimeout
+    world = WorldNode(parameter_overrides=overrides(robots=1, targets=0, world_size=10.0,
+                                                    step_timeout=0.2, fail_on_timeout=True))
+    try:
+        t0 = time.time()
+        with pytest.raises(LockstepTimeout):
+            while time.time() - t0 < 3.0:
+                world.try_advance()
+                time.sleep(0.01)
+        assert 0.2 <= time.time() - t0 < 1.0 and world.world.steps == 0
+    finally:
+        world.destroy_node()
+
+
+def test_realtime_paces_steps_to_the_wall_clock(ros):
+    world = WorldNode(parameter_overrides=overrides(robots=1, targets=0, world_size=10.0,
+                                                    realtime=True, max_steps=20))
+    ctrl = ControllerNode(namespace=itf.robot_namespace(0), parameter_overrides=overrides(
+        robot_id=0, lockstep=True))
+    sp = Spinner(ctrl, world)
+    try:
+        wait(lambda: world.started, what="start")
+        t0 = time.time()
+        wait(lambda: world.done, timeout=10.0, what="20 steps")
+        elapsed = time.time() - t0
+        assert world.world.steps == 20
+        assert 0.45 <= elapsed < 1.5          # 20 steps at 40 Hz = 0.5 s, not as fast as possible
+    finally:
+        sp.close()
