@@ -40,6 +40,7 @@ setup(
             "repatt-sim = sim_world.cli:main",
             "repatt-experiments = sim_world.experiments.cli:main",
             "controller_node = repatt_ros.controller_node:main",
+            "repatt-swarm = repatt_ros.swarm:main",
             "world_node = repatt_ros.world_node:main",
         ],
     },
