@@ -140,7 +140,7 @@ def main(argv=None) -> int:
         while True:
             ex.spin_once(timeout_sec=0.05)
             if goal is not None and t90 is None and w.delivered >= goal:
-                t90 = w.time
+                t90 = round(w.time, 9)
             if t90 is not None or w.time >= args.time_cap or world.failed:
                 break
             now = time.perf_counter()
