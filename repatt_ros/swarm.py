@@ -16,22 +16,17 @@ Not yet: one process per robot (``--processes``), a snapshot PNG, /world/markers
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
 import sys
 import time
 
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        sys.stderr.write(f"{self.prog}: error: {message}\n")
-        sys.exit(2)
+from repatt_ros.cli_parser import OneLineParser
 
 
 def build_parser():
-    ap = _Parser(prog="repatt-swarm", description="A Rep-Att swarm on ROS 2 + pybullet.")
+    ap = OneLineParser(prog="repatt-swarm", description="A Rep-Att swarm on ROS 2 + pybullet.")
     ap.add_argument("--robots", type=int, default=36)
     ap.add_argument("--distribution", default="two_clusters")
     ap.add_argument("--variant", default="rep_att")

@@ -20,16 +20,11 @@ from pathlib import Path
 from repatt_ros.params import ParamError, load_params, parse_override, resolve_key
 from repatt_ros.variants import COMM_MODELS, VARIANTS
 from sim_world.layouts import DISTRIBUTIONS
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one clear line, no usage dump
-        sys.stderr.write(f"{self.prog}: error: {message}\n")
-        sys.exit(2)
+from repatt_ros.cli_parser import OneLineParser
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="repatt-sim", description="One run of the fast Rep-Att engine.")
+    ap = OneLineParser(prog="repatt-sim", description="One run of the fast Rep-Att engine.")
     ap.add_argument("--distribution", choices=DISTRIBUTIONS)
     ap.add_argument("--variant", choices=tuple(VARIANTS))
     ap.add_argument("--comm", choices=tuple(COMM_MODELS))

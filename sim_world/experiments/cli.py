@@ -11,7 +11,6 @@ row exactly.
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import os
@@ -22,17 +21,12 @@ from pathlib import Path
 
 from repatt_ros.params import ParamError
 from sim_world.experiments.definitions import available, load_experiment
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        sys.stderr.write(f"{self.prog}: error: {message}\n")
-        sys.exit(2)
+from repatt_ros.cli_parser import OneLineParser
 
 
 def build_parser():
-    ap = _Parser(prog="repatt-experiments", description="The paper's experiments, fast engine.")
-    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    ap = OneLineParser(prog="repatt-experiments", description="The paper's experiments, fast engine.")
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=OneLineParser)
     sub.add_parser("list", help="the experiments defined in config/experiments/")
     run = sub.add_parser("run", help="run (or resume) an experiment")
     run.add_argument("name")
