@@ -1,8 +1,8 @@
 """controller_node: one robot's Rep-Att controller as a ROS 2 node (thin).
 
 Subscribes to the robot's sensor topics, keeps the latest of each, and on every
-``odom`` message runs one control step of :func:`repatt_ros.policy.controller_step`
-(N = 1, the very code the fast engine runs), then publishes ``cmd_vel``, ``speaker``,
+``odom`` message runs one control step of :class:`repatt_ros.robot_controller.RobotController`
+(:func:`repatt_ros.policy.controller_step` with N = 1, the very code the fast engine runs), then publishes ``cmd_vel``, ``speaker``,
 ``state`` and ``requests`` (see :mod:`repatt_ros.interfaces`).  Positions given to
 the core are relative to the nest (``nest_x``, ``nest_y`` in odom).  A watchdog
 publishes a zero ``cmd_vel`` when no odometry arrived for ``watchdog_timeout``
@@ -22,7 +22,6 @@ with a message naming it.
 from __future__ import annotations
 
 
-import numpy as np
 import rclpy
 import yaml
 from geometry_msgs.msg import PoseArray, Twist
@@ -34,8 +33,7 @@ from std_msgs.msg import Bool, Float32, Int32, String, UInt8MultiArray
 
 from repatt_ros import interfaces as itf
 from repatt_ros.params import SCHEMA, ParamError, apply_overrides, config_dir, load_params
-from repatt_ros.policy import (STATE_NAMES, controller_step, make_command, make_controller_state,
-                               make_observation)
+from repatt_ros.robot_controller import RobotController
 
 CORE_SECTIONS = ("robot", "controller", "signal")
 CORE_EXTRA = ("world.nest_radius",)
@@ -64,22 +62,24 @@ class ControllerNode(Node):
         self.add_on_set_parameters_callback(self._check_parameters)
         self.params = apply_overrides(defaults, {k: self.get_parameter(k).value for k in core_keys()})
         self._reset_core()
-        self.latest = {"rep": 0.0, "att": 0.0, "bumper": None, "targets": [], "carried": 0,
-                       "processing": False}
         self.lockstep = bool(self.get_parameter("lockstep").value)
         self.pending = dict.fromkeys(LOCKSTEP_INPUTS, 0)   # lockstep: messages since the last step
         self._odom = None
         qos = 10
-        self.create_subscription(Float32, itf.MIC_REPULSION,
-                                 lambda m: self._set("rep", m.data, itf.MIC_REPULSION), qos)
-        self.create_subscription(Float32, itf.MIC_ATTRACTION,
-                                 lambda m: self._set("att", m.data, itf.MIC_ATTRACTION), qos)
+        self.create_subscription(
+            Float32, itf.MIC_REPULSION,
+            lambda m: self._set(self.robot.set_mic, m.data, None, topic=itf.MIC_REPULSION), qos)
+        self.create_subscription(
+            Float32, itf.MIC_ATTRACTION,
+            lambda m: self._set(self.robot.set_mic, None, m.data, topic=itf.MIC_ATTRACTION), qos)
         self.create_subscription(UInt8MultiArray, itf.BUMPER, self._on_bumper, qos)
         self.create_subscription(PoseArray, itf.TARGETS, self._on_targets, qos)
         self.create_subscription(Int32, itf.CARRIED,
-                                 lambda m: self._set("carried", m.data, itf.CARRIED), qos)
+                                 lambda m: self._set(self.robot.set_carried, m.data, topic=itf.CARRIED),
+                                 qos)
         self.create_subscription(Bool, itf.PROCESSING,
-                                 lambda m: self._set("processing", m.data, itf.PROCESSING), qos)
+                                 lambda m: self._set(self.robot.set_processing, m.data,
+                                                     topic=itf.PROCESSING), qos)
         self.create_subscription(Odometry, itf.ODOM, self._on_odom, qos)   # last: the step trigger
         self.cmd_pub = self.create_publisher(Twist, itf.CMD_VEL, qos)
         self.speaker_pub = self.create_publisher(UInt8MultiArray, itf.SPEAKER, qos)
@@ -112,17 +112,16 @@ class ControllerNode(Node):
         return SetParametersResult(successful=True)
 
     def _reset_core(self):
-        self.core = self.params.core()
-        self.state = make_controller_state(1, self.core.queue)
-        self.obs = make_observation(1)
-        self.cmd = make_command(1)
-        seed = int(self.get_parameter("seed").value)
-        rid = int(self.get_parameter("robot_id").value)
-        self.rng = np.random.default_rng([seed, rid])
+        self.robot = RobotController(
+            self.params, seed=int(self.get_parameter("seed").value),
+            robot_id=int(self.get_parameter("robot_id").value),
+            nest_x=float(self.get_parameter("nest_x").value),
+            nest_y=float(self.get_parameter("nest_y").value))
+        self.core = self.robot.core
 
     # --- inputs ------------------------------------------------------------
-    def _set(self, key, value, topic=None):
-        self.latest[key] = value
+    def _set(self, setter, *values, topic=None):
+        setter(*values)
         self._arrived(topic)
 
     def _arrived(self, topic):
@@ -139,12 +138,15 @@ class ControllerNode(Node):
             self._step(self._odom)
 
     def _on_bumper(self, msg):
-        if len(msg.data) >= 2 and msg.data[1] == itf.PRESSED:
-            self.latest["bumper"] = int(msg.data[0])
+        if len(msg.data) >= 2:
+            try:
+                self.robot.bumper_event(int(msg.data[0]), int(msg.data[1]))
+            except ValueError as exc:
+                self.get_logger().warn(str(exc))
         self._arrived(itf.BUMPER)
 
     def _on_targets(self, msg):
-        self.latest["targets"] = [(p.position.x, p.position.y) for p in msg.poses]
+        self.robot.set_targets((p.position.x, p.position.y) for p in msg.poses)
         self._arrived(itf.TARGETS)
 
     def _on_odom(self, msg):
@@ -156,40 +158,21 @@ class ControllerNode(Node):
 
     def _step(self, msg):
         p = msg.pose.pose
-        nx = float(self.get_parameter("nest_x").value)
-        ny = float(self.get_parameter("nest_y").value)
-        x, y = p.position.x - nx, p.position.y - ny
         heading = itf.yaw_from_quaternion(p.orientation.z, p.orientation.w)
-        o, lt = self.obs, self.latest
-        o.x[0], o.y[0], o.heading[0] = x, y, heading
-        o.intensity[0, 0], o.intensity[0, 1] = lt["rep"], lt["att"]
-        bumper, lt["bumper"] = lt["bumper"], None
-        o.bumped[0] = bumper is not None
-        o.bump_normal[0] = itf.bump_normal(bumper, heading) if bumper is not None else 0.0
-        seen = lt["targets"]
-        o.n_seen[0] = len(seen)
-        if seen:
-            bx, by = min(seen, key=lambda t: t[0] * t[0] + t[1] * t[1])
-            o.target_x[0], o.target_y[0] = itf.to_odom(x, y, heading, bx, by)
-        o.carried[0] = lt["carried"]
-        o.processing[0] = lt["processing"]
-        controller_step(self.state, o, self.cmd, self.core, self.rng)
-        self.steps += 1
+        self._publish(self.robot.step(p.position.x, p.position.y, heading))
+        self.steps = self.robot.steps
         self.last_odom = self.get_clock().now()
         self.stopped = False
-        self._publish()
 
     # --- outputs -----------------------------------------------------------
-    def _publish(self):
-        c = self.cmd
+    def _publish(self, d):
         twist = Twist()
-        twist.linear.x = float(c.linear[0])
-        twist.angular.z = float(c.angular[0])
+        twist.linear.x = d.linear
+        twist.angular.z = d.angular
         self.cmd_pub.publish(twist)
-        self.speaker_pub.publish(UInt8MultiArray(data=[int(c.speaker[0, 0]), int(c.speaker[0, 1])]))
-        self.state_pub.publish(String(data=STATE_NAMES[int(c.state[0])]))
-        self.requests_pub.publish(UInt8MultiArray(
-            data=[int(c.pickup[0]), int(c.finish_pickup[0]), int(c.deposit[0])]))
+        self.speaker_pub.publish(UInt8MultiArray(data=list(d.speaker)))
+        self.state_pub.publish(String(data=d.state))
+        self.requests_pub.publish(UInt8MultiArray(data=list(d.requests)))
 
     def _watchdog(self):
         if self.lockstep:   # the world waits for our commands: silence is a pause, not a fault

@@ -63,8 +63,8 @@ class Harness:
     def step(self, x, y, heading, rep=0.0, att=0.0):
         self.pubs["rep"].publish(Float32(data=rep))
         self.pubs["att"].publish(Float32(data=att))
-        self.wait(lambda: self.node.latest["rep"] == np.float32(rep) and
-                  self.node.latest["att"] == np.float32(att))
+        self.wait(lambda: self.node.robot.rep == np.float32(rep) and
+                  self.node.robot.att == np.float32(att))
         msg = Odometry()
         msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
         msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = itf.quaternion_from_yaw(heading)
@@ -107,7 +107,7 @@ def test_bumper_starts_avoidance(ros):
     try:
         h.step(2.0, 0.0, 0.0)
         h.pubs["bumper"].publish(UInt8MultiArray(data=[itf.BUMPER_CENTER, itf.PRESSED]))
-        h.wait(lambda: h.node.latest["bumper"] is not None)
+        h.wait(lambda: h.node.robot.bumper is not None)
         cmd = h.step(2.0, 0.0, 0.0)
         assert h.states[-1] == "avoiding" and cmd.linear.x == 0.0 and abs(cmd.angular.z) > 0
         assert h.speakers[-1] == [0, 0]
