@@ -130,6 +130,12 @@ class McapRecorder:
                                                   else publish_time_ns))
         self.count += 1
 
+    def metadata(self, name: str, values: dict) -> None:
+        """A metadata record (string keys and values; others are JSON-encoded)."""
+        import json
+        self._writer.add_metadata(name, {str(k): v if isinstance(v, str) else json.dumps(v)
+                                         for k, v in values.items()})
+
     def close(self) -> None:
         if self._file.closed:
             return
@@ -208,3 +214,24 @@ def read_messages(path, topics=None, decode=True):
             return
         warnings.warn(f"{path}: log has no summary (writer did not finish); all complete "
                       "records were read", TruncatedLog, stacklevel=2)
+
+
+def read_metadata(path) -> dict[str, dict[str, str]]:
+    """Metadata records of an MCAP log, ``{name: {key: value}}`` (values as written: strings).
+
+    Read from the summary when there is one, else by streaming the file (a
+    truncated log keeps the metadata written before its last complete record).
+    """
+    from mcap.exceptions import McapError
+    from mcap.records import Metadata
+    from mcap.stream_reader import StreamReader
+
+    out: dict[str, dict[str, str]] = {}
+    with open(path, "rb") as f:
+        try:
+            for record in StreamReader(f, skip_magic=False).records:
+                if isinstance(record, Metadata):
+                    out[record.name] = dict(record.metadata)
+        except (McapError, EOFError, ValueError, OSError):
+            pass
+    return out

@@ -70,6 +70,25 @@ class Recorder:
         self.rec.close()
 
 
+def run_metadata(args, world, controllers) -> dict:
+    """What a log needs to be re-run: the command, the world's and every controller's parameters.
+
+    ``controllers``: a list of {namespace, robot_id, seed, nest_x, nest_y, lockstep,
+    params: {section.key: value}} (the core keys of config/params.yaml).
+    """
+    from repatt_ros.controller_node import core_keys
+    ctrl = []
+    for n in controllers:
+        ctrl.append({"namespace": n.get_namespace(),
+                     **{k: n.get_parameter(k).value
+                        for k in ("robot_id", "seed", "nest_x", "nest_y", "lockstep")},
+                     "params": {k: n.get_parameter(k).value for k in core_keys()}})
+    world_params = {name: p.value for name, p in world._parameters.items()
+                    if name != "use_sim_time"}
+    return {"command": " ".join(["repatt-swarm"] + list(sys.argv[1:])), "seed": args.seed,
+            "world": world_params, "controllers": ctrl}
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -123,6 +142,7 @@ def main(argv=None) -> int:
                 topics += [(f"{ns}/{t}", m) for t, m in zip(OUTPUTS, OUTPUT_TYPES)]
                 topics += [(f"{ns}/{t}", m) for t, m in zip(INPUTS, INPUT_TYPES)]
             recorder = Recorder(rec_node, args.record, topics, lambda: w.time)
+            recorder.rec.metadata("repatt_run", run_metadata(args, world, nodes[1:]))
             nodes.append(rec_node)
         for n in nodes:
             ex.add_node(n)
