@@ -62,6 +62,12 @@ world:
   source_y: 0.0            # m
   source_radius: 0.093     # m, the speaker set-up as an obstacle disc (touches a robot at 0.27 m centre-to-centre)
 
+# The pybullet world only (sim_world/bullet_world.py); the fast engine moves kinematically.
+bullet:
+  accel_limit: 3.0         # m/s^2, the base's velocity smoother: a commanded linear speed is reached at
+                           # most this fast (traction is ~9.8 m/s^2 at friction 1; a step change from
+                           # a rotation to full speed would spend it all and leave the yaw overshooting)
+
 run:
   seed: 0                  # every random draw of a run comes from this seed
   time_cap: 5000.0         # s simulated; runs short of the goal by then are censored

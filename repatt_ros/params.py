@@ -3,7 +3,8 @@
 Every default lives in ``config/params.yaml``; this module holds only the schema
 (type, unit, allowed range or choices) and the loading / validation logic, so a
 parameter has one name and one default.  Keys are ``section.name``; the sections
-are ``robot``, ``controller``, ``signal``, ``world`` and ``run``.
+are ``robot``, ``controller``, ``signal``, ``world``, ``bullet`` (the pybullet world only)
+and ``run``.
 
 Typical use::
 
@@ -166,6 +167,10 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "goal_fraction": Spec(float, "", lo=0.0, lo_open=True, hi=1.0),
         "band_edges": Spec(list, "m", lo=0.0, lo_open=True),
         "idealized_form": Spec(str, choices=("per_trip", "printed")),
+    },
+    # the pybullet world only (the fast engine's kinematics are instant); not in config hashes
+    "bullet": {
+        "accel_limit": Spec(float, "m/s^2", **_POS),
     },
 }
 

@@ -62,14 +62,20 @@ seed and commands give bit-identical poses.
 
 Differences from the kinematic engine
 =====================================
-* Speeds are reached through the wheel motors (``MAX_WHEEL_TORQUE``): 0 to 0.605 m/s
-  takes about 0.13 s, so 2 s of straight driving from rest covers about 1.17 m, not
-  1.21 m; a 1 s rotation at 1.57 rad/s turns about 1.54 rad.
+* Speeds are reached through the wheel motors (``MAX_WHEEL_TORQUE``) behind a
+  velocity smoother (``bullet.accel_limit``, 3 m/s^2 by default, as the Kobuki's
+  velocity smoother sits in front of its motors): 0 to 0.605 m/s takes about 0.2 s,
+  so 2 s of straight driving from rest covers about 1.15 m, not 1.21 m; a 1 s
+  rotation at 1.57 rad/s turns about 1.54 rad.  Rotation rates are not smoothed.
 * Obstacles are solid: a robot pushing against one stays in contact (its bumper stays
   pressed) and may slide along it, instead of a refused move.
 * The policy's rotations are dead-beat (rate = heading error / dt, then drive once
-  within ``heading_tolerance``); against the body's inertia this overshoots and, with
-  the default 0.01 rad, chatters around the goal for many steps before driving.
+  within ``heading_tolerance``).  A rotation stops within one control step when the
+  wheels only have to brake it; without the smoother, the step from a rotation to
+  full speed asks for ~24 m/s^2, the tyres' friction (~9.8 m/s^2) goes into the
+  forward slip, the yaw runs on ~0.04 rad, and with the default 0.01 rad tolerance
+  the robot chattered between rotating and driving (4 robots delivered nothing in
+  150 s; with the smoother they deliver as in the fast engine).
 """
 from __future__ import annotations
 
@@ -148,9 +154,12 @@ class BulletRobot:
     """
 
     def __init__(self, client: BulletClient, x: float = 0.0, y: float = 0.0, yaw: float = 0.0,
-                 urdf_path: str | Path = URDF_PATH, max_wheel_torque: float = MAX_WHEEL_TORQUE):
+                 urdf_path: str | Path = URDF_PATH, max_wheel_torque: float = MAX_WHEEL_TORQUE,
+                 accel_step: float = math.inf):
         self.client = client
         self.max_wheel_torque = float(max_wheel_torque)
+        self.accel_step = float(accel_step)  # m/s, largest change of the linear speed per command
+        self.linear = 0.0                     # m/s, the smoothed linear speed last applied
         self.body = client.loadURDF(str(urdf_path), basePosition=[x, y, 0.0],
                                     flags=pybullet.URDF_USE_INERTIA_FROM_FILE
                                     | pybullet.URDF_USE_IMPLICIT_CYLINDER)
@@ -195,8 +204,14 @@ class BulletRobot:
         return (linear - half) / self.wheel_radius, (linear + half) / self.wheel_radius
 
     def apply_cmd(self, linear: float, angular: float) -> None:
-        """Drive at ``linear`` m/s forward and ``angular`` rad/s counter-clockwise (velocity motors)."""
-        left, right = self.wheel_rates(float(linear), float(angular))
+        """Drive at ``linear`` m/s forward and ``angular`` rad/s counter-clockwise (velocity motors).
+
+        The linear speed moves towards ``linear`` by at most ``accel_step`` m/s per call
+        (one call per control step: the velocity smoother); ``angular`` is applied as given.
+        """
+        v = min(max(float(linear), self.linear - self.accel_step), self.linear + self.accel_step)
+        self.linear = v
+        left, right = self.wheel_rates(v, float(angular))
         self.client.setJointMotorControlArray(
             self.body, [self.left_wheel, self.right_wheel], pybullet.VELOCITY_CONTROL,
             targetVelocities=[left, right], forces=[self.max_wheel_torque] * 2)
@@ -211,6 +226,7 @@ class BulletRobot:
         c.resetBaseVelocity(self.body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
         for j in (self.left_wheel, self.right_wheel):
             c.resetJointState(self.body, j, 0.0, 0.0)
+        self.linear = 0.0
         self.apply_cmd(0.0, 0.0)
 
     # ------------------------------------------------------------------ sensors
@@ -319,9 +335,11 @@ class BulletWorld:
             baseMass=0.0, baseCollisionShapeIndex=c.createCollisionShape(pybullet.GEOM_PLANE))
         c.changeDynamics(self.ground_id, -1, lateralFriction=GROUND_FRICTION)
         self.wall_ids = self._make_walls(scn.half_x, scn.half_y)
+        accel_step = params.bullet.accel_limit * self.p.dt   # m/s per control step
         self.robots = [BulletRobot(c, float(x), float(y), float(h), urdf_path=urdf_path or URDF_PATH,
                                    max_wheel_torque=(MAX_WHEEL_TORQUE if max_wheel_torque is None
-                                                     else max_wheel_torque))
+                                                     else max_wheel_torque),
+                                   accel_step=accel_step)
                        for x, y, h in zip(scn.robot_x, scn.robot_y, scn.robot_heading)]
         self.nest_id = None
         body_radius = self.robots[0].body_radius

@@ -331,13 +331,49 @@ def fill_policy_observation(o, obs):
     obs.processing[:] = o.processing
 
 
+def test_velocity_smoother_limits_the_linear_acceleration(world):
+    park_others(world)
+    world.place_robot(0, -2.0, -1.0, 0.0)
+    cmd = make_command(world.n_robots)
+    cmd.linear[0] = 0.605
+    step = world.params.bullet.accel_limit * world.p.dt    # 3 m/s^2 / 40 Hz = 0.075 m/s
+    speeds = []
+    for _ in range(10):
+        world.step(cmd)
+        speeds.append(world.robots[0].linear)
+    assert speeds == pytest.approx([k * step for k in range(1, 9)] + [0.605, 0.605])
+    cmd.linear[0] = 0.0
+    world.step(cmd)
+    assert world.robots[0].linear == pytest.approx(0.605 - step)
+
+
+def test_rotate_then_drive_gait_settles(world):
+    # the policy's gait (rotate dead-beat at up to 1.57 rad/s while the heading error
+    # exceeds 0.01 rad, else drive at full speed): without the smoother the yaw ran on
+    # ~0.04 rad at every switch to driving and the robot chattered for ever
+    park_others(world)
+    world.place_robot(0, -2.0, -1.0, 0.0)
+    goal, tol, dt = 2.0, world.p.heading_tolerance, world.p.dt
+    cmd = make_command(world.n_robots)
+    modes = []
+    for _ in range(120):
+        err = (goal - world.robots[0].pose()[2] + math.pi) % (2 * math.pi) - math.pi
+        rotate = abs(err) > tol
+        cmd.angular[0] = max(-1.57, min(1.57, err / dt)) if rotate else 0.0
+        cmd.linear[0] = 0.0 if rotate else 0.605
+        modes.append(rotate)
+        world.step(cmd)
+    switches = sum(a != b for a, b in zip(modes, modes[1:]))
+    assert sum(modes) <= 2.0 / (1.57 * dt) + 12      # 51 steps for the rotation itself
+    assert switches <= 7 and not any(modes[-40:])    # settled: driving straight at the end
+    x, y, h = world.robots[0].pose()
+    assert abs(h - goal) < 0.02
+    assert math.hypot(x + 2.0, y + 1.0) > 0.605 * 40 * dt * 0.9
+
+
 def test_rep_att_controller_forages_in_the_bullet_world():
-    # heading_tolerance 0.05 rad: with the default 0.01 the policy's dead-beat rotation
-    # (rate = error / dt) chatters around the goal against the body's inertia, and in
-    # 40 s no robot gets home (a policy matter, not a world one)
     params = small_params(**{"world.robots": 4, "world.targets": 12, "controller.capacity": 2,
-                             "controller.processing_time": 0.5,
-                             "controller.heading_tolerance": 0.05})
+                             "controller.processing_time": 0.5})
     with BulletWorld(params, seed=4) as w:
         p, n = w.p, w.n_robots
         state, obs, cmd = make_controller_state(n, p.queue), make_observation(n), make_command(n)

@@ -124,8 +124,9 @@ def band_names(edges) -> list[str]:
 
 
 def config_hash(params: Params) -> str:
-    """Short hash of every parameter of a run except the seed."""
+    """Short hash of every parameter of a run except the seed and the pybullet-only section."""
     d = params.as_dict()
+    d.pop("bullet", None)
     d["run"] = {k: v for k, v in d["run"].items() if k != "seed"}
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
 
