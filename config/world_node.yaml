@@ -10,3 +10,8 @@ world_node:
     fail_on_timeout: false   # true: stop (raise) at the first step_timeout instead of waiting on
     realtime: false          # true: pace the steps to the wall clock at robot.control_rate (40 Hz)
     max_steps: 0             # stop after this many steps; 0: no limit
+    markers_period: 0.25     # s of sim time between /world/markers (MarkerArray for Foxglove); 0: none
+    config_file: ""          # a partial params file (config/params.yaml layout) applied over the defaults,
+                             # e.g. the sound model written by repatt-fit-sound
+    overrides: ""            # "section.key=value ..." (spaces or semicolons), e.g.
+                             # "world.source_signal=attraction world.start_mode=pose"

@@ -102,9 +102,10 @@ def main(argv=None) -> int:
     from repatt_ros.controller_node import ControllerNode
     from repatt_ros.params import ParamError, parse_override
     from repatt_ros.world_node import (CLOCK_TOPIC, DELIVERED_TOPIC, INPUT_TYPES, INPUTS,
-                                       OUTPUT_TYPES, OUTPUTS, WorldNode)
+                                       MARKERS_TOPIC, OUTPUT_TYPES, OUTPUTS, WorldNode)
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Int32
+    from visualization_msgs.msg import MarkerArray
 
     if not 0.0 < args.until_fraction <= 1.0:
         sys.stderr.write("repatt-swarm: error: --until-fraction must be in (0, 1]\n")
@@ -136,7 +137,7 @@ def main(argv=None) -> int:
         ex = SingleThreadedExecutor()
         if args.record:
             rec_node = rclpy.create_node("repatt_recorder")
-            topics = [(CLOCK_TOPIC, Clock), (DELIVERED_TOPIC, Int32)]
+            topics = [(CLOCK_TOPIC, Clock), (DELIVERED_TOPIC, Int32), (MARKERS_TOPIC, MarkerArray)]
             for i in range(args.robots):
                 ns = itf.robot_namespace(i)
                 topics += [(f"{ns}/{t}", m) for t, m in zip(OUTPUTS, OUTPUT_TYPES)]

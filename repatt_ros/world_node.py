@@ -4,7 +4,9 @@ Every control step the node publishes, per robot i under ``/robot_<i>/`` (see
 :mod:`repatt_ros.interfaces`): ``mic/repulsion``, ``mic/attraction``, ``bumper``,
 ``targets`` (base_link), ``carried``, ``processing`` and, last, ``odom`` (frame
 ``odom`` = the world frame, nest at the origin; child ``base_link``; stamps are sim
-time); then ``/clock`` and ``/world/delivered``.  It subscribes to every robot's
+time); then ``/clock`` and ``/world/delivered``, and every ``markers_period`` s of sim
+time ``/world/markers`` (visualization_msgs/MarkerArray in the fixed frame ``odom``:
+arena, nest, static sources, ground targets, robots coloured by state; for Foxglove).  It subscribes to every robot's
 ``cmd_vel``, ``speaker``, ``state`` and ``requests`` and turns them into the
 :class:`repatt_ros.policy.Command` of :meth:`BulletWorld.step`.
 
@@ -33,7 +35,10 @@ RELEASED]`` when none was.
 Parameters: the node's own (config/world_node.yaml) and the world's shape
 ``robots``, ``targets``, ``world_size``, ``distribution``, ``variant``, ``comm``,
 ``queue``, ``seed`` (:data:`WORLD_KEYS`; defaults from config/params.yaml, read-only
-once the node runs).  A bad value is refused with a message naming it.
+once the node runs), applied over config/params.yaml, the partial params file
+``config_file`` and the ``overrides`` ("section.key=value ..."), which reach every key
+(a static sound source, the start pose, a fitted sound model).  A bad value is refused
+with a message naming it.
 """
 from __future__ import annotations
 
@@ -45,16 +50,17 @@ import numpy as np
 import rclpy
 import yaml
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Pose, PoseArray, Twist
+from geometry_msgs.msg import Point, Pose, PoseArray, Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Bool, Float32, Int32, String, UInt8MultiArray
+from std_msgs.msg import Bool, ColorRGBA, Float32, Int32, String, UInt8MultiArray
+from visualization_msgs.msg import Marker, MarkerArray
 
 from repatt_ros import interfaces as itf
-from repatt_ros.params import ParamError, apply_overrides, config_dir, load_params
+from repatt_ros.params import ParamError, apply_overrides, config_dir, load_params, parse_override
 from repatt_ros.policy import STATE_NAMES, make_command
 from sim_world.bullet_world import BulletWorld
 
@@ -76,6 +82,12 @@ INPUTS = (itf.CMD_VEL, itf.SPEAKER, itf.STATE, itf.REQUESTS)
 INPUT_TYPES = (Twist, UInt8MultiArray, String, UInt8MultiArray)
 CLOCK_TOPIC = "/clock"
 DELIVERED_TOPIC = "/world/delivered"
+MARKERS_TOPIC = "/world/markers"
+#: fixed frame of the markers (the world frame: every simulated robot's odom, nest at the origin)
+MARKER_FRAME = "odom"
+#: RGBA of the robots' states in the markers (the paper's snapshot colours)
+STATE_RGBA = {"searching": (1.0, 1.0, 1.0, 1.0), "acquiring": (0.12, 0.47, 0.71, 1.0),
+              "homing": (0.17, 0.63, 0.17, 1.0), "avoiding": (0.6, 0.6, 0.6, 1.0)}
 
 
 class LockstepTimeout(RuntimeError):
@@ -87,9 +99,19 @@ def node_defaults() -> dict:
     return dict(data["world_node"]["ros__parameters"])
 
 
-def world_params(values: dict):
-    """Params from the defaults with the ROS parameters ``values`` (WORLD_KEYS names) applied."""
-    params = load_params()
+def world_params(values: dict, config_file: str = "", overrides: str = ""):
+    """Params of the world: config/params.yaml, then ``config_file`` (a partial params file,
+    e.g. a fitted sound model), then ``overrides`` ("section.key=value" separated by spaces
+    or semicolons), then the ROS parameters ``values`` (WORLD_KEYS names)."""
+    try:
+        params = load_params(config_file or None)
+    except (ParamError, OSError) as exc:
+        raise ParamError(f"parameter config_file: {exc}") from None
+    pairs = [t for t in overrides.replace(";", " ").split() if t]
+    try:
+        params = apply_overrides(params, dict(parse_override(t) for t in pairs))
+    except ParamError as exc:
+        raise ParamError(f"parameter overrides: {exc}") from None
     for name, key in WORLD_KEYS.items():
         try:
             params = apply_overrides(params, {key: values[name]})
@@ -106,6 +128,13 @@ def check_node_params(values: dict) -> None:
     t = values["step_timeout"]
     if isinstance(t, bool) or not isinstance(t, (int, float)) or not t > 0 or math.isinf(t):
         raise ParamError(f"parameter step_timeout: {t!r} is not allowed; expected a number > 0 s")
+    mp = values["markers_period"]
+    if isinstance(mp, bool) or not isinstance(mp, (int, float)) or mp < 0 or math.isinf(mp):
+        raise ParamError(f"parameter markers_period: {mp!r} is not allowed; expected a number "
+                         ">= 0 s (0: no markers)")
+    for name in ("config_file", "overrides"):
+        if not isinstance(values[name], str):
+            raise ParamError(f"parameter {name}: {values[name]!r} is not allowed; expected a string")
     m = values["max_steps"]
     if isinstance(m, bool) or not isinstance(m, int) or m < 0:
         raise ParamError(f"parameter max_steps: {m!r} is not allowed; expected an integer >= 0 "
@@ -124,7 +153,8 @@ class WorldNode(Node):
             self.declare_parameter(name, defaults.get(key), any_type)
         own = {k: self.get_parameter(k).value for k in node_defaults()}
         check_node_params(own)
-        self.params = world_params({k: self.get_parameter(k).value for k in WORLD_KEYS})
+        self.params = world_params({k: self.get_parameter(k).value for k in WORLD_KEYS},
+                                   own["config_file"], own["overrides"])
         self.step_timeout = float(own["step_timeout"])
         self.realtime = own["realtime"]
         self.lockstep = own["lockstep"]
@@ -144,6 +174,9 @@ class WorldNode(Node):
                 for t, m in zip(INPUTS, INPUT_TYPES)})
         self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, qos)
         self.delivered_pub = self.create_publisher(Int32, DELIVERED_TOPIC, qos)
+        self.markers_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, qos)
+        self.markers_every = (max(1, int(round(own["markers_period"] / self.dt)))
+                              if own["markers_period"] > 0 else 0)   # steps between markers
         self.inbox = [{t: deque() for t in INPUTS} for _ in range(n)]   # lockstep queues
         self.latest = [dict.fromkeys(INPUTS) for _ in range(n)]         # free-running
         self.cmd = make_command(n)
@@ -291,6 +324,46 @@ class WorldNode(Node):
             pubs[itf.PROCESSING].publish(Bool(data=bool(obs.processing[i])))
             pubs[itf.ODOM].publish(self._odometry(i, obs, stamp))
         self.delivered_pub.publish(Int32(data=int(w.delivered)))
+        if self.markers_every and w.steps % self.markers_every == 0:
+            self.markers_pub.publish(self.markers(obs, stamp))
+
+    def markers(self, obs, stamp: Time) -> MarkerArray:
+        """/world/markers in :data:`MARKER_FRAME`: ns arena (LINE_STRIP of the walls), nest
+        (CYLINDER), sources (CYLINDER per static speaker), targets (one SPHERE_LIST of the
+        ground targets) and robots (CYLINDER per robot, id = index, coloured by state)."""
+        w, scn = self.world, self.world.scenario
+        out = MarkerArray()
+
+        def marker(ns, mid, kind, rgba, x=0.0, y=0.0, z=0.0, sx=1.0, sy=1.0, sz=1.0):
+            m = Marker()
+            m.header.stamp, m.header.frame_id = stamp, MARKER_FRAME
+            m.ns, m.id, m.type, m.action = ns, mid, kind, Marker.ADD
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = float(x), float(y), float(z)
+            m.pose.orientation.w = 1.0
+            m.scale.x, m.scale.y, m.scale.z = float(sx), float(sy), float(sz)
+            m.color = ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
+            out.markers.append(m)
+            return m
+
+        arena = marker("arena", 0, Marker.LINE_STRIP, (0.0, 0.0, 0.0, 1.0), sx=0.1)
+        hx, hy = scn.half_x, scn.half_y
+        arena.points = [Point(x=float(px), y=float(py)) for px, py in
+                        ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy))]
+        if scn.nest_radius > 0:
+            marker("nest", 0, Marker.CYLINDER, (0.0, 0.0, 0.0, 1.0), z=0.01,
+                   sx=2 * scn.nest_radius, sy=2 * scn.nest_radius, sz=0.02)
+        for q, (ox, oy, r) in enumerate(scn.obstacle_xyr):
+            marker("sources", q, Marker.CYLINDER, (1.0, 0.5, 0.0, 1.0), ox, oy, 0.15,
+                   2 * r, 2 * r, 0.3)
+        targets = marker("targets", 0, Marker.SPHERE_LIST, (0.84, 0.15, 0.16, 1.0), z=0.05,
+                         sx=0.1, sy=0.1, sz=0.1)
+        targets.points = [Point(x=float(tx), y=float(ty))
+                          for tx, ty in w.target_xy[w.on_ground]]
+        r = w.p.radius
+        for i in range(w.n_robots):
+            rgba = STATE_RGBA[STATE_NAMES[int(self.cmd.state[i])]]
+            marker("robots", i, Marker.CYLINDER, rgba, obs.x[i], obs.y[i], 0.06, 2 * r, 2 * r, 0.12)
+        return out
 
     def _odometry(self, i: int, obs, stamp: Time) -> Odometry:
         msg = Odometry()

@@ -66,9 +66,12 @@ class Spinner:
 class Peer:
     """Plays the controllers' part: answers every odom of robot i with one command set."""
 
-    def __init__(self, n, speaker, answer=None):
+    def __init__(self, n, speaker, answer=None, linear=0.0, state="searching"):
         self.node = rclpy.create_node("world_test_peer")
+        self.linear, self.state = linear, state
         self.rep = [[] for _ in range(n)]
+        self.att = [[] for _ in range(n)]
+        self.bumper = [[] for _ in range(n)]
         self.odom = [[] for _ in range(n)]
         self.pubs = []
         answer = range(n) if answer is None else answer
@@ -84,6 +87,10 @@ class Peer:
                 cb = (lambda msg: None)
                 if t == itf.MIC_REPULSION:
                     cb = (lambda msg, i=i: self.rep[i].append(msg.data))
+                elif t == itf.MIC_ATTRACTION:
+                    cb = (lambda msg, i=i: self.att[i].append(msg.data))
+                elif t == itf.BUMPER:
+                    cb = (lambda msg, i=i: self.bumper[i].append(list(msg.data)))
                 elif t == itf.ODOM:
                     cb = ((lambda msg, i=i: self._answer(i, msg, speaker[i])) if i in answer
                           else (lambda msg, i=i: self.odom[i].append(msg)))
@@ -92,9 +99,11 @@ class Peer:
     def _answer(self, i, msg, speaker):
         self.odom[i].append(msg)
         p = self.pubs[i]
-        p[itf.CMD_VEL].publish(Twist())
+        twist = Twist()
+        twist.linear.x = self.linear
+        p[itf.CMD_VEL].publish(twist)
         p[itf.SPEAKER].publish(UInt8MultiArray(data=list(speaker)))
-        p[itf.STATE].publish(String(data="searching"))
+        p[itf.STATE].publish(String(data=self.state))
         p[itf.REQUESTS].publish(UInt8MultiArray(data=[0, 0, 0]))
 
 
@@ -226,5 +235,100 @@ def test_realtime_paces_steps_to_the_wall_clock(ros):
         elapsed = time.time() - t0
         assert world.world.steps == 20
         assert 0.45 <= elapsed < 1.5          # 20 steps at 40 Hz = 0.5 s, not as fast as possible
+    finally:
+        sp.close()
+
+
+def test_bumper_reports_the_side_by_pub_sub(ros):
+    # heading 0.6 rad towards the east wall: the wall lies at -0.6 rad in base_link, the right
+    # bumper's sector; the lockstep stream says [CENTER, RELEASED] until then
+    world = WorldNode(parameter_overrides=overrides(robots=1, targets=0, world_size=10.0,
+                                                    max_steps=80))
+    world.world.place_robot(0, 4.5, 0.0, 0.6)
+    peer = Peer(1, speaker=[(0, 0)], linear=0.3)
+    sp = Spinner(peer.node, world)
+    try:
+        wait(lambda: world.done, timeout=20.0, what="80 steps")
+        events = peer.bumper[0]
+        assert events[0] == [itf.BUMPER_CENTER, itf.RELEASED]
+        pressed = [e for e in events if e[1] == itf.PRESSED]
+        assert pressed and all(e == [itf.BUMPER_RIGHT, itf.PRESSED] for e in pressed)
+    finally:
+        sp.close()
+
+
+def test_markers_show_arena_targets_and_robots_by_state(ros):
+    from visualization_msgs.msg import Marker, MarkerArray
+    from repatt_ros.world_node import MARKERS_TOPIC, STATE_RGBA
+    world = WorldNode(parameter_overrides=overrides(robots=2, targets=5, world_size=10.0,
+                                                    distribution="uniform", max_steps=4,
+                                                    markers_period=0.05))
+    peer = Peer(2, speaker=[(0, 0), (0, 0)], state="homing")
+    got = []
+    peer.node.create_subscription(MarkerArray, MARKERS_TOPIC, got.append, 10)
+    sp = Spinner(peer.node, world)
+    try:
+        wait(lambda: world.done and len(got) == 3, timeout=20.0, what="markers of steps 0, 2, 4")
+        by = {(m.ns, m.id): m for m in got[-1].markers}
+        assert all(m.header.frame_id == "odom" for m in got[-1].markers)
+        arena = by[("arena", 0)]
+        assert arena.type == Marker.LINE_STRIP
+        assert [(p.x, p.y) for p in arena.points] == [(-5, -5), (5, -5), (5, 5), (-5, 5), (-5, -5)]
+        assert by[("nest", 0)].scale.x == pytest.approx(2 * world.params.world.nest_radius)
+        targets = by[("targets", 0)]
+        assert len(targets.points) == 5
+        assert np.allclose([(p.x, p.y) for p in targets.points], world.world.target_xy)
+        x, y = world.world.poses()[:, 0], world.world.poses()[:, 1]
+        for i in range(2):
+            m = by[("robots", i)]
+            assert (m.pose.position.x, m.pose.position.y) == pytest.approx((x[i], y[i]), abs=1e-6)
+            assert (m.color.r, m.color.g, m.color.b) == pytest.approx(STATE_RGBA["homing"][:3])
+        assert by[("robots", 0)].scale.x == pytest.approx(2 * world.world.p.radius)
+    finally:
+        sp.close()
+
+
+def test_overrides_reach_every_key_static_source(ros):
+    # one robot at (0, 0) facing +x, an attraction speaker at (-1.5, 0): eq 1 reads (15 - 1.5) / 15
+    world = WorldNode(parameter_overrides=overrides(
+        robots=1, targets=0, world_size=10.0, max_steps=2, comm="ideal",
+        overrides="world.start_mode=pose; world.source_signal=attraction world.arena_height=6"))
+    peer = Peer(1, speaker=[(0, 0)])
+    sp = Spinner(peer.node, world)
+    try:
+        wait(lambda: world.done and len(peer.att[0]) == 3, timeout=20.0, what="2 steps")
+        assert world.world.scenario.half_y == pytest.approx(3.0)
+        assert peer.att[0][0] == pytest.approx((15.0 - 1.5) / 15.0, abs=1e-3)
+        assert peer.rep[0][0] == 0.0
+        assert peer.odom[0][0].pose.pose.position.x == pytest.approx(0.0, abs=1e-6)
+    finally:
+        sp.close()
+
+
+@pytest.mark.parametrize("params, text", [
+    ({"overrides": "world.source_signal=loud"}, "parameter overrides: world.source_signal"),
+    ({"config_file": "/nonexistent.yaml"}, "parameter config_file"),
+    ({"markers_period": -1.0}, "parameter markers_period"),
+])
+def test_bad_overrides_are_refused_with_their_name(ros, params, text):
+    with pytest.raises(ParamError, match=text):
+        WorldNode(parameter_overrides=overrides(**params))
+
+
+def test_free_running_world_steps_on_its_clock_with_the_latest_command(ros):
+    # lockstep false: the world steps at 40 Hz of wall time whether or not commands come;
+    # the robot drives with the last cmd_vel it got
+    world = WorldNode(parameter_overrides=overrides(robots=1, targets=0, world_size=10.0,
+                                                    lockstep=False, max_steps=40))
+    world.world.place_robot(0, -3.0, 0.0, 0.0)
+    peer = Peer(1, speaker=[(0, 0)], linear=0.3)
+    sp = Spinner(peer.node, world)
+    try:
+        t0 = time.time()
+        wait(lambda: world.done, timeout=10.0, what="40 steps")
+        assert 0.8 <= time.time() - t0 < 3.0               # 40 steps at 40 Hz: about 1 s
+        x = world.world.poses()[0, 0]
+        assert 0.15 < x + 3.0 < 0.3                         # < 1 s at 0.3 m/s, after the first odom
+        assert not any(e[1] == itf.RELEASED for e in peer.bumper[0])  # only pressed events
     finally:
         sp.close()
