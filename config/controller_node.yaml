@@ -11,3 +11,9 @@ controller_node:
     nest_y: 0.0              # m
     lockstep: false          # true: step once per full set of inputs (mic/*, bumper, targets, carried,
                              # processing, odom: one each), the world node's lockstep; false: per odom
+    virtual_walls: false     # true: the rectangle below (odom frame) acts as walls that bump the robot
+                             # (SPEC experiment 5, a real robot in a 5 m x 3 m arena)
+    virtual_walls_center_x: 0.0   # m, centre of the virtual arena in odom
+    virtual_walls_center_y: 0.0   # m
+    virtual_walls_size_x: 5.0     # m, full extent along x; must be > 2 * robot.radius
+    virtual_walls_size_y: 3.0     # m, full extent along y; must be > 2 * robot.radius

@@ -18,6 +18,12 @@ Parameters: the node's own (config/controller_node.yaml) and every Rep-Att key o
 the sections robot, controller and signal plus world.nest_radius, named
 ``section.key`` with the defaults of config/params.yaml; a bad value is refused
 with a message naming it.
+
+Virtual walls (SPEC experiment 5, a real robot in an arena drawn in odometry): with
+``virtual_walls: true`` the robot treats the rectangle of ``virtual_walls_size_x`` x
+``virtual_walls_size_y`` m centred on (``virtual_walls_center_x``, ``_center_y``) in
+odom as walls that bump it (:mod:`repatt_ros.virtual_walls`); the sizes must exceed
+twice robot.radius.  Off by default, and then nothing changes.
 """
 from __future__ import annotations
 
@@ -34,6 +40,7 @@ from std_msgs.msg import Bool, Float32, Int32, String, UInt8MultiArray
 from repatt_ros import interfaces as itf
 from repatt_ros.params import SCHEMA, ParamError, apply_overrides, config_dir, load_params
 from repatt_ros.robot_controller import RobotController
+from repatt_ros.virtual_walls import PARAMETERS as WALL_PARAMETERS, walls_from_settings
 
 CORE_SECTIONS = ("robot", "controller", "signal")
 CORE_EXTRA = ("world.nest_radius",)
@@ -61,6 +68,8 @@ class ControllerNode(Node):
             self.declare_parameter(key, defaults.get(key))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.params = apply_overrides(defaults, {k: self.get_parameter(k).value for k in core_keys()})
+        self.walls = walls_from_settings({k: self.get_parameter(k).value for k in WALL_PARAMETERS},
+                                         self.params.robot.radius)
         self._reset_core()
         self.lockstep = bool(self.get_parameter("lockstep").value)
         self.pending = dict.fromkeys(LOCKSTEP_INPUTS, 0)   # lockstep: messages since the last step
@@ -92,9 +101,11 @@ class ControllerNode(Node):
 
     # --- parameters --------------------------------------------------------
     def _check_parameters(self, changes):
-        updates = {}
+        updates, walls = {}, {}
         for change in changes:
-            if change.name in core_keys():
+            if change.name in WALL_PARAMETERS:
+                walls[change.name] = change.value
+            elif change.name in core_keys():
                 updates[change.name] = change.value
             elif change.name == "watchdog_timeout" and not (change.value > 0):
                 return SetParametersResult(successful=False,
@@ -104,11 +115,18 @@ class ControllerNode(Node):
                                            reason="lockstep: fixed at start-up (restart the node)")
         try:
             new = apply_overrides(self.params, updates) if updates else None
-        except ParamError as exc:
+            radius = (new if new is not None else self.params).robot.radius
+            new_walls = walls_from_settings(
+                {k: walls.get(k, self.get_parameter(k).value) for k in WALL_PARAMETERS}, radius)
+        except (ParamError, ValueError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        if new is not None and hasattr(self, "core"):
-            self.params = new
-            self._reset_core()
+        if hasattr(self, "core"):
+            self.walls = new_walls
+            if new is not None:
+                self.params = new
+                self._reset_core()
+            else:
+                self.robot.virtual_walls = new_walls   # stateless: the run goes on
         return SetParametersResult(successful=True)
 
     def _reset_core(self):
@@ -116,7 +134,7 @@ class ControllerNode(Node):
             self.params, seed=int(self.get_parameter("seed").value),
             robot_id=int(self.get_parameter("robot_id").value),
             nest_x=float(self.get_parameter("nest_x").value),
-            nest_y=float(self.get_parameter("nest_y").value))
+            nest_y=float(self.get_parameter("nest_y").value), virtual_walls=self.walls)
         self.core = self.robot.core
 
     # --- inputs ------------------------------------------------------------

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 import re
+import struct
 import sys
 import warnings
 from pathlib import Path
@@ -232,6 +233,6 @@ def read_metadata(path) -> dict[str, dict[str, str]]:
             for record in StreamReader(f, skip_magic=False).records:
                 if isinstance(record, Metadata):
                     out[record.name] = dict(record.metadata)
-        except (McapError, EOFError, ValueError, OSError):
+        except (McapError, EOFError, ValueError, OSError, struct.error):
             pass
     return out

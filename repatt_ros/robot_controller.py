@@ -10,6 +10,14 @@ Frames and units: poses in the ``odom`` frame (m, rad); the core works relative 
 the nest at (``nest_x``, ``nest_y``) in odom; targets arrive in ``base_link``
 (x forward, y left, m) and the nearest one is handed to the core in odom.
 The random draws come from ``numpy.random.default_rng([seed, robot_id])``.
+
+Optional ``virtual_walls`` (a :class:`repatt_ros.virtual_walls.VirtualWalls` in odom,
+SPEC experiment 5): when no bumper was pressed, a robot that drove forward in the
+last step (its last command had linear > 0) and now touches a virtual wall while
+heading into it gets a bump with the wall's normal (pointing back into the arena),
+as a real wall would press a bumper.  Rotating in place presses nothing, so the
+avoidance turn away from the wall is not interrupted.  Without walls (the default)
+nothing changes.
 """
 from __future__ import annotations
 
@@ -40,8 +48,9 @@ class RobotController:
     """
 
     def __init__(self, params, seed: int = 0, robot_id: int = 0,
-                 nest_x: float = 0.0, nest_y: float = 0.0):
+                 nest_x: float = 0.0, nest_y: float = 0.0, virtual_walls=None):
         self.params = params
+        self.virtual_walls = virtual_walls
         self.seed, self.robot_id = int(seed), int(robot_id)
         self.nest_x, self.nest_y = float(nest_x), float(nest_y)
         self.reset()
@@ -59,6 +68,7 @@ class RobotController:
         self.carried = 0
         self.processing = False
         self.steps = 0
+        self.wall_bumps = 0
 
     # --- inputs ------------------------------------------------------------
     def set_mic(self, repulsion: float | None = None, attraction: float | None = None) -> None:
@@ -88,13 +98,20 @@ class RobotController:
     # --- one control step --------------------------------------------------
     def step(self, x: float, y: float, heading: float) -> Decision:
         """One control step at the odom pose (x, y in m, heading in rad)."""
+        wall = None
+        if self.virtual_walls is not None and self.bumper is None and self.cmd.linear[0] > 0.0:
+            wall = self.virtual_walls.bump(x, y, heading)   # walls live in odom, not nest-relative
         x, y = x - self.nest_x, y - self.nest_y
         o = self.obs
         o.x[0], o.y[0], o.heading[0] = x, y, heading
         o.intensity[0, 0], o.intensity[0, 1] = self.rep, self.att
         bumper, self.bumper = self.bumper, None
-        o.bumped[0] = bumper is not None
-        o.bump_normal[0] = itf.bump_normal(bumper, heading) if bumper is not None else 0.0
+        o.bumped[0] = bumper is not None or wall is not None
+        if bumper is not None:
+            o.bump_normal[0] = itf.bump_normal(bumper, heading)
+        else:
+            o.bump_normal[0] = wall if wall is not None else 0.0
+            self.wall_bumps += wall is not None
         o.n_seen[0] = len(self.targets)
         if self.targets:
             bx, by = min(self.targets, key=lambda t: t[0] * t[0] + t[1] * t[1])

@@ -73,15 +73,15 @@ class Recorder:
 def run_metadata(args, world, controllers) -> dict:
     """What a log needs to be re-run: the command, the world's and every controller's parameters.
 
-    ``controllers``: a list of {namespace, robot_id, seed, nest_x, nest_y, lockstep,
-    params: {section.key: value}} (the core keys of config/params.yaml).
+    ``controllers``: a list of {namespace, every parameter of config/controller_node.yaml
+    (robot_id, seed, nest_x, nest_y, lockstep, virtual_walls ...), params: {section.key:
+    value}} (the core keys of config/params.yaml).
     """
-    from repatt_ros.controller_node import core_keys
+    from repatt_ros.controller_node import core_keys, node_defaults
     ctrl = []
     for n in controllers:
         ctrl.append({"namespace": n.get_namespace(),
-                     **{k: n.get_parameter(k).value
-                        for k in ("robot_id", "seed", "nest_x", "nest_y", "lockstep")},
+                     **{k: n.get_parameter(k).value for k in node_defaults()},
                      "params": {k: n.get_parameter(k).value for k in core_keys()}})
     world_params = {name: p.value for name, p in world._parameters.items()
                     if name != "use_sim_time"}
@@ -96,6 +96,7 @@ def main(argv=None) -> int:
                                       else fresh_domain_id())
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
 
     from repatt_ros import interfaces as itf
@@ -134,7 +135,8 @@ def main(argv=None) -> int:
         w = world.world
         total = w.n_targets
         goal = max(1, int(math.ceil(args.until_fraction * total - 1e-9))) if total else None
-        ex = SingleThreadedExecutor()
+        ex = (EventsExecutor() if os.environ.get("REPATT_EXECUTOR", "events") == "events"
+              else SingleThreadedExecutor())
         if args.record:
             rec_node = rclpy.create_node("repatt_recorder")
             topics = [(CLOCK_TOPIC, Clock), (DELIVERED_TOPIC, Int32), (MARKERS_TOPIC, MarkerArray)]
@@ -165,6 +167,10 @@ def main(argv=None) -> int:
                 bar.n = w.delivered
                 bar.set_postfix_str(f"sim {w.time:.1f} s, {w.time / (now - t_wall):.2f}x real time")
                 bar.refresh()
+        world.done = True                      # no more steps; let the last messages land
+        flush_end = time.perf_counter() + (0.3 if recorder is not None else 0.0)
+        while time.perf_counter() < flush_end:
+            ex.spin_once(timeout_sec=0.02)
         if bar is not None:
             bar.close()
         wall = time.perf_counter() - t_wall

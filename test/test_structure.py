@@ -7,7 +7,8 @@ ROOT = Path(__file__).resolve().parent.parent
 CORE = ["repatt_ros/params.py", "repatt_ros/variants.py", "repatt_ros/signals.py",
         "repatt_ros/gradient_filter.py", "repatt_ros/policy.py", "repatt_ros/jit.py",
         "sim_world/engine.py", "sim_world/simulation.py", "sim_world/reference.py",
-        "sim_world/scenario.py", "sim_world/layouts.py"]
+        "sim_world/scenario.py", "sim_world/layouts.py", "repatt_ros/robot_controller.py",
+        "repatt_ros/virtual_walls.py", "repatt_ros/mic_analysis.py", "repatt_ros/sound_fit.py"]
 
 
 def imported_modules(path):
@@ -38,7 +39,10 @@ def test_package_xml_is_format_3_ament_python():
 def test_ros_wheels_are_not_install_requires():
     setup = (ROOT / "setup.py").read_text()
     assert "ros-jazzy" not in setup.split("install_requires")[1].split("]")[0]
-    assert "repatt-sim = sim_world.cli:main" in setup
+    for script in ("repatt-sim = sim_world.cli:main", "repatt-swarm = repatt_ros.swarm:main",
+                   "repatt-experiments =", "repatt-fit-sound =", "repatt-mic =", "repatt-replay =",
+                   "controller_node =", "world_node =", "mic_driver_node =", "kobuki_bridge ="):
+        assert script in setup, script
 
 
 def test_each_equation_exists_once():

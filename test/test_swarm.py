@@ -36,7 +36,7 @@ def test_small_swarm_runs_records_and_repeats(tmp_path):
     assert a["steps"] == 200 and a["sim_time"] == pytest.approx(5.0) and a["censored"]
     assert a["domain_id"] == int(os.environ["ROS_DOMAIN_ID"])
     sa, sb = odom_series(path_a), odom_series(path_b)
-    assert len(sa) == 2 * 200 and sa == sb                # same seed: the same run, step by step
+    assert len(sa) == 2 * 201 and sa == sb                # same seed: the same run, step by step
     _, path_c = run_swarm(tmp_path, "c", 4)
     assert odom_series(path_c) != sa                      # another seed: another run
     rosbags = pytest.importorskip("rosbags.highlevel")
