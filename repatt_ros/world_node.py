@@ -178,6 +178,8 @@ class WorldNode(Node):
         self.markers_every = (max(1, int(round(own["markers_period"] / self.dt)))
                               if own["markers_period"] > 0 else 0)   # steps between markers
         self.inbox = [{t: deque() for t in INPUTS} for _ in range(n)]   # lockstep queues
+        self._filled = [0] * n     # per robot: command topics with a queued message
+        self._ready = 0            # robots with a message queued on every command topic
         self.latest = [dict.fromkeys(INPUTS) for _ in range(n)]         # free-running
         self.cmd = make_command(n)
         self.started = False
@@ -193,8 +195,14 @@ class WorldNode(Node):
     # ------------------------------------------------------------------ inputs
     def _on_command(self, i: int, topic: str, msg) -> None:
         if self.lockstep:
-            self.inbox[i][topic].append(msg)
-            self.try_advance()
+            box = self.inbox[i][topic]
+            box.append(msg)
+            if len(box) == 1:                 # one more topic of robot i has its message
+                self._filled[i] += 1
+                if self._filled[i] == len(INPUTS):
+                    self._ready += 1
+                    if self._ready == len(self.inbox):
+                        self.try_advance()
         else:
             self.latest[i][topic] = msg
 
@@ -239,11 +247,12 @@ class WorldNode(Node):
             if now < self._due:
                 return False
         if self.lockstep:
-            waiting = self.missing()
-            if waiting:
-                self._waiting(waiting, now, "no commands")
+            if self._ready < len(self.inbox):
+                self._waiting(self.missing, now, "no commands")
                 return False
             commands = [{t: box[t].popleft() for t in INPUTS} for box in self.inbox]
+            self._filled = [sum(1 for t in INPUTS if box[t]) for box in self.inbox]
+            self._ready = sum(1 for f in self._filled if f == len(INPUTS))
         else:
             commands = self.latest
         self._step(commands)
@@ -258,9 +267,13 @@ class WorldNode(Node):
         if self._due < now - self.dt:      # fell behind by more than a step: do not rush to catch up
             self._due = now + self.dt
 
-    def _waiting(self, waiting: dict, now: float, what: str) -> None:
+    def _waiting(self, waiting, now: float, what: str) -> None:
+        """Report (or with fail_on_timeout raise) once per step_timeout; ``waiting`` is the
+        {robot: topics} dict or a function giving it."""
         if now < self._next_report:
             return
+        if callable(waiting):
+            waiting = waiting()
         self.laggards = waiting
         text = "; ".join(f"robot_{i}: {', '.join(ts)}" for i, ts in sorted(waiting.items()))
         msg = (f"step {self.world.steps}: {what} after {now - self._wait_since:.1f} s "

@@ -105,6 +105,8 @@ MAX_WHEEL_TORQUE = 0.2        # N m, force limit of each wheel's velocity motor:
 #                               below the wheel's traction (friction 1 x about 9.7 N load while
 #                               accelerating), so the wheels do not slip (a slipping pair yaws the
 #                               robot in Bullet): 0 to 0.605 m/s in about 0.13 s
+SOLVER_ITERATIONS = 20        # Bullet's constraint-solver iterations per sub-step (its default 50 cost
+#                               1.5x the time for 36 robots with no visible change in the gait tests)
 GROUND_FRICTION = 1.0         # lateral friction of the ground (Bullet multiplies the pair's values)
 WALL_THICKNESS = 0.2          # m
 WALL_HEIGHT = 0.3             # m
@@ -246,17 +248,22 @@ class BulletRobot:
         _, rot = self._frame()
         return math.acos(max(-1.0, min(1.0, rot[2, 2])))
 
-    def contact_bearings(self, ignore_bodies=()) -> list[tuple[float, int]]:
+    def contact_bearings(self, ignore_bodies=(), contacts=None) -> list[tuple[float, int]]:
         """(bearing rad in base_link, other body id) of every touching contact of this robot.
 
         The bearing is that of the direction from the robot towards the obstacle (minus
         the contact normal, which points from the obstacle to the robot).  Contacts with
         bodies in ``ignore_bodies``, farther apart than ``BUMP_DISTANCE`` or with a mostly
-        vertical normal are left out.
+        vertical normal are left out.  ``contacts``: this robot's contact points when the
+        caller already has them (pybullet's getContactPoints tuples), else they are queried.
         """
+        if contacts is None:
+            contacts = self.client.getContactPoints(bodyA=self.body)
+        if not contacts:
+            return []
         _, _, yaw = self.pose()
         out = []
-        for cp in self.client.getContactPoints(bodyA=self.body):
+        for cp in contacts:
             other = cp[2] if cp[1] == self.body else cp[1]
             if other == self.body or other in ignore_bodies or cp[8] > BUMP_DISTANCE:
                 continue
@@ -268,15 +275,16 @@ class BulletRobot:
             out.append((math.atan2(-ny, -nx) - yaw, other))
         return out
 
-    def bumper_events(self, world, ignore_bodies=()) -> list[int]:
+    def bumper_events(self, world, ignore_bodies=(), contacts=None) -> list[int]:
         """Bumper codes (LEFT=0, CENTER=1, RIGHT=2, sorted, unique) pressed now.
 
         ``world`` is any object with a ``ground_id`` (the ground's body id, never a bump);
         contacts with ``ignore_bodies`` press nothing either.  Sectors: see
-        :func:`bumper_for_bearing`; rear contacts press nothing.
+        :func:`bumper_for_bearing`; rear contacts press nothing.  ``contacts``: as for
+        :meth:`contact_bearings`.
         """
         ignore = {world.ground_id, *ignore_bodies}
-        pressed = {bumper_for_bearing(b) for b, _ in self.contact_bearings(ignore)}
+        pressed = {bumper_for_bearing(b) for b, _ in self.contact_bearings(ignore, contacts)}
         pressed.discard(None)
         return sorted(pressed)
 
@@ -330,7 +338,8 @@ class BulletWorld:
         c.setGravity(0.0, 0.0, -GRAVITY)
         c.setTimeStep(self.physics_dt)
         c.setPhysicsEngineParameter(fixedTimeStep=self.physics_dt, numSubSteps=0,
-                                    deterministicOverlappingPairs=1)
+                                    deterministicOverlappingPairs=1,
+                                    numSolverIterations=SOLVER_ITERATIONS)
         self.ground_id = c.createMultiBody(
             baseMass=0.0, baseCollisionShapeIndex=c.createCollisionShape(pybullet.GEOM_PLANE))
         c.changeDynamics(self.ground_id, -1, lateralFriction=GROUND_FRICTION)
@@ -341,6 +350,7 @@ class BulletWorld:
                                                      else max_wheel_torque),
                                    accel_step=accel_step)
                        for x, y, h in zip(scn.robot_x, scn.robot_y, scn.robot_heading)]
+        self._robot_index = {r.body: i for i, r in enumerate(self.robots)}   # body id -> robot
         self.nest_id = None
         body_radius = self.robots[0].body_radius
         nest_body = scn.nest_radius + self.p.radius - body_radius - NEST_CONTACT_INSET
@@ -498,11 +508,19 @@ class BulletWorld:
         for i, robot in enumerate(self.robots):
             robot.apply_cmd(float(cmd.linear[i]), float(cmd.angular[i]))
             self._bumpers[i].clear()
+        index = self._robot_index
         for _ in range(self.substeps):
             self.client.stepSimulation()
-            for i, robot in enumerate(self.robots):
+            # one query for every contact of the world; only robots touching something but
+            # the ground are looked at (the same contacts a per-robot query returns)
+            touching: dict[int, list] = {}
+            for cp in self.client.getContactPoints():
+                for body in (cp[1], cp[2]):
+                    if body in index and (cp[2] if body == cp[1] else cp[1]) != self.ground_id:
+                        touching.setdefault(index[body], []).append(cp)
+            for i, contacts in touching.items():
                 allowed = (self.nest_id,) if self.homing[i] and self.nest_id is not None else ()
-                self._bumpers[i].update(robot.bumper_events(self, allowed))
+                self._bumpers[i].update(self.robots[i].bumper_events(self, allowed, contacts))
         self.steps += 1
 
     # ------------------------------------------------------------------ observe
