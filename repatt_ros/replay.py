@@ -41,6 +41,7 @@ from typing import Callable, Iterable, Iterator
 import numpy as np
 
 from repatt_ros import interfaces as itf
+from sim_world.snapshots import draw_arena
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 RUN_METADATA = "repatt_run"
@@ -429,51 +430,6 @@ def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | N
 
 
 # ---------------------------------------------------------------------------- render
-def draw_arena(ax, half_x: float, half_y: float, nest_radius: float = 0.0, nest=(0.0, 0.0),
-               targets=None, robots=(), radius: float = 0.177, title: str | None = None,
-               legend: bool = True) -> None:
-    """Draw one snapshot on ``ax`` as the paper does (:mod:`sim_world.snapshots` colours).
-
-    The arena outlined (``[-half_x, half_x] x [-half_y, half_y]``), the nest black,
-    ``targets`` (N x 2, world frame) red, ``robots`` an iterable of (x, y, state name)
-    drawn as discs of ``radius`` (at least 0.4 % of the arena) coloured by state.
-    """
-    from matplotlib.patches import Circle, Rectangle
-
-    from repatt_ros.policy import STATE_NAMES
-    from sim_world.snapshots import STATE_COLOURS
-
-    ax.add_patch(Rectangle((-half_x, -half_y), 2 * half_x, 2 * half_y, fill=False, lw=1.5,
-                           ec="black"))
-    if nest_radius > 0:
-        ax.add_patch(Circle(tuple(nest), nest_radius, color="black", zorder=2))
-    if targets is not None and len(targets):
-        t = np.asarray(targets, dtype=float).reshape(-1, 2)
-        ax.scatter(t[:, 0], t[:, 1], s=4, c="red", zorder=3, label="target")
-    robots = list(robots)
-    size = max(radius, 0.004 * 2 * half_x)
-    for name in STATE_NAMES:
-        mine = [(x, y) for x, y, s in robots if s == name]
-        if not mine:
-            continue
-        for x, y in mine:
-            ax.add_patch(Circle((x, y), size, fc=STATE_COLOURS[name], ec="black", lw=0.6,
-                                zorder=4))
-        ax.plot([], [], "o", mfc=STATE_COLOURS[name], mec="black", ls="", label=name)
-    other = [(x, y) for x, y, s in robots if s not in STATE_NAMES]   # no state recorded yet
-    for x, y in other:
-        ax.add_patch(Circle((x, y), size, fc="white", ec="black", lw=0.6, zorder=4))
-    ax.set_xlim(-half_x * 1.02, half_x * 1.02)
-    ax.set_ylim(-half_y * 1.02, half_y * 1.02)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    if title:
-        ax.set_title(title)
-    if legend and (robots or (targets is not None and len(targets))):
-        ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
-
-
 @dataclass
 class Frame:
     """The run at one frame time: what the log says had happened up to ``time_s``."""

@@ -35,12 +35,75 @@ def signal_field(sim, resolution=120):
     return xs, ys, out.reshape(resolution, resolution, 2)
 
 
+def draw_arena(ax, half_x: float, half_y: float, nest_radius: float = 0.0, nest=(0.0, 0.0),
+               targets=None, robots=(), radius: float = 0.177, title: str | None = None,
+               legend: bool = True) -> None:
+    """Draw one snapshot on ``ax`` as the paper does (:data:`STATE_COLOURS`).
+
+    The arena outlined (``[-half_x, half_x] x [-half_y, half_y]``), the nest black,
+    ``targets`` (N x 2, world frame) red, ``robots`` an iterable of (x, y, state name)
+    drawn as discs of ``radius`` (at least 0.4 % of the arena) coloured by state.
+    """
+    from matplotlib.patches import Circle, Rectangle
+
+    ax.add_patch(Rectangle((-half_x, -half_y), 2 * half_x, 2 * half_y, fill=False, lw=1.5,
+                           ec="black"))
+    if nest_radius > 0:
+        ax.add_patch(Circle(tuple(nest), nest_radius, color="black", zorder=2))
+    if targets is not None and len(targets):
+        t = np.asarray(targets, dtype=float).reshape(-1, 2)
+        ax.scatter(t[:, 0], t[:, 1], s=4, c="red", zorder=3, label="target")
+    robots = list(robots)
+    size = max(radius, 0.004 * 2 * half_x)
+    for name in STATE_NAMES:
+        mine = [(x, y) for x, y, s in robots if s == name]
+        if not mine:
+            continue
+        for x, y in mine:
+            ax.add_patch(Circle((x, y), size, fc=STATE_COLOURS[name], ec="black", lw=0.6,
+                                zorder=4))
+        ax.plot([], [], "o", mfc=STATE_COLOURS[name], mec="black", ls="", label=name)
+    other = [(x, y) for x, y, s in robots if s not in STATE_NAMES]   # no state recorded yet
+    for x, y in other:
+        ax.add_patch(Circle((x, y), size, fc="white", ec="black", lw=0.6, zorder=4))
+    ax.set_xlim(-half_x * 1.02, half_x * 1.02)
+    ax.set_ylim(-half_y * 1.02, half_y * 1.02)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    if title:
+        ax.set_title(title)
+    if legend and (robots or (targets is not None and len(targets))):
+        ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+
+
+def save_figure(fig, path) -> Path:
+    """Write ``fig`` to ``path`` (folders made) and close it."""
+    import matplotlib.pyplot as plt
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return Path(path)
+
+
+def snapshot_png(path, half_x, half_y, nest_radius=0.0, targets=None, robots=(), radius=0.177,
+                 title=None) -> Path:
+    """A PNG of one state given as plain arrays (see :func:`draw_arena` for the arguments)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
+    draw_arena(ax, half_x, half_y, nest_radius, targets=targets, robots=robots, radius=radius,
+               title=title)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
 def draw_snapshot(sim, path, signal_map=False, title=None):
     """Write a PNG of the current state of a :class:`sim_world.simulation.Simulation`."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle, Rectangle
 
     w, r = sim.world, sim.core.radius
     fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
@@ -52,30 +115,10 @@ def draw_snapshot(sim, path, signal_map=False, title=None):
             if f.max() > 0:
                 ax.imshow(np.ma.masked_less_equal(f, 0), origin="lower", extent=extent,
                           cmap=cmap, alpha=0.45, vmin=0, vmax=f.max(), zorder=0)
-    ax.add_patch(Rectangle((-w.half_x, -w.half_y), 2 * w.half_x, 2 * w.half_y, fill=False,
-                           lw=1.5, ec="black"))
-    if w.nest_radius > 0:
-        ax.add_patch(Circle((0, 0), w.nest_radius, color="black", zorder=2))
     alive = w.alive
-    ax.scatter(w.tx[alive], w.ty[alive], s=4, c="red", zorder=3, label="target")
-    modes = sim.state.mode
-    for k, name in enumerate(STATE_NAMES):
-        sel = modes == k
-        if not sel.any():
-            continue
-        for x, y in zip(w.px[sel], w.py[sel]):
-            ax.add_patch(Circle((x, y), max(r, 0.004 * 2 * w.half_x), fc=STATE_COLOURS[name],
-                                ec="black", lw=0.6, zorder=4))
-        ax.plot([], [], "o", mfc=STATE_COLOURS[name], mec="black", ls="", label=name)
-    ax.set_xlim(-w.half_x * 1.02, w.half_x * 1.02)
-    ax.set_ylim(-w.half_y * 1.02, w.half_y * 1.02)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_title(title or f"t = {sim.time:.0f} s, delivered {sim.delivered}/{sim.total}")
-    ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+    robots = [(x, y, STATE_NAMES[int(m)]) for x, y, m in zip(w.px, w.py, sim.state.mode)]
+    draw_arena(ax, w.half_x, w.half_y, w.nest_radius, targets=np.stack([w.tx[alive], w.ty[alive]], 1),
+               robots=robots, radius=r,
+               title=title or f"t = {sim.time:.0f} s, delivered {sim.delivered}/{sim.total}")
     fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return Path(path)
+    return save_figure(fig, path)
