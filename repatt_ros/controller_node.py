@@ -58,6 +58,33 @@ def core_keys() -> list[str]:
     return [f"{s}.{k}" for s in CORE_SECTIONS for k in SCHEMA[s]] + list(CORE_EXTRA)
 
 
+def coerce_parameters(values: dict) -> dict:
+    """Check ``values`` (name -> value) against the node's parameters and give each the
+    type of its default (an int for a float parameter becomes a float); a ParamError
+    names an unknown parameter or a value of the wrong type."""
+    params = load_params()
+    defaults = {**node_defaults(), **{k: params.get(k) for k in core_keys()}}
+    out = {}
+    for key, value in values.items():
+        if key not in defaults:
+            raise ParamError(f"{key}: not a controller parameter; they are "
+                             f"{', '.join(sorted(defaults))}")
+        d = defaults[key]
+        if isinstance(d, bool) or d is None:
+            ok = isinstance(value, bool) or d is None
+        elif isinstance(d, float):
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+            value = float(value) if ok else value
+        elif isinstance(d, int):
+            ok = isinstance(value, int) and not isinstance(value, bool)
+        else:
+            ok = isinstance(value, type(d))
+        if not ok:
+            raise ParamError(f"{key}: {value!r} is not a {type(d).__name__}")
+        out[key] = value
+    return out
+
+
 class ControllerNode(Node):
     def __init__(self, name: str = "controller_node", **kwargs):
         super().__init__(name, **kwargs)

@@ -184,6 +184,11 @@ class WorldNode(Node):
         self.cmd = make_command(n)
         self.started = False
         self.done = False
+        #: subscribers every robot output needs before step 0 (2 with a recorder listening)
+        self.expected_subscribers = 1
+        self.delivered_series: list[tuple[float, int]] = []   # (sim time s, delivered) at changes
+        self.sent = 0          # messages published
+        self.received = 0      # command messages consumed by steps
         self.laggards: dict[int, list[str]] = {}   # robot -> missing topics, at the last report
         self.failed: str | None = None
         self._wait_since = time.monotonic()
@@ -209,8 +214,14 @@ class WorldNode(Node):
     def unconnected(self) -> dict[int, list[str]]:
         """Robot -> topics without a peer yet (outputs without subscriber, inputs without publisher)."""
         out = {}
+        k = self.expected_subscribers
+        if k > 1:    # a recorder: the world topics need it too
+            miss = [p.topic_name for p in (self.clock_pub, self.delivered_pub, self.markers_pub)
+                    if p.get_subscription_count() < k - 1]
+            if miss:
+                out[-1] = miss
         for i in range(self.world.n_robots):
-            miss = [t for t, p in self.pubs[i].items() if p.get_subscription_count() < 1]
+            miss = [t for t, p in self.pubs[i].items() if p.get_subscription_count() < k]
             miss += [t for t, s in self.subs[i].items() if s.get_publisher_count() < 1]
             if miss:
                 out[i] = miss
@@ -275,7 +286,8 @@ class WorldNode(Node):
         if callable(waiting):
             waiting = waiting()
         self.laggards = waiting
-        text = "; ".join(f"robot_{i}: {', '.join(ts)}" for i, ts in sorted(waiting.items()))
+        text = "; ".join(f"{'robot_%d' % i if i >= 0 else 'recorder'}: {', '.join(ts)}"
+                         for i, ts in sorted(waiting.items()))
         msg = (f"step {self.world.steps}: {what} after {now - self._wait_since:.1f} s "
                f"(step_timeout {self.step_timeout:g} s) from {text}")
         self._next_report = now + self.step_timeout
@@ -300,8 +312,12 @@ class WorldNode(Node):
             c.pickup[i], c.finish_pickup[i], c.deposit[i] = (bool(v) for v in req[:3])
             if not self.lockstep:   # requests are one-shot
                 self.latest[i][itf.REQUESTS] = None
+        before = self.world.delivered
         self.world.step(c)
         self.world.check_conservation()
+        if self.world.delivered != before:
+            self.delivered_series.append((round(self.world.time, 9), int(self.world.delivered)))
+        self.received += len(commands) * len(INPUTS)
         self._publish_observation()
 
     # ------------------------------------------------------------------ outputs
@@ -337,8 +353,10 @@ class WorldNode(Node):
             pubs[itf.PROCESSING].publish(Bool(data=bool(obs.processing[i])))
             pubs[itf.ODOM].publish(self._odometry(i, obs, stamp))
         self.delivered_pub.publish(Int32(data=int(w.delivered)))
+        self.sent += 2 + sum(len(OUTPUTS) - 1 + max(1, len(b)) for b in obs.bumpers)
         if self.markers_every and w.steps % self.markers_every == 0:
             self.markers_pub.publish(self.markers(obs, stamp))
+            self.sent += 1
 
     def markers(self, obs, stamp: Time) -> MarkerArray:
         """/world/markers in :data:`MARKER_FRAME`: ns arena (LINE_STRIP of the walls), nest

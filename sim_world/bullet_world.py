@@ -378,6 +378,8 @@ class BulletWorld:
         for q in range(s):
             self._e_on[n + q, int(scn.sources[q, 2])] = True
         self._bumpers: list[set] = [set() for _ in range(n)]
+        self.band_edges = np.asarray(scn.band_edges, dtype=float)   # m
+        self.band_time = np.zeros(len(scn.band_edges) + 1)          # s of robot-time per band
 
     # ------------------------------------------------------------------ building
     def _make_walls(self, half_x: float, half_y: float) -> list[int]:
@@ -522,6 +524,22 @@ class BulletWorld:
                 allowed = (self.nest_id,) if self.homing[i] and self.nest_id is not None else ()
                 self._bumpers[i].update(self.robots[i].bumper_events(self, allowed, contacts))
         self.steps += 1
+        if len(self.scenario.sources):
+            self._add_band_time()
+
+    def _add_band_time(self) -> None:
+        """Credit one control period to each robot's distance band from the first static
+        source (after the move, as the fast engine does)."""
+        sx, sy = self.scenario.sources[0, 0], self.scenario.sources[0, 1]
+        for x, y, _ in self.poses():
+            d = math.hypot(x - sx, y - sy)
+            self.band_time[int(np.searchsorted(self.band_edges, d, side="right"))] += self.p.dt
+
+    def band_fractions(self) -> list[float]:
+        """Share of robot-time spent in each band (< e0, [e0, e1), ..., >= e_last); [] without
+        a static source."""
+        total = self.band_time.sum()
+        return [float(t / total) for t in self.band_time] if total > 0 else []
 
     # ------------------------------------------------------------------ observe
     def observe(self) -> BulletObservation:
