@@ -69,9 +69,31 @@ def build_parser():
     return ap
 
 
-def fresh_domain_id() -> int:
-    """A domain id from 1..100 derived from the process id (parallel runs differ)."""
-    return 1 + os.getpid() % 100
+_DOMAIN_LOCK = None   # the open lock file of the domain id this process holds
+
+
+def fresh_domain_id(low: int = 1, high: int = 99) -> int:
+    """A ROS_DOMAIN_ID in [low, high] that no other repatt-swarm on this machine holds.
+
+    Each id is claimed by an exclusive ``flock`` on ``$TMPDIR/repatt_ros_domain_<id>.lock``
+    kept until this process exits, so parallel runs never share a domain (they would
+    cross-talk: the same topic names).  The search starts at an offset from the pid.
+    """
+    import fcntl
+    global _DOMAIN_LOCK
+    span = high - low + 1
+    start = os.getpid() % span
+    for k in range(span):
+        dom = low + (start + k) % span
+        f = open(Path(tempfile.gettempdir()) / f"repatt_ros_domain_{dom}.lock", "w")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _DOMAIN_LOCK = f
+        return dom
+    raise RuntimeError(f"every ROS_DOMAIN_ID in {low}..{high} is held by another repatt-swarm")
 
 
 class Recorder:
