@@ -9,7 +9,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export MPLBACKEND := Agg
 
-.PHONY: setup run test bench experiments clean
+.PHONY: setup run run-fast test bench experiments clean
 
 setup: $(STAMP)
 
@@ -23,17 +23,26 @@ $(STAMP): requirements.txt requirements-ros.txt setup.py package.xml
 	@touch $(STAMP)
 	@echo "setup: $(VENV) ready"
 
-# The main job: one fast-engine run of the paper scenario (36 robots, 200 targets,
-# two clusters, Rep-Att, idealised communication, 50 m world), printing T90.
+# The main job: the paper scenario (36 robots, 200 targets, two clusters, Rep-Att,
+# idealised communication, 50 m world) on the ROS 2 stack: the pybullet world node and 36
+# lockstep controller nodes over DDS on loopback, to T90 (about 7 min here), writing
+# runs/latest/run.mcap, summary.json and snapshot.png.
 run: setup
+	$(BIN)/repatt-swarm --robots 36 --distribution two_clusters --variant rep_att --comm ideal \
+		--queue 1 --world-size 50 --targets 200 --seed 1 --until-fraction 0.9 --time-cap 3000 \
+		--out runs/latest
+
+# The same scenario in the fast headless engine (a second), with snapshots at 10, 90, 200 s.
+run-fast: setup
 	$(BIN)/repatt-sim --distribution two_clusters --variant rep_att --comm ideal --seed 1 \
-		--snapshots 10,90,200 --out runs/latest
+		--snapshots 10,90,200 --out runs/latest-fast
 
 test: setup
 	$(BIN)/python -m pytest -q test
 
 bench: setup
 	$(BIN)/python bench/engine.py
+	$(BIN)/python bench/ros_swarm.py
 
 # Every experiment of SPEC section 6 at full size, results and reports under reports/NAME/.
 EXPERIMENTS := exp1_idealised exp2_noise_queue exp3_realistic_sound exp4_large_world \

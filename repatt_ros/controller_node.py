@@ -121,6 +121,8 @@ class ControllerNode(Node):
         self.speaker_pub = self.create_publisher(UInt8MultiArray, itf.SPEAKER, qos)
         self.state_pub = self.create_publisher(String, itf.STATE, qos)
         self.requests_pub = self.create_publisher(UInt8MultiArray, itf.REQUESTS, qos)
+        self._twist, self._state = Twist(), String()
+        self._speaker, self._requests = UInt8MultiArray(), UInt8MultiArray()
         self.last_odom = self.get_clock().now()
         self.stopped = False
         self.steps = 0
@@ -211,13 +213,16 @@ class ControllerNode(Node):
 
     # --- outputs -----------------------------------------------------------
     def _publish(self, d):
-        twist = Twist()
+        twist = self._twist              # reused message objects (rclpy serialises on publish)
         twist.linear.x = d.linear
         twist.angular.z = d.angular
         self.cmd_pub.publish(twist)
-        self.speaker_pub.publish(UInt8MultiArray(data=list(d.speaker)))
-        self.state_pub.publish(String(data=d.state))
-        self.requests_pub.publish(UInt8MultiArray(data=list(d.requests)))
+        self._speaker.data = list(d.speaker)
+        self.speaker_pub.publish(self._speaker)
+        self._state.data = d.state
+        self.state_pub.publish(self._state)
+        self._requests.data = list(d.requests)
+        self.requests_pub.publish(self._requests)
 
     def _watchdog(self):
         if self.lockstep:   # the world waits for our commands: silence is a pause, not a fault

@@ -178,6 +178,11 @@ class WorldNode(Node):
         self.markers_every = (max(1, int(round(own["markers_period"] / self.dt)))
                               if own["markers_period"] > 0 else 0)   # steps between markers
         self.inbox = [{t: deque() for t in INPUTS} for _ in range(n)]   # lockstep queues
+        self._odom_msgs = []
+        for _ in range(n):
+            m = Odometry()
+            m.header.frame_id, m.child_frame_id = "odom", "base_link"
+            self._odom_msgs.append(m)
         self._filled = [0] * n     # per robot: command topics with a queued message
         self._ready = 0            # robots with a message queued on every command topic
         self.latest = [dict.fromkeys(INPUTS) for _ in range(n)]         # free-running
@@ -397,8 +402,8 @@ class WorldNode(Node):
         return out
 
     def _odometry(self, i: int, obs, stamp: Time) -> Odometry:
-        msg = Odometry()
-        msg.header.stamp, msg.header.frame_id, msg.child_frame_id = stamp, "odom", "base_link"
+        msg = self._odom_msgs[i]      # reused: building an Odometry costs ~45 us in rclpy
+        msg.header.stamp = stamp
         yaw = float(obs.yaw[i])
         p = msg.pose.pose
         p.position.x, p.position.y = float(obs.x[i]), float(obs.y[i])
