@@ -1,0 +1,176 @@
+#!/usr/bin/env python3
+"""Do the fast engine and the ROS 2 + pybullet stack agree?  The same reduced scenario,
+run ``--runs`` times on each platform, compared by its T distribution.
+
+    python scripts/agreement.py [--runs 20] [--jobs 1] [--out reports/agreement]
+
+Scenario (both platforms, every other parameter the config/params.yaml default): 8
+robots, 40 targets, 20 m arena, two clusters (the committed layout scaled down), Rep-Att,
+idealised communication, until half the targets are home (T50), cap 1500 s; seeds 1..runs
+on each platform (independent samples: the platforms do not share random streams).
+The ROS runs are ``repatt-swarm`` (world node + 8 lockstep controller nodes in one
+composed process, loopback, a fresh ROS_DOMAIN_ID each).  Rows go to ``OUT/results.csv``
+as they finish (a rerun skips what is there); ``OUT/REPORT.md`` gives the distributions,
+a two-sided Mann-Whitney U test and a figure (strip plot and empirical CDFs).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+SCENARIO = {"robots": 8, "targets": 40, "world_size": 20.0, "distribution": "two_clusters",
+            "variant": "rep_att", "comm": "ideal", "queue": 1, "fraction": 0.5, "time_cap": 1500.0}
+FIELDS = ["platform", "seed", "t", "censored", "delivered", "sim_time", "wall_time"]
+
+
+def run_fast(seed: int) -> dict:
+    from repatt_ros.params import load_params
+    from sim_world.simulation import run_simulation
+    s = SCENARIO
+    p = load_params(overrides={"world.robots": s["robots"], "world.targets": s["targets"],
+                               "world.size": s["world_size"], "world.distribution": s["distribution"],
+                               "controller.variant": s["variant"], "signal.comm": s["comm"],
+                               "signal.queue": s["queue"], "run.goal_fraction": s["fraction"],
+                               "run.time_cap": s["time_cap"]})
+    t0 = time.perf_counter()
+    r = run_simulation(p, seed=seed)
+    return {"platform": "fast", "seed": seed, "t": r.t90, "censored": r.censored,
+            "delivered": r.delivered, "sim_time": r.sim_time,
+            "wall_time": round(time.perf_counter() - t0, 3)}
+
+
+def run_ros(seed: int) -> dict:
+    s = SCENARIO
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    cmd = [sys.executable, "-m", "repatt_ros.swarm", "--robots", str(s["robots"]),
+           "--targets", str(s["targets"]), "--world-size", str(s["world_size"]),
+           "--distribution", s["distribution"], "--variant", s["variant"], "--comm", s["comm"],
+           "--queue", str(s["queue"]), "--until-fraction", str(s["fraction"]),
+           "--time-cap", str(s["time_cap"]), "--seed", str(seed), "--workers", "0", "--json"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=7200)
+    if proc.returncode != 0:
+        raise RuntimeError(f"seed {seed}: repatt-swarm exited {proc.returncode}: "
+                           f"{proc.stderr.strip().splitlines()[-1:]}")
+    r = json.loads(proc.stdout.strip().splitlines()[-1])
+    return {"platform": "ros", "seed": seed, "t": r["t90"], "censored": r["censored"],
+            "delivered": r["delivered"], "sim_time": r["sim_time"],
+            "wall_time": round(r["wall_time"], 3)}
+
+
+def report(rows, out: Path, meta: dict) -> Path:
+    from matplotlib.figure import Figure
+    from scipy import stats
+    t = {p: np.array([float(r["t"]) for r in rows if r["platform"] == p and r["t"] not in ("", None)])
+         for p in ("fast", "ros")}
+    cens = {p: sum(1 for r in rows if r["platform"] == p and str(r["censored"]) == "True")
+            for p in ("fast", "ros")}
+    lines = ["# Fast engine vs ROS 2 + pybullet: the same reduced scenario", "",
+             __doc__.split("\n\n")[2].replace("\n", " ").strip(), ""]
+    lines += [f"- **{k}**: {v}" for k, v in meta.items()] + [""]
+    lines += ["| platform | runs | censored | mean T50 (s) | sd | median | 10 % | 90 % |",
+              "|---|---|---|---|---|---|---|---|"]
+    for p, name in (("fast", "fast engine"), ("ros", "ROS 2 + pybullet")):
+        x = t[p]
+        if len(x):
+            lines.append(f"| {name} | {len(x) + cens[p]} | {cens[p]} | {x.mean():.1f} | "
+                         f"{x.std(ddof=1):.1f} | {np.median(x):.1f} | {np.quantile(x, 0.1):.1f} | "
+                         f"{np.quantile(x, 0.9):.1f} |")
+    if len(t["fast"]) and len(t["ros"]):
+        u = stats.mannwhitneyu(t["fast"], t["ros"], alternative="two-sided")
+        ks = stats.ks_2samp(t["fast"], t["ros"])
+        lines += ["", f"Mann-Whitney U (two-sided) = {u.statistic:.1f}, p = {u.pvalue:.3g}; "
+                  f"two-sample Kolmogorov-Smirnov D = {ks.statistic:.3f}, p = {ks.pvalue:.3g}. "
+                  f"Ratio of means ROS / fast = {t['ros'].mean() / t['fast'].mean():.3f}.",
+                  "", "p >= 0.05: no evidence that the platforms' T50 distributions differ."
+                  if u.pvalue >= 0.05 else "p < 0.05: the platforms' T50 distributions differ.", ""]
+    fig = Figure(figsize=(9, 3.8))
+    a1, a2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    rng = np.random.default_rng(0)
+    for k, (p, name, c) in enumerate((("fast", "fast engine", "tab:blue"),
+                                      ("ros", "ROS 2 + pybullet", "tab:orange"))):
+        x = t[p]
+        a1.scatter(k + rng.uniform(-0.12, 0.12, len(x)), x, s=14, color=c)
+        if len(x):
+            a1.hlines(np.median(x), k - 0.25, k + 0.25, color="black")
+            xs = np.sort(x)
+            a2.step(xs, np.arange(1, len(xs) + 1) / len(xs), where="post", color=c, label=name)
+    a1.set_xticks([0, 1], ["fast engine", "ROS 2 + pybullet"])
+    a1.set_ylabel("T50 (s)")
+    a1.set_title("T50 per run (line: median)")
+    a2.set_xlabel("T50 (s)")
+    a2.set_ylabel("fraction of runs")
+    a2.set_title("empirical CDF")
+    a2.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "agreement.png", dpi=110)
+    fig.savefig(out / "agreement.svg")
+    lines += ["![T50 per platform](agreement.png)", ""]
+    (out / "REPORT.md").write_text("\n".join(lines) + "\n")
+    return out / "REPORT.md"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--runs", type=int, default=20)
+    ap.add_argument("--jobs", type=int, default=1, help="ROS runs at a time")
+    ap.add_argument("--out", default=str(ROOT / "reports" / "agreement"))
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = out / "results.csv"
+    done = set()
+    if results.exists():
+        with open(results) as f:
+            done = {(r["platform"], int(r["seed"])) for r in csv.DictReader(f)}
+    seeds = range(1, args.runs + 1)
+    t0 = time.time()
+    new = not results.exists()
+    from tqdm import tqdm
+    with open(results, "a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        if new:
+            w.writeheader()
+        for s in seeds:
+            if ("fast", s) not in done:
+                w.writerow(run_fast(s))
+        f.flush()
+        todo = [s for s in seeds if ("ros", s) not in done]
+        with ThreadPoolExecutor(args.jobs) as pool:
+            futs = [pool.submit(run_ros, s) for s in todo]
+            for fut in tqdm(as_completed(futs), total=len(futs), desc="ROS runs", unit="run"):
+                w.writerow(fut.result())
+                f.flush()
+                os.fsync(f.fileno())
+    wall = time.time() - t0
+    with open(results) as f:
+        rows = list(csv.DictReader(f))
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+                            capture_output=True, text=True).stdout.strip()
+    meta_path = out / "run_meta.json"
+    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {"sessions": []}
+    meta["sessions"].append({"date": time.strftime("%Y-%m-%d %H:%M:%S"), "commit": commit,
+                             "wall_time_s": round(wall, 1), "jobs": args.jobs,
+                             "command": "python scripts/agreement.py " + " ".join(argv or sys.argv[1:])})
+    meta["scenario"] = SCENARIO
+    meta_path.write_text(json.dumps(meta, indent=1) + "\n")
+    path = report(rows, out, {"scenario": json.dumps(SCENARIO), "seeds": f"1..{args.runs}",
+                              "commit": commit, "wall time of the last session (s)": round(wall, 1)})
+    print(f"report: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
