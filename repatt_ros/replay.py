@@ -306,6 +306,7 @@ class RobotCheck:
         self.expected = {t: deque() for t in OUTPUT_TOPICS}    # (step, time_s, value)
         self.recorded = {t: deque() for t in OUTPUT_TOPICS}    # (log_time_s, value)
         self.compared = dict.fromkeys(OUTPUT_TOPICS, 0)
+        self.logged: set[str] = set()     # output topics the log holds (a real robot's may lack some)
         self.steps_run = 0
         self.first: dict | None = None
         self.divergent: set[int] = set()
@@ -318,6 +319,7 @@ class RobotCheck:
     def feed(self, topic: str, log_time_ns: int, msg) -> None:
         """One message of this robot (``topic`` relative to its namespace)."""
         if topic in self.recorded:
+            self.logged.add(topic)
             self.recorded[topic].append((log_time_ns * 1e-9, _recorded_value(topic, msg)))
             self._compare(topic)
         elif topic in self.inputs:
@@ -389,15 +391,57 @@ class RobotCheck:
             for t, got in rec:
                 self._diverge(k, t, topic, None, got)
                 k += 1
-        steps = min(self.compared.values())
+        steps = min((self.compared[t] for t in self.logged), default=0)
         return {"namespace": self.ns, "steps": steps, "match": self.first is None,
                 "first_divergence": self.first, "divergent_steps": len(self.divergent),
                 "unverified_steps": self.steps_run - steps, "lockstep": self.lockstep}
 
 
+def _flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def controllers_from_params_file(params_file, robots: Iterable[int]) -> dict:
+    """``repatt_run``-like metadata for ``robots`` from a ROS 2 parameter file (e.g.
+    config/turtlebot2_real.yaml): the ``ros__parameters`` of its ``controller_node`` key
+    (``controller_node``, ``/**/controller_node`` or ``/robot_<i>/controller_node``);
+    ``section.key`` entries are core parameters, the others node parameters (seed,
+    virtual_walls ...).  For logs of a real robot, which carry no metadata."""
+    import yaml
+    from repatt_ros.controller_node import core_keys, node_defaults
+    try:
+        data = yaml.safe_load(Path(params_file).read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ReplayError(f"--params-file {params_file}: {exc}") from None
+    entries = []
+    for r in robots:
+        ns = itf.robot_namespace(r)
+        section = None
+        for key in (f"{ns}/controller_node", "/**/controller_node", "controller_node"):
+            if isinstance(data.get(key), dict):
+                section = data[key].get("ros__parameters", {})
+                break
+        if section is None:
+            raise ReplayError(f"--params-file {params_file}: no controller_node section")
+        section = _flatten(section)       # nested keys are ROS's dotted names (robot: speed:)
+        core = {k: v for k, v in section.items() if k in core_keys()}
+        node = {**node_defaults(), **{k: v for k, v in section.items() if k not in core_keys()}}
+        entries.append({"namespace": ns, **node, "robot_id": r, "params": core})
+    return {"controllers": entries}
+
+
 def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | None = None,
-          lockstep: bool | None = None) -> dict:
+          lockstep: bool | None = None, params_file=None) -> dict:
     """Re-execute and compare every robot in ``robots`` (default: all robots of the log).
+
+    ``params_file``: take the controllers' parameters from this ROS 2 parameter file
+    instead of the log's metadata (:func:`controllers_from_params_file`).
 
     Returns ``{"robots": {"<i>": {steps, match, first_divergence, ...}}, "match": bool,
     "truncated": bool}``; ``first_divergence`` is None or ``{step, time_s, topic, expected,
@@ -412,7 +456,8 @@ def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | N
         if r not in present:
             raise ReplayError(f"{path}: no robot {r} in the log (robots: "
                               f"{', '.join(map(str, present))})")
-    meta = run_metadata(path)
+    meta = (controllers_from_params_file(params_file, wanted) if params_file
+            else run_metadata(path))
     checks = {}
     for r in wanted:
         ctrl, ls = controller_for(meta, r, overrides, seed, lockstep)

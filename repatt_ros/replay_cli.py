@@ -49,6 +49,9 @@ def build_parser() -> OneLineParser:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="controller parameter over the recorded one, e.g. controller.p_base=0.01")
     p.add_argument("--seed", type=int, help="controller seed (default: the recorded one)")
+    p.add_argument("--params-file", metavar="YAML",
+                   help="controller parameters from a ROS 2 parameter file (a real robot's log "
+                        "has no metadata), e.g. config/turtlebot2_real.yaml")
     p.add_argument("--lockstep", action=argparse.BooleanOptionalAction, default=None,
                    help="pairing of inputs and steps (default: as recorded, else lockstep)")
     p.add_argument("--json", action="store_true")
@@ -106,7 +109,7 @@ def _check(args) -> int:
     from repatt_ros.replay import check
     overrides = dict(parse_override(s) for s in args.set)
     r = check(args.log, robots=args.robot, overrides=overrides, seed=args.seed,
-              lockstep=args.lockstep)
+              lockstep=args.lockstep, params_file=args.params_file)
     for key, res in r["robots"].items():
         if res["steps"] == 0 and res["match"]:
             raise _Bad(f"{args.log}: no complete control step of robot {key} in the log")

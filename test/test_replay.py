@@ -349,3 +349,57 @@ def test_bad_input_is_one_line_and_exit_2(log, tmp_path, capsys):
                            str(tmp_path / "missing.mcap")], capture_output=True, text=True,
                           timeout=60, env=env)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "no such file" in proc.stderr
+
+
+# ------------------------------------------------------- a real robot's log: no metadata
+def _real_robot_log(path, steps=4000):
+    """A free-running log as ros2 bag would record a real robot: per step mic readings, then
+    odom; the controller (virtual walls of config/turtlebot2_real.yaml on) answers each odom."""
+    from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+    from std_msgs.msg import Float32, String, UInt8MultiArray
+    from repatt_ros import interfaces as itf
+    from repatt_ros.params import ParamError  # noqa: F401
+    entry = replay.controllers_from_params_file(ROOT / "config" / "turtlebot2_real.yaml", [0])
+    ctrl, _ = replay.controller_for(entry, 0, seed=7)
+    assert ctrl.virtual_walls is not None
+    x, y, th, dt = 0.0, 0.0, 0.0, 0.025
+    with McapRecorder(path) as rec:
+        for k in range(steps):
+            t = k * 25_000_000
+            att = 100.0 + 40.0 * math.exp(-0.12 * math.hypot(x + 1.5, y))
+            rec.write("/robot_0/mic/repulsion", Float32(data=0.0), t)
+            rec.write("/robot_0/mic/attraction", Float32(data=att), t)
+            odom = Odometry()
+            odom.pose.pose.position.x, odom.pose.pose.position.y = x, y
+            odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = itf.quaternion_from_yaw(th)
+            rec.write("/robot_0/odom", odom, t + 1)
+            ctrl.set_mic(0.0, float(Float32(data=att).data))
+            qz, qw = odom.pose.pose.orientation.z, odom.pose.pose.orientation.w
+            d = ctrl.step(x, y, itf.yaw_from_quaternion(qz, qw))   # the heading the node sees
+            tw = Twist()
+            tw.linear.x, tw.angular.z = d.linear, d.angular
+            rec.write("/robot_0/cmd_vel", tw, t + 2)
+            rec.write("/robot_0/speaker", UInt8MultiArray(data=list(d.speaker)), t + 2)
+            rec.write("/robot_0/state", String(data=d.state), t + 2)
+            th += d.angular * dt
+            x += d.linear * dt * math.cos(th)
+            y += d.linear * dt * math.sin(th)
+    return ctrl
+
+
+def test_check_of_a_real_robot_log_takes_the_params_file_and_its_virtual_walls(tmp_path, capsys):
+    log = tmp_path / "real.mcap"
+    ctrl = _real_robot_log(log)
+    assert ctrl.wall_bumps > 0                      # the robot met the virtual walls
+    params = str(ROOT / "config" / "turtlebot2_real.yaml")
+    code, out, err = run_cli(capsys, "check", log, "--params-file", params, "--seed", "7",
+                             "--no-lockstep", "--json")
+    assert code == 0, out + err
+    assert json.loads(out)["robots"]["0"]["steps"] == 4000
+    # the same core parameters without the walls: the decisions part at the first wall bump
+    code, out, _ = run_cli(capsys, "check", log, "--seed", "7", "--no-lockstep", "--json",
+                           "--set", "robot.speed=0.1", "--set", "controller.variant=selective_attraction",
+                           "--set", "signal.comm=noisy_sound", "--set", "signal.queue=40",
+                           "--set", "world.nest_radius=0.0")
+    assert code == 1 and json.loads(out)["robots"]["0"]["first_divergence"]["step"] > 0
