@@ -63,7 +63,8 @@ def coerce_parameters(values: dict) -> dict:
     type of its default (an int for a float parameter becomes a float); a ParamError
     names an unknown parameter or a value of the wrong type."""
     params = load_params()
-    defaults = {**node_defaults(), **{k: params.get(k) for k in core_keys()}}
+    defaults = {**node_defaults(), **{k: params.get(k) for k in core_keys()},
+                "use_sim_time": False}
     out = {}
     for key, value in values.items():
         if key not in defaults:

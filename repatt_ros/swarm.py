@@ -132,7 +132,7 @@ def run_metadata(args, world, controllers: list[dict]) -> dict:
 def controller_values(args, extra: dict) -> dict:
     """The controller parameters every robot gets (besides robot_id), validated and typed."""
     from repatt_ros.controller_node import coerce_parameters
-    return coerce_parameters({"seed": args.seed, "lockstep": True,
+    return coerce_parameters({"seed": args.seed, "lockstep": True, "use_sim_time": True,
                               "controller.variant": args.variant, "signal.comm": args.comm,
                               "signal.queue": args.queue, **extra})
 
@@ -142,7 +142,8 @@ def controller_entry(i: int, values: dict) -> dict:
     from repatt_ros.controller_node import core_keys, node_defaults
     from repatt_ros.params import load_params
     defaults = load_params()
-    node = {**node_defaults(), **{k: v for k, v in values.items() if k not in core_keys()},
+    node = {**node_defaults(), **{k: v for k, v in values.items()
+                                  if k not in core_keys() and k != "use_sim_time"},
             "robot_id": i}
     core = {k: values.get(k, defaults.get(k)) for k in core_keys()}
     return {"namespace": f"/robot_{i}", **node, "params": core}
@@ -320,7 +321,8 @@ def main(argv=None) -> int:
         total = w.n_targets
         goal = max(1, int(math.ceil(args.until_fraction * total - 1e-9))) if total else None
         if args.record:
-            rec_node = rclpy.create_node("repatt_recorder")
+            rec_node = rclpy.create_node("repatt_recorder", parameter_overrides=[
+                Parameter("use_sim_time", value=True)])
             topics = [(CLOCK_TOPIC, Clock), (DELIVERED_TOPIC, Int32), (MARKERS_TOPIC, MarkerArray)]
             for i in range(args.robots):
                 ns = itf.robot_namespace(i)

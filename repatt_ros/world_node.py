@@ -32,6 +32,11 @@ RELEASED]`` when none was.
 (40 Hz); without lockstep the world steps on that clock with the latest commands
 (none yet: standing still) and publishes one ``bumper`` message per pressed bumper.
 
+The world node is the clock: it publishes ``/clock`` (sim time = steps x 1/40 s) and
+stamps every message with it, while its own timer (start-up, pacing, timeouts) runs on
+the wall clock, so it must not itself run with ``use_sim_time``; every other node of a
+swarm does (``repatt-swarm`` sets it).
+
 Parameters: the node's own (config/world_node.yaml) and the world's shape
 ``robots``, ``targets``, ``world_size``, ``distribution``, ``variant``, ``comm``,
 ``queue``, ``seed`` (:data:`WORLD_KEYS`; defaults from config/params.yaml, read-only

@@ -332,3 +332,30 @@ def test_free_running_world_steps_on_its_clock_with_the_latest_command(ros):
         assert not any(e[1] == itf.RELEASED for e in peer.bumper[0])  # only pressed events
     finally:
         sp.close()
+
+
+def test_world_loads_a_fitted_sound_model_file(ros, tmp_path):
+    # the YAML repatt-fit-sound writes (signal: a0, alpha, ambient, noise_std) is the world's
+    # sound model; one robot 3 m from a static attraction speaker reads eq 4 with those values
+    import subprocess
+    import sys
+    from repatt_ros.params import load_params
+    csv_path, yaml_path = tmp_path / "log.csv", tmp_path / "sound.yaml"
+    common = [sys.executable, "-m", "repatt_ros.fit_sound_cli"]
+    subprocess.run([*common, "--synthesize", str(csv_path), "--a0", "90", "--alpha", "0.25",
+                    "--ae", "20", "--noise", "0.0", "--runs", "1", "--seed", "1"], check=True)
+    subprocess.run([*common, str(csv_path), "--out", str(yaml_path)], check=True,
+                   capture_output=True)
+    fitted = load_params(yaml_path).signal
+    world = WorldNode(parameter_overrides=overrides(
+        robots=1, targets=0, world_size=10.0, max_steps=1, comm="sound",
+        config_file=str(yaml_path),
+        overrides="world.start_mode=pose world.start_x=1.5 world.source_signal=attraction"))
+    peer = Peer(1, speaker=[(0, 0)])
+    sp = Spinner(peer.node, world)
+    try:
+        assert world.params.signal.a0 == pytest.approx(fitted.a0) == pytest.approx(90, rel=1e-6)
+        wait(lambda: world.done and len(peer.att[0]) == 2, timeout=20.0, what="1 step")
+        assert peer.att[0][0] == pytest.approx(90 * math.exp(-0.25 * 3.0) + 20, rel=1e-5)
+    finally:
+        sp.close()
