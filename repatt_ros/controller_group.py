@@ -14,7 +14,6 @@ bad parameter.
 from __future__ import annotations
 
 import ctypes
-import os
 import signal
 import sys
 

@@ -28,12 +28,10 @@ twice robot.radius.  Off by default, and then nothing changes.
 from __future__ import annotations
 
 
-import rclpy
 import yaml
 from geometry_msgs.msg import PoseArray, Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import Bool, Float32, Int32, String, UInt8MultiArray
 
@@ -236,20 +234,11 @@ class ControllerNode(Node):
             self.get_logger().warn(f"no odometry for {silent:.2f} s: stopping (zero cmd_vel)")
 
 
-def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ControllerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+def main(args=None) -> int:
+    from repatt_ros.node_main import run_node
+    return run_node("controller_node", ControllerNode, args, {ParamError: 2})
+
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -35,12 +35,10 @@ import sys
 from operator import attrgetter
 from typing import Callable, Mapping
 
-import rclpy
 import yaml
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.exceptions import InvalidTopicNameException
 from rclpy.node import Node
 from rclpy.validate_topic_name import validate_topic_name
@@ -199,28 +197,14 @@ class KobukiBridge(Node):
             self.counts["odom"] += 1
 
 
-def main(args=None):
+def main(args=None) -> int:
+    from repatt_ros.node_main import run_node
     try:
         bumper_type = load_bumper_type()
     except KobukiInterfacesMissing as exc:
         print(f"{NODE_NAME}: {exc}", file=sys.stderr)
         return 1
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = KobukiBridge(bumper_type)
-        rclpy.spin(node)
-    except ParamError as exc:
-        print(f"{NODE_NAME}: {exc}", file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return run_node(NODE_NAME, lambda: KobukiBridge(bumper_type), args, {ParamError: 2})
 
 
 if __name__ == "__main__":

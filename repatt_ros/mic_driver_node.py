@@ -43,7 +43,6 @@ import sys
 import rclpy
 import yaml
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.task import Future
 from std_msgs.msg import Float32
@@ -337,26 +336,10 @@ class MicDriverNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = MicDriverNode()
-        rclpy.spin_until_future_complete(node, node.done)
-    except MicParamError as exc:
-        sys.stderr.write(f"mic_driver_node: error: {exc}\n")
-        code = 2
-    except DeviceError as exc:
-        sys.stderr.write(f"mic_driver_node: error: {exc}\n")
-        code = 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return code
+    from repatt_ros.node_main import run_node
+    return run_node("mic_driver_node", MicDriverNode, args, {MicParamError: 2, DeviceError: 1},
+                    spin=lambda node: rclpy.spin_until_future_complete(node, node.done))
+
 
 
 if __name__ == "__main__":

@@ -52,13 +52,11 @@ import time
 from collections import deque
 
 import numpy as np
-import rclpy
 import yaml
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, PoseArray, Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool, ColorRGBA, Float32, Int32, String, UInt8MultiArray
@@ -431,26 +429,11 @@ class WorldNode(Node):
             super().destroy_node()
 
 
-def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = WorldNode()
-        rclpy.spin(node)
-    except ParamError as exc:
-        print(f"world_node: {exc}")
-        code = 2
-    except LockstepTimeout:
-        code = 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return code
+def main(args=None) -> int:
+    from repatt_ros.node_main import run_node
+    # LockstepTimeout: the node has already logged the laggards
+    return run_node("world_node", WorldNode, args, {ParamError: 2, LockstepTimeout: 1})
+
 
 
 if __name__ == "__main__":

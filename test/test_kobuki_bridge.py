@@ -86,7 +86,7 @@ def test_bad_parameter_at_start_up_one_line_exit_2():
     res = run_main(fake, "--ros-args", "-p", "odom_rate:=-2.0")
     assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
     assert res.stderr.strip().splitlines()[-1] == (
-        "kobuki_bridge: odom_rate: -2.0 is out of range; expected float in [0, inf) Hz "
+        "kobuki_bridge: error: odom_rate: -2.0 is out of range; expected float in [0, inf) Hz "
         "(0: forward every message)")
 
 

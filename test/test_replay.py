@@ -359,7 +359,6 @@ def _real_robot_log(path, steps=4000):
     from nav_msgs.msg import Odometry
     from std_msgs.msg import Float32, String, UInt8MultiArray
     from repatt_ros import interfaces as itf
-    from repatt_ros.params import ParamError  # noqa: F401
     entry = replay.controllers_from_params_file(ROOT / "config" / "turtlebot2_real.yaml", [0])
     ctrl, _ = replay.controller_for(entry, 0, seed=7)
     assert ctrl.virtual_walls is not None
