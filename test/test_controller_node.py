@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
-from geometry_msgs.msg import Twist  # noqa: E402
+from geometry_msgs.msg import Pose, PoseArray, Twist  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
@@ -39,8 +39,11 @@ class Harness:
             "att": self.peer.create_publisher(Float32, itf.MIC_ATTRACTION, 10),
             "odom": self.peer.create_publisher(Odometry, itf.ODOM, 10),
             "bumper": self.peer.create_publisher(UInt8MultiArray, itf.BUMPER, 10),
+            "targets": self.peer.create_publisher(PoseArray, itf.TARGETS, 10),
         }
-        self.cmds, self.states, self.speakers = [], [], []
+        self.cmds, self.states, self.speakers, self.requests = [], [], [], []
+        self.peer.create_subscription(UInt8MultiArray, itf.REQUESTS,
+                                      lambda m: self.requests.append(list(m.data)), 10)
         self.peer.create_subscription(Twist, itf.CMD_VEL, self.cmds.append, 10)
         self.peer.create_subscription(String, itf.STATE, lambda m: self.states.append(m.data), 10)
         self.peer.create_subscription(UInt8MultiArray, itf.SPEAKER,
@@ -111,6 +114,40 @@ def test_bumper_starts_avoidance(ros):
         cmd = h.step(2.0, 0.0, 0.0)
         assert h.states[-1] == "avoiding" and cmd.linear.x == 0.0 and abs(cmd.angular.z) > 0
         assert h.speakers[-1] == [0, 0]
+    finally:
+        h.close()
+
+
+def test_visible_targets_are_acquired_as_the_core_predicts(ros):
+    # a target 45 degrees to the left (base_link), then straight ahead, then under the robot:
+    # rotate towards it, drive to it, request the pick-up, each as the core decides
+    h = Harness({"watchdog_timeout": 30.0})
+    try:
+        p = load_params().core()
+        s, o, c = make_controller_state(1, p.queue), make_observation(1), make_command(1)
+        rng = np.random.default_rng([11, 3])
+        x, y, th = 2.0, -1.0, 0.4
+        for bx, by in ((1.0, 1.0), (0.8, 0.0), (0.1, 0.0)):
+            msg = PoseArray()
+            for tx, ty in ((bx, by), (bx + 2.0, by)):           # the nearer one counts
+                pose = Pose()
+                pose.position.x, pose.position.y = tx, ty
+                msg.poses.append(pose)
+            n = len(h.cmds)
+            h.pubs["targets"].publish(msg)
+            h.wait(lambda: h.node.robot.targets == [(bx, by), (bx + 2.0, by)])
+            got = h.step(x, y, th)
+            h.wait(lambda: len(h.requests) > n)
+            o.x[0], o.y[0], o.heading[0] = x, y, th
+            o.n_seen[0] = 2
+            o.target_x[0], o.target_y[0] = itf.to_odom(x, y, th, bx, by)
+            controller_step(s, o, c, p, rng)
+            assert (got.linear.x, got.angular.z) == pytest.approx((c.linear[0], c.angular[0]))
+            assert h.states[-1] == "acquiring"
+            assert h.requests[-1] == [int(c.pickup[0]), 0, 0]
+        assert h.cmds[-3].angular.z == pytest.approx(p.turn_rate)       # left, at the full rate
+        assert h.cmds[-2].linear.x == pytest.approx(p.speed)            # ahead: drive
+        assert h.requests[-1] == [1, 0, 0]                              # touching: pick it up
     finally:
         h.close()
 
