@@ -51,8 +51,13 @@ engine's order (:mod:`sim_world.engine`), after the controller has seen
    ``nest_radius + p.radius + DEPOSIT_SLACK`` of the origin) delivers the load;
 2. speakers: ``speaker[i, k]`` is what robot i broadcasts during the next readings;
 3. move: every robot gets ``apply_cmd(linear, angular)`` and the physics advances
-   ``substeps`` steps of ``p.dt / substeps`` s (1/240 s at 40 Hz); the bumpers
-   pressed after any sub-step are collected for the next observation.
+   ``substeps`` steps of ``p.dt / substeps`` s (1/240 s at 40 Hz); the bumpers that
+   went down after any sub-step (pressed now, released the sub-step before) are the
+   next observation's bump events.  As on a Kobuki (BumperEvent on each transition),
+   a bumper held down against an obstacle is one event, not one per step: the policy
+   starts one avoidance per contact, as in the fast engine, where only a refused move
+   is a bump (reporting the held bumper every step restarted the avoidance, and its
+   rotation, every 25 ms while touching: 8 robots were in contact ~4 steps a second).
 
 Randomness: one ``numpy.random.Generator`` seeded with the world's seed draws the
 scenario's start headings first, then the microphone noise (one draw per reading
@@ -295,7 +300,8 @@ class BulletObservation(NamedTuple):
     x: np.ndarray            # float [n], m, world frame
     y: np.ndarray            # float [n], m
     yaw: np.ndarray          # float [n], rad
-    bumpers: tuple           # n tuples of bumper codes pressed during the last step
+    bumpers: tuple           # n tuples of bumper codes pressed during the last step (events:
+    #                          released before, pressed now, as the Kobuki reports them)
     targets: tuple           # n float [k_i, 2]: ground targets within V_r in base_link
     #                          (x forward, y left, m), nearest first (ties: lower index)
     target_ids: tuple        # n int [k_i]: their indices
@@ -377,7 +383,8 @@ class BulletWorld:
         self._e_on = np.zeros((n + s, 2), dtype=np.bool_)
         for q in range(s):
             self._e_on[n + q, int(scn.sources[q, 2])] = True
-        self._bumpers: list[set] = [set() for _ in range(n)]
+        self._bumpers: list[set] = [set() for _ in range(n)]   # presses during the last step
+        self._pressed: list[set] = [set() for _ in range(n)]   # bumpers held down now
         self.band_edges = np.asarray(scn.band_edges, dtype=float)   # m
         self.band_time = np.zeros(len(scn.band_edges) + 1)          # s of robot-time per band
 
@@ -418,6 +425,11 @@ class BulletWorld:
         """Put robot ``i`` at rest at (x, y) m, heading ``yaw`` rad (world frame); clears its bumps."""
         self.robots[i].place(x, y, yaw)
         self._bumpers[i].clear()
+        self._pressed[i].clear()
+
+    def held(self, i: int) -> tuple[int, ...]:
+        """Bumper codes of robot ``i`` held down now (after the last sub-step), sorted."""
+        return tuple(sorted(self._pressed[i]))
 
     def poses(self) -> np.ndarray:
         """float [n, 3]: x m, y m, yaw rad of every robot (world frame)."""
@@ -511,6 +523,7 @@ class BulletWorld:
             robot.apply_cmd(float(cmd.linear[i]), float(cmd.angular[i]))
             self._bumpers[i].clear()
         index = self._robot_index
+        pressed = self._pressed
         for _ in range(self.substeps):
             self.client.stepSimulation()
             # one query for every contact of the world; only robots touching something but
@@ -520,9 +533,13 @@ class BulletWorld:
                 for body in (cp[1], cp[2]):
                     if body in index and (cp[2] if body == cp[1] else cp[1]) != self.ground_id:
                         touching.setdefault(index[body], []).append(cp)
-            for i, contacts in touching.items():
-                allowed = (self.nest_id,) if self.homing[i] and self.nest_id is not None else ()
-                self._bumpers[i].update(self.robots[i].bumper_events(self, allowed, contacts))
+            for i in range(n):
+                now = set()
+                if i in touching:
+                    allowed = (self.nest_id,) if self.homing[i] and self.nest_id is not None else ()
+                    now = set(self.robots[i].bumper_events(self, allowed, touching[i]))
+                self._bumpers[i] |= now - pressed[i]     # presses: released before, pressed now
+                pressed[i] = now
         self.steps += 1
         if len(self.scenario.sources):
             self._add_band_time()

@@ -108,7 +108,8 @@ def test_driving_into_the_east_wall_presses_the_right_bumper(world, yaw, expecte
     pressed = [b for b in seen if b]
     assert pressed, "the robot never touched the wall"
     assert all(b == (expected,) for b in pressed), pressed
-    assert seen[-1] == (expected,)  # still pushing against it
+    assert len(pressed) <= 2, pressed           # an event when it goes down, not every step
+    assert world.held(0) == (expected,)         # still pushing against it
     x, _, _ = world.robots[0].pose()
     assert x < 5.0 - world.robots[0].body_radius + 0.01
     assert world.robots[0].tilt() < 0.05
