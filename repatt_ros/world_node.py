@@ -24,7 +24,8 @@ node logs the laggards (robots and their missing topics), keeps them in
 :attr:`WorldNode.laggards` and keeps waiting, logging again every ``step_timeout``
 s; with ``fail_on_timeout`` it raises :class:`LockstepTimeout` instead.  In lockstep a
 ``bumper`` message is published every step, so the per-step count is fixed: ``[side,
-PRESSED]`` for a bumper pressed during the last step (the highest code when several
+PRESSED]`` for a bumper that went down during the last step (a press event, as
+the Kobuki reports: a bumper held down is not reported again) (the highest code when several
 were, the one a per-bumper stream would leave the controller with), ``[CENTER,
 RELEASED]`` when none was.
 
