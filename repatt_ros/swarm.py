@@ -9,9 +9,11 @@ Starts the pybullet ``world_node`` (in this process, lockstep) and one lockstep
 fresh ``ROS_DOMAIN_ID`` (unless ``--domain-id`` gives one), so DDS stays on loopback
 and parallel runs do not cross-talk.  Where the controllers run:
 
-* default (composed): ``--workers`` processes (default 1) of
-  :mod:`repatt_ros.controller_group`, the robots split evenly, each group of nodes on
-  one executor; ``--workers 0`` composes them into this process as well;
+* default (composed): every controller node composed with the world on one executor
+  in this process (``--workers 0``, the fastest on a 2-core machine: 0.77x real time for
+  36 robots against 0.65x with one extra process, bench/ros_swarm.py), or ``--workers
+  K`` processes of :mod:`repatt_ros.controller_group`, the robots split evenly, each
+  group of nodes on one executor;
 * ``--processes``: one process per robot (``python -m repatt_ros.controller_node``), as
   on real robots.
 
@@ -56,8 +58,9 @@ def build_parser():
     ap.add_argument("--snapshot", help="write a PNG of the final state here")
     ap.add_argument("--out", help="folder: run.mcap, summary.json and snapshot.png (unless given)")
     ap.add_argument("--processes", action="store_true", help="one process per robot")
-    ap.add_argument("--workers", type=int, default=1,
-                    help="controller processes in composed mode (0: all in this process)")
+    ap.add_argument("--workers", type=int, default=0,
+                    help="extra controller processes in composed mode (default 0: composed with "
+                         "the world in this process, the fastest here: bench/ros_swarm.py)")
     ap.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: a fresh one)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="controller parameter for every robot, e.g. controller.heading_tolerance=0.05")
@@ -400,8 +403,8 @@ def main(argv=None) -> int:
         if args.snapshot:
             t = f"{tag} {t90:.1f} s" if t90 is not None else f"censored at {w.time:.0f} s"
             draw_final_snapshot(world, args.snapshot,
-                                f"{args.variant}, ROS 2 + pybullet: t = {w.time:.0f} s, "
-                                f"delivered {w.delivered}/{total} ({t})")
+                                f"{args.variant} (ROS 2): t = {w.time:.0f} s, "
+                                f"{w.delivered}/{total} home, {t}")
         if args.summary:
             Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
             Path(args.summary).write_text(json.dumps(summary, indent=1) + "\n")

@@ -139,7 +139,7 @@ def _start_long_swarm(tmp_path, seed, extra=()):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen([sys.executable, "-m", "repatt_ros.swarm", "--robots", "2",
                              "--world-size", "10", "--targets", "6", "--seed", str(seed),
-                             "--time-cap", "3000", "--no-progress", *extra],
+                             "--time-cap", "3000", "--no-progress", "--workers", "1", *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     end = time.time() + 60
     while time.time() < end and not _children_of(seed):
