@@ -124,8 +124,12 @@ class ControllerNode(Node):
         self._speaker, self._requests = UInt8MultiArray(), UInt8MultiArray()
         self.last_odom = self.get_clock().now()
         self.stopped = False
-        self.steps = 0
         self.create_timer(0.1, self._watchdog)
+
+    @property
+    def steps(self) -> int:
+        """Control steps run so far."""
+        return self.robot.steps
 
     # --- parameters --------------------------------------------------------
     def _check_parameters(self, changes):
@@ -206,7 +210,6 @@ class ControllerNode(Node):
         p = msg.pose.pose
         heading = itf.yaw_from_quaternion(p.orientation.z, p.orientation.w)
         self._publish(self.robot.step(p.position.x, p.position.y, heading))
-        self.steps = self.robot.steps
         self.last_odom = self.get_clock().now()
         self.stopped = False
 

@@ -180,7 +180,7 @@ def read_messages(path, topics=None, decode=True):
             it = reader.iter_decoded_messages(topics=topics, log_time_order=True) if decode \
                 else reader.iter_messages(topics=topics, log_time_order=True)
             for item in it:
-                schema, channel, message = item[0], item[1], item[2]
+                channel, message = item[1], item[2]
                 yield channel.topic, message.log_time, (item[3] if decode else message.data)
             return
         except (McapError, ValueError, EOFError, KeyError):

@@ -16,7 +16,6 @@ a two-sided Mann-Whitney U test and a figure (strip plot and empirical CDFs).
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
 import subprocess
@@ -29,6 +28,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+
+from sim_world.experiments.runner import ResultsTable, append_session  # noqa: E402
 
 SCENARIO = {"robots": 8, "targets": 40, "world_size": 20.0, "distribution": "two_clusters",
             "variant": "rep_att", "comm": "ideal", "queue": 1, "fraction": 0.5, "time_cap": 1500.0}
@@ -122,6 +123,13 @@ def report(rows, out: Path, meta: dict) -> Path:
     return out / "REPORT.md"
 
 
+def _check_row(row: dict) -> None:
+    """ValueError unless ``row`` is a complete results row (a killed writer's is cut)."""
+    int(row["seed"]), float(row["sim_time"])
+    if row["t"]:
+        float(row["t"])
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=20)
@@ -130,42 +138,26 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    results = out / "results.csv"
-    done = set()
-    if results.exists():
-        with open(results) as f:
-            done = {(r["platform"], int(r["seed"])) for r in csv.DictReader(f)}
+    table = ResultsTable(out / "results.csv", FIELDS, check=_check_row)
+    done = {(r["platform"], int(r["seed"])) for r in table.rows}
     seeds = range(1, args.runs + 1)
     t0 = time.time()
-    new = not results.exists()
     from tqdm import tqdm
-    with open(results, "a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        if new:
-            w.writeheader()
-        for s in seeds:
-            if ("fast", s) not in done:
-                w.writerow(run_fast(s))
-        f.flush()
-        todo = [s for s in seeds if ("ros", s) not in done]
-        with ThreadPoolExecutor(args.jobs) as pool:
-            futs = [pool.submit(run_ros, s) for s in todo]
-            for fut in tqdm(as_completed(futs), total=len(futs), desc="ROS runs", unit="run"):
-                w.writerow(fut.result())
-                f.flush()
-                os.fsync(f.fileno())
+    for s in seeds:
+        if ("fast", s) not in done:
+            table.append(run_fast(s))
+    todo = [s for s in seeds if ("ros", s) not in done]
+    with ThreadPoolExecutor(args.jobs) as pool:
+        futs = [pool.submit(run_ros, s) for s in todo]
+        for fut in tqdm(as_completed(futs), total=len(futs), desc="ROS runs", unit="run"):
+            table.append(fut.result())
     wall = time.time() - t0
-    with open(results) as f:
-        rows = list(csv.DictReader(f))
+    rows = table.rows
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip()
-    meta_path = out / "run_meta.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {"sessions": []}
-    meta["sessions"].append({"date": time.strftime("%Y-%m-%d %H:%M:%S"), "commit": commit,
-                             "wall_time_s": round(wall, 1), "jobs": args.jobs,
-                             "command": "python scripts/agreement.py " + " ".join(argv or sys.argv[1:])})
-    meta["scenario"] = SCENARIO
-    meta_path.write_text(json.dumps(meta, indent=1) + "\n")
+    append_session(out, {"commit": commit, "wall_time_s": round(wall, 1), "jobs": args.jobs,
+                         "command": "python scripts/agreement.py " + " ".join(argv or sys.argv[1:])},
+                   scenario=SCENARIO)
     path = report(rows, out, {"scenario": json.dumps(SCENARIO), "seeds": f"1..{args.runs}",
                               "commit": commit, "wall time of the last session (s)": round(wall, 1)})
     print(f"report: {path}")

@@ -32,6 +32,8 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from sim_world.experiments.runner import ResultsTable, append_session  # noqa: E402
+
 DEFINITION = ROOT / "config" / "experiments" / "exp5_source_localisation.yaml"
 FAST_RESULTS = ROOT / "reports" / "exp5_source_localisation" / "results.csv"
 BAND_COLUMNS = ["time_lt_0.5", "time_0.5_1", "time_1_2", "time_gt_2"]
@@ -89,6 +91,12 @@ def fast_rows() -> list[dict]:
     return out
 
 
+def _check_row(row: dict) -> None:
+    """ValueError unless ``row`` is a complete results row (a killed writer's is cut)."""
+    int(row["rep"]), int(row["seed"]), float(row["sim_time"])
+    [float(row[c]) for c in BAND_COLUMNS]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--reps", type=int, default=30)
@@ -99,43 +107,34 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     definition = yaml.safe_load(DEFINITION.read_text())
     time_cap = args.time_cap or float(definition["time_cap"])
+    meta_fields = {"base_seed": BASE_SEED, "time_cap_s": time_cap,
+                   "fast_engine_rows": str(FAST_RESULTS.relative_to(ROOT))}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    results = out / "results.csv"
-    done = set()
-    if results.exists():
-        with open(results) as f:
-            done = {(r["algorithm"], int(r["rep"])) for r in csv.DictReader(f)}
+    table = ResultsTable(out / "results.csv", FIELDS, check=_check_row)
+    done = {(r["algorithm"], int(r["rep"])) for r in table.rows}
     todo = [(alg, spec["controller.variant"], rep)
             for rep in range(args.reps) for alg, spec in definition["axes"]["algorithm"].items()
             if (alg, rep) not in done]
     t0 = time.time()
     if todo and not args.report_only:
         from tqdm import tqdm
-        new = not results.exists()
-        with open(results, "a", newline="") as f, ThreadPoolExecutor(args.jobs) as pool:
-            w = csv.DictWriter(f, fieldnames=FIELDS)
-            if new:
-                w.writeheader()
+        with ThreadPoolExecutor(args.jobs) as pool:
             futs = [pool.submit(run_one, definition, a, v, r, time_cap) for a, v, r in todo]
             for fut in tqdm(as_completed(futs), total=len(futs), desc="exp5 ROS runs", unit="run"):
-                w.writerow(fut.result())
-                f.flush()
-                os.fsync(f.fileno())
+                table.append(fut.result())
     wall = time.time() - t0
-    with open(results) as f:
-        rows = [r for r in csv.DictReader(f)]
+    rows = table.rows
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip()
-    meta_path = out / "run_meta.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {"sessions": []}
     if todo and not args.report_only:
-        meta["sessions"].append({"date": time.strftime("%Y-%m-%d %H:%M:%S"), "commit": commit,
-                                 "runs": len(todo), "jobs": args.jobs, "wall_time_s": round(wall, 1),
-                                 "command": "python scripts/exp5_ros.py " + " ".join(argv or sys.argv[1:])})
-    meta.update({"base_seed": BASE_SEED, "time_cap_s": time_cap,
-                 "fast_engine_rows": str(FAST_RESULTS.relative_to(ROOT))})
-    meta_path.write_text(json.dumps(meta, indent=1) + "\n")
+        meta = append_session(out, {
+            "commit": commit, "runs": len(todo), "jobs": args.jobs, "wall_time_s": round(wall, 1),
+            "command": "python scripts/exp5_ros.py " + " ".join(argv or sys.argv[1:])},
+            **meta_fields)
+    else:
+        path = out / "run_meta.json"
+        meta = json.loads(path.read_text()) if path.exists() else {"sessions": []}
     from sim_world.experiments.band_report import write_band_report
     definition_view = {"description": (
         "SPEC 6.5 on two platforms: `ros/*` rows are runs of the ROS 2 + pybullet stack "
@@ -149,7 +148,7 @@ def main(argv=None) -> int:
     write_band_report("exp5_ros_vs_fast", all_rows, out, definition=definition_view,
                       meta={"ROS runs": len(rows), "fast-engine runs": len(all_rows) - len(rows),
                             "commit": commit, "ROS wall time (s, all sessions)": round(
-                                sum(s.get("wall_time_s", 0) for s in meta["sessions"]), 1)},
+                                sum(x.get("wall_time_s", 0) for x in meta["sessions"]), 1)},
                       level_key="cell")
     print(f"{len(rows)} ROS runs; report: {out / 'REPORT.md'}")
     return 0

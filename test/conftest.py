@@ -26,3 +26,23 @@ def small(**overrides):
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+@pytest.fixture(scope="module")
+def ros():
+    """rclpy initialised for one test module (ROS tests: real pub/sub on loopback)."""
+    rclpy = pytest.importorskip("rclpy")
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+
+
+def wait_until(cond, timeout=5.0, what=None):
+    """Poll ``cond()`` every 5 ms until it is true; AssertionError after ``timeout`` s of wall time."""
+    import time
+    end = time.time() + timeout
+    while time.time() < end:
+        if cond():
+            return True
+        time.sleep(0.005)
+    raise AssertionError(f"timed out waiting for {what or 'the condition on line %d' % cond.__code__.co_firstlineno}")

@@ -1,6 +1,5 @@
 """controller_node by real publish / subscribe on loopback (own ROS_DOMAIN_ID, see conftest)."""
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -17,13 +16,9 @@ from repatt_ros.controller_node import ControllerNode  # noqa: E402
 from repatt_ros.params import load_params  # noqa: E402
 from repatt_ros.policy import (controller_step, make_command, make_controller_state,  # noqa: E402
                                make_observation)
+from conftest import wait_until  # noqa: E402
 
 
-@pytest.fixture(scope="module")
-def ros():
-    rclpy.init()
-    yield
-    rclpy.shutdown()
 
 
 class Harness:
@@ -56,12 +51,7 @@ class Harness:
         self.wait(lambda: all(p.get_subscription_count() > 0 for p in self.pubs.values()), 10.0)
 
     def wait(self, cond, timeout=5.0):
-        end = time.time() + timeout
-        while time.time() < end:
-            if cond():
-                return True
-            time.sleep(0.005)
-        raise AssertionError(f"timed out waiting (condition on line {cond.__code__.co_firstlineno})")
+        return wait_until(cond, timeout)
 
     def step(self, x, y, heading, rep=0.0, att=0.0):
         self.pubs["rep"].publish(Float32(data=rep))

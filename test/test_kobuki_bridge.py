@@ -18,6 +18,7 @@ from std_msgs.msg import UInt8MultiArray  # noqa: E402
 from repatt_ros import interfaces as itf  # noqa: E402
 from repatt_ros import kobuki_bridge as kb  # noqa: E402
 from repatt_ros.params import ParamError, config_dir  # noqa: E402
+from conftest import wait_until  # noqa: E402
 
 #: test-only stand-in for kobuki_ros_interfaces/msg/BumperEvent: data = [bumper, state]
 STANDIN = dict(bumper_type=UInt8MultiArray, bumper_fields=lambda m: (m.data[0], m.data[1]))
@@ -91,11 +92,6 @@ def test_bad_parameter_at_start_up_one_line_exit_2():
 
 
 # --- the node on loopback --------------------------------------------------------------
-@pytest.fixture(scope="module")
-def ros():
-    rclpy.init()
-    yield
-    rclpy.shutdown()
 
 
 class Harness:
@@ -127,12 +123,7 @@ class Harness:
 
     @staticmethod
     def wait(cond, timeout=5.0):
-        end = time.time() + timeout
-        while time.time() < end:
-            if cond():
-                return
-            time.sleep(0.005)
-        raise AssertionError(f"timed out (condition on line {cond.__code__.co_firstlineno})")
+        return wait_until(cond, timeout)
 
     def close(self):
         self.ex.shutdown()

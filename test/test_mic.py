@@ -22,6 +22,7 @@ import pytest
 from repatt_ros import mic_analysis as ma
 from repatt_ros import mic_cli
 from repatt_ros.params import load_params
+from conftest import wait_until  # noqa: E402
 
 RATE = 16000
 N = 400                       # samples per 1/40 s period at 16 kHz
@@ -266,13 +267,6 @@ except ImportError:
 TOPICS = ("mic/intensity_db", "mic/repulsion", "mic/attraction", "mic/intensity")
 
 
-@pytest.fixture(scope="module")
-def ros():
-    if rclpy is None:
-        pytest.skip("rclpy is not installed")
-    rclpy.init()
-    yield
-    rclpy.shutdown()
 
 
 class Harness:
@@ -309,12 +303,7 @@ class Harness:
         return record
 
     def wait(self, cond, timeout=5.0):
-        end = time.time() + timeout
-        while time.time() < end:
-            if cond():
-                return True
-            time.sleep(0.005)
-        raise AssertionError(f"timed out waiting (condition on line {cond.__code__.co_firstlineno})")
+        return wait_until(cond, timeout)
 
     def _spin(self):
         # spin_once until told to stop: Executor.shutdown() from another thread while spin()

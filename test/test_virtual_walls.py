@@ -1,7 +1,6 @@
 """Virtual walls from odometry (SPEC exp 5): normals, RobotController and controller_node."""
 import math
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -9,6 +8,7 @@ import pytest
 from repatt_ros.params import load_params
 from repatt_ros.robot_controller import RobotController
 from repatt_ros.virtual_walls import VirtualWalls, walls_from_settings
+from conftest import wait_until  # noqa: E402
 
 PI = math.pi
 R = 0.177
@@ -132,20 +132,10 @@ from repatt_ros import interfaces as itf  # noqa: E402
 from repatt_ros.controller_node import ControllerNode  # noqa: E402
 
 
-@pytest.fixture(scope="module")
-def ros():
-    rclpy.init()
-    yield
-    rclpy.shutdown()
 
 
-def wait(cond, timeout=5.0):
-    end = time.time() + timeout
-    while time.time() < end:
-        if cond():
-            return
-        time.sleep(0.005)
-    raise AssertionError("timed out")
+def wait(cond, timeout=5.0, what=None):
+    return wait_until(cond, timeout, what)
 
 
 def test_node_defaults_have_no_walls(ros):

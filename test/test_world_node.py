@@ -18,26 +18,17 @@ from repatt_ros import interfaces as itf  # noqa: E402
 from repatt_ros.controller_node import ControllerNode  # noqa: E402
 from repatt_ros.params import ParamError  # noqa: E402
 from repatt_ros.world_node import INPUTS, OUTPUTS, OUTPUT_TYPES, WorldNode  # noqa: E402
+from conftest import wait_until  # noqa: E402
 
 
-@pytest.fixture(scope="module")
-def ros():
-    rclpy.init()
-    yield
-    rclpy.shutdown()
 
 
 def overrides(**kw):
     return [Parameter(k, value=v) for k, v in kw.items()]
 
 
-def wait(cond, timeout=10.0, what="condition"):
-    end = time.time() + timeout
-    while time.time() < end:
-        if cond():
-            return True
-        time.sleep(0.005)
-    raise AssertionError(f"timed out waiting for {what}")
+def wait(cond, timeout=10.0, what=None):
+    return wait_until(cond, timeout, what)
 
 
 class Spinner:

@@ -63,12 +63,25 @@ def _warm_up():
     Simulation(load_params(overrides={"world.robots": 2, "world.targets": 5, "world.size": 10.0}))
 
 
-class ResultsTable:
-    """The append-only CSV of one experiment folder."""
+def check_run_row(row: dict) -> None:
+    """Raise ValueError unless ``row`` (strings) is a complete row of an experiment run."""
+    int(row["rep"]), int(row["seed"]), float(row["sim_time"])
+    if row["t90"]:
+        float(row["t90"])
 
-    def __init__(self, path: Path, columns: list[str]):
+
+class ResultsTable:
+    """An append-only CSV of runs (one experiment folder's, or a script's).
+
+    Rows are appended and fsynced one by one; on loading, a partial or corrupt last row
+    (a killed writer: no newline, or ``check(row)`` raises ValueError) is cut off and
+    counted in ``repaired``, so that run is redone.  ``rows``: the rows read, as strings.
+    """
+
+    def __init__(self, path: Path, columns: list[str], check=check_run_row):
         self.path = Path(path)
         self.columns = columns
+        self.check = check
         self.rows: list[dict] = []
         self.repaired = 0
         self._load()
@@ -96,9 +109,7 @@ class ResultsTable:
             try:
                 fields = next(csv.reader([raw.decode()]))
                 row = dict(zip(self.columns, fields, strict=True))
-                int(row["rep"]), int(row["seed"]), float(row["sim_time"])
-                if row["t90"]:
-                    float(row["t90"])
+                self.check(row)
             except (ValueError, UnicodeDecodeError, StopIteration):
                 break
             self.rows.append(row)
@@ -221,16 +232,22 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
             "results": str(table.path)}
 
 
-def _update_meta(out_dir, exp, wall, finished, workers, dask_address):
-    path = out_dir / "run_meta.json"
+def append_session(out_dir, session: dict, **fields) -> dict:
+    """Add one session (with its date, cores, machine, python) to ``out_dir/run_meta.json``,
+    set ``fields`` and ``wall_time_total_s``; returns the metadata written."""
+    path = Path(out_dir) / "run_meta.json"
     meta = json.loads(path.read_text()) if path.exists() else {"sessions": []}
     meta["sessions"].append({
-        "date": time.strftime("%Y-%m-%d %H:%M:%S"), "wall_time_s": round(wall, 2),
-        "runs": finished, "workers": workers, "dask": dask_address, "cores": os.cpu_count(),
-        "machine": platform.machine(), "python": platform.python_version(),
-        "command": " ".join(["repatt-experiments"] + sys.argv[1:]) if sys.argv else "",
-    })
-    meta["experiment"] = exp.name
-    meta["base_seed"] = exp.base_seed
-    meta["wall_time_total_s"] = round(sum(s["wall_time_s"] for s in meta["sessions"]), 2)
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"), "cores": os.cpu_count(),
+        "machine": platform.machine(), "python": platform.python_version(), **session})
+    meta.update(fields)
+    meta["wall_time_total_s"] = round(sum(s.get("wall_time_s", 0.0) for s in meta["sessions"]), 2)
     path.write_text(json.dumps(meta, indent=1) + "\n")
+    return meta
+
+
+def _update_meta(out_dir, exp, wall, finished, workers, dask_address):
+    append_session(out_dir, {
+        "wall_time_s": round(wall, 2), "runs": finished, "workers": workers, "dask": dask_address,
+        "command": " ".join(["repatt-experiments"] + sys.argv[1:]) if sys.argv else ""},
+        experiment=exp.name, base_seed=exp.base_seed)
