@@ -126,8 +126,9 @@ def run_metadata(args, world, controllers: list[dict]) -> dict:
     (robot_id, seed, nest_x, nest_y, lockstep, virtual_walls ...), params: {section.key:
     value}} (the core keys of config/params.yaml).
     """
-    world_params = {name: p.value for name, p in world._parameters.items()
-                    if name != "use_sim_time"}
+    from repatt_ros.world_node import WORLD_KEYS, node_defaults as world_defaults
+    world_params = {name: world.get_parameter(name).value
+                    for name in list(world_defaults()) + list(WORLD_KEYS)}
     return {"command": " ".join(["repatt-swarm"] + list(sys.argv[1:])), "seed": args.seed,
             "world": world_params, "controllers": controllers}
 
