@@ -9,11 +9,11 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export MPLBACKEND := Agg
 
-.PHONY: setup run run-fast test bench experiments clean
+.PHONY: setup run run-fast test test-core bench experiments clean
 
 setup: $(STAMP)
 
-$(STAMP): requirements.txt requirements-ros.txt setup.py package.xml
+$(STAMP): requirements.txt requirements-ros.txt setup.py setup.cfg package.xml
 	@command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON) (Python 3.11) on PATH"; exit 1; }
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
@@ -39,6 +39,10 @@ run-fast: setup
 
 test: setup
 	$(BIN)/python -m pytest -q test
+
+# The controller core and the tools that need no ROS (test/core, marker core): under a minute.
+test-core: setup
+	$(BIN)/python -m pytest -q -m core test
 
 bench: setup
 	$(BIN)/python bench/engine.py

@@ -18,7 +18,7 @@ follows):
 each run to its goal (T90) or the time cap (default 5000 s), or for ``--sim-seconds``
 if given, over ``--seeds`` seeds (1, 2, ...); the real-time factor is total simulated
 seconds / total wall seconds.  ``python_reference`` is the real-time factor of
-:class:`sim_world.reference.ReferenceWorld` (the plain-Python world, same controller
+:class:`sim_world.engine.reference.ReferenceWorld` (the plain-Python world, same controller
 and acoustics) on the same scenario (rep_att, ideal) for ``--reference-seconds``
 simulated seconds, the baseline of ``speedup_vs_reference``.
 
@@ -69,8 +69,8 @@ def pin_one_core():
 
 def measure_engine(overrides, seeds, sim_seconds):
     """(total simulated s, total wall s, [t90 per seed]) of the fast engine."""
-    from repatt_ros.params import load_params
-    from sim_world.simulation import Simulation
+    from repatt_ros.core.params import load_params
+    from sim_world.engine.simulation import Simulation
 
     params = load_params(overrides=overrides)
     warm = Simulation(params, seed=0)   # compiles / loads the kernels
@@ -94,8 +94,8 @@ def measure_engine(overrides, seeds, sim_seconds):
 
 def measure_reference(seconds):
     """(simulated s, wall s) of the plain-Python reference world."""
-    from repatt_ros.params import load_params
-    from sim_world.reference import ReferenceWorld
+    from repatt_ros.core.params import load_params
+    from sim_world.engine.reference import ReferenceWorld
 
     params = load_params(overrides=REFERENCE)
     ref = ReferenceWorld(params, seed=1)

@@ -36,7 +36,7 @@ sys.path.insert(0, str(ROOT))
 def swarm(robots: int, sim_time: float, workers: int) -> dict:
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    proc = subprocess.run([sys.executable, "-m", "repatt_ros.swarm", "--robots", str(robots),
+    proc = subprocess.run([sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(robots),
                            "--time-cap", str(sim_time), "--workers", str(workers), "--seed", "1",
                            "--json"], capture_output=True, text=True, env=env, timeout=3600)
     if proc.returncode != 0:
@@ -50,9 +50,9 @@ def swarm(robots: int, sim_time: float, workers: int) -> dict:
 
 
 def physics(robots: int, steps: int = 200) -> dict:
-    from repatt_ros.params import load_params
-    from repatt_ros.policy import make_command
-    from sim_world.bullet_world import BulletWorld
+    from repatt_ros.core.params import load_params
+    from repatt_ros.core.policy import make_command
+    from sim_world.bullet.world import BulletWorld
     with BulletWorld(load_params(overrides={"world.robots": robots}), seed=1) as w:
         cmd = make_command(robots)
         cmd.linear[:] = 0.605
@@ -66,8 +66,8 @@ def physics(robots: int, steps: int = 200) -> dict:
 
 
 def controllers(robots: int, steps: int = 400) -> dict:
-    from repatt_ros.params import load_params
-    from repatt_ros.robot_controller import RobotController
+    from repatt_ros.core.params import load_params
+    from repatt_ros.core.robot_controller import RobotController
     p = load_params()
     ctrl = [RobotController(p, seed=1, robot_id=i) for i in range(robots)]
     for c in ctrl:

@@ -1,7 +1,8 @@
-"""repatt_ros: the Rep-Att swarm-foraging controller (core, ROS 2 nodes, tools).
+"""repatt_ros: the Rep-Att swarm-foraging controller.
 
-The controller core (:mod:`repatt_ros.params`, :mod:`repatt_ros.signals`,
-:mod:`repatt_ros.gradient_filter`, :mod:`repatt_ros.policy`) imports neither
-rclpy nor pybullet.
+Layers, bottom up: :mod:`repatt_ros.core` (the controller, pure Python/numpy, imports
+neither rclpy nor pybullet), then :mod:`sim_world` (the worlds, on the core only), then
+:mod:`repatt_ros.ros` (one ROS 2 node per file) and :mod:`repatt_ros.tools`
+(command-line tools).
 """
 __version__ = "0.1.0"

@@ -37,8 +37,8 @@ FIELDS = ["platform", "seed", "t", "censored", "delivered", "sim_time", "wall_ti
 
 
 def run_fast(seed: int) -> dict:
-    from repatt_ros.params import load_params
-    from sim_world.simulation import run_simulation
+    from repatt_ros.core.params import load_params
+    from sim_world.engine.simulation import run_simulation
     s = SCENARIO
     p = load_params(overrides={"world.robots": s["robots"], "world.targets": s["targets"],
                                "world.size": s["world_size"], "world.distribution": s["distribution"],
@@ -56,7 +56,7 @@ def run_ros(seed: int) -> dict:
     s = SCENARIO
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    cmd = [sys.executable, "-m", "repatt_ros.swarm", "--robots", str(s["robots"]),
+    cmd = [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(s["robots"]),
            "--targets", str(s["targets"]), "--world-size", str(s["world_size"]),
            "--distribution", s["distribution"], "--variant", s["variant"], "--comm", s["comm"],
            "--queue", str(s["queue"]), "--until-fraction", str(s["fraction"]),

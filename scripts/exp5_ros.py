@@ -45,7 +45,7 @@ BASE_SEED = 5005
 def swarm_command(definition: dict, variant: str, seed: int, time_cap: float) -> list[str]:
     """The repatt-swarm command line of one run (world keys via --world-set, controller via --set)."""
     base = definition["base"]
-    cmd = [sys.executable, "-m", "repatt_ros.swarm", "--robots", "1", "--targets", "0",
+    cmd = [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", "1", "--targets", "0",
            "--world-size", str(base["world.size"]), "--variant", variant,
            "--comm", base["signal.comm"], "--queue", str(base["signal.queue"]),
            "--seed", str(seed), "--time-cap", str(time_cap), "--workers", "0", "--json"]

@@ -7,7 +7,7 @@
 Parameters come from config/params.yaml, then ``--config FILE``, then the named
 flags, then ``--set key=value`` (a key given by both a flag and --set with
 different values is refused).  ``--json`` prints one JSON object (see
-:class:`sim_world.simulation.RunResult`); otherwise a progress bar and a summary.
+:class:`sim_world.engine.simulation.RunResult`); otherwise a progress bar and a summary.
 Bad input exits with status 2 and one line on stderr.
 """
 from __future__ import annotations
@@ -17,10 +17,10 @@ import json
 import sys
 from pathlib import Path
 
-from repatt_ros.params import ParamError, load_params, parse_override, resolve_key
-from repatt_ros.variants import COMM_MODELS, VARIANTS
+from repatt_ros.core.params import ParamError, load_params, parse_override, resolve_key
+from repatt_ros.core.variants import COMM_MODELS, VARIANTS
 from sim_world.layouts import DISTRIBUTIONS
-from repatt_ros.cli_parser import OneLineParser
+from repatt_ros.tools.cli_parser import OneLineParser
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -93,7 +93,7 @@ def main(argv=None) -> int:
     try:
         params = params_from_args(args)
         times = _parse_times(args.snapshots) if args.snapshots else []
-        from sim_world.simulation import Simulation
+        from sim_world.engine.simulation import Simulation
         sim = Simulation(params)
     except (ParamError, ValueError, OSError) as exc:
         sys.stderr.write(f"repatt-sim: error: {exc}\n")

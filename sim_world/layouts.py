@@ -102,7 +102,7 @@ def load_world_file(distribution):
 
 
 def layout_for(world, seed=None):
-    """Targets for a ``repatt_ros.params`` world section; ``seed`` is used when redrawing.
+    """Targets for a ``repatt_ros.core.params`` world section; ``seed`` is used when redrawing.
 
     Returns ``(targets [n, 2], source)`` where source says where they came from.
     """
@@ -136,7 +136,7 @@ def write_world_files(params):
 
 
 def main(argv=None):
-    from repatt_ros.params import load_params
+    from repatt_ros.core.params import load_params
     ap = argparse.ArgumentParser(description="Write the committed target layouts.")
     ap.add_argument("--write", action="store_true", help="regenerate sim_world/worlds/*.json")
     args = ap.parse_args(argv)

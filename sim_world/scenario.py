@@ -1,7 +1,7 @@
 """The initial world of a run: arena, nest, robots' start poses, targets, static sources.
 
-Shared by the fast engine (:mod:`sim_world.engine`) and the reference world
-(:mod:`sim_world.reference`), so both start from the very same state.
+Shared by the fast engine (:mod:`sim_world.engine.kernels`) and the reference world
+(:mod:`sim_world.engine.reference`), so both start from the very same state.
 
 World frame: x right, y up, metres, nest at the origin; the arena is the
 rectangle ``[-half_x, half_x] x [-half_y, half_y]`` (a square of side

@@ -3,7 +3,7 @@
 Targets red, searching robots white (black edge), acquiring blue, homing green,
 avoiding grey, the nest black, the arena outlined.  ``signal_map=True`` shades the
 noise-free repulsion (blue) and attraction (orange) field of the robots
-broadcasting at that moment, from :func:`repatt_ros.signals.sense_intensities`.
+broadcasting at that moment, from :func:`repatt_ros.core.signals.sense_intensities`.
 """
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from repatt_ros.policy import STATE_NAMES
-from repatt_ros.signals import sense_intensities
+from repatt_ros.core.policy import STATE_NAMES
+from repatt_ros.core.signals import sense_intensities
 
 STATE_COLOURS = {"searching": "white", "acquiring": "tab:blue", "homing": "tab:green",
                  "avoiding": "0.6"}
@@ -100,7 +100,7 @@ def snapshot_png(path, half_x, half_y, nest_radius=0.0, targets=None, robots=(),
 
 
 def draw_snapshot(sim, path, signal_map=False, title=None):
-    """Write a PNG of the current state of a :class:`sim_world.simulation.Simulation`."""
+    """Write a PNG of the current state of a :class:`sim_world.engine.simulation.Simulation`."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

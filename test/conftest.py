@@ -1,5 +1,11 @@
-"""Shared fixtures; every process the tests start keeps DDS on loopback."""
+"""Shared fixtures and the layer markers; every process the tests start keeps DDS on loopback.
+
+Each folder of ``test/`` is one layer and gets its marker (registered in setup.cfg):
+``core``, ``worlds``, ``experiments``, ``ros``, ``e2e``.  ``make test-core`` runs
+``-m core`` alone (no ROS).  Plain helper functions are in ``helpers.py``.
+"""
 import os
+from pathlib import Path
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
@@ -8,19 +14,25 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from repatt_ros.params import load_params  # noqa: E402
+from repatt_ros.core.params import load_params  # noqa: E402
+
+LAYERS = ("core", "worlds", "experiments", "ros", "e2e")
+_HERE = Path(__file__).resolve().parent
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark every test with the layer of its folder; a test outside a layer folder is an error."""
+    for item in items:
+        rel = Path(str(item.fspath)).resolve().relative_to(_HERE)
+        layer = rel.parts[0] if len(rel.parts) > 1 else None
+        if layer not in LAYERS:
+            raise pytest.UsageError(f"{rel}: every test lives in one of the layer folders {LAYERS}")
+        item.add_marker(getattr(pytest.mark, layer))
 
 
 @pytest.fixture(scope="session")
 def defaults():
     return load_params()
-
-
-def small(**overrides):
-    """Params of a small quick world (8 robots, 40 targets, 20 m), plus overrides."""
-    base = {"world.robots": 8, "world.targets": 40, "world.size": 20.0}
-    base.update({k.replace("__", "."): v for k, v in overrides.items()})
-    return load_params(overrides=base)
 
 
 @pytest.fixture
@@ -37,12 +49,11 @@ def ros():
     rclpy.shutdown()
 
 
-def wait_until(cond, timeout=5.0, what=None):
-    """Poll ``cond()`` every 5 ms until it is true; AssertionError after ``timeout`` s of wall time."""
-    import time
-    end = time.time() + timeout
-    while time.time() < end:
-        if cond():
-            return True
-        time.sleep(0.005)
-    raise AssertionError(f"timed out waiting for {what or 'the condition on line %d' % cond.__code__.co_firstlineno}")
+@pytest.fixture
+def two_tone_wav(tmp_path):
+    """A WAV of :func:`helpers.two_tone_signal` (16 kHz)."""
+    path = tmp_path / "two_tones.wav"
+    from helpers import RATE, two_tone_signal
+    from repatt_ros.core.mic_analysis import write_wav
+    write_wav(path, two_tone_signal(), RATE)
+    return path

@@ -19,9 +19,9 @@ import sys
 import time
 from pathlib import Path
 
-from repatt_ros.params import ParamError
+from repatt_ros.core.params import ParamError
 from sim_world.experiments.definitions import available, load_experiment
-from repatt_ros.cli_parser import OneLineParser
+from repatt_ros.tools.cli_parser import OneLineParser
 
 
 def build_parser():

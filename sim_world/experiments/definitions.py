@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from repatt_ros.params import ParamError, Params, config_dir, load_params
+from repatt_ros.core.params import ParamError, Params, config_dir, load_params
 
 _TOP_KEYS = {"name", "description", "repetitions", "base_seed", "time_cap", "base", "axes",
              "reference", "idealized", "figure", "compare", "metrics", "common_seeds_over"}

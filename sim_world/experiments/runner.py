@@ -40,8 +40,8 @@ def columns_for(exp: Experiment) -> list[str]:
 
 def run_one(overrides: dict, seed: int) -> dict:
     """One fast-engine run of the given parameter overrides; the fields of a row."""
-    from repatt_ros.params import load_params
-    from sim_world.simulation import Simulation
+    from repatt_ros.core.params import load_params
+    from sim_world.engine.simulation import Simulation
     from sim_world.experiments.definitions import band_names
     params = load_params(overrides=overrides)
     res = Simulation(params, seed).run()
@@ -58,8 +58,8 @@ def run_one(overrides: dict, seed: int) -> dict:
 
 def _warm_up():
     """Worker initialiser: load the compiled engine once."""
-    from repatt_ros.params import load_params
-    from sim_world.simulation import Simulation
+    from repatt_ros.core.params import load_params
+    from sim_world.engine.simulation import Simulation
     Simulation(load_params(overrides={"world.robots": 2, "world.targets": 5, "world.size": 10.0}))
 
 

@@ -1,0 +1,100 @@
+"""Averaging filter: the temporal gradient of a noisy reading (SPEC section 1).
+
+A robot keeps the last Q instantaneous readings of each signal type; the
+gradient is the mean of the current queue minus the mean of the previous
+queue.  With Q = 1 both modes are eq 3, ``dI(t) = I(t) - I(t-1)``.
+
+``block`` (default, [choice]): non-overlapping queues.  Readings 1..Q fill the
+first queue, Q+1..2Q the second; when a queue is full the gradient becomes
+``mean(queue) - mean(previous queue)`` and is held until the next queue is full.
+The first gradient is available after 2Q readings; before that it is 0.
+
+``sliding``: the queue is the last Q readings at every step, so the gradient
+``mean(x[t-Q+1..t]) - mean(x[t-Q..t-1]) = (x[t] - x[t-Q]) / Q`` is new every
+step, available once Q + 1 readings are in; before that it is 0.
+
+The queues restart (``filter_reset``) each time a robot enters searching.
+
+State is one :class:`FilterState` of arrays over robots and the two signal
+types, so the same code filters one robot (ROS node, N = 1) or a swarm.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from repatt_ros.core.jit import njit
+
+BLOCK = 0
+SLIDING = 1
+
+
+class FilterState(NamedTuple):
+    """Per robot i and signal type k (0 repulsion, 1 attraction)."""
+
+    block_sum: np.ndarray   # float [n, 2], sum of the readings of the current block
+    fill: np.ndarray        # int [n, 2], readings in the current block (block) / in the ring (sliding, <= Q + 1)
+    primed: np.ndarray      # bool [n, 2], a previous block exists (block)
+    prev_mean: np.ndarray   # float [n, 2], mean of the previous complete block
+    gradient: np.ndarray    # float [n, 2], the gradient now (held between blocks)
+    ring: np.ndarray        # float [n, 2, Q + 1], last Q + 1 readings (sliding)
+    ring_pos: np.ndarray    # int [n, 2], where the next reading goes in the ring
+
+
+def make_filter_state(n: int, queue: int) -> FilterState:
+    """Fresh filter for ``n`` robots with queue size ``queue`` (Q >= 1)."""
+    if queue < 1:
+        raise ValueError(f"queue must be >= 1, got {queue}")
+    return FilterState(
+        block_sum=np.zeros((n, 2)),
+        fill=np.zeros((n, 2), dtype=np.int64),
+        primed=np.zeros((n, 2), dtype=np.bool_),
+        prev_mean=np.zeros((n, 2)),
+        gradient=np.zeros((n, 2)),
+        ring=np.zeros((n, 2, queue + 1)),
+        ring_pos=np.zeros((n, 2), dtype=np.int64),
+    )
+
+
+@njit
+def filter_reset(f, i):
+    """Restart both queues of robot ``i`` (it just entered searching)."""
+    for k in range(2):
+        f.block_sum[i, k] = 0.0
+        f.fill[i, k] = 0
+        f.primed[i, k] = False
+        f.prev_mean[i, k] = 0.0
+        f.gradient[i, k] = 0.0
+        f.ring_pos[i, k] = 0
+
+
+@njit
+def filter_update(f, i, k, reading, mode):
+    """Add one instantaneous ``reading`` of type ``k`` for robot ``i``; return the gradient now.
+
+    ``mode`` is ``BLOCK`` or ``SLIDING``; Q is ``f.ring.shape[2] - 1``.
+    """
+    q = f.ring.shape[2] - 1
+    if mode == SLIDING:
+        pos = f.ring_pos[i, k]
+        f.ring[i, k, pos] = reading
+        nxt = pos + 1 if pos < q else 0
+        f.ring_pos[i, k] = nxt
+        if f.fill[i, k] <= q:
+            f.fill[i, k] += 1
+        if f.fill[i, k] == q + 1:       # x[t - Q] sits in the slot written next
+            f.gradient[i, k] = (reading - f.ring[i, k, nxt]) / q
+        return f.gradient[i, k]
+    f.block_sum[i, k] += reading
+    c = f.fill[i, k] + 1
+    if c == q:
+        mean = f.block_sum[i, k] / q
+        if f.primed[i, k]:
+            f.gradient[i, k] = mean - f.prev_mean[i, k]
+        f.prev_mean[i, k] = mean
+        f.primed[i, k] = True
+        f.block_sum[i, k] = 0.0
+        c = 0
+    f.fill[i, k] = c
+    return f.gradient[i, k]

@@ -1,0 +1,389 @@
+"""Typed, validated parameters of the Rep-Att controller, its signals and the worlds.
+
+Every default lives in ``config/params.yaml``; this module holds only the schema
+(type, unit, allowed range or choices) and the loading / validation logic, so a
+parameter has one name and one default.  Keys are ``section.name``; the sections
+are ``robot``, ``controller``, ``signal``, ``world``, ``bullet`` (the pybullet world only)
+and ``run``.
+
+Typical use::
+
+    params = load_params(config_file=None, overrides=["signal.queue=40"])
+    params.signal.queue            # -> 40
+    core = params.core()           # numba-friendly NamedTuple for the policy
+
+Bad input raises :class:`ParamError` whose message names the key and what is
+allowed; command-line tools print that one line and exit non-zero.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, fields, make_dataclass
+from pathlib import Path
+from typing import Any, Iterable, Mapping, NamedTuple
+
+import yaml
+
+from repatt_ros.core.variants import VARIANTS, COMM_MODELS, variant_flags
+
+
+class ParamError(ValueError):
+    """A parameter file or override is invalid; the message names the key."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """Schema entry of one parameter.
+
+    ``kind`` is ``float``, ``int``, ``bool`` or ``str``; numbers must lie in
+    ``[lo, hi]`` (``lo_open`` / ``hi_open`` make an end exclusive); strings must be
+    one of ``choices``.
+    """
+
+    kind: type
+    unit: str = ""
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] = ()
+
+    def describe(self) -> str:
+        if self.kind is str:
+            return "one of " + ", ".join(self.choices)
+        if self.kind is bool:
+            return "true or false"
+        if self.kind is list:
+            return f"an increasing list of numbers > {self.lo:g}{' ' + self.unit if self.unit else ''}"
+        lo = "(" if self.lo_open else "["
+        hi = ")" if self.hi_open else "]"
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{self.kind.__name__} in {lo}{self.lo:g}, {self.hi:g}{hi}{unit}"
+
+    def check(self, key: str, value: Any) -> Any:
+        """Return ``value`` converted to the schema type or raise ParamError naming ``key``."""
+        allowed = self.describe()
+        if self.kind is bool:
+            if not isinstance(value, bool):
+                raise ParamError(f"{key}: {value!r} is not allowed; expected {allowed}")
+            return value
+        if self.kind is str:
+            if not isinstance(value, str) or value not in self.choices:
+                raise ParamError(f"{key}: {value!r} is not allowed; expected {allowed}")
+            return value
+        if self.kind is list:
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                value = [value]
+            ok = isinstance(value, (list, tuple)) and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and v > self.lo for v in value)
+            if not ok or any(b <= a for a, b in zip(value, value[1:])):
+                raise ParamError(f"{key}: {value!r} is not allowed; expected {allowed}")
+            return tuple(float(v) for v in value)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParamError(f"{key}: {value!r} is not a number; expected {allowed}")
+        if self.kind is int:
+            if isinstance(value, float):
+                if not value.is_integer():
+                    raise ParamError(f"{key}: {value!r} is not an integer; expected {allowed}")
+                value = int(value)
+        else:
+            value = float(value)
+        if math.isnan(value):
+            raise ParamError(f"{key}: NaN is not allowed; expected {allowed}")
+        too_low = value <= self.lo if self.lo_open else value < self.lo
+        too_high = value >= self.hi if self.hi_open else value > self.hi
+        if too_low or too_high:
+            raise ParamError(f"{key}: {value!r} is out of range; expected {allowed}")
+        return value
+
+
+_POS = dict(lo=0.0, lo_open=True)
+_NONNEG = dict(lo=0.0)
+_PROB = dict(lo=0.0, hi=1.0)
+
+#: The schema: section -> name -> Spec.  Defaults are in config/params.yaml.
+SCHEMA: dict[str, dict[str, Spec]] = {
+    "robot": {
+        "radius": Spec(float, "m", **_POS, hi=5.0),
+        "speed": Spec(float, "m/s", **_POS, hi=10.0),
+        "turn_rate": Spec(float, "rad/s", **_POS),
+        "control_rate": Spec(float, "Hz", **_POS, hi=10000.0),
+    },
+    "controller": {
+        "variant": Spec(str, choices=tuple(VARIANTS)),
+        "p_base": Spec(float, "per step", **_PROB),
+        "gain_attract": Spec(float, "", lo=1.0),
+        "gain_repel": Spec(float, "", lo=1.0),
+        "combine": Spec(str, choices=("override", "multiply")),
+        "capacity": Spec(int, "targets", lo=1, hi=1000),
+        "view_range": Spec(float, "m", **_NONNEG),
+        "turn_mean_deg": Spec(float, "deg", lo=-360.0, hi=360.0),
+        "turn_std_deg": Spec(float, "deg", lo=0.0, hi=360.0),
+        "processing_time": Spec(float, "s", **_NONNEG, hi=3600.0),
+        "homing_rule": Spec(str, choices=("full", "full_or_empty_view", "full_or_timeout")),
+        "homing_timeout": Spec(float, "s", **_POS),
+        "avoid_distance_max": Spec(float, "m", **_NONNEG, hi=100.0),
+        "avoid_spread_deg": Spec(float, "deg", lo=0.0, hi=180.0),
+        "heading_tolerance": Spec(float, "rad", **_POS, hi=math.pi),
+    },
+    "signal": {
+        "comm": Spec(str, choices=tuple(COMM_MODELS)),
+        "c_max": Spec(float, "m", **_POS),
+        "a0": Spec(float, "intensity", **_NONNEG),
+        "alpha": Spec(float, "1/m", **_NONNEG),
+        "ambient": Spec(float, "intensity", **_NONNEG),
+        "noise_std": Spec(float, "", **_NONNEG, hi=1.0),
+        "sound_model": Spec(str, choices=("literal", "physical")),
+        "queue": Spec(int, "readings", lo=1, hi=100000),
+        "filter": Spec(str, choices=("block", "sliding")),
+    },
+    "world": {
+        "size": Spec(float, "m", lo=2.0, hi=10000.0),
+        "nest_radius": Spec(float, "m", **_NONNEG, hi=100.0),
+        "robots": Spec(int, "robots", lo=1, hi=10000),
+        "targets": Spec(int, "targets", lo=0, hi=1000000),
+        "distribution": Spec(str, choices=("one_cluster", "two_clusters", "four_clusters",
+                                           "uniform", "half_cluster")),
+        "redraw_layout": Spec(bool),
+        "start_spacing": Spec(float, "m", **_POS, hi=10.0),
+        "cluster_radius": Spec(float, "m", **_POS),
+        "cluster_distance": Spec(float, "m", **_NONNEG),
+        "uniform_margin": Spec(float, "m", **_NONNEG),
+        "layout_seed": Spec(int, "", lo=0, hi=2**63 - 1),
+        "arena_height": Spec(float, "m", lo=0.0, hi=10000.0),
+        "start_mode": Spec(str, choices=("rings", "pose")),
+        "start_x": Spec(float, "m"),
+        "start_y": Spec(float, "m"),
+        "start_heading_deg": Spec(float, "deg", lo=-360.0, hi=360.0),
+        "source_signal": Spec(str, choices=("none", "repulsion", "attraction")),
+        "source_x": Spec(float, "m"),
+        "source_y": Spec(float, "m"),
+        "source_radius": Spec(float, "m", lo=0.0, hi=100.0),
+    },
+    "run": {
+        "seed": Spec(int, "", lo=0, hi=2**63 - 1),
+        "time_cap": Spec(float, "s", **_POS),
+        "goal_fraction": Spec(float, "", lo=0.0, lo_open=True, hi=1.0),
+        "band_edges": Spec(list, "m", lo=0.0, lo_open=True),
+        "idealized_form": Spec(str, choices=("per_trip", "printed")),
+    },
+    # the pybullet world only (the fast engine's kinematics are instant); not in config hashes
+    "bullet": {
+        "accel_limit": Spec(float, "m/s^2", **_POS),
+    },
+}
+
+_SECTION_TYPES = {
+    name: make_dataclass(name.capitalize() + "Params", [(k, s.kind) for k, s in spec.items()],
+                         frozen=True)
+    for name, spec in SCHEMA.items()
+}
+
+
+# Integer codes of the string options, as the jitted policy sees them.
+COMBINE_CODES = {"override": 0, "multiply": 1}
+HOMING_CODES = {"full": 0, "full_or_empty_view": 1, "full_or_timeout": 2}
+FILTER_CODES = {"block": 0, "sliding": 1}
+SIGNAL_MODEL_CODES = {"linear": 0, "sound": 1}
+SOUND_MODEL_CODES = {"literal": 0, "physical": 1}
+
+
+class CoreParams(NamedTuple):
+    """Flat, numeric view of the parameters for the jitted policy and signal code.
+
+    All lengths in metres, times in seconds, angles in radians, rates per step.
+    """
+
+    dt: float                 # s, control period
+    radius: float             # m
+    speed: float              # m/s
+    turn_rate: float          # rad/s
+    p_base: float             # per step
+    gain_attract: float
+    gain_repel: float
+    combine: int              # COMBINE_CODES
+    capacity: int
+    view_range: float         # m (inf for the Global Detector)
+    turn_mean: float          # rad
+    turn_std: float           # rad
+    processing_steps: int     # control steps spent on one pick-up
+    homing_rule: int          # HOMING_CODES
+    homing_timeout: float     # s
+    avoid_distance_max: float  # m
+    avoid_spread: float       # rad
+    heading_tolerance: float  # rad
+    nest_radius: float        # m
+    repel: bool               # variant flags, SPEC section 3
+    attract: bool
+    repeller: bool
+    signal_model: int         # SIGNAL_MODEL_CODES
+    noisy: bool
+    c_max: float              # m
+    a0: float
+    alpha: float              # 1/m
+    ambient: float
+    noise_std: float
+    sound_model: int          # SOUND_MODEL_CODES
+    queue: int
+    filter_mode: int          # FILTER_CODES
+
+
+class Params:
+    """All parameters, one frozen dataclass per section (``params.signal.queue``)."""
+
+    def __init__(self, values: Mapping[str, Mapping[str, Any]]):
+        self._values = {sec: dict(v) for sec, v in values.items()}
+        for sec, cls in _SECTION_TYPES.items():
+            setattr(self, sec, cls(**self._values[sec]))
+
+    def as_dict(self) -> dict[str, dict[str, Any]]:
+        """Nested plain dict (a copy), as YAML would hold it (tuples as lists)."""
+        return {sec: {k: list(x) if isinstance(x, tuple) else x for k, x in v.items()}
+                for sec, v in self._values.items()}
+
+    def get(self, key: str) -> Any:
+        sec, name = resolve_key(key)
+        return self._values[sec][name]
+
+    def replace(self, **updates: Any) -> "Params":
+        """New Params with ``section__name=value`` or ``name=value`` keys changed (validated)."""
+        return apply_overrides(self, {k.replace("__", "."): v for k, v in updates.items()})
+
+    def core(self) -> CoreParams:
+        """The numeric view the policy, signal and engine code run on."""
+        r, c, s, w = self.robot, self.controller, self.signal, self.world
+        flags = variant_flags(c.variant)
+        model, noisy = COMM_MODELS[s.comm]
+        view = math.inf if c.variant == "global_detector" else c.view_range
+        dt = 1.0 / r.control_rate
+        return CoreParams(
+            dt=dt, radius=r.radius, speed=r.speed, turn_rate=r.turn_rate,
+            p_base=c.p_base, gain_attract=c.gain_attract, gain_repel=c.gain_repel,
+            combine=COMBINE_CODES[c.combine], capacity=c.capacity, view_range=view,
+            turn_mean=math.radians(c.turn_mean_deg), turn_std=math.radians(c.turn_std_deg),
+            processing_steps=int(round(c.processing_time / dt)),
+            homing_rule=HOMING_CODES[c.homing_rule], homing_timeout=c.homing_timeout,
+            avoid_distance_max=c.avoid_distance_max,
+            avoid_spread=math.radians(c.avoid_spread_deg),
+            heading_tolerance=c.heading_tolerance, nest_radius=w.nest_radius,
+            repel=flags.repel, attract=flags.attract, repeller=flags.repeller,
+            signal_model=SIGNAL_MODEL_CODES[model], noisy=noisy, c_max=s.c_max,
+            a0=s.a0, alpha=s.alpha, ambient=s.ambient, noise_std=s.noise_std,
+            sound_model=SOUND_MODEL_CODES[s.sound_model], queue=s.queue,
+            filter_mode=FILTER_CODES[s.filter],
+        )
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Params) and other._values == self._values
+
+    def __repr__(self) -> str:
+        return f"Params({self._values!r})"
+
+
+def config_dir() -> Path:
+    """Folder holding ``params.yaml``: $REPATT_CONFIG_DIR, the source tree, or share/."""
+    env = os.environ.get("REPATT_CONFIG_DIR")
+    candidates = [Path(env)] if env else []
+    candidates.append(Path(__file__).resolve().parents[2] / "config")
+    try:  # colcon install: share/repatt_ros/config
+        from ament_index_python.packages import get_package_share_directory
+        candidates.append(Path(get_package_share_directory("repatt_ros")) / "config")
+    except Exception:  # noqa: BLE001 - not installed through ament: fine
+        pass
+    import sys
+    candidates.append(Path(sys.prefix) / "share" / "repatt_ros" / "config")
+    for cand in candidates:
+        if (cand / "params.yaml").is_file():
+            return cand
+    raise ParamError("config/params.yaml not found (set REPATT_CONFIG_DIR)")
+
+
+def _read_yaml(path: Path) -> dict:
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ParamError(f"cannot read config file {path}: {exc.strerror or exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ParamError(f"config file {path} is not valid YAML: {exc}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ParamError(f"config file {path}: expected a mapping of sections, got {type(data).__name__}")
+    return data
+
+
+def resolve_key(key: str) -> tuple[str, str]:
+    if "." in key:
+        sec, name = key.split(".", 1)
+        if sec not in SCHEMA:
+            raise ParamError(f"{key}: unknown section {sec!r}; sections are {', '.join(SCHEMA)}")
+        if name not in SCHEMA[sec]:
+            raise ParamError(f"{key}: unknown key {name!r} in section {sec!r}; "
+                             f"keys are {', '.join(SCHEMA[sec])}")
+        return sec, name
+    owners = [sec for sec, spec in SCHEMA.items() if key in spec]
+    if not owners:
+        raise ParamError(f"{key}: unknown parameter")
+    if len(owners) > 1:
+        raise ParamError(f"{key}: ambiguous, write one of " + ", ".join(f"{s}.{key}" for s in owners))
+    return owners[0], key
+
+
+def _merge(base: dict, layer: Mapping, source: str, require_all: bool = False) -> None:
+    for sec, entries in layer.items():
+        if sec not in SCHEMA:
+            raise ParamError(f"{source}: unknown section {sec!r}; sections are {', '.join(SCHEMA)}")
+        if not isinstance(entries, Mapping):
+            raise ParamError(f"{source}: section {sec!r} must be a mapping of keys")
+        for name, value in entries.items():
+            if name not in SCHEMA[sec]:
+                raise ParamError(f"{sec}.{name}: unknown key in {source}; "
+                                 f"keys of {sec!r} are {', '.join(SCHEMA[sec])}")
+            base.setdefault(sec, {})[name] = SCHEMA[sec][name].check(f"{sec}.{name}", value)
+    if require_all:
+        for sec, spec in SCHEMA.items():
+            missing = [k for k in spec if k not in base.get(sec, {})]
+            if missing:
+                raise ParamError(f"{source}: missing keys " + ", ".join(f"{sec}.{k}" for k in missing))
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Split ``key=value``; the value is read as YAML (``40``, ``true``, ``.inf``, ``sliding``)."""
+    if "=" not in text:
+        raise ParamError(f"--set {text!r}: expected key=value")
+    key, raw = text.split("=", 1)
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else raw
+    except yaml.YAMLError:
+        value = raw
+    return key.strip(), value
+
+
+def apply_overrides(params: Params, overrides: Mapping[str, Any] | Iterable[str]) -> Params:
+    """New Params with overrides (a mapping key -> value, or ``key=value`` strings)."""
+    if not isinstance(overrides, Mapping):
+        overrides = dict(parse_override(o) for o in overrides)
+    values = params.as_dict()
+    for key, value in overrides.items():
+        sec, name = resolve_key(key)
+        values[sec][name] = SCHEMA[sec][name].check(f"{sec}.{name}", value)
+    return Params(values)
+
+
+def load_params(config_file: str | os.PathLike | None = None,
+                overrides: Mapping[str, Any] | Iterable[str] = ()) -> Params:
+    """Defaults from ``config/params.yaml``, then ``config_file``, then ``overrides``."""
+    defaults_path = config_dir() / "params.yaml"
+    values: dict = {}
+    _merge(values, _read_yaml(defaults_path), str(defaults_path), require_all=True)
+    if config_file is not None:
+        _merge(values, _read_yaml(Path(config_file)), str(config_file))
+    return apply_overrides(Params(values), overrides)
+
+
+def section_fields(section: str) -> list[str]:
+    """Names of the keys of one section, in schema order."""
+    return [f.name for f in fields(_SECTION_TYPES[section])]

@@ -1,0 +1,377 @@
+"""The Rep-Att policy: states, turn probability, broadcasting, homing and avoidance.
+
+One control step of every robot of a swarm (or of the single robot a ROS
+controller node drives: N = 1) is :func:`controller_step`.  It reads an
+:class:`Observation`, updates the :class:`ControllerState` in place and writes
+a :class:`Command`; every array has the robot index first (``[n_robots, ...]``).
+No import of rclpy or pybullet: the fast engine, the reference world, the ROS
+node and the replay tool call exactly this code.
+
+Frames and units: world frame, metres, radians (headings counter-clockwise
+from +x), the nest centred at the origin; speeds in m/s, rates in rad/s; one
+control step is ``p.dt`` seconds.
+
+States (SPEC section 2)
+=======================
+========== =====================================================================
+SEARCHING  no target in view: random walk; every step not spent rotating, start
+           a turn with probability P_t (Algorithm 1), angle ~ N(mean, std),
+           executed as a rotation in place along the shorter way to the new heading
+           (at most ``turn_rate``; it ends within ``heading_tolerance`` of the goal).
+ACQUIRING  targets in view (within V_r): rotate to the nearest, drive to it,
+           request a pick-up when it touches the disc, stand still T_p for it.
+HOMING     rotate to the nest, drive to it, deposit on touching it.
+AVOIDING   after a bump: rotate to the obstacle's outward normal plus
+           U(-spread, spread), drive straight U(0, avoid_distance_max) m, then go to
+           whichever state the situation calls for.
+========== =====================================================================
+
+World protocol (what the world does with a Command, before the next step)
+=========================================================================
+* ``pickup[i]``: robot i touches its nearest visible target; the world takes the
+  nearest ground target within the robot's radius off the ground (if any is left)
+  and sets ``Observation.processing[i]``.
+* ``finish_pickup[i]``: T_p is over; the world moves the processed target into the
+  robot's load (``carried[i] += 1``) and clears ``processing[i]``.
+* ``deposit[i]``: a homing robot touches the nest; the world adds its load to the
+  delivered count and sets ``carried[i] = 0``.
+* ``speaker[i, k]``: robot i broadcasts signal k during the next step's readings.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from repatt_ros.core.gradient_filter import FilterState, filter_reset, filter_update, make_filter_state
+from repatt_ros.core.jit import njit
+
+SEARCHING = 0
+ACQUIRING = 1
+HOMING = 2
+AVOIDING = 3
+STATE_NAMES = ("searching", "acquiring", "homing", "avoiding")
+
+_OVERRIDE = 0
+_RULE_FULL = 0
+_RULE_EMPTY_VIEW = 1
+_RULE_TIMEOUT = 2
+
+
+class Observation(NamedTuple):
+    """What each robot senses at the start of a step (world frame, m, rad)."""
+
+    x: np.ndarray            # float [n], position (odometry), m
+    y: np.ndarray            # float [n], m
+    heading: np.ndarray      # float [n], rad
+    intensity: np.ndarray    # float [n, 2], instantaneous readings, repulsion / attraction
+    bumped: np.ndarray       # bool [n], a bump since the last step
+    bump_normal: np.ndarray  # float [n], direction (rad) of the obstacle's outward normal
+    n_seen: np.ndarray       # int [n], ground targets within V_r (the one processed excluded)
+    target_x: np.ndarray     # float [n], nearest visible target (valid when n_seen > 0), m
+    target_y: np.ndarray     # float [n], m
+    carried: np.ndarray      # int [n], targets in the robot's load
+    processing: np.ndarray   # bool [n], a target is being processed (off the ground, not yet carried)
+
+
+class Command(NamedTuple):
+    """What each robot does this step."""
+
+    linear: np.ndarray         # float [n], forward speed, m/s
+    angular: np.ndarray        # float [n], rotation rate, rad/s (counter-clockwise)
+    speaker: np.ndarray        # bool [n, 2], broadcasting repulsion / attraction
+    pickup: np.ndarray         # bool [n], pick-up request
+    finish_pickup: np.ndarray  # bool [n], processing done
+    deposit: np.ndarray        # bool [n], deposit request
+    state: np.ndarray          # int8 [n], SEARCHING / ACQUIRING / HOMING / AVOIDING
+    turn_probability: np.ndarray  # float [n], P_t used this step (nan when no decision was taken)
+
+
+class ControllerState(NamedTuple):
+    """The controller's memory, per robot."""
+
+    mode: np.ndarray          # int8 [n]
+    rotating: np.ndarray      # bool [n], an in-place rotation to goal_heading is under way
+    goal_heading: np.ndarray  # float [n], rad
+    avoid_x: np.ndarray       # float [n], where the avoidance straight started, m
+    avoid_y: np.ndarray       # float [n], m
+    avoid_length: np.ndarray  # float [n], length of the avoidance straight, m
+    avoid_driving: np.ndarray  # bool [n], the avoidance turn is done, driving straight
+    process_steps: np.ndarray  # int [n], steps spent processing the current target
+    just_picked: np.ndarray   # bool [n], a pick-up finished on the previous step
+    search_time: np.ndarray   # float [n], s with a partial load and no target in view
+    filt: FilterState
+
+
+def make_observation(n: int) -> Observation:
+    """Zeroed observation buffers for ``n`` robots."""
+    return Observation(
+        x=np.zeros(n), y=np.zeros(n), heading=np.zeros(n), intensity=np.zeros((n, 2)),
+        bumped=np.zeros(n, dtype=np.bool_), bump_normal=np.zeros(n),
+        n_seen=np.zeros(n, dtype=np.int64), target_x=np.zeros(n), target_y=np.zeros(n),
+        carried=np.zeros(n, dtype=np.int64), processing=np.zeros(n, dtype=np.bool_),
+    )
+
+
+def make_command(n: int) -> Command:
+    """Zeroed command buffers for ``n`` robots."""
+    return Command(
+        linear=np.zeros(n), angular=np.zeros(n), speaker=np.zeros((n, 2), dtype=np.bool_),
+        pickup=np.zeros(n, dtype=np.bool_), finish_pickup=np.zeros(n, dtype=np.bool_),
+        deposit=np.zeros(n, dtype=np.bool_), state=np.zeros(n, dtype=np.int8),
+        turn_probability=np.full(n, np.nan),
+    )
+
+
+def make_controller_state(n: int, queue: int) -> ControllerState:
+    """Every robot searching, not rotating, with fresh filters of queue size ``queue``."""
+    return ControllerState(
+        mode=np.full(n, SEARCHING, dtype=np.int8), rotating=np.zeros(n, dtype=np.bool_),
+        goal_heading=np.zeros(n), avoid_x=np.zeros(n), avoid_y=np.zeros(n),
+        avoid_length=np.zeros(n), avoid_driving=np.zeros(n, dtype=np.bool_),
+        process_steps=np.zeros(n, dtype=np.int64), just_picked=np.zeros(n, dtype=np.bool_),
+        search_time=np.zeros(n), filt=make_filter_state(n, queue),
+    )
+
+
+@njit(inline="always")
+def wrap_angle(a):
+    """Angle ``a`` (rad) wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(inline="always")
+def turn_probability(grad_rep, grad_att, p):
+    """Algorithm 1: the turn probability per step from the two gradients.
+
+    ``P_t = P_b``; with ``repel``, a falling repulsion (dI0 < 0) gives ``P_b / G_r``
+    and a rising one ``P_b * G_r``; with ``attract``, a falling attraction gives
+    ``P_b * G_a`` and a rising one ``P_b / G_a``.  ``combine = override`` (default):
+    a non-zero attraction gradient overrides repulsion (both assign from P_b);
+    ``multiply``: the factors compose.
+    """
+    f_rep = 1.0
+    if p.repel:
+        if grad_rep < 0.0:
+            f_rep = 1.0 / p.gain_repel
+        elif grad_rep > 0.0:
+            f_rep = p.gain_repel
+    f_att = 1.0
+    if p.attract:
+        if grad_att < 0.0:
+            f_att = p.gain_attract
+        elif grad_att > 0.0:
+            f_att = 1.0 / p.gain_attract
+    if p.combine == _OVERRIDE:
+        if f_att != 1.0:
+            return p.p_base * f_att
+        return p.p_base * f_rep
+    return p.p_base * f_rep * f_att
+
+
+@njit(inline="always")
+def broadcasts(mode, n_seen, p):
+    """(repulsion, attraction) broadcast by a robot in ``mode`` seeing ``n_seen`` ground targets.
+
+    Repulsion: every robot in every state for Repeller; otherwise a searching robot
+    (no target in view) when ``repel``.  Attraction: an acquiring robot that sees more
+    than c_m targets, when ``attract``.  Avoiding robots are silent (but in Repeller).
+    """
+    rep = p.repeller or (p.repel and mode == SEARCHING and n_seen == 0)
+    att = p.attract and mode == ACQUIRING and n_seen > p.capacity
+    return rep, att
+
+
+@njit(inline="always")
+def should_home(carried, search_time, just_finished_pickup, n_seen, p):
+    """The homing rule (SPEC section 5) for a robot not yet homing.
+
+    ``full``: only when the load is c_m.  ``full_or_empty_view``: also right after a
+    pick-up when at least one target is carried and none is in view.
+    ``full_or_timeout``: also after ``homing_timeout`` s searching with a partial load
+    and no target in view.
+    """
+    if carried >= p.capacity:
+        return True
+    if carried < 1:
+        return False
+    if p.homing_rule == _RULE_EMPTY_VIEW:
+        return just_finished_pickup and n_seen == 0
+    if p.homing_rule == _RULE_TIMEOUT:
+        return search_time >= p.homing_timeout
+    return False
+
+
+@njit(inline="always")
+def _rotate_towards(goal, heading, p):
+    """Rotation rate (rad/s) that turns ``heading`` to ``goal`` the shorter way, at most ``turn_rate``."""
+    err = wrap_angle(goal - heading)
+    rate = err / p.dt
+    if rate > p.turn_rate:
+        return p.turn_rate
+    if rate < -p.turn_rate:
+        return -p.turn_rate
+    return rate
+
+
+@njit(inline="always")
+def _enter(s, filt, i, mode):
+    """Switch robot ``i`` to ``mode``; entering searching restarts the filter queues."""
+    s.mode[i] = mode
+    s.rotating[i] = False
+    s.avoid_driving[i] = False
+    if mode == SEARCHING:
+        filter_reset(filt, i)
+
+
+@njit(inline="always")
+def _situation(s, i, obs, p):
+    """The state a robot's situation calls for after avoidance."""
+    if should_home(obs.carried[i], s.search_time[i], False, obs.n_seen[i], p):
+        return HOMING
+    if obs.n_seen[i] > 0:
+        return ACQUIRING
+    return SEARCHING
+
+
+@njit
+def controller_step(s, obs, cmd, p, rng):
+    """One control step of every robot, in index order.
+
+    ``s``: ControllerState (updated in place); ``obs``: Observation; ``cmd``: Command
+    (written); ``p``: CoreParams; ``rng``: numpy Generator.  Random draws, in robot
+    order: on a bump U(0,1) for the escape angle then U(0,1) for the straight's
+    length; while searching and not rotating U(0,1) for the turn decision, then
+    N(0,1) for the turn angle when a turn starts.
+    """
+    # Arrays taken out of the tuples once: an attribute look-up on a tuple of arrays
+    # per robot costs an atomic reference-count pair, more than the robot's step.
+    filt = s.filt
+    s_mode, s_rotating, s_goal = s.mode, s.rotating, s.goal_heading
+    s_avoid_x, s_avoid_y, s_avoid_length = s.avoid_x, s.avoid_y, s.avoid_length
+    s_avoid_driving, s_process, s_just, s_search = (s.avoid_driving, s.process_steps,
+                                                    s.just_picked, s.search_time)
+    o_x, o_y, o_heading, o_intensity = obs.x, obs.y, obs.heading, obs.intensity
+    o_bumped, o_normal, o_seen = obs.bumped, obs.bump_normal, obs.n_seen
+    o_tx, o_ty, o_carried, o_processing = obs.target_x, obs.target_y, obs.carried, obs.processing
+    c_linear, c_angular, c_speaker = cmd.linear, cmd.angular, cmd.speaker
+    c_pickup, c_finish, c_deposit = cmd.pickup, cmd.finish_pickup, cmd.deposit
+    c_state, c_pt = cmd.state, cmd.turn_probability
+    for i in range(o_x.shape[0]):
+        x = o_x[i]
+        y = o_y[i]
+        heading = o_heading[i]
+        carried = o_carried[i]
+        n_seen = o_seen[i]
+        v = 0.0
+        w = 0.0
+        c_pickup[i] = False
+        c_finish[i] = False
+        c_deposit[i] = False
+        c_pt[i] = np.nan
+
+        # time with a partial load and nothing in view (full_or_timeout)
+        if carried >= 1 and n_seen == 0 and (s_mode[i] == SEARCHING or s_mode[i] == AVOIDING):
+            s_search[i] += p.dt
+        elif n_seen > 0 or carried == 0:
+            s_search[i] = 0.0
+
+        if o_bumped[i] and not o_processing[i]:
+            _enter(s, filt, i, AVOIDING)
+            s_goal[i] = o_normal[i] + p.avoid_spread * (2.0 * rng.random() - 1.0)
+            s_avoid_length[i] = p.avoid_distance_max * rng.random()
+            s_rotating[i] = True
+
+        for _ in range(4):  # a mode change is handled in the same step
+            mode = s_mode[i]
+            if mode == AVOIDING:
+                if s_rotating[i]:
+                    if abs(wrap_angle(s_goal[i] - heading)) > p.heading_tolerance:
+                        w = _rotate_towards(s_goal[i], heading, p)
+                        break
+                    s_rotating[i] = False
+                    s_avoid_driving[i] = True
+                    s_avoid_x[i] = x
+                    s_avoid_y[i] = y
+                dx = x - s_avoid_x[i]
+                dy = y - s_avoid_y[i]
+                if math.sqrt(dx * dx + dy * dy) < s_avoid_length[i]:
+                    v = p.speed
+                    break
+                _enter(s, filt, i, _situation(s, i, obs, p))
+                continue
+
+            if mode == HOMING:
+                if carried == 0:
+                    _enter(s, filt, i, SEARCHING)
+                    continue
+                if math.sqrt(x * x + y * y) <= p.nest_radius + p.radius:
+                    c_deposit[i] = True
+                    break
+                bearing = math.atan2(-y, -x)
+                if abs(wrap_angle(bearing - heading)) > p.heading_tolerance:
+                    w = _rotate_towards(bearing, heading, p)
+                else:
+                    v = p.speed
+                break
+
+            if mode == ACQUIRING:
+                if o_processing[i]:
+                    s_process[i] += 1
+                    if s_process[i] >= p.processing_steps:
+                        c_finish[i] = True
+                        s_process[i] = 0
+                        s_just[i] = True
+                    break
+                just = s_just[i]
+                s_just[i] = False
+                if should_home(carried, s_search[i], just, n_seen, p):
+                    _enter(s, filt, i, HOMING)
+                    continue
+                if n_seen == 0:
+                    _enter(s, filt, i, SEARCHING)
+                    continue
+                dx = o_tx[i] - x
+                dy = o_ty[i] - y
+                if math.sqrt(dx * dx + dy * dy) <= p.radius:
+                    c_pickup[i] = True
+                    s_process[i] = 0
+                    break
+                bearing = math.atan2(dy, dx)
+                if abs(wrap_angle(bearing - heading)) > p.heading_tolerance:
+                    w = _rotate_towards(bearing, heading, p)
+                else:
+                    v = p.speed
+                break
+
+            # SEARCHING
+            if n_seen > 0 and carried < p.capacity:
+                _enter(s, filt, i, ACQUIRING)
+                continue
+            if should_home(carried, s_search[i], False, n_seen, p):
+                _enter(s, filt, i, HOMING)
+                continue
+            g_rep = filter_update(filt, i, 0, o_intensity[i, 0], p.filter_mode)
+            g_att = filter_update(filt, i, 1, o_intensity[i, 1], p.filter_mode)
+            if not s_rotating[i]:
+                pt = turn_probability(g_rep, g_att, p)
+                c_pt[i] = pt
+                if rng.random() < pt:
+                    angle = p.turn_mean + p.turn_std * rng.standard_normal()
+                    s_goal[i] = wrap_angle(heading + angle)
+                    s_rotating[i] = True
+            if s_rotating[i]:
+                if abs(wrap_angle(s_goal[i] - heading)) > p.heading_tolerance:
+                    w = _rotate_towards(s_goal[i], heading, p)
+                    break
+                s_rotating[i] = False
+            v = p.speed
+            break
+
+        c_linear[i] = v
+        c_angular[i] = w
+        c_state[i] = s_mode[i]
+        rep, att = broadcasts(s_mode[i], n_seen, p)
+        c_speaker[i, 0] = rep
+        c_speaker[i, 1] = att

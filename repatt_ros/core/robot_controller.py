@@ -1,0 +1,130 @@
+"""One robot's Rep-Att controller fed with decoded sensor messages (no rclpy, no pybullet).
+
+:class:`RobotController` is what ``controller_node`` and ``repatt-replay check``
+both run: it keeps the latest reading of each sensor topic (as plain numbers),
+and :meth:`RobotController.step` turns one odometry pose into one control step of
+:func:`repatt_ros.core.policy.controller_step` with N = 1, the very function the fast
+engine runs, returning a :class:`Decision`.
+
+Frames and units: poses in the ``odom`` frame (m, rad); the core works relative to
+the nest at (``nest_x``, ``nest_y``) in odom; targets arrive in ``base_link``
+(x forward, y left, m) and the nearest one is handed to the core in odom.
+The random draws come from ``numpy.random.default_rng([seed, robot_id])``.
+
+Optional ``virtual_walls`` (a :class:`repatt_ros.core.virtual_walls.VirtualWalls` in odom,
+SPEC experiment 5): when no bumper was pressed, a robot that drove forward in the
+last step (its last command had linear > 0) and now touches a virtual wall while
+heading into it gets a bump with the wall's normal (pointing back into the arena),
+as a real wall would press a bumper.  Rotating in place presses nothing, so the
+avoidance turn away from the wall is not interrupted.  Without walls (the default)
+nothing changes.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from repatt_ros.core import frames as itf
+from repatt_ros.core.policy import (STATE_NAMES, controller_step, make_command, make_controller_state,
+                               make_observation)
+
+
+class Decision(NamedTuple):
+    """The outputs of one control step, as the node publishes them."""
+
+    linear: float                 # m/s, cmd_vel linear.x
+    angular: float                # rad/s, cmd_vel angular.z
+    speaker: tuple[int, int]      # (repulsion on, attraction on)
+    state: str                    # searching | acquiring | homing | avoiding
+    requests: tuple[int, int, int]   # (pickup, finish_pickup, deposit)
+
+
+class RobotController:
+    """The core policy for one robot, stepped once per odometry pose.
+
+    ``params`` is a :class:`repatt_ros.core.params.Params`.  Sensor setters keep the
+    latest value; a pressed bumper is remembered until the next step consumes it.
+    """
+
+    def __init__(self, params, seed: int = 0, robot_id: int = 0,
+                 nest_x: float = 0.0, nest_y: float = 0.0, virtual_walls=None):
+        self.params = params
+        self.virtual_walls = virtual_walls
+        self.seed, self.robot_id = int(seed), int(robot_id)
+        self.nest_x, self.nest_y = float(nest_x), float(nest_y)
+        self.reset()
+
+    def reset(self) -> None:
+        """Fresh state and random stream (as at start-up)."""
+        self.core = self.params.core()
+        self.state = make_controller_state(1, self.core.queue)
+        self.obs = make_observation(1)
+        self.cmd = make_command(1)
+        self.rng = np.random.default_rng([self.seed, self.robot_id])
+        self.rep = self.att = 0.0
+        self.bumper: int | None = None
+        self.targets: list[tuple[float, float]] = []
+        self.carried = 0
+        self.processing = False
+        self.steps = 0
+        self.wall_bumps = 0
+
+    # --- inputs ------------------------------------------------------------
+    def set_mic(self, repulsion: float | None = None, attraction: float | None = None) -> None:
+        """Instantaneous intensities (linear units) of the two signal types."""
+        if repulsion is not None:
+            self.rep = float(repulsion)
+        if attraction is not None:
+            self.att = float(attraction)
+
+    def bumper_event(self, bumper: int, state: int) -> None:
+        """A Kobuki BumperEvent: ``bumper`` LEFT=0 CENTER=1 RIGHT=2, ``state`` PRESSED=1."""
+        if state == itf.PRESSED:
+            if bumper not in itf.BUMPER_BEARING:
+                raise ValueError(f"bumper: {bumper} is not LEFT=0, CENTER=1 or RIGHT=2")
+            self.bumper = int(bumper)
+
+    def set_targets(self, targets) -> None:
+        """Visible targets, an iterable of (x, y) in base_link (m)."""
+        self.targets = [(float(x), float(y)) for x, y in targets]
+
+    def set_carried(self, carried: int) -> None:
+        self.carried = int(carried)
+
+    def set_processing(self, processing: bool) -> None:
+        self.processing = bool(processing)
+
+    # --- one control step --------------------------------------------------
+    def step(self, x: float, y: float, heading: float) -> Decision:
+        """One control step at the odom pose (x, y in m, heading in rad)."""
+        wall = None
+        if self.virtual_walls is not None and self.bumper is None and self.cmd.linear[0] > 0.0:
+            wall = self.virtual_walls.bump(x, y, heading)   # walls live in odom, not nest-relative
+        x, y = x - self.nest_x, y - self.nest_y
+        o = self.obs
+        o.x[0], o.y[0], o.heading[0] = x, y, heading
+        o.intensity[0, 0], o.intensity[0, 1] = self.rep, self.att
+        bumper, self.bumper = self.bumper, None
+        o.bumped[0] = bumper is not None or wall is not None
+        if bumper is not None:
+            o.bump_normal[0] = itf.bump_normal(bumper, heading)
+        else:
+            o.bump_normal[0] = wall if wall is not None else 0.0
+            self.wall_bumps += wall is not None
+        o.n_seen[0] = len(self.targets)
+        if self.targets:
+            bx, by = min(self.targets, key=lambda t: t[0] * t[0] + t[1] * t[1])
+            o.target_x[0], o.target_y[0] = itf.to_odom(x, y, heading, bx, by)
+        o.carried[0] = self.carried
+        o.processing[0] = self.processing
+        controller_step(self.state, o, self.cmd, self.core, self.rng)
+        self.steps += 1
+        return self.decision()
+
+    def decision(self) -> Decision:
+        """The outputs of the last step."""
+        c = self.cmd
+        return Decision(float(c.linear[0]), float(c.angular[0]),
+                        (int(c.speaker[0, 0]), int(c.speaker[0, 1])), STATE_NAMES[int(c.state[0])],
+                        (int(c.pickup[0]), int(c.finish_pickup[0]), int(c.deposit[0])))

@@ -1,0 +1,346 @@
+"""mic_driver_node: a Turtlebot2's microphone as per-control-period intensities (ROS 2).
+
+Captures audio with ``sounddevice`` (PortAudio; ``source: device``) or replays a
+WAV file (``source: file``, for tests and recordings), cuts it into control
+periods (``period``, default ``1 / robot.control_rate`` = 1/40 s) and publishes,
+per period, with :mod:`repatt_ros.core.mic_analysis` (the code ``repatt-mic analyse`` runs):
+
+================ ================ =======================================================
+topic            type             content
+================ ================ =======================================================
+mic/intensity    std_msgs/Float32 ``gain * RMS`` of the period, linear (RMS in full scale)
+mic/intensity_db std_msgs/Float32 ``20 log10(RMS)``, dB re full scale (for people)
+mic/repulsion    std_msgs/Float32 ``gain * band RMS``, repulsion band (when bands are set)
+mic/attraction   std_msgs/Float32 ``gain * band RMS``, attraction band (when bands are set)
+================ ================ =======================================================
+
+Intensities are linear because the sound model (SPEC section 1) adds the ambient
+level and sums sources, which holds for amplitudes, not decibels.  Clipped
+(any sample at >= 0.999 full scale) and silent (RMS < ``silence_threshold``)
+periods are logged as warnings (throttled) and counted (``clipped_periods``,
+``silent_periods``; input overflows of the device in ``overflows``).
+
+A file is replayed on a timer of the node's clock (so ``use_sim_time`` works):
+one period every ``period / rate`` s (``rate`` 1.0 real time, 0 as fast as the
+executor goes: a slow subscriber with a keep-last queue may then drop readings,
+so replay losslessly with a rate > 0), once ``mic/intensity`` has
+``wait_for_subscribers`` subscribers; at its end it starts again (``loop``) or
+stops, and ``main`` exits 0.  A device is read in PortAudio's callback thread; blocks are handed to
+the executor through a guard condition, so readings follow the audio clock.
+
+Parameters: config/mic_driver_node.yaml.  A bad value is refused with a message
+naming the parameter (at start-up: one line on stderr, exit status 2); no audio
+device (PortAudio missing, device not found) is one line on stderr, exit status 1.
+``gain``, ``silence_threshold``, ``loop`` and the band parameters can be changed
+while running; the others are fixed at start-up.
+"""
+from __future__ import annotations
+
+import math
+import queue
+import sys
+
+import rclpy
+import yaml
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from rclpy.task import Future
+from std_msgs.msg import Float32
+
+from repatt_ros.ros import protocol as itf
+from repatt_ros.core import mic_analysis as ma
+from repatt_ros.core.params import config_dir
+
+MIC_INTENSITY = "mic/intensity"
+MIC_INTENSITY_DB = "mic/intensity_db"
+#: parameters that can only be set at start-up
+FIXED = ("source", "file", "rate", "wait_for_subscribers", "device", "sample_rate", "block_size",
+         "channels", "period")
+#: band parameter names: (centre, width) per band of mic_analysis.BAND_NAMES
+BAND_PARAMS = {name: (f"{name}_hz", f"{name}_width_hz") for name in ma.BAND_NAMES}
+
+
+class MicParamError(ValueError):
+    """A parameter value is refused; the message starts with the parameter's name."""
+
+
+class DeviceError(RuntimeError):
+    """No usable audio input; the message is one line."""
+
+
+def node_defaults() -> dict:
+    data = yaml.safe_load((config_dir() / "mic_driver_node.yaml").read_text())
+    return dict(data["mic_driver_node"]["ros__parameters"])
+
+
+# --- validation (no ROS) --------------------------------------------------------------
+
+def _number(values: dict, name: str, lo: float = 0.0, lo_open: bool = False,
+            integer: bool = False) -> float | int:
+    value = values[name]
+    kind = "an integer" if integer else "a number"
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise MicParamError(f"{name}: {value!r} is not {kind}")
+    if integer and not float(value).is_integer():
+        raise MicParamError(f"{name}: {value!r} is not an integer")
+    if value < lo or (lo_open and value == lo):
+        raise MicParamError(f"{name}: {value!r} is out of range; must be {'>' if lo_open else '>='} {lo:g}")
+    return int(value) if integer else float(value)
+
+
+def validate(values: dict) -> dict:
+    """Checked, typed copy of the node's parameter values, else :class:`MicParamError`."""
+    out = dict(values)
+    if values["source"] not in ("device", "file"):
+        raise MicParamError(f"source: {values['source']!r} is not allowed; expected device or file")
+    if not isinstance(values["file"], str):
+        raise MicParamError(f"file: {values['file']!r} is not a string")
+    if values["source"] == "file" and not values["file"]:
+        raise MicParamError("file: empty; source: file needs the path of a WAV file")
+    if not isinstance(values["loop"], bool):
+        raise MicParamError(f"loop: {values['loop']!r} is not true or false")
+    device = values["device"]
+    if isinstance(device, bool) or not isinstance(device, (str, int)) or \
+            (isinstance(device, int) and device < 0):
+        raise MicParamError(f"device: {device!r} is not a device name or index")
+    out["rate"] = _number(values, "rate")
+    out["wait_for_subscribers"] = _number(values, "wait_for_subscribers", integer=True)
+    out["sample_rate"] = _number(values, "sample_rate", lo_open=True)
+    out["block_size"] = _number(values, "block_size", integer=True)
+    out["channels"] = _number(values, "channels", lo=1, integer=True)
+    out["period"] = _number(values, "period")
+    out["gain"] = _number(values, "gain", lo_open=True)
+    out["silence_threshold"] = _number(values, "silence_threshold")
+    for name, (c, w) in BAND_PARAMS.items():
+        out[c], out[w] = _number(values, c), _number(values, w)
+    centres = [out[c] for c, _ in BAND_PARAMS.values()]
+    if any(centres) and not all(centres):
+        raise MicParamError(", ".join(c for c, _ in BAND_PARAMS.values()) +
+                            ": set both bands or neither (both 0 = no bands)")
+    bands(out)   # widths, edges, overlap
+    return out
+
+
+def bands(values: dict) -> tuple[ma.Band, ...]:
+    """The configured bands (none when both centres are 0), else :class:`MicParamError`."""
+    if not any(values[c] for c, _ in BAND_PARAMS.values()):
+        return ()
+    out = []
+    for name, (c, w) in BAND_PARAMS.items():
+        try:
+            out.append(ma.make_band(name, values[c], values[w]))
+        except ma.BandError as exc:
+            raise MicParamError(f"{c}, {w}: {exc}") from None
+    try:
+        ma.check_overlap(out)
+    except ma.BandError as exc:
+        raise MicParamError(", ".join(p for pair in BAND_PARAMS.values() for p in pair) +
+                            f": {exc}") from None
+    return tuple(out)
+
+
+def mic_config(values: dict, sample_rate: float, period: float) -> ma.MicConfig:
+    """The analysis configuration of validated ``values`` at ``sample_rate`` Hz, ``period`` s."""
+    cfg = ma.MicConfig(sample_rate=float(sample_rate), period=period, gain=values["gain"],
+                       bands=bands(values), silence_threshold=values["silence_threshold"])
+    try:
+        cfg.check()
+    except ma.BandError as exc:
+        names = next((f"{c}, {w}" for n, (c, w) in BAND_PARAMS.items() if f"band {n} " in str(exc)),
+                     "bands")
+        raise MicParamError(f"{names}: {exc}") from None
+    except ValueError as exc:
+        raise MicParamError(f"period: {exc}") from None
+    return cfg
+
+
+def open_input_stream(values: dict, callback):
+    """An unstarted ``sounddevice.InputStream`` (float32 blocks) calling ``callback``.
+
+    Raises :class:`DeviceError` (one line) when the sounddevice package or the
+    PortAudio library is missing or the device cannot be opened.
+    """
+    hint = "or use source: file"
+    try:
+        import sounddevice as sd
+    except OSError as exc:   # the module is there, the PortAudio shared library is not
+        raise DeviceError(f"no audio device: {exc} (install PortAudio, e.g. apt install "
+                          f"libportaudio2, {hint})") from None
+    except ImportError:
+        raise DeviceError(f"no audio device: the sounddevice package is not installed "
+                          f"(pip install sounddevice, {hint})") from None
+    device = values["device"]
+    if isinstance(device, str) and device.strip().isdigit():
+        device = int(device)
+    where = repr(device) if device != "" else "the default input"
+    try:
+        return sd.InputStream(device=device if device != "" else None,
+                              samplerate=values["sample_rate"], blocksize=values["block_size"],
+                              channels=values["channels"], dtype="float32", callback=callback)
+    except Exception as exc:   # noqa: BLE001 - sd.PortAudioError, ValueError (no such device), ...
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise DeviceError(f"no audio device: cannot open {where} ({values['sample_rate']:g} Hz, "
+                          f"{values['channels']} channel(s)): {msg} ({hint})") from None
+
+
+# --- the node -------------------------------------------------------------------------
+
+class MicDriverNode(Node):
+    def __init__(self, name: str = "mic_driver_node", **kwargs):
+        super().__init__(name, **kwargs)
+        self.names = list(node_defaults().items())
+        for key, value in self.names:
+            self.declare_parameter(key, value, ParameterDescriptor(dynamic_typing=True))
+        self.names = [k for k, _ in self.names]
+        self.clipped_periods = self.silent_periods = self.overflows = 0
+        self.published = 0           # readings published
+        self.loops = 0               # times a file started again
+        self.last = None             # the last Reading published
+        self.done = Future()         # set when a file replay ended (loop false)
+        self.stream = None
+        self._timer = None
+        qos = 10
+        self.intensity_pub = self.create_publisher(Float32, MIC_INTENSITY, qos)
+        self.db_pub = self.create_publisher(Float32, MIC_INTENSITY_DB, qos)
+        self.rep_pub = self.create_publisher(Float32, itf.MIC_REPULSION, qos)
+        self.att_pub = self.create_publisher(Float32, itf.MIC_ATTRACTION, qos)
+        try:
+            self.values = validate({k: self.get_parameter(k).value for k in self.names})
+            self.period = self.values["period"] or ma.default_period()
+            if self.values["source"] == "file":
+                self._open_file()
+            else:
+                self._open_device()
+        except Exception:
+            self.destroy_node()
+            raise
+        self.add_on_set_parameters_callback(self._check_parameters)
+
+    # --- sources ---------------------------------------------------------------
+    def _open_file(self):
+        try:
+            self.samples, rate = ma.read_wav(self.values["file"])
+        except ma.WavError as exc:
+            raise MicParamError(f"file: {exc}") from None
+        self.analyser = ma.MicAnalyser(mic_config(self.values, rate, self.period))
+        self.n_periods = self.analyser.cfg.count_periods(self.samples.shape[0])
+        if self.n_periods == 0:
+            raise MicParamError(f"file: {self.values['file']}: shorter than one period "
+                                f"({self.period:g} s)")
+        rate = self.values["rate"]
+        self._timer = self.create_timer(self.period / rate if rate > 0 else 0.0, self._tick_file)
+        self.get_logger().info(
+            f"replaying {self.values['file']} ({self.n_periods} periods of {self.period:g} s, "
+            f"{self.samples.shape[1]} channel(s) at {self.analyser.cfg.sample_rate:g} Hz, "
+            f"rate {rate:g}{', looping' if self.values['loop'] else ''})")
+
+    def _tick_file(self):
+        if self.intensity_pub.get_subscription_count() < self.values["wait_for_subscribers"]:
+            return
+        if self.analyser.next_index >= self.n_periods:   # only when looping
+            self.analyser.reset()
+            self.loops += 1
+        cfg, k = self.analyser.cfg, self.analyser.next_index
+        for reading in self.analyser.feed(self.samples[cfg.bound(k):cfg.bound(k + 1)]):
+            self._publish(reading)
+        if self.analyser.next_index >= self.n_periods and not self.values["loop"]:
+            self._timer.cancel()
+            self.get_logger().info(f"end of {self.values['file']}: {self.published} readings "
+                                   f"published, {self.clipped_periods} clipped, "
+                                   f"{self.silent_periods} silent")
+            if not self.done.done():
+                self.done.set_result(self.published)
+
+    def _open_device(self):
+        self._blocks = queue.SimpleQueue()
+        self._wake = self.create_guard_condition(self._drain)
+        self.stream = open_input_stream(self.values, self._audio_callback)
+        self.analyser = ma.MicAnalyser(mic_config(self.values, self.stream.samplerate, self.period))
+        try:
+            self.stream.start()
+        except Exception as exc:   # noqa: BLE001 - PortAudioError
+            raise DeviceError(f"no audio device: cannot start the input stream: {exc}") from None
+        self.get_logger().info(f"capturing {self.values['device'] or 'the default input'} at "
+                               f"{self.stream.samplerate:g} Hz, {self.values['channels']} "
+                               f"channel(s), periods of {self.period:g} s")
+
+    def _audio_callback(self, indata, frames, time_info, status):
+        """PortAudio's thread: hand the block to the executor."""
+        self._blocks.put((indata.copy(), bool(status and getattr(status, "input_overflow", False))))
+        self._wake.trigger()
+
+    def _drain(self):
+        while True:
+            try:
+                block, overflow = self._blocks.get_nowait()
+            except queue.Empty:
+                return
+            if overflow:
+                self.overflows += 1
+                self.get_logger().warn(f"audio input overflow: samples lost ({self.overflows} so "
+                                       f"far); a larger block_size may help",
+                                       throttle_duration_sec=5.0)
+            for reading in self.analyser.feed(block):
+                self._publish(reading)
+
+    # --- output ----------------------------------------------------------------
+    def _publish(self, r: ma.Reading):
+        if r.bands:
+            self.rep_pub.publish(Float32(data=float(r.bands[0])))
+            self.att_pub.publish(Float32(data=float(r.bands[1])))
+        self.db_pub.publish(Float32(data=float(r.intensity_db)))
+        self.intensity_pub.publish(Float32(data=float(r.intensity)))
+        self.published += 1
+        self.last = r
+        if r.clipped:
+            self.clipped_periods += 1
+            self.get_logger().warn(
+                f"clipping: {r.clip_fraction:.1%} of period {r.index} at or above "
+                f"{ma.CLIP_LEVEL} full scale; lower the input level ({self.clipped_periods} "
+                f"clipped periods so far)", throttle_duration_sec=5.0)
+        if r.silent:
+            self.silent_periods += 1
+            self.get_logger().warn(
+                f"silence: RMS {r.rms:.3g} ({r.intensity_db:.1f} dBFS) below silence_threshold "
+                f"{self.analyser.cfg.silence_threshold:g}; microphone muted or unplugged? "
+                f"({self.silent_periods} silent periods so far)", throttle_duration_sec=5.0)
+
+    # --- parameters ------------------------------------------------------------
+    def _check_parameters(self, changes):
+        values = dict(self.values)
+        for change in changes:
+            if change.name not in values:
+                continue    # use_sim_time and the like
+            if change.name in FIXED and change.value != values[change.name]:
+                return SetParametersResult(successful=False,
+                                           reason=f"{change.name}: fixed at start-up (restart the node)")
+            values[change.name] = change.value
+        try:
+            values = validate(values)
+            cfg = mic_config(values, self.analyser.cfg.sample_rate, self.period)
+        except MicParamError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.values = values
+        self.analyser.cfg = cfg
+        return SetParametersResult(successful=True)
+
+    def destroy_node(self):
+        if self.stream is not None:
+            try:
+                self.stream.stop()
+                self.stream.close()
+            except Exception:  # noqa: BLE001 - closing a broken stream: nothing more to do
+                pass
+            self.stream = None
+        return super().destroy_node()
+
+
+def main(args=None) -> int:
+    from repatt_ros.ros.node_main import run_node
+    return run_node("mic_driver_node", MicDriverNode, args, {MicParamError: 2, DeviceError: 1},
+                    spin=lambda node: rclpy.spin_until_future_complete(node, node.done))
+
+
+
+if __name__ == "__main__":
+    sys.exit(main())

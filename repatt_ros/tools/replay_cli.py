@@ -1,0 +1,190 @@
+"""``repatt-replay``: play, check, render and summarise an MCAP log of ``repatt-swarm --record``.
+
+    repatt-replay summary run.mcap [--json]
+    repatt-replay check run.mcap [--robot K] [--set KEY=VALUE] [--seed N] [--json]
+    repatt-replay render run.mcap --out run.mp4|run.gif|DIR [--fps 10] [--every 1.0]
+    repatt-replay play run.mcap [--rate 1] [--topics T ...] [--domain-id N]
+
+``check`` exits 0 when the re-executed decisions equal the recorded ones for every
+checked robot, 1 at a divergence (the first is reported: step, sim time, topic,
+expected vs recorded).  A truncated log is read up to its last complete record, with
+one warning line on stderr.  Bad input: one line on stderr, exit status 2.
+The logic is in :mod:`repatt_ros.tools.replay`.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import warnings
+
+from repatt_ros.tools.cli_parser import OneLineParser
+
+PROG = "repatt-replay"
+
+
+def build_parser() -> OneLineParser:
+    ap = OneLineParser(prog=PROG, description="Replay an MCAP log of a Rep-Att run.")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                            parser_class=OneLineParser)
+
+    p = sub.add_parser("play", help="republish the log onto ROS topics, with /clock")
+    p.add_argument("log", metavar="LOG.mcap")
+    p.add_argument("--rate", type=float, default=1.0,
+                   help="1: real time by log time, 2: twice as fast, 0: as fast as possible")
+    p.add_argument("--topics", nargs="+", metavar="TOPIC", help="only these topics")
+    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: the environment's)")
+    p.add_argument("--no-clock", action="store_true",
+                   help="do not generate /clock from the log time (when /clock is not played)")
+    p.add_argument("--wait-for-subscribers", type=float, default=1.0, metavar="S",
+                   help="wait up to S s for every topic to have a subscriber (default 1)")
+    p.add_argument("--queue", type=int, default=1000, help="publisher queue depth (default 1000)")
+    p.add_argument("--json", action="store_true")
+
+    p = sub.add_parser("check", help="re-execute the controller on the recorded sensor streams")
+    p.add_argument("log", metavar="LOG.mcap")
+    p.add_argument("--robot", type=int, action="append", metavar="K",
+                   help="robot index (repeatable; default: every robot)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="controller parameter over the recorded one, e.g. controller.p_base=0.01")
+    p.add_argument("--seed", type=int, help="controller seed (default: the recorded one)")
+    p.add_argument("--params-file", metavar="YAML",
+                   help="controller parameters from a ROS 2 parameter file (a real robot's log "
+                        "has no metadata), e.g. config/turtlebot2_real.yaml")
+    p.add_argument("--lockstep", action=argparse.BooleanOptionalAction, default=None,
+                   help="pairing of inputs and steps (default: as recorded, else lockstep)")
+    p.add_argument("--json", action="store_true")
+
+    p = sub.add_parser("render", help="draw the run frame by frame (mp4, gif or PNGs)")
+    p.add_argument("log", metavar="LOG.mcap")
+    p.add_argument("--out", required=True, metavar="run.mp4|run.gif|DIR")
+    p.add_argument("--fps", type=float, default=10.0, help="frames per second of the video")
+    p.add_argument("--every", type=float, default=1.0, help="s of sim time between frames")
+    p.add_argument("--dpi", type=int, default=110)
+    p.add_argument("--json", action="store_true")
+
+    p = sub.add_parser("summary", help="topics, counts, duration, delivered over time")
+    p.add_argument("log", metavar="LOG.mcap")
+    p.add_argument("--rows", type=int, default=8, help="rows of delivered over time (default 8)")
+    p.add_argument("--json", action="store_true")
+    return ap
+
+
+def _one_line_warnings():
+    """Show each distinct warning once, as one ``repatt-replay: warning: ...`` line on stderr."""
+    seen = set()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = " ".join(str(message).split())
+        if text not in seen:
+            seen.add(text)
+            sys.stderr.write(f"{PROG}: warning: {text}\n")
+    return show
+
+
+def _summary(args) -> int:
+    from repatt_ros.tools.replay import summarize
+    s = summarize(args.log, rows=args.rows)
+    if args.json:
+        print(json.dumps(s))
+        return 0
+    print(f"{args.log}: {s['messages']} messages on {len(s['topics'])} topics, "
+          f"{s['duration_s']:.3f} s of log time"
+          + (" (truncated: the recovered part)" if s["truncated"] else ""))
+    width = max([len(t) for t in s["topics"]] + [5])
+    print(f"  {'topic':<{width}}  {'count':>7}  type")
+    for name, t in s["topics"].items():
+        print(f"  {name:<{width}}  {t['count']:>7}  {t['type']}")
+    if s["delivered"]:
+        print("  delivered over time:")
+        print(f"  {'t (s)':>10}  delivered")
+        for t, n in s["delivered"]:
+            print(f"  {t:>10.3f}  {n}")
+    return 0
+
+
+def _check(args) -> int:
+    from repatt_ros.core.params import parse_override
+    from repatt_ros.tools.replay import check
+    overrides = dict(parse_override(s) for s in args.set)
+    r = check(args.log, robots=args.robot, overrides=overrides, seed=args.seed,
+              lockstep=args.lockstep, params_file=args.params_file)
+    for key, res in r["robots"].items():
+        if res["steps"] == 0 and res["match"]:
+            raise _Bad(f"{args.log}: no complete control step of robot {key} in the log")
+    if args.json:
+        print(json.dumps(r))
+    else:
+        for key, res in r["robots"].items():
+            ns = res["namespace"].lstrip("/")
+            extra = f" ({res['unverified_steps']} without recorded decisions)" \
+                if res["unverified_steps"] else ""
+            if res["match"]:
+                print(f"{ns}: {res['steps']} steps, decisions identical to the recording{extra}")
+            else:
+                d = res["first_divergence"]
+                when = f"t = {d['time_s']:.3f} s" if d["time_s"] is not None else "t = ?"
+                print(f"{ns}: diverges at step {d['step']} ({when}) on {d['topic']}: expected "
+                      f"{json.dumps(d['expected'])}, recorded {json.dumps(d['recorded'])}; "
+                      f"{res['divergent_steps']} of {res['steps']} steps differ{extra}")
+        if r["truncated"]:
+            print("(truncated log: only the recovered part was checked)")
+    return 0 if r["match"] else 1
+
+
+def _render(args) -> int:
+    from repatt_ros.tools.replay import render
+    r = render(args.log, args.out, fps=args.fps, every=args.every, dpi=args.dpi, progress=True)
+    if args.json:
+        print(json.dumps({k: v for k, v in r.items() if k != "files"}))
+    else:
+        print(f"{r['out']}: {r['frames']} frames ({r['kind']})")
+    return 0
+
+
+def _play(args) -> int:
+    from repatt_ros.tools.replay import play
+    r = play(args.log, rate=args.rate, topics=args.topics, clock=not args.no_clock,
+             wait_for_subscribers=args.wait_for_subscribers, depth=args.queue,
+             domain_id=args.domain_id)
+    if args.json:
+        print(json.dumps(r))
+    else:
+        print(f"played {r['messages']} messages on {r['topics']} topics "
+              f"(+{r['clock']} /clock) in {r['duration_s']:.2f} s")
+    return 0
+
+
+class _Bad(Exception):
+    """Bad input found by the CLI itself."""
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    if getattr(args, "domain_id", None) is not None:
+        os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
+    from repatt_ros.tools.mcap_log import TruncatedLog
+    from repatt_ros.core.params import ParamError
+    from repatt_ros.tools.replay import ReplayError
+    run = {"summary": _summary, "check": _check, "render": _render, "play": _play}[args.command]
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", TruncatedLog)
+        warnings.showwarning = _one_line_warnings()
+        try:
+            return run(args)
+        except (ReplayError, ParamError, _Bad) as exc:
+            sys.stderr.write(f"{PROG}: error: {exc}\n")
+            return 2
+        except OSError as exc:
+            sys.stderr.write(f"{PROG}: error: {exc.strerror or exc}"
+                             f"{': ' + str(exc.filename) if exc.filename else ''}\n")
+            return 2
+        except KeyboardInterrupt:
+            sys.stderr.write(f"{PROG}: interrupted\n")
+            return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""The pybullet world: Turtlebot2 / Kobuki bodies, wheels, bumpers, targets (:mod:`.world`)."""

@@ -1,0 +1,610 @@
+"""The pybullet physics world of the (future) ROS world node: no ROS import here.
+
+Two classes, as in pybullet's own robot examples, kept apart:
+
+* :class:`BulletRobot` -- one Turtlebot2 / Kobuki body (``sim_world/bullet/urdf/turtlebot2.urdf``)
+  in a given :class:`pybullet_utils.bullet_client.BulletClient`: differential-drive
+  commands, pose, and the three front bumpers.
+* :class:`BulletWorld` -- its own physics client (``pybullet.DIRECT``; the global
+  ``pybullet`` module is never used for simulation, so several worlds live side by
+  side in one process), the arena of :func:`sim_world.scenario.build_scenario`,
+  target bookkeeping, requests, and the observations a world node publishes.
+
+Frames and units
+================
+World frame: x right, y up, z up out of the ground, metres, the nest centred at the
+origin (as :mod:`sim_world.scenario`); headings (yaw) in radians counter-clockwise
+from +x.  Robot frame ``base_link`` (REP-103/105): x forward, y left; a bearing is
+counter-clockwise from forward (left positive, as
+:data:`repatt_ros.ros.protocol.BUMPER_BEARING`).  Speeds m/s, rates rad/s, time s.
+
+The world (what is a body, what is bookkeeping)
+===============================================
+============== ================================================================
+ground         static plane (``GEOM_PLANE``, nothing downloaded), friction 1
+walls          four static boxes whose inner faces are the arena's edges
+               ``x = +-half_x``, ``y = +-half_y``, ``WALL_HEIGHT`` high
+nest           a static cylinder centred at the origin: an obstacle for every
+               robot.  A homing robot that touches it deposits: that contact is
+               allowed, so it is *not* reported as a bump for a robot whose last
+               command's ``state`` was HOMING (the fast engine's "the nest, unless
+               homing").  Its collision radius is ``nest_radius + p.radius -
+               body_radius - NEST_CONTACT_INSET``, so a robot resting against it has
+               its centre at ``nest_radius + p.radius - NEST_CONTACT_INSET``: within
+               the controller's touching distance ``nest_radius + p.radius`` (the
+               URDF body is 0.178 m, the controller's disc ``robot.radius``).
+obstacles      the static-source discs of the scenario, static cylinders
+robots         :class:`BulletRobot` bodies; they collide with everything above
+               and with each other
+targets        points, not bodies: positions ``float [m, 2]``, on-ground flags
+============== ================================================================
+
+Step (:meth:`BulletWorld.step`, one control period ``p.dt`` = 1/40 s), in the fast
+engine's order (:mod:`sim_world.engine.kernels`), after the controller has seen
+:meth:`BulletWorld.observe`:
+
+1. requests, robot by robot: ``pickup`` (not while processing) takes the nearest
+   ground target within ``p.radius + CONTACT_EPS`` of the robot centre off the
+   ground (ties to the lower index) and sets ``processing``; ``finish_pickup`` moves
+   the processed target into the load (``carried += 1``); ``deposit`` with a load
+   and the robot disc touching the nest (centre within
+   ``nest_radius + p.radius + DEPOSIT_SLACK`` of the origin) delivers the load;
+2. speakers: ``speaker[i, k]`` is what robot i broadcasts during the next readings;
+3. move: every robot gets ``apply_cmd(linear, angular)`` and the physics advances
+   ``substeps`` steps of ``p.dt / substeps`` s (1/240 s at 40 Hz); the bumpers that
+   went down after any sub-step (pressed now, released the sub-step before) are the
+   next observation's bump events.  As on a Kobuki (BumperEvent on each transition),
+   a bumper held down against an obstacle is one event, not one per step: the policy
+   starts one avoidance per contact, as in the fast engine, where only a refused move
+   is a bump (reporting the held bumper every step restarted the avoidance, and its
+   rotation, every 25 ms while touching: 8 robots were in contact ~4 steps a second).
+
+Randomness: one ``numpy.random.Generator`` seeded with the world's seed draws the
+scenario's start headings first, then the microphone noise (one draw per reading
+of the noisy comm model, in :func:`repatt_ros.core.signals.sense_intensities`' order).
+pybullet DIRECT is deterministic for identical call sequences, so the same params,
+seed and commands give bit-identical poses.
+
+Differences from the kinematic engine
+=====================================
+* Speeds are reached through the wheel motors (``MAX_WHEEL_TORQUE``) behind a
+  velocity smoother (``bullet.accel_limit``, 3 m/s^2 by default, as the Kobuki's
+  velocity smoother sits in front of its motors): 0 to 0.605 m/s takes about 0.2 s,
+  so 2 s of straight driving from rest covers about 1.15 m, not 1.21 m; a 1 s
+  rotation at 1.57 rad/s turns about 1.54 rad.  Rotation rates are not smoothed.
+* Obstacles are solid: a robot pushing against one stays in contact (its bumper stays
+  pressed) and may slide along it, instead of a refused move.
+* The policy's rotations are dead-beat (rate = heading error / dt, then drive once
+  within ``heading_tolerance``).  A rotation stops within one control step when the
+  wheels only have to brake it; without the smoother, the step from a rotation to
+  full speed asks for ~24 m/s^2, the tyres' friction (~9.8 m/s^2) goes into the
+  forward slip, the yaw runs on ~0.04 rad, and with the default 0.01 rad tolerance
+  the robot chattered between rotating and driving (4 robots delivered nothing in
+  150 s; with the smoother they deliver as in the fast engine).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+from repatt_ros.ros.protocol import BUMPER_CENTER, BUMPER_LEFT, BUMPER_RIGHT
+from repatt_ros.core.policy import HOMING
+from repatt_ros.core.signals import sense_intensities
+from sim_world.scenario import build_scenario
+from sim_world.engine.simulation import ConservationError
+
+URDF_PATH = Path(__file__).resolve().parent / "urdf" / "turtlebot2.urdf"
+
+LEFT_WHEEL_JOINT = "wheel_left_joint"
+RIGHT_WHEEL_JOINT = "wheel_right_joint"
+LEFT_WHEEL_LINK = "wheel_left_link"
+
+GRAVITY = 9.81                # m/s^2
+PHYSICS_DT = 1.0 / 240.0      # s, the physics step aimed at (the control period is split evenly)
+MAX_WHEEL_TORQUE = 0.2        # N m, force limit of each wheel's velocity motor: 5.7 N at the rim,
+#                               below the wheel's traction (friction 1 x about 9.7 N load while
+#                               accelerating), so the wheels do not slip (a slipping pair yaws the
+#                               robot in Bullet): 0 to 0.605 m/s in about 0.13 s
+SOLVER_ITERATIONS = 20        # Bullet's constraint-solver iterations per sub-step (its default 50 cost
+#                               1.5x the time for 36 robots with no visible change in the gait tests)
+GROUND_FRICTION = 1.0         # lateral friction of the ground (Bullet multiplies the pair's values)
+WALL_THICKNESS = 0.2          # m
+WALL_HEIGHT = 0.3             # m
+OBSTACLE_HEIGHT = 0.3         # m, height of the nest and the obstacle discs
+PLACE_CLEARANCE = 1e-4        # m, a placed robot's wheels start this far above the ground
+
+CONTACT_EPS = 1e-9            # m, slack of the pick-up rule (as in the engine)
+DEPOSIT_SLACK = 5e-3          # m, slack of the deposit rule (a body resting against the nest)
+NEST_CONTACT_INSET = 2e-3     # m, see the module docstring
+
+# Bumper sectors, by the bearing (rad, base_link, left positive) of a contact:
+#   CENTER  |bearing| <= BUMPER_CENTER_HALF_WIDTH                 (-30 deg .. 30 deg)
+#   LEFT    BUMPER_CENTER_HALF_WIDTH < bearing <= BUMPER_FRONT_HALF_WIDTH   (30 .. 100 deg)
+#   RIGHT   -BUMPER_FRONT_HALF_WIDTH <= bearing < -BUMPER_CENTER_HALF_WIDTH (-100 .. -30 deg)
+# Contacts further back than BUMPER_FRONT_HALF_WIDTH press nothing (the Kobuki's
+# bumpers cover its front only).  BUMPER_BEARING (+45, 0, -45 deg) lies in each sector.
+BUMPER_CENTER_HALF_WIDTH = math.radians(30.0)
+BUMPER_FRONT_HALF_WIDTH = math.radians(100.0)
+BUMP_DISTANCE = 1e-3          # m, a contact point counts when its signed distance is below this
+BUMP_MIN_HORIZONTAL = 0.5     # a contact counts when its normal's horizontal part is at least this
+
+
+def bumper_for_bearing(bearing: float) -> int | None:
+    """Bumper (LEFT / CENTER / RIGHT) a contact at ``bearing`` (rad, base_link) presses, or None."""
+    b = math.atan2(math.sin(bearing), math.cos(bearing))
+    if abs(b) <= BUMPER_CENTER_HALF_WIDTH:
+        return BUMPER_CENTER
+    if BUMPER_CENTER_HALF_WIDTH < b <= BUMPER_FRONT_HALF_WIDTH:
+        return BUMPER_LEFT
+    if -BUMPER_FRONT_HALF_WIDTH <= b < -BUMPER_CENTER_HALF_WIDTH:
+        return BUMPER_RIGHT
+    return None
+
+
+class BulletRobot:
+    """One Turtlebot2 body in ``client`` (a :class:`BulletClient`).
+
+    Joint and link indices are looked up by name; the wheel radius ``r`` (m) and
+    separation ``b`` (m) and the body radius (m) are read from the loaded model, so
+    the URDF is their one source.
+
+    Arguments:
+        client:    the physics client the body lives in.
+        x, y, yaw: initial pose (world frame, m, rad).
+        urdf_path: the model (default ``sim_world/bullet/urdf/turtlebot2.urdf``).
+        max_wheel_torque: force limit (N m) of each wheel's velocity motor.
+    """
+
+    def __init__(self, client: BulletClient, x: float = 0.0, y: float = 0.0, yaw: float = 0.0,
+                 urdf_path: str | Path = URDF_PATH, max_wheel_torque: float = MAX_WHEEL_TORQUE,
+                 accel_step: float = math.inf):
+        self.client = client
+        self.max_wheel_torque = float(max_wheel_torque)
+        self.accel_step = float(accel_step)  # m/s, largest change of the linear speed per command
+        self.linear = 0.0                     # m/s, the smoothed linear speed last applied
+        self.body = client.loadURDF(str(urdf_path), basePosition=[x, y, 0.0],
+                                    flags=pybullet.URDF_USE_INERTIA_FROM_FILE
+                                    | pybullet.URDF_USE_IMPLICIT_CYLINDER)
+        self.joint_index: dict[str, int] = {}
+        self.link_index: dict[str, int] = {"base_link": -1}
+        for j in range(client.getNumJoints(self.body)):
+            info = client.getJointInfo(self.body, j)
+            self.joint_index[info[1].decode()] = j
+            self.link_index[info[12].decode()] = j  # a joint's child link shares its index
+        self.left_wheel = self._joint(LEFT_WHEEL_JOINT)
+        self.right_wheel = self._joint(RIGHT_WHEEL_JOINT)
+        # geometry from the model: wheel axles' y (parent frame), wheel and body radii
+        y_left = client.getJointInfo(self.body, self.left_wheel)[14][1]
+        y_right = client.getJointInfo(self.body, self.right_wheel)[14][1]
+        self.wheel_separation = abs(y_left - y_right)  # m
+        self.wheel_radius = self._shape_radius(self.link_index[LEFT_WHEEL_LINK], pybullet.GEOM_SPHERE)  # m
+        self.body_radius = self._shape_radius(-1, pybullet.GEOM_CYLINDER)  # m
+        self._com_offset = np.asarray(client.getDynamicsInfo(self.body, -1)[3], dtype=float)
+        for link in self.link_index.values():
+            client.changeDynamics(self.body, link, linearDamping=0.0, angularDamping=0.0)
+        self.place(x, y, yaw)
+
+    def _joint(self, name: str) -> int:
+        try:
+            return self.joint_index[name]
+        except KeyError:
+            raise KeyError(f"joint {name!r} not in the model; joints are "
+                           f"{', '.join(self.joint_index)}") from None
+
+    def _shape_radius(self, link: int, geom: int) -> float:
+        """Radius (m) of the first collision shape of type ``geom`` (sphere or cylinder) of ``link``."""
+        for shape in self.client.getCollisionShapeData(self.body, link):
+            if shape[2] == geom:
+                # dimensions: sphere (radius, ...), cylinder (length, radius, 0)
+                return float(shape[3][0] if geom == pybullet.GEOM_SPHERE else shape[3][1])
+        raise ValueError(f"link {link} of the model has no collision shape of type {geom}")
+
+    # ------------------------------------------------------------------ commands
+    def wheel_rates(self, linear: float, angular: float) -> tuple[float, float]:
+        """(left, right) wheel rates (rad/s) of a differential drive: ``(v -+ w b / 2) / r``."""
+        half = 0.5 * angular * self.wheel_separation
+        return (linear - half) / self.wheel_radius, (linear + half) / self.wheel_radius
+
+    def apply_cmd(self, linear: float, angular: float) -> None:
+        """Drive at ``linear`` m/s forward and ``angular`` rad/s counter-clockwise (velocity motors).
+
+        The linear speed moves towards ``linear`` by at most ``accel_step`` m/s per call
+        (one call per control step: the velocity smoother); ``angular`` is applied as given.
+        """
+        v = min(max(float(linear), self.linear - self.accel_step), self.linear + self.accel_step)
+        self.linear = v
+        left, right = self.wheel_rates(v, float(angular))
+        self.client.setJointMotorControlArray(
+            self.body, [self.left_wheel, self.right_wheel], pybullet.VELOCITY_CONTROL,
+            targetVelocities=[left, right], forces=[self.max_wheel_torque] * 2)
+
+    def place(self, x: float, y: float, yaw: float) -> None:
+        """Put the robot at rest at (x, y) m, heading ``yaw`` rad, wheels on the ground."""
+        c = self.client
+        orn = c.getQuaternionFromEuler([0.0, 0.0, yaw])
+        rot = np.asarray(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        com = np.array([x, y, PLACE_CLEARANCE]) + rot @ self._com_offset
+        c.resetBasePositionAndOrientation(self.body, com.tolist(), orn)
+        c.resetBaseVelocity(self.body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        for j in (self.left_wheel, self.right_wheel):
+            c.resetJointState(self.body, j, 0.0, 0.0)
+        self.linear = 0.0
+        self.apply_cmd(0.0, 0.0)
+
+    # ------------------------------------------------------------------ sensors
+    def _frame(self):
+        """(origin of base_link, float [3], m; rotation matrix, float [3, 3]) in the world frame."""
+        com, orn = self.client.getBasePositionAndOrientation(self.body)
+        rot = np.asarray(self.client.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        return np.asarray(com) - rot @ self._com_offset, rot
+
+    def pose(self) -> tuple[float, float, float]:
+        """(x m, y m, yaw rad) of base_link in the world frame (yaw of its forward axis)."""
+        origin, rot = self._frame()
+        return float(origin[0]), float(origin[1]), math.atan2(rot[1, 0], rot[0, 0])
+
+    def tilt(self) -> float:
+        """Angle (rad) between the robot's up axis and the world's: 0 when upright."""
+        _, rot = self._frame()
+        return math.acos(max(-1.0, min(1.0, rot[2, 2])))
+
+    def contact_bearings(self, ignore_bodies=(), contacts=None) -> list[tuple[float, int]]:
+        """(bearing rad in base_link, other body id) of every touching contact of this robot.
+
+        The bearing is that of the direction from the robot towards the obstacle (minus
+        the contact normal, which points from the obstacle to the robot).  Contacts with
+        bodies in ``ignore_bodies``, farther apart than ``BUMP_DISTANCE`` or with a mostly
+        vertical normal are left out.  ``contacts``: this robot's contact points when the
+        caller already has them (pybullet's getContactPoints tuples), else they are queried.
+        """
+        if contacts is None:
+            contacts = self.client.getContactPoints(bodyA=self.body)
+        if not contacts:
+            return []
+        _, _, yaw = self.pose()
+        out = []
+        for cp in contacts:
+            other = cp[2] if cp[1] == self.body else cp[1]
+            if other == self.body or other in ignore_bodies or cp[8] > BUMP_DISTANCE:
+                continue
+            nx, ny = cp[7][0], cp[7][1]  # normal on B, pointing from B to A
+            if cp[1] != self.body:
+                nx, ny = -nx, -ny
+            if math.hypot(nx, ny) < BUMP_MIN_HORIZONTAL:
+                continue
+            out.append((math.atan2(-ny, -nx) - yaw, other))
+        return out
+
+    def bumper_events(self, world, ignore_bodies=(), contacts=None) -> list[int]:
+        """Bumper codes (LEFT=0, CENTER=1, RIGHT=2, sorted, unique) pressed now.
+
+        ``world`` is any object with a ``ground_id`` (the ground's body id, never a bump);
+        contacts with ``ignore_bodies`` press nothing either.  Sectors: see
+        :func:`bumper_for_bearing`; rear contacts press nothing.  ``contacts``: as for
+        :meth:`contact_bearings`.
+        """
+        ignore = {world.ground_id, *ignore_bodies}
+        pressed = {bumper_for_bearing(b) for b, _ in self.contact_bearings(ignore, contacts)}
+        pressed.discard(None)
+        return sorted(pressed)
+
+
+class BulletObservation(NamedTuple):
+    """What every robot senses at the start of a control step (n robots)."""
+
+    x: np.ndarray            # float [n], m, world frame
+    y: np.ndarray            # float [n], m
+    yaw: np.ndarray          # float [n], rad
+    bumpers: tuple           # n tuples of bumper codes pressed during the last step (events:
+    #                          released before, pressed now, as the Kobuki reports them)
+    targets: tuple           # n float [k_i, 2]: ground targets within V_r in base_link
+    #                          (x forward, y left, m), nearest first (ties: lower index)
+    target_ids: tuple        # n int [k_i]: their indices
+    carried: np.ndarray      # int [n], targets in the load
+    processing: np.ndarray   # bool [n], a target is being processed
+    intensity: np.ndarray    # float [n, 2], microphone readings, repulsion / attraction
+
+
+class BulletWorld:
+    """A Rep-Att arena in pybullet with its own DIRECT physics client.
+
+    Arguments:
+        params: :class:`repatt_ros.core.params.Params` (world size, nest, robots, targets,
+                signal model, control rate ...).
+        seed:   seed of the world's generator (default ``params.run.seed``).
+        physics_dt: physics step aimed at (s); the control period ``p.dt`` is split into
+                ``substeps = round(p.dt / physics_dt)`` equal steps.
+        urdf_path, max_wheel_torque: passed to every :class:`BulletRobot` (defaults
+                ``URDF_PATH``, ``MAX_WHEEL_TORQUE`` N m).
+
+    State (world frame): ``target_xy`` float [m, 2] m, ``on_ground`` bool [m],
+    ``holder`` int [m] (robot processing or carrying a target, -1 otherwise),
+    ``carried`` int [n], ``processing`` bool [n], ``processed`` int [n] (target being
+    processed, -1 none), ``speaker`` bool [n, 2], ``delivered`` int, ``steps`` int,
+    ``time`` s.  See the module docstring for the step order and contact rules.
+    """
+
+    def __init__(self, params, seed: int | None = None, physics_dt: float = PHYSICS_DT,
+                 urdf_path: str | Path | None = None, max_wheel_torque: float | None = None):
+        self.params = params
+        self.p = params.core()
+        self.seed = int(params.run.seed if seed is None else seed)
+        self.rng = np.random.default_rng(self.seed)
+        self.scenario = scn = build_scenario(params, self.rng)
+        self.substeps = max(1, int(round(self.p.dt / physics_dt)))
+        self.physics_dt = self.p.dt / self.substeps  # s
+        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        c = self.client
+        c.resetSimulation()
+        c.setGravity(0.0, 0.0, -GRAVITY)
+        c.setTimeStep(self.physics_dt)
+        c.setPhysicsEngineParameter(fixedTimeStep=self.physics_dt, numSubSteps=0,
+                                    deterministicOverlappingPairs=1,
+                                    numSolverIterations=SOLVER_ITERATIONS)
+        self.ground_id = c.createMultiBody(
+            baseMass=0.0, baseCollisionShapeIndex=c.createCollisionShape(pybullet.GEOM_PLANE))
+        c.changeDynamics(self.ground_id, -1, lateralFriction=GROUND_FRICTION)
+        self.wall_ids = self._make_walls(scn.half_x, scn.half_y)
+        accel_step = params.bullet.accel_limit * self.p.dt   # m/s per control step
+        self.robots = [BulletRobot(c, float(x), float(y), float(h), urdf_path=urdf_path or URDF_PATH,
+                                   max_wheel_torque=(MAX_WHEEL_TORQUE if max_wheel_torque is None
+                                                     else max_wheel_torque),
+                                   accel_step=accel_step)
+                       for x, y, h in zip(scn.robot_x, scn.robot_y, scn.robot_heading)]
+        self._robot_index = {r.body: i for i, r in enumerate(self.robots)}   # body id -> robot
+        self.nest_id = None
+        body_radius = self.robots[0].body_radius
+        nest_body = scn.nest_radius + self.p.radius - body_radius - NEST_CONTACT_INSET
+        if scn.nest_radius > 0.0 and nest_body > 0.0:
+            self.nest_id = self._make_cylinder(0.0, 0.0, nest_body)
+        self.obstacle_ids = [self._make_cylinder(float(ox), float(oy), float(r))
+                             for ox, oy, r in scn.obstacle_xyr]
+        n, m = len(self.robots), len(scn.targets)
+        self.target_xy = np.asarray(scn.targets, dtype=float).reshape(m, 2).copy()
+        self.on_ground = np.ones(m, dtype=bool)
+        self.holder = np.full(m, -1, dtype=np.int64)
+        self.carried = np.zeros(n, dtype=np.int64)
+        self.processing = np.zeros(n, dtype=bool)
+        self.processed = np.full(n, -1, dtype=np.int64)
+        self.speaker = np.zeros((n, 2), dtype=bool)
+        self.homing = np.zeros(n, dtype=bool)
+        self.delivered = 0
+        self.steps = 0
+        s = len(scn.sources)
+        self._ex = np.zeros(n + s)  # emitters: robots, then static sources
+        self._ey = np.zeros(n + s)
+        self._ex[n:] = scn.sources[:, 0] if s else 0.0
+        self._ey[n:] = scn.sources[:, 1] if s else 0.0
+        self._e_on = np.zeros((n + s, 2), dtype=np.bool_)
+        for q in range(s):
+            self._e_on[n + q, int(scn.sources[q, 2])] = True
+        self._bumpers: list[set] = [set() for _ in range(n)]   # presses during the last step
+        self._pressed: list[set] = [set() for _ in range(n)]   # bumpers held down now
+        self.band_edges = np.asarray(scn.band_edges, dtype=float)   # m
+        self.band_time = np.zeros(len(scn.band_edges) + 1)          # s of robot-time per band
+
+    # ------------------------------------------------------------------ building
+    def _make_walls(self, half_x: float, half_y: float) -> list[int]:
+        c, t, h = self.client, WALL_THICKNESS, WALL_HEIGHT
+        ids = []
+        for cx, cy, ex, ey in ((half_x + t / 2, 0.0, t / 2, half_y + t),
+                               (-half_x - t / 2, 0.0, t / 2, half_y + t),
+                               (0.0, half_y + t / 2, half_x + t, t / 2),
+                               (0.0, -half_y - t / 2, half_x + t, t / 2)):
+            shape = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[ex, ey, h / 2])
+            ids.append(c.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape,
+                                         basePosition=[cx, cy, h / 2]))
+        return ids
+
+    def _make_cylinder(self, x: float, y: float, radius: float) -> int:
+        c = self.client
+        shape = c.createCollisionShape(pybullet.GEOM_CYLINDER, radius=radius, height=OBSTACLE_HEIGHT)
+        return c.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape,
+                                 basePosition=[x, y, OBSTACLE_HEIGHT / 2])
+
+    # ------------------------------------------------------------------ access
+    @property
+    def n_robots(self) -> int:
+        return len(self.robots)
+
+    @property
+    def n_targets(self) -> int:
+        return len(self.target_xy)
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+        return self.steps * self.p.dt
+
+    def place_robot(self, i: int, x: float, y: float, yaw: float) -> None:
+        """Put robot ``i`` at rest at (x, y) m, heading ``yaw`` rad (world frame); clears its bumps."""
+        self.robots[i].place(x, y, yaw)
+        self._bumpers[i].clear()
+        self._pressed[i].clear()
+
+    def held(self, i: int) -> tuple[int, ...]:
+        """Bumper codes of robot ``i`` held down now (after the last sub-step), sorted."""
+        return tuple(sorted(self._pressed[i]))
+
+    def poses(self) -> np.ndarray:
+        """float [n, 3]: x m, y m, yaw rad of every robot (world frame)."""
+        return np.array([r.pose() for r in self.robots], dtype=float).reshape(-1, 3)
+
+    def counts(self) -> dict:
+        """Targets on the ground, being processed, carried and delivered, and the total."""
+        return {"ground": int(self.on_ground.sum()), "processing": int(self.processing.sum()),
+                "carried": int(self.carried.sum()), "delivered": int(self.delivered),
+                "total": self.n_targets}
+
+    def check_conservation(self) -> None:
+        """Raise :class:`sim_world.engine.simulation.ConservationError` unless
+        ground + processing + carried + delivered == total."""
+        k = self.counts()
+        if k["ground"] + k["processing"] + k["carried"] + k["delivered"] != k["total"]:
+            raise ConservationError(
+                f"targets not conserved at t={self.time:.3f} s: ground {k['ground']} + processing "
+                f"{k['processing']} + carried {k['carried']} + delivered {k['delivered']} "
+                f"!= {k['total']}")
+
+    # ------------------------------------------------------------------ step
+    def request_pickup(self, i: int) -> int:
+        """Robot ``i`` picks up: the nearest ground target within ``p.radius + CONTACT_EPS``
+        of its centre leaves the ground.  Returns the target's index, or -1 (none in
+        reach, or already processing)."""
+        if self.processing[i] or not self.on_ground.any():
+            return -1
+        x, y, _ = self.robots[i].pose()
+        d2 = np.sum((self.target_xy - (x, y)) ** 2, axis=1)
+        d2[~self.on_ground] = np.inf
+        best = int(np.argmin(d2))  # ties: the lower index
+        grab = self.p.radius + CONTACT_EPS
+        if not d2[best] <= grab * grab:
+            return -1
+        self.on_ground[best] = False
+        self.holder[best] = i
+        self.processed[i] = best
+        self.processing[i] = True
+        return best
+
+    def request_finish_pickup(self, i: int) -> bool:
+        """The processed target of robot ``i`` joins its load; False when none was processed."""
+        if not self.processing[i]:
+            return False
+        self.processing[i] = False
+        self.processed[i] = -1
+        self.carried[i] += 1
+        return True
+
+    def request_deposit(self, i: int) -> int:
+        """Robot ``i`` delivers its load if its disc touches the nest (centre within
+        ``nest_radius + p.radius + DEPOSIT_SLACK`` of the origin).  Returns the count delivered."""
+        if self.carried[i] == 0:
+            return 0
+        x, y, _ = self.robots[i].pose()
+        reach = self.scenario.nest_radius + self.p.radius + DEPOSIT_SLACK
+        if x * x + y * y > reach * reach:
+            return 0
+        k = int(self.carried[i])
+        self.delivered += k
+        self.carried[i] = 0
+        self.holder[self.holder == i] = -1  # delivered targets have no holder
+        return k
+
+    def step(self, cmd) -> None:
+        """Advance one control period (``p.dt`` s) under ``cmd``.
+
+        ``cmd`` has ``linear`` (float [n], m/s) and ``angular`` (float [n], rad/s), and
+        optionally ``speaker`` (bool [n, 2]), ``pickup``, ``finish_pickup``, ``deposit``
+        (bool [n]) and ``state`` (int [n]): a :class:`repatt_ros.core.policy.Command` fits.
+        A missing field means no requests, speakers as they were, no robot homing.
+        """
+        n = self.n_robots
+        pickup = getattr(cmd, "pickup", None)
+        finish = getattr(cmd, "finish_pickup", None)
+        deposit = getattr(cmd, "deposit", None)
+        speaker = getattr(cmd, "speaker", None)
+        state = getattr(cmd, "state", None)
+        for i in range(n):
+            if pickup is not None and pickup[i]:
+                self.request_pickup(i)
+            if finish is not None and finish[i]:
+                self.request_finish_pickup(i)
+            if deposit is not None and deposit[i]:
+                self.request_deposit(i)
+        if speaker is not None:
+            self.speaker[:] = np.asarray(speaker, dtype=bool).reshape(n, 2)
+        self.homing[:] = False if state is None else np.asarray(state).reshape(n) == HOMING
+        for i, robot in enumerate(self.robots):
+            robot.apply_cmd(float(cmd.linear[i]), float(cmd.angular[i]))
+            self._bumpers[i].clear()
+        index = self._robot_index
+        pressed = self._pressed
+        for _ in range(self.substeps):
+            self.client.stepSimulation()
+            # one query for every contact of the world; only robots touching something but
+            # the ground are looked at (the same contacts a per-robot query returns)
+            touching: dict[int, list] = {}
+            for cp in self.client.getContactPoints():
+                for body in (cp[1], cp[2]):
+                    if body in index and (cp[2] if body == cp[1] else cp[1]) != self.ground_id:
+                        touching.setdefault(index[body], []).append(cp)
+            for i in range(n):
+                now = set()
+                if i in touching:
+                    allowed = (self.nest_id,) if self.homing[i] and self.nest_id is not None else ()
+                    now = set(self.robots[i].bumper_events(self, allowed, touching[i]))
+                self._bumpers[i] |= now - pressed[i]     # presses: released before, pressed now
+                pressed[i] = now
+        self.steps += 1
+        if len(self.scenario.sources):
+            self._add_band_time()
+
+    def _add_band_time(self) -> None:
+        """Credit one control period to each robot's distance band from the first static
+        source (after the move, as the fast engine does)."""
+        sx, sy = self.scenario.sources[0, 0], self.scenario.sources[0, 1]
+        for x, y, _ in self.poses():
+            d = math.hypot(x - sx, y - sy)
+            self.band_time[int(np.searchsorted(self.band_edges, d, side="right"))] += self.p.dt
+
+    def band_fractions(self) -> list[float]:
+        """Share of robot-time spent in each band (< e0, [e0, e1), ..., >= e_last); [] without
+        a static source."""
+        total = self.band_time.sum()
+        return [float(t / total) for t in self.band_time] if total > 0 else []
+
+    # ------------------------------------------------------------------ observe
+    def observe(self) -> BulletObservation:
+        """Every robot's observation now (see :class:`BulletObservation`).
+
+        Microphones: :func:`repatt_ros.core.signals.sense_intensities` at the robots' current
+        positions, from the robots' speakers of the last :meth:`step` and the static
+        sources; each call is one reading (the noisy model draws from the world's generator).
+        """
+        n = self.n_robots
+        poses = self.poses()
+        x = np.ascontiguousarray(poses[:, 0])
+        y = np.ascontiguousarray(poses[:, 1])
+        yaw = np.ascontiguousarray(poses[:, 2])
+        self._ex[:n] = x
+        self._ey[:n] = y
+        self._e_on[:n] = self.speaker
+        intensity = np.zeros((n, 2))
+        sense_intensities(x, y, self._ex, self._ey, self._e_on, True, self.p, self.rng, intensity)
+        targets, ids = [], []
+        ground = np.flatnonzero(self.on_ground)
+        for i in range(n):
+            dx = self.target_xy[ground, 0] - x[i]
+            dy = self.target_xy[ground, 1] - y[i]
+            d2 = dx * dx + dy * dy
+            seen = d2 <= self.p.view_range * self.p.view_range
+            order = np.argsort(d2[seen], kind="stable")  # nearest first, ties to the lower index
+            c, s = math.cos(yaw[i]), math.sin(yaw[i])
+            sx, sy = dx[seen][order], dy[seen][order]
+            targets.append(np.stack([c * sx + s * sy, -s * sx + c * sy], axis=1).reshape(-1, 2))
+            ids.append(ground[seen][order])
+        return BulletObservation(
+            x=x, y=y, yaw=yaw, bumpers=tuple(tuple(sorted(b)) for b in self._bumpers),
+            targets=tuple(targets), target_ids=tuple(ids), carried=self.carried.copy(),
+            processing=self.processing.copy(), intensity=intensity)
+
+    # ------------------------------------------------------------------ lifetime
+    def close(self) -> None:
+        """Disconnect the physics client (the world is unusable afterwards)."""
+        if getattr(self, "client", None) is not None:
+            try:
+                self.client.disconnect()
+            except pybullet.error:
+                pass
+            self.client = None
+
+    def __enter__(self) -> "BulletWorld":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

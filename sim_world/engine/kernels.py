@@ -1,0 +1,470 @@
+"""The fast headless engine: a 2-D kinematic foraging world, JIT-compiled.
+
+Each control step (``p.dt`` = 0.025 s at 40 Hz), in this order:
+
+1. **observe** (:func:`observe`): poses, the microphone readings of every robot
+   from the speakers of the previous step (:func:`repatt_ros.core.signals.sense_intensities`,
+   positions at the start of the step), bumps of the previous move, ground targets
+   within V_r (a coarse grid of cells of side >= V_r answers "none near" in one look-up,
+   a fine grid of half that side is scanned row by row otherwise; all ground targets for
+   the Global Detector), load and processing flags;
+2. **decide**: :func:`repatt_ros.core.policy.controller_step`, the controller the ROS
+   node runs;
+3. **requests** (:func:`apply_requests`): pick-ups (the nearest ground target
+   within the robot's radius leaves the ground), finished pick-ups (into the load),
+   deposits (at the nest: the load is delivered);
+4. **move** (:func:`move`): robots in index order rotate by ``angular * dt`` and
+   then advance ``linear * dt`` along the new heading; a move that would press into
+   a wall, the nest (unless homing), an obstacle disc or a robot already placed this
+   step (closer than the contact distance *and* closer than before) is refused and
+   the robot reports a bump with the obstacle's outward normal.
+
+The world is differential-drive kinematics with no slip; robots are discs of
+radius ``p.radius``; targets are points.  Randomness: one ``numpy.random.Generator``
+per run, drawn in the fixed order noise (receivers, types, emitters) then the
+controller's draws (robot order); numba's Generator gives the very same numbers
+as numpy's, so :mod:`sim_world.engine.reference` reproduces a run exactly.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from repatt_ros.core.jit import njit
+from repatt_ros.core.policy import HOMING, controller_step, wrap_angle
+from repatt_ros.core.signals import sense_intensities
+
+# indices of World.counters
+C_STEP = 0        # control steps done
+C_DELIVERED = 1   # targets deposited at the nest
+C_GROUND = 2      # targets on the ground
+C_EVENTS = 3      # deposit events recorded
+C_GOAL_STEP = 4   # step at whose end the goal was reached (-1: not yet)
+
+CONTACT_EPS = 1e-9  # m, slack of the touching tests
+FINE_PER_CELL = 2   # fine cells per coarse cell side: the searches visit the fine cells a disc of V_r touches
+SEARCH_SLACK = 1e-6  # m, the searches visit a cell when it may hold a target this much beyond the radius
+
+
+class World(NamedTuple):
+    """Mutable world state (arrays; the scalars are 0-d-free floats)."""
+
+    half_x: float
+    half_y: float
+    nest_radius: float
+    px: np.ndarray           # float [n], m
+    py: np.ndarray           # float [n], m
+    heading: np.ndarray      # float [n], rad
+    carried: np.ndarray      # int [n]
+    processing: np.ndarray   # bool [n]
+    bumped: np.ndarray       # bool [n]
+    bump_normal: np.ndarray  # float [n], rad
+    tx: np.ndarray           # float [m], m
+    ty: np.ndarray           # float [m], m
+    alive: np.ndarray        # bool [m], target on the ground
+    cell_size: float         # m
+    ncx: int
+    ncy: int
+    cell_start: np.ndarray   # int [ncx * ncy + 1], CSR offsets into cell_items
+    cell_items: np.ndarray   # int [m], target indices sorted by cell
+    near_count: np.ndarray   # int [ncx * ncy], ground targets in the 3 x 3 cells around each cell
+    fine_size: float         # m, side of the fine cells (cell_size / FINE_PER_CELL) of the searches
+    fncx: int
+    fncy: int
+    fine_start: np.ndarray   # int [fncx * fncy + 1], first slot of each fine cell (targets sorted by cell)
+    fine_x: np.ndarray       # float [m], x of the target in each slot, m; inf once it left the ground
+    fine_y: np.ndarray       # float [m], m; inf once it left the ground
+    fine_id: np.ndarray      # int [m], target index in each slot
+    slot_of: np.ndarray      # int [m], slot of each target
+    nearest: np.ndarray      # int [n], scratch: nearest visible target of each robot (-1: none)
+    obstacles: np.ndarray    # float [o, 3], discs x, y, radius (nest excluded)
+    ex: np.ndarray           # float [n + s], emitter positions (robots, then static sources)
+    ey: np.ndarray           # float [n + s]
+    e_on: np.ndarray         # bool [n + s, 2]
+    counters: np.ndarray     # int [5], see C_*
+    ev_time: np.ndarray      # float [m + 1], s, time of each deposit event
+    ev_delivered: np.ndarray  # int [m + 1], delivered count after it
+    band_source: np.ndarray  # float [2], the first static source (nan: none), m
+    band_edges: np.ndarray   # float [b], m, increasing
+    band_time: np.ndarray    # float [b + 1], s robots spent at distance < e0, [e0, e1), ..., >= e_last
+
+
+def _bucket(t, half_x, half_y, cell):
+    """Targets float [m, 2] sorted into square cells of side ``cell`` (m) over the arena.
+
+    Returns ``(ncx, ncy, order, start)``: the grid size, the target indices sorted by
+    cell (stable) and the CSR offsets, int [ncx * ncy + 1], of each cell's run in ``order``.
+    """
+    ncx = max(1, int(math.ceil(2.0 * half_x / cell)))
+    ncy = max(1, int(math.ceil(2.0 * half_y / cell)))
+    if len(t):
+        cx = np.clip(((t[:, 0] + half_x) / cell).astype(np.int64), 0, ncx - 1)
+        cy = np.clip(((t[:, 1] + half_y) / cell).astype(np.int64), 0, ncy - 1)
+        cid = cy * ncx + cx
+        order = np.argsort(cid, kind="stable").astype(np.int64)
+        counts = np.bincount(cid, minlength=ncx * ncy)
+    else:
+        order = np.zeros(0, dtype=np.int64)
+        counts = np.zeros(ncx * ncy, dtype=np.int64)
+    return ncx, ncy, order, np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+
+
+def make_world(scn, p):
+    """World for a :class:`sim_world.scenario.Scenario` and CoreParams ``p``."""
+    n = scn.n_robots
+    t = scn.targets
+    m = len(t)
+    extent = 2.0 * max(scn.half_x, scn.half_y)
+    cell = max(p.view_range, p.radius) if math.isfinite(p.view_range) else extent
+    cell = min(max(cell, 1e-3), extent)
+    ncx, ncy, order, start = _bucket(t, scn.half_x, scn.half_y, cell)
+    counts = np.diff(start)
+    grid = counts.reshape(ncy, ncx)
+    padded = np.pad(grid, 1)
+    near = sum(padded[1 + dy:1 + dy + ncy, 1 + dx:1 + dx + ncx]
+               for dy in (-1, 0, 1) for dx in (-1, 0, 1)).reshape(-1).astype(np.int64)
+    fine = max(cell / FINE_PER_CELL, 1e-3)
+    fncx, fncy, fine_id, fine_start = _bucket(t, scn.half_x, scn.half_y, fine)
+    slot_of = np.zeros(m, dtype=np.int64)
+    slot_of[fine_id] = np.arange(m, dtype=np.int64)
+    s = len(scn.sources)
+    e_on = np.zeros((n + s, 2), dtype=np.bool_)
+    ex = np.zeros(n + s)
+    ey = np.zeros(n + s)
+    for q in range(s):
+        ex[n + q], ey[n + q] = scn.sources[q, 0], scn.sources[q, 1]
+        e_on[n + q, int(scn.sources[q, 2])] = True
+    counters = np.zeros(5, dtype=np.int64)
+    counters[C_GROUND] = m
+    counters[C_GOAL_STEP] = -1
+    return World(
+        half_x=float(scn.half_x), half_y=float(scn.half_y), nest_radius=float(scn.nest_radius),
+        px=scn.robot_x.astype(float).copy(), py=scn.robot_y.astype(float).copy(),
+        heading=scn.robot_heading.astype(float).copy(),
+        carried=np.zeros(n, dtype=np.int64), processing=np.zeros(n, dtype=np.bool_),
+        bumped=np.zeros(n, dtype=np.bool_), bump_normal=np.zeros(n),
+        tx=t[:, 0].astype(float).copy() if m else np.zeros(0),
+        ty=t[:, 1].astype(float).copy() if m else np.zeros(0),
+        alive=np.ones(m, dtype=np.bool_), cell_size=float(cell), ncx=ncx, ncy=ncy,
+        cell_start=start, cell_items=order, near_count=near,
+        fine_size=float(fine), fncx=fncx, fncy=fncy, fine_start=fine_start,
+        fine_x=t[fine_id, 0].astype(float).copy() if m else np.zeros(0),
+        fine_y=t[fine_id, 1].astype(float).copy() if m else np.zeros(0),
+        fine_id=fine_id, slot_of=slot_of, nearest=np.full(n, -1, dtype=np.int64),
+        obstacles=np.asarray(scn.obstacle_xyr, dtype=float).reshape(-1, 3),
+        ex=ex, ey=ey, e_on=e_on, counters=counters,
+        ev_time=np.zeros(m + 1), ev_delivered=np.zeros(m + 1, dtype=np.int64),
+        band_source=(np.asarray(scn.sources[0, :2], dtype=float).copy() if s
+                     else np.full(2, np.nan)),
+        band_edges=np.asarray(scn.band_edges, dtype=float),
+        band_time=np.zeros(len(scn.band_edges) + 1),
+    )
+
+
+@njit
+def _nearest_target(tx, ty, alive, cell_start, cell_items, near_count, cs, hx, hy, ncx, ncy,
+                    x, y, radius):
+    """(count of ground targets within ``radius`` of (x, y), index of the nearest or -1).
+
+    ``radius`` must be <= the cell side ``cs`` (or infinite: every ground target
+    counts).  ``near_count[c]`` holds the ground targets in the 3 x 3 block of cells
+    around cell c, so a robot far from every target answers after one look-up.
+    Ties go to the lower target index.  Arrays are passed one by one: unpacking the
+    World tuple per robot costs more than the search.
+    """
+    count = 0
+    best = -1
+    best_d2 = math.inf
+    if not math.isfinite(radius):
+        for t in range(tx.shape[0]):
+            if alive[t]:
+                dx = tx[t] - x
+                dy = ty[t] - y
+                d2 = dx * dx + dy * dy
+                count += 1
+                if d2 < best_d2:
+                    best_d2 = d2
+                    best = t
+        return count, best
+    cx = min(max(int((x + hx) / cs), 0), ncx - 1)
+    cy = min(max(int((y + hy) / cs), 0), ncy - 1)
+    if near_count[cy * ncx + cx] == 0:
+        return 0, -1
+    r2 = radius * radius
+    for gy in range(max(cy - 1, 0), min(cy + 2, ncy)):
+        for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+            c = gy * ncx + gx
+            for q in range(cell_start[c], cell_start[c + 1]):
+                t = cell_items[q]
+                if not alive[t]:
+                    continue
+                dx = tx[t] - x
+                dy = ty[t] - y
+                d2 = dx * dx + dy * dy
+                if d2 <= r2:
+                    count += 1
+                    if d2 < best_d2 or (d2 == best_d2 and t < best):
+                        best_d2 = d2
+                        best = t
+    return count, best
+
+
+@njit
+def _nearest_fine(fx, fy, fid, fstart, near_count, cs, fs, hx, hy, ncx, ncy, fncx, fncy,
+                  xs, ys, radius, count, best):
+    """:func:`_nearest_target` for every point (xs[i], ys[i]) at once, on the fine grid.
+
+    Writes ``count[i]`` (ground targets within ``radius``, finite and <= ``cs``) and
+    ``best[i]`` (the nearest, ties to the lower target index; -1 when none): the same
+    answer as :func:`_nearest_target`.  A point far from every target answers after
+    the coarse ``near_count`` look-up; otherwise, row by row of fine cells, the slots
+    of the cells a disc of ``radius`` (plus SEARCH_SLACK) touches are scanned as one
+    run (a row's cells are consecutive slots).  Taken targets stay in their slots at
+    infinity, so they are never within reach.  One call for all points: a call per
+    robot, with its reference counting of the array arguments, costs more than the search.
+    """
+    r2 = radius * radius
+    reach = radius + SEARCH_SLACK
+    for i in range(xs.shape[0]):
+        x = xs[i]
+        y = ys[i]
+        n_in = 0
+        b = -1
+        cx = min(max(int((x + hx) / cs), 0), ncx - 1)
+        cy = min(max(int((y + hy) / cs), 0), ncy - 1)
+        if near_count[cy * ncx + cx] > 0:
+            best_d2 = math.inf
+            gy0 = min(max(int((y - reach + hy) / fs), 0), fncy - 1)
+            gy1 = min(max(int((y + reach + hy) / fs), 0), fncy - 1)
+            for gy in range(gy0, gy1 + 1):
+                lo = gy * fs - hy
+                gap = 0.0
+                if y < lo:
+                    gap = lo - y
+                elif y > lo + fs:
+                    gap = y - (lo + fs)
+                gap = max(gap - SEARCH_SLACK, 0.0)
+                half = math.sqrt(max(reach * reach - gap * gap, 0.0)) + SEARCH_SLACK
+                gx0 = min(max(int((x - half + hx) / fs), 0), fncx - 1)
+                gx1 = min(max(int((x + half + hx) / fs), 0), fncx - 1)
+                row = gy * fncx
+                for q in range(fstart[row + gx0], fstart[row + gx1 + 1]):
+                    dx = fx[q] - x
+                    dy = fy[q] - y
+                    d2 = dx * dx + dy * dy
+                    if d2 <= r2:
+                        n_in += 1
+                        t = fid[q]
+                        if d2 < best_d2 or (d2 == best_d2 and t < b):
+                            best_d2 = d2
+                            b = t
+        count[i] = n_in
+        best[i] = b
+
+
+@njit
+def _take_target(w, t):
+    """Target ``t`` leaves the ground (``alive``, the coarse counts, the fine slots)."""
+    w.alive[t] = False
+    w.counters[C_GROUND] -= 1
+    cx = min(max(int((w.tx[t] + w.half_x) / w.cell_size), 0), w.ncx - 1)
+    cy = min(max(int((w.ty[t] + w.half_y) / w.cell_size), 0), w.ncy - 1)
+    for gy in range(max(cy - 1, 0), min(cy + 2, w.ncy)):
+        for gx in range(max(cx - 1, 0), min(cx + 2, w.ncx)):
+            w.near_count[gy * w.ncx + gx] -= 1
+    w.fine_x[w.slot_of[t]] = math.inf
+    w.fine_y[w.slot_of[t]] = math.inf
+
+
+@njit(inline="always")
+def observe(w, obs, p, rng):
+    """Fill ``obs`` from the world at the start of a step (see the module docstring).
+
+    The arrays are taken out of the tuples once: per-robot attribute look-ups on
+    the World / Observation tuples cost more than the work.
+    """
+    px, py, heading = w.px, w.py, w.heading
+    ex, ey = w.ex, w.ey
+    bumped, bump_normal, carried, processing = w.bumped, w.bump_normal, w.carried, w.processing
+    tx, ty = w.tx, w.ty
+    o_x, o_y, o_heading = obs.x, obs.y, obs.heading
+    o_bumped, o_normal, o_carried, o_processing = obs.bumped, obs.bump_normal, obs.carried, obs.processing
+    o_seen, o_tx, o_ty = obs.n_seen, obs.target_x, obs.target_y
+    nearest = w.nearest
+    n = px.shape[0]
+    for i in range(n):
+        o_x[i] = px[i]
+        o_y[i] = py[i]
+        o_heading[i] = heading[i]
+        ex[i] = px[i]
+        ey[i] = py[i]
+        o_bumped[i] = bumped[i]
+        o_normal[i] = bump_normal[i]
+        o_carried[i] = carried[i]
+        o_processing[i] = processing[i]
+    view = p.view_range
+    if math.isfinite(view):
+        _nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
+                      w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
+                      px, py, view, o_seen, nearest)
+    else:
+        for i in range(n):
+            o_seen[i], nearest[i] = _nearest_target(
+                tx, ty, w.alive, w.cell_start, w.cell_items, w.near_count, w.cell_size,
+                w.half_x, w.half_y, w.ncx, w.ncy, px[i], py[i], view)
+    for i in range(n):
+        b = nearest[i]
+        if b >= 0:
+            o_tx[i] = tx[b]
+            o_ty[i] = ty[b]
+    sense_intensities(px, py, ex, ey, w.e_on, True, p, rng, obs.intensity)
+
+
+@njit(inline="always")
+def apply_requests(w, cmd, p):
+    """Pick-ups, finished pick-ups and deposits of this step, in robot order."""
+    px, py, carried, processing, e_on = w.px, w.py, w.carried, w.processing, w.e_on
+    pickup, finish, deposit, speaker = cmd.pickup, cmd.finish_pickup, cmd.deposit, cmd.speaker
+    counters = w.counters
+    n = px.shape[0]
+    grab = p.radius + CONTACT_EPS
+    reach = w.nest_radius + p.radius + CONTACT_EPS
+    for i in range(n):
+        if pickup[i] and not processing[i]:
+            one = np.zeros(1, dtype=np.int64)
+            found = np.full(1, -1, dtype=np.int64)
+            _nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
+                          w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
+                          px[i:i + 1], py[i:i + 1], grab, one, found)
+            best = found[0]
+            if best >= 0:
+                _take_target(w, best)
+                processing[i] = True
+        if finish[i] and processing[i]:
+            processing[i] = False
+            carried[i] += 1
+        if deposit[i] and carried[i] > 0:
+            d2 = px[i] * px[i] + py[i] * py[i]
+            if d2 <= reach * reach:
+                counters[C_DELIVERED] += carried[i]
+                carried[i] = 0
+                e = counters[C_EVENTS]
+                w.ev_time[e] = (counters[C_STEP] + 1) * p.dt
+                w.ev_delivered[e] = counters[C_DELIVERED]
+                counters[C_EVENTS] = e + 1
+        e_on[i, 0] = speaker[i, 0]
+        e_on[i, 1] = speaker[i, 1]
+
+
+@njit(inline="always")
+def move(w, cmd, p):
+    """Integrate the commands for one step; refused moves become bumps (module docstring)."""
+    px, py, heading, bumped, bump_normal = w.px, w.py, w.heading, w.bumped, w.bump_normal
+    linear, angular, state = cmd.linear, cmd.angular, cmd.state
+    obstacles = w.obstacles
+    n_obst = obstacles.shape[0]
+    half_x, half_y, nest_radius = w.half_x, w.half_y, w.nest_radius
+    dt = p.dt
+    n = px.shape[0]
+    r = p.radius
+    contact2 = (2.0 * r) * (2.0 * r)
+    for i in range(n):
+        bumped[i] = False
+        h = wrap_angle(heading[i] + angular[i] * dt)
+        heading[i] = h
+        step = linear[i] * dt
+        if step == 0.0:
+            continue
+        x = px[i]
+        y = py[i]
+        nx = x + step * math.cos(h)
+        ny = y + step * math.sin(h)
+        blocked = False
+        normal = 0.0
+        if nx > half_x - r and nx > x:
+            blocked, normal = True, math.pi
+        elif nx < -half_x + r and nx < x:
+            blocked, normal = True, 0.0
+        elif ny > half_y - r and ny > y:
+            blocked, normal = True, -0.5 * math.pi
+        elif ny < -half_y + r and ny < y:
+            blocked, normal = True, 0.5 * math.pi
+        if not blocked and nest_radius > 0.0 and state[i] != HOMING:
+            reach = nest_radius + r
+            d2_new = nx * nx + ny * ny
+            if d2_new < reach * reach and d2_new < x * x + y * y:
+                blocked, normal = True, math.atan2(y, x)
+        if not blocked:
+            for o in range(n_obst):
+                ox = obstacles[o, 0]
+                oy = obstacles[o, 1]
+                reach = obstacles[o, 2] + r
+                d2_new = (nx - ox) * (nx - ox) + (ny - oy) * (ny - oy)
+                if d2_new < reach * reach and d2_new < (x - ox) * (x - ox) + (y - oy) * (y - oy):
+                    blocked, normal = True, math.atan2(y - oy, x - ox)
+                    break
+        if not blocked:
+            for j in range(n):
+                if j == i:
+                    continue
+                dxn = nx - px[j]
+                dyn = ny - py[j]
+                d2_new = dxn * dxn + dyn * dyn
+                if d2_new < contact2:
+                    dxo = x - px[j]
+                    dyo = y - py[j]
+                    if d2_new < dxo * dxo + dyo * dyo:
+                        blocked, normal = True, math.atan2(dyo, dxo)
+                        break
+        if blocked:
+            bumped[i] = True
+            bump_normal[i] = normal
+        else:
+            px[i] = nx
+            py[i] = ny
+
+
+@njit(inline="always")
+def _add_band_time(w, dt):
+    """Credit ``dt`` to the distance band of each robot from the first static source."""
+    sx, sy = w.band_source[0], w.band_source[1]
+    edges, band_time = w.band_edges, w.band_time
+    for i in range(w.px.shape[0]):
+        dx = w.px[i] - sx
+        dy = w.py[i] - sy
+        d = math.sqrt(dx * dx + dy * dy)
+        k = 0
+        while k < edges.shape[0] and d >= edges[k]:
+            k += 1
+        band_time[k] += dt
+
+
+# The controller, compiled into the step loop below (the same source, inlined by numba):
+# a call per step to a compiled function taking the state tuples costs an atomic
+# reference-count increment and decrement per array in them, more than the step's work.
+_controller_step_inlined = njit(inline="always", cache=False)(
+    getattr(controller_step, "py_func", controller_step))
+
+
+@njit
+def advance(w, s, obs, cmd, p, rng, stop_step, goal_count):
+    """Run control steps until ``stop_step`` or until ``goal_count`` targets are delivered.
+
+    observe, the controller, apply_requests and move are inlined into this loop
+    (see ``_controller_step_inlined``).
+    """
+    counters = w.counters
+    while counters[C_STEP] < stop_step:
+        observe(w, obs, p, rng)
+        _controller_step_inlined(s, obs, cmd, p, rng)
+        apply_requests(w, cmd, p)
+        move(w, cmd, p)
+        if not math.isnan(w.band_source[0]):
+            _add_band_time(w, p.dt)
+        counters[C_STEP] += 1
+        if counters[C_DELIVERED] >= goal_count:
+            if counters[C_GOAL_STEP] < 0:
+                counters[C_GOAL_STEP] = counters[C_STEP]
+            break

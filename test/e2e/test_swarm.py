@@ -1,0 +1,176 @@
+"""repatt-swarm end to end (composed mode): a small lockstep swarm, recorded, twice."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rclpy")
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def run_swarm(tmp_path, name, seed):
+    out = tmp_path / f"{name}.mcap"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.run(
+        [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", "2", "--distribution", "uniform",
+         "--world-size", "10", "--targets", "6", "--seed", str(seed), "--time-cap", "5",
+         "--record", str(out), "--json", "--domain-id", os.environ["ROS_DOMAIN_ID"]],
+        capture_output=True, text=True, timeout=240, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1]), out
+
+
+def odom_series(path):
+    from repatt_ros.tools.mcap_log import read_messages
+    return [(topic, t, round(m.pose.pose.position.x, 12), round(m.pose.pose.position.y, 12))
+            for topic, t, m in read_messages(path) if topic.endswith("/odom")]
+
+
+def test_small_swarm_runs_records_and_repeats(tmp_path):
+    a, path_a = run_swarm(tmp_path, "a", 3)
+    b, path_b = run_swarm(tmp_path, "b", 3)
+    assert a["steps"] == 200 and a["sim_time"] == pytest.approx(5.0) and a["censored"]
+    assert a["domain_id"] == int(os.environ["ROS_DOMAIN_ID"])
+    sa, sb = odom_series(path_a), odom_series(path_b)
+    assert len(sa) == 2 * 201 and sa == sb                # same seed: the same run, step by step
+    _, path_c = run_swarm(tmp_path, "c", 4)
+    assert odom_series(path_c) != sa                      # another seed: another run
+    rosbags = pytest.importorskip("rosbags.highlevel")
+    with rosbags.AnyReader([path_a]) as reader:
+        topics = {c.topic for c in reader.connections}
+    for t in ("/clock", "/world/delivered", "/robot_0/cmd_vel", "/robot_1/mic/repulsion",
+              "/robot_1/odom", "/robot_0/state", "/robot_0/requests", "/robot_1/targets"):
+        assert t in topics
+
+
+def test_bad_arguments_exit_2(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.run([sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", "0",
+                           "--domain-id", os.environ["ROS_DOMAIN_ID"]],
+                          capture_output=True, text=True, timeout=120, env=env)
+    assert proc.returncode == 2 and "robots" in proc.stderr and "Traceback" not in proc.stderr
+
+
+# ---------------------------------------------------------------- end to end, to the goal
+GOAL_ARGS = ["--robots", "4", "--distribution", "uniform", "--world-size", "10", "--targets", "8",
+             "--until-fraction", "0.75", "--time-cap", "200", "--set", "controller.capacity=1"]
+
+
+def swarm(args, timeout=300):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "repatt_ros.tools.swarm", *args],
+                          capture_output=True, text=True, timeout=timeout, env=env)
+
+
+def test_small_swarm_reaches_its_goal_logs_every_topic_and_repeats(tmp_path):
+    from repatt_ros.tools.mcap_log import read_messages
+    from repatt_ros.ros.world_node import INPUTS, OUTPUTS
+    runs = []
+    for name in ("a", "b"):
+        proc = swarm([*GOAL_ARGS, "--seed", "2", "--out", str(tmp_path / name), "--json"])
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        summary = json.loads(proc.stdout.strip().splitlines()[-1])
+        assert summary == json.loads((tmp_path / name / "summary.json").read_text())
+        runs.append(summary)
+    a, b = runs
+    assert not a["censored"] and a["delivered"] >= a["goal"] == 6 and a["t90"] < 200
+    assert a["delivered_series"][-1] == [a["t90"], a["delivered"]]
+    assert a["delivered_series"] == b["delivered_series"] and a["t90"] == b["t90"]  # same seed
+    png = (tmp_path / "a" / "snapshot.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    log = tmp_path / "a" / "run.mcap"
+    expected = {"/clock", "/world/delivered", "/world/markers"} | {
+        f"/robot_{i}/{t}" for i in range(4) for t in OUTPUTS + INPUTS}
+    counts = {}
+    delivered = []
+    for topic, t, msg in read_messages(log):      # the mcap reader with mcap-ros2-support
+        counts[topic] = counts.get(topic, 0) + 1
+        if topic == "/world/delivered" and (not delivered or delivered[-1][1] != msg.data):
+            delivered.append([round(t * 1e-9, 9), msg.data])
+    assert set(counts) == expected
+    assert counts["/robot_3/odom"] == a["steps"] + 1 and counts["/robot_0/cmd_vel"] == a["steps"] + 1
+    assert delivered[1:] == a["delivered_series"]          # the log tells the same story
+    rosbags = pytest.importorskip("rosbags.highlevel")
+    with rosbags.AnyReader([log]) as reader:                 # an independent reader
+        assert {c.topic for c in reader.connections} == expected
+        markers = [c for c in reader.connections if c.topic == "/world/markers"]
+        n = 0
+        for conn, _, raw in reader.messages(connections=markers):
+            msg = reader.deserialize(raw, conn.msgtype)
+            assert {m.header.frame_id for m in msg.markers} == {"odom"}
+            n += 1
+        assert n == counts["/world/markers"] > 0
+
+
+def odom_xy(path):
+    from repatt_ros.tools.mcap_log import read_messages
+    return [(topic, t, round(m.pose.pose.position.x, 12), round(m.pose.pose.position.y, 12))
+            for topic, t, m in read_messages(path, topics=["/robot_0/odom", "/robot_1/odom"])]
+
+
+def test_processes_and_workers_run_the_same_lockstep_swarm(tmp_path):
+    # one process per robot, two composed groups, and everything in one process: one run
+    args = ["--robots", "2", "--distribution", "uniform", "--world-size", "10", "--targets", "6",
+            "--seed", "5", "--time-cap", "3", "--json"]
+    series = {}
+    for mode, extra in (("processes", ["--processes"]), ("workers", ["--workers", "2"]),
+                        ("inline", ["--workers", "0"])):
+        proc = swarm([*args, *extra, "--record", str(tmp_path / f"{mode}.mcap")])
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        s = json.loads(proc.stdout.strip().splitlines()[-1])
+        assert s["processes"] == {"processes": 3, "workers": 3, "inline": 1}[mode]
+        series[mode] = odom_xy(tmp_path / f"{mode}.mcap")
+    assert len(series["inline"]) == 2 * 121
+    assert series["processes"] == series["inline"] == series["workers"]
+
+
+def _children_of(seed_tag):
+    out = subprocess.run(["pgrep", "-f", f"controller_group.*--seed {seed_tag}"],
+                         capture_output=True, text=True).stdout.split()
+    return [int(p) for p in out]
+
+
+def _start_long_swarm(tmp_path, seed, extra=()):
+    import time
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", "2",
+                             "--world-size", "10", "--targets", "6", "--seed", str(seed),
+                             "--time-cap", "3000", "--no-progress", "--workers", "1", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    end = time.time() + 60
+    while time.time() < end and not _children_of(seed):
+        time.sleep(0.2)
+    kids = _children_of(seed)
+    assert kids, "the controller process did not start"
+    time.sleep(4.0)            # running: discovery done, some steps taken
+    return proc, kids
+
+
+def test_a_dying_controller_process_stops_the_swarm_and_is_named(tmp_path):
+    import signal
+    proc, kids = _start_long_swarm(tmp_path, 98761)
+    os.kill(kids[0], signal.SIGKILL)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    assert f"controller process group_0 (pid {kids[0]}) exited with code -9" in err
+    assert "Traceback" not in err
+
+
+def test_ctrl_c_shuts_every_process_down_and_closes_the_log(tmp_path):
+    import signal
+    import warnings
+    from repatt_ros.tools.mcap_log import TruncatedLog, read_messages
+    log = tmp_path / "run.mcap"
+    proc, kids = _start_long_swarm(tmp_path, 98762, ["--record", str(log)])
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
+    assert not _children_of(98762)                            # no orphan left behind
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", TruncatedLog)          # a finished, indexed file
+        n = sum(1 for _ in read_messages(log, topics=["/clock"]))
+    assert n > 10

@@ -1,0 +1,60 @@
+"""Helpers the tests share (import them: ``from helpers import small, wait_until``).
+
+Fixtures live in ``conftest.py``; plain functions live here, so no test imports
+``conftest``.  ``test/`` is on ``sys.path`` through ``pythonpath`` in setup.cfg.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from repatt_ros.core.params import load_params
+
+
+def small(**overrides):
+    """Params of a small quick world (8 robots, 40 targets, 20 m), plus overrides."""
+    base = {"world.robots": 8, "world.targets": 40, "world.size": 20.0}
+    base.update({k.replace("__", "."): v for k, v in overrides.items()})
+    return load_params(overrides=base)
+
+
+def wait_until(cond, timeout=5.0, what=None):
+    """Poll ``cond()`` every 5 ms until it is true; AssertionError after ``timeout`` s of wall time."""
+    end = time.time() + timeout
+    while time.time() < end:
+        if cond():
+            return True
+        time.sleep(0.005)
+    raise AssertionError(f"timed out waiting for {what or 'the condition on line %d' % cond.__code__.co_firstlineno}")
+
+
+# --- microphone test signals (16 kHz, 1/40 s periods: tones on FFT bins) ----------------
+
+RATE = 16000
+N = 400                       # samples per 1/40 s period at 16 kHz
+BANDS = "1000:400,3000:400"   # repulsion 800..1200 Hz, attraction 2800..3200 Hz
+S2 = math.sqrt(2.0)
+
+
+def tone(freq, amp, n, rate=RATE):
+    return amp * np.sin(2 * np.pi * freq * np.arange(n) / rate)
+
+
+def nyquist_square(amp, n):
+    """+amp, -amp, ...: RMS exactly amp (and exact in int16 for amp = 2**-k)."""
+    return amp * np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+
+
+def two_tone_signal():
+    """30 periods: both tones, then 1000 Hz alone, then 3000 Hz alone (10 periods each)."""
+    n = 10 * N
+    a = tone(1000, 0.3, n) + tone(3000, 0.1, n)
+    return np.concatenate([a, tone(1000, 0.3, n), tone(3000, 0.1, n)])
+
+
+#: hand-computed (rms, repulsion, attraction) of the three parts of two_tone_signal, gain 1
+TWO_TONE_EXPECTED = [(math.sqrt(0.3 ** 2 / 2 + 0.1 ** 2 / 2), 0.3 / S2, 0.1 / S2),
+                     (0.3 / S2, 0.3 / S2, 0.0),
+                     (0.1 / S2, 0.0, 0.1 / S2)]
