@@ -25,8 +25,9 @@ $(STAMP): requirements.txt requirements-ros.txt setup.py setup.cfg package.xml
 
 # The main job: the paper scenario (36 robots, 200 targets, two clusters, Rep-Att,
 # idealised communication, 50 m world) on the ROS 2 stack: the pybullet world node and 36
-# lockstep controller nodes over DDS on loopback, to T90 (about 7 min here), writing
-# runs/latest/run.mcap, summary.json and snapshot.png.
+# lockstep controller nodes over DDS on loopback, to T90 (the wall time it takes is in the
+# README, with the commit it was measured at), writing runs/latest/run.mcap, summary.json
+# and snapshot.png.
 run: setup
 	$(BIN)/repatt-swarm --robots 36 --distribution two_clusters --variant rep_att --comm ideal \
 		--queue 1 --world-size 50 --targets 200 --seed 1 --until-fraction 0.9 --time-cap 3000 \

@@ -3,6 +3,8 @@
 # (relative names: run the bridge in the robot's namespace, e.g. -r __ns:=/robot_0).
 # Topic names are fixed at start-up; an input and its output must not resolve to
 # the same topic.
+# The comment after a key is its ROS parameter description (ros2 param describe); the
+# allowed values are the node's table in repatt_ros/ros/node_params.py.
 kobuki_bridge:
   ros__parameters:
     controller_cmd_vel: cmd_vel            # in:  controller_node's geometry_msgs/Twist

@@ -1,5 +1,7 @@
 # Defaults of the microphone driver node (ROS 2 parameter file layout).
 # Units: s, Hz, full-scale amplitude (1.0 = the largest sample the format holds).
+# The comment after a key is its ROS parameter description; the allowed values are the
+# node's table in repatt_ros/ros/node_params.py (ros2 param describe shows both).
 # Readings: mic/intensity = gain * RMS per period (linear), mic/intensity_db = 20 log10(RMS) (dBFS),
 # mic/repulsion, mic/attraction = gain * band RMS (when both bands are set).
 mic_driver_node:
@@ -17,7 +19,8 @@ mic_driver_node:
     period: 0.0                 # s per reading; 0 = 1 / robot.control_rate of params.yaml (1/40 s)
     gain: 1.0                   # intensity = gain * RMS; calibrate: gain = signal.ambient / room RMS
     silence_threshold: 1.0e-4   # full-scale RMS below which a period is silent (-80 dBFS), warned
-    repulsion_hz: 1000.0        # band centres and full widths, Hz (FFT bins in [centre -+ width/2]);
-    repulsion_width_hz: 400.0   # both centres 0 = no bands: only mic/intensity(_db) published
-    attraction_hz: 3000.0
-    attraction_width_hz: 400.0
+    repulsion_hz: 1000.0        # Hz, centre of the repulsion band (FFT bins in [centre -+ width/2]);
+                                # both centres 0 = no bands: only mic/intensity(_db) published
+    repulsion_width_hz: 400.0   # Hz, full width of the repulsion band
+    attraction_hz: 3000.0       # Hz, centre of the attraction band (0 with repulsion_hz 0: no bands)
+    attraction_width_hz: 400.0  # Hz, full width of the attraction band

@@ -1,7 +1,7 @@
 # Rep-Att parameters: the one place every default lives.
 #
 # Values are SPEC.md's (paper Table I) and the defaults of every [choice].
-# The schema (type, unit, allowed range) is in repatt_ros/params.py; a user
+# The schema (type, unit, allowed range) is in repatt_ros/core/params.py; a user
 # file passed with --config overrides any subset of these keys, and
 # `--set section.key=value` (or `--set key=value`) overrides single keys.
 # Unknown keys, wrong types and out-of-range values are refused.
@@ -62,7 +62,7 @@ world:
   source_y: 0.0            # m
   source_radius: 0.093     # m, the speaker set-up as an obstacle disc (touches a robot at 0.27 m centre-to-centre)
 
-# The pybullet world only (sim_world/bullet_world.py); the fast engine moves kinematically.
+# The pybullet world only (sim_world/bullet/world.py); the fast engine moves kinematically.
 bullet:
   accel_limit: 3.0         # m/s^2, the base's velocity smoother: a commanded linear speed is reached at
                            # most this fast (traction is ~9.8 m/s^2 at friction 1; a step change from
@@ -74,3 +74,15 @@ run:
   goal_fraction: 0.9       # T90: fraction of targets delivered that ends a run
   band_edges: [0.5, 1.0, 2.0]  # m, distance bands from the static source whose time fractions are measured
   idealized_form: per_trip # eq 6: per_trip (hops counted on every trip) | printed (as printed: once) [choice]
+
+# The tools' own defaults, not a run's parameters (left out of the experiments' config
+# hashes); write their keys with the section (a bare `seed` is run.seed).
+display:                   # colours of the controller states in snapshots and ROS markers, #rrggbb
+  color_searching: "#ffffff"   # white (drawn with a black edge)
+  color_acquiring: "#1f77b4"   # matplotlib tab:blue
+  color_homing: "#2ca02c"      # matplotlib tab:green
+  color_avoiding: "#999999"    # grey 0.6
+
+swarm:                     # repatt-swarm (the ROS stack's swarm runner)
+  seed: 1                  # run seed when --seed is not given
+  time_cap: 3000.0         # s simulated when --time-cap is not given

@@ -3,6 +3,8 @@
 # seed) is declared by the node with the defaults of config/params.yaml (world.robots,
 # world.targets, world.size, world.distribution, controller.variant, signal.comm,
 # signal.queue, run.seed); override them here or with --ros-args -p robots:=8.
+# The comment after a key is its ROS parameter description (ros2 param describe); the
+# allowed values are the node's table in repatt_ros/ros/node_params.py.
 world_node:
   ros__parameters:
     lockstep: true           # step k+1 only once every robot sent its step-k commands (count barrier)

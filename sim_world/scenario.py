@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from repatt_ros.core.options import SIGNAL_TYPE_CODES
 from sim_world.layouts import layout_for
 
 
@@ -31,9 +32,9 @@ class Scenario:
     robot_heading: np.ndarray  # float [n]
     targets: np.ndarray        # float [m, 2]
     layout_source: str
+    band_edges: tuple          # m, bands of distance from the first static source (run.band_edges)
     obstacle_xyr: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # [o, 3]: x, y, radius
     sources: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))       # [s, 3]: x, y, type k
-    band_edges: tuple = (0.5, 1.0, 2.0)  # m, bands of distance from the first static source
 
     @property
     def n_robots(self) -> int:
@@ -88,7 +89,7 @@ def build_scenario(params, rng):
     obstacles = np.zeros((0, 3))
     sources = np.zeros((0, 3))
     if w.source_signal != "none":
-        kind = 0 if w.source_signal == "repulsion" else 1
+        kind = SIGNAL_TYPE_CODES[w.source_signal]
         sources = np.array([[w.source_x, w.source_y, kind]], dtype=float)
         if w.source_radius > 0:
             obstacles = np.array([[w.source_x, w.source_y, w.source_radius]])

@@ -1,21 +1,28 @@
 """PNG snapshots of a run, drawn as the paper draws them.
 
-Targets red, searching robots white (black edge), acquiring blue, homing green,
-avoiding grey, the nest black, the arena outlined.  ``signal_map=True`` shades the
+Targets red, robots coloured by state (``display`` section of ``config/params.yaml``,
+by default searching white with a black edge, acquiring blue, homing green, avoiding
+grey), the nest black, the arena outlined.  ``signal_map=True`` shades the
 noise-free repulsion (blue) and attraction (orange) field of the robots
 broadcasting at that moment, from :func:`repatt_ros.core.signals.sense_intensities`.
 """
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
+from repatt_ros.core.params import load_params, state_colors
 from repatt_ros.core.policy import STATE_NAMES
 from repatt_ros.core.signals import sense_intensities
 
-STATE_COLOURS = {"searching": "white", "acquiring": "tab:blue", "homing": "tab:green",
-                 "avoiding": "0.6"}
+
+@lru_cache(maxsize=1)
+def _default_look():
+    """(robot radius m, state -> RGBA) of the configured defaults (config/params.yaml)."""
+    params = load_params()
+    return params.robot.radius, state_colors(params)
 
 
 def signal_field(sim, resolution=120):
@@ -36,14 +43,20 @@ def signal_field(sim, resolution=120):
 
 
 def draw_arena(ax, half_x: float, half_y: float, nest_radius: float = 0.0, nest=(0.0, 0.0),
-               targets=None, robots=(), radius: float = 0.177, title: str | None = None,
-               legend: bool = True) -> None:
-    """Draw one snapshot on ``ax`` as the paper does (:data:`STATE_COLOURS`).
+               targets=None, robots=(), radius: float | None = None, title: str | None = None,
+               legend: bool = True, colors=None) -> None:
+    """Draw one snapshot on ``ax`` as the paper does.
 
-    The arena outlined (``[-half_x, half_x] x [-half_y, half_y]``), the nest black,
-    ``targets`` (N x 2, world frame) red, ``robots`` an iterable of (x, y, state name)
-    drawn as discs of ``radius`` (at least 0.4 % of the arena) coloured by state.
+    The arena outlined (``[-half_x, half_x] x [-half_y, half_y]``, m), the nest black,
+    ``targets`` (N x 2, world frame, m) red, ``robots`` an iterable of (x, y, state name)
+    drawn as discs of ``radius`` m (at least 0.4 % of the arena) coloured by state:
+    ``colors`` maps each state name to RGBA as :func:`repatt_ros.core.params.state_colors`
+    returns it.  ``radius`` / ``colors`` None: the configured defaults (``robot.radius``,
+    ``display``).
     """
+    default_radius, default_colors = _default_look()
+    radius = default_radius if radius is None else radius
+    colors = default_colors if colors is None else colors
     from matplotlib.patches import Circle, Rectangle
 
     ax.add_patch(Rectangle((-half_x, -half_y), 2 * half_x, 2 * half_y, fill=False, lw=1.5,
@@ -60,12 +73,12 @@ def draw_arena(ax, half_x: float, half_y: float, nest_radius: float = 0.0, nest=
         if not mine:
             continue
         for x, y in mine:
-            ax.add_patch(Circle((x, y), size, fc=STATE_COLOURS[name], ec="black", lw=0.6,
+            ax.add_patch(Circle((x, y), size, fc=colors[name], ec="black", lw=0.6,
                                 zorder=4))
-        ax.plot([], [], "o", mfc=STATE_COLOURS[name], mec="black", ls="", label=name)
-    other = [(x, y) for x, y, s in robots if s not in STATE_NAMES]   # no state recorded yet
-    for x, y in other:
-        ax.add_patch(Circle((x, y), size, fc="white", ec="black", lw=0.6, zorder=4))
+        ax.plot([], [], "o", mfc=colors[name], mec="black", ls="", label=name)
+    other = [(x, y) for x, y, s in robots if s not in STATE_NAMES]   # no state recorded yet:
+    for x, y in other:                                                 # the start state's colour
+        ax.add_patch(Circle((x, y), size, fc=colors[STATE_NAMES[0]], ec="black", lw=0.6, zorder=4))
     ax.set_xlim(-half_x * 1.02, half_x * 1.02)
     ax.set_ylim(-half_y * 1.02, half_y * 1.02)
     ax.set_aspect("equal")
@@ -86,15 +99,15 @@ def save_figure(fig, path) -> Path:
     return Path(path)
 
 
-def snapshot_png(path, half_x, half_y, nest_radius=0.0, targets=None, robots=(), radius=0.177,
-                 title=None) -> Path:
+def snapshot_png(path, half_x, half_y, nest_radius=0.0, targets=None, robots=(), radius=None,
+                 title=None, colors=None) -> Path:
     """A PNG of one state given as plain arrays (see :func:`draw_arena` for the arguments)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
     draw_arena(ax, half_x, half_y, nest_radius, targets=targets, robots=robots, radius=radius,
-               title=title)
+               title=title, colors=colors)
     fig.tight_layout()
     return save_figure(fig, path)
 
@@ -118,7 +131,7 @@ def draw_snapshot(sim, path, signal_map=False, title=None):
     alive = w.alive
     robots = [(x, y, STATE_NAMES[int(m)]) for x, y, m in zip(w.px, w.py, sim.state.mode)]
     draw_arena(ax, w.half_x, w.half_y, w.nest_radius, targets=np.stack([w.tx[alive], w.ty[alive]], 1),
-               robots=robots, radius=r,
+               robots=robots, radius=r, colors=state_colors(sim.params),
                title=title or f"t = {sim.time:.0f} s, delivered {sim.delivered}/{sim.total}")
     fig.tight_layout()
     return save_figure(fig, path)

@@ -20,14 +20,46 @@ def small(**overrides):
     return load_params(overrides=base)
 
 
-def wait_until(cond, timeout=5.0, what=None):
-    """Poll ``cond()`` every 5 ms until it is true; AssertionError after ``timeout`` s of wall time."""
+def wait_until(cond, timeout=30.0, what=None):
+    """Poll ``cond()`` every 5 ms until it is true; AssertionError after ``timeout`` s of wall time.
+
+    The default is generous (CI runs on a loaded 2-core machine): a condition that comes true
+    returns at once, so only a failing test pays the timeout.
+    """
     end = time.time() + timeout
     while time.time() < end:
         if cond():
             return True
         time.sleep(0.005)
     raise AssertionError(f"timed out waiting for {what or 'the condition on line %d' % cond.__code__.co_firstlineno}")
+
+
+class WallTicks:
+    """A steady-clock timer on ``node`` that counts its calls: proof that an executor ran.
+
+    A test that checks that *nothing* happens waits for ticks instead of sleeping: after
+    :meth:`wait` (k), the executor that spins ``node`` has served k more periods of wall
+    time, so every callback of its other nodes that was due in them (a timer, a message
+    that arrived) has run; a fixed ``time.sleep`` proves nothing when that executor is
+    starved of CPU.  ``period`` in s; rclpy is imported here, not by the core tests.
+    """
+
+    def __init__(self, node, period: float):
+        from rclpy.clock import Clock, ClockType
+        self.node, self.period, self.count = node, float(period), 0
+        self.timer = node.create_timer(self.period, self._tick,
+                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _tick(self):
+        self.count += 1
+
+    def wait(self, k: int, timeout: float = 30.0) -> None:
+        """Return after k more calls (AssertionError after ``timeout`` s of wall time)."""
+        target = self.count + k
+        wait_until(lambda: self.count >= target, timeout, f"{k} ticks of {self.period:g} s")
+
+    def close(self) -> None:
+        self.node.destroy_timer(self.timer)
 
 
 # --- microphone test signals (16 kHz, 1/40 s periods: tones on FFT bins) ----------------

@@ -25,9 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from repatt_ros.core.jit import njit
-
-BLOCK = 0
-SLIDING = 1
+from repatt_ros.core.options import FILTER_SLIDING
 
 
 class FilterState(NamedTuple):
@@ -73,10 +71,11 @@ def filter_reset(f, i):
 def filter_update(f, i, k, reading, mode):
     """Add one instantaneous ``reading`` of type ``k`` for robot ``i``; return the gradient now.
 
-    ``mode`` is ``BLOCK`` or ``SLIDING``; Q is ``f.ring.shape[2] - 1``.
+    ``mode`` is ``FILTER_BLOCK`` or ``FILTER_SLIDING`` (:mod:`repatt_ros.core.options`, the
+    ``signal.filter`` code); Q is ``f.ring.shape[2] - 1``.
     """
     q = f.ring.shape[2] - 1
-    if mode == SLIDING:
+    if mode == FILTER_SLIDING:
         pos = f.ring_pos[i, k]
         f.ring[i, k, pos] = reading
         nxt = pos + 1 if pos < q else 0

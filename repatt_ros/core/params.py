@@ -3,8 +3,9 @@
 Every default lives in ``config/params.yaml``; this module holds only the schema
 (type, unit, allowed range or choices) and the loading / validation logic, so a
 parameter has one name and one default.  Keys are ``section.name``; the sections
-are ``robot``, ``controller``, ``signal``, ``world``, ``bullet`` (the pybullet world only)
-and ``run``.
+are ``robot``, ``controller``, ``signal``, ``world``, ``bullet`` (the pybullet world only),
+``run``, and the tools' own defaults ``display`` (state colours of snapshots and
+markers) and ``swarm`` (``repatt-swarm``).
 
 Typical use::
 
@@ -19,12 +20,15 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, fields, make_dataclass
+import re
+from dataclasses import dataclass, make_dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping, NamedTuple
 
 import yaml
 
+from repatt_ros.core.options import (COMBINE_CODES, FILTER_CODES, HOMING_CODES, SIGNAL_MODEL_CODES,
+                                     SIGNAL_TYPE_CODES, SOUND_MODEL_CODES, STATE_NAMES)
 from repatt_ros.core.variants import VARIANTS, COMM_MODELS, variant_flags
 
 
@@ -36,9 +40,10 @@ class ParamError(ValueError):
 class Spec:
     """Schema entry of one parameter.
 
-    ``kind`` is ``float``, ``int``, ``bool`` or ``str``; numbers must lie in
+    ``kind`` is ``float``, ``int``, ``bool``, ``str`` or ``list``; numbers must lie in
     ``[lo, hi]`` (``lo_open`` / ``hi_open`` make an end exclusive); strings must be
-    one of ``choices``.
+    one of ``choices``, or, where ``pattern`` (a regular expression) is given, match it
+    whole (``pattern_text`` says in words what it allows).
     """
 
     kind: type
@@ -48,8 +53,12 @@ class Spec:
     lo_open: bool = False
     hi_open: bool = False
     choices: tuple[str, ...] = ()
+    pattern: str = ""
+    pattern_text: str = ""
 
     def describe(self) -> str:
+        if self.kind is str and self.pattern:
+            return self.pattern_text or f"a string matching {self.pattern}"
         if self.kind is str:
             return "one of " + ", ".join(self.choices)
         if self.kind is bool:
@@ -66,6 +75,10 @@ class Spec:
         allowed = self.describe()
         if self.kind is bool:
             if not isinstance(value, bool):
+                raise ParamError(f"{key}: {value!r} is not allowed; expected {allowed}")
+            return value
+        if self.kind is str and self.pattern:
+            if not isinstance(value, str) or re.fullmatch(self.pattern, value) is None:
                 raise ParamError(f"{key}: {value!r} is not allowed; expected {allowed}")
             return value
         if self.kind is str:
@@ -101,6 +114,7 @@ class Spec:
 _POS = dict(lo=0.0, lo_open=True)
 _NONNEG = dict(lo=0.0)
 _PROB = dict(lo=0.0, hi=1.0)
+_COLOUR = dict(pattern="#[0-9a-fA-F]{6}", pattern_text="a colour written #rrggbb (hex digits)")
 
 #: The schema: section -> name -> Spec.  Defaults are in config/params.yaml.
 SCHEMA: dict[str, dict[str, Spec]] = {
@@ -115,13 +129,13 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "p_base": Spec(float, "per step", **_PROB),
         "gain_attract": Spec(float, "", lo=1.0),
         "gain_repel": Spec(float, "", lo=1.0),
-        "combine": Spec(str, choices=("override", "multiply")),
+        "combine": Spec(str, choices=tuple(COMBINE_CODES)),
         "capacity": Spec(int, "targets", lo=1, hi=1000),
         "view_range": Spec(float, "m", **_NONNEG),
         "turn_mean_deg": Spec(float, "deg", lo=-360.0, hi=360.0),
         "turn_std_deg": Spec(float, "deg", lo=0.0, hi=360.0),
         "processing_time": Spec(float, "s", **_NONNEG, hi=3600.0),
-        "homing_rule": Spec(str, choices=("full", "full_or_empty_view", "full_or_timeout")),
+        "homing_rule": Spec(str, choices=tuple(HOMING_CODES)),
         "homing_timeout": Spec(float, "s", **_POS),
         "avoid_distance_max": Spec(float, "m", **_NONNEG, hi=100.0),
         "avoid_spread_deg": Spec(float, "deg", lo=0.0, hi=180.0),
@@ -134,9 +148,9 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "alpha": Spec(float, "1/m", **_NONNEG),
         "ambient": Spec(float, "intensity", **_NONNEG),
         "noise_std": Spec(float, "", **_NONNEG, hi=1.0),
-        "sound_model": Spec(str, choices=("literal", "physical")),
+        "sound_model": Spec(str, choices=tuple(SOUND_MODEL_CODES)),
         "queue": Spec(int, "readings", lo=1, hi=100000),
-        "filter": Spec(str, choices=("block", "sliding")),
+        "filter": Spec(str, choices=tuple(FILTER_CODES)),
     },
     "world": {
         "size": Spec(float, "m", lo=2.0, hi=10000.0),
@@ -156,7 +170,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "start_x": Spec(float, "m"),
         "start_y": Spec(float, "m"),
         "start_heading_deg": Spec(float, "deg", lo=-360.0, hi=360.0),
-        "source_signal": Spec(str, choices=("none", "repulsion", "attraction")),
+        "source_signal": Spec(str, choices=("none", *SIGNAL_TYPE_CODES)),
         "source_x": Spec(float, "m"),
         "source_y": Spec(float, "m"),
         "source_radius": Spec(float, "m", lo=0.0, hi=100.0),
@@ -172,7 +186,23 @@ SCHEMA: dict[str, dict[str, Spec]] = {
     "bullet": {
         "accel_limit": Spec(float, "m/s^2", **_POS),
     },
+    # the tools' own defaults (not a run's parameters: not in config hashes, and a bare key
+    # such as ``seed`` never means one of these, see QUALIFIED_ONLY_SECTIONS)
+    "display": {
+        "color_searching": Spec(str, **_COLOUR),
+        "color_acquiring": Spec(str, **_COLOUR),
+        "color_homing": Spec(str, **_COLOUR),
+        "color_avoiding": Spec(str, **_COLOUR),
+    },
+    "swarm": {
+        "seed": Spec(int, "", lo=0, hi=2**63 - 1),
+        "time_cap": Spec(float, "s", **_POS),
+    },
 }
+
+#: Sections whose keys must be written with their section: a bare ``seed`` or
+#: ``time_cap`` is the run's (``run.seed``), never ``swarm.seed``.
+QUALIFIED_ONLY_SECTIONS = frozenset({"display", "swarm"})
 
 _SECTION_TYPES = {
     name: make_dataclass(name.capitalize() + "Params", [(k, s.kind) for k, s in spec.items()],
@@ -181,18 +211,11 @@ _SECTION_TYPES = {
 }
 
 
-# Integer codes of the string options, as the jitted policy sees them.
-COMBINE_CODES = {"override": 0, "multiply": 1}
-HOMING_CODES = {"full": 0, "full_or_empty_view": 1, "full_or_timeout": 2}
-FILTER_CODES = {"block": 0, "sliding": 1}
-SIGNAL_MODEL_CODES = {"linear": 0, "sound": 1}
-SOUND_MODEL_CODES = {"literal": 0, "physical": 1}
-
 
 class CoreParams(NamedTuple):
     """Flat, numeric view of the parameters for the jitted policy and signal code.
 
-    All lengths in metres, times in seconds, angles in radians, rates per step.
+    The string options are integer codes (:mod:`repatt_ros.core.options`).  All lengths in metres, times in seconds, angles in radians, rates per step.
     """
 
     dt: float                 # s, control period
@@ -324,7 +347,8 @@ def resolve_key(key: str) -> tuple[str, str]:
             raise ParamError(f"{key}: unknown key {name!r} in section {sec!r}; "
                              f"keys are {', '.join(SCHEMA[sec])}")
         return sec, name
-    owners = [sec for sec, spec in SCHEMA.items() if key in spec]
+    owners = [sec for sec, spec in SCHEMA.items()
+              if key in spec and sec not in QUALIFIED_ONLY_SECTIONS]
     if not owners:
         raise ParamError(f"{key}: unknown parameter")
     if len(owners) > 1:
@@ -351,10 +375,15 @@ def _merge(base: dict, layer: Mapping, source: str, require_all: bool = False) -
 
 
 def parse_override(text: str) -> tuple[str, Any]:
-    """Split ``key=value``; the value is read as YAML (``40``, ``true``, ``.inf``, ``sliding``)."""
+    """Split ``key=value``; the value is read as YAML (``40``, ``true``, ``.inf``, ``sliding``).
+
+    A value starting with ``#`` (a colour, ``#1f77b4``) is the text itself, not a YAML comment.
+    """
     if "=" not in text:
         raise ParamError(f"--set {text!r}: expected key=value")
     key, raw = text.split("=", 1)
+    if raw.strip().startswith("#"):
+        return key.strip(), raw.strip()
     try:
         value = yaml.safe_load(raw) if raw.strip() else raw
     except yaml.YAMLError:
@@ -384,6 +413,15 @@ def load_params(config_file: str | os.PathLike | None = None,
     return apply_overrides(Params(values), overrides)
 
 
-def section_fields(section: str) -> list[str]:
-    """Names of the keys of one section, in schema order."""
-    return [f.name for f in fields(_SECTION_TYPES[section])]
+def state_colors(params: Params) -> dict[str, tuple[float, float, float, float]]:
+    """RGBA (floats in [0, 1], alpha 1) of each controller state, from ``params.display``.
+
+    Keyed by the state names of :data:`repatt_ros.core.options.STATE_NAMES`
+    (``searching``, ``acquiring``, ``homing``, ``avoiding``); used by the snapshots
+    and the ROS markers, so both draw the states in the configured colours.
+    """
+    out = {}
+    for name in STATE_NAMES:
+        hexa = getattr(params.display, "color_" + name)
+        out[name] = tuple(int(hexa[i:i + 2], 16) / 255.0 for i in (1, 3, 5)) + (1.0,)
+    return out

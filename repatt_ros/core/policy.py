@@ -46,17 +46,9 @@ import numpy as np
 
 from repatt_ros.core.gradient_filter import FilterState, filter_reset, filter_update, make_filter_state
 from repatt_ros.core.jit import njit
-
-SEARCHING = 0
-ACQUIRING = 1
-HOMING = 2
-AVOIDING = 3
-STATE_NAMES = ("searching", "acquiring", "homing", "avoiding")
-
-_OVERRIDE = 0
-_RULE_FULL = 0
-_RULE_EMPTY_VIEW = 1
-_RULE_TIMEOUT = 2
+from repatt_ros.core.options import (ACQUIRING, AVOIDING, COMBINE_OVERRIDE, HOMING,  # noqa: F401
+                                     HOMING_FULL_OR_EMPTY_VIEW, HOMING_FULL_OR_TIMEOUT, SEARCHING,
+                                     STATE_NAMES)
 
 
 class Observation(NamedTuple):
@@ -163,7 +155,7 @@ def turn_probability(grad_rep, grad_att, p):
             f_att = p.gain_attract
         elif grad_att > 0.0:
             f_att = 1.0 / p.gain_attract
-    if p.combine == _OVERRIDE:
+    if p.combine == COMBINE_OVERRIDE:
         if f_att != 1.0:
             return p.p_base * f_att
         return p.p_base * f_rep
@@ -196,9 +188,9 @@ def should_home(carried, search_time, just_finished_pickup, n_seen, p):
         return True
     if carried < 1:
         return False
-    if p.homing_rule == _RULE_EMPTY_VIEW:
+    if p.homing_rule == HOMING_FULL_OR_EMPTY_VIEW:
         return just_finished_pickup and n_seen == 0
-    if p.homing_rule == _RULE_TIMEOUT:
+    if p.homing_rule == HOMING_FULL_OR_TIMEOUT:
         return search_time >= p.homing_timeout
     return False
 
@@ -226,13 +218,115 @@ def _enter(s, filt, i, mode):
 
 
 @njit(inline="always")
-def _situation(s, i, obs, p):
-    """The state a robot's situation calls for after avoidance."""
-    if should_home(obs.carried[i], s.search_time[i], False, obs.n_seen[i], p):
+def _situation(carried, search_time, n_seen, p):
+    """The state a robot's situation calls for after avoidance (load, s searching, targets in view)."""
+    if should_home(carried, search_time, False, n_seen, p):
         return HOMING
-    if obs.n_seen[i] > 0:
+    if n_seen > 0:
         return ACQUIRING
     return SEARCHING
+
+
+# One function per state: what robot i does in that state this step.  The arguments
+# are the robot's values (scalars; no arrays: an array bound to an inlined function
+# costs a reference-count pair per call, more than the step).  Each returns
+# ``next`` (the state to enter now; the step then goes on in it, at speed 0) or _STAY,
+# the speeds (m/s, rad/s) and the new values of what the state changes, which
+# ``controller_step`` writes back.  World frame, m, rad.
+_STAY = -1
+
+
+@njit(inline="always")
+def _avoiding(x, y, heading, carried, n_seen, search_time, rotating, driving, goal, avoid_x,
+              avoid_y, avoid_length, p):
+    """AVOIDING: rotate to the escape heading ``goal``, drive ``avoid_length`` m straight from
+    where the rotation ended (``avoid_x``, ``avoid_y``), then the situation's state.
+
+    Returns ``(next, v, w, rotating, driving, avoid_x, avoid_y)``."""
+    if rotating:
+        if abs(wrap_angle(goal - heading)) > p.heading_tolerance:
+            return _STAY, 0.0, _rotate_towards(goal, heading, p), rotating, driving, avoid_x, avoid_y
+        rotating = False
+        driving = True
+        avoid_x = x
+        avoid_y = y
+    dx = x - avoid_x
+    dy = y - avoid_y
+    if math.sqrt(dx * dx + dy * dy) < avoid_length:
+        return _STAY, p.speed, 0.0, rotating, driving, avoid_x, avoid_y
+    return _situation(carried, search_time, n_seen, p), 0.0, 0.0, rotating, driving, avoid_x, avoid_y
+
+
+@njit(inline="always")
+def _homing(x, y, heading, carried, p):
+    """HOMING: search when empty; rotate to the nest, drive to it, deposit on touching it.
+
+    Returns ``(next, v, w, deposit)``."""
+    if carried == 0:
+        return SEARCHING, 0.0, 0.0, False
+    if math.sqrt(x * x + y * y) <= p.nest_radius + p.radius:
+        return _STAY, 0.0, 0.0, True
+    bearing = math.atan2(-y, -x)
+    if abs(wrap_angle(bearing - heading)) > p.heading_tolerance:
+        return _STAY, 0.0, _rotate_towards(bearing, heading, p), False
+    return _STAY, p.speed, 0.0, False
+
+
+@njit(inline="always")
+def _acquiring(x, y, heading, carried, n_seen, search_time, processing, target_x, target_y,
+               process_steps, just_picked, p):
+    """ACQUIRING: stand still while processing (finish after T_p); else home, search, or
+    rotate to the nearest target, drive to it and request a pick-up on touching it.
+
+    Returns ``(next, v, w, process_steps, just_picked, pickup, finish)``."""
+    if processing:
+        process_steps += 1
+        if process_steps >= p.processing_steps:
+            return _STAY, 0.0, 0.0, 0, True, False, True
+        return _STAY, 0.0, 0.0, process_steps, just_picked, False, False
+    if should_home(carried, search_time, just_picked, n_seen, p):
+        return HOMING, 0.0, 0.0, process_steps, False, False, False
+    if n_seen == 0:
+        return SEARCHING, 0.0, 0.0, process_steps, False, False, False
+    dx = target_x - x
+    dy = target_y - y
+    if math.sqrt(dx * dx + dy * dy) <= p.radius:
+        return _STAY, 0.0, 0.0, 0, False, True, False
+    bearing = math.atan2(dy, dx)
+    if abs(wrap_angle(bearing - heading)) > p.heading_tolerance:
+        return _STAY, 0.0, _rotate_towards(bearing, heading, p), process_steps, False, False, False
+    return _STAY, p.speed, 0.0, process_steps, False, False, False
+
+
+@njit(inline="always")
+def _leaves_search(carried, n_seen, search_time, p):
+    """SEARCHING's way out: ACQUIRING with a target in view and room, HOMING by the homing
+    rule, else _STAY."""
+    if n_seen > 0 and carried < p.capacity:
+        return ACQUIRING
+    if should_home(carried, search_time, False, n_seen, p):
+        return HOMING
+    return _STAY
+
+
+@njit(inline="always")
+def _searching(heading, rotating, goal, grad_rep, grad_att, p, rng):
+    """SEARCHING (staying): not rotating, start a turn with probability P_t (U(0,1) draw,
+    then N(0,1) for the angle); rotate to ``goal`` or drive straight.
+
+    Returns ``(v, w, rotating, goal, P_t)``, P_t nan when no decision was taken."""
+    pt = np.nan
+    if not rotating:
+        pt = turn_probability(grad_rep, grad_att, p)
+        if rng.random() < pt:
+            angle = p.turn_mean + p.turn_std * rng.standard_normal()
+            goal = wrap_angle(heading + angle)
+            rotating = True
+    if rotating:
+        if abs(wrap_angle(goal - heading)) > p.heading_tolerance:
+            return 0.0, _rotate_towards(goal, heading, p), rotating, goal, pt
+        rotating = False
+    return p.speed, 0.0, rotating, goal, pt
 
 
 @njit
@@ -243,7 +337,10 @@ def controller_step(s, obs, cmd, p, rng):
     (written); ``p``: CoreParams; ``rng``: numpy Generator.  Random draws, in robot
     order: on a bump U(0,1) for the escape angle then U(0,1) for the straight's
     length; while searching and not rotating U(0,1) for the turn decision, then
-    N(0,1) for the turn angle when a turn starts.
+    N(0,1) for the turn angle when a turn starts.  Each robot runs the function of
+    its state (``_avoiding``, ``_homing``, ``_acquiring``, ``_leaves_search`` then
+    ``_searching``) and its results are written back here; a state change is entered
+    at once and the step goes on in the new state (at most 4 times).
     """
     # Arrays taken out of the tuples once: an attribute look-up on a tuple of arrays
     # per robot costs an atomic reference-count pair, more than the robot's step.
@@ -264,8 +361,6 @@ def controller_step(s, obs, cmd, p, rng):
         heading = o_heading[i]
         carried = o_carried[i]
         n_seen = o_seen[i]
-        v = 0.0
-        w = 0.0
         c_pickup[i] = False
         c_finish[i] = False
         c_deposit[i] = False
@@ -283,91 +378,45 @@ def controller_step(s, obs, cmd, p, rng):
             s_avoid_length[i] = p.avoid_distance_max * rng.random()
             s_rotating[i] = True
 
-        for _ in range(4):  # a mode change is handled in the same step
+        v = 0.0
+        w = 0.0
+        for _ in range(4):  # a state change is entered at once and the step goes on in it
             mode = s_mode[i]
             if mode == AVOIDING:
-                if s_rotating[i]:
-                    if abs(wrap_angle(s_goal[i] - heading)) > p.heading_tolerance:
-                        w = _rotate_towards(s_goal[i], heading, p)
-                        break
-                    s_rotating[i] = False
-                    s_avoid_driving[i] = True
-                    s_avoid_x[i] = x
-                    s_avoid_y[i] = y
-                dx = x - s_avoid_x[i]
-                dy = y - s_avoid_y[i]
-                if math.sqrt(dx * dx + dy * dy) < s_avoid_length[i]:
-                    v = p.speed
-                    break
-                _enter(s, filt, i, _situation(s, i, obs, p))
-                continue
-
-            if mode == HOMING:
-                if carried == 0:
-                    _enter(s, filt, i, SEARCHING)
-                    continue
-                if math.sqrt(x * x + y * y) <= p.nest_radius + p.radius:
+                nxt, v, w, rot, drv, ax, ay = _avoiding(
+                    x, y, heading, carried, n_seen, s_search[i], s_rotating[i], s_avoid_driving[i],
+                    s_goal[i], s_avoid_x[i], s_avoid_y[i], s_avoid_length[i], p)
+                s_rotating[i] = rot
+                s_avoid_driving[i] = drv
+                s_avoid_x[i] = ax
+                s_avoid_y[i] = ay
+            elif mode == HOMING:
+                nxt, v, w, dep = _homing(x, y, heading, carried, p)
+                if dep:
                     c_deposit[i] = True
-                    break
-                bearing = math.atan2(-y, -x)
-                if abs(wrap_angle(bearing - heading)) > p.heading_tolerance:
-                    w = _rotate_towards(bearing, heading, p)
-                else:
-                    v = p.speed
-                break
-
-            if mode == ACQUIRING:
-                if o_processing[i]:
-                    s_process[i] += 1
-                    if s_process[i] >= p.processing_steps:
-                        c_finish[i] = True
-                        s_process[i] = 0
-                        s_just[i] = True
-                    break
-                just = s_just[i]
-                s_just[i] = False
-                if should_home(carried, s_search[i], just, n_seen, p):
-                    _enter(s, filt, i, HOMING)
-                    continue
-                if n_seen == 0:
-                    _enter(s, filt, i, SEARCHING)
-                    continue
-                dx = o_tx[i] - x
-                dy = o_ty[i] - y
-                if math.sqrt(dx * dx + dy * dy) <= p.radius:
+            elif mode == ACQUIRING:
+                nxt, v, w, steps, just, pick, fin = _acquiring(
+                    x, y, heading, carried, n_seen, s_search[i], o_processing[i], o_tx[i], o_ty[i],
+                    s_process[i], s_just[i], p)
+                s_process[i] = steps
+                s_just[i] = just
+                if pick:
                     c_pickup[i] = True
-                    s_process[i] = 0
-                    break
-                bearing = math.atan2(dy, dx)
-                if abs(wrap_angle(bearing - heading)) > p.heading_tolerance:
-                    w = _rotate_towards(bearing, heading, p)
-                else:
-                    v = p.speed
+                if fin:
+                    c_finish[i] = True
+            else:
+                nxt = _leaves_search(carried, n_seen, s_search[i], p)
+                if nxt == _STAY:  # the readings enter the filter only while searching
+                    g_rep = filter_update(filt, i, 0, o_intensity[i, 0], p.filter_mode)
+                    g_att = filter_update(filt, i, 1, o_intensity[i, 1], p.filter_mode)
+                    v, w, rot, goal, pt = _searching(heading, s_rotating[i], s_goal[i], g_rep, g_att,
+                                                     p, rng)
+                    s_rotating[i] = rot
+                    s_goal[i] = goal
+                    c_pt[i] = pt
+            if nxt == _STAY:
                 break
-
-            # SEARCHING
-            if n_seen > 0 and carried < p.capacity:
-                _enter(s, filt, i, ACQUIRING)
-                continue
-            if should_home(carried, s_search[i], False, n_seen, p):
-                _enter(s, filt, i, HOMING)
-                continue
-            g_rep = filter_update(filt, i, 0, o_intensity[i, 0], p.filter_mode)
-            g_att = filter_update(filt, i, 1, o_intensity[i, 1], p.filter_mode)
-            if not s_rotating[i]:
-                pt = turn_probability(g_rep, g_att, p)
-                c_pt[i] = pt
-                if rng.random() < pt:
-                    angle = p.turn_mean + p.turn_std * rng.standard_normal()
-                    s_goal[i] = wrap_angle(heading + angle)
-                    s_rotating[i] = True
-            if s_rotating[i]:
-                if abs(wrap_angle(s_goal[i] - heading)) > p.heading_tolerance:
-                    w = _rotate_towards(s_goal[i], heading, p)
-                    break
-                s_rotating[i] = False
-            v = p.speed
-            break
+            _enter(s, filt, i, nxt)
 
         c_linear[i] = v
         c_angular[i] = w

@@ -8,7 +8,7 @@ Equations of SPEC section 1 (each exists here once):
 * eq 2 :func:`sense_intensities` ``I_i = sum over broadcasting j != i of A_ij``
   (eq 3, the temporal difference, is the Q = 1 case of :mod:`repatt_ros.core.gradient_filter`).
 
-Two signal types, index ``k``: 0 repulsion, 1 attraction.  Distances in metres,
+Two signal types, index ``k``: 0 repulsion, 1 attraction (:mod:`repatt_ros.core.options`).  Distances in metres,
 intensities in the units of the model (dimensionless for eq 1).
 
 The sound model has two readings ([choice] ``signal.sound_model``):
@@ -30,12 +30,7 @@ import math
 import numpy as np
 
 from repatt_ros.core.jit import njit
-
-REPULSION = 0
-ATTRACTION = 1
-
-_LINEAR = 0
-_LITERAL = 0
+from repatt_ros.core.options import SIGNAL_LINEAR, SOUND_LITERAL
 
 
 @njit(inline="always")
@@ -67,7 +62,7 @@ def source_amplitude(d, p):
     """
     if d > p.c_max:
         return 0.0
-    if p.signal_model == _LINEAR:
+    if p.signal_model == SIGNAL_LINEAR:
         return linear_amplitude(d, p.c_max)
     return sound_amplitude(d, p.a0, p.alpha, p.ambient)
 
@@ -142,8 +137,8 @@ def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out):
     """
     n_r = rx.shape[0]
     n_e = ex.shape[0]
-    physical = p.signal_model != _LINEAR and p.sound_model != _LITERAL
-    if (p.signal_model == _LINEAR and not p.noisy and skip_self
+    physical = p.signal_model != SIGNAL_LINEAR and p.sound_model != SOUND_LITERAL
+    if (p.signal_model == SIGNAL_LINEAR and not p.noisy and skip_self
             and _receivers_are_emitters(rx, ry, ex, ey)):
         _sense_swarm_linear(rx, ry, ex, ey, e_on, p.c_max, out)
         return

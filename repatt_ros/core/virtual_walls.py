@@ -39,13 +39,17 @@ PARAMETERS = (ENABLED, CENTER_X, CENTER_Y, SIZE_X, SIZE_Y)
 
 @dataclass(frozen=True)
 class VirtualWalls:
-    """A rectangle of walls in odom: centre (m), full sizes along x and y (m), robot radius (m)."""
+    """A rectangle of walls in odom: centre (m), full sizes along x and y (m), robot radius (m).
 
-    center_x: float = 0.0
-    center_y: float = 0.0
-    size_x: float = 5.0
-    size_y: float = 3.0
-    radius: float = 0.177
+    No defaults here: the controller node's come from ``config/controller_node.yaml``
+    (:func:`walls_from_settings`), the radius from ``robot.radius``.
+    """
+
+    center_x: float
+    center_y: float
+    size_x: float
+    size_y: float
+    radius: float
 
     def __post_init__(self):
         for name in ("center_x", "center_y", "size_x", "size_y", "radius"):

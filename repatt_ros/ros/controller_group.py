@@ -80,11 +80,12 @@ def main(argv=None) -> int:
     from rclpy.parameter import Parameter
 
     from repatt_ros.ros import protocol as itf
-    from repatt_ros.ros.controller_node import ControllerNode, coerce_parameters
+    from repatt_ros.ros.controller_node import ControllerNode
+    from repatt_ros.ros.node_params import check_values
     from repatt_ros.core.params import ParamError
 
     try:
-        extra = coerce_parameters(extra)
+        extra = check_values("controller_node", extra)
     except ParamError as exc:
         sys.stderr.write(f"controller_group: error: --set {exc}\n")
         return 2

@@ -16,11 +16,12 @@ from                         to                           how
                                                           the latest new one at that rate
 ============================ ============================ ===================================
 
-Every topic name is a parameter (config/kobuki_bridge.yaml); the controller-side
-ones are relative, so the bridge runs in the robot's namespace.  Parameters are
-validated at start-up (a bad one: one line naming it, exit status 2) and fixed
-afterwards.  ``kobuki_ros_interfaces`` is imported only by :func:`main`; without
-it the node says so in one line and exits with status 1.
+Every topic name is a parameter (config/kobuki_bridge.yaml, declared and checked
+through :mod:`repatt_ros.ros.node_params`); the controller-side ones are relative, so
+the bridge runs in the robot's namespace.  Parameters are validated at start-up (a bad
+one: one line naming it, exit status 2) and read-only afterwards.
+``kobuki_ros_interfaces`` is imported only by :func:`main`; without it the node says so
+in one line and exits with status 1.
 
 The mappings are the pure functions :func:`bumper_data` and :func:`velocity`.
 :class:`KobukiBridge` takes the bumper message type as an argument (``bumper_type``,
@@ -35,17 +36,15 @@ import sys
 from operator import attrgetter
 from typing import Callable, Mapping
 
-import yaml
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import InvalidTopicNameException
-from rclpy.node import Node
 from rclpy.validate_topic_name import validate_topic_name
 from std_msgs.msg import UInt8MultiArray
 
 from repatt_ros.ros import protocol as itf
-from repatt_ros.core.params import ParamError, config_dir
+from repatt_ros.ros.node_params import SchemaNode
+from repatt_ros.core.params import ParamError
 
 NODE_NAME = "kobuki_bridge"
 KOBUKI_PACKAGE = "kobuki_ros_interfaces"
@@ -81,30 +80,15 @@ def velocity(linear_x: float, angular_z: float) -> tuple[float, float]:
     return float(linear_x), float(angular_z)
 
 
-def check_parameters(values: Mapping) -> dict:
-    """The validated parameters (topic names and odom_rate); ParamError names a bad one."""
-    out = {}
+def check_topics(values: Mapping) -> None:
+    """ParamError naming the first of the (each already checked) topic parameters that is
+    not a valid ROS topic name."""
     for key in TOPIC_PARAMETERS:
-        name = values[key]
-        if not isinstance(name, str) or not name:
-            raise ParamError(f"{key}: {name!r} is not allowed; expected a topic name")
         try:
-            validate_topic_name(name)
+            validate_topic_name(values[key])
         except InvalidTopicNameException as exc:   # its message spans lines: keep the reason
             reason = str(exc).splitlines()[0].removeprefix("Invalid topic name: ").rstrip(":")
-            raise ParamError(f"{key}: {name!r} is not a valid topic name ({reason})") from None
-        out[key] = name
-    rate = values["odom_rate"]
-    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not (0.0 <= rate < math.inf):
-        raise ParamError(f"odom_rate: {rate!r} is out of range; expected float in [0, inf) Hz "
-                         "(0: forward every message)")
-    out["odom_rate"] = float(rate)
-    return out
-
-
-def node_defaults() -> dict:
-    data = yaml.safe_load((config_dir() / "kobuki_bridge.yaml").read_text())
-    return dict(data[NODE_NAME]["ros__parameters"])
+            raise ParamError(f"{key}: {values[key]!r} is not a valid topic name ({reason})") from None
 
 
 def load_bumper_type():
@@ -118,29 +102,18 @@ def load_bumper_type():
 
 
 # --- the node --------------------------------------------------------------------
-class KobukiBridge(Node):
+class KobukiBridge(SchemaNode):
     """The bridge.  ``bumper_type`` is the Kobuki BumperEvent class (tests: a stand-in),
     ``bumper_fields(msg) -> (bumper, state)`` reads one (default: its two fields)."""
 
     def __init__(self, bumper_type, bumper_fields: Callable | None = None,
                  name: str = NODE_NAME, **kwargs):
         super().__init__(name, **kwargs)
-        for key, value in node_defaults().items():
-            self.declare_parameter(key, value)
         try:
-            self.settings = check_parameters({k: self.get_parameter(k).value
-                                              for k in (*TOPIC_PARAMETERS, "odom_rate")})
-            self.resolved = resolved = {k: self.resolve_topic_name(self.settings[k])
-                                        for k in TOPIC_PARAMETERS}
-            for a, b in TOPIC_PAIRS:
-                if resolved[a] == resolved[b]:
-                    raise ParamError(f"{a} and {b}: both resolve to {resolved[a]}; the bridge would "
-                                     "feed its own output back (run it in the robot's namespace, "
-                                     "e.g. -r __ns:=/robot_0, or rename one)")
+            self.settings, self.resolved = self.declare_schema(NODE_NAME, self._resolve)
         except ParamError:
             self.destroy_node()
             raise
-        self.add_on_set_parameters_callback(self._refuse_changes)
         self.bumper_fields = bumper_fields or attrgetter("bumper", "state")
         s, qos = self.settings, 10
         self.velocity_pub = self.create_publisher(Twist, s["kobuki_velocity"], qos)
@@ -153,18 +126,23 @@ class KobukiBridge(Node):
         if s["odom_rate"] > 0.0:
             self.create_timer(1.0 / s["odom_rate"], self._forward_latest_odom)
         self.counts = dict.fromkeys(("cmd_vel", "bumper", "odom"), 0)
-        r = resolved
+        r = self.resolved
         self.get_logger().info(
             f"{r['controller_cmd_vel']} -> {r['kobuki_velocity']}, {r['kobuki_bumper']} -> "
             f"{r['controller_bumper']}, {r['kobuki_odom']} -> {r['controller_odom']} "
             + (f"(at {s['odom_rate']:g} Hz)" if s["odom_rate"] > 0 else "(every message)"))
 
-    def _refuse_changes(self, changes):
-        for change in changes:
-            if change.name in self.settings:
-                return SetParametersResult(successful=False,
-                                           reason=f"{change.name}: fixed at start-up (restart the node)")
-        return SetParametersResult(successful=True)
+    def _resolve(self, values: Mapping) -> dict:
+        """The topic names resolved in the node's namespace; ParamError for an invalid one
+        or an input that resolves to its own output."""
+        check_topics(values)
+        resolved = {k: self.resolve_topic_name(values[k]) for k in TOPIC_PARAMETERS}
+        for a, b in TOPIC_PAIRS:
+            if resolved[a] == resolved[b]:
+                raise ParamError(f"{a} and {b}: both resolve to {resolved[a]}; the bridge would "
+                                 "feed its own output back (run it in the robot's namespace, "
+                                 "e.g. -r __ns:=/robot_0, or rename one)")
+        return resolved
 
     def _on_cmd_vel(self, msg):
         out = Twist()

@@ -28,101 +28,53 @@ so replay losslessly with a rate > 0), once ``mic/intensity`` has
 stops, and ``main`` exits 0.  A device is read in PortAudio's callback thread; blocks are handed to
 the executor through a guard condition, so readings follow the audio clock.
 
-Parameters: config/mic_driver_node.yaml.  A bad value is refused with a message
-naming the parameter (at start-up: one line on stderr, exit status 2); no audio
-device (PortAudio missing, device not found) is one line on stderr, exit status 1.
-``gain``, ``silence_threshold``, ``loop`` and the band parameters can be changed
-while running; the others are fixed at start-up.
+Parameters: config/mic_driver_node.yaml, declared and checked through
+:mod:`repatt_ros.ros.node_params` (``ros2 param describe`` shows each one's unit and
+range).  A bad value is refused with a message naming the parameter (at start-up:
+one line on stderr, exit status 2); no audio device (PortAudio missing, device not
+found) is one line on stderr, exit status 1.  ``gain``, ``silence_threshold``,
+``loop`` and the band parameters can be changed while running; the others are
+read-only (fixed at start-up).
 """
 from __future__ import annotations
 
-import math
 import queue
 import sys
 
 import rclpy
-import yaml
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.node import Node
 from rclpy.task import Future
 from std_msgs.msg import Float32
 
 from repatt_ros.ros import protocol as itf
+from repatt_ros.ros.node_params import MIC_BANDS as BAND_PARAMS, SchemaNode
 from repatt_ros.core import mic_analysis as ma
-from repatt_ros.core.params import config_dir
+from repatt_ros.core.params import ParamError
 
 MIC_INTENSITY = "mic/intensity"
 MIC_INTENSITY_DB = "mic/intensity_db"
-#: parameters that can only be set at start-up
-FIXED = ("source", "file", "rate", "wait_for_subscribers", "device", "sample_rate", "block_size",
-         "channels", "period")
-#: band parameter names: (centre, width) per band of mic_analysis.BAND_NAMES
-BAND_PARAMS = {name: (f"{name}_hz", f"{name}_width_hz") for name in ma.BAND_NAMES}
-
-
-class MicParamError(ValueError):
-    """A parameter value is refused; the message starts with the parameter's name."""
 
 
 class DeviceError(RuntimeError):
     """No usable audio input; the message is one line."""
 
 
-def node_defaults() -> dict:
-    data = yaml.safe_load((config_dir() / "mic_driver_node.yaml").read_text())
-    return dict(data["mic_driver_node"]["ros__parameters"])
+# --- the rules across parameters (no ROS) ------------------------------------------------
 
-
-# --- validation (no ROS) --------------------------------------------------------------
-
-def _number(values: dict, name: str, lo: float = 0.0, lo_open: bool = False,
-            integer: bool = False) -> float | int:
-    value = values[name]
-    kind = "an integer" if integer else "a number"
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise MicParamError(f"{name}: {value!r} is not {kind}")
-    if integer and not float(value).is_integer():
-        raise MicParamError(f"{name}: {value!r} is not an integer")
-    if value < lo or (lo_open and value == lo):
-        raise MicParamError(f"{name}: {value!r} is out of range; must be {'>' if lo_open else '>='} {lo:g}")
-    return int(value) if integer else float(value)
-
-
-def validate(values: dict) -> dict:
-    """Checked, typed copy of the node's parameter values, else :class:`MicParamError`."""
-    out = dict(values)
-    if values["source"] not in ("device", "file"):
-        raise MicParamError(f"source: {values['source']!r} is not allowed; expected device or file")
-    if not isinstance(values["file"], str):
-        raise MicParamError(f"file: {values['file']!r} is not a string")
+def check_rules(values: dict) -> tuple[ma.Band, ...]:
+    """The rules that tie the (each already checked) parameter values together: a file for
+    ``source: file``, both bands or neither, band widths and overlap; returns the bands,
+    else :class:`ParamError` naming the parameters."""
     if values["source"] == "file" and not values["file"]:
-        raise MicParamError("file: empty; source: file needs the path of a WAV file")
-    if not isinstance(values["loop"], bool):
-        raise MicParamError(f"loop: {values['loop']!r} is not true or false")
-    device = values["device"]
-    if isinstance(device, bool) or not isinstance(device, (str, int)) or \
-            (isinstance(device, int) and device < 0):
-        raise MicParamError(f"device: {device!r} is not a device name or index")
-    out["rate"] = _number(values, "rate")
-    out["wait_for_subscribers"] = _number(values, "wait_for_subscribers", integer=True)
-    out["sample_rate"] = _number(values, "sample_rate", lo_open=True)
-    out["block_size"] = _number(values, "block_size", integer=True)
-    out["channels"] = _number(values, "channels", lo=1, integer=True)
-    out["period"] = _number(values, "period")
-    out["gain"] = _number(values, "gain", lo_open=True)
-    out["silence_threshold"] = _number(values, "silence_threshold")
-    for name, (c, w) in BAND_PARAMS.items():
-        out[c], out[w] = _number(values, c), _number(values, w)
-    centres = [out[c] for c, _ in BAND_PARAMS.values()]
+        raise ParamError("file: empty; source: file needs the path of a WAV file")
+    centres = [values[c] for c, _ in BAND_PARAMS.values()]
     if any(centres) and not all(centres):
-        raise MicParamError(", ".join(c for c, _ in BAND_PARAMS.values()) +
-                            ": set both bands or neither (both 0 = no bands)")
-    bands(out)   # widths, edges, overlap
-    return out
+        raise ParamError(", ".join(c for c, _ in BAND_PARAMS.values()) +
+                         ": set both bands or neither (both 0 = no bands)")
+    return bands(values)
 
 
 def bands(values: dict) -> tuple[ma.Band, ...]:
-    """The configured bands (none when both centres are 0), else :class:`MicParamError`."""
+    """The configured bands (none when both centres are 0), else :class:`ParamError`."""
     if not any(values[c] for c, _ in BAND_PARAMS.values()):
         return ()
     out = []
@@ -130,12 +82,12 @@ def bands(values: dict) -> tuple[ma.Band, ...]:
         try:
             out.append(ma.make_band(name, values[c], values[w]))
         except ma.BandError as exc:
-            raise MicParamError(f"{c}, {w}: {exc}") from None
+            raise ParamError(f"{c}, {w}: {exc}") from None
     try:
         ma.check_overlap(out)
     except ma.BandError as exc:
-        raise MicParamError(", ".join(p for pair in BAND_PARAMS.values() for p in pair) +
-                            f": {exc}") from None
+        raise ParamError(", ".join(p for pair in BAND_PARAMS.values() for p in pair) +
+                         f": {exc}") from None
     return tuple(out)
 
 
@@ -148,9 +100,9 @@ def mic_config(values: dict, sample_rate: float, period: float) -> ma.MicConfig:
     except ma.BandError as exc:
         names = next((f"{c}, {w}" for n, (c, w) in BAND_PARAMS.items() if f"band {n} " in str(exc)),
                      "bands")
-        raise MicParamError(f"{names}: {exc}") from None
+        raise ParamError(f"{names}: {exc}") from None
     except ValueError as exc:
-        raise MicParamError(f"period: {exc}") from None
+        raise ParamError(f"period: {exc}") from None
     return cfg
 
 
@@ -185,13 +137,9 @@ def open_input_stream(values: dict, callback):
 
 # --- the node -------------------------------------------------------------------------
 
-class MicDriverNode(Node):
+class MicDriverNode(SchemaNode):
     def __init__(self, name: str = "mic_driver_node", **kwargs):
         super().__init__(name, **kwargs)
-        self.names = list(node_defaults().items())
-        for key, value in self.names:
-            self.declare_parameter(key, value, ParameterDescriptor(dynamic_typing=True))
-        self.names = [k for k, _ in self.names]
         self.clipped_periods = self.silent_periods = self.overflows = 0
         self.published = 0           # readings published
         self.loops = 0               # times a file started again
@@ -205,7 +153,7 @@ class MicDriverNode(Node):
         self.rep_pub = self.create_publisher(Float32, itf.MIC_REPULSION, qos)
         self.att_pub = self.create_publisher(Float32, itf.MIC_ATTRACTION, qos)
         try:
-            self.values = validate({k: self.get_parameter(k).value for k in self.names})
+            self.values, _ = self.declare_schema("mic_driver_node", self._derive, self._apply)
             self.period = self.values["period"] or ma.default_period()
             if self.values["source"] == "file":
                 self._open_file()
@@ -214,18 +162,17 @@ class MicDriverNode(Node):
         except Exception:
             self.destroy_node()
             raise
-        self.add_on_set_parameters_callback(self._check_parameters)
 
     # --- sources ---------------------------------------------------------------
     def _open_file(self):
         try:
             self.samples, rate = ma.read_wav(self.values["file"])
         except ma.WavError as exc:
-            raise MicParamError(f"file: {exc}") from None
+            raise ParamError(f"file: {exc}") from None
         self.analyser = ma.MicAnalyser(mic_config(self.values, rate, self.period))
         self.n_periods = self.analyser.cfg.count_periods(self.samples.shape[0])
         if self.n_periods == 0:
-            raise MicParamError(f"file: {self.values['file']}: shorter than one period "
+            raise ParamError(f"file: {self.values['file']}: shorter than one period "
                                 f"({self.period:g} s)")
         rate = self.values["rate"]
         self._timer = self.create_timer(self.period / rate if rate > 0 else 0.0, self._tick_file)
@@ -306,23 +253,16 @@ class MicDriverNode(Node):
                 f"({self.silent_periods} silent periods so far)", throttle_duration_sec=5.0)
 
     # --- parameters ------------------------------------------------------------
-    def _check_parameters(self, changes):
-        values = dict(self.values)
-        for change in changes:
-            if change.name not in values:
-                continue    # use_sim_time and the like
-            if change.name in FIXED and change.value != values[change.name]:
-                return SetParametersResult(successful=False,
-                                           reason=f"{change.name}: fixed at start-up (restart the node)")
-            values[change.name] = change.value
-        try:
-            values = validate(values)
-            cfg = mic_config(values, self.analyser.cfg.sample_rate, self.period)
-        except MicParamError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
+    def _derive(self, values: dict):
+        """The rules across parameters; once running, the analysis configuration they give."""
+        check_rules(values)
+        if not hasattr(self, "analyser"):
+            return None      # start-up: the sample rate is the file's or the device's, not known yet
+        return mic_config(values, self.analyser.cfg.sample_rate, self.period)
+
+    def _apply(self, values: dict, cfg: ma.MicConfig, changed: set) -> None:
         self.values = values
         self.analyser.cfg = cfg
-        return SetParametersResult(successful=True)
 
     def destroy_node(self):
         if self.stream is not None:
@@ -337,7 +277,7 @@ class MicDriverNode(Node):
 
 def main(args=None) -> int:
     from repatt_ros.ros.node_main import run_node
-    return run_node("mic_driver_node", MicDriverNode, args, {MicParamError: 2, DeviceError: 1},
+    return run_node("mic_driver_node", MicDriverNode, args, {ParamError: 2, DeviceError: 1},
                     spin=lambda node: rclpy.spin_until_future_complete(node, node.done))
 
 

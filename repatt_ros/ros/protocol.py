@@ -1,50 +1,475 @@
-"""The ROS 2 protocol of a Rep-Att robot: topic names, message types and encodings.
+"""The ROS 2 protocol of a Rep-Att swarm, once: topic names, message types and the codec.
 
-Topics are relative to the robot's namespace ``/robot_<i>/``.  Frames follow
-REP-105: ``odom`` (world-fixed, the controller's frame; the nest at the
-``nest_x``, ``nest_y`` parameters of the controller) and ``base_link`` (the robot:
-x forward, y left).  Units: metres, seconds, radians.
+Every node, the controller group and ``repatt-replay`` take their topic names and
+encode / decode their messages here, so a topic or an encoding is changed in one place.
 
-============ ========================== ==== ===========================================
-topic        type                        dir  content
-============ ========================== ==== ===========================================
-mic/repulsion  std_msgs/Float32         in   instantaneous repulsion intensity, one per step
-mic/attraction std_msgs/Float32         in   instantaneous attraction intensity, one per step
-bumper       std_msgs/UInt8MultiArray   in   Kobuki BumperEvent layout: data = [bumper, state],
-                                             bumper LEFT=0 CENTER=1 RIGHT=2, state RELEASED=0 PRESSED=1
-odom         nav_msgs/Odometry          in   pose in ``odom``; each message is one control step
-targets      geometry_msgs/PoseArray    in   visible targets within V_r, in ``base_link``
-carried      std_msgs/Int32             in   targets in the robot's load
-processing   std_msgs/Bool              in   a target is being processed (off the ground, not carried)
-cmd_vel      geometry_msgs/Twist        out  linear.x (m/s), angular.z (rad/s)
-speaker      std_msgs/UInt8MultiArray   out  data = [repulsion on, attraction on]
-state        std_msgs/String            out  searching | acquiring | homing | avoiding
-requests     std_msgs/UInt8MultiArray   out  data = [pickup, finish_pickup, deposit] (0/1 each)
-============ ========================== ==== ===========================================
+Per-robot topics are relative to the robot's namespace ``/robot_<i>/``
+(:func:`robot_namespace`).  Frames follow REP-105: ``odom`` (:data:`ODOM_FRAME`:
+world-fixed, the controller's frame; in simulation the world frame, nest at the
+origin; a controller's nest is at its ``nest_x``, ``nest_y`` parameters) and
+``base_link`` (:data:`BASE_FRAME`: the robot, x forward, y left).  Units: metres,
+seconds, radians.  "in" and "out" are seen from the controller.
 
-A pressed bumper becomes a bump whose obstacle lies at the bumper's bearing in
-``base_link`` (:data:`BUMPER_BEARING`); the outward normal is that bearing plus pi.
+============== ========================== ==== ==========================================
+topic          type                       dir  content
+============== ========================== ==== ==========================================
+mic/repulsion  std_msgs/Float32           in   instantaneous repulsion intensity, one per step
+mic/attraction std_msgs/Float32           in   instantaneous attraction intensity, one per step
+bumper         std_msgs/UInt8MultiArray   in   Kobuki BumperEvent layout: data = [bumper, state],
+                                               bumper LEFT=0 CENTER=1 RIGHT=2, state RELEASED=0 PRESSED=1
+targets        geometry_msgs/PoseArray    in   visible targets within V_r, in ``base_link``
+carried        std_msgs/Int32             in   targets in the robot's load
+processing     std_msgs/Bool              in   a target is being processed (off the ground, not carried)
+odom           nav_msgs/Odometry          in   pose in ``odom``, twist in ``base_link``; the step trigger
+cmd_vel        geometry_msgs/Twist        out  linear.x (m/s), angular.z (rad/s)
+speaker        std_msgs/UInt8MultiArray   out  data = [repulsion on, attraction on]
+state          std_msgs/String            out  searching | acquiring | homing | avoiding
+requests       std_msgs/UInt8MultiArray   out  data = [pickup, finish_pickup, deposit] (0/1 each)
+============== ========================== ==== ==========================================
+
+World topics (absolute): ``/clock`` (rosgraph_msgs/Clock, sim time), ``/world/delivered``
+(std_msgs/Int32, targets delivered so far) and ``/world/markers``
+(visualization_msgs/MarkerArray in ``odom``).
+
+Lockstep: a lockstep controller steps once it has one message of each of the seven
+:data:`INPUTS` (the world publishes them in that order, ``odom`` last) and answers
+with one message on each of the four :data:`OUTPUTS`; the world steps once it has
+those four from every robot.  A lockstep world publishes exactly one ``bumper``
+message per robot and step (:func:`bumper_events`).
+
+The codec: ``encode_*`` build (or fill a reused) message from plain values,
+``decode_*`` give the plain values back; :func:`feed` hands a decoded input message to a
+:class:`repatt_ros.core.robot_controller.RobotController` (what the controller node and
+``repatt-replay check`` both do), :func:`decode_commands` turns the four outputs of a
+robot into its row of the world's :class:`repatt_ros.core.policy.Command`.
+
+The ROS message classes are imported on first use (:data:`classes`, :data:`TYPES`): decoding
+needs none (it reads fields, so it works on the rclpy-free objects ``repatt-replay``
+decodes a log into), and importing this module loads no ROS package.
+
+The bumper codes and frame conversions of :mod:`repatt_ros.core.frames` travel in the
+messages and are re-exported here for the ROS layer (the core and the worlds import
+them from :mod:`repatt_ros.core.frames`).
 """
 from __future__ import annotations
+
+import math
+import re
+from typing import TYPE_CHECKING, Iterable
 
 from repatt_ros.core.frames import (  # noqa: F401 - the bumper codes travel in messages
     BUMPER_BEARING, BUMPER_CENTER, BUMPER_LEFT, BUMPER_RIGHT, PRESSED, RELEASED, bump_normal,
     quaternion_from_yaw, to_odom, yaw_from_quaternion)
+from repatt_ros.core.policy import STATE_NAMES
 
+# ---------------------------------------------------------------------------- names
 MIC_REPULSION = "mic/repulsion"
 MIC_ATTRACTION = "mic/attraction"
 BUMPER = "bumper"
-ODOM = "odom"
 TARGETS = "targets"
 CARRIED = "carried"
 PROCESSING = "processing"
+ODOM = "odom"
 CMD_VEL = "cmd_vel"
 SPEAKER = "speaker"
 STATE = "state"
 REQUESTS = "requests"
 
+CLOCK_TOPIC = "/clock"
+DELIVERED_TOPIC = "/world/delivered"
+MARKERS_TOPIC = "/world/markers"
+
+#: frame of the poses (the world frame in simulation) and of the robot
+ODOM_FRAME = "odom"
+BASE_FRAME = "base_link"
+#: history depth (keep-last, messages) of the nodes' publishers and subscriptions
+QOS_DEPTH = 10
+
+#: a controller's per-step inputs, in the order the world publishes them (odom last, the
+#: step trigger): the set a lockstep controller counts before it steps
+INPUTS = (MIC_REPULSION, MIC_ATTRACTION, BUMPER, TARGETS, CARRIED, PROCESSING, ODOM)
+LOCKSTEP_INPUTS = INPUTS
+#: a controller's decisions, one message each per step: the set a lockstep world counts
+OUTPUTS = (CMD_VEL, SPEAKER, STATE, REQUESTS)
+
+#: ``pkg/msg/Name`` of every per-robot topic (:data:`TYPES`: the classes)
+TYPE_NAMES = {MIC_REPULSION: "std_msgs/msg/Float32", MIC_ATTRACTION: "std_msgs/msg/Float32",
+              BUMPER: "std_msgs/msg/UInt8MultiArray", TARGETS: "geometry_msgs/msg/PoseArray",
+              CARRIED: "std_msgs/msg/Int32", PROCESSING: "std_msgs/msg/Bool",
+              ODOM: "nav_msgs/msg/Odometry", CMD_VEL: "geometry_msgs/msg/Twist",
+              SPEAKER: "std_msgs/msg/UInt8MultiArray", STATE: "std_msgs/msg/String",
+              REQUESTS: "std_msgs/msg/UInt8MultiArray"}
+#: ``pkg/msg/Name`` of every world topic (:data:`WORLD_TYPES`: the classes)
+WORLD_TYPE_NAMES = {CLOCK_TOPIC: "rosgraph_msgs/msg/Clock", DELIVERED_TOPIC: "std_msgs/msg/Int32",
+                    MARKERS_TOPIC: "visualization_msgs/msg/MarkerArray"}
+_MESSAGE_NAMES = ("builtin_interfaces/msg/Time", "geometry_msgs/msg/Pose",
+                  *TYPE_NAMES.values(), *WORLD_TYPE_NAMES.values())
+
+if TYPE_CHECKING:   # the annotations only
+    from builtin_interfaces.msg import Time
+    from geometry_msgs.msg import PoseArray, Twist
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import Bool, Float32, Int32, String, UInt8MultiArray
+
+
+class _Messages:
+    """The message classes used here, as attributes (``classes.Float32`` ...), imported on
+    first use."""
+
+    def __getattr__(self, name: str):
+        import importlib
+        for full in _MESSAGE_NAMES:
+            pkg, _, cls = full.split("/")
+            setattr(self, cls, getattr(importlib.import_module(f"{pkg}.msg"), cls))
+        return object.__getattribute__(self, name)
+
+
+#: the message classes (``classes.Odometry`` ...), imported on first attribute access
+classes = _Messages()
+
+
+def message_types() -> dict:
+    """Topic -> message class of every per-robot topic and world topic (imports them)."""
+    return {t: getattr(classes, n.rsplit("/", 1)[1])
+            for t, n in {**TYPE_NAMES, **WORLD_TYPE_NAMES}.items()}
+
+
+def __getattr__(name: str):
+    """``TYPES`` (topic -> class of every per-robot topic), ``INPUT_TYPES``, ``OUTPUT_TYPES``
+    (in :data:`INPUTS` / :data:`OUTPUTS` order) and ``WORLD_TYPES`` (world topic -> class):
+    module attributes built on first use (they import the ROS message packages)."""
+    if name not in ("TYPES", "WORLD_TYPES", "INPUT_TYPES", "OUTPUT_TYPES"):
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    every = message_types()
+    lazy = {"TYPES": {t: every[t] for t in TYPE_NAMES},
+            "WORLD_TYPES": {t: every[t] for t in WORLD_TYPE_NAMES},
+            "INPUT_TYPES": tuple(every[t] for t in INPUTS),
+            "OUTPUT_TYPES": tuple(every[t] for t in OUTPUTS)}
+    globals().update(lazy)
+    return lazy[name]
+
+
+_ROBOT_TOPIC = re.compile(r"^/robot_(\d+)/(.+)$")
+
 
 def robot_namespace(i: int) -> str:
+    """``/robot_<i>``."""
     return f"/robot_{i}"
 
 
+def robot_topic(i: int, topic: str) -> str:
+    """The absolute name of robot ``i``'s ``topic`` (one of :data:`TYPES`)."""
+    return f"/robot_{i}/{topic}"
+
+
+def split_robot_topic(name: str) -> tuple[int, str] | None:
+    """``/robot_<i>/<topic>`` -> (i, topic); None for any other name."""
+    m = _ROBOT_TOPIC.match(name)
+    return (int(m.group(1)), m.group(2)) if m else None
+
+
+def record_topics(n_robots: int) -> list[tuple[str, type]]:
+    """(name, type) of every topic of a swarm of ``n_robots``: the world topics, then per
+    robot its inputs and outputs (what ``repatt-swarm --record`` logs)."""
+    every = message_types()
+    out = [(t, every[t]) for t in WORLD_TYPE_NAMES]
+    for i in range(n_robots):
+        out += [(robot_topic(i, t), every[t]) for t in INPUTS + OUTPUTS]
+    return out
+
+
+# ---------------------------------------------------------------------------- time
+def stamp(seconds: float) -> Time:
+    """builtin_interfaces/Time of ``seconds`` of sim time (rounded to the nanosecond)."""
+    return stamp_ns(int(round(seconds * 1e9)))
+
+
+def stamp_ns(ns: int) -> Time:
+    """builtin_interfaces/Time of ``ns`` nanoseconds."""
+    return classes.Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def encode_clock(time: Time) -> Clock:
+    return classes.Clock(clock=time)
+
+
+# ---------------------------------------------------------------------------- inputs
+def encode_mic(intensity: float) -> Float32:
+    """One microphone reading (linear intensity units) of one signal type."""
+    return classes.Float32(data=float(intensity))
+
+
+def decode_mic(msg: Float32) -> float:
+    return msg.data
+
+
+def bumper_events(pressed: tuple, lockstep: bool) -> list[tuple[int, int]]:
+    """The (bumper, state) events to publish for the bumper codes ``pressed`` during a step.
+
+    Lockstep: exactly one per step, ``(pressed[-1], PRESSED)`` (the highest code, ``pressed``
+    being sorted: the one a per-bumper stream would leave the controller with) or
+    ``(CENTER, RELEASED)`` when none was; free-running: one ``PRESSED`` event per code.
+    """
+    if lockstep:
+        return [(pressed[-1], PRESSED)] if pressed else [(BUMPER_CENTER, RELEASED)]
+    return [(b, PRESSED) for b in pressed]
+
+
+def encode_bumper(bumper: int, state: int) -> UInt8MultiArray:
+    """A Kobuki BumperEvent as ``data = [bumper, state]``."""
+    return classes.UInt8MultiArray(data=[int(bumper), int(state)])
+
+
+def decode_bumper(msg: UInt8MultiArray) -> tuple[int, int] | None:
+    """(bumper, state), or None for a message of fewer than two values."""
+    data = msg.data
+    return (int(data[0]), int(data[1])) if len(data) >= 2 else None
+
+
+def encode_targets(points, time: Time) -> PoseArray:
+    """Visible targets: ``points`` an iterable of (x, y) m in ``base_link``, as poses with
+    identity orientation, stamped ``time``."""
+    msg = classes.PoseArray()
+    msg.header.stamp, msg.header.frame_id = time, BASE_FRAME
+    for bx, by in points:
+        pose = classes.Pose()
+        pose.position.x, pose.position.y = float(bx), float(by)
+        pose.orientation.w = 1.0
+        msg.poses.append(pose)
+    return msg
+
+
+def decode_targets(msg: PoseArray) -> list[tuple[float, float]]:
+    """[(x, y), ...] m in ``base_link``."""
+    return [(p.position.x, p.position.y) for p in msg.poses]
+
+
+def encode_carried(carried: int) -> Int32:
+    return classes.Int32(data=int(carried))
+
+
+def decode_carried(msg: Int32) -> int:
+    return msg.data
+
+
+def encode_processing(processing: bool) -> Bool:
+    return classes.Bool(data=bool(processing))
+
+
+def decode_processing(msg: Bool) -> bool:
+    return msg.data
+
+
+def new_odometry() -> Odometry:
+    """An Odometry with the frames set (``odom``, child ``base_link``), to fill and reuse."""
+    msg = classes.Odometry()
+    msg.header.frame_id, msg.child_frame_id = ODOM_FRAME, BASE_FRAME
+    return msg
+
+
+def encode_odometry(x: float, y: float, yaw: float, velocity: tuple[float, float, float],
+                    time: Time, msg: Odometry | None = None) -> Odometry:
+    """Pose (x, y m, yaw rad in ``odom``) and ``velocity`` (vx, vy m/s in ``odom``, yaw rate
+    rad/s) as an Odometry whose twist is in ``base_link`` (forward, left); fills ``msg``
+    (from :func:`new_odometry`; building one costs ~45 us in rclpy) or a new one."""
+    msg = new_odometry() if msg is None else msg
+    msg.header.stamp = time
+    p = msg.pose.pose
+    p.position.x, p.position.y = float(x), float(y)
+    p.orientation.z, p.orientation.w = quaternion_from_yaw(yaw)
+    vx, vy, wz = velocity
+    c, s = math.cos(yaw), math.sin(yaw)
+    msg.twist.twist.linear.x = c * vx + s * vy      # base_link: forward, left
+    msg.twist.twist.linear.y = -s * vx + c * vy
+    msg.twist.twist.angular.z = float(wz)
+    return msg
+
+
+def decode_pose(msg: Odometry) -> tuple[float, float, float]:
+    """(x m, y m, heading rad) in ``odom`` of an Odometry (a planar orientation)."""
+    p = msg.pose.pose
+    return p.position.x, p.position.y, yaw_from_quaternion(p.orientation.z, p.orientation.w)
+
+
+def observation_messages(obs, i: int, time: Time, velocity: tuple[float, float, float],
+                         lockstep: bool = True, odom: Odometry | None = None) -> list:
+    """Robot ``i``'s messages of one observation, [(topic, message), ...] in :data:`INPUTS`
+    order (odom last; :func:`bumper_events` decides the number of bumper messages).
+
+    ``obs``: a :class:`sim_world.bullet.world.BulletObservation` (x, y, yaw [n] in the
+    world frame = odom; intensity [n, 2]; bumpers; targets [k_i, 2] in base_link; carried;
+    processing); ``velocity``: robot i's (vx, vy m/s world frame, yaw rate rad/s);
+    ``odom``: a reused Odometry to fill (:func:`encode_odometry`).
+    """
+    out = [(MIC_REPULSION, encode_mic(obs.intensity[i, 0])),
+           (MIC_ATTRACTION, encode_mic(obs.intensity[i, 1]))]
+    out += [(BUMPER, encode_bumper(side, state))
+            for side, state in bumper_events(obs.bumpers[i], lockstep)]
+    out += [(TARGETS, encode_targets(obs.targets[i], time)),
+            (CARRIED, encode_carried(obs.carried[i])),
+            (PROCESSING, encode_processing(obs.processing[i])),
+            (ODOM, encode_odometry(float(obs.x[i]), float(obs.y[i]), float(obs.yaw[i]),
+                                   velocity, time, odom))]
+    return out
+
+
+def encode_delivered(delivered: int) -> Int32:
+    return classes.Int32(data=int(delivered))
+
+
+def decode_delivered(msg: Int32) -> int:
+    return int(msg.data)
+
+
+def delivered_from_cdr(cdr: bytes) -> int:
+    """The value of a ``/world/delivered`` std_msgs/Int32 from its CDR bytes (4 bytes of
+    encapsulation header, then the int32), without deserialising (fast, for summaries)."""
+    order = "little" if cdr[1] & 1 else "big"
+    return int.from_bytes(cdr[4:8], order, signed=True)
+
+
+def _feed_repulsion(robot, msg) -> None:
+    robot.set_mic(decode_mic(msg), None)
+
+
+def _feed_attraction(robot, msg) -> None:
+    robot.set_mic(None, decode_mic(msg))
+
+
+def _feed_bumper(robot, msg) -> None:
+    event = decode_bumper(msg)
+    if event is not None:
+        robot.bumper_event(*event)
+
+
+def _feed_targets(robot, msg) -> None:
+    robot.set_targets(decode_targets(msg))
+
+
+def _feed_carried(robot, msg) -> None:
+    robot.set_carried(decode_carried(msg))
+
+
+def _feed_processing(robot, msg) -> None:
+    robot.set_processing(decode_processing(msg))
+
+
+#: input topic (odom aside: it is the step, :func:`decode_pose`) -> f(robot, msg) handing
+#: the decoded message to a RobotController
+FEEDERS = {MIC_REPULSION: _feed_repulsion, MIC_ATTRACTION: _feed_attraction,
+           BUMPER: _feed_bumper, TARGETS: _feed_targets, CARRIED: _feed_carried,
+           PROCESSING: _feed_processing}
+
+
+def feed(robot, topic: str, msg) -> None:
+    """Hand one message of input ``topic`` (any of :data:`INPUTS` but odom) to ``robot``, a
+    :class:`repatt_ros.core.robot_controller.RobotController`: the setter the controller
+    node calls.  A bumper message with a bad code raises ValueError (the node logs it)."""
+    FEEDERS[topic](robot, msg)
+
+
+# ---------------------------------------------------------------------------- outputs
+def encode_cmd_vel(linear: float, angular: float, msg: Twist | None = None) -> Twist:
+    """linear.x m/s, angular.z rad/s (fills ``msg`` or a new Twist)."""
+    msg = classes.Twist() if msg is None else msg
+    msg.linear.x = linear
+    msg.angular.z = angular
+    return msg
+
+
+def decode_cmd_vel(msg: Twist | None) -> tuple[float, float]:
+    """(linear m/s, angular rad/s); (0, 0) for no message (standing still)."""
+    return (msg.linear.x, msg.angular.z) if msg is not None else (0.0, 0.0)
+
+
+def encode_flags(flags: Iterable, msg: UInt8MultiArray | None = None) -> UInt8MultiArray:
+    """``speaker`` ([repulsion on, attraction on]) or ``requests`` ([pickup, finish_pickup,
+    deposit]) as 0/1 values (fills ``msg`` or a new one)."""
+    msg = classes.UInt8MultiArray() if msg is None else msg
+    msg.data = list(flags)
+    return msg
+
+
+def decode_speaker(msg: UInt8MultiArray | None) -> tuple[bool, bool] | None:
+    """(repulsion on, attraction on); None for no message or fewer than two values (the
+    speakers keep their setting)."""
+    if msg is None or len(msg.data) < 2:
+        return None
+    return bool(msg.data[0]), bool(msg.data[1])
+
+
+def decode_requests(msg: UInt8MultiArray | None) -> tuple[bool, bool, bool]:
+    """(pickup, finish_pickup, deposit); missing values are False."""
+    req = list(msg.data) if msg is not None else []
+    req += [0] * (3 - len(req))
+    return tuple(bool(v) for v in req[:3])
+
+
+def encode_state(name: str, msg: String | None = None) -> String:
+    """One of :data:`repatt_ros.core.policy.STATE_NAMES` (fills ``msg`` or a new String)."""
+    msg = classes.String() if msg is None else msg
+    msg.data = name
+    return msg
+
+
+def decode_state_name(msg: String) -> str:
+    """The state's name as sent (one of STATE_NAMES from a controller)."""
+    return msg.data
+
+
+def decode_state(msg: String | None) -> int:
+    """Index in STATE_NAMES of the state; 0 (searching) for no message or an unknown name."""
+    name = decode_state_name(msg) if msg is not None else None
+    return STATE_NAMES.index(name) if name in STATE_NAMES else 0
+
+
+def new_outputs() -> dict:
+    """One message of each of :data:`OUTPUTS`, to fill with :func:`encode_decision` and reuse."""
+    every = message_types()
+    return {t: every[t]() for t in OUTPUTS}
+
+
+def encode_decision(d, msgs: dict | None = None) -> dict:
+    """The four output messages {topic: msg} (:data:`OUTPUTS` order) of ``d``, a
+    :class:`repatt_ros.core.robot_controller.Decision`; fills ``msgs`` (from
+    :func:`new_outputs`) or new ones."""
+    msgs = new_outputs() if msgs is None else msgs
+    encode_cmd_vel(d.linear, d.angular, msgs[CMD_VEL])
+    encode_flags(d.speaker, msgs[SPEAKER])
+    encode_state(d.state, msgs[STATE])
+    encode_flags(d.requests, msgs[REQUESTS])
+    return msgs
+
+
+def decode_commands(cmd, i: int, msgs: dict) -> None:
+    """Write robot ``i``'s outputs ``msgs`` ({topic: msg or None}, :data:`OUTPUTS`) into row
+    ``i`` of ``cmd``, a :class:`repatt_ros.core.policy.Command` (a missing cmd_vel: stand
+    still; a missing speaker: unchanged; a missing state: searching; missing requests: none)."""
+    cmd.linear[i], cmd.angular[i] = decode_cmd_vel(msgs[CMD_VEL])
+    speaker = decode_speaker(msgs[SPEAKER])
+    if speaker is not None:
+        cmd.speaker[i] = speaker
+    cmd.state[i] = decode_state(msgs[STATE])
+    cmd.pickup[i], cmd.finish_pickup[i], cmd.deposit[i] = decode_requests(msgs[REQUESTS])
+
+
+def output_value(topic: str, msg):
+    """The whole content of an output message as JSON values, for comparing decisions:
+    cmd_vel ``{"linear": [x, y, z], "angular": [x, y, z]}`` (m/s, rad/s), state its name,
+    speaker and requests a list of ints."""
+    if topic == CMD_VEL:
+        return {"linear": [msg.linear.x, msg.linear.y, msg.linear.z],
+                "angular": [msg.angular.x, msg.angular.y, msg.angular.z]}
+    if topic == STATE:
+        return decode_state_name(msg)
+    return [int(v) for v in msg.data]
+
+
+def decision_values(d) -> dict:
+    """{topic: :func:`output_value` of its message} for the four messages
+    :func:`encode_decision` makes of ``d``, computed without building them (no ROS import:
+    ``repatt-replay check`` compares a log's decisions with these)."""
+    return {CMD_VEL: {"linear": [d.linear, 0.0, 0.0], "angular": [0.0, 0.0, d.angular]},
+            SPEAKER: [int(v) for v in d.speaker], STATE: d.state,
+            REQUESTS: [int(v) for v in d.requests]}

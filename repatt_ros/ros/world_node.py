@@ -6,9 +6,12 @@ Every control step the node publishes, per robot i under ``/robot_<i>/`` (see
 ``odom`` = the world frame, nest at the origin; child ``base_link``; stamps are sim
 time); then ``/clock`` and ``/world/delivered``, and every ``markers_period`` s of sim
 time ``/world/markers`` (visualization_msgs/MarkerArray in the fixed frame ``odom``:
-arena, nest, static sources, ground targets, robots coloured by state; for Foxglove).  It subscribes to every robot's
-``cmd_vel``, ``speaker``, ``state`` and ``requests`` and turns them into the
-:class:`repatt_ros.core.policy.Command` of :meth:`BulletWorld.step`.
+arena, nest, static sources, ground targets, robots coloured by state; for Foxglove; built
+by :mod:`repatt_ros.ros.markers`).  It subscribes to every robot's ``cmd_vel``,
+``speaker``, ``state`` and ``requests`` and turns them into the
+:class:`repatt_ros.core.policy.Command` of :meth:`BulletWorld.step`.  Every message is
+encoded and decoded by :mod:`repatt_ros.ros.protocol`; the node composes the world, the
+barrier (:mod:`repatt_ros.ros.lockstep`), the codec and the markers.
 
 Lockstep (parameter ``lockstep``, default true)
 ===============================================
@@ -40,125 +43,65 @@ swarm does (``repatt-swarm`` sets it).
 
 Parameters: the node's own (config/world_node.yaml) and the world's shape
 ``robots``, ``targets``, ``world_size``, ``distribution``, ``variant``, ``comm``,
-``queue``, ``seed`` (:data:`WORLD_KEYS`; defaults from config/params.yaml, read-only
-once the node runs), applied over config/params.yaml, the partial params file
-``config_file`` and the ``overrides`` ("section.key=value ..."), which reach every key
-(a static sound source, the start pose, a fitted sound model).  A bad value is refused
-with a message naming it.
+``queue``, ``seed`` (:data:`WORLD_KEYS`; defaults from config/params.yaml),
+applied over config/params.yaml, the partial params file ``config_file`` and the
+``overrides`` ("section.key=value ..."), which reach every key (a static sound source,
+the start pose, a fitted sound model).  All are declared and checked through
+:mod:`repatt_ros.ros.node_params` (``ros2 param describe`` shows each one's unit and
+range) and read-only once the node runs.  A bad value is refused with a message naming
+it (``parameter robots: world.robots: 0 is out of range ...``).
 """
 from __future__ import annotations
 
-import math
 import time
-from collections import deque
 
 import numpy as np
-import yaml
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Point, Pose, PoseArray, Twist
-from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Bool, ColorRGBA, Float32, Int32, String, UInt8MultiArray
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
 from repatt_ros.ros import protocol as itf
-from repatt_ros.core.params import ParamError, apply_overrides, config_dir, load_params, parse_override
-from repatt_ros.core.policy import STATE_NAMES, make_command
+from repatt_ros.ros.lockstep import CommandBarrier, LockstepTimeout, describe_laggards
+from repatt_ros.ros.markers import world_markers
+from repatt_ros.ros.node_params import WORLD_KEYS, SchemaNode
+from repatt_ros.core.params import (ParamError, apply_overrides, load_params, parse_override,
+                                    state_colors)
+from repatt_ros.core.policy import make_command
 from sim_world.bullet.world import BulletWorld
 
-#: ROS parameter name -> Rep-Att key (config/params.yaml) it overrides
-WORLD_KEYS = {
-    "robots": "world.robots",
-    "targets": "world.targets",
-    "world_size": "world.size",
-    "distribution": "world.distribution",
-    "variant": "controller.variant",
-    "comm": "signal.comm",
-    "queue": "signal.queue",
-    "seed": "run.seed",
-}
-OUTPUTS = (itf.MIC_REPULSION, itf.MIC_ATTRACTION, itf.BUMPER, itf.TARGETS, itf.CARRIED,
-           itf.PROCESSING, itf.ODOM)
-OUTPUT_TYPES = (Float32, Float32, UInt8MultiArray, PoseArray, Int32, Bool, Odometry)
-INPUTS = (itf.CMD_VEL, itf.SPEAKER, itf.STATE, itf.REQUESTS)
-INPUT_TYPES = (Twist, UInt8MultiArray, String, UInt8MultiArray)
-CLOCK_TOPIC = "/clock"
-DELIVERED_TOPIC = "/world/delivered"
-MARKERS_TOPIC = "/world/markers"
-#: fixed frame of the markers (the world frame: every simulated robot's odom, nest at the origin)
-MARKER_FRAME = "odom"
-#: RGBA of the robots' states in the markers (the paper's snapshot colours)
-STATE_RGBA = {"searching": (1.0, 1.0, 1.0, 1.0), "acquiring": (0.12, 0.47, 0.71, 1.0),
-              "homing": (0.17, 0.63, 0.17, 1.0), "avoiding": (0.6, 0.6, 0.6, 1.0)}
+#: the world's side of the protocol: it publishes every robot's inputs and subscribes to its
+#: outputs (names kept for repatt-swarm and the tests; the protocol is the source)
+OUTPUTS, OUTPUT_TYPES = itf.INPUTS, itf.INPUT_TYPES
+INPUTS, INPUT_TYPES = itf.OUTPUTS, itf.OUTPUT_TYPES
+CLOCK_TOPIC, DELIVERED_TOPIC, MARKERS_TOPIC = itf.CLOCK_TOPIC, itf.DELIVERED_TOPIC, itf.MARKERS_TOPIC
+#: timer period of a lockstep world that is not paced (s of wall time): how often it looks
+#: for the start-up connections and for timeouts (a complete barrier steps at once)
+LOCKSTEP_POLL_S = 0.02
+#: timer ticks per control period of a paced world (realtime or free-running)
+PACING_TICKS = 5
 
 
-class LockstepTimeout(RuntimeError):
-    """The lockstep barrier was not met within ``step_timeout`` (with ``fail_on_timeout``)."""
-
-
-def node_defaults() -> dict:
-    data = yaml.safe_load((config_dir() / "world_node.yaml").read_text())
-    return dict(data["world_node"]["ros__parameters"])
-
-
-def world_params(values: dict, config_file: str = "", overrides: str = ""):
-    """Params of the world: config/params.yaml, then ``config_file`` (a partial params file,
-    e.g. a fitted sound model), then ``overrides`` ("section.key=value" separated by spaces
-    or semicolons), then the ROS parameters ``values`` (WORLD_KEYS names)."""
+def world_params(values: dict):
+    """Params of the world from the node's (each already checked) parameter values:
+    config/params.yaml, then ``config_file`` (a partial params file, e.g. a fitted sound
+    model), then ``overrides`` ("section.key=value" separated by spaces or semicolons), then
+    the :data:`WORLD_KEYS` parameters; ParamError names config_file or overrides (the
+    node's derive hook, :mod:`repatt_ros.ros.node_params`)."""
     try:
-        params = load_params(config_file or None)
+        params = load_params(values["config_file"] or None)
     except (ParamError, OSError) as exc:
-        raise ParamError(f"parameter config_file: {exc}") from None
-    pairs = [t for t in overrides.replace(";", " ").split() if t]
+        raise ParamError(f"config_file: {exc}") from None
+    pairs = [t for t in values["overrides"].replace(";", " ").split() if t]
     try:
         params = apply_overrides(params, dict(parse_override(t) for t in pairs))
     except ParamError as exc:
-        raise ParamError(f"parameter overrides: {exc}") from None
-    for name, key in WORLD_KEYS.items():
-        try:
-            params = apply_overrides(params, {key: values[name]})
-        except ParamError as exc:
-            raise ParamError(f"parameter {name}: {exc}") from None
-    return params
+        raise ParamError(f"overrides: {exc}") from None
+    return apply_overrides(params, {key: values[name] for name, key in WORLD_KEYS.items()})
 
 
-def check_node_params(values: dict) -> None:
-    """Raise ParamError naming the first bad one of the node's own parameters."""
-    for name in ("realtime", "lockstep", "fail_on_timeout"):
-        if not isinstance(values[name], bool):
-            raise ParamError(f"parameter {name}: {values[name]!r} is not allowed; expected true or false")
-    t = values["step_timeout"]
-    if isinstance(t, bool) or not isinstance(t, (int, float)) or not t > 0 or math.isinf(t):
-        raise ParamError(f"parameter step_timeout: {t!r} is not allowed; expected a number > 0 s")
-    mp = values["markers_period"]
-    if isinstance(mp, bool) or not isinstance(mp, (int, float)) or mp < 0 or math.isinf(mp):
-        raise ParamError(f"parameter markers_period: {mp!r} is not allowed; expected a number "
-                         ">= 0 s (0: no markers)")
-    for name in ("config_file", "overrides"):
-        if not isinstance(values[name], str):
-            raise ParamError(f"parameter {name}: {values[name]!r} is not allowed; expected a string")
-    m = values["max_steps"]
-    if isinstance(m, bool) or not isinstance(m, int) or m < 0:
-        raise ParamError(f"parameter max_steps: {m!r} is not allowed; expected an integer >= 0 "
-                         "(0: no limit)")
-
-
-class WorldNode(Node):
+class WorldNode(SchemaNode):
     def __init__(self, name: str = "world_node", **kwargs):
         super().__init__(name, **kwargs)
-        defaults = load_params()
-        any_type = ParameterDescriptor(dynamic_typing=True, read_only=True)
-        for key, value in node_defaults().items():
-            self.declare_parameter(key, value, ParameterDescriptor(dynamic_typing=True,
-                                                                    read_only=True))
-        for name, key in WORLD_KEYS.items():
-            self.declare_parameter(name, defaults.get(key), any_type)
-        own = {k: self.get_parameter(k).value for k in node_defaults()}
-        check_node_params(own)
-        self.params = world_params({k: self.get_parameter(k).value for k in WORLD_KEYS},
-                                   own["config_file"], own["overrides"])
+        own, self.params = self.declare_schema("world_node", world_params)   # all read-only
         self.step_timeout = float(own["step_timeout"])
         self.realtime = own["realtime"]
         self.lockstep = own["lockstep"]
@@ -166,29 +109,24 @@ class WorldNode(Node):
         self.max_steps = int(own["max_steps"])
         self.world = BulletWorld(self.params, seed=self.params.run.seed)
         self.dt = self.world.p.dt
+        self.colors = state_colors(self.params)     # of the robots in the markers
         n = self.world.n_robots
-        qos = 10
+        qos = itf.QOS_DEPTH
         self.pubs, self.subs = [], []
         for i in range(n):
-            ns = itf.robot_namespace(i)
-            self.pubs.append({t: self.create_publisher(m, f"{ns}/{t}", qos)
+            self.pubs.append({t: self.create_publisher(m, itf.robot_topic(i, t), qos)
                               for t, m in zip(OUTPUTS, OUTPUT_TYPES)})
             self.subs.append({t: self.create_subscription(
-                m, f"{ns}/{t}", lambda msg, i=i, t=t: self._on_command(i, t, msg), qos)
+                m, itf.robot_topic(i, t), lambda msg, i=i, t=t: self._on_command(i, t, msg), qos)
                 for t, m in zip(INPUTS, INPUT_TYPES)})
-        self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, qos)
-        self.delivered_pub = self.create_publisher(Int32, DELIVERED_TOPIC, qos)
-        self.markers_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, qos)
+        types = itf.WORLD_TYPES
+        self.clock_pub = self.create_publisher(types[CLOCK_TOPIC], CLOCK_TOPIC, qos)
+        self.delivered_pub = self.create_publisher(types[DELIVERED_TOPIC], DELIVERED_TOPIC, qos)
+        self.markers_pub = self.create_publisher(types[MARKERS_TOPIC], MARKERS_TOPIC, qos)
         self.markers_every = (max(1, int(round(own["markers_period"] / self.dt)))
                               if own["markers_period"] > 0 else 0)   # steps between markers
-        self.inbox = [{t: deque() for t in INPUTS} for _ in range(n)]   # lockstep queues
-        self._odom_msgs = []
-        for _ in range(n):
-            m = Odometry()
-            m.header.frame_id, m.child_frame_id = "odom", "base_link"
-            self._odom_msgs.append(m)
-        self._filled = [0] * n     # per robot: command topics with a queued message
-        self._ready = 0            # robots with a message queued on every command topic
+        self.barrier = CommandBarrier(n, INPUTS)                        # lockstep queues
+        self._odom_msgs = [itf.new_odometry() for _ in range(n)]       # reused
         self.latest = [dict.fromkeys(INPUTS) for _ in range(n)]         # free-running
         self.cmd = make_command(n)
         self.started = False
@@ -203,20 +141,15 @@ class WorldNode(Node):
         self._wait_since = time.monotonic()
         self._next_report = self._wait_since + self.step_timeout
         self._due = 0.0
-        period = self.dt / 5.0 if (self.realtime or not self.lockstep) else 0.02
+        period = (self.dt / PACING_TICKS if (self.realtime or not self.lockstep)
+                  else LOCKSTEP_POLL_S)
         self.timer = self.create_timer(period, self.try_advance)
 
     # ------------------------------------------------------------------ inputs
     def _on_command(self, i: int, topic: str, msg) -> None:
         if self.lockstep:
-            box = self.inbox[i][topic]
-            box.append(msg)
-            if len(box) == 1:                 # one more topic of robot i has its message
-                self._filled[i] += 1
-                if self._filled[i] == len(INPUTS):
-                    self._ready += 1
-                    if self._ready == len(self.inbox):
-                        self.try_advance()
+            if self.barrier.put(i, topic, msg):    # the last missing message of the step
+                self.try_advance()
         else:
             self.latest[i][topic] = msg
 
@@ -238,12 +171,7 @@ class WorldNode(Node):
 
     def missing(self) -> dict[int, list[str]]:
         """Lockstep: robot -> command topics of the current step not received yet."""
-        out = {}
-        for i, box in enumerate(self.inbox):
-            miss = [t for t in INPUTS if not box[t]]
-            if miss:
-                out[i] = miss
-        return out
+        return self.barrier.missing()
 
     # ------------------------------------------------------------------ the loop
     def try_advance(self) -> bool:
@@ -267,12 +195,10 @@ class WorldNode(Node):
             if now < self._due:
                 return False
         if self.lockstep:
-            if self._ready < len(self.inbox):
+            if not self.barrier.ready:
                 self._waiting(self.missing, now, "no commands")
                 return False
-            commands = [{t: box[t].popleft() for t in INPUTS} for box in self.inbox]
-            self._filled = [sum(1 for t in INPUTS if box[t]) for box in self.inbox]
-            self._ready = sum(1 for f in self._filled if f == len(INPUTS))
+            commands = self.barrier.pop()
         else:
             commands = self.latest
         self._step(commands)
@@ -295,10 +221,8 @@ class WorldNode(Node):
         if callable(waiting):
             waiting = waiting()
         self.laggards = waiting
-        text = "; ".join(f"{'robot_%d' % i if i >= 0 else 'recorder'}: {', '.join(ts)}"
-                         for i, ts in sorted(waiting.items()))
         msg = (f"step {self.world.steps}: {what} after {now - self._wait_since:.1f} s "
-               f"(step_timeout {self.step_timeout:g} s) from {text}")
+               f"(step_timeout {self.step_timeout:g} s) from {describe_laggards(waiting)}")
         self._next_report = now + self.step_timeout
         if self.fail_on_timeout:
             self.failed = msg
@@ -308,17 +232,10 @@ class WorldNode(Node):
         self.get_logger().warn(msg + "; still waiting")
 
     def _step(self, commands) -> None:
+        """One world step with ``commands`` ([{topic: msg or None}] per robot, :data:`INPUTS`)."""
         c = self.cmd
         for i, got in enumerate(commands):
-            tw, sp, st, rq = (got[t] for t in INPUTS)
-            c.linear[i] = tw.linear.x if tw is not None else 0.0
-            c.angular[i] = tw.angular.z if tw is not None else 0.0
-            if sp is not None and len(sp.data) >= 2:
-                c.speaker[i] = (bool(sp.data[0]), bool(sp.data[1]))
-            c.state[i] = STATE_NAMES.index(st.data) if st is not None and st.data in STATE_NAMES else 0
-            req = list(rq.data) if rq is not None else []
-            req += [0] * (3 - len(req))
-            c.pickup[i], c.finish_pickup[i], c.deposit[i] = (bool(v) for v in req[:3])
+            itf.decode_commands(c, i, got)
             if not self.lockstep:   # requests are one-shot
                 self.latest[i][itf.REQUESTS] = None
         before = self.world.delivered
@@ -331,96 +248,36 @@ class WorldNode(Node):
 
     # ------------------------------------------------------------------ outputs
     def stamp(self) -> Time:
-        ns = int(round(self.world.steps * self.dt * 1e9))
-        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        """Sim time of the current step (steps x dt)."""
+        return itf.stamp(self.world.steps * self.dt)
 
     def _publish_observation(self) -> None:
+        """Every robot's observation (:func:`repatt_ros.ros.protocol.observation_messages`),
+        then /world/delivered; /clock first; the markers every ``markers_every`` steps."""
         w = self.world
         obs = w.observe()
         stamp = self.stamp()
-        self.clock_pub.publish(Clock(clock=stamp))
+        self.clock_pub.publish(itf.encode_clock(stamp))
+        sent = 2
         for i, pubs in enumerate(self.pubs):
-            pubs[itf.MIC_REPULSION].publish(Float32(data=float(obs.intensity[i, 0])))
-            pubs[itf.MIC_ATTRACTION].publish(Float32(data=float(obs.intensity[i, 1])))
-            pressed = obs.bumpers[i]
-            if self.lockstep:
-                events = ([(pressed[-1], itf.PRESSED)] if pressed
-                          else [(itf.BUMPER_CENTER, itf.RELEASED)])
-            else:
-                events = [(b, itf.PRESSED) for b in pressed]
-            for side, state in events:
-                pubs[itf.BUMPER].publish(UInt8MultiArray(data=[int(side), int(state)]))
-            seen = PoseArray()
-            seen.header.stamp, seen.header.frame_id = stamp, "base_link"
-            for bx, by in obs.targets[i]:
-                pose = Pose()
-                pose.position.x, pose.position.y = float(bx), float(by)
-                pose.orientation.w = 1.0
-                seen.poses.append(pose)
-            pubs[itf.TARGETS].publish(seen)
-            pubs[itf.CARRIED].publish(Int32(data=int(obs.carried[i])))
-            pubs[itf.PROCESSING].publish(Bool(data=bool(obs.processing[i])))
-            pubs[itf.ODOM].publish(self._odometry(i, obs, stamp))
-        self.delivered_pub.publish(Int32(data=int(w.delivered)))
-        self.sent += 2 + sum(len(OUTPUTS) - 1 + max(1, len(b)) for b in obs.bumpers)
+            msgs = itf.observation_messages(obs, i, stamp, w.velocity(i), self.lockstep,
+                                            self._odom_msgs[i])
+            for topic, msg in msgs:
+                pubs[topic].publish(msg)
+            sent += len(msgs)
+        self.delivered_pub.publish(itf.encode_delivered(w.delivered))
+        self.sent += sent
         if self.markers_every and w.steps % self.markers_every == 0:
             self.markers_pub.publish(self.markers(obs, stamp))
             self.sent += 1
 
     def markers(self, obs, stamp: Time) -> MarkerArray:
-        """/world/markers in :data:`MARKER_FRAME`: ns arena (LINE_STRIP of the walls), nest
-        (CYLINDER), sources (CYLINDER per static speaker), targets (one SPHERE_LIST of the
-        ground targets) and robots (CYLINDER per robot, id = index, coloured by state)."""
-        w, scn = self.world, self.world.scenario
-        out = MarkerArray()
-
-        def marker(ns, mid, kind, rgba, x=0.0, y=0.0, z=0.0, sx=1.0, sy=1.0, sz=1.0):
-            m = Marker()
-            m.header.stamp, m.header.frame_id = stamp, MARKER_FRAME
-            m.ns, m.id, m.type, m.action = ns, mid, kind, Marker.ADD
-            m.pose.position.x, m.pose.position.y, m.pose.position.z = float(x), float(y), float(z)
-            m.pose.orientation.w = 1.0
-            m.scale.x, m.scale.y, m.scale.z = float(sx), float(sy), float(sz)
-            m.color = ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
-            out.markers.append(m)
-            return m
-
-        arena = marker("arena", 0, Marker.LINE_STRIP, (0.0, 0.0, 0.0, 1.0), sx=0.1)
-        hx, hy = scn.half_x, scn.half_y
-        arena.points = [Point(x=float(px), y=float(py)) for px, py in
-                        ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy))]
-        if scn.nest_radius > 0:
-            marker("nest", 0, Marker.CYLINDER, (0.0, 0.0, 0.0, 1.0), z=0.01,
-                   sx=2 * scn.nest_radius, sy=2 * scn.nest_radius, sz=0.02)
-        for q, (ox, oy, r) in enumerate(scn.obstacle_xyr):
-            marker("sources", q, Marker.CYLINDER, (1.0, 0.5, 0.0, 1.0), ox, oy, 0.15,
-                   2 * r, 2 * r, 0.3)
-        targets = marker("targets", 0, Marker.SPHERE_LIST, (0.84, 0.15, 0.16, 1.0), z=0.05,
-                         sx=0.1, sy=0.1, sz=0.1)
-        targets.points = [Point(x=float(tx), y=float(ty))
-                          for tx, ty in w.target_xy[w.on_ground]]
-        r = w.p.radius
-        for i in range(w.n_robots):
-            rgba = STATE_RGBA[STATE_NAMES[int(self.cmd.state[i])]]
-            marker("robots", i, Marker.CYLINDER, rgba, obs.x[i], obs.y[i], 0.06, 2 * r, 2 * r, 0.12)
-        return out
-
-    def _odometry(self, i: int, obs, stamp: Time) -> Odometry:
-        msg = self._odom_msgs[i]      # reused: building an Odometry costs ~45 us in rclpy
-        msg.header.stamp = stamp
-        yaw = float(obs.yaw[i])
-        p = msg.pose.pose
-        p.position.x, p.position.y = float(obs.x[i]), float(obs.y[i])
-        p.orientation.z, p.orientation.w = itf.quaternion_from_yaw(yaw)
-        robot = self.world.robots[i]
-        (vx, vy, _), (_, _, wz) = robot.client.getBaseVelocity(robot.body)
-        c, s = math.cos(yaw), math.sin(yaw)
-        msg.twist.twist.linear.x = c * vx + s * vy      # base_link: forward, left
-        msg.twist.twist.linear.y = -s * vx + c * vy
-        msg.twist.twist.angular.z = float(wz)
-        return msg
+        """/world/markers of the world now, robots at ``obs`` in their commanded state
+        (:func:`repatt_ros.ros.markers.world_markers`)."""
+        return world_markers(self.world, obs.x, obs.y, self.cmd.state, self.colors, stamp)
 
     def poses(self) -> np.ndarray:
+        """float [n, 3]: x m, y m, yaw rad of every robot (world frame = odom)."""
         return self.world.poses()
 
     def destroy_node(self):

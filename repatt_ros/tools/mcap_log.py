@@ -15,12 +15,15 @@ from __future__ import annotations
 
 import os
 import re
-import struct
 import sys
 import warnings
 from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
+
+#: name of the metadata record in which ``repatt-swarm --record`` describes the run (the
+#: command, the world's and every controller's parameters), read back by ``repatt-replay``
+RUN_METADATA = "repatt_run"
 
 #: QoS a recorder offers (reliable, volatile, keep last 10), as ros2 bag writes it
 DEFAULT_QOS_YAML = (
@@ -216,23 +219,3 @@ def read_messages(path, topics=None, decode=True):
         warnings.warn(f"{path}: log has no summary (writer did not finish); all complete "
                       "records were read", TruncatedLog, stacklevel=2)
 
-
-def read_metadata(path) -> dict[str, dict[str, str]]:
-    """Metadata records of an MCAP log, ``{name: {key: value}}`` (values as written: strings).
-
-    Read from the summary when there is one, else by streaming the file (a
-    truncated log keeps the metadata written before its last complete record).
-    """
-    from mcap.exceptions import McapError
-    from mcap.records import Metadata
-    from mcap.stream_reader import StreamReader
-
-    out: dict[str, dict[str, str]] = {}
-    with open(path, "rb") as f:
-        try:
-            for record in StreamReader(f, skip_magic=False).records:
-                if isinstance(record, Metadata):
-                    out[record.name] = dict(record.metadata)
-        except (McapError, EOFError, ValueError, OSError, struct.error):
-            pass
-    return out

@@ -1,4 +1,4 @@
-"""The pybullet physics world of the (future) ROS world node: no ROS import here.
+"""The pybullet physics world that the ROS world node (:mod:`repatt_ros.ros.world_node`) steps: no ROS import here.
 
 Two classes, as in pybullet's own robot examples, kept apart:
 
@@ -43,12 +43,13 @@ Step (:meth:`BulletWorld.step`, one control period ``p.dt`` = 1/40 s), in the fa
 engine's order (:mod:`sim_world.engine.kernels`), after the controller has seen
 :meth:`BulletWorld.observe`:
 
-1. requests, robot by robot: ``pickup`` (not while processing) takes the nearest
-   ground target within ``p.radius + CONTACT_EPS`` of the robot centre off the
-   ground (ties to the lower index) and sets ``processing``; ``finish_pickup`` moves
-   the processed target into the load (``carried += 1``); ``deposit`` with a load
-   and the robot disc touching the nest (centre within
-   ``nest_radius + p.radius + DEPOSIT_SLACK`` of the origin) delivers the load;
+1. requests, robot by robot, by the rules of :mod:`sim_world.rules`: ``pickup`` (not
+   while processing) takes the nearest ground target within ``p.radius + CONTACT_EPS``
+   of the robot centre off the ground (ties to the lower index) and sets
+   ``processing``; ``finish_pickup`` moves the processed target into the load
+   (``carried += 1``); ``deposit`` with a load and the robot disc touching the nest
+   (centre within ``nest_radius + p.radius + DEPOSIT_SLACK`` of the origin) delivers
+   the load;
 2. speakers: ``speaker[i, k]`` is what robot i broadcasts during the next readings;
 3. move: every robot gets ``apply_cmd(linear, angular)`` and the physics advances
    ``substeps`` steps of ``p.dt / substeps`` s (1/240 s at 40 Hz); the bumpers that
@@ -92,9 +93,10 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
-from repatt_ros.ros.protocol import BUMPER_CENTER, BUMPER_LEFT, BUMPER_RIGHT
-from repatt_ros.core.policy import HOMING
+from repatt_ros.core.frames import BUMPER_CENTER, BUMPER_LEFT, BUMPER_RIGHT
 from repatt_ros.core.signals import sense_intensities
+from sim_world.rules import (add_band_time, band_fractions, deposit_allowed, emitter_table, finish_allowed,
+                             nearest_within, nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach)
 from sim_world.scenario import build_scenario
 from sim_world.engine.simulation import ConservationError
 
@@ -118,7 +120,6 @@ WALL_HEIGHT = 0.3             # m
 OBSTACLE_HEIGHT = 0.3         # m, height of the nest and the obstacle discs
 PLACE_CLEARANCE = 1e-4        # m, a placed robot's wheels start this far above the ground
 
-CONTACT_EPS = 1e-9            # m, slack of the pick-up rule (as in the engine)
 DEPOSIT_SLACK = 5e-3          # m, slack of the deposit rule (a body resting against the nest)
 NEST_CONTACT_INSET = 2e-3     # m, see the module docstring
 
@@ -375,14 +376,7 @@ class BulletWorld:
         self.homing = np.zeros(n, dtype=bool)
         self.delivered = 0
         self.steps = 0
-        s = len(scn.sources)
-        self._ex = np.zeros(n + s)  # emitters: robots, then static sources
-        self._ey = np.zeros(n + s)
-        self._ex[n:] = scn.sources[:, 0] if s else 0.0
-        self._ey[n:] = scn.sources[:, 1] if s else 0.0
-        self._e_on = np.zeros((n + s, 2), dtype=np.bool_)
-        for q in range(s):
-            self._e_on[n + q, int(scn.sources[q, 2])] = True
+        self._ex, self._ey, self._e_on = emitter_table(n, scn.sources)  # robots, then static sources
         self._bumpers: list[set] = [set() for _ in range(n)]   # presses during the last step
         self._pressed: list[set] = [set() for _ in range(n)]   # bumpers held down now
         self.band_edges = np.asarray(scn.band_edges, dtype=float)   # m
@@ -435,6 +429,12 @@ class BulletWorld:
         """float [n, 3]: x m, y m, yaw rad of every robot (world frame)."""
         return np.array([r.pose() for r in self.robots], dtype=float).reshape(-1, 3)
 
+    def velocity(self, i: int) -> tuple[float, float, float]:
+        """Robot ``i``'s base velocity now: vx, vy m/s (world frame) and yaw rate rad/s."""
+        r = self.robots[i]
+        (vx, vy, _), (_, _, wz) = r.client.getBaseVelocity(r.body)
+        return vx, vy, wz
+
     def counts(self) -> dict:
         """Targets on the ground, being processed, carried and delivered, and the total."""
         return {"ground": int(self.on_ground.sum()), "processing": int(self.processing.sum()),
@@ -454,16 +454,14 @@ class BulletWorld:
     # ------------------------------------------------------------------ step
     def request_pickup(self, i: int) -> int:
         """Robot ``i`` picks up: the nearest ground target within ``p.radius + CONTACT_EPS``
-        of its centre leaves the ground.  Returns the target's index, or -1 (none in
-        reach, or already processing)."""
-        if self.processing[i] or not self.on_ground.any():
+        of its centre leaves the ground (:mod:`sim_world.rules`).  Returns the target's
+        index, or -1 (none in reach, or already processing)."""
+        if not pickup_allowed(True, bool(self.processing[i])):
             return -1
         x, y, _ = self.robots[i].pose()
-        d2 = np.sum((self.target_xy - (x, y)) ** 2, axis=1)
-        d2[~self.on_ground] = np.inf
-        best = int(np.argmin(d2))  # ties: the lower index
-        grab = self.p.radius + CONTACT_EPS
-        if not d2[best] <= grab * grab:
+        _, best = nearest_within(self.target_xy[:, 0], self.target_xy[:, 1], self.on_ground, x, y,
+                                 pickup_reach(self.p.radius))
+        if best < 0:
             return -1
         self.on_ground[best] = False
         self.holder[best] = i
@@ -473,7 +471,7 @@ class BulletWorld:
 
     def request_finish_pickup(self, i: int) -> bool:
         """The processed target of robot ``i`` joins its load; False when none was processed."""
-        if not self.processing[i]:
+        if not finish_allowed(True, bool(self.processing[i])):
             return False
         self.processing[i] = False
         self.processed[i] = -1
@@ -486,8 +484,8 @@ class BulletWorld:
         if self.carried[i] == 0:
             return 0
         x, y, _ = self.robots[i].pose()
-        reach = self.scenario.nest_radius + self.p.radius + DEPOSIT_SLACK
-        if x * x + y * y > reach * reach:
+        reach = nest_reach(self.scenario.nest_radius, self.p.radius, DEPOSIT_SLACK)
+        if not deposit_allowed(True, int(self.carried[i]), x, y, reach):
             return 0
         k = int(self.carried[i])
         self.delivered += k
@@ -518,7 +516,7 @@ class BulletWorld:
                 self.request_deposit(i)
         if speaker is not None:
             self.speaker[:] = np.asarray(speaker, dtype=bool).reshape(n, 2)
-        self.homing[:] = False if state is None else np.asarray(state).reshape(n) == HOMING
+        self.homing[:] = False if state is None else ~nest_is_obstacle(np.asarray(state).reshape(n))
         for i, robot in enumerate(self.robots):
             robot.apply_cmd(float(cmd.linear[i]), float(cmd.angular[i]))
             self._bumpers[i].clear()
@@ -547,16 +545,15 @@ class BulletWorld:
     def _add_band_time(self) -> None:
         """Credit one control period to each robot's distance band from the first static
         source (after the move, as the fast engine does)."""
-        sx, sy = self.scenario.sources[0, 0], self.scenario.sources[0, 1]
-        for x, y, _ in self.poses():
-            d = math.hypot(x - sx, y - sy)
-            self.band_time[int(np.searchsorted(self.band_edges, d, side="right"))] += self.p.dt
+        poses = self.poses()
+        add_band_time(np.ascontiguousarray(poses[:, 0]), np.ascontiguousarray(poses[:, 1]),
+                      float(self.scenario.sources[0, 0]), float(self.scenario.sources[0, 1]),
+                      self.band_edges, self.band_time, self.p.dt)
 
     def band_fractions(self) -> list[float]:
         """Share of robot-time spent in each band (< e0, [e0, e1), ..., >= e_last); [] without
         a static source."""
-        total = self.band_time.sum()
-        return [float(t / total) for t in self.band_time] if total > 0 else []
+        return band_fractions(self.band_time, self.band_time.sum())
 
     # ------------------------------------------------------------------ observe
     def observe(self) -> BulletObservation:

@@ -10,9 +10,9 @@ Each control step (``p.dt`` = 0.025 s at 40 Hz), in this order:
    the Global Detector), load and processing flags;
 2. **decide**: :func:`repatt_ros.core.policy.controller_step`, the controller the ROS
    node runs;
-3. **requests** (:func:`apply_requests`): pick-ups (the nearest ground target
-   within the robot's radius leaves the ground), finished pick-ups (into the load),
-   deposits (at the nest: the load is delivered);
+3. **requests** (:func:`apply_requests`, the rules of :mod:`sim_world.rules`):
+   pick-ups (the nearest ground target within the robot's radius leaves the ground),
+   finished pick-ups (into the load), deposits (at the nest: the load is delivered);
 4. **move** (:func:`move`): robots in index order rotate by ``angular * dt`` and
    then advance ``linear * dt`` along the new heading; a move that would press into
    a wall, the nest (unless homing), an obstacle disc or a robot already placed this
@@ -33,8 +33,10 @@ from typing import NamedTuple
 import numpy as np
 
 from repatt_ros.core.jit import njit
-from repatt_ros.core.policy import HOMING, controller_step, wrap_angle
+from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import sense_intensities
+from sim_world.rules import (CONTACT_EPS, add_band_time, deposit_allowed, emitter_table, finish_allowed,
+                             nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach)
 
 # indices of World.counters
 C_STEP = 0        # control steps done
@@ -43,7 +45,6 @@ C_GROUND = 2      # targets on the ground
 C_EVENTS = 3      # deposit events recorded
 C_GOAL_STEP = 4   # step at whose end the goal was reached (-1: not yet)
 
-CONTACT_EPS = 1e-9  # m, slack of the touching tests
 FINE_PER_CELL = 2   # fine cells per coarse cell side: the searches visit the fine cells a disc of V_r touches
 SEARCH_SLACK = 1e-6  # m, the searches visit a cell when it may hold a target this much beyond the radius
 
@@ -130,12 +131,7 @@ def make_world(scn, p):
     slot_of = np.zeros(m, dtype=np.int64)
     slot_of[fine_id] = np.arange(m, dtype=np.int64)
     s = len(scn.sources)
-    e_on = np.zeros((n + s, 2), dtype=np.bool_)
-    ex = np.zeros(n + s)
-    ey = np.zeros(n + s)
-    for q in range(s):
-        ex[n + q], ey[n + q] = scn.sources[q, 0], scn.sources[q, 1]
-        e_on[n + q, int(scn.sources[q, 2])] = True
+    ex, ey, e_on = emitter_table(n, scn.sources)
     counters = np.zeros(5, dtype=np.int64)
     counters[C_GROUND] = m
     counters[C_GOAL_STEP] = -1
@@ -324,15 +320,16 @@ def observe(w, obs, p, rng):
 
 @njit(inline="always")
 def apply_requests(w, cmd, p):
-    """Pick-ups, finished pick-ups and deposits of this step, in robot order."""
+    """Pick-ups, finished pick-ups and deposits of this step, in robot order (the rules of
+    :mod:`sim_world.rules`; the pick-up's nearest-target search is the fine grid's)."""
     px, py, carried, processing, e_on = w.px, w.py, w.carried, w.processing, w.e_on
     pickup, finish, deposit, speaker = cmd.pickup, cmd.finish_pickup, cmd.deposit, cmd.speaker
     counters = w.counters
     n = px.shape[0]
-    grab = p.radius + CONTACT_EPS
-    reach = w.nest_radius + p.radius + CONTACT_EPS
+    grab = pickup_reach(p.radius)
+    reach = nest_reach(w.nest_radius, p.radius, CONTACT_EPS)
     for i in range(n):
-        if pickup[i] and not processing[i]:
+        if pickup_allowed(pickup[i], processing[i]):
             one = np.zeros(1, dtype=np.int64)
             found = np.full(1, -1, dtype=np.int64)
             _nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
@@ -342,18 +339,16 @@ def apply_requests(w, cmd, p):
             if best >= 0:
                 _take_target(w, best)
                 processing[i] = True
-        if finish[i] and processing[i]:
+        if finish_allowed(finish[i], processing[i]):
             processing[i] = False
             carried[i] += 1
-        if deposit[i] and carried[i] > 0:
-            d2 = px[i] * px[i] + py[i] * py[i]
-            if d2 <= reach * reach:
-                counters[C_DELIVERED] += carried[i]
-                carried[i] = 0
-                e = counters[C_EVENTS]
-                w.ev_time[e] = (counters[C_STEP] + 1) * p.dt
-                w.ev_delivered[e] = counters[C_DELIVERED]
-                counters[C_EVENTS] = e + 1
+        if deposit_allowed(deposit[i], carried[i], px[i], py[i], reach):
+            counters[C_DELIVERED] += carried[i]
+            carried[i] = 0
+            e = counters[C_EVENTS]
+            w.ev_time[e] = (counters[C_STEP] + 1) * p.dt
+            w.ev_delivered[e] = counters[C_DELIVERED]
+            counters[C_EVENTS] = e + 1
         e_on[i, 0] = speaker[i, 0]
         e_on[i, 1] = speaker[i, 1]
 
@@ -391,7 +386,7 @@ def move(w, cmd, p):
             blocked, normal = True, -0.5 * math.pi
         elif ny < -half_y + r and ny < y:
             blocked, normal = True, 0.5 * math.pi
-        if not blocked and nest_radius > 0.0 and state[i] != HOMING:
+        if not blocked and nest_radius > 0.0 and nest_is_obstacle(state[i]):
             reach = nest_radius + r
             d2_new = nx * nx + ny * ny
             if d2_new < reach * reach and d2_new < x * x + y * y:
@@ -426,21 +421,6 @@ def move(w, cmd, p):
             py[i] = ny
 
 
-@njit(inline="always")
-def _add_band_time(w, dt):
-    """Credit ``dt`` to the distance band of each robot from the first static source."""
-    sx, sy = w.band_source[0], w.band_source[1]
-    edges, band_time = w.band_edges, w.band_time
-    for i in range(w.px.shape[0]):
-        dx = w.px[i] - sx
-        dy = w.py[i] - sy
-        d = math.sqrt(dx * dx + dy * dy)
-        k = 0
-        while k < edges.shape[0] and d >= edges[k]:
-            k += 1
-        band_time[k] += dt
-
-
 # The controller, compiled into the step loop below (the same source, inlined by numba):
 # a call per step to a compiled function taking the state tuples costs an atomic
 # reference-count increment and decrement per array in them, more than the step's work.
@@ -462,7 +442,8 @@ def advance(w, s, obs, cmd, p, rng, stop_step, goal_count):
         apply_requests(w, cmd, p)
         move(w, cmd, p)
         if not math.isnan(w.band_source[0]):
-            _add_band_time(w, p.dt)
+            add_band_time(w.px, w.py, w.band_source[0], w.band_source[1], w.band_edges,
+                          w.band_time, p.dt)
         counters[C_STEP] += 1
         if counters[C_DELIVERED] >= goal_count:
             if counters[C_GOAL_STEP] < 0:

@@ -3,10 +3,11 @@
 It implements the same world as :mod:`sim_world.engine.kernels` (see that module's
 docstring for the step order and the contact rule) the simplest way: every
 target is checked for visibility, every obstacle for contact.  It calls the same
-controller (:func:`repatt_ros.core.policy.controller_step`) and the same acoustics
-(:func:`repatt_ros.core.signals.sense_intensities`) with the same generator, so for a
-seed both worlds must produce identical trajectories; ``test/test_reference.py``
-runs them side by side.
+controller (:func:`repatt_ros.core.policy.controller_step`), the same acoustics
+(:func:`repatt_ros.core.signals.sense_intensities`) with the same generator, and the
+same world rules (:mod:`sim_world.rules`: requests, the nest, the speakers, the goal),
+so for a seed both worlds must produce identical trajectories;
+``test/worlds/test_reference.py`` runs them side by side.
 """
 from __future__ import annotations
 
@@ -14,13 +15,12 @@ import math
 
 import numpy as np
 
-from repatt_ros.core.policy import HOMING, controller_step, make_command, make_controller_state, \
+from repatt_ros.core.policy import controller_step, make_command, make_controller_state, \
     make_observation, wrap_angle
 from repatt_ros.core.signals import sense_intensities
+from sim_world.rules import (CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed, nearest_within,
+                             nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach, run_goal)
 from sim_world.scenario import build_scenario
-from sim_world.rules import goal_count
-
-CONTACT_EPS = 1e-9  # m, as in the engine
 
 
 class ReferenceWorld:
@@ -41,30 +41,19 @@ class ReferenceWorld:
         self.processing = [False] * n
         self.bumped = [False] * n
         self.bump_normal = [0.0] * n
-        self.targets = [(float(a), float(b)) for a, b in scn.targets]
-        self.on_ground = [True] * len(self.targets)
+        self.tx = np.asarray(scn.targets, dtype=float).reshape(-1, 2)[:, 0].copy()  # m
+        self.ty = np.asarray(scn.targets, dtype=float).reshape(-1, 2)[:, 1].copy()  # m
+        self.on_ground = np.ones(len(self.tx), dtype=np.bool_)
         self.obstacles = [tuple(map(float, o)) for o in scn.obstacle_xyr]
-        self.sources = [tuple(map(float, s)) for s in scn.sources]
-        self.speaker = [[False, False] for _ in range(n)]
+        self.sources = scn.sources                                     # float [s, 3]: x, y, type k
+        self.ex, self.ey, self.e_on = emitter_table(n, scn.sources)   # robots' rows set each step
         self.delivered = 0
         self.steps = 0
-        self.goal = goal_count(len(self.targets), params.run.goal_fraction)
+        self.goal = run_goal(len(self.tx), params.run.goal_fraction)   # None: no targets, no goal
         self.goal_step = None
         self.state = make_controller_state(n, self.p.queue)
         self.obs = make_observation(n)
         self.cmd = make_command(n)
-
-    def _nearest(self, x, y, radius):
-        count, best, best_d2 = 0, -1, math.inf
-        for t, (tx, ty) in enumerate(self.targets):
-            if not self.on_ground[t]:
-                continue
-            d2 = (tx - x) * (tx - x) + (ty - y) * (ty - y)
-            if d2 <= radius * radius:
-                count += 1
-                if d2 < best_d2:
-                    best, best_d2 = t, d2
-        return count, best
 
     def _observe(self):
         o, n = self.obs, len(self.x)
@@ -72,37 +61,34 @@ class ReferenceWorld:
             o.x[i], o.y[i], o.heading[i] = self.x[i], self.y[i], self.heading[i]
             o.bumped[i], o.bump_normal[i] = self.bumped[i], self.bump_normal[i]
             o.carried[i], o.processing[i] = self.carried[i], self.processing[i]
-            count, best = self._nearest(self.x[i], self.y[i], self.p.view_range)
+            count, best = nearest_within(self.tx, self.ty, self.on_ground, self.x[i], self.y[i],
+                                         self.p.view_range)
             o.n_seen[i] = count
             if best >= 0:
-                o.target_x[i], o.target_y[i] = self.targets[best]
-        ex = np.array(self.x + [s[0] for s in self.sources])
-        ey = np.array(self.y + [s[1] for s in self.sources])
-        e_on = np.zeros((len(ex), 2), dtype=np.bool_)
-        for i in range(n):
-            e_on[i, 0], e_on[i, 1] = self.speaker[i]
-        for q, s in enumerate(self.sources):
-            e_on[n + q, int(s[2])] = True
-        sense_intensities(ex[:n].copy(), ey[:n].copy(), ex, ey, e_on, True, self.p, self.rng,
-                          o.intensity)
+                o.target_x[i], o.target_y[i] = self.tx[best], self.ty[best]
+        self.ex[:n] = self.x
+        self.ey[:n] = self.y
+        sense_intensities(self.ex[:n].copy(), self.ey[:n].copy(), self.ex, self.ey, self.e_on, True,
+                          self.p, self.rng, o.intensity)
 
     def _requests(self):
         c, p = self.cmd, self.p
+        reach = nest_reach(self.nest_radius, p.radius, CONTACT_EPS)
         for i in range(len(self.x)):
-            if c.pickup[i] and not self.processing[i]:
-                _, best = self._nearest(self.x[i], self.y[i], p.radius + CONTACT_EPS)
+            if pickup_allowed(bool(c.pickup[i]), self.processing[i]):
+                _, best = nearest_within(self.tx, self.ty, self.on_ground, self.x[i], self.y[i],
+                                         pickup_reach(p.radius))
                 if best >= 0:
                     self.on_ground[best] = False
                     self.processing[i] = True
-            if c.finish_pickup[i] and self.processing[i]:
+            if finish_allowed(bool(c.finish_pickup[i]), self.processing[i]):
                 self.processing[i] = False
                 self.carried[i] += 1
-            if c.deposit[i] and self.carried[i] > 0:
-                reach = self.nest_radius + p.radius + CONTACT_EPS
-                if self.x[i] * self.x[i] + self.y[i] * self.y[i] <= reach * reach:
-                    self.delivered += self.carried[i]
-                    self.carried[i] = 0
-            self.speaker[i] = [bool(c.speaker[i, 0]), bool(c.speaker[i, 1])]
+            if deposit_allowed(bool(c.deposit[i]), self.carried[i], self.x[i], self.y[i], reach):
+                self.delivered += self.carried[i]
+                self.carried[i] = 0
+            self.e_on[i, 0] = c.speaker[i, 0]   # heard at the next step's readings
+            self.e_on[i, 1] = c.speaker[i, 1]
 
     def _blocked(self, i, x, y, nx, ny):
         """(blocked?, outward normal) for robot i moving from (x, y) to (nx, ny)."""
@@ -116,7 +102,7 @@ class ReferenceWorld:
         if ny < -self.half_y + r and ny < y:
             return True, 0.5 * math.pi
         discs = []
-        if self.nest_radius > 0.0 and self.cmd.state[i] != HOMING:
+        if self.nest_radius > 0.0 and nest_is_obstacle(int(self.cmd.state[i])):
             discs.append((0.0, 0.0, self.nest_radius + r))
         discs += [(ox, oy, orad + r) for ox, oy, orad in self.obstacles]
         discs += [(self.x[j], self.y[j], 2.0 * r) for j in range(len(self.x)) if j != i]
@@ -151,6 +137,6 @@ class ReferenceWorld:
         self._requests()
         self._move()
         self.steps += 1
-        if self.goal_step is None and self.delivered >= self.goal:
+        if self.goal_step is None and self.goal is not None and self.delivered >= self.goal:
             self.goal_step = self.steps
         return np.column_stack([self.x, self.y, self.heading])

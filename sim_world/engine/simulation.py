@@ -21,7 +21,7 @@ import numpy as np
 from repatt_ros.core.params import Params
 from repatt_ros.core.policy import make_command, make_controller_state, make_observation
 from sim_world.engine import kernels as engine
-from sim_world.rules import goal_count
+from sim_world.rules import band_fractions, run_goal
 from sim_world.scenario import build_scenario
 
 CHUNK_SECONDS = 50.0  # s simulated between returns to Python (progress, checks)
@@ -76,8 +76,10 @@ class Simulation:
         self.obs = make_observation(n)
         self.cmd = make_command(n)
         self.total = len(self.scenario.targets)
-        # with no targets (the single-robot experiment) the run always goes to the time cap
-        self.goal = goal_count(self.total, params.run.goal_fraction) if self.total else 1
+        # with no targets (the single-robot experiment) there is no goal: the run goes to the
+        # time cap (the engine is given a goal beyond every target)
+        goal = run_goal(self.total, params.run.goal_fraction)
+        self.goal = goal if goal is not None else self.total + 1
         self.cap_steps = int(round(params.run.time_cap / self.core.dt))
         self.wall_time = 0.0
         t0 = time.perf_counter()  # compile (or load from cache) before any step is timed
@@ -164,7 +166,7 @@ class Simulation:
             return {}
         robot_time = self.steps * self.core.dt * len(w.px)
         return {"band_edges": [float(e) for e in w.band_edges],
-                "band_fractions": [float(t / robot_time) for t in w.band_time]}
+                "band_fractions": band_fractions(w.band_time, robot_time)}
 
 
 def run_simulation(params: Params, seed: int | None = None) -> RunResult:

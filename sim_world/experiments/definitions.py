@@ -123,10 +123,14 @@ def band_names(edges) -> list[str]:
     return ([f"time_lt_{e[0]}"] + [f"time_{a}_{b}" for a, b in zip(e, e[1:])] + [f"time_gt_{e[-1]}"])
 
 
+#: Sections left out of :func:`config_hash`: the pybullet world's own (the fast engine never
+#: reads it) and the tools' defaults (colours, repatt-swarm), which change no run.
+UNHASHED_SECTIONS = frozenset({"bullet", "display", "swarm"})
+
+
 def config_hash(params: Params) -> str:
-    """Short hash of every parameter of a run except the seed and the pybullet-only section."""
-    d = params.as_dict()
-    d.pop("bullet", None)
+    """Short hash of every parameter of a run except the seed and :data:`UNHASHED_SECTIONS`."""
+    d = {sec: v for sec, v in params.as_dict().items() if sec not in UNHASHED_SECTIONS}
     d["run"] = {k: v for k, v in d["run"].items() if k != "seed"}
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -257,6 +258,184 @@ def choice_effects(rows, level_key="algorithm", baseline="default") -> list[str]
     return lines
 
 
+@dataclass(frozen=True)
+class _Cells:
+    """What every section of a report reads: the rows and their per-cell statistics.
+
+    ``level_key``: the axis whose levels are compared (bars, columns); ``other_axes``: the
+    remaining axis columns; ``x_keys``: the columns of one x group (distribution, the world
+    size where there are several, the other axes); ``stats``: one dict per cell, normalised
+    by ``reference`` within the same distribution and world (T90 in seconds).
+    """
+
+    rows: list
+    level_key: str
+    reference: str
+    other_axes: list
+    group_by: tuple
+    stats: list
+    levels: list
+    have_ref: bool
+    x_keys: tuple
+
+    @classmethod
+    def of(cls, rows, definition) -> "_Cells":
+        rows = list(rows)
+        level_key = _level_key(rows)
+        reference = _get(definition, "reference") or "random_walk"
+        other_axes = [a for a in axis_columns(rows) if a != level_key]
+        group_by = ("distribution", "world_size", *other_axes, level_key)
+        stats = normalise(cell_stats(rows, group_by), reference, level_key, MATCH)
+        levels = ordered_levels([r.get(level_key) for r in rows])
+        worlds = ordered_levels([r.get("world_size") for r in rows])
+        x_keys = ("distribution",) + (("world_size",) if len(worlds) > 1 else ()) + tuple(other_axes)
+        return cls(rows, level_key, reference, other_axes, group_by, stats, levels,
+                   reference in levels, x_keys)
+
+
+def _header_section(name, cells: _Cells, definition, meta) -> list[str]:
+    """Title, description, the run facts of ``meta`` and one paragraph on the cells."""
+    lines = [f"# Experiment {name}", ""]
+    description = _get(definition, "description")
+    if description:
+        lines += [str(description).strip(), ""]
+    if meta:
+        for k, v in meta.items():
+            text = v if isinstance(v, (str, int, float)) or v is None else json.dumps(v, default=str)
+            lines.append(f"- **{k}**: {text}")
+        lines.append("")
+    n_cens = sum(s["n_censored"] for s in cells.stats)
+    lines += [f"{len(cells.rows)} runs in {len(cells.stats)} cells; level axis `{cells.level_key}`, "
+              f"reference level `{cells.reference}`; {n_cens} censored run(s) (excluded from the "
+              "means, counted below). T90 in seconds of simulated time; 95 % CI are "
+              "t-distribution half-widths over the runs that reached 90 %.", ""]
+    return lines
+
+
+def _cell_table_section(cells: _Cells) -> list[str]:
+    """"T90 per cell": one row per cell, T90 (s), CI (s) and normalised values."""
+    other_axes, level_key = cells.other_axes, cells.level_key
+    head = ["distribution", "world (m)", *other_axes, level_key, "n", "reached", "censored",
+            "mean T90 (s)", "std (s)", "95 % CI (s)", "normalised", "normalised 95 % CI"]
+    body = [[s["distribution"], _world(s["world_size"]), *(s.get(a) for a in other_axes),
+             s[level_key], s["n"], s["n_reached"], s["n_censored"], _fmt(s["mean_t90"]),
+             _fmt(s["std_t90"]), _fmt(s["ci_t90"]), _fmt(s["norm_mean"], 3), _fmt(s["norm_ci"], 3)]
+            for s in cells.stats]
+    return ["## T90 per cell", ""] + _table(head, body) + [""]
+
+
+def _wide(cells: _Cells, cell) -> list[list]:
+    """Rows of a wide table: one per x group, then ``cell(stats)`` per level ("" if absent)."""
+    out, seen = [], []
+    for s in cells.stats:
+        x = tuple(s.get(k) for k in cells.x_keys)
+        if x in seen:
+            continue
+        seen.append(x)
+        row = [_world(v) if k == "world_size" else v for k, v in zip(cells.x_keys, x)]
+        for lvl in cells.levels:
+            s2 = next((t for t in cells.stats if t[cells.level_key] == lvl
+                       and tuple(t.get(k) for k in cells.x_keys) == x), None)
+            row.append(cell(s2) if s2 else "")
+        out.append(row)
+    return out
+
+
+def _normalised_section(cells: _Cells) -> list[str]:
+    """"Normalised T90": mean T90 / the reference's mean, ± normalised 95 % CI."""
+    lines = ["## Normalised T90", ""]
+    if not cells.have_ref:
+        return lines + [f"No `{cells.reference}` level in the rows: nothing to normalise by.", ""]
+    lines += [f"Mean T90 / mean T90 of `{cells.reference}` in the same distribution and world, "
+              "± normalised 95 % CI.", ""]
+    return lines + _table([*cells.x_keys, *cells.levels], _wide(
+        cells, lambda s: "n/a" if s["norm_mean"] is None else
+        f"{s['norm_mean']:.3f} ± {_fmt(s['norm_ci'], 3)}")) + [""]
+
+
+def _censored_section(cells: _Cells) -> list[str]:
+    """"Censored runs": censored / total runs per cell."""
+    lines = ["## Censored runs", "", "Censored / total runs per cell.", ""]
+    return lines + _table([*cells.x_keys, *cells.levels],
+                          _wide(cells, lambda s: f"{s['n_censored']}/{s['n']}")) + [""]
+
+
+def _idealized_section(cells: _Cells, idealized) -> list[str]:
+    """"Idealized foraging": eq 6 lower bound (s), normalised by the reference's mean."""
+    forms = {v.get("form") for v in idealized.values() if isinstance(v, dict)} - {None}
+    lines = ["## Idealized foraging", "", "Eq 6 lower bound (s) and normalised by the "
+             f"`{cells.reference}` mean" + (f" (form `{', '.join(sorted(forms))}`), beside the "
+                                            "printed form of eq 6" if forms else "") + ".", ""]
+    body = []
+    for (d, w), _ in group_rows(cells.rows, MATCH):
+        seconds = _ideal(idealized, d, w)
+        if seconds is None:
+            continue
+        printed = _ideal(idealized, d, w, "printed")
+        ref = next((s["ref_mean_t90"] for s in cells.stats if s["distribution"] == d
+                    and same(s["world_size"], w) and s.get("ref_mean_t90")), None)
+        body.append([d, _world(w), _fmt(seconds), _fmt(seconds / ref, 3) if ref else "n/a",
+                     _fmt(printed), _fmt(printed / ref, 3) if ref and printed else "n/a"])
+    return lines + _table(["distribution", "world (m)", "T_min (s)", "normalised",
+                           "T_min printed (s)", "printed normalised"], body) + [""]
+
+
+def _ttest_section(cells: _Cells, definition) -> list[str]:
+    """"Welch t-tests" of the default pairs and the definition's ``compare`` pairs."""
+    levels, other_axes = cells.levels, cells.other_axes
+    pairs = [tuple(p) for p in DEFAULT_PAIRS] + [tuple(p) for p in (_get(definition, "compare") or [])]
+    pairs = [p for i, p in enumerate(pairs) if p not in pairs[:i]
+             and p[0] in levels and p[1] in levels]
+    lines = ["## Welch t-tests", ""]
+    if not pairs:
+        return lines + ["No pair of compared levels (e.g. rep_att vs random_walk) in the rows.", ""]
+    lines += ["Welch's t-test (unequal variances, two-sided) on the T90 of the runs that "
+              "reached 90 %; significant: p < 0.05.", ""]
+    match = MATCH + tuple(other_axes)
+    body = []
+    for a, b in pairs:
+        for c in compare(cells.rows, a, b, cells.level_key, match):
+            body.append([a, b, c["distribution"], _world(c["world_size"]),
+                         *(c.get(k) for k in other_axes), c["n_a"], c["n_b"],
+                         _fmt(c["mean_a"]), _fmt(c["mean_b"]),
+                         _fmt(c["t"], 3), _fmt_p(c["p"]), "yes" if c["significant"] else "no"])
+    return lines + _table(["A", "B", "distribution", "world (m)", *other_axes, "n A", "n B",
+                           "mean A (s)", "mean B (s)", "t", "p", "significant"], body) + [""]
+
+
+def _figures_section(name, cells: _Cells, idealized, out_dir: Path) -> tuple[list[str], list[Path]]:
+    """Draw the bar figure (and the queue figure where there is a Q axis) into ``out_dir``.
+
+    Returns the "Figures" lines and the written PNG and SVG paths.
+    """
+    figures = []
+    title = f"{name}: T90" + (f" normalised by {cells.reference}" if cells.have_ref else " (s)")
+    fig = _bar_figure(cells.stats, cells.level_key, cells.x_keys, cells.levels, idealized,
+                      cells.have_ref, title)
+    figures.append(("T90 per distribution and level, 95 % CI", _save(fig, out_dir, f"{name}_bars")))
+    if _queue_rows(cells.rows, cells.level_key) is not None:
+        fig = _queue_figure(cells.rows, cells.level_key, cells.reference, f"{name}: T90 vs queue size")
+        figures.append(("T90 vs queue size Q, with reference levels",
+                        _save(fig, out_dir, f"{name}_queue")))
+    lines, written = ["## Figures", ""], []
+    for caption, (png, svg) in figures:
+        lines += [f"![{caption}]({png.name})", "", f"{caption}: `{png.name}`, vector `{svg.name}` "
+                  f"([SVG]({svg.name})).", ""]
+        written += [png, svg]
+    return lines, written
+
+
+def _write_cell_stats(cells: _Cells, out_dir: Path) -> tuple[list[str], Path]:
+    """Write ``cell_stats.csv`` (the per-cell table, unrounded); the "Files" lines and its path."""
+    stats_csv = out_dir / "cell_stats.csv"
+    keys = list(cells.stats[0]) if cells.stats else list(cells.group_by)
+    with stats_csv.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows({k: ("" if s.get(k) is None else s.get(k)) for k in keys} for s in cells.stats)
+    return ["## Files", "", f"- `{stats_csv.name}`: the per-cell table above, unrounded.", ""], stats_csv
+
+
 def write_report(name, rows, out_dir, definition=None, idealized=None, meta=None) -> list[Path]:
     """Write REPORT.md, cell_stats.csv and the figures (PNG + SVG) into ``out_dir``.
 
@@ -267,138 +446,17 @@ def write_report(name, rows, out_dir, definition=None, idealized=None, meta=None
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    rows = list(rows)
-    level_key = _level_key(rows)
-    reference = _get(definition, "reference") or "random_walk"
-    other_axes = [a for a in axis_columns(rows) if a != level_key]
-    group_by = ("distribution", "world_size", *other_axes, level_key)
-    stats = normalise(cell_stats(rows, group_by), reference, level_key, MATCH)
-    levels = ordered_levels([r.get(level_key) for r in rows])
-    have_ref = reference in levels
-    worlds = ordered_levels([r.get("world_size") for r in rows])
-    x_keys = ("distribution",) + (("world_size",) if len(worlds) > 1 else ()) + tuple(other_axes)
-    written: list[Path] = []
-
-    lines = [f"# Experiment {name}", ""]
-    description = _get(definition, "description")
-    if description:
-        lines += [str(description).strip(), ""]
-    if meta:
-        for k, v in meta.items():
-            text = v if isinstance(v, (str, int, float)) or v is None else json.dumps(v, default=str)
-            lines.append(f"- **{k}**: {text}")
-        lines.append("")
-    n_cens = sum(s["n_censored"] for s in stats)
-    lines += [f"{len(rows)} runs in {len(stats)} cells; level axis `{level_key}`, "
-              f"reference level `{reference}`; {n_cens} censored run(s) (excluded from the "
-              "means, counted below). T90 in seconds of simulated time; 95 % CI are "
-              "t-distribution half-widths over the runs that reached 90 %.", ""]
-
-    # per-cell table
-    head = ["distribution", "world (m)", *other_axes, level_key, "n", "reached", "censored",
-            "mean T90 (s)", "std (s)", "95 % CI (s)", "normalised", "normalised 95 % CI"]
-    body = [[s["distribution"], _world(s["world_size"]), *(s.get(a) for a in other_axes),
-             s[level_key], s["n"], s["n_reached"], s["n_censored"], _fmt(s["mean_t90"]),
-             _fmt(s["std_t90"]), _fmt(s["ci_t90"]), _fmt(s["norm_mean"], 3), _fmt(s["norm_ci"], 3)]
-            for s in stats]
-    lines += ["## T90 per cell", ""] + _table(head, body) + [""]
-
-    # wide tables: normalised mean +- CI and censored counts, x group by level
-    def wide(cell):
-        out = []
-        seen = []
-        for s in stats:
-            x = tuple(s.get(k) for k in x_keys)
-            if x in seen:
-                continue
-            seen.append(x)
-            row = [_world(v) if k == "world_size" else v for k, v in zip(x_keys, x)]
-            for lvl in levels:
-                s2 = next((t for t in stats if t[level_key] == lvl
-                           and tuple(t.get(k) for k in x_keys) == x), None)
-                row.append(cell(s2) if s2 else "")
-            out.append(row)
-        return out
-
-    lines += ["## Normalised T90", ""]
-    if have_ref:
-        lines += [f"Mean T90 / mean T90 of `{reference}` in the same distribution and world, "
-                  "± normalised 95 % CI.", ""]
-        lines += _table([*x_keys, *levels], wide(
-            lambda s: "n/a" if s["norm_mean"] is None else
-            f"{s['norm_mean']:.3f} ± {_fmt(s['norm_ci'], 3)}")) + [""]
-    else:
-        lines += [f"No `{reference}` level in the rows: nothing to normalise by.", ""]
-    lines += ["## Censored runs", "", "Censored / total runs per cell.", ""]
-    lines += _table([*x_keys, *levels], wide(lambda s: f"{s['n_censored']}/{s['n']}")) + [""]
-
-    # idealized
+    cells = _Cells.of(rows, definition)
+    lines = (_header_section(name, cells, definition, meta) + _cell_table_section(cells)
+             + _normalised_section(cells) + _censored_section(cells))
     if idealized:
-        forms = {v.get("form") for v in idealized.values() if isinstance(v, dict)} - {None}
-        lines += ["## Idealized foraging", "", "Eq 6 lower bound (s) and normalised by the "
-                  f"`{reference}` mean" + (f" (form `{', '.join(sorted(forms))}`), beside the "
-                                           "printed form of eq 6" if forms else "") + ".", ""]
-        body = []
-        for (d, w), _ in group_rows(rows, MATCH):
-            seconds = _ideal(idealized, d, w)
-            if seconds is None:
-                continue
-            printed = _ideal(idealized, d, w, "printed")
-            ref = next((s["ref_mean_t90"] for s in stats if s["distribution"] == d
-                        and same(s["world_size"], w) and s.get("ref_mean_t90")), None)
-            body.append([d, _world(w), _fmt(seconds), _fmt(seconds / ref, 3) if ref else "n/a",
-                         _fmt(printed), _fmt(printed / ref, 3) if ref and printed else "n/a"])
-        lines += _table(["distribution", "world (m)", "T_min (s)", "normalised",
-                         "T_min printed (s)", "printed normalised"], body) + [""]
-
-    # t-tests
-    pairs = [tuple(p) for p in DEFAULT_PAIRS] + [tuple(p) for p in (_get(definition, "compare") or [])]
-    pairs = [p for i, p in enumerate(pairs) if p not in pairs[:i]
-             and p[0] in levels and p[1] in levels]
-    lines += ["## Welch t-tests", ""]
-    if pairs:
-        lines += ["Welch's t-test (unequal variances, two-sided) on the T90 of the runs that "
-                  "reached 90 %; significant: p < 0.05.", ""]
-        match = MATCH + tuple(other_axes)
-        body = []
-        for a, b in pairs:
-            for c in compare(rows, a, b, level_key, match):
-                body.append([a, b, c["distribution"], _world(c["world_size"]),
-                             *(c.get(k) for k in other_axes), c["n_a"], c["n_b"],
-                             _fmt(c["mean_a"]), _fmt(c["mean_b"]),
-                             _fmt(c["t"], 3), _fmt_p(c["p"]), "yes" if c["significant"] else "no"])
-        lines += _table(["A", "B", "distribution", "world (m)", *other_axes, "n A", "n B", "mean A (s)",
-                         "mean B (s)", "t", "p", "significant"], body) + [""]
-    else:
-        lines += ["No pair of compared levels (e.g. rep_att vs random_walk) in the rows.", ""]
-
-    if "choice" in other_axes:
-        lines += choice_effects(rows, level_key)
-
-    # figures
-    figures = []
-    title = f"{name}: T90" + (f" normalised by {reference}" if have_ref else " (s)")
-    fig = _bar_figure(stats, level_key, x_keys, levels, idealized, have_ref, title)
-    figures.append(("T90 per distribution and level, 95 % CI", _save(fig, out_dir, f"{name}_bars")))
-    if _queue_rows(rows, level_key) is not None:
-        fig = _queue_figure(rows, level_key, reference, f"{name}: T90 vs queue size")
-        figures.append(("T90 vs queue size Q, with reference levels",
-                        _save(fig, out_dir, f"{name}_queue")))
-    lines += ["## Figures", ""]
-    for caption, (png, svg) in figures:
-        lines += [f"![{caption}]({png.name})", "", f"{caption}: `{png.name}`, vector `{svg.name}` "
-                  f"([SVG]({svg.name})).", ""]
-        written += [png, svg]
-
-    stats_csv = out_dir / "cell_stats.csv"
-    keys = list(stats[0]) if stats else list(group_by)
-    with stats_csv.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=keys)
-        w.writeheader()
-        w.writerows({k: ("" if s.get(k) is None else s.get(k)) for k in keys} for s in stats)
-    lines += ["## Files", "", f"- `{stats_csv.name}`: the per-cell table above, unrounded.", ""]
-    written.append(stats_csv)
-
+        lines += _idealized_section(cells, idealized)
+    lines += _ttest_section(cells, definition)
+    if "choice" in cells.other_axes:
+        lines += choice_effects(cells.rows, cells.level_key)
+    figure_lines, written = _figures_section(name, cells, idealized, out_dir)
+    files_lines, stats_csv = _write_cell_stats(cells, out_dir)
+    lines += figure_lines + files_lines
     report = out_dir / "REPORT.md"
     report.write_text("\n".join(lines))
-    return [report] + written
+    return [report] + written + [stats_csv]

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from repatt_ros.core.gradient_filter import BLOCK, SLIDING, filter_reset, filter_update, make_filter_state
+from repatt_ros.core.gradient_filter import filter_reset, filter_update, make_filter_state
+from repatt_ros.core.options import FILTER_BLOCK as BLOCK, FILTER_SLIDING as SLIDING
 
 
 def run(seq, q, mode, k=0):

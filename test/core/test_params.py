@@ -3,7 +3,8 @@ import math
 
 import pytest
 
-from repatt_ros.core.params import SCHEMA, ParamError, load_params, parse_override
+from repatt_ros.core.params import SCHEMA, ParamError, load_params, parse_override, state_colors
+from repatt_ros.core.policy import STATE_NAMES
 
 
 def test_defaults_are_spec_table_one(defaults):
@@ -45,6 +46,10 @@ def test_every_schema_key_has_a_default(defaults):
     ({"signal.nope": 1}, "signal.nope: unknown key"),
     ({"nope": 1}, "nope: unknown parameter"),
     ({"bogus.queue": 1}, "unknown section 'bogus'"),
+    ({"display.color_homing": "green"},
+     "display.color_homing: 'green' is not allowed; expected a colour written #rrggbb"),
+    ({"display.color_homing": "#12345g"}, "display.color_homing: '#12345g' is not allowed"),
+    ({"display.color_homing": "#1234567"}, "display.color_homing: '#1234567' is not allowed"),
 ])
 def test_bad_values_are_refused_naming_the_key(override, message):
     with pytest.raises(ParamError) as err:
@@ -62,6 +67,7 @@ def test_bare_keys_and_yaml_values():
     assert p.signal.queue == 40 and p.controller.homing_rule == "full"
     assert math.isinf(p.robot.turn_rate)
     assert parse_override("world.redraw_layout=true") == ("world.redraw_layout", True)
+    assert parse_override("display.color_homing=#2ca02c") == ("display.color_homing", "#2ca02c")
     with pytest.raises(ParamError, match="expected key=value"):
         parse_override("queue")
 
@@ -90,3 +96,26 @@ def test_bad_config_files(tmp_path, text, message):
 def test_unreadable_config_file(tmp_path):
     with pytest.raises(ParamError, match="cannot read config file"):
         load_params(tmp_path / "missing.yaml")
+
+
+def test_tool_sections_defaults(defaults):
+    assert (defaults.swarm.seed, defaults.swarm.time_cap) == (1, 3000.0)
+    assert defaults.display.color_acquiring == "#1f77b4"
+
+
+def test_bare_seed_and_time_cap_are_the_runs():
+    p = load_params(overrides=["seed=5", "time_cap=100"])
+    assert (p.run.seed, p.run.time_cap) == (5, 100.0)
+    assert (p.swarm.seed, p.swarm.time_cap) == (1, 3000.0)
+    q = load_params(overrides=["swarm.seed=5"])
+    assert (q.swarm.seed, q.run.seed) == (5, 0)
+
+
+def test_state_colors_are_rgba_from_the_display_section():
+    p = load_params(overrides=["display.color_homing=#ff8000", "display.color_avoiding=#000000"])
+    colors = state_colors(p)
+    assert tuple(colors) == STATE_NAMES
+    assert colors["homing"] == (1.0, 128 / 255, 0.0, 1.0)
+    assert colors["avoiding"] == (0.0, 0.0, 0.0, 1.0)
+    assert colors["searching"] == (1.0, 1.0, 1.0, 1.0)       # the default white
+    assert colors["acquiring"] == (0x1f / 255, 0x77 / 255, 0xb4 / 255, 1.0)

@@ -1,11 +1,15 @@
 """repatt-swarm end to end (composed mode): a small lockstep swarm, recorded, twice."""
 import json
 import os
+import re
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
+
+from helpers import wait_until
 
 pytest.importorskip("rclpy")
 
@@ -134,27 +138,65 @@ def _children_of(seed_tag):
     return [int(p) for p in out]
 
 
+class _Stderr:
+    """A process's stderr read by a thread as it comes (the progress bar's updates included)."""
+
+    SIM = re.compile(r"sim (\d+(?:\.\d+)?) s")   # the progress bar: "sim 12.3 s, 0.50x real time"
+
+    def __init__(self, stream):
+        self.chunks = []
+        self.thread = threading.Thread(target=self._read, args=(stream.fileno(),), daemon=True)
+        self.thread.start()
+
+    def _read(self, fd):
+        for chunk in iter(lambda: os.read(fd, 4096), b""):
+            self.chunks.append(chunk)
+
+    def text(self) -> str:
+        return b"".join(self.chunks).decode(errors="replace")
+
+    def sim_time(self) -> float:
+        """The last simulated time (s) the progress bar showed, 0 before the first step."""
+        found = self.SIM.findall(self.text())
+        return float(found[-1]) if found else 0.0
+
+    def close(self) -> str:
+        self.thread.join(timeout=30)
+        return self.text()
+
+
 def _start_long_swarm(tmp_path, seed, extra=()):
-    import time
+    """A long run (2 robots, one controller process); returns once its progress bar shows
+    RUNNING_S of simulated time: discovery done, every lockstep input answered, steps taken."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen([sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", "2",
                              "--world-size", "10", "--targets", "6", "--seed", str(seed),
-                             "--time-cap", "3000", "--no-progress", "--workers", "1", *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    end = time.time() + 60
-    while time.time() < end and not _children_of(seed):
-        time.sleep(0.2)
-    kids = _children_of(seed)
-    assert kids, "the controller process did not start"
-    time.sleep(4.0)            # running: discovery done, some steps taken
-    return proc, kids
+                             "--time-cap", "3000", "--workers", "1", *extra],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    err = _Stderr(proc.stderr)
+    try:
+        wait_until(lambda: err.sim_time() >= RUNNING_S or proc.poll() is not None, timeout=240,
+                   what=f"{RUNNING_S} s simulated")
+        assert proc.poll() is None, err.text()[-2000:]
+        kids = _children_of(seed)
+        assert kids, "the controller process is not running"
+    except BaseException:
+        proc.kill()
+        proc.wait()
+        raise
+    return proc, kids, err
+
+
+#: s simulated before a long run is interrupted (40 steps at 40 Hz: 40 /clock messages)
+RUNNING_S = 1.0
 
 
 def test_a_dying_controller_process_stops_the_swarm_and_is_named(tmp_path):
     import signal
-    proc, kids = _start_long_swarm(tmp_path, 98761)
+    proc, kids, stderr = _start_long_swarm(tmp_path, 98761)
     os.kill(kids[0], signal.SIGKILL)
-    _, err = proc.communicate(timeout=60)
+    proc.wait(timeout=60)
+    err = stderr.close()
     assert proc.returncode == 1
     assert f"controller process group_0 (pid {kids[0]}) exited with code -9" in err
     assert "Traceback" not in err
@@ -165,12 +207,13 @@ def test_ctrl_c_shuts_every_process_down_and_closes_the_log(tmp_path):
     import warnings
     from repatt_ros.tools.mcap_log import TruncatedLog, read_messages
     log = tmp_path / "run.mcap"
-    proc, kids = _start_long_swarm(tmp_path, 98762, ["--record", str(log)])
+    proc, kids, stderr = _start_long_swarm(tmp_path, 98762, ["--record", str(log)])
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    proc.wait(timeout=60)
+    err = stderr.close()
     assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
     assert not _children_of(98762)                            # no orphan left behind
     with warnings.catch_warnings():
         warnings.simplefilter("error", TruncatedLog)          # a finished, indexed file
         n = sum(1 for _ in read_messages(log, topics=["/clock"]))
-    assert n > 10
+    assert n > 20      # RUNNING_S * 40 steps were taken before SIGINT (the last few may be unread)

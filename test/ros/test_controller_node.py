@@ -48,9 +48,11 @@ class Harness:
         self.ex.add_node(self.peer)
         self.thread = threading.Thread(target=self.ex.spin, daemon=True)
         self.thread.start()
-        self.wait(lambda: all(p.get_subscription_count() > 0 for p in self.pubs.values()), 10.0)
+        # both directions matched before any step: the peer's sensors and the node's outputs
+        self.wait(lambda: all(p.get_subscription_count() > 0 for p in self.pubs.values()) and
+                  all(p.get_subscription_count() > 0 for p in self.node.pubs.values()), 30.0)
 
-    def wait(self, cond, timeout=5.0):
+    def wait(self, cond, timeout=30.0):
         return wait_until(cond, timeout)
 
     def step(self, x, y, heading, rep=0.0, att=0.0):
@@ -148,7 +150,7 @@ def test_watchdog_stops_the_robot_when_odometry_goes_silent(ros):
         cmd = h.step(2.0, 0.0, 0.0)
         assert cmd.linear.x > 0
         n = len(h.cmds)
-        h.wait(lambda: len(h.cmds) > n, timeout=3.0)
+        h.wait(lambda: len(h.cmds) > n, timeout=30.0)
         assert h.cmds[-1].linear.x == 0.0 and h.cmds[-1].angular.z == 0.0 and h.node.stopped
     finally:
         h.close()

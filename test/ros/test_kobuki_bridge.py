@@ -4,7 +4,6 @@ import math
 import subprocess
 import sys
 import threading
-import time
 
 import pytest
 
@@ -17,8 +16,9 @@ from std_msgs.msg import UInt8MultiArray  # noqa: E402
 
 from repatt_ros.ros import protocol as itf  # noqa: E402
 from repatt_ros.ros import kobuki_bridge as kb  # noqa: E402
+from repatt_ros.ros.node_params import check_values, node_defaults  # noqa: E402
 from repatt_ros.core.params import ParamError, config_dir  # noqa: E402
-from helpers import wait_until  # noqa: E402
+from helpers import WallTicks, wait_until  # noqa: E402
 
 #: test-only stand-in for kobuki_ros_interfaces/msg/BumperEvent: data = [bumper, state]
 STANDIN = dict(bumper_type=UInt8MultiArray, bumper_fields=lambda m: (m.data[0], m.data[1]))
@@ -48,14 +48,16 @@ def test_velocity_is_copied_and_non_finite_stops():
 
 
 def test_parameters_are_checked_by_name():
-    good = kb.node_defaults()
-    assert kb.check_parameters(good)["odom_rate"] == 0.0
-    with pytest.raises(ParamError, match=r"^odom_rate: -1.0 is out of range"):
-        kb.check_parameters({**good, "odom_rate": -1.0})
-    with pytest.raises(ParamError, match=r"^kobuki_odom: '' is not allowed"):
-        kb.check_parameters({**good, "kobuki_odom": ""})
+    good = node_defaults(kb.NODE_NAME)
+    assert check_values(kb.NODE_NAME, good)["odom_rate"] == 0.0
+    kb.check_topics(good)
+    with pytest.raises(ParamError, match=r"^odom_rate: -1.0 is out of range; expected float in "
+                                         r"\[0, inf\) Hz \(0: forward every message\)$"):
+        check_values(kb.NODE_NAME, {**good, "odom_rate": -1.0})
+    with pytest.raises(ParamError, match=r"^kobuki_odom: '' is not allowed; expected a topic name$"):
+        check_values(kb.NODE_NAME, {**good, "kobuki_odom": ""})
     with pytest.raises(ParamError, match=r"^controller_bumper: 'bad topic' is not a valid topic name"):
-        kb.check_parameters({**good, "controller_bumper": "bad topic"})
+        kb.check_topics({**good, "controller_bumper": "bad topic"})
 
 
 def test_missing_package_is_reported(monkeypatch):
@@ -122,7 +124,7 @@ class Harness:
             (self.node, "/robot_2/odom"))))
 
     @staticmethod
-    def wait(cond, timeout=5.0):
+    def wait(cond, timeout=30.0):
         return wait_until(cond, timeout)
 
     def close(self):
@@ -164,8 +166,7 @@ def test_topics_are_bridged(ros):
         for data in ([itf.BUMPER_LEFT, itf.PRESSED], [itf.BUMPER_LEFT, itf.RELEASED], [7, 1],
                      [itf.BUMPER_RIGHT, itf.PRESSED]):
             h.bumper_pub.publish(UInt8MultiArray(data=data))
-        h.wait(lambda: len(h.bumper) == 3)
-        time.sleep(0.05)
+        h.wait(lambda: [itf.BUMPER_RIGHT, itf.PRESSED] in h.bumper)   # published after the bad one
         assert h.bumper == [[0, 1], [0, 0], [2, 1]]
         # odom passes through unchanged, every message
         for k in range(5):
@@ -189,10 +190,13 @@ def test_odom_rate_forwards_the_latest_new_message(ros):
     try:
         for k in range(5):     # a burst well within one 0.2 s period
             h.odom_pub.publish(odom_msg(float(k), 0.0, 0.0))
-        h.wait(lambda: h.odom and h.odom[-1].pose.pose.position.x == 4.0, timeout=3.0)
-        time.sleep(0.5)         # two more periods without new odometry: nothing more is sent
+        h.wait(lambda: h.odom and h.odom[-1].pose.pose.position.x == 4.0, timeout=30.0)
+        ticks = WallTicks(h.kobuki, 0.2)   # spun with the bridge, so its 0.2 s timer is served too
+        ticks.wait(3)           # two more periods without new odometry: nothing more is sent ...
+        h.odom_pub.publish(odom_msg(5.0, 0.0, 0.0))   # ... before this one, the next new message
+        h.wait(lambda: h.odom[-1].pose.pose.position.x == 5.0, timeout=30.0)
         xs = [m.pose.pose.position.x for m in h.odom]
-        assert xs[-1] == 4.0 and len(xs) <= 2 and xs == sorted(set(xs))
+        assert xs[-2:] == [4.0, 5.0] and len(xs) <= 3 and xs == sorted(set(xs))
     finally:
         h.close()
 

@@ -26,7 +26,7 @@ def test_engine_matches_reference_step_by_step(variant, comm, extra):
         assert ref.delivered == sim.delivered
         bumps += int(sim.world.bumped.sum())
         picks += int(sim.cmd.pickup.sum())
-    assert ref.on_ground == sim.world.alive.tolist()
+    assert ref.on_ground.tolist() == sim.world.alive.tolist()
     assert bumps > 0 and picks > 0    # the comparison went through contacts and pick-ups
 
 

@@ -1,0 +1,130 @@
+"""``/world/markers``: the arena as a visualization_msgs/MarkerArray (for Foxglove / RViz).
+
+All markers are in the fixed frame ``odom`` (:data:`repatt_ros.ros.protocol.ODOM_FRAME`,
+the world frame of the simulation, nest at the origin); sizes in m.  Namespaces:
+``arena`` (LINE_STRIP of the walls), ``nest`` (CYLINDER), ``sources`` (CYLINDER per static
+speaker), ``targets`` (one SPHERE_LIST of the ground targets) and ``robots`` (CYLINDER per
+robot, id = its index, coloured by its state with
+:func:`repatt_ros.core.params.state_colors`).  :func:`world_markers` builds them (the world
+node); :func:`apply_markers`, :func:`ground_targets`, :func:`arena_half_sizes` and
+:func:`nest_disc` read them back (``repatt-replay render``, on rclpy-free decoded
+messages: importing this module loads no ROS package).
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from repatt_ros.core.policy import STATE_NAMES
+from repatt_ros.ros.protocol import ODOM_FRAME
+
+if TYPE_CHECKING:
+    from builtin_interfaces.msg import Time
+    from visualization_msgs.msg import Marker, MarkerArray
+
+#: visualization_msgs/Marker actions
+ADD, DELETE, DELETEALL = 0, 2, 3
+
+#: RGBA (0..1) of the walls and the nest, of the static sound sources, of the ground targets
+WALL_RGBA = (0.0, 0.0, 0.0, 1.0)
+SOURCE_RGBA = (1.0, 0.5, 0.0, 1.0)
+TARGET_RGBA = (0.84, 0.15, 0.16, 1.0)
+#: line width of the walls, m
+WALL_WIDTH = 0.1
+#: nest disc height, m
+NEST_HEIGHT = 0.02
+#: static source cylinder height, m
+SOURCE_HEIGHT = 0.3
+#: target sphere diameter, m
+TARGET_SIZE = 0.1
+#: robot cylinder height, m
+ROBOT_HEIGHT = 0.12
+
+
+def marker(out: MarkerArray, time: Time, ns: str, mid: int, kind: int, rgba,
+           x: float = 0.0, y: float = 0.0, z: float = 0.0,
+           sx: float = 1.0, sy: float = 1.0, sz: float = 1.0) -> Marker:
+    """Append an ADD marker at (x, y, z) m in odom with scale (sx, sy, sz) m to ``out``."""
+    from std_msgs.msg import ColorRGBA
+    from visualization_msgs.msg import Marker
+    m = Marker()
+    m.header.stamp, m.header.frame_id = time, ODOM_FRAME
+    m.ns, m.id, m.type, m.action = ns, mid, kind, ADD
+    m.pose.position.x, m.pose.position.y, m.pose.position.z = float(x), float(y), float(z)
+    m.pose.orientation.w = 1.0
+    m.scale.x, m.scale.y, m.scale.z = float(sx), float(sy), float(sz)
+    m.color = ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
+    out.markers.append(m)
+    return m
+
+
+def world_markers(world, x, y, states, colors: dict, time: Time) -> MarkerArray:
+    """The markers of ``world`` (a :class:`sim_world.bullet.world.BulletWorld`: its scenario,
+    ground targets and robot radius) with the robots at ``x``, ``y`` (float [n], m, odom)
+    in ``states`` (int [n], indices of STATE_NAMES) coloured by ``colors`` ({state name:
+    (r, g, b, a)}), stamped ``time``."""
+    from geometry_msgs.msg import Point
+    from visualization_msgs.msg import Marker, MarkerArray
+    scn = world.scenario
+    out = MarkerArray()
+    arena = marker(out, time, "arena", 0, Marker.LINE_STRIP, WALL_RGBA, sx=WALL_WIDTH)
+    hx, hy = scn.half_x, scn.half_y
+    arena.points = [Point(x=float(px), y=float(py)) for px, py in
+                    ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy))]
+    if scn.nest_radius > 0:
+        marker(out, time, "nest", 0, Marker.CYLINDER, WALL_RGBA, z=NEST_HEIGHT / 2,
+               sx=2 * scn.nest_radius, sy=2 * scn.nest_radius, sz=NEST_HEIGHT)
+    for q, (ox, oy, r) in enumerate(scn.obstacle_xyr):
+        marker(out, time, "sources", q, Marker.CYLINDER, SOURCE_RGBA, ox, oy, SOURCE_HEIGHT / 2,
+               2 * r, 2 * r, SOURCE_HEIGHT)
+    targets = marker(out, time, "targets", 0, Marker.SPHERE_LIST, TARGET_RGBA,
+                     z=TARGET_SIZE / 2, sx=TARGET_SIZE, sy=TARGET_SIZE, sz=TARGET_SIZE)
+    targets.points = [Point(x=float(tx), y=float(ty))
+                      for tx, ty in world.target_xy[world.on_ground]]
+    r = world.p.radius
+    for i in range(world.n_robots):
+        rgba = colors[STATE_NAMES[int(states[i])]]
+        marker(out, time, "robots", i, Marker.CYLINDER, rgba, x[i], y[i], ROBOT_HEIGHT / 2,
+               2 * r, 2 * r, ROBOT_HEIGHT)
+    return out
+
+
+# ---------------------------------------------------------------------------- reading back
+def apply_markers(store: dict, msg) -> None:
+    """Update ``store`` ({(ns, id): marker}, the latest of each) with a MarkerArray ``msg``:
+    ADD / MODIFY replace, DELETE removes one, DELETEALL every one of its ns (all: ns "")."""
+    for m in msg.markers:
+        if m.action == DELETEALL:
+            for key in [k for k in store if not m.ns or k[0] == m.ns]:
+                del store[key]
+        elif m.action == DELETE:
+            store.pop((m.ns, m.id), None)
+        else:
+            store[(m.ns, m.id)] = m
+
+
+def ground_targets(store: dict) -> np.ndarray | None:
+    """float [k, 2]: x, y m in odom of the ground targets (the "targets" marker), or None."""
+    m = store.get(("targets", 0))
+    if m is None:
+        return None
+    return np.array([(p.x, p.y) for p in m.points], dtype=float).reshape(-1, 2)
+
+
+def arena_half_sizes(store: dict) -> tuple[float, float] | None:
+    """(half_x, half_y) m of the walls (the "arena" LINE_STRIP), or None."""
+    arena = next((m for (ns, _), m in store.items() if ns == "arena" and len(m.points)), None)
+    if arena is None:
+        return None
+    xs = [p.x + arena.pose.position.x for p in arena.points]
+    ys = [p.y + arena.pose.position.y for p in arena.points]
+    return max(abs(min(xs)), abs(max(xs))), max(abs(min(ys)), abs(max(ys)))
+
+
+def nest_disc(store: dict) -> tuple[float, tuple[float, float]] | None:
+    """(radius m, (x, y) m in odom) of the nest (the "nest" CYLINDER), or None."""
+    nest = next((m for (ns, _), m in store.items() if ns == "nest"), None)
+    if nest is None or not nest.scale.x > 0:
+        return None
+    return 0.5 * nest.scale.x, (nest.pose.position.x, nest.pose.position.y)

@@ -1,0 +1,42 @@
+"""Replay of a recorded run (an MCAP log of ``repatt-swarm --record``): the logic of ``repatt-replay``.
+
+One module per verb, their public names re-exported here (``replay.check`` ...):
+
+* :mod:`.log` -- reading the log: :func:`open_log`, :func:`channels`, :func:`metadata`,
+  :func:`run_metadata`, :func:`messages`, :func:`robots_in`, :func:`time_range`,
+  :class:`ReplayError`.
+* :mod:`.summary` -- :func:`summarize`: topics, message counts, duration, delivered over time.
+* :mod:`.checking` -- :func:`check`: re-executes one robot's recorded sensor streams through
+  the controller core (:class:`repatt_ros.core.robot_controller.RobotController`, the code
+  ``controller_node`` runs, fed through the decoders of :mod:`repatt_ros.ros.protocol` the
+  node uses) and compares its decisions with the recorded ``cmd_vel`` / ``speaker`` /
+  ``state`` / ``requests``, message by message.
+* :mod:`.rendering` -- :func:`render`: draws the run frame by frame as the paper's
+  snapshots do (:func:`sim_world.snapshots.draw_arena`), into PNGs, a GIF or an MP4.
+* :mod:`.playback` -- :func:`play`: republishes the log onto ROS topics (raw CDR bytes, the
+  recorded types), in log-time order, paced by the log time, with ``/clock``.
+
+A truncated log (the writer was killed) is read up to its last complete record
+(:func:`repatt_ros.tools.mcap_log.read_messages`, which warns with
+:class:`repatt_ros.tools.mcap_log.TruncatedLog` how much was lost); everything here works
+on the recovered part.  Bad input raises :class:`ReplayError` (one clear line).  Only
+``play`` needs rclpy; the others decode the log without it.
+"""
+from repatt_ros.tools.replay.log import (MCAP_MAGIC, RUN_METADATA, ChannelInfo, ReplayError,
+                                         channels, messages, metadata, open_log, robots_in,
+                                         run_metadata, summary_section, time_range)
+from repatt_ros.tools.replay.summary import summarize
+from repatt_ros.tools.replay.checking import (RobotCheck, check, controller_for,
+                                              controllers_from_params_file)
+from repatt_ros.tools.replay.rendering import (Frame, Geometry, frame_times, frames, geometry,
+                                               output_kind, render)
+from repatt_ros.tools.replay.playback import message_class, paced, play, qos_profile
+
+__all__ = [
+    "MCAP_MAGIC", "RUN_METADATA", "ChannelInfo", "ReplayError", "channels", "messages",
+    "metadata", "open_log", "robots_in", "run_metadata", "summary_section", "time_range",
+    "summarize",
+    "RobotCheck", "check", "controller_for", "controllers_from_params_file",
+    "Frame", "Geometry", "frame_times", "frames", "geometry", "output_kind", "render",
+    "message_class", "paced", "play", "qos_profile",
+]

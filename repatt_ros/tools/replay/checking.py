@@ -1,0 +1,246 @@
+"""``repatt-replay check``: re-execute a robot's recorded inputs and compare its decisions.
+
+:func:`check` re-executes one robot's recorded sensor streams through the controller
+core (:class:`repatt_ros.core.robot_controller.RobotController`, the code
+``controller_node`` runs), decoding every message with the functions of
+:mod:`repatt_ros.ros.protocol` the node decodes with, and compares its decisions with the
+recorded ``cmd_vel`` / ``speaker`` / ``state`` / ``requests``, message by message.
+
+Pairing: a lockstep controller steps once it has one message on each of the seven
+per-step inputs (:data:`repatt_ros.ros.protocol.INPUTS`), so step k uses the k-th message
+of each input topic (in the order the world publishes them: mic/repulsion,
+mic/attraction, bumper, targets, carried, processing, then odom) and its decisions are
+the k-th recorded message of each output topic; the recorded values are fed as they are
+on the wire (float32 intensities as float32), so a lockstep log matches exactly.  A
+free-running controller (``lockstep`` false) steps on each ``odom`` with the latest
+inputs in log-time order.  The sim time of a step is the log time of its ``odom`` message.
+"""
+from __future__ import annotations
+
+from collections import deque
+from pathlib import Path
+from typing import Iterable
+
+from repatt_ros.ros import protocol as itf
+from repatt_ros.tools.replay.log import (ReplayError, channels, messages, open_log, robots_in,
+                                         run_metadata, summary_section)
+
+
+def controller_for(meta: dict | None, robot: int, overrides=(), seed: int | None = None,
+                   lockstep: bool | None = None):
+    """(RobotController, lockstep) of robot ``robot`` as the run had it.
+
+    Parameters from the log's ``repatt_run`` metadata (``meta``, as :func:`run_metadata`
+    gives it), then ``overrides`` (``key=value`` strings or a mapping); ``seed`` and
+    ``lockstep`` replace the recorded ones.  Without metadata for the robot the
+    defaults of config/params.yaml are used, but only when the caller gives overrides
+    or a seed; otherwise :class:`ReplayError`.
+    """
+    from repatt_ros.core.params import apply_overrides, load_params
+    from repatt_ros.core.robot_controller import RobotController
+
+    entry = None
+    if meta and isinstance(meta.get("controllers"), list):
+        ns = itf.robot_namespace(robot)
+        entry = next((c for c in meta["controllers"] if isinstance(c, dict)
+                      and c.get("namespace") == ns), None)
+    if entry is None and not overrides and seed is None:
+        what = "no repatt_run metadata" if not meta else \
+            f"no controller entry for robot_{robot} in its repatt_run metadata"
+        raise ReplayError(f"the log has {what} (not recorded by repatt-swarm --record?); give "
+                          "the controller parameters with --set KEY=VALUE and/or --seed N")
+    entry = entry or {}
+    params = load_params()
+    if entry.get("params"):
+        params = apply_overrides(params, entry["params"])
+    if overrides:
+        params = apply_overrides(params, overrides)
+    kwargs = {}
+    walls = _virtual_walls(entry, params.robot.radius)
+    if walls is not None:
+        kwargs["virtual_walls"] = walls
+    ctrl = RobotController(params, seed=int(seed if seed is not None else entry.get("seed", 0)),
+                           robot_id=int(entry.get("robot_id", robot)),
+                           nest_x=float(entry.get("nest_x", 0.0)),
+                           nest_y=float(entry.get("nest_y", 0.0)), **kwargs)
+    return ctrl, bool(entry.get("lockstep", True) if lockstep is None else lockstep)
+
+
+def _virtual_walls(entry: dict, radius: float):
+    """The controller's virtual walls when its metadata entry holds the controller_node
+    ``virtual_walls*`` parameters (:mod:`repatt_ros.core.virtual_walls`), else None."""
+    try:
+        from repatt_ros.core.virtual_walls import PARAMETERS, walls_from_settings
+    except ImportError:
+        return None
+    if not all(k in entry for k in PARAMETERS):
+        return None
+    try:
+        return walls_from_settings({k: entry[k] for k in PARAMETERS}, radius)
+    except ValueError as exc:
+        raise ReplayError(f"recorded controller parameters: {exc}") from None
+
+
+class RobotCheck:
+    """Re-executes one robot's recorded inputs and compares with its recorded outputs (streaming)."""
+
+    def __init__(self, robot: int, controller, lockstep: bool = True):
+        self.robot, self.ctrl, self.lockstep = robot, controller, lockstep
+        self.ns = itf.robot_namespace(robot)
+        self.inputs = {t: deque() for t in itf.INPUTS}
+        self.expected = {t: deque() for t in itf.OUTPUTS}    # (step, time_s, value)
+        self.recorded = {t: deque() for t in itf.OUTPUTS}    # (log_time_s, value)
+        self.compared = dict.fromkeys(itf.OUTPUTS, 0)
+        self.logged: set[str] = set()     # output topics the log holds (a real robot's may lack some)
+        self.steps_run = 0
+        self.first: dict | None = None
+        self.divergent: set[int] = set()
+        self.step_times: list[float] = []
+
+    def topics(self) -> list[str]:
+        return [itf.robot_topic(self.robot, t) for t in itf.INPUTS + itf.OUTPUTS]
+
+    # --- feeding -----------------------------------------------------------
+    def feed(self, topic: str, log_time_ns: int, msg) -> None:
+        """One message of this robot (``topic`` relative to its namespace)."""
+        if topic in self.recorded:
+            self.logged.add(topic)
+            self.recorded[topic].append((log_time_ns * 1e-9, itf.output_value(topic, msg)))
+            self._compare(topic)
+        elif topic in self.inputs:
+            if self.lockstep:
+                self.inputs[topic].append((log_time_ns, msg))
+                while all(self.inputs.values()):
+                    got = {t: q.popleft() for t, q in self.inputs.items()}
+                    for t in itf.INPUTS[:-1]:
+                        self._apply(t, got[t][1])
+                    self._step(*got[itf.ODOM])
+            elif topic == itf.ODOM:
+                self._step(log_time_ns, msg)
+            else:
+                self._apply(topic, msg)
+
+    def _apply(self, topic: str, msg) -> None:
+        """Hand a message of input ``topic`` to the controller as controller_node does
+        (:func:`repatt_ros.ros.protocol.feed`; a bad bumper code is ignored, the node logs it)."""
+        try:
+            itf.feed(self.ctrl, topic, msg)
+        except ValueError:
+            pass
+
+    def _step(self, log_time_ns: int, odom) -> None:
+        d = self.ctrl.step(*itf.decode_pose(odom))
+        k, t = self.steps_run, log_time_ns * 1e-9
+        self.steps_run += 1
+        self.step_times.append(t)
+        for topic, value in itf.decision_values(d).items():
+            self.expected[topic].append((k, t, value))
+            self._compare(topic)
+
+    # --- comparing ---------------------------------------------------------
+    def _diverge(self, step, time_s, topic, expected, recorded) -> None:
+        self.divergent.add(step)
+        cand = {"step": step, "time_s": round(time_s, 9) if time_s is not None else None,
+                "topic": itf.robot_topic(self.robot, topic), "expected": expected,
+                "recorded": recorded}
+        key = (step, itf.OUTPUTS.index(topic))
+        if self.first is None or key < self._first_key:
+            self.first, self._first_key = cand, key
+
+    def _compare(self, topic: str) -> None:
+        exp, rec = self.expected[topic], self.recorded[topic]
+        while exp and rec:
+            (k, t, want), (_, got) = exp.popleft(), rec.popleft()
+            self.compared[topic] += 1
+            if want != got:
+                self._diverge(k, t, topic, want, got)
+
+    def result(self) -> dict:
+        """``{"steps", "match", "first_divergence", ...}`` once the log is read."""
+        for topic, rec in self.recorded.items():     # recorded decisions of no recorded step
+            k = self.compared[topic]
+            for t, got in rec:
+                self._diverge(k, t, topic, None, got)
+                k += 1
+        steps = min((self.compared[t] for t in self.logged), default=0)
+        return {"namespace": self.ns, "steps": steps, "match": self.first is None,
+                "first_divergence": self.first, "divergent_steps": len(self.divergent),
+                "unverified_steps": self.steps_run - steps, "lockstep": self.lockstep}
+
+
+def _flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def controllers_from_params_file(params_file, robots: Iterable[int]) -> dict:
+    """``repatt_run``-like metadata for ``robots`` from a ROS 2 parameter file (e.g.
+    config/turtlebot2_real.yaml): the ``ros__parameters`` of its ``controller_node`` key
+    (``controller_node``, ``/**/controller_node`` or ``/robot_<i>/controller_node``);
+    ``section.key`` entries are core parameters, the others node parameters (seed,
+    virtual_walls ...).  For logs of a real robot, which carry no metadata."""
+    import yaml
+    from repatt_ros.ros.node_params import CONTROLLER_KEYS, node_defaults
+    try:
+        data = yaml.safe_load(Path(params_file).read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ReplayError(f"--params-file {params_file}: {exc}") from None
+    entries = []
+    for r in robots:
+        ns = itf.robot_namespace(r)
+        section = None
+        for key in (f"{ns}/controller_node", "/**/controller_node", "controller_node"):
+            if isinstance(data.get(key), dict):
+                section = data[key].get("ros__parameters", {})
+                break
+        if section is None:
+            raise ReplayError(f"--params-file {params_file}: no controller_node section")
+        section = _flatten(section)       # nested keys are ROS's dotted names (robot: speed:)
+        core = {k: v for k, v in section.items() if k in CONTROLLER_KEYS}
+        node = {**node_defaults("controller_node"),
+                **{k: v for k, v in section.items() if k not in CONTROLLER_KEYS}}
+        entries.append({"namespace": ns, **node, "robot_id": r, "params": core})
+    return {"controllers": entries}
+
+
+def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | None = None,
+          lockstep: bool | None = None, params_file=None) -> dict:
+    """Re-execute and compare every robot in ``robots`` (default: all robots of the log).
+
+    ``params_file``: take the controllers' parameters from this ROS 2 parameter file
+    instead of the log's metadata (:func:`controllers_from_params_file`).
+
+    Returns ``{"robots": {"<i>": {steps, match, first_divergence, ...}}, "match": bool,
+    "truncated": bool}``; ``first_divergence`` is None or ``{step, time_s, topic, expected,
+    recorded}`` (``expected`` None: a recorded decision of a step whose inputs are not in the log).
+    """
+    path = open_log(path)
+    present = robots_in(channels(path))
+    if not present:
+        raise ReplayError(f"{path}: no robot in the log (no /robot_<i>/odom topic)")
+    wanted = present if robots is None else [int(r) for r in robots]
+    for r in wanted:
+        if r not in present:
+            raise ReplayError(f"{path}: no robot {r} in the log (robots: "
+                              f"{', '.join(map(str, present))})")
+    meta = (controllers_from_params_file(params_file, wanted) if params_file
+            else run_metadata(path))
+    checks = {}
+    for r in wanted:
+        ctrl, ls = controller_for(meta, r, overrides, seed, lockstep)
+        checks[r] = RobotCheck(r, ctrl, ls)
+    route = {}
+    for r, c in checks.items():
+        for t in itf.INPUTS + itf.OUTPUTS:
+            route[itf.robot_topic(r, t)] = (c, t)
+    for topic, t, msg in messages(path, topics=list(route)):
+        c, rel = route[topic]
+        c.feed(rel, t, msg)
+    results = {str(r): c.result() for r, c in checks.items()}
+    return {"robots": results, "match": all(v["match"] for v in results.values()),
+            "truncated": summary_section(path) is None}

@@ -1,0 +1,150 @@
+"""Reading an MCAP log of ``repatt-swarm --record``: checks, channels, metadata, messages.
+
+A truncated log (the writer was killed) is read up to its last complete record
+(:func:`repatt_ros.tools.mcap_log.read_messages`, which warns with
+:class:`repatt_ros.tools.mcap_log.TruncatedLog` how much was lost).  Times are log times
+in ns (the world's sim time).  Bad input raises :class:`ReplayError` (one clear line).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Iterator
+
+from repatt_ros.ros import protocol as itf
+from repatt_ros.tools.mcap_log import RUN_METADATA  # noqa: F401 - the record repatt-swarm writes
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+class ReplayError(ValueError):
+    """Bad input (missing file, not an MCAP log, unknown robot or topic); one clear line."""
+
+
+def open_log(path) -> Path:
+    """``path`` as a Path after checking it is a readable MCAP file (else :class:`ReplayError`)."""
+    p = Path(path)
+    if not p.exists():
+        raise ReplayError(f"{p}: no such file")
+    if not p.is_file():
+        raise ReplayError(f"{p}: not a file")
+    try:
+        with open(p, "rb") as f:
+            head = f.read(len(MCAP_MAGIC))
+    except OSError as exc:
+        raise ReplayError(f"{p}: cannot read: {exc.strerror or exc}") from None
+    if head != MCAP_MAGIC:
+        raise ReplayError(f"{p}: not an MCAP file")
+    return p
+
+
+def summary_section(path):
+    """The MCAP summary section, or None (a truncated or unfinished log)."""
+    from mcap.reader import make_reader
+    try:
+        with open(path, "rb") as f:
+            return make_reader(f).get_summary()
+    except Exception:  # noqa: BLE001 - any damage: no usable summary
+        return None
+
+
+def _stream_records(path):
+    """Records of the file up to the last complete one (any damage ends the stream)."""
+    from mcap.stream_reader import StreamReader
+    with open(path, "rb") as f:
+        try:
+            yield from StreamReader(f, skip_magic=False).records
+        except Exception:  # noqa: BLE001 - the cut of a truncated log
+            return
+
+
+@dataclass(frozen=True)
+class ChannelInfo:
+    topic: str
+    datatype: str            # pkg/msg/Name
+    qos_yaml: str = ""       # offered_qos_profiles, as recorded
+
+
+def channels(path) -> dict[str, ChannelInfo]:
+    """Topic -> :class:`ChannelInfo` of every channel of the log (from the summary, else streamed)."""
+    from mcap.records import Channel, Schema
+    path = open_log(path)
+    summ = summary_section(path)
+    if summ is not None:
+        schemas, chans = summ.schemas, summ.channels.values()
+    else:
+        schemas, chans = {}, []
+        for record in _stream_records(path):
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                chans.append(record)
+    out = {}
+    for ch in chans:
+        schema = schemas.get(ch.schema_id)
+        out[ch.topic] = ChannelInfo(ch.topic, schema.name if schema is not None else "",
+                                    ch.metadata.get("offered_qos_profiles", ""))
+    return out
+
+
+def metadata(path) -> dict[str, dict[str, str]]:
+    """Metadata records ``{name: {key: value}}`` (through the summary's index, else streamed:
+    a truncated log keeps the records written before its last complete one)."""
+    from mcap.reader import make_reader
+    from mcap.records import Metadata
+    path = open_log(path)
+    out = {}
+    summ = summary_section(path)
+    if summ is not None and summ.metadata_indexes is not None:
+        try:
+            with open(path, "rb") as f:
+                for record in make_reader(f).iter_metadata():
+                    out[record.name] = dict(record.metadata)
+            return out
+        except Exception:  # noqa: BLE001 - a damaged index: stream instead
+            out = {}
+    for record in _stream_records(path):
+        if isinstance(record, Metadata):
+            out[record.name] = dict(record.metadata)
+    return out
+
+
+def run_metadata(path) -> dict | None:
+    """The ``repatt_run`` record of ``repatt-swarm --record`` with JSON values decoded, or None."""
+    raw = metadata(path).get(RUN_METADATA)
+    if raw is None:
+        return None
+    out = {}
+    for key, value in raw.items():
+        try:
+            out[key] = json.loads(value) if key != "command" else value
+        except (TypeError, ValueError):
+            out[key] = value
+    return out
+
+
+def messages(path, topics=None, decode=True) -> Iterator[tuple[str, int, object]]:
+    """(topic, log_time_ns, message or CDR bytes) in log-time order (see mcap_log.read_messages;
+    decoded messages are rclpy-free objects with the fields of the recorded type)."""
+    from repatt_ros.tools.mcap_log import read_messages
+    yield from read_messages(str(open_log(path)), topics=list(topics) if topics else None,
+                             decode=decode)
+
+
+def robots_in(topics: Iterable[str]) -> list[int]:
+    """Indices i of the robots with a ``/robot_<i>/odom`` topic, sorted."""
+    return sorted(i for i, rel in filter(None, map(itf.split_robot_topic, topics))
+                  if rel == itf.ODOM)
+
+
+def time_range(path) -> tuple[int, int] | None:
+    """(first, last) log time in ns of the messages (None: no message)."""
+    summ = summary_section(path)
+    if summ is not None and summ.statistics is not None and summ.statistics.message_count:
+        return summ.statistics.message_start_time, summ.statistics.message_end_time
+    t0 = t1 = None
+    for _, t, _ in messages(path, decode=False):
+        t0 = t if t0 is None else min(t0, t)
+        t1 = t if t1 is None else max(t1, t)
+    return None if t0 is None else (t0, t1)

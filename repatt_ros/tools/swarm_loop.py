@@ -1,0 +1,101 @@
+"""``repatt-swarm``'s run loop: spin until the goal, the time cap, a failure or a signal.
+
+The loop spins the executor (the world, composed controllers, the recorder), stops at
+the T90 goal or the time cap (simulated s), checks the controller processes and the
+progress bar every :data:`CHECK_PERIOD_S` of wall time, and afterwards lets the last
+messages reach the recorder (:func:`flush`).
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+from repatt_ros.tools.swarm_processes import StopFlag
+from repatt_ros.tools.swarm_summary import TIME_DIGITS
+
+#: s of wall time one executor spin waits for work in the run loop
+SPIN_TIMEOUT_S = 0.05
+#: s of wall time between checks of the controller processes and progress-bar refreshes
+CHECK_PERIOD_S = 0.5
+#: s of simulated time within which the time cap counts as reached (float steps)
+TIME_CAP_SLACK_S = 1e-9
+#: s of wall time the executor keeps spinning after the last step when recording
+FLUSH_S = 0.3
+#: s of wall time one executor spin waits for work while flushing
+FLUSH_SPIN_TIMEOUT_S = 0.02
+#: s, the smallest wall time a real-time factor is divided by
+MIN_WALL_S = 1e-9
+
+
+class ControllerDied(RuntimeError):
+    """A controller process exited during the run; the message names it."""
+
+
+class Progress:
+    """The progress bar on stderr (delivered / goal, sim time, real-time factor), or
+    nothing when ``enabled`` is false."""
+
+    def __init__(self, enabled: bool, goal: int | None, starting: str):
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+            self.bar = tqdm(total=goal or 0, desc="delivered", unit="target", file=sys.stderr)
+            self.bar.set_postfix_str(starting)
+
+    def update(self, delivered: int, sim_time: float, run_wall: float | None) -> None:
+        """``sim_time`` s simulated in ``run_wall`` s of wall time (None: not started)."""
+        if self.bar is None:
+            return
+        self.bar.n = delivered
+        if run_wall is not None:
+            self.bar.set_postfix_str(f"sim {sim_time:.1f} s, "
+                                     f"{sim_time / max(run_wall, MIN_WALL_S):.2f}x real time")
+        self.bar.refresh()
+
+    def close(self, delivered: int | None = None) -> None:
+        if self.bar is None:
+            return
+        if delivered is not None:
+            self.bar.n = delivered
+        self.bar.close()
+
+
+def run_loop(executor, world_node, children, goal: int | None, time_cap: float,
+             progress: Progress) -> tuple[float | None, float]:
+    """Spin until ``goal`` targets are delivered, ``time_cap`` s are simulated or the world
+    failed; returns (T90 in simulated s or None, ``perf_counter`` at the world's first step
+    or 0.0).
+
+    Raises KeyboardInterrupt on SIGINT / SIGTERM (:class:`StopFlag`) and
+    :class:`ControllerDied` (after closing the progress bar) when a controller process exits.
+    """
+    w = world_node.world
+    t90 = None
+    last = t_start = 0.0
+    while True:
+        executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        if StopFlag.signal is not None:
+            raise KeyboardInterrupt
+        now = time.perf_counter()
+        if world_node.started and not t_start:
+            t_start = now
+        if goal is not None and t90 is None and w.delivered >= goal:
+            t90 = round(w.time, TIME_DIGITS)
+        if t90 is not None or w.time >= time_cap - TIME_CAP_SLACK_S or world_node.failed:
+            return t90, t_start
+        if now - last > CHECK_PERIOD_S:
+            last = now
+            died = children.death_report(w.time)
+            if died:
+                progress.close()
+                raise ControllerDied(died)
+            progress.update(w.delivered, w.time, (now - t_start) if t_start else None)
+
+
+def flush(executor, world_node, recording: bool) -> None:
+    """Stop stepping the world and, when ``recording``, spin :data:`FLUSH_S` more so the
+    last messages reach the recorder."""
+    world_node.done = True
+    flush_end = time.perf_counter() + (FLUSH_S if recording else 0.0)
+    while time.perf_counter() < flush_end:
+        executor.spin_once(timeout_sec=FLUSH_SPIN_TIMEOUT_S)

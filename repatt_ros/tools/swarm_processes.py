@@ -1,0 +1,198 @@
+"""``repatt-swarm``'s processes: the ROS domain, the controllers and the stop signals.
+
+* :func:`claim_loopback_domain`: DDS on loopback and a ``ROS_DOMAIN_ID`` that no other
+  ``repatt-swarm`` on this machine holds (:func:`fresh_domain_id`);
+* :func:`controller_values` and :func:`start_controllers`: the controllers in one of the
+  three modes (composed with the world, ``--workers K`` group processes, ``--processes``
+  one per robot);
+* :class:`Children`: the controller processes (own process group, logs, clean stop) and
+  the report of the first one that died;
+* :class:`StopFlag`: SIGINT / SIGTERM as a flag the run loop reads.
+
+Nothing here imports rclpy at module level: the domain is claimed before rclpy starts.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+#: s a stopped controller process gets to exit after SIGINT before it is killed
+STOP_TIMEOUT_S = 5.0
+#: lines of a dead controller process's log quoted in the error
+LOG_TAIL_LINES = 5
+#: the range of ROS_DOMAIN_ID values :func:`fresh_domain_id` picks from
+DOMAIN_IDS = (1, 99)
+
+_DOMAIN_LOCK = None   # the open lock file of the domain id this process holds
+
+
+def fresh_domain_id(low: int = DOMAIN_IDS[0], high: int = DOMAIN_IDS[1]) -> int:
+    """A ROS_DOMAIN_ID in [low, high] that no other repatt-swarm on this machine holds.
+
+    Each id is claimed by an exclusive ``flock`` on ``$TMPDIR/repatt_ros_domain_<id>.lock``
+    kept until this process exits, so parallel runs never share a domain (they would
+    cross-talk: the same topic names).  The search starts at an offset from the pid.
+    """
+    import fcntl
+    global _DOMAIN_LOCK
+    span = high - low + 1
+    start = os.getpid() % span
+    for k in range(span):
+        dom = low + (start + k) % span
+        f = open(Path(tempfile.gettempdir()) / f"repatt_ros_domain_{dom}.lock", "w")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _DOMAIN_LOCK = f
+        return dom
+    raise RuntimeError(f"every ROS_DOMAIN_ID in {low}..{high} is held by another repatt-swarm")
+
+
+def claim_loopback_domain(domain_id: int | None) -> int:
+    """Set ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and ``ROS_DOMAIN_ID`` (``domain_id``,
+    or a fresh one when None) in this process's environment, which the children inherit;
+    returns the domain id."""
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    dom = domain_id if domain_id is not None else fresh_domain_id()
+    os.environ["ROS_DOMAIN_ID"] = str(dom)
+    return dom
+
+
+def ros_arg(value) -> str:
+    """A parameter value as ``--ros-args -p name:=value`` spells it (YAML)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def _die_with_parent():
+    from repatt_ros.ros.controller_group import die_with_parent
+    die_with_parent()
+
+
+class Children:
+    """Controller processes: started in their own process group (Ctrl-C reaches this one
+    only), logs in a temporary folder, stopped with SIGINT then SIGKILL."""
+
+    def __init__(self):
+        self.procs: list[tuple[str, subprocess.Popen, Path]] = []
+        self.logdir = Path(tempfile.mkdtemp(prefix="repatt-swarm-"))
+
+    def start(self, name: str, argv: list[str]) -> None:
+        log = self.logdir / f"{name}.log"
+        with open(log, "wb") as f:
+            proc = subprocess.Popen(argv, stdout=f, stderr=subprocess.STDOUT, env=os.environ.copy(),
+                                    process_group=0, preexec_fn=_die_with_parent)
+        self.procs.append((name, proc, log))
+
+    def dead(self):
+        """(name, pid, exit code, log tail) of the first child that has exited, or None."""
+        for name, proc, log in self.procs:
+            code = proc.poll()
+            if code is not None:
+                tail = log.read_text(errors="replace").strip().splitlines()[-LOG_TAIL_LINES:]
+                return name, proc.pid, code, tail
+        return None
+
+    def death_report(self, sim_time: float) -> str | None:
+        """The error message for the first child that has exited (its name, pid, exit code
+        and the last lines of its log), or None while all run; ``sim_time`` in s."""
+        died = self.dead()
+        if not died:
+            return None
+        name, pid, code, tail = died
+        msg = (f"controller process {name} (pid {pid}) exited with code {code} at "
+               f"sim time {sim_time:.2f} s; stopping the swarm")
+        if tail:
+            msg += "\n  its last lines:\n    " + "\n    ".join(tail)
+        return msg
+
+    def stop(self, timeout: float = STOP_TIMEOUT_S) -> None:
+        """SIGINT to every running child, then SIGKILL to those still running after
+        ``timeout`` s."""
+        for _, proc, _ in self.procs:
+            if proc.poll() is None:
+                try:
+                    proc.send_signal(signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+        end = time.monotonic() + timeout
+        for _, proc, _ in self.procs:
+            try:
+                proc.wait(timeout=max(0.0, end - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+def groups(n: int, k: int) -> list[list[int]]:
+    """Robots 0..n-1 dealt round-robin into ``k`` groups (1 <= k <= n)."""
+    k = max(1, min(k, n))
+    return [list(range(n))[g::k] for g in range(k)]
+
+
+class StopFlag:
+    """SIGINT / SIGTERM set a flag the main loop reads (an exception raised by the handler
+    could land inside a node's callback)."""
+
+    signal = None
+
+    @classmethod
+    def handler(cls, signum, frame):
+        cls.signal = signum
+
+    @classmethod
+    def install(cls) -> None:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, cls.handler)
+
+
+def controller_values(args, extra: dict) -> dict:
+    """The controller parameters every robot gets (besides robot_id), validated and typed."""
+    from repatt_ros.ros.node_params import check_values
+    return check_values("controller_node", {
+        "seed": args.seed, "lockstep": True, "use_sim_time": True,
+        "controller.variant": args.variant, "signal.comm": args.comm, "signal.queue": args.queue,
+        **extra})
+
+
+def start_controllers(args, values: dict, children: Children, nodes: list) -> str:
+    """Start one controller per robot with the parameters ``values``; returns the mode.
+
+    ``--processes``: one ``controller_node`` process each ("processes"); ``--workers K``:
+    K ``controller_group`` processes; otherwise nodes composed in this process, appended
+    to ``nodes`` (both "composed").
+    """
+    from repatt_ros.ros import protocol as itf
+    if args.processes:
+        for i in range(args.robots):
+            argv = [sys.executable, "-m", "repatt_ros.ros.controller_node", "--ros-args",
+                    "-r", f"__ns:={itf.robot_namespace(i)}", "-p", f"robot_id:={i}"]
+            for k, v in values.items():
+                argv += ["-p", f"{k}:={ros_arg(v)}"]
+            children.start(f"robot_{i}", argv)
+        return "processes"
+    if args.workers > 0:
+        sets = [f"{k}={ros_arg(v)}" for k, v in values.items() if k != "seed"]
+        for g, robots in enumerate(groups(args.robots, args.workers)):
+            argv = [sys.executable, "-m", "repatt_ros.ros.controller_group",
+                    "--robots", ",".join(map(str, robots)), "--seed", str(args.seed)]
+            for s in sets:
+                argv += ["--set", s]
+            children.start(f"group_{g}", argv)
+        return "composed"
+    from rclpy.parameter import Parameter
+    from repatt_ros.ros.controller_node import ControllerNode
+    for i in range(args.robots):
+        nodes.append(ControllerNode(namespace=itf.robot_namespace(i), parameter_overrides=[
+            Parameter(k, value=v) for k, v in {"robot_id": i, **values}.items()]))
+    return "composed"

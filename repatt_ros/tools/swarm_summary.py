@@ -1,0 +1,99 @@
+"""``repatt-swarm``'s summary: T90, the delivered series, speed and band fractions.
+
+:func:`summarise` builds the summary object (the ``--json`` keys); :func:`report` draws
+the final snapshot, writes the summary file and prints the summary (one JSON object or
+a readable line).  Times in seconds: simulated (``t90``, ``sim_time``) or wall-clock
+(``wall_time``, ``startup_s``).
+"""
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+#: decimals of the simulated times reported (s): the world's step times are exact to this
+TIME_DIGITS = 9
+
+
+@dataclass(frozen=True)
+class WallTimes:
+    """``time.perf_counter()`` readings (s): before the world was built (``begin``), at its
+    first step (``start``, 0.0 if it never started) and after the last message (``end``)."""
+
+    begin: float
+    start: float
+    end: float
+
+    @property
+    def run(self) -> float:
+        """Wall time of the stepping (s), 0.0 if the world never started."""
+        return (self.end - self.start) if self.start else 0.0
+
+    @property
+    def startup(self) -> float | None:
+        """Wall time from building the world to its first step (s), None if it never started."""
+        return (self.start - self.begin) if self.start else None
+
+
+def summarise(args, world_node, t90, goal, mode: str, processes: int, times: WallTimes) -> dict:
+    """The summary of a run (the ``--json`` object): T90 (None when censored), delivered
+    counts and series [(sim time s, delivered)], speed (real-time factor, messages per s),
+    the band edges (m) and time fractions, and the run's settings."""
+    w = world_node.world
+    run_wall = times.run
+    messages = world_node.sent + world_node.received
+    return {"t90": t90, "censored": t90 is None, "delivered": int(w.delivered),
+            "total_targets": w.n_targets, "goal": goal, "sim_time": round(w.time, TIME_DIGITS),
+            "wall_time": times.end - times.begin, "startup_s": times.startup,
+            "real_time_factor": (w.time / run_wall) if run_wall > 0 else None,
+            "steps": int(w.steps), "messages": messages,
+            "messages_per_s": (messages / run_wall if run_wall > 0 else None),
+            "delivered_series": [list(x) for x in world_node.delivered_series],
+            "band_edges": [float(e) for e in w.band_edges] if w.band_fractions() else [],
+            "band_fractions": w.band_fractions(),
+            "seed": args.seed, "robots": args.robots, "variant": args.variant,
+            "distribution": args.distribution, "comm": args.comm, "queue": args.queue,
+            "world_size": args.world_size, "mode": mode, "processes": processes,
+            "domain_id": int(os.environ["ROS_DOMAIN_ID"]), "record": args.record,
+            "snapshot": args.snapshot}
+
+
+def draw_final_snapshot(world_node, path, title: str) -> None:
+    """A PNG of the world's final state: ground targets and robots coloured by state."""
+    from repatt_ros.core.policy import STATE_NAMES
+    from sim_world.snapshots import snapshot_png
+    w = world_node.world
+    poses = w.poses()
+    robots = [(float(x), float(y), STATE_NAMES[int(s)])
+              for (x, y, _), s in zip(poses, world_node.cmd.state)]
+    snapshot_png(path, w.scenario.half_x, w.scenario.half_y, w.scenario.nest_radius,
+                 targets=w.target_xy[w.on_ground], robots=robots, radius=w.p.radius, title=title)
+
+
+def report(args, world_node, summary: dict, times: WallTimes) -> None:
+    """Write ``--snapshot`` and ``--summary`` where asked, then print the summary:
+    ``--json`` one object, else one line (T90, delivered, wall time, real-time factor)
+    and the files written."""
+    w = world_node.world
+    t90, total, mode = summary["t90"], summary["total_targets"], summary["mode"]
+    tag = f"T{round(100 * args.until_fraction)}"
+    if args.snapshot:
+        t = f"{tag} {t90:.1f} s" if t90 is not None else f"censored at {w.time:.0f} s"
+        draw_final_snapshot(world_node, args.snapshot,
+                            f"{args.variant} (ROS 2): t = {w.time:.0f} s, "
+                            f"{w.delivered}/{total} home, {t}")
+    if args.summary:
+        Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.summary).write_text(json.dumps(summary, indent=1) + "\n")
+    if args.json:
+        print(json.dumps(summary))
+        return
+    t = f"{t90:.1f} s" if t90 is not None else f"censored at {w.time:.1f} s"
+    rtf = summary["real_time_factor"] or 0.0
+    print(f"{args.variant} / {args.distribution}, {args.robots} robots (ROS 2 + pybullet, "
+          f"{mode}): {tag} {t}; delivered {w.delivered}/{total}; wall {times.run:.1f} s "
+          f"+ {summary['startup_s'] or 0:.1f} s start-up ({rtf:.2f}x real time)")
+    for what in ("record", "summary", "snapshot"):
+        if getattr(args, what):
+            print(f"  {what}: {getattr(args, what)}")
