@@ -138,8 +138,10 @@ def run_lockstep(seed, steps=200):
              and all(p[itf.ODOM].get_subscription_count() >= 2 for p in world.pubs),
              what="discovery")
         sp.add(world)
-        wait(lambda: world.world.steps == steps and all(len(p) == steps + 1 for p in poses),
-             timeout=40.0, what=f"{steps} lockstep steps")
+        # the controllers' last step (on observation `steps`) may come after the recorder has
+        # seen it: wait for it too, then check it is exactly one control step per observation
+        wait(lambda: world.world.steps == steps and all(len(p) == steps + 1 for p in poses)
+             and all(c.steps >= steps + 1 for c in ctrls), timeout=120.0, what=f"{steps} lockstep steps")
         assert all(c.steps == steps + 1 for c in ctrls)   # one control step per observation
         assert world.world.counts()["total"] == 6
         return np.array(poses)
@@ -168,6 +170,8 @@ def test_laggard_is_reported(ros):
         wait(lambda: world.started, what="start")
         wait(lambda: world.laggards, timeout=30.0, what="laggard report")
         assert world.laggards == {1: list(INPUTS)}
+        # robot 0's controller answered observation 0 (it may do so after the report comes)
+        wait(lambda: ctrl.steps == 1 and len(peer.odom[1]) == 1, what="robot 0's step 0")
         assert world.world.steps == 0 and ctrl.steps == 1 and len(peer.odom[1]) == 1
     finally:
         sp.close()
