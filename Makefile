@@ -13,13 +13,14 @@ export MPLBACKEND := Agg
 
 setup: $(STAMP)
 
-$(STAMP): requirements.txt requirements-ros.txt setup.py setup.cfg package.xml
+$(STAMP): requirements.txt requirements-ros.txt requirements-dev.txt setup.py setup.cfg package.xml
 	@command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON) (Python 3.11) on PATH"; exit 1; }
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -r requirements.txt -r requirements-ros.txt
+	$(BIN)/python -m pip install --quiet -r requirements.txt -r requirements-ros.txt -r requirements-dev.txt
 	$(BIN)/python -m pip install --quiet --no-deps -e .
-	$(BIN)/python -c "import numba, rclpy, std_msgs.msg, pybullet, mcap" >/dev/null
+	$(BIN)/python -c "import numba, rclpy, std_msgs.msg, pybullet, mcap, catkin_pkg, ament_flake8, ament_pep257" >/dev/null
+	@test -x $(BIN)/colcon || { echo "setup: colcon missing from $(BIN)"; exit 1; }
 	@touch $(STAMP)
 	@echo "setup: $(VENV) ready"
 
@@ -51,7 +52,7 @@ bench: setup
 
 # Every experiment of SPEC section 6 at full size, results and reports under reports/NAME/.
 EXPERIMENTS := exp1_idealised exp2_noise_queue exp3_realistic_sound exp4_large_world \
-	exp5_source_localisation exp6_choices
+	exp5_source_localisation sens_choices exp7_robustness
 experiments: setup
 	@for e in $(EXPERIMENTS); do \
 		$(BIN)/repatt-experiments run $$e && $(BIN)/repatt-experiments report $$e || exit 1; \

@@ -26,8 +26,11 @@ controller:
   homing_rule: full_or_timeout   # full | full_or_empty_view | full_or_timeout [choice]
   homing_timeout: 60.0     # T, s of searching with a partial load and no target in view
   avoid_distance_max: 1.0  # m, avoidance drives U(0, this) straight
-  avoid_spread_deg: 90.0   # degrees, escape heading = outward normal + U(-this, this)
+  avoid_spread_deg: 90.0   # degrees, escape heading = outward normal + U(-this, this) (0: exactly the normal)
+  avoid_turn: normal       # normal (outward normal + U(-spread, spread)) | random_turn (heading + N(turn_mean, turn_std)) [choice]
   heading_tolerance: 0.01  # rad, heading error accepted before driving towards a target or the nest
+  pickup_margin: 0.0       # m, a target is reached within robot.radius + this of the robot's centre (0: it touches
+                           # the disc); the worlds grant the pick-up within the same reach [choice]
 
 signal:
   comm: ideal              # ideal (eq 1) | sound (eq 4) | noisy_sound (eq 4 + 5)
@@ -35,10 +38,12 @@ signal:
   a0: 140.5193             # A0 of eq 4, intensity units
   alpha: 0.1193            # alpha of eq 4, 1/m
   ambient: 48.1824         # Ae of eq 4, intensity units
-  noise_std: 0.06          # standard deviation of N in eq 5
+  noise_std: 0.06          # the 0.06 of eq 5, read as noise_kind says
+  noise_kind: std          # std (1 - N(0, noise_std)) | bound (1 - U(-noise_std, noise_std)) [choice]
   sound_model: literal     # literal (ambient per source, cut at c_max) | physical (ambient once, no cut-off, noise on the total) [choice]
   queue: 1                 # Q, readings averaged per gradient (Q = 1 is eq 3)
-  filter: block            # block (non-overlapping queues) | sliding [choice]
+  filter: block            # block (non-overlapping queues) | sliding | adjacent (last Q vs the Q before, every step) [choice]
+  filter_restart: search   # search (queues restart on entering searching) | search_and_turn (also when each random turn ends) [choice]
 
 world:
   size: 50.0               # m, side of the square arena (50 or 100 in the paper)
@@ -53,7 +58,10 @@ world:
   uniform_margin: 2.0      # m, uniform targets keep this clear of the nest and the walls [choice]
   layout_seed: 1906070300  # seed of the committed world files (sim_world/worlds/)
   arena_height: 0.0        # m, the arena's extent in y; 0 keeps it square (size x size)
-  start_mode: rings        # rings (around the nest, random headings) | pose (every robot at start_x, start_y)
+  start_mode: rings        # rings (around the nest) | annulus (uniform in the start annulus) | uniform (over the arena) | pose (at start_x, start_y);
+                           # rings, annulus, uniform: random headings; annulus, uniform: no two robots overlap
+  start_inner_radius: 0.8  # m, start_mode: annulus, robot centres at least this far from the nest centre
+  start_outer_radius: 4.0  # m, start_mode: annulus, and at most this far
   start_x: 0.0             # m, start pose for start_mode: pose
   start_y: 0.0             # m
   start_heading_deg: 0.0   # degrees, counter-clockwise from +x

@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
+import sys
 
-from repatt_ros.core.params import ParamError, load_params, parse_override, resolve_key
+from repatt_ros.core.params import load_params, ParamError, parse_override, resolve_key
 from repatt_ros.core.variants import COMM_MODELS, VARIANTS
-from sim_world.layouts import DISTRIBUTIONS
 from repatt_ros.tools.cli_parser import OneLineParser
+from sim_world.layouts import DISTRIBUTIONS
 
 
 def build_parser() -> argparse.ArgumentParser:

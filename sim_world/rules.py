@@ -15,7 +15,8 @@ Requests (a robot's, in this order within one step, robots in index order):
 
 * pick-up (:func:`pickup_allowed`, :func:`pickup_reach`, :func:`nearest_within`): a
   robot not processing takes the nearest ground target within ``radius +
-  CONTACT_EPS`` of its centre (ties to the lower index) off the ground and starts
+  pickup_margin + CONTACT_EPS`` of its centre (``controller.pickup_margin``, 0 by default:
+  the target touches the disc; ties to the lower index) off the ground and starts
   processing it; nothing happens when none is in reach;
 * finish (:func:`finish_allowed`): a processing robot moves its target into its load;
 * deposit (:func:`deposit_allowed`, :func:`nest_reach`): a robot with a load whose
@@ -49,15 +50,21 @@ def goal_count(total: int, fraction: float) -> int:
 
 
 def run_goal(total: int, fraction: float) -> int | None:
-    """Deliveries that end a run (:func:`goal_count`), or None for a world without
-    targets: such a run has no goal and goes to the time cap."""
+    """Deliveries that end a run (:func:`goal_count`), or None for a world without targets.
+
+    Such a run has no goal and goes to the time cap.
+    """
     return goal_count(total, fraction) if total > 0 else None
 
 
 @njit(inline="always")
-def pickup_reach(radius):
-    """Largest centre-to-target distance (m) of a pick-up, for a robot of ``radius`` m."""
-    return radius + CONTACT_EPS
+def pickup_reach(radius, margin=0.0):
+    """Return the largest centre-to-target distance (m) of a pick-up.
+
+    ``radius``: the robot's, m; ``margin``: ``controller.pickup_margin``, m (the controller
+    requests a pick-up within ``radius + margin``).
+    """
+    return radius + margin + CONTACT_EPS
 
 
 @njit(inline="always")
@@ -68,34 +75,41 @@ def nest_reach(nest_radius, radius, slack):
 
 @njit(inline="always")
 def pickup_allowed(requested, processing):
-    """A pick-up request is served unless the robot is processing a target already."""
+    """Return a pick-up request is served unless the robot is processing a target already."""
     return requested and not processing
 
 
 @njit(inline="always")
 def finish_allowed(requested, processing):
-    """A finished pick-up is served when the robot is processing a target."""
+    """Return a finished pick-up is served when the robot is processing a target."""
     return requested and processing
 
 
 @njit(inline="always")
 def deposit_allowed(requested, carried, x, y, reach):
-    """A deposit is served when the robot carries targets and its centre (x, y) is within
-    ``reach`` m (:func:`nest_reach`) of the nest at the origin."""
+    """Tell whether a deposit is served: the robot carries targets and is by the nest.
+
+    By the nest: its centre (x, y) within ``reach`` m (:func:`nest_reach`) of the nest at the
+    origin.
+    """
     return requested and carried > 0 and x * x + y * y <= reach * reach
 
 
 @njit(inline="always")
 def nest_is_obstacle(state):
-    """True when the nest blocks a robot whose last command's state is ``state`` (a state
-    code, or an int array of them: then elementwise): every state but HOMING."""
+    """Return True when the nest blocks a robot whose last command's state is ``state``.
+
+    ``state``: a state code, or an int array of them (then elementwise); the nest blocks every
+    state but HOMING.
+    """
     return state != HOMING
 
 
 @njit(inline="always")
 def nearest_within(tx, ty, on_ground, x, y, reach):
-    """(count, index) of the ground targets within ``reach`` m of (x, y): how many, and the
-    nearest (ties to the lower index; -1 when none).
+    """(count, index) of the ground targets within ``reach`` m of (x, y).
+
+    How many, and the nearest (ties to the lower index; -1 when none).
 
     ``tx``, ``ty``: target positions [m] (arrays or lists); ``on_ground``: bool [m];
     ``reach`` may be infinite (every ground target counts).
@@ -120,8 +134,10 @@ def nearest_within(tx, ty, on_ground, x, y, reach):
 
 @njit(inline="always")
 def band_index(d, edges):
-    """Distance band of ``d`` m for increasing ``edges`` [b] (m): 0 for d < e0, k for
-    e_{k-1} <= d < e_k, b for d >= e_last (the count of edges <= d)."""
+    """Distance band of ``d`` m for increasing ``edges`` [b] (m).
+
+    0 for d < e0, k for e_{k-1} <= d < e_k, b for d >= e_last (the count of edges <= d).
+    """
     k = 0
     while k < len(edges) and d >= edges[k]:
         k += 1
@@ -130,9 +146,11 @@ def band_index(d, edges):
 
 @njit(inline="always")
 def add_band_time(px, py, source_x, source_y, edges, band_time, dt):
-    """Credit ``dt`` s to ``band_time`` [b + 1] for each robot (px[i], py[i]) in the band
-    (:func:`band_index`) of its distance from the static source (source_x, source_y).
-    Called after each step's move, when the world has a static source."""
+    """Credit ``dt`` s to ``band_time`` [b + 1] for each robot (px[i], py[i]) in band b.
+
+    The band (:func:`band_index`) of its distance from the static source (source_x, source_y).
+    Called after each step's move, when the world has a static source.
+    """
     for i in range(len(px)):
         dx = px[i] - source_x
         dy = py[i] - source_y
@@ -145,7 +163,7 @@ def band_fractions(band_time, robot_time):
 
 
 def emitter_table(n_robots: int, sources):
-    """The speakers of a world: robots first (0 .. n-1), then the static sources.
+    """Return the speakers of a world: robots first (0 .. n-1), then the static sources.
 
     ``sources``: float [s, 3] (x m, y m, signal type k) of the scenario.  Returns
     ``(ex, ey, e_on)``: float [n + s], float [n + s], bool [n + s, 2]; the robots' rows

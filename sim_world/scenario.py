@@ -5,14 +5,28 @@ Shared by the fast engine (:mod:`sim_world.engine.kernels`) and the reference wo
 
 World frame: x right, y up, metres, nest at the origin; the arena is the
 rectangle ``[-half_x, half_x] x [-half_y, half_y]`` (a square of side
-``world.size`` for the swarm experiments).  Robots start on rings around the
-nest, ``world.start_spacing`` apart, with headings U(-pi, pi) drawn first from the
-run's generator.
+``world.size`` for the swarm experiments).  Robots start (``world.start_mode``):
+
+========== ===================================================================
+rings      on rings around the nest, ``world.start_spacing`` apart (default)
+annulus    uniform over the annulus ``start_inner_radius`` .. ``start_outer_radius``
+           around the nest (robot centres), no two robots overlapping
+uniform    uniform over the arena (the disc inside the walls, clear of the nest
+           and the obstacle discs), no two robots overlapping
+pose       one robot at (``start_x``, ``start_y``), heading ``start_heading_deg``
+========== ===================================================================
+
+Draws from the run's generator, before any step: the positions (annulus, uniform:
+robot by robot, a candidate as U(0,1) for the radius or x then U(0,1) for the bearing
+or y, redrawn while it overlaps), then the headings U(-pi, pi) (rings, annulus,
+uniform); rings draw their headings first.  The targets come from
+:func:`sim_world.layouts.layout_for` with the run's seed (a redrawn layout uses its
+own stream, see there).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+import math
 
 import numpy as np
 
@@ -60,24 +74,84 @@ def start_positions(n, nest_radius, robot_radius, spacing):
     return np.asarray(out, dtype=float).reshape(n, 2)
 
 
-def build_scenario(params, rng):
-    """The t = 0 world for ``params``; draws the robots' headings from ``rng`` (a numpy Generator).
+#: candidates drawn per robot before a random start gives up (the robots do not fit)
+MAX_START_TRIES = 10000
 
-    ``world.start_mode: pose`` puts the (single) robot at the configured pose and draws
-    nothing; ``world.source_signal`` other than ``none`` adds one static speaker that is
-    also an obstacle disc of ``world.source_radius``.
+
+def random_start_positions(n, rng, robot_radius, lo_radius, hi_radius, half_x, half_y, discs=()):
+    """``n`` random positions, float [n, 2] (m), robot by robot, no two closer than 2 radii.
+
+    A candidate is uniform over the annulus ``lo_radius <= |c| <= hi_radius`` around the
+    origin when ``hi_radius`` is finite (radius ``sqrt(U(lo^2, hi^2))``, then bearing
+    U(-pi, pi)), else uniform over the rectangle ``|x| <= half_x - radius``,
+    ``|y| <= half_y - radius``; it is redrawn while it lies outside the arena (the disc
+    through a wall), within ``lo_radius`` of the origin, or overlaps a robot placed
+    before or one of ``discs`` (x, y, radius).  Raises ValueError when a robot finds no
+    place in :data:`MAX_START_TRIES` candidates.
+    """
+    placed = np.zeros((n, 2))
+    lim_x, lim_y = half_x - robot_radius, half_y - robot_radius
+    contact2 = (2.0 * robot_radius) ** 2
+    for i in range(n):
+        for _ in range(MAX_START_TRIES):
+            if math.isfinite(hi_radius):
+                rad = math.sqrt(lo_radius * lo_radius + rng.random() * (hi_radius * hi_radius
+                                                                        - lo_radius * lo_radius))
+                bearing = math.pi * (2.0 * rng.random() - 1.0)
+                x, y = rad * math.cos(bearing), rad * math.sin(bearing)
+            else:
+                x = lim_x * (2.0 * rng.random() - 1.0)
+                y = lim_y * (2.0 * rng.random() - 1.0)
+            if abs(x) > lim_x or abs(y) > lim_y or x * x + y * y < lo_radius * lo_radius:
+                continue
+            if any((x - ox) ** 2 + (y - oy) ** 2 < (orad + robot_radius) ** 2 for ox, oy, orad in discs):
+                continue
+            d2 = (placed[:i, 0] - x) ** 2 + (placed[:i, 1] - y) ** 2
+            if i and d2.min() < contact2:
+                continue
+            placed[i] = x, y
+            break
+        else:
+            raise ValueError(f"robot {i} of {n} finds no free start place in {MAX_START_TRIES} tries")
+    return placed
+
+
+def build_scenario(params, rng, seed=None):
+    """Build the t = 0 world for ``params``, drawing the robots' start from ``rng`` (a Generator).
+
+    ``seed``: the run's seed (default ``params.run.seed``), which a redrawn layout
+    (``world.redraw_layout``) derives from.  ``world.start_mode: pose`` puts the (single)
+    robot at the configured pose and draws nothing; ``world.source_signal`` other than
+    ``none`` adds one static speaker that is also an obstacle disc of ``world.source_radius``.
     """
     w, r = params.world, params.robot
     half_x = w.size / 2.0
     half_y = (w.arena_height or w.size) / 2.0
-    targets, source = layout_for(w, seed=params.run.seed)
+    targets, source = layout_for(w, seed=params.run.seed if seed is None else seed)
+    obstacles = np.zeros((0, 3))
+    sources = np.zeros((0, 3))
+    if w.source_signal != "none":
+        kind = SIGNAL_TYPE_CODES[w.source_signal]
+        sources = np.array([[w.source_x, w.source_y, kind]], dtype=float)
+        if w.source_radius > 0:
+            obstacles = np.array([[w.source_x, w.source_y, w.source_radius]])
     if w.start_mode == "pose":
         if w.robots != 1:
             raise ValueError(f"start_mode: pose places one robot, not {w.robots}")
         pos = np.array([[w.start_x, w.start_y]])
         heading = np.array([math.radians(w.start_heading_deg)])
-    else:
+    elif w.start_mode == "rings":
         pos = start_positions(w.robots, w.nest_radius, r.radius, w.start_spacing)
+    else:
+        clear = w.nest_radius + r.radius if w.nest_radius > 0 else 0.0   # touching the nest is no overlap
+        annulus = w.start_mode == "annulus"
+        if annulus and w.start_outer_radius <= w.start_inner_radius:
+            raise ValueError(f"start_outer_radius {w.start_outer_radius} m is not beyond "
+                             f"start_inner_radius {w.start_inner_radius} m")
+        pos = random_start_positions(
+            w.robots, rng, r.radius, max(clear, w.start_inner_radius) if annulus else clear,
+            w.start_outer_radius if annulus else math.inf, half_x, half_y,
+            [tuple(o) for o in obstacles])
     if np.any(np.abs(pos[:, 0]) > half_x - r.radius) or np.any(np.abs(pos[:, 1]) > half_y - r.radius):
         raise ValueError(f"{w.robots} robots do not fit around the nest in a {w.size:g} m world")
     outside = (np.abs(targets[:, 0]) > half_x) | (np.abs(targets[:, 1]) > half_y) if len(targets) \
@@ -86,13 +160,6 @@ def build_scenario(params, rng):
         raise ValueError(f"{int(outside.sum())} targets lie outside the {w.size:g} m world")
     if w.start_mode != "pose":
         heading = rng.uniform(-math.pi, math.pi, size=w.robots)
-    obstacles = np.zeros((0, 3))
-    sources = np.zeros((0, 3))
-    if w.source_signal != "none":
-        kind = SIGNAL_TYPE_CODES[w.source_signal]
-        sources = np.array([[w.source_x, w.source_y, kind]], dtype=float)
-        if w.source_radius > 0:
-            obstacles = np.array([[w.source_x, w.source_y, w.source_radius]])
     return Scenario(half_x=half_x, half_y=half_y, nest_radius=w.nest_radius,
                     robot_x=pos[:, 0].copy(), robot_y=pos[:, 1].copy(), robot_heading=heading,
                     targets=np.asarray(targets, dtype=float).reshape(-1, 2), layout_source=source,

@@ -101,7 +101,7 @@ def save_figure(fig, path) -> Path:
 
 def snapshot_png(path, half_x, half_y, nest_radius=0.0, targets=None, robots=(), radius=None,
                  title=None, colors=None) -> Path:
-    """A PNG of one state given as plain arrays (see :func:`draw_arena` for the arguments)."""
+    """Return a PNG of one state given as plain arrays (see :func:`draw_arena` for the arguments)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -34,6 +34,6 @@ def bump_normal(bumper: int, heading: float) -> float:
 
 
 def to_odom(x: float, y: float, heading: float, bx: float, by: float) -> tuple[float, float]:
-    """A point (bx, by) in base_link expressed in odom, for a robot at (x, y, heading)."""
+    """Return a point (bx, by) in base_link expressed in odom, for a robot at (x, y, heading)."""
     c, s = math.cos(heading), math.sin(heading)
     return x + c * bx - s * by, y + s * bx + c * by

@@ -13,7 +13,14 @@ The first gradient is available after 2Q readings; before that it is 0.
 ``mean(x[t-Q+1..t]) - mean(x[t-Q..t-1]) = (x[t] - x[t-Q]) / Q`` is new every
 step, available once Q + 1 readings are in; before that it is 0.
 
-The queues restart (``filter_reset``) each time a robot enters searching.
+``adjacent``: every step the mean of the last Q readings against the mean of the Q
+readings before them, ``mean(x[t-Q+1..t]) - mean(x[t-2Q+1..t-Q])``, available once 2Q
+readings are in; before that it is 0.  Each mean sums its Q readings oldest first.
+It equals ``block`` at the steps where a block completes and is new at every step.
+
+The queues restart (``filter_reset``) each time a robot enters searching and, with
+``signal.filter_restart: search_and_turn``, when each random turn ends
+(:func:`repatt_ros.core.policy.controller_step` calls it).
 
 State is one :class:`FilterState` of arrays over robots and the two signal
 types, so the same code filters one robot (ROS node, N = 1) or a swarm.
@@ -25,18 +32,19 @@ from typing import NamedTuple
 import numpy as np
 
 from repatt_ros.core.jit import njit
-from repatt_ros.core.options import FILTER_SLIDING
+from repatt_ros.core.options import FILTER_ADJACENT, FILTER_SLIDING
 
 
 class FilterState(NamedTuple):
     """Per robot i and signal type k (0 repulsion, 1 attraction)."""
 
     block_sum: np.ndarray   # float [n, 2], sum of the readings of the current block
-    fill: np.ndarray        # int [n, 2], readings in the current block (block) / in the ring (sliding, <= Q + 1)
+    fill: np.ndarray        # int [n, 2], readings in the current block (block) / in the ring (sliding:
+    #                         <= Q + 1, adjacent: <= 2Q)
     primed: np.ndarray      # bool [n, 2], a previous block exists (block)
     prev_mean: np.ndarray   # float [n, 2], mean of the previous complete block
     gradient: np.ndarray    # float [n, 2], the gradient now (held between blocks)
-    ring: np.ndarray        # float [n, 2, Q + 1], last Q + 1 readings (sliding)
+    ring: np.ndarray        # float [n, 2, 2Q], the last 2Q readings (sliding reads Q + 1 of them)
     ring_pos: np.ndarray    # int [n, 2], where the next reading goes in the ring
 
 
@@ -50,7 +58,7 @@ def make_filter_state(n: int, queue: int) -> FilterState:
         primed=np.zeros((n, 2), dtype=np.bool_),
         prev_mean=np.zeros((n, 2)),
         gradient=np.zeros((n, 2)),
-        ring=np.zeros((n, 2, queue + 1)),
+        ring=np.zeros((n, 2, 2 * queue)),
         ring_pos=np.zeros((n, 2), dtype=np.int64),
     )
 
@@ -71,19 +79,33 @@ def filter_reset(f, i):
 def filter_update(f, i, k, reading, mode):
     """Add one instantaneous ``reading`` of type ``k`` for robot ``i``; return the gradient now.
 
-    ``mode`` is ``FILTER_BLOCK`` or ``FILTER_SLIDING`` (:mod:`repatt_ros.core.options`, the
-    ``signal.filter`` code); Q is ``f.ring.shape[2] - 1``.
+    ``mode`` is ``FILTER_BLOCK``, ``FILTER_SLIDING`` or ``FILTER_ADJACENT``
+    (:mod:`repatt_ros.core.options`, the ``signal.filter`` code); Q is ``f.ring.shape[2] // 2``.
     """
-    q = f.ring.shape[2] - 1
-    if mode == FILTER_SLIDING:
+    size = f.ring.shape[2]
+    q = size // 2
+    if mode == FILTER_SLIDING or mode == FILTER_ADJACENT:
         pos = f.ring_pos[i, k]
         f.ring[i, k, pos] = reading
-        nxt = pos + 1 if pos < q else 0
-        f.ring_pos[i, k] = nxt
-        if f.fill[i, k] <= q:
+        f.ring_pos[i, k] = pos + 1 if pos < size - 1 else 0
+        if mode == FILTER_SLIDING:
+            if f.fill[i, k] <= q:
+                f.fill[i, k] += 1
+            if f.fill[i, k] == q + 1:       # x[t - Q], written Q readings ago
+                f.gradient[i, k] = (reading - f.ring[i, k, pos - q if pos >= q else pos - q + size]) / q
+            return f.gradient[i, k]
+        if f.fill[i, k] < size:
             f.fill[i, k] += 1
-        if f.fill[i, k] == q + 1:       # x[t - Q] sits in the slot written next
-            f.gradient[i, k] = (reading - f.ring[i, k, nxt]) / q
+        if f.fill[i, k] == size:            # the ring holds the last 2Q readings, oldest at pos + 1
+            older = 0.0
+            newer = 0.0
+            for j in range(1, q + 1):
+                s = pos + j
+                older += f.ring[i, k, s if s < size else s - size]
+            for j in range(q + 1, size + 1):
+                s = pos + j
+                newer += f.ring[i, k, s if s < size else s - size]
+            f.gradient[i, k] = newer / q - older / q
         return f.gradient[i, k]
     f.block_sum[i, k] += reading
     c = f.fill[i, k] + 1

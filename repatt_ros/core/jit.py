@@ -6,9 +6,8 @@ compiles, so the fast engine runs it compiled while a robot without numba (or
 """
 from __future__ import annotations
 
-import os
-
 import hashlib
+import os
 from pathlib import Path
 
 
@@ -48,7 +47,7 @@ except ImportError:  # pragma: no cover
 
 
 def njit(*args, **kwargs):
-    """Decorator: ``@njit`` or ``@njit(cache=True)``; identity without numba."""
+    """Compile with numba (bare, or with options such as ``cache=True``); the identity without numba."""
     if _numba_njit is None:
         if args and callable(args[0]):
             return args[0]

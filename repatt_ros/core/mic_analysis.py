@@ -35,9 +35,9 @@ analyse`` run.  Conventions and units:
 """
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass, field
 import math
 import os
-from dataclasses import asdict, dataclass, field
 from typing import Iterator, Sequence
 
 import numpy as np
@@ -61,7 +61,7 @@ class BandError(ValueError):
 
 
 def default_period() -> float:
-    """The controller's control period, s: ``1 / robot.control_rate`` of config/params.yaml."""
+    """Return the controller's control period, s: ``1 / robot.control_rate`` of config/params.yaml."""
     from repatt_ros.core.params import load_params
     return 1.0 / float(load_params().get("robot.control_rate"))
 
@@ -69,7 +69,7 @@ def default_period() -> float:
 # --- WAV input -----------------------------------------------------------------------
 
 def to_full_scale(data: np.ndarray) -> np.ndarray:
-    """Samples of any WAV sample type as float64 full-scale units, same shape.
+    """Return samples of any WAV sample type as float64 full-scale units, same shape.
 
     int16 / int32 (scipy stores 24-bit as left-justified int32) / int64 are divided
     by 2**(bits-1); uint8 is offset by 128 and divided by 128; floats pass as they are.
@@ -164,7 +164,7 @@ class Band:
         return f"{self.name} ({self.centre_hz:g}:{self.width_hz:g} Hz)"
 
     def bins(self, n: int, sample_rate: float) -> np.ndarray:
-        """Indices into ``rfft`` of ``n`` samples whose frequency lies in the band, shape ``(m,)``."""
+        """Return the ``rfft`` indices of ``n`` samples whose frequency lies in the band, shape ``(m,)``."""
         freqs = np.fft.rfftfreq(n, d=1.0 / sample_rate)
         return np.flatnonzero((freqs >= self.low_hz - 1e-9) & (freqs <= self.high_hz + 1e-9))
 
@@ -191,7 +191,7 @@ def parse_bands(text: str, names: Sequence[str] = BAND_NAMES) -> tuple[Band, ...
 
 
 def make_band(name: str, centre_hz: float, width_hz: float) -> Band:
-    """A validated band (finite, width > 0, lower edge >= 0 Hz), else :class:`BandError`."""
+    """Return a validated band (finite, width > 0, lower edge >= 0 Hz), else :class:`BandError`."""
     band = Band(name, float(centre_hz), float(width_hz))
     if not (math.isfinite(band.centre_hz) and math.isfinite(band.width_hz)):
         raise BandError(f"band {band.describe()}: centre and width must be finite")
@@ -232,7 +232,7 @@ class MicConfig:
         return self.period * self.sample_rate
 
     def bound(self, k: int) -> int:
-        """Sample index where period ``k`` starts (period ``k`` is ``[bound(k), bound(k+1))``)."""
+        """Return the sample index where period ``k`` starts (the period spans bounds ``k`` to ``k + 1``)."""
         return int(math.floor(k * self.samples_per_period + 0.5))
 
     def count_periods(self, n: int) -> int:
@@ -298,7 +298,7 @@ class Reading:
 
 
 def as_frames(block: np.ndarray) -> np.ndarray:
-    """A block as float64 of shape ``(n, channels)``."""
+    """Return a block as float64 of shape ``(n, channels)``."""
     x = np.asarray(block, dtype=np.float64)
     if x.ndim == 1:
         return x[:, None]
@@ -323,7 +323,7 @@ def band_rms(mono: np.ndarray, sample_rate: float, bands: Sequence[Band]) -> tup
 
 def analyse_period(block: np.ndarray, cfg: MicConfig, index: int = 0,
                    start: int | None = None) -> Reading:
-    """The reading of one period ``block`` (shape ``(n,)`` or ``(n, channels)``, full scale).
+    """Return the reading of one period ``block`` (shape ``(n,)`` or ``(n, channels)``, full scale).
 
     ``index`` is the period's number; ``start`` its first sample (default ``cfg.bound(index)``).
     """
@@ -382,7 +382,7 @@ class MicAnalyser:
 
 
 def iter_readings(samples: np.ndarray, cfg: MicConfig) -> Iterator[Reading]:
-    """Readings of every complete period of ``samples`` (shape ``(n,)`` or ``(n, channels)``)."""
+    """Yield the readings of every complete period of ``samples`` (shape ``(n,)`` or ``(n, channels)``)."""
     frames = as_frames(samples)
     analyser = MicAnalyser(cfg)
     for k in range(cfg.count_periods(frames.shape[0])):
@@ -405,7 +405,7 @@ def analyse_file(path: str | os.PathLike, period: float | None = None, gain: flo
 
 
 def summary(readings: Sequence[Reading]) -> dict:
-    """Counts and means over readings: periods, clipped, silent, mean rms / intensity."""
+    """Return counts and means over readings: periods, clipped, silent, mean rms / intensity."""
     n = len(readings)
     return {
         "periods": n,

@@ -25,6 +25,19 @@ HOMING_FULL_OR_TIMEOUT = 2       # also after homing_timeout s searching with no
 # signal.filter: the averaging filter's queues
 FILTER_BLOCK = 0     # non-overlapping queues
 FILTER_SLIDING = 1   # the last Q readings at every step
+FILTER_ADJACENT = 2  # every step the last Q readings against the Q before them
+
+# signal.filter_restart: when the filter's queues restart
+RESTART_SEARCH = 0   # each time a robot enters searching
+RESTART_TURN = 1     # also when each random turn ends
+
+# signal.noise_kind: how the 0.06 of eq 5 (signal.noise_std) is read
+NOISE_STD = 0        # 1 - N(0, noise_std): a standard deviation
+NOISE_BOUND = 1      # 1 - U(-noise_std, noise_std): a bound
+
+# controller.avoid_turn: the escape heading after a bump
+AVOID_NORMAL = 0     # the obstacle's outward normal + U(-avoid_spread, avoid_spread)
+AVOID_RANDOM = 1     # a random turn: heading + N(turn_mean, turn_std)
 
 # the amplitude model of signal.comm (repatt_ros.core.variants.COMM_MODELS)
 SIGNAL_LINEAR = 0    # eq 1
@@ -48,7 +61,10 @@ AVOIDING = 3
 COMBINE_CODES = {"override": COMBINE_OVERRIDE, "multiply": COMBINE_MULTIPLY}
 HOMING_CODES = {"full": HOMING_FULL, "full_or_empty_view": HOMING_FULL_OR_EMPTY_VIEW,
                 "full_or_timeout": HOMING_FULL_OR_TIMEOUT}
-FILTER_CODES = {"block": FILTER_BLOCK, "sliding": FILTER_SLIDING}
+FILTER_CODES = {"block": FILTER_BLOCK, "sliding": FILTER_SLIDING, "adjacent": FILTER_ADJACENT}
+RESTART_CODES = {"search": RESTART_SEARCH, "search_and_turn": RESTART_TURN}
+NOISE_CODES = {"std": NOISE_STD, "bound": NOISE_BOUND}
+AVOID_CODES = {"normal": AVOID_NORMAL, "random_turn": AVOID_RANDOM}
 SIGNAL_MODEL_CODES = {"linear": SIGNAL_LINEAR, "sound": SIGNAL_SOUND}
 SOUND_MODEL_CODES = {"literal": SOUND_LITERAL, "physical": SOUND_PHYSICAL}
 SIGNAL_TYPE_CODES = {"repulsion": REPULSION, "attraction": ATTRACTION}

@@ -18,18 +18,19 @@ allowed; command-line tools print that one line and exit non-zero.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, make_dataclass
 import math
 import os
-import re
-from dataclasses import dataclass, make_dataclass
 from pathlib import Path
+import re
 from typing import Any, Iterable, Mapping, NamedTuple
 
 import yaml
 
-from repatt_ros.core.options import (COMBINE_CODES, FILTER_CODES, HOMING_CODES, SIGNAL_MODEL_CODES,
-                                     SIGNAL_TYPE_CODES, SOUND_MODEL_CODES, STATE_NAMES)
-from repatt_ros.core.variants import VARIANTS, COMM_MODELS, variant_flags
+from repatt_ros.core.options import (AVOID_CODES, COMBINE_CODES, FILTER_CODES, HOMING_CODES, NOISE_CODES,
+                                     RESTART_CODES, SIGNAL_MODEL_CODES, SIGNAL_TYPE_CODES,
+                                     SOUND_MODEL_CODES, STATE_NAMES)
+from repatt_ros.core.variants import COMM_MODELS, variant_flags, VARIANTS
 
 
 class ParamError(ValueError):
@@ -111,10 +112,10 @@ class Spec:
         return value
 
 
-_POS = dict(lo=0.0, lo_open=True)
-_NONNEG = dict(lo=0.0)
-_PROB = dict(lo=0.0, hi=1.0)
-_COLOUR = dict(pattern="#[0-9a-fA-F]{6}", pattern_text="a colour written #rrggbb (hex digits)")
+_POS = {"lo": 0.0, "lo_open": True}
+_NONNEG = {"lo": 0.0}
+_PROB = {"lo": 0.0, "hi": 1.0}
+_COLOUR = {"pattern": "#[0-9a-fA-F]{6}", "pattern_text": "a colour written #rrggbb (hex digits)"}
 
 #: The schema: section -> name -> Spec.  Defaults are in config/params.yaml.
 SCHEMA: dict[str, dict[str, Spec]] = {
@@ -139,7 +140,9 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "homing_timeout": Spec(float, "s", **_POS),
         "avoid_distance_max": Spec(float, "m", **_NONNEG, hi=100.0),
         "avoid_spread_deg": Spec(float, "deg", lo=0.0, hi=180.0),
+        "avoid_turn": Spec(str, choices=tuple(AVOID_CODES)),
         "heading_tolerance": Spec(float, "rad", **_POS, hi=math.pi),
+        "pickup_margin": Spec(float, "m", **_NONNEG, hi=100.0),
     },
     "signal": {
         "comm": Spec(str, choices=tuple(COMM_MODELS)),
@@ -148,9 +151,11 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "alpha": Spec(float, "1/m", **_NONNEG),
         "ambient": Spec(float, "intensity", **_NONNEG),
         "noise_std": Spec(float, "", **_NONNEG, hi=1.0),
+        "noise_kind": Spec(str, choices=tuple(NOISE_CODES)),
         "sound_model": Spec(str, choices=tuple(SOUND_MODEL_CODES)),
         "queue": Spec(int, "readings", lo=1, hi=100000),
         "filter": Spec(str, choices=tuple(FILTER_CODES)),
+        "filter_restart": Spec(str, choices=tuple(RESTART_CODES)),
     },
     "world": {
         "size": Spec(float, "m", lo=2.0, hi=10000.0),
@@ -166,7 +171,9 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "uniform_margin": Spec(float, "m", **_NONNEG),
         "layout_seed": Spec(int, "", lo=0, hi=2**63 - 1),
         "arena_height": Spec(float, "m", lo=0.0, hi=10000.0),
-        "start_mode": Spec(str, choices=("rings", "pose")),
+        "start_mode": Spec(str, choices=("rings", "pose", "annulus", "uniform")),
+        "start_inner_radius": Spec(float, "m", **_NONNEG, hi=10000.0),
+        "start_outer_radius": Spec(float, "m", **_POS, hi=10000.0),
         "start_x": Spec(float, "m"),
         "start_y": Spec(float, "m"),
         "start_heading_deg": Spec(float, "deg", lo=-360.0, hi=360.0),
@@ -211,11 +218,11 @@ _SECTION_TYPES = {
 }
 
 
-
 class CoreParams(NamedTuple):
     """Flat, numeric view of the parameters for the jitted policy and signal code.
 
-    The string options are integer codes (:mod:`repatt_ros.core.options`).  All lengths in metres, times in seconds, angles in radians, rates per step.
+    The string options are integer codes (:mod:`repatt_ros.core.options`).  All lengths in metres,
+    times in seconds, angles in radians, rates per step.
     """
 
     dt: float                 # s, control period
@@ -250,6 +257,10 @@ class CoreParams(NamedTuple):
     sound_model: int          # SOUND_MODEL_CODES
     queue: int
     filter_mode: int          # FILTER_CODES
+    filter_restart: int       # RESTART_CODES
+    noise_kind: int           # NOISE_CODES
+    avoid_turn: int           # AVOID_CODES
+    pickup_margin: float      # m, a target is reached within radius + this of the robot's centre
 
 
 class Params:
@@ -270,11 +281,11 @@ class Params:
         return self._values[sec][name]
 
     def replace(self, **updates: Any) -> "Params":
-        """New Params with ``section__name=value`` or ``name=value`` keys changed (validated)."""
+        """Return new Params with ``section__name=value`` or ``name=value`` keys changed (validated)."""
         return apply_overrides(self, {k.replace("__", "."): v for k, v in updates.items()})
 
     def core(self) -> CoreParams:
-        """The numeric view the policy, signal and engine code run on."""
+        """Return the numeric view the policy, signal and engine code run on."""
         r, c, s, w = self.robot, self.controller, self.signal, self.world
         flags = variant_flags(c.variant)
         model, noisy = COMM_MODELS[s.comm]
@@ -294,7 +305,9 @@ class Params:
             signal_model=SIGNAL_MODEL_CODES[model], noisy=noisy, c_max=s.c_max,
             a0=s.a0, alpha=s.alpha, ambient=s.ambient, noise_std=s.noise_std,
             sound_model=SOUND_MODEL_CODES[s.sound_model], queue=s.queue,
-            filter_mode=FILTER_CODES[s.filter],
+            filter_mode=FILTER_CODES[s.filter], filter_restart=RESTART_CODES[s.filter_restart],
+            noise_kind=NOISE_CODES[s.noise_kind], avoid_turn=AVOID_CODES[c.avoid_turn],
+            pickup_margin=c.pickup_margin,
         )
 
     def __eq__(self, other: object) -> bool:
@@ -305,10 +318,18 @@ class Params:
 
 
 def config_dir() -> Path:
-    """Folder holding ``params.yaml``: $REPATT_CONFIG_DIR, the source tree, or share/."""
+    """Return the folder holding ``params.yaml`` (and ``experiments/``).
+
+    Looked for in order: $REPATT_CONFIG_DIR, the source tree's ``config/``, the
+    ``share/repatt_ros/config`` of the prefix this package is installed in (colcon
+    install, pip ``--prefix`` or ``--user``), the ament index, ``sys.prefix/share``.
+    """
     env = os.environ.get("REPATT_CONFIG_DIR")
     candidates = [Path(env)] if env else []
-    candidates.append(Path(__file__).resolve().parents[2] / "config")
+    here = Path(__file__).resolve()
+    candidates.append(here.parents[2] / "config")
+    if len(here.parents) > 5:  # installed: PREFIX/lib/pythonX.Y/site-packages/repatt_ros/core
+        candidates.append(here.parents[5] / "share" / "repatt_ros" / "config")
     try:  # colcon install: share/repatt_ros/config
         from ament_index_python.packages import get_package_share_directory
         candidates.append(Path(get_package_share_directory("repatt_ros")) / "config")
@@ -319,7 +340,8 @@ def config_dir() -> Path:
     for cand in candidates:
         if (cand / "params.yaml").is_file():
             return cand
-    raise ParamError("config/params.yaml not found (set REPATT_CONFIG_DIR)")
+    raise ParamError("config/params.yaml not found (looked in "
+                     f"{', '.join(str(c) for c in candidates)}; set REPATT_CONFIG_DIR)")
 
 
 def _read_yaml(path: Path) -> dict:
@@ -392,7 +414,7 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 
 def apply_overrides(params: Params, overrides: Mapping[str, Any] | Iterable[str]) -> Params:
-    """New Params with overrides (a mapping key -> value, or ``key=value`` strings)."""
+    """Return new Params with overrides (a mapping key -> value, or ``key=value`` strings)."""
     if not isinstance(overrides, Mapping):
         overrides = dict(parse_override(o) for o in overrides)
     values = params.as_dict()

@@ -19,11 +19,13 @@ SEARCHING  no target in view: random walk; every step not spent rotating, start
            executed as a rotation in place along the shorter way to the new heading
            (at most ``turn_rate``; it ends within ``heading_tolerance`` of the goal).
 ACQUIRING  targets in view (within V_r): rotate to the nearest, drive to it,
-           request a pick-up when it touches the disc, stand still T_p for it.
+           request a pick-up when it is within ``radius + pickup_margin`` (it touches
+           the disc), stand still T_p for it.
 HOMING     rotate to the nest, drive to it, deposit on touching it.
 AVOIDING   after a bump: rotate to the obstacle's outward normal plus
-           U(-spread, spread), drive straight U(0, avoid_distance_max) m, then go to
-           whichever state the situation calls for.
+           U(-spread, spread) (``controller.avoid_turn: random_turn``: to the heading
+           plus N(turn_mean, turn_std), as a random turn), drive straight
+           U(0, avoid_distance_max) m, then go to whichever state the situation calls for.
 ========== =====================================================================
 
 World protocol (what the world does with a Command, before the next step)
@@ -44,11 +46,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from repatt_ros.core.gradient_filter import FilterState, filter_reset, filter_update, make_filter_state
+from repatt_ros.core.gradient_filter import filter_reset, filter_update, FilterState, make_filter_state
 from repatt_ros.core.jit import njit
-from repatt_ros.core.options import (ACQUIRING, AVOIDING, COMBINE_OVERRIDE, HOMING,  # noqa: F401
-                                     HOMING_FULL_OR_EMPTY_VIEW, HOMING_FULL_OR_TIMEOUT, SEARCHING,
-                                     STATE_NAMES)
+from repatt_ros.core.options import (ACQUIRING, AVOID_NORMAL, AVOIDING, COMBINE_OVERRIDE,  # noqa: F401
+                                     HOMING, HOMING_FULL_OR_EMPTY_VIEW, HOMING_FULL_OR_TIMEOUT,
+                                     RESTART_TURN, SEARCHING, STATE_NAMES)
 
 
 class Observation(NamedTuple):
@@ -177,7 +179,7 @@ def broadcasts(mode, n_seen, p):
 
 @njit(inline="always")
 def should_home(carried, search_time, just_finished_pickup, n_seen, p):
-    """The homing rule (SPEC section 5) for a robot not yet homing.
+    """Return the homing rule (SPEC section 5) for a robot not yet homing.
 
     ``full``: only when the load is c_m.  ``full_or_empty_view``: also right after a
     pick-up when at least one target is carried and none is in view.
@@ -219,7 +221,7 @@ def _enter(s, filt, i, mode):
 
 @njit(inline="always")
 def _situation(carried, search_time, n_seen, p):
-    """The state a robot's situation calls for after avoidance (load, s searching, targets in view)."""
+    """Return the state a robot's situation calls for after avoidance (load, s searching, targets in view)."""
     if should_home(carried, search_time, False, n_seen, p):
         return HOMING
     if n_seen > 0:
@@ -239,10 +241,13 @@ _STAY = -1
 @njit(inline="always")
 def _avoiding(x, y, heading, carried, n_seen, search_time, rotating, driving, goal, avoid_x,
               avoid_y, avoid_length, p):
-    """AVOIDING: rotate to the escape heading ``goal``, drive ``avoid_length`` m straight from
-    where the rotation ended (``avoid_x``, ``avoid_y``), then the situation's state.
+    """AVOIDING: rotate to the escape heading ``goal``.
 
-    Returns ``(next, v, w, rotating, driving, avoid_x, avoid_y)``."""
+    Drive ``avoid_length`` m straight from where the rotation ended (``avoid_x``, ``avoid_y``), then the
+    situation's state.
+
+    Returns ``(next, v, w, rotating, driving, avoid_x, avoid_y)``.
+    """
     if rotating:
         if abs(wrap_angle(goal - heading)) > p.heading_tolerance:
             return _STAY, 0.0, _rotate_towards(goal, heading, p), rotating, driving, avoid_x, avoid_y
@@ -261,7 +266,8 @@ def _avoiding(x, y, heading, carried, n_seen, search_time, rotating, driving, go
 def _homing(x, y, heading, carried, p):
     """HOMING: search when empty; rotate to the nest, drive to it, deposit on touching it.
 
-    Returns ``(next, v, w, deposit)``."""
+    Returns ``(next, v, w, deposit)``.
+    """
     if carried == 0:
         return SEARCHING, 0.0, 0.0, False
     if math.sqrt(x * x + y * y) <= p.nest_radius + p.radius:
@@ -275,10 +281,12 @@ def _homing(x, y, heading, carried, p):
 @njit(inline="always")
 def _acquiring(x, y, heading, carried, n_seen, search_time, processing, target_x, target_y,
                process_steps, just_picked, p):
-    """ACQUIRING: stand still while processing (finish after T_p); else home, search, or
-    rotate to the nearest target, drive to it and request a pick-up on touching it.
+    """ACQUIRING: stand still while processing (finish after T_p).
 
-    Returns ``(next, v, w, process_steps, just_picked, pickup, finish)``."""
+    Else home, search, or rotate to the nearest target, drive to it and request a pick-up on touching it.
+
+    Returns ``(next, v, w, process_steps, just_picked, pickup, finish)``.
+    """
     if processing:
         process_steps += 1
         if process_steps >= p.processing_steps:
@@ -290,7 +298,7 @@ def _acquiring(x, y, heading, carried, n_seen, search_time, processing, target_x
         return SEARCHING, 0.0, 0.0, process_steps, False, False, False
     dx = target_x - x
     dy = target_y - y
-    if math.sqrt(dx * dx + dy * dy) <= p.radius:
+    if math.sqrt(dx * dx + dy * dy) <= p.radius + p.pickup_margin:
         return _STAY, 0.0, 0.0, 0, False, True, False
     bearing = math.atan2(dy, dx)
     if abs(wrap_angle(bearing - heading)) > p.heading_tolerance:
@@ -300,8 +308,10 @@ def _acquiring(x, y, heading, carried, n_seen, search_time, processing, target_x
 
 @njit(inline="always")
 def _leaves_search(carried, n_seen, search_time, p):
-    """SEARCHING's way out: ACQUIRING with a target in view and room, HOMING by the homing
-    rule, else _STAY."""
+    """Leave SEARCHING: ACQUIRING with a target in view and room, HOMING by the homing rule.
+
+    Else _STAY.
+    """
     if n_seen > 0 and carried < p.capacity:
         return ACQUIRING
     if should_home(carried, search_time, False, n_seen, p):
@@ -311,10 +321,12 @@ def _leaves_search(carried, n_seen, search_time, p):
 
 @njit(inline="always")
 def _searching(heading, rotating, goal, grad_rep, grad_att, p, rng):
-    """SEARCHING (staying): not rotating, start a turn with probability P_t (U(0,1) draw,
-    then N(0,1) for the angle); rotate to ``goal`` or drive straight.
+    """Search (staying in SEARCHING): maybe start a turn, rotate to ``goal`` or drive straight.
 
-    Returns ``(v, w, rotating, goal, P_t)``, P_t nan when no decision was taken."""
+    Not rotating, a turn starts with probability P_t (U(0,1) draw, then N(0,1) for the
+    angle).  Returns ``(v, w, rotating, goal, P_t, turned)``, P_t nan when no decision
+    was taken, ``turned`` True at the step a rotation ends (the robot drives on).
+    """
     pt = np.nan
     if not rotating:
         pt = turn_probability(grad_rep, grad_att, p)
@@ -324,9 +336,9 @@ def _searching(heading, rotating, goal, grad_rep, grad_att, p, rng):
             rotating = True
     if rotating:
         if abs(wrap_angle(goal - heading)) > p.heading_tolerance:
-            return 0.0, _rotate_towards(goal, heading, p), rotating, goal, pt
-        rotating = False
-    return p.speed, 0.0, rotating, goal, pt
+            return 0.0, _rotate_towards(goal, heading, p), rotating, goal, pt, False
+        return p.speed, 0.0, False, goal, pt, True
+    return p.speed, 0.0, rotating, goal, pt, False
 
 
 @njit
@@ -336,10 +348,12 @@ def controller_step(s, obs, cmd, p, rng):
     ``s``: ControllerState (updated in place); ``obs``: Observation; ``cmd``: Command
     (written); ``p``: CoreParams; ``rng``: numpy Generator.  Random draws, in robot
     order: on a bump U(0,1) for the escape angle then U(0,1) for the straight's
-    length; while searching and not rotating U(0,1) for the turn decision, then
-    N(0,1) for the turn angle when a turn starts.  Each robot runs the function of
-    its state (``_avoiding``, ``_homing``, ``_acquiring``, ``_leaves_search`` then
-    ``_searching``) and its results are written back here; a state change is entered
+    length (``avoid_turn: random_turn``: N(0,1) for the turn angle instead of the first
+    U(0,1)); while searching and not rotating U(0,1) for the turn decision, then
+    N(0,1) for the turn angle when a turn starts.  With ``filter_restart:
+    search_and_turn`` the filter's queues restart at the step a random turn ends.
+    Each robot runs the function of its state (``_avoiding``, ``_homing``, ``_acquiring``,
+    ``_leaves_search`` then ``_searching``) and its results are written back here; a state change is entered
     at once and the step goes on in the new state (at most 4 times).
     """
     # Arrays taken out of the tuples once: an attribute look-up on a tuple of arrays
@@ -374,7 +388,10 @@ def controller_step(s, obs, cmd, p, rng):
 
         if o_bumped[i] and not o_processing[i]:
             _enter(s, filt, i, AVOIDING)
-            s_goal[i] = o_normal[i] + p.avoid_spread * (2.0 * rng.random() - 1.0)
+            if p.avoid_turn == AVOID_NORMAL:
+                s_goal[i] = o_normal[i] + p.avoid_spread * (2.0 * rng.random() - 1.0)
+            else:
+                s_goal[i] = wrap_angle(heading + p.turn_mean + p.turn_std * rng.standard_normal())
             s_avoid_length[i] = p.avoid_distance_max * rng.random()
             s_rotating[i] = True
 
@@ -409,11 +426,13 @@ def controller_step(s, obs, cmd, p, rng):
                 if nxt == _STAY:  # the readings enter the filter only while searching
                     g_rep = filter_update(filt, i, 0, o_intensity[i, 0], p.filter_mode)
                     g_att = filter_update(filt, i, 1, o_intensity[i, 1], p.filter_mode)
-                    v, w, rot, goal, pt = _searching(heading, s_rotating[i], s_goal[i], g_rep, g_att,
-                                                     p, rng)
+                    v, w, rot, goal, pt, turned = _searching(heading, s_rotating[i], s_goal[i], g_rep,
+                                                             g_att, p, rng)
                     s_rotating[i] = rot
                     s_goal[i] = goal
                     c_pt[i] = pt
+                    if turned and p.filter_restart == RESTART_TURN:
+                        filter_reset(filt, i)
             if nxt == _STAY:
                 break
             _enter(s, filt, i, nxt)

@@ -26,8 +26,8 @@ from typing import NamedTuple
 import numpy as np
 
 from repatt_ros.core import frames as itf
-from repatt_ros.core.policy import (STATE_NAMES, controller_step, make_command, make_controller_state,
-                               make_observation)
+from repatt_ros.core.policy import (controller_step, make_command, make_controller_state, make_observation,
+                                    STATE_NAMES)
 
 
 class Decision(NamedTuple):
@@ -79,7 +79,7 @@ class RobotController:
             self.att = float(attraction)
 
     def bumper_event(self, bumper: int, state: int) -> None:
-        """A Kobuki BumperEvent: ``bumper`` LEFT=0 CENTER=1 RIGHT=2, ``state`` PRESSED=1."""
+        """Take a Kobuki BumperEvent: ``bumper`` LEFT=0 CENTER=1 RIGHT=2, ``state`` PRESSED=1."""
         if state == itf.PRESSED:
             if bumper not in itf.BUMPER_BEARING:
                 raise ValueError(f"bumper: {bumper} is not LEFT=0, CENTER=1 or RIGHT=2")
@@ -123,7 +123,7 @@ class RobotController:
         return self.decision()
 
     def decision(self) -> Decision:
-        """The outputs of the last step."""
+        """Return the outputs of the last step."""
         c = self.cmd
         return Decision(float(c.linear[0]), float(c.angular[0]),
                         (int(c.speaker[0, 0]), int(c.speaker[0, 1])), STATE_NAMES[int(c.state[0])],

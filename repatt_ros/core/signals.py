@@ -5,11 +5,13 @@ Equations of SPEC section 1 (each exists here once):
 * eq 1 :func:`linear_amplitude`  ``A = (C_max - d) / C_max`` for ``d <= C_max``, else 0
 * eq 4 :func:`sound_amplitude`   ``A = A0 exp(-alpha d) + Ae``
 * eq 5 :func:`noisy_amplitude`   ``A_noisy = A (1 - sigma z)``, ``z ~ N(0, 1)``
+  ([choice] ``signal.noise_kind``: ``std``, default; ``bound``: ``z ~ U(-1, 1)``, so the
+  factor is ``1 - U(-sigma, sigma)``; :func:`noise_draw`)
 * eq 2 :func:`sense_intensities` ``I_i = sum over broadcasting j != i of A_ij``
   (eq 3, the temporal difference, is the Q = 1 case of :mod:`repatt_ros.core.gradient_filter`).
 
-Two signal types, index ``k``: 0 repulsion, 1 attraction (:mod:`repatt_ros.core.options`).  Distances in metres,
-intensities in the units of the model (dimensionless for eq 1).
+Two signal types, index ``k``: 0 repulsion, 1 attraction (:mod:`repatt_ros.core.options`).
+Distances in metres, intensities in the units of the model (dimensionless for eq 1).
 
 The sound model has two readings ([choice] ``signal.sound_model``):
 
@@ -30,7 +32,7 @@ import math
 import numpy as np
 
 from repatt_ros.core.jit import njit
-from repatt_ros.core.options import SIGNAL_LINEAR, SOUND_LITERAL
+from repatt_ros.core.options import NOISE_STD, SIGNAL_LINEAR, SOUND_LITERAL
 
 
 @njit(inline="always")
@@ -49,8 +51,19 @@ def sound_amplitude(d, a0, alpha, ambient):
 
 @njit(inline="always")
 def noisy_amplitude(amplitude, z, noise_std):
-    """Eq 5: multiplicative noise, ``amplitude * (1 - noise_std * z)`` with ``z`` a standard normal draw."""
+    """Eq 5: multiplicative noise, ``amplitude * (1 - noise_std * z)``, ``z`` from :func:`noise_draw`."""
     return amplitude * (1.0 - noise_std * z)
+
+
+@njit(inline="always")
+def noise_draw(rng, kind):
+    """Draw the ``z`` of eq 5 for the ``signal.noise_kind`` code ``kind``.
+
+    N(0, 1) for ``NOISE_STD``; else U(-1, 1) as ``2 u - 1`` from one U(0, 1) draw (``NOISE_BOUND``).
+    """
+    if kind == NOISE_STD:
+        return rng.standard_normal()
+    return 2.0 * rng.random() - 1.0
 
 
 @njit(inline="always")
@@ -69,7 +82,7 @@ def source_amplitude(d, p):
 
 @njit
 def _receivers_are_emitters(rx, ry, ex, ey):
-    """True when receiver i sits exactly where emitter i is, for every receiver."""
+    """Return True when receiver i sits exactly where emitter i is, for every receiver."""
     if ex.shape[0] < rx.shape[0]:
         return False
     for i in range(rx.shape[0]):
@@ -128,7 +141,8 @@ def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out):
         ex, ey:    emitter positions, shape [n_e].
         e_on:      bool [n_e, 2], emitter j broadcasts type k.
         skip_self: True when receiver i is emitter i (robots hear every robot but themselves).
-        p:         CoreParams; rng: numpy Generator (noise draws, in receiver, type, emitter order).
+        p:         CoreParams; rng: numpy Generator (noise draws of :func:`noise_draw`, in
+                   receiver, type, emitter order).
         out:       float [n_r, 2], written: out[i, k] is I_i for type k.
 
     Linear signals and the literal sound model sum :func:`source_amplitude` over
@@ -153,7 +167,7 @@ def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out):
                         total += sound_amplitude(math.sqrt(dx * dx + dy * dy), p.a0, p.alpha, 0.0)
                 total = p.ambient + total
                 if p.noisy:
-                    total = noisy_amplitude(total, rng.standard_normal(), p.noise_std)
+                    total = noisy_amplitude(total, noise_draw(rng, p.noise_kind), p.noise_std)
             else:
                 for j in range(n_e):
                     if e_on[j, k] and not (skip_self and j == i):
@@ -163,6 +177,6 @@ def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out):
                         if d <= p.c_max:
                             a = source_amplitude(d, p)
                             if p.noisy:
-                                a = noisy_amplitude(a, rng.standard_normal(), p.noise_std)
+                                a = noisy_amplitude(a, noise_draw(rng, p.noise_kind), p.noise_std)
                             total += a
             out[i, k] = total

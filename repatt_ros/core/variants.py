@@ -42,7 +42,7 @@ COMM_MODELS: dict[str, tuple[str, bool]] = {
 
 
 def variant_flags(name: str) -> VariantFlags:
-    """Flags of a variant; KeyError names the allowed variants."""
+    """Return the flags of a variant; KeyError names the allowed variants."""
     try:
         return VARIANTS[name]
     except KeyError:

@@ -26,8 +26,8 @@ a wall (cos = 0) does not push into it.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from typing import Mapping
 
 #: controller_node parameter names (config/controller_node.yaml)
@@ -65,7 +65,7 @@ class VirtualWalls:
                                  f"2 * robot radius = {2.0 * self.radius:g} m")
 
     def touched(self, x: float, y: float) -> list[float]:
-        """Normals (rad, odom) of the walls the disc at (x, y) touches or has passed."""
+        """Return the normals (rad, odom) of the walls the disc at (x, y) touches or has passed."""
         hx, hy = 0.5 * self.size_x, 0.5 * self.size_y
         dx, dy, r = x - self.center_x, y - self.center_y, self.radius
         normals = []
@@ -84,12 +84,14 @@ class VirtualWalls:
         return _combine(self.touched(x, y))
 
     def bump(self, x: float, y: float, heading: float) -> float | None:
-        """The bump of a robot at (x, y) heading ``heading`` (rad), moving forward: the normal
-        of the touched walls its heading points into, or None when it pushes into none."""
+        """Return the bump of a robot at (x, y) heading ``heading`` (rad), moving forward.
+
+        The normal of the touched walls its heading points into, or None when it pushes into none.
+        """
         return _combine([n for n in self.touched(x, y) if math.cos(heading - n) < -1e-12])
 
     def inside(self, x: float, y: float) -> bool:
-        """True when the disc at (x, y) touches no wall."""
+        """Return True when the disc at (x, y) touches no wall."""
         return not self.touched(x, y)
 
 
@@ -102,7 +104,7 @@ def _combine(normals: list[float]) -> float | None:
 
 
 def walls_from_settings(settings: Mapping, radius: float) -> VirtualWalls | None:
-    """The walls the controller_node parameters ask for (None when ``virtual_walls`` is false).
+    """Return the walls the controller_node parameters ask for (None when ``virtual_walls`` is false).
 
     ``settings`` maps the names in :data:`PARAMETERS` to values; ``radius`` is robot.radius.
     A bad value raises ValueError naming the parameter.

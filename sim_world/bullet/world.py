@@ -1,4 +1,6 @@
-"""The pybullet physics world that the ROS world node (:mod:`repatt_ros.ros.world_node`) steps: no ROS import here.
+"""The pybullet physics world that the ROS world node (:mod:`repatt_ros.ros.world_node`) steps.
+
+No ROS import here.
 
 Two classes, as in pybullet's own robot examples, kept apart:
 
@@ -44,8 +46,8 @@ engine's order (:mod:`sim_world.engine.kernels`), after the controller has seen
 :meth:`BulletWorld.observe`:
 
 1. requests, robot by robot, by the rules of :mod:`sim_world.rules`: ``pickup`` (not
-   while processing) takes the nearest ground target within ``p.radius + CONTACT_EPS``
-   of the robot centre off the ground (ties to the lower index) and sets
+   while processing) takes the nearest ground target within ``p.radius + p.pickup_margin +
+   CONTACT_EPS`` of the robot centre off the ground (ties to the lower index) and sets
    ``processing``; ``finish_pickup`` moves the processed target into the load
    (``carried += 1``); ``deposit`` with a load and the robot disc touching the nest
    (centre within ``nest_radius + p.radius + DEPOSIT_SLACK`` of the origin) delivers
@@ -95,10 +97,10 @@ from pybullet_utils.bullet_client import BulletClient
 
 from repatt_ros.core.frames import BUMPER_CENTER, BUMPER_LEFT, BUMPER_RIGHT
 from repatt_ros.core.signals import sense_intensities
+from sim_world.engine.simulation import ConservationError
 from sim_world.rules import (add_band_time, band_fractions, deposit_allowed, emitter_table, finish_allowed,
                              nearest_within, nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach)
 from sim_world.scenario import build_scenario
-from sim_world.engine.simulation import ConservationError
 
 URDF_PATH = Path(__file__).resolve().parent / "urdf" / "turtlebot2.urdf"
 
@@ -154,7 +156,7 @@ class BulletRobot:
     separation ``b`` (m) and the body radius (m) are read from the loaded model, so
     the URDF is their one source.
 
-    Arguments:
+    Its arguments:
         client:    the physics client the body lives in.
         x, y, yaw: initial pose (world frame, m, rad).
         urdf_path: the model (default ``sim_world/bullet/urdf/turtlebot2.urdf``).
@@ -314,7 +316,7 @@ class BulletObservation(NamedTuple):
 class BulletWorld:
     """A Rep-Att arena in pybullet with its own DIRECT physics client.
 
-    Arguments:
+    Its arguments:
         params: :class:`repatt_ros.core.params.Params` (world size, nest, robots, targets,
                 signal model, control rate ...).
         seed:   seed of the world's generator (default ``params.run.seed``).
@@ -336,7 +338,7 @@ class BulletWorld:
         self.p = params.core()
         self.seed = int(params.run.seed if seed is None else seed)
         self.rng = np.random.default_rng(self.seed)
-        self.scenario = scn = build_scenario(params, self.rng)
+        self.scenario = scn = build_scenario(params, self.rng, self.seed)
         self.substeps = max(1, int(round(self.p.dt / physics_dt)))
         self.physics_dt = self.p.dt / self.substeps  # s
         self.client = BulletClient(connection_mode=pybullet.DIRECT)
@@ -412,7 +414,7 @@ class BulletWorld:
 
     @property
     def time(self) -> float:
-        """Simulated time, s."""
+        """Return the simulated time, s."""
         return self.steps * self.p.dt
 
     def place_robot(self, i: int, x: float, y: float, yaw: float) -> None:
@@ -426,7 +428,7 @@ class BulletWorld:
         return tuple(sorted(self._pressed[i]))
 
     def poses(self) -> np.ndarray:
-        """float [n, 3]: x m, y m, yaw rad of every robot (world frame)."""
+        """Return float [n, 3]: x m, y m, yaw rad of every robot (world frame)."""
         return np.array([r.pose() for r in self.robots], dtype=float).reshape(-1, 3)
 
     def velocity(self, i: int) -> tuple[float, float, float]:
@@ -442,8 +444,10 @@ class BulletWorld:
                 "total": self.n_targets}
 
     def check_conservation(self) -> None:
-        """Raise :class:`sim_world.engine.simulation.ConservationError` unless
-        ground + processing + carried + delivered == total."""
+        """Raise :class:`sim_world.engine.simulation.ConservationError` unless targets add up.
+
+        ground + processing + carried + delivered == total.
+        """
         k = self.counts()
         if k["ground"] + k["processing"] + k["carried"] + k["delivered"] != k["total"]:
             raise ConservationError(
@@ -453,14 +457,16 @@ class BulletWorld:
 
     # ------------------------------------------------------------------ step
     def request_pickup(self, i: int) -> int:
-        """Robot ``i`` picks up: the nearest ground target within ``p.radius + CONTACT_EPS``
-        of its centre leaves the ground (:mod:`sim_world.rules`).  Returns the target's
-        index, or -1 (none in reach, or already processing)."""
+        """Pick up for robot ``i``: the nearest ground target in reach leaves the ground.
+
+        In reach: within ``p.radius + CONTACT_EPS`` of its centre (:mod:`sim_world.rules`).
+        Returns the target's index, or -1 (none in reach, or already processing).
+        """
         if not pickup_allowed(True, bool(self.processing[i])):
             return -1
         x, y, _ = self.robots[i].pose()
         _, best = nearest_within(self.target_xy[:, 0], self.target_xy[:, 1], self.on_ground, x, y,
-                                 pickup_reach(self.p.radius))
+                                 pickup_reach(self.p.radius, self.p.pickup_margin))
         if best < 0:
             return -1
         self.on_ground[best] = False
@@ -470,7 +476,7 @@ class BulletWorld:
         return best
 
     def request_finish_pickup(self, i: int) -> bool:
-        """The processed target of robot ``i`` joins its load; False when none was processed."""
+        """Return the processed target of robot ``i`` joins its load; False when none was processed."""
         if not finish_allowed(True, bool(self.processing[i])):
             return False
         self.processing[i] = False
@@ -479,8 +485,10 @@ class BulletWorld:
         return True
 
     def request_deposit(self, i: int) -> int:
-        """Robot ``i`` delivers its load if its disc touches the nest (centre within
-        ``nest_radius + p.radius + DEPOSIT_SLACK`` of the origin).  Returns the count delivered."""
+        """Deliver robot ``i``'s load if its disc touches the nest; return the count delivered.
+
+        Touching: the centre within ``nest_radius + p.radius + DEPOSIT_SLACK`` of the origin.
+        """
         if self.carried[i] == 0:
             return 0
         x, y, _ = self.robots[i].pose()
@@ -543,16 +551,20 @@ class BulletWorld:
             self._add_band_time()
 
     def _add_band_time(self) -> None:
-        """Credit one control period to each robot's distance band from the first static
-        source (after the move, as the fast engine does)."""
+        """Credit one control period to each robot's distance band from the first static source.
+
+        After the move, as the fast engine does.
+        """
         poses = self.poses()
         add_band_time(np.ascontiguousarray(poses[:, 0]), np.ascontiguousarray(poses[:, 1]),
                       float(self.scenario.sources[0, 0]), float(self.scenario.sources[0, 1]),
                       self.band_edges, self.band_time, self.p.dt)
 
     def band_fractions(self) -> list[float]:
-        """Share of robot-time spent in each band (< e0, [e0, e1), ..., >= e_last); [] without
-        a static source."""
+        """Share of robot-time spent in each band (< e0, [e0, e1), ..., >= e_last).
+
+        [] without a static source.
+        """
         return band_fractions(self.band_time, self.band_time.sum())
 
     # ------------------------------------------------------------------ observe

@@ -1,2 +1,4 @@
-"""The fast headless engine: numba kernels (:mod:`.kernels`), the run driver
-(:mod:`.simulation`), the plain-Python reference world (:mod:`.reference`)."""
+"""The fast headless engine: numba kernels (:mod:`.kernels`), the run driver (:mod:`.simulation`).
+
+The plain-Python reference world (:mod:`.reference`).
+"""

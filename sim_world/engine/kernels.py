@@ -11,8 +11,9 @@ Each control step (``p.dt`` = 0.025 s at 40 Hz), in this order:
 2. **decide**: :func:`repatt_ros.core.policy.controller_step`, the controller the ROS
    node runs;
 3. **requests** (:func:`apply_requests`, the rules of :mod:`sim_world.rules`):
-   pick-ups (the nearest ground target within the robot's radius leaves the ground),
-   finished pick-ups (into the load), deposits (at the nest: the load is delivered);
+   pick-ups (the nearest ground target within the robot's radius plus
+   ``controller.pickup_margin`` leaves the ground), finished pick-ups (into the load),
+   deposits (at the nest: the load is delivered);
 4. **move** (:func:`move`): robots in index order rotate by ``angular * dt`` and
    then advance ``linear * dt`` along the new heading; a move that would press into
    a wall, the nest (unless homing), an obstacle disc or a robot already placed this
@@ -35,7 +36,7 @@ import numpy as np
 from repatt_ros.core.jit import njit
 from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import sense_intensities
-from sim_world.rules import (CONTACT_EPS, add_band_time, deposit_allowed, emitter_table, finish_allowed,
+from sim_world.rules import (add_band_time, CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed,
                              nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach)
 
 # indices of World.counters
@@ -118,7 +119,9 @@ def make_world(scn, p):
     t = scn.targets
     m = len(t)
     extent = 2.0 * max(scn.half_x, scn.half_y)
-    cell = max(p.view_range, p.radius) if math.isfinite(p.view_range) else extent
+    # the searches need the view range and the pick-up reach within one cell side
+    cell = max(p.view_range, pickup_reach(p.radius, p.pickup_margin)) if math.isfinite(p.view_range) \
+        else extent
     cell = min(max(cell, 1e-3), extent)
     ncx, ncy, order, start = _bucket(t, scn.half_x, scn.half_y, cell)
     counts = np.diff(start)
@@ -320,13 +323,16 @@ def observe(w, obs, p, rng):
 
 @njit(inline="always")
 def apply_requests(w, cmd, p):
-    """Pick-ups, finished pick-ups and deposits of this step, in robot order (the rules of
-    :mod:`sim_world.rules`; the pick-up's nearest-target search is the fine grid's)."""
+    """Pick-ups, finished pick-ups and deposits of this step.
+
+    In robot order (the rules of :mod:`sim_world.rules`; the pick-up's nearest-target search is the fine
+    grid's).
+    """
     px, py, carried, processing, e_on = w.px, w.py, w.carried, w.processing, w.e_on
     pickup, finish, deposit, speaker = cmd.pickup, cmd.finish_pickup, cmd.deposit, cmd.speaker
     counters = w.counters
     n = px.shape[0]
-    grab = pickup_reach(p.radius)
+    grab = pickup_reach(p.radius, p.pickup_margin)
     reach = nest_reach(w.nest_radius, p.radius, CONTACT_EPS)
     for i in range(n):
         if pickup_allowed(pickup[i], processing[i]):

@@ -31,7 +31,7 @@ class ReferenceWorld:
         self.p = params.core()
         self.seed = int(params.run.seed if seed is None else seed)
         self.rng = np.random.default_rng(self.seed)
-        scn = build_scenario(params, self.rng)
+        scn = build_scenario(params, self.rng, self.seed)
         self.half_x, self.half_y, self.nest_radius = scn.half_x, scn.half_y, scn.nest_radius
         self.x = [float(v) for v in scn.robot_x]
         self.y = [float(v) for v in scn.robot_y]
@@ -77,7 +77,7 @@ class ReferenceWorld:
         for i in range(len(self.x)):
             if pickup_allowed(bool(c.pickup[i]), self.processing[i]):
                 _, best = nearest_within(self.tx, self.ty, self.on_ground, self.x[i], self.y[i],
-                                         pickup_reach(p.radius))
+                                         pickup_reach(p.radius, p.pickup_margin))
                 if best >= 0:
                     self.on_ground[best] = False
                     self.processing[i] = True

@@ -12,9 +12,9 @@ the two are never mixed.  After every chunk the engine checks conservation
 """
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass, field
 import math
 import time
-from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -69,7 +69,7 @@ class Simulation:
         self.seed = int(params.run.seed if seed is None else seed)
         self.core = params.core()
         self.rng = np.random.default_rng(self.seed)
-        self.scenario = build_scenario(params, self.rng)
+        self.scenario = build_scenario(params, self.rng, self.seed)
         self.world = engine.make_world(self.scenario, self.core)
         n = self.scenario.n_robots
         self.state = make_controller_state(n, self.core.queue)
@@ -93,7 +93,7 @@ class Simulation:
 
     @property
     def time(self) -> float:
-        """Simulated time, s."""
+        """Return the simulated time, s."""
         return self.steps * self.core.dt
 
     @property
@@ -130,7 +130,7 @@ class Simulation:
         ``stops``: simulated times (s) at which to return to Python, e.g. for snapshots,
         each given to ``progress`` too.
         """
-        marks = sorted(set(float(t) for t in stops))
+        marks = sorted({float(t) for t in stops})
         while not self.done:
             nxt = (math.floor(self.time / CHUNK_SECONDS) + 1) * CHUNK_SECONDS
             upcoming = [t for t in marks if t > self.time + 1e-9]

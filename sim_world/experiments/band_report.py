@@ -33,7 +33,7 @@ def _label(col):
 
 
 def _within(col, limit):
-    """Does the band of column ``col`` lie within ``limit`` metres?"""
+    """Tell whether the band of column ``col`` lies within ``limit`` metres."""
     parts = col[len("time_"):].split("_")
     return parts[0] != "gt" and float(parts[1]) <= limit + 1e-12   # upper edge of the band
 
@@ -69,9 +69,47 @@ def within_test(rows, a, b, limit=1.0, level_key="algorithm"):
             "p_greater": float(one.pvalue)}
 
 
+def band_figure(name, rows, st, levels, cols, level_key="algorithm"):
+    """Stacked mean fractions per level (left) and per-band means with 95 % CI (right)."""
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(5.0 + 1.6 * len(levels), 4.6), layout="constrained")
+    ax, ax2 = fig.subplots(1, 2, width_ratios=[1.0, 1.6])
+    bottom = np.zeros(len(levels))
+    colours = ["#b2182b", "#ef8a62", "#fddbc7", "#d1e5f0", "#67a9cf", "#2166ac"]
+    for j, c in enumerate(cols):
+        vals = np.array([st[lvl][c][0] for lvl in levels])
+        ax.bar(levels, vals, bottom=bottom, label=_label(c), color=colours[j % len(colours)],
+               edgecolor="black", linewidth=0.5)
+        bottom += vals
+    ax.set_ylabel("fraction of time")
+    ax.set_ylim(0, 1)
+    ax.set_title("mean time per band (stacked)", fontsize=9)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), fontsize=7, ncol=2, title="distance",
+              title_fontsize=7, frameon=False)
+    groups = [(_label(c), [c]) for c in cols] + [("< 1 m (all)", [c for c in cols if _within(c, 1.0)])]
+    width = 0.8 / max(1, len(levels))
+    for j, lvl in enumerate(levels):
+        sel = [r for r in rows if r[level_key] == lvl]
+        means, halves = [], []
+        for _, members in groups:
+            x = np.array([sum(float(r[c]) for c in members) for r in sel])
+            means.append(float(x.mean()))
+            halves.append(float(sps.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
+                          if len(x) > 1 else 0.0)
+        ax2.bar(np.arange(len(groups)) - 0.4 + width * (j + 0.5), means, width, yerr=halves, capsize=3,
+                label=str(lvl), edgecolor="black", linewidth=0.5)
+    ax2.set_xticks(range(len(groups)), [g for g, _ in groups], fontsize=8)
+    ax2.set_ylabel("fraction of time (mean, 95 % CI)")
+    ax2.set_title("per band, 95 % t-interval over the runs", fontsize=9)
+    ax2.legend(fontsize=8, frameon=False)
+    n = min(st[lvl][cols[0]][2] for lvl in levels)
+    fig.suptitle(f"{name}: fraction of time per distance band from the source "
+                 f"({', '.join(levels)}; {n} runs each)", fontsize=10)
+    return fig
+
+
 def write_band_report(name, rows, out_dir, definition=None, meta=None, level_key="algorithm"):
     """REPORT.md and ``<name>_bands.png/.svg`` for a bands experiment; returns the paths."""
-    from matplotlib.figure import Figure
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     cols = _band_columns(rows)
@@ -88,8 +126,10 @@ def write_band_report(name, rows, out_dir, definition=None, meta=None, level_key
     lines += ["", f"{len(rows)} runs. Fraction of simulated time spent in each distance band "
               "from the source (robot centre to source centre), mean ± 95 % t-interval.", ""]
     head = [level_key, "n"] + [_label(c) for c in cols]
-    body = [[lvl, st[lvl][cols[0]][2]] + [f"{m:.3f} ± {h:.3f}" if h is not None else f"{m:.3f}"
-                                         for m, h, _ in (st[lvl][c] for c in cols)] for lvl in levels]
+    body = [[lvl, st[lvl][cols[0]][2]]
+            + [f"{m:.3f} ± {h:.3f}" if h is not None else f"{m:.3f}"
+               for m, h, _ in (st[lvl][c] for c in cols)]
+            for lvl in levels]
     lines += ["## Time per distance band", ""] + _table(head, body) + [""]
     compare = [tuple(p) for p in (_get(definition, "compare") or [("rep_att", "random_walk")])]
     compare = [p for p in compare if p[0] in levels and p[1] in levels]
@@ -105,23 +145,10 @@ def write_band_report(name, rows, out_dir, definition=None, meta=None, level_key
                          "yes" if r["p_greater"] < 0.05 else "no"])
         lines += _table(["A", "B", "n A", "n B", "within 1 m A", "within 1 m B", "t", "p (two-sided)",
                          "p (A > B)", "A more within 1 m"], body) + [""]
-    fig = Figure(figsize=(1.6 + 1.4 * len(levels), 4.2))
-    ax = fig.add_subplot()
-    bottom = np.zeros(len(levels))
-    colours = ["#b2182b", "#ef8a62", "#fddbc7", "#d1e5f0", "#67a9cf", "#2166ac"]
-    for j, c in enumerate(cols):
-        vals = np.array([st[lvl][c][0] for lvl in levels])
-        ax.bar(levels, vals, bottom=bottom, label=_label(c), color=colours[j % len(colours)],
-               edgecolor="black", linewidth=0.5)
-        bottom += vals
-    ax.set_ylabel("fraction of time")
-    ax.set_ylim(0, 1)
-    ax.set_title(f"{name}: time per distance band from the source")
-    ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8, title="distance")
-    fig.tight_layout()
-    png, svg = _save(fig, out_dir, f"{name}_bands")
+    png, svg = _save(band_figure(name, rows, st, levels, cols, level_key), out_dir, f"{name}_bands")
     lines += ["## Figures", "", f"![time per distance band]({png.name})", "",
-              f"Stacked bars of the mean time fraction per band: `{png.name}`, vector `{svg.name}`.", ""]
+              f"Left: stacked bars of the mean time fraction per band; right: the same means per band "
+              f"and the time within 1 m, with 95 % t-intervals: `{png.name}`, vector `{svg.name}`.", ""]
     report = out_dir / "REPORT.md"
     report.write_text("\n".join(lines))
     return [report, png, svg]

@@ -4,24 +4,26 @@
     repatt-experiments run exp1_idealised [--reps N] [--workers K] [--out DIR] [--dask tcp://host:port]
     repatt-experiments report exp1_idealised [--out DIR]
     repatt-experiments command exp1_idealised --cell 'distribution=uniform|algorithm=rep_att' --rep 3
+    repatt-experiments reproduce [--reports DIR] [--out FILE] [--readme README.md]
 
 ``run`` appends to DIR/results.csv (default reports/NAME) and resumes where an
 earlier run stopped; ``command`` prints the ``repatt-sim`` line that recomputes one
-row exactly.
+row exactly; ``reproduce`` writes reports/REPRODUCTION.md (the paper's claims C1 ... C8,
+verdicts and evidence, from the committed tables) and the README's generated verdicts.
 """
 from __future__ import annotations
 
 import csv
 import json
 import os
+from pathlib import Path
 import shlex
 import sys
 import time
-from pathlib import Path
 
 from repatt_ros.core.params import ParamError
-from sim_world.experiments.definitions import available, load_experiment
 from repatt_ros.tools.cli_parser import OneLineParser
+from sim_world.experiments.definitions import ALIASES, available, experiments_dir, load_experiment
 
 
 def build_parser():
@@ -38,6 +40,14 @@ def build_parser():
     rep = sub.add_parser("report", help="statistics, figures and REPORT.md from the results")
     rep.add_argument("name")
     rep.add_argument("--out", help="results folder (default reports/NAME)")
+    repro = sub.add_parser("reproduce",
+                           help="REPRODUCTION.md: the paper's claims against the committed tables")
+    repro.add_argument("--reports", default="reports",
+                       help="folder of the committed tables (default reports)")
+    repro.add_argument("--out", help="report file (default REPORTS/REPRODUCTION.md)")
+    repro.add_argument("--readme", default="README.md",
+                       help="README whose generated verdicts block is updated "
+                            "(default README.md; '' for none)")
     cmd = sub.add_parser("command", help="the repatt-sim command recomputing one row")
     cmd.add_argument("name")
     cmd.add_argument("--cell", required=True)
@@ -55,7 +65,11 @@ def sim_command(exp, cell, rep):
 
 
 def idealized_times(exp):
-    """{(distribution, world_size): {t_min, printed, form}} (eq 6, s) for an experiment's cells."""
+    """{(distribution, world_size): {t_min, printed, form, n_targets, t_min_all, printed_all, n_all}}.
+
+    Eq 6 in seconds: ``t_min`` / ``printed`` with N_T = the goal count (the targets T90
+    measures, ``rules.goal_count``: 180 of 200), ``*_all`` with N_T = every target (200).
+    """
     from sim_world.idealized import idealized_for
     from sim_world.layouts import layout_for
     out = {}
@@ -65,20 +79,54 @@ def idealized_times(exp):
         if key not in out:
             targets, _ = layout_for(params.world, seed=params.run.seed)
             ideal = idealized_for(params, targets)
+            every = idealized_for(params, targets, n_targets=len(targets))
             out[key] = {"t_min": ideal["t_min"], "printed": ideal["t_min_printed"],
-                        "form": params.run.idealized_form}
+                        "form": params.run.idealized_form, "n_targets": ideal["n_targets"],
+                        "t_min_all": every["t_min"], "printed_all": every["t_min_printed"],
+                        "n_all": every["n_targets"]}
     return out
+
+
+def _provenance(rows, sessions) -> str:
+    """Return "HASH (clean: True)" of the rows' commits, else of the last session, or "not recorded"."""
+    pairs = sorted({(r.get("commit"), r.get("tree_clean")) for r in rows if r.get("commit")})
+    if not pairs and sessions and sessions[-1].get("commit"):
+        pairs = [(sessions[-1]["commit"], sessions[-1].get("tree_clean", "not recorded"))]
+    return ", ".join(f"{c[:12]} (clean: {t})" for c, t in pairs) or "not recorded"
+
+
+def _reproduce(args) -> int:
+    """Run the ``reproduce`` verb: write the report and its figures, update the README's block."""
+    from sim_world.experiments.reproduction import readme_block, update_readme, write_reproduction
+    written, results = write_reproduction(args.reports, args.out)
+    for p in written:
+        print(p)
+    if args.readme:
+        readme = Path(args.readme)
+        if readme.is_file() and update_readme(readme, readme_block(results)):
+            print(readme)
+        else:
+            print(f"  {readme}: no reproduction block (markers) to update")
+    return 0
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         if args.cmd == "list":
-            for name in available():
+            names = available()
+            if not names:
+                raise ParamError(f"no experiment definitions (*.yaml) in {experiments_dir()} "
+                                 "(set REPATT_CONFIG_DIR to a folder holding params.yaml and experiments/)")
+            for name in names:
                 exp = load_experiment(name)
                 n = len(exp.cells())
                 print(f"{name:24s} {n:3d} cells x {exp.repetitions} reps  {exp.description.strip()[:60]}")
+            for old, new in ALIASES.items():
+                print(f"{old:24s} alias of {new} (its definition and its folder reports/{new})")
             return 0
+        if args.cmd == "reproduce":
+            return _reproduce(args)
         exp = load_experiment(args.name)
         out = Path(getattr(args, "out", None) or Path("reports") / exp.name)
         if args.cmd == "command":
@@ -124,6 +172,7 @@ def main(argv=None) -> int:
                     "wall time (s, all sessions)": meta.get("wall_time_total_s"),
                     "cores": sessions[-1]["cores"] if sessions else os.cpu_count(),
                     "runs": len(rows), "report written": time.strftime("%Y-%m-%d %H:%M")}
+            info["commit (tree clean)"] = _provenance(rows, sessions)
             if "bands" in exp.metrics:
                 from sim_world.experiments.band_report import write_band_report
                 written = write_band_report(exp.name, rows, out, definition=exp, meta=info)

@@ -16,6 +16,14 @@ set of parameter overrides (``section.key: value``)::
 
 An axis may also be a list of values of one parameter: ``world.size: [50, 100]``
 (levels named by the value).  A cell's key is ``axis=level`` joined by ``|``.
+``exclude`` drops cells from the product: a list of ``{axis: level or [levels]}``
+mappings, a cell matching every axis of one entry is left out (e.g. Random Walk under
+choices that act on the signals only, which it never hears)::
+
+    exclude:
+      - {algorithm: random_walk, choice: [sliding_filter, adjacent_filter]}
+
+A name of :data:`ALIASES` loads the definition it stands for (its name, its folder).
 
 Seeds derive from (base_seed, cell key, repetition) through numpy's SeedSequence
 (:func:`run_seed`; axes named in ``common_seeds_over`` are left out of the key, so
@@ -25,21 +33,24 @@ their levels run on common random numbers), so any single row is recomputed exac
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import hashlib
 import itertools
 import json
-import zlib
-from dataclasses import dataclass, field
 from pathlib import Path
+import zlib
 
 import numpy as np
 import yaml
 
-from repatt_ros.core.params import ParamError, Params, config_dir, load_params
+from repatt_ros.core.params import config_dir, load_params, ParamError, Params
 
 _TOP_KEYS = {"name", "description", "repetitions", "base_seed", "time_cap", "base", "axes",
-             "reference", "idealized", "figure", "compare", "metrics", "common_seeds_over"}
+             "reference", "idealized", "figure", "compare", "metrics", "common_seeds_over", "exclude"}
 METRICS = ("bands",)   # extra measures a definition may ask for
+#: old experiment name -> the definition it now is (``repatt-experiments run exp6_choices``
+#: runs ``sens_choices`` into reports/sens_choices)
+ALIASES = {"exp6_choices": "sens_choices"}
 
 
 @dataclass(frozen=True)
@@ -66,6 +77,7 @@ class Experiment:
     compare: list = field(default_factory=list)
     metrics: list = field(default_factory=list)
     common_seeds_over: list = field(default_factory=list)
+    exclude: list = field(default_factory=list)   # [{axis: [levels]}], cells left out
     path: Path | None = None
 
     def band_columns(self) -> list[str]:
@@ -84,6 +96,8 @@ class Experiment:
             for axis, (level, ov) in zip(names, combo):
                 levels[axis] = level
                 overrides.update(ov)
+            if any(all(levels[a] in lv for a, lv in entry.items()) for entry in self.exclude):
+                continue
             key = "|".join(f"{a}={levels[a]}" for a in names)
             out.append(Cell(key, levels, overrides))
         return out
@@ -92,7 +106,7 @@ class Experiment:
         return load_params(overrides=cell.overrides)
 
     def seed_key(self, cell: Cell) -> str:
-        """The part of a cell's key its seeds derive from.
+        """Return the part of a cell's key its seeds derive from.
 
         Axes listed in ``common_seeds_over`` are left out, so their levels share
         seeds (common random numbers: a level that changes nothing gives identical runs).
@@ -158,20 +172,48 @@ def _normalise_axis(name, spec, source):
     raise ParamError(f"{source}: axis {name!r} must be a list of values or a mapping of levels")
 
 
+def _normalise_exclude(spec, axes, source):
+    """``exclude`` entries as ``[{axis: [level names]}]``, every axis and level checked."""
+    if not isinstance(spec, list):
+        raise ParamError(f"{source}: exclude must be a list of {{axis: level or [levels]}} mappings")
+    out = []
+    for entry in spec:
+        if not isinstance(entry, dict) or not entry:
+            raise ParamError(f"{source}: exclude entry {entry!r} must map axes to levels")
+        norm = {}
+        for axis, levels in entry.items():
+            levels = [str(v) for v in (levels if isinstance(levels, list) else [levels])]
+            if axis not in axes:
+                raise ParamError(f"{source}: exclude names unknown axis {axis!r}")
+            stray = [v for v in levels if v not in axes[axis]]
+            if stray:
+                raise ParamError(f"{source}: exclude names unknown levels of {axis!r}: "
+                                 f"{', '.join(stray)}")
+            norm[axis] = levels
+        out.append(norm)
+    return out
+
+
 def load_experiment(name_or_path: str) -> Experiment:
-    """Load and validate an experiment by name (config/experiments/NAME.yaml) or path."""
+    """Load and validate an experiment by name, an old name (:data:`ALIASES`) or path.
+
+    A name is ``config/experiments/NAME.yaml``.
+    """
+    name_or_path = ALIASES.get(name_or_path, name_or_path)
     path = Path(name_or_path)
     if not path.suffix:
         path = experiments_dir() / f"{name_or_path}.yaml"
     if not path.is_file():
-        raise ParamError(f"unknown experiment {name_or_path!r}; available: {', '.join(available())}")
+        raise ParamError(f"unknown experiment {name_or_path!r} (no {path}); "
+                         f"available: {', '.join(available()) or 'none'}")
     try:
         data = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as exc:
         raise ParamError(f"{path}: not valid YAML: {exc}") from None
     unknown = set(data) - _TOP_KEYS
     if unknown:
-        raise ParamError(f"{path}: unknown keys {', '.join(sorted(unknown))}; allowed: {', '.join(sorted(_TOP_KEYS))}")
+        raise ParamError(f"{path}: unknown keys {', '.join(sorted(unknown))}; "
+                         f"allowed: {', '.join(sorted(_TOP_KEYS))}")
     for key in ("name", "repetitions", "base_seed", "time_cap", "axes"):
         if key not in data:
             raise ParamError(f"{path}: missing key {key!r}")
@@ -182,7 +224,8 @@ def load_experiment(name_or_path: str) -> Experiment:
                      reference=data.get("reference"), idealized=bool(data.get("idealized", False)),
                      figure=str(data.get("figure", "bars")), compare=list(data.get("compare") or []),
                      metrics=list(data.get("metrics") or []),
-                     common_seeds_over=list(data.get("common_seeds_over") or []), path=path)
+                     common_seeds_over=list(data.get("common_seeds_over") or []),
+                     exclude=_normalise_exclude(data.get("exclude") or [], axes, path), path=path)
     stray = [a for a in exp.common_seeds_over if a not in axes]
     if stray:
         raise ParamError(f"{path}: common_seeds_over names unknown axes {', '.join(stray)}")
@@ -191,6 +234,8 @@ def load_experiment(name_or_path: str) -> Experiment:
         raise ParamError(f"{path}: unknown metrics {', '.join(bad)}; allowed: {', '.join(METRICS)}")
     if exp.repetitions < 1:
         raise ParamError(f"{path}: repetitions must be >= 1")
+    if not exp.cells():
+        raise ParamError(f"{path}: exclude leaves no cell")
     for cell in exp.cells():           # every cell's parameters must validate
         try:
             exp.params(cell)

@@ -10,32 +10,63 @@ of every session of the sweep.
 Runs go to local worker processes (``concurrent.futures``, spawn) or, with
 ``dask_address``, to an existing Dask distributed cluster; both call
 :func:`run_one`, so the rows are the same.
+
+Every row and every session of ``run_meta.json`` records the commit of the code that
+produced it and whether the tree was clean (:func:`git_state`; ``unknown`` without git).
+A results.csv written before those columns existed still loads: it is rewritten with
+them (empty for the old rows) when a run appends to it.
 """
 from __future__ import annotations
 
+from concurrent.futures import as_completed, ProcessPoolExecutor
 import csv
 import io
 import json
+from multiprocessing import get_context
 import os
+from pathlib import Path
 import platform
+import subprocess
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from multiprocessing import get_context
-from pathlib import Path
 
 from repatt_ros import __version__
-from sim_world.experiments.definitions import Experiment, config_hash
+from sim_world.experiments.definitions import config_hash, Experiment
 
 FIXED_COLUMNS = ["experiment", "cell", "rep", "seed", "distribution", "variant", "comm", "queue",
                  "world_size", "robots", "targets", "t90", "censored", "delivered",
                  "total_targets", "sim_time", "wall_time", "config_hash", "version"]
+#: Columns added after the first committed tables: optional when a table is read.
+PROVENANCE_COLUMNS = ["commit", "tree_clean"]
+_ROOT = Path(__file__).resolve().parents[2]
+
+
+def git_state(root=None) -> dict:
+    """``{"commit": HEAD's full hash, "tree_clean": "True"/"False"}`` of the code's repository.
+
+    Clean: ``git status --porcelain`` lists no change to tracked files and no untracked
+    (not ignored) file outside ``reports/`` (the experiments' outputs, written while a
+    sweep runs).  Both values are ``"unknown"`` where there is no git or no repository.
+    """
+    root = str(root or _ROOT)
+    unknown = {"commit": "unknown", "tree_clean": "unknown"}
+    try:
+        head = subprocess.run(["git", "-C", root, "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=60)
+        if head.returncode != 0:
+            return unknown
+        status = subprocess.run(["git", "-C", root, "status", "--porcelain", "--", ".",
+                                 ":(top,exclude)reports"], capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        return unknown
+    clean = "unknown" if status.returncode != 0 else str(not status.stdout.strip())
+    return {"commit": head.stdout.strip(), "tree_clean": clean}
 
 
 def columns_for(exp: Experiment) -> list[str]:
-    """The fixed columns with one column per axis (after ``cell``) unless it is one already."""
+    """Return the fixed columns with one column per axis (after ``cell``) unless it is one already."""
     return (FIXED_COLUMNS[:2] + [a for a in exp.axes if a not in FIXED_COLUMNS] + FIXED_COLUMNS[2:]
-            + exp.band_columns())
+            + exp.band_columns() + PROVENANCE_COLUMNS)
 
 
 def run_one(overrides: dict, seed: int) -> dict:
@@ -76,12 +107,15 @@ class ResultsTable:
     Rows are appended and fsynced one by one; on loading, a partial or corrupt last row
     (a killed writer: no newline, or ``check(row)`` raises ValueError) is cut off and
     counted in ``repaired``, so that run is redone.  ``rows``: the rows read, as strings.
+    A file whose header lacks only ``optional`` columns (an older table) is rewritten with
+    them, empty in its old rows.
     """
 
-    def __init__(self, path: Path, columns: list[str], check=check_run_row):
+    def __init__(self, path: Path, columns: list[str], check=check_run_row, optional=()):
         self.path = Path(path)
         self.columns = columns
         self.check = check
+        self.optional = [c for c in optional if c in columns]
         self.rows: list[dict] = []
         self.repaired = 0
         self._load()
@@ -95,9 +129,18 @@ class ResultsTable:
         data = self.path.read_bytes()
         lines = data.split(b"\n")
         header = next(csv.reader([lines[0].decode()]))
+        older = [c for c in self.columns if c not in self.optional]
+        if header == older and header != self.columns:
+            self._load_rows(data, lines, header)
+            self._rewrite()
+            return
         if header != self.columns:
             raise ValueError(f"{self.path}: its columns {header} are not this experiment's "
                              f"{self.columns}; use another --out folder")
+        self._load_rows(data, lines, header)
+
+    def _load_rows(self, data: bytes, lines: list, header: list) -> None:
+        """Read the rows of ``data`` (columns ``header``), cutting off a partial last row."""
         good_end = len(lines[0]) + 1
         for raw in lines[1:]:
             end = good_end + len(raw) + 1
@@ -108,16 +151,27 @@ class ResultsTable:
                 continue
             try:
                 fields = next(csv.reader([raw.decode()]))
-                row = dict(zip(self.columns, fields, strict=True))
+                row = dict(zip(header, fields, strict=True))
                 self.check(row)
             except (ValueError, UnicodeDecodeError, StopIteration):
                 break
-            self.rows.append(row)
+            self.rows.append({c: row.get(c, "") for c in self.columns})
             good_end = end
         if good_end < len(data):
             self.repaired = 1
             with open(self.path, "r+b") as f:
                 f.truncate(good_end)
+
+    def _rewrite(self) -> None:
+        """Write the whole table anew with :attr:`columns` (atomic: a temporary file, then rename)."""
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with open(tmp, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(self.columns)
+            w.writerows([row[c] for c in self.columns] for row in self.rows)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, self.path)
 
     def done_keys(self) -> set:
         return {(r["cell"], int(r["rep"]), int(r["seed"]), r["config_hash"]) for r in self.rows}
@@ -144,7 +198,7 @@ def run_keys(exp: Experiment, reps: int | None = None) -> dict:
 
 
 def current_rows(exp: Experiment, rows: list[dict]) -> tuple[list[dict], int]:
-    """The rows that belong to the definition as it is now, and how many do not (stale)."""
+    """Return the rows that belong to the definition as it is now, and how many do not (stale)."""
     keys = run_keys(exp, None)
     reps = max([int(r["rep"]) for r in rows] + [exp.repetitions - 1]) + 1
     keys.update(run_keys(exp, reps))
@@ -171,7 +225,8 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
                    dask_address: str | None = None, progress: bool = True, client=None) -> dict:
     """Run every pending run of ``exp``; returns a summary dict."""
     out_dir = Path(out_dir)
-    table = ResultsTable(out_dir / "results.csv", columns_for(exp))
+    table = ResultsTable(out_dir / "results.csv", columns_for(exp), optional=PROVENANCE_COLUMNS)
+    state = git_state()
     todo = pending_runs(exp, table, reps)
     total = len(todo) + len(table.rows)
     t0 = time.perf_counter()
@@ -184,7 +239,7 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
 
     def record(cell, rep, fields):
         nonlocal finished, censored
-        table.append(_row(exp, cell, rep, fields))
+        table.append({**_row(exp, cell, rep, fields), **state})
         finished += 1
         censored += bool(fields["censored"])
         if bar is not None:
@@ -233,13 +288,17 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
 
 
 def append_session(out_dir, session: dict, **fields) -> dict:
-    """Add one session (with its date, cores, machine, python) to ``out_dir/run_meta.json``,
-    set ``fields`` and ``wall_time_total_s``; returns the metadata written."""
+    """Add one session to ``out_dir/run_meta.json``; return the metadata written.
+
+    The session gets its date, cores, machine, python, and the commit and tree_clean of
+    :func:`git_state` (unless ``session`` gives them); ``fields`` and
+    ``wall_time_total_s`` are set at the top level.
+    """
     path = Path(out_dir) / "run_meta.json"
     meta = json.loads(path.read_text()) if path.exists() else {"sessions": []}
     meta["sessions"].append({
         "date": time.strftime("%Y-%m-%d %H:%M:%S"), "cores": os.cpu_count(),
-        "machine": platform.machine(), "python": platform.python_version(), **session})
+        "machine": platform.machine(), "python": platform.python_version(), **git_state(), **session})
     meta.update(fields)
     meta["wall_time_total_s"] = round(sum(s.get("wall_time_s", 0.0) for s in meta["sessions"]), 2)
     path.write_text(json.dumps(meta, indent=1) + "\n")

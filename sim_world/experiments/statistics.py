@@ -16,6 +16,12 @@ mean_t90    mean T90 of the reached runs (None when n_reached == 0)
 std_t90     sample standard deviation, ddof = 1 (None when n_reached < 2)
 ci_t90      95 % CI half-width, t.ppf(0.975, n-1) * s / sqrt(n) (None when < 2)
 =========== ================================================================
+
+Censoring-aware: :func:`restricted_mean` (mean of min(T90, cap) over every run).  The
+estimators of the reproduction report (reports/REPRODUCTION.md): :func:`welch_test`
+(t, Welch-Satterthwaite df, p), :func:`ratio_ci` (ratio of means, delta method on its
+log), :func:`ratio_of_ratios` (delta method, z-test) and its fixed-seed bootstrap
+:func:`bootstrap_ratio_of_ratios`.
 """
 from __future__ import annotations
 
@@ -30,12 +36,13 @@ from sim_world.layouts import DISTRIBUTIONS
 ALGORITHM_ORDER = ("random_walk", "repeller", "selective_repulsion", "selective_attraction",
                    "rep_att", "global_detector")
 STAT_KEYS = ("n", "n_reached", "n_censored", "mean_t90", "std_t90", "ci_t90",
-             "norm_mean", "norm_ci", "ref_mean_t90")
+             "norm_mean", "norm_ci", "ref_mean_t90", "ref_censored", "rmean_t90", "rmean_ci", "cap",
+             "norm_rmean")
 # Columns every results.csv row has; any other column is an experiment axis.
 STANDARD_COLUMNS = ("experiment", "cell", "rep", "seed", "distribution", "variant", "comm",
                     "queue", "world_size", "robots", "targets", "t90", "censored",
                     "delivered", "total_targets", "sim_time", "wall_time", "config_hash",
-                    "version")
+                    "version", "commit", "tree_clean")
 _Q_LEVEL = re.compile(r"^q(\d+(?:\.\d+)?)$", re.IGNORECASE)
 
 
@@ -89,7 +96,7 @@ def q_value(level):
 
 
 def is_q_level(level) -> bool:
-    """True for a queue-size level name such as ``"q40"``."""
+    """Tell whether ``level`` is a queue-size level name such as ``"q40"``."""
     return level is not None and bool(_Q_LEVEL.match(str(level).strip()))
 
 
@@ -104,8 +111,11 @@ def axis_columns(rows) -> list[str]:
 
 
 def ordered_levels(values) -> list:
-    """Distinct values in a stable order: known names first (algorithms, distributions),
-    numbers ascending, then others by first appearance."""
+    """Return the distinct values in a stable order.
+
+    Known names first (algorithms, distributions), numbers ascending, then others by
+    first appearance.
+    """
     distinct: list = []
     for v in values:
         if not any(v == d for d in distinct):
@@ -164,8 +174,10 @@ def _matches(a: dict, b: dict, keys) -> bool:
 
 def normalise(stats, reference_level="random_walk", level_key="algorithm",
               match=("distribution", "world_size")) -> list[dict]:
-    """Add ``norm_mean`` = mean / reference mean and ``norm_ci`` = ci / reference mean
-    (dimensionless) and ``ref_mean_t90`` (s) to each dict, in place; returns ``stats``.
+    """Add normalised means to each dict, in place; return ``stats``.
+
+    ``norm_mean`` = mean / reference mean and ``norm_ci`` = ci / reference mean
+    (dimensionless), and ``ref_mean_t90`` (s).
 
     The reference is the group with the same ``match`` values whose ``level_key`` is
     ``reference_level``; where several qualify, the one agreeing on the most other
@@ -198,8 +210,9 @@ def compare(rows, a_level, b_level, level_key="algorithm",
             match=("distribution", "world_size")) -> list[dict]:
     """Welch tests of ``a_level`` vs ``b_level`` per combination of ``match`` values.
 
-    Each dict: the match values, mean_a, mean_b (s), n_a, n_b (reached runs), t, p,
-    significant (p < 0.05).  Combinations holding neither level are skipped.
+    Each dict: the match values, mean_a, mean_b (s), n_a, n_b (reached runs), c_a, c_b
+    (censored runs, excluded from the test), t, p, significant (p < 0.05).  Combinations
+    holding neither level are skipped.
     """
     match = tuple(match)
     out = []
@@ -213,6 +226,133 @@ def compare(rows, a_level, b_level, level_key="algorithm",
         t, p = test if test else (None, None)
         out.append({**dict(zip(match, key)), "a": a_level, "b": b_level,
                     "mean_a": sa["mean_t90"], "mean_b": sb["mean_t90"],
-                    "n_a": sa["n_reached"], "n_b": sb["n_reached"], "t": t, "p": p,
+                    "n_a": sa["n_reached"], "n_b": sb["n_reached"],
+                    "c_a": sa["n_censored"], "c_b": sb["n_censored"], "t": t, "p": p,
                     "significant": bool(p is not None and not math.isnan(p) and p < 0.05)})
     return out
+
+
+# --------------------------------------------------------------------------- censoring-aware
+def cap_of(rows, default=None):
+    """Time cap (s) of a group: the sim_time of its censored runs, else ``default``.
+
+    A censored run stops at the cap, so its ``sim_time`` is the cap; with no censored run
+    the cap is unknown from the rows and ``default`` (the definition's ``time_cap``) is used.
+    """
+    caps = [float(r["sim_time"]) for r in rows
+            if _truthy(r.get("censored", False)) and r.get("sim_time") not in (None, "")]
+    return max(caps) if caps else (None if default is None else float(default))
+
+
+def restricted_mean(rows, cap=None) -> dict:
+    """Mean of min(T90, cap) over every run, censored runs counted at the cap (RMST-like).
+
+    Unlike the mean over the reached runs it never drops a run: it is a lower bound of the
+    true mean when some runs are censored, equal to it when none is.  Returns ``rmean``
+    (s), ``rmean_ci`` (95 % t half-width, s; None when fewer than 2 runs), ``cap`` (s) and
+    ``n``; ``rmean`` is None when a run is censored and no cap is known.
+    """
+    rows = list(rows)
+    cap = cap_of(rows, cap)
+    values = []
+    for r in rows:
+        t = t90_of(r)
+        if t is None:
+            if cap is None:
+                return {"rmean": None, "rmean_ci": None, "cap": None, "n": len(rows)}
+            t = cap
+        values.append(min(t, cap) if cap is not None else t)
+    x = np.asarray(values, dtype=float)
+    out = {"rmean": float(x.mean()) if x.size else None, "rmean_ci": None, "cap": cap, "n": len(rows)}
+    if x.size >= 2:
+        out["rmean_ci"] = float(_st.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    return out
+
+
+# --------------------------------------------------------------------------- two-sample estimators
+def welch_test(a, b) -> dict:
+    """Run Welch's t-test on two samples; None when a side has fewer than 2 values.
+
+    Returns ``t``, ``df`` (Welch-Satterthwaite), two-sided ``p``, ``p_less`` (one-sided,
+    mean a < mean b), the means and sizes.
+
+    t = (ma - mb) / sqrt(va/na + vb/nb), df = (va/na + vb/nb)^2 / ((va/na)^2/(na-1) +
+    (vb/nb)^2/(nb-1)), with sample variances (ddof = 1).  Equals scipy's ``ttest_ind(...,
+    equal_var=False)``.
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.size < 2 or b.size < 2:
+        return None
+    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
+    se = math.sqrt(va + vb)
+    if se == 0.0:
+        return None
+    t = float((a.mean() - b.mean()) / se)
+    df = float((va + vb) ** 2 / (va ** 2 / (a.size - 1) + vb ** 2 / (b.size - 1)))
+    return {"t": t, "df": df, "p": float(2.0 * _st.t.sf(abs(t), df)), "p_less": float(_st.t.cdf(t, df)),
+            "mean_a": float(a.mean()), "mean_b": float(b.mean()), "n_a": int(a.size), "n_b": int(b.size)}
+
+
+def _log_mean_var(x):
+    """(log of the mean, delta-method variance of that log) of a sample: var = s^2 / (n m^2)."""
+    x = np.asarray(x, dtype=float)
+    m = float(x.mean())
+    return math.log(m), float(x.var(ddof=1) / (x.size * m * m))
+
+
+def ratio_ci(a, b, level=0.95) -> dict:
+    """Ratio of means r = mean(a) / mean(b) with a CI by the delta method on log r.
+
+    se(log r)^2 = s_a^2 / (n_a m_a^2) + s_b^2 / (n_b m_b^2); the interval is
+    exp(log r +- t * se) with t of Welch-Satterthwaite df of the two terms, so it stays
+    positive and is asymmetric around r.  ``percent`` = 100 (r - 1) with ``percent_lo`` /
+    ``percent_hi``.  None when a side has fewer than 2 values.
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.size < 2 or b.size < 2:
+        return None
+    la, va = _log_mean_var(a)
+    lb, vb = _log_mean_var(b)
+    se = math.sqrt(va + vb)
+    df = (va + vb) ** 2 / (va ** 2 / (a.size - 1) + vb ** 2 / (b.size - 1)) if se > 0 else math.inf
+    q = float(_st.t.ppf(0.5 + level / 2.0, df))
+    r, lo, hi = math.exp(la - lb), math.exp(la - lb - q * se), math.exp(la - lb + q * se)
+    return {"ratio": r, "lo": lo, "hi": hi, "se_log": se, "df": float(df),
+            "percent": 100.0 * (r - 1.0), "percent_lo": 100.0 * (lo - 1.0),
+            "percent_hi": 100.0 * (hi - 1.0)}
+
+
+def ratio_of_ratios(a1, b1, a2, b2, level=0.95) -> dict:
+    """(mean a2 / mean b2) / (mean a1 / mean b1) with a delta-method CI and z-test on its log.
+
+    E.g. a = Random Walk, b = Rep-Att, 1 = 50 m, 2 = 100 m: the advantage at 100 m over
+    the advantage at 50 m.  se(log)^2 is the sum of the four s^2 / (n m^2) terms (four
+    independent samples); ``z`` = log / se, ``p`` two-sided, ``p_greater`` one-sided for a
+    ratio above 1 (normal approximation, n >= 30 per sample).
+    """
+    parts = [_log_mean_var(x) for x in (a1, b1, a2, b2)]
+    log_rr = (parts[2][0] - parts[3][0]) - (parts[0][0] - parts[1][0])
+    se = math.sqrt(sum(v for _, v in parts))
+    q = float(_st.norm.ppf(0.5 + level / 2.0))
+    z = log_rr / se if se > 0 else math.inf
+    return {"ratio": math.exp(log_rr), "lo": math.exp(log_rr - q * se), "hi": math.exp(log_rr + q * se),
+            "se_log": se, "z": z, "p": float(2.0 * _st.norm.sf(abs(z))),
+            "p_greater": float(_st.norm.sf(z)),
+            "ratio_1": math.exp(parts[0][0] - parts[1][0]), "ratio_2": math.exp(parts[2][0] - parts[3][0])}
+
+
+def bootstrap_ratio_of_ratios(a1, b1, a2, b2, n_boot=10000, seed=0, level=0.95) -> dict:
+    """Percentile bootstrap of :func:`ratio_of_ratios` (each sample resampled on its own).
+
+    ``rng = numpy.random.default_rng(seed)``; returns ``ratio`` (of the data), ``lo``, ``hi``
+    (percentiles of the resampled ratios) and ``p_greater`` (share of resampled ratios <= 1,
+    the one-sided bootstrap p of a ratio above 1).
+    """
+    rng = np.random.default_rng(seed)
+    samples = [np.asarray(x, dtype=float) for x in (a1, b1, a2, b2)]
+    means = [rng.choice(x, size=(n_boot, x.size), replace=True).mean(axis=1) for x in samples]
+    rr = (means[2] / means[3]) / (means[0] / means[1])
+    point = (samples[2].mean() / samples[3].mean()) / (samples[0].mean() / samples[1].mean())
+    alpha = (1.0 - level) / 2.0
+    return {"ratio": float(point), "lo": float(np.quantile(rr, alpha)),
+            "hi": float(np.quantile(rr, 1.0 - alpha)), "p_greater": float(np.mean(rr <= 1.0))}

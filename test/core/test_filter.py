@@ -1,9 +1,10 @@
-"""The averaging filter on crafted sequences (eq 3 and its block / sliding queues)."""
+"""The averaging filter on crafted sequences (eq 3 and its block / sliding / adjacent queues)."""
 import numpy as np
 import pytest
 
 from repatt_ros.core.gradient_filter import filter_reset, filter_update, make_filter_state
-from repatt_ros.core.options import FILTER_BLOCK as BLOCK, FILTER_SLIDING as SLIDING
+from repatt_ros.core.options import FILTER_ADJACENT as ADJACENT, FILTER_BLOCK as BLOCK, \
+    FILTER_SLIDING as SLIDING
 
 
 def run(seq, q, mode, k=0):
@@ -14,7 +15,7 @@ def run(seq, q, mode, k=0):
 SEQ = [1.0, 3.0, 2.0, 5.0, 5.0, 4.0, 8.0, 6.0, 7.0, 7.0, 1.0, 0.0]
 
 
-@pytest.mark.parametrize("mode", [BLOCK, SLIDING])
+@pytest.mark.parametrize("mode", [BLOCK, SLIDING, ADJACENT])
 def test_q1_is_eq3(mode):
     g = run(SEQ, 1, mode)
     assert g[0] == 0.0   # no previous reading yet
@@ -70,3 +71,43 @@ def test_reset_restarts_the_queues_and_types_are_independent():
 def test_queue_must_be_positive():
     with pytest.raises(ValueError):
         make_filter_state(1, 0)
+
+
+def test_adjacent_q3_is_the_last_three_against_the_three_before_every_step():
+    g = run(SEQ, 3, ADJACENT)
+    assert g[:5] == [0.0] * 5          # the first gradient needs 2Q = 6 readings
+    # by hand: t = 5: (5+5+4)/3 - (1+3+2)/3 = 14/3 - 2; t = 6: (5+4+8)/3 - (3+2+5)/3 = 17/3 - 10/3
+    assert g[5] == pytest.approx(14.0 / 3.0 - 2.0)
+    assert g[6] == pytest.approx(17.0 / 3.0 - 10.0 / 3.0)
+    for t in range(5, len(SEQ)):
+        assert g[t] == pytest.approx(np.mean(SEQ[t - 2:t + 1]) - np.mean(SEQ[t - 5:t - 2]))
+
+
+def test_adjacent_q2_by_hand_and_equal_to_block_where_a_block_completes():
+    seq = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0]
+    # (4+8)/2 - (1+2)/2 = 4.5, (8+16)/2 - (2+4)/2 = 9, (16+32)/2 - (4+8)/2 = 18
+    assert run(seq, 2, ADJACENT) == [0.0, 0.0, 0.0, 4.5, 9.0, 18.0]
+    block = run(seq, 2, BLOCK)
+    adjacent = run(seq, 2, ADJACENT)
+    assert [adjacent[t] for t in (3, 5)] == [block[t] for t in (3, 5)]
+    assert adjacent[4] != block[4]     # new every step, where block holds its last value
+
+
+def test_adjacent_reset_needs_2q_new_readings():
+    f = make_filter_state(1, 2)
+    for x in (1.0, 1.0, 3.0, 3.0):
+        filter_update(f, 0, 0, x, ADJACENT)
+    assert f.gradient[0, 0] == pytest.approx(2.0)
+    filter_reset(f, 0)
+    got = [filter_update(f, 0, 0, x, ADJACENT) for x in (10.0, 10.0, 10.0, 14.0)]
+    assert got == [0.0, 0.0, 0.0, pytest.approx(2.0)]   # (10+14)/2 - (10+10)/2, no old reading
+
+
+def test_sliding_is_unchanged_by_the_longer_ring():
+    """The ring holds 2Q readings for ``adjacent``; sliding still reads x[t - Q] exactly."""
+    rng = np.random.default_rng(4)
+    seq = rng.normal(50.0, 3.0, 200)
+    for q in (1, 2, 5, 40):
+        g = run(seq, q, SLIDING)
+        assert g[:q] == [0.0] * q
+        assert g[q:] == [(seq[t] - seq[t - q]) / q for t in range(q, len(seq))]   # bit for bit

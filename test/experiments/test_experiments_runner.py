@@ -1,17 +1,17 @@
 """The experiment runner: seeds, resumption after a kill, partial rows, the Dask path."""
 import csv
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
 from repatt_ros.core.params import ParamError
 from sim_world.experiments.definitions import available, load_experiment, run_seed
-from sim_world.experiments.runner import ResultsTable, columns_for, run_experiment, run_one
+from sim_world.experiments.runner import columns_for, ResultsTable, run_experiment, run_one
 
 TINY = Path(__file__).parent / "data" / "tiny_experiment.yaml"
 

@@ -6,11 +6,11 @@ import pytest
 
 pytest.importorskip("pybullet")
 
-from repatt_ros.ros.protocol import (BUMPER_BEARING, BUMPER_CENTER, BUMPER_LEFT, BUMPER_RIGHT,  # noqa: E402
-                                   bump_normal, to_odom)
 from repatt_ros.core.params import load_params  # noqa: E402
-from repatt_ros.core.policy import (HOMING, SEARCHING, controller_step, make_command,  # noqa: E402
-                               make_controller_state, make_observation)
+from repatt_ros.core.policy import (controller_step, HOMING, make_command,  # noqa: E402
+                                    make_controller_state, make_observation, SEARCHING)
+from repatt_ros.ros.protocol import (bump_normal, BUMPER_BEARING, BUMPER_CENTER, BUMPER_LEFT,  # noqa: E402
+                                     BUMPER_RIGHT, to_odom)
 from sim_world.bullet.world import BulletWorld, bumper_for_bearing  # noqa: E402
 
 SMALL = {"world.robots": 2, "world.targets": 4, "world.size": 10.0}
@@ -36,7 +36,7 @@ def park_others(w, keep=0):
 
 
 def run(w, cmd, steps):
-    """``steps`` control steps; the bumper tuples of robot 0 observed after each."""
+    """Run ``steps`` control steps; return the bumper tuples of robot 0 observed after each."""
     seen = []
     for _ in range(steps):
         w.step(cmd)
@@ -319,7 +319,7 @@ def test_worlds_side_by_side_do_not_interfere():
 # closed loop ---------------------------------------------------------------------------
 
 def fill_policy_observation(o, obs):
-    """BulletObservation -> policy Observation, the way controller_node reads its topics."""
+    """Fill a policy Observation from a BulletObservation, the way controller_node reads its topics."""
     obs.x[:], obs.y[:], obs.heading[:] = o.x, o.y, o.yaw
     obs.intensity[:] = o.intensity
     for i in range(len(o.x)):

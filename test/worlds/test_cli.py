@@ -5,9 +5,9 @@ import sys
 
 import pytest
 
+from repatt_ros.core.variants import COMM_MODELS, VARIANTS
 from sim_world import cli
 from sim_world.layouts import DISTRIBUTIONS
-from repatt_ros.core.variants import COMM_MODELS, VARIANTS
 
 KEYS = {"t90", "censored", "delivered", "total_targets", "sim_time", "wall_time", "steps", "seed",
         "variant", "distribution", "comm", "queue", "world_size"}

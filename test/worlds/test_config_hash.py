@@ -5,28 +5,29 @@ from pathlib import Path
 import pytest
 
 from repatt_ros.core.params import load_params
-from sim_world.experiments.definitions import UNHASHED_SECTIONS, available, config_hash, load_experiment
+from sim_world.experiments.definitions import available, config_hash, load_experiment, UNHASHED_SECTIONS
 
 REPORTS = Path(__file__).resolve().parents[2] / "reports"
 
-#: config_hash(load_params()) at commit 8064a87, before the display and swarm sections
-HASH_OF_DEFAULTS_AT_8064A87 = "abbc07befe4f"
+#: config_hash(load_params()) since the [choice] options of issue 12 (filter_restart, noise_kind,
+#: avoid_turn, pickup_margin, start radii); it was "abbc07befe4f" at 8064a87
+HASH_OF_DEFAULTS = "f17c484f86b3"
 
 
 def test_hash_of_the_defaults_is_unchanged():
-    assert config_hash(load_params()) == HASH_OF_DEFAULTS_AT_8064A87
+    assert config_hash(load_params()) == HASH_OF_DEFAULTS
 
 
 @pytest.mark.parametrize("override", [
     "display.color_homing=#000000", "swarm.seed=7", "swarm.time_cap=10", "bullet.accel_limit=1",
     "run.seed=99"])
 def test_tool_sections_and_the_seed_do_not_enter_the_hash(override):
-    assert config_hash(load_params(overrides=[override])) == HASH_OF_DEFAULTS_AT_8064A87
+    assert config_hash(load_params(overrides=[override])) == HASH_OF_DEFAULTS
 
 
 def test_run_parameters_enter_the_hash():
-    assert config_hash(load_params(overrides=["signal.queue=2"])) != HASH_OF_DEFAULTS_AT_8064A87
-    assert config_hash(load_params(overrides=["run.time_cap=100"])) != HASH_OF_DEFAULTS_AT_8064A87
+    assert config_hash(load_params(overrides=["signal.queue=2"])) != HASH_OF_DEFAULTS
+    assert config_hash(load_params(overrides=["run.time_cap=100"])) != HASH_OF_DEFAULTS
 
 
 def test_unhashed_sections_exist():

@@ -1,5 +1,7 @@
-"""Each equation exists once: every world hears through ``repatt_ros.core.signals`` and turns
-through ``repatt_ros.core.policy.turn_probability``.
+"""Each equation exists once: every world hears and turns through the same functions.
+
+Hearing goes through ``repatt_ros.core.signals``, turning through
+``repatt_ros.core.policy.turn_probability``.
 
 A grep for the text of an equation is fooled by rewriting it; this test is not.  In a
 fresh interpreter without numba (``REPATT_NO_JIT=1``: the core is then plain Python,
@@ -19,6 +21,7 @@ The file is also the child's script: ``python test_one_equation.py MODE`` prints
 """
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 import functools
 import importlib
 import json
@@ -26,7 +29,6 @@ import math
 import os
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -56,8 +58,10 @@ WORLDS = ("repatt_ros.core.robot_controller", "sim_world.bullet.world", "sim_wor
 # --- the child ---------------------------------------------------------------------------
 
 def _replace_everywhere(replacements: dict) -> None:
-    """Every attribute of a loaded repatt_ros / sim_world module that *is* an original
-    function becomes its sentinel (``replacements``: id(original) -> sentinel)."""
+    """Replace every original function in the loaded repatt_ros / sim_world modules by its sentinel.
+
+    Every module attribute that *is* an original (``replacements``: id(original) -> sentinel).
+    """
     for name, mod in list(sys.modules.items()):
         if mod is None or name.split(".")[0] not in ("repatt_ros", "sim_world"):
             continue
@@ -94,8 +98,10 @@ def _sentinels(mode: str) -> dict:
 
 
 def _emitters(x, y, speaker, sources):
-    """Emitter table of one reading: the robots at (x, y) with ``speaker`` [n, 2], then the
-    static ``sources`` [s, 3] (x, y, type)."""
+    """Emitter table of one reading.
+
+    The robots at (x, y) with ``speaker`` [n, 2], then the static ``sources`` [s, 3] (x, y, type).
+    """
     s = len(sources)
     ex = np.concatenate([np.asarray(x, float), np.asarray(sources, float).reshape(s, 3)[:, 0]])
     ey = np.concatenate([np.asarray(y, float), np.asarray(sources, float).reshape(s, 3)[:, 1]])
@@ -113,7 +119,7 @@ def _record(out: list, intensity, x, y, speaker, sources) -> None:
 
 
 def _run_worlds(params, mode: str) -> dict:
-    """Readings (and P_t values) of the three worlds under ``params``."""
+    """Return the readings (and P_t values) of the three worlds under ``params``."""
     from repatt_ros.core.policy import make_command
     from repatt_ros.core.robot_controller import RobotController
     from sim_world.bullet.world import BulletWorld
@@ -190,7 +196,7 @@ def _signal(config: str):
 
 
 def _sentinel_sum(reading: dict, i: int, k: int, config: str) -> float:
-    """What robot ``i`` must read on type ``k`` if every world goes through signals.py."""
+    """Return what robot ``i`` must read on type ``k`` if every world goes through signals.py."""
     s = _signal(config)
     noisy = s.comm == "noisy_sound"
     sound = s.comm != "ideal"

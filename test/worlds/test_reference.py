@@ -43,7 +43,8 @@ def test_controller_source_runs_without_numba_to_the_same_result():
             "print(json.dumps([a.tolist(), ref.state.mode.tolist()]))")
     outs = []
     for flag in ("1", "0"):
-        env = dict(os.environ, REPATT_NO_JIT=flag, PYTHONPATH=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        env = dict(os.environ, REPATT_NO_JIT=flag,
+                   PYTHONPATH=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
         proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                               timeout=300, check=True)
         outs.append(json.loads(proc.stdout))

@@ -1,5 +1,7 @@
-"""The shared world rules (sim_world.rules) on hand-computed cases; compiled = source; the
-engine's grid searches (its compiled twins of the nearest-target rule) equal the rule."""
+"""The shared world rules (sim_world.rules) on hand-computed cases; compiled = source.
+
+The engine's grid searches (its compiled twins of the nearest-target rule) equal the rule.
+"""
 import math
 
 import numpy as np
@@ -8,7 +10,7 @@ import pytest
 from helpers import small
 from repatt_ros.core.options import ACQUIRING, AVOIDING, HOMING, SEARCHING
 from sim_world import rules
-from sim_world.rules import (CONTACT_EPS, add_band_time, band_fractions, band_index, deposit_allowed,
+from sim_world.rules import (add_band_time, band_fractions, band_index, CONTACT_EPS, deposit_allowed,
                              emitter_table, finish_allowed, goal_count, nearest_within, nest_is_obstacle,
                              nest_reach, pickup_allowed, pickup_reach, run_goal)
 
@@ -99,8 +101,10 @@ CASES = [
     (rules.pickup_reach, (0.177,)), (rules.nest_reach, (0.5, 0.177, 1e-9)),
     (rules.pickup_allowed, (True, False)), (rules.pickup_allowed, (True, True)),
     (rules.finish_allowed, (True, True)), (rules.finish_allowed, (False, True)),
-    (rules.deposit_allowed, (True, 2, 0.6, 0.3, 0.677)), (rules.deposit_allowed, (True, 2, 0.6, 0.35, 0.677)),
-    (rules.nearest_within, (TX, TY, NOT_2, 0.1, -0.2, 1.3)), (rules.nearest_within, (TX, TY, ALL, 0.0, 0.0, math.inf)),
+    (rules.deposit_allowed, (True, 2, 0.6, 0.3, 0.677)),
+    (rules.deposit_allowed, (True, 2, 0.6, 0.35, 0.677)),
+    (rules.nearest_within, (TX, TY, NOT_2, 0.1, -0.2, 1.3)),
+    (rules.nearest_within, (TX, TY, ALL, 0.0, 0.0, math.inf)),
     (rules.band_index, (1.5, EDGES)), (rules.band_index, (0.1, EDGES)),
     (rules.nest_is_obstacle, (HOMING,)), (rules.nest_is_obstacle, (SEARCHING,)),
 ]
@@ -126,8 +130,11 @@ def test_compiled_band_time_equals_its_source():
 
 @pytest.mark.parametrize("view", [3.0, 0.177 + 1e-9])
 def test_engine_grid_searches_equal_the_rule(view):
-    """The fast engine's fine-grid and coarse-grid nearest-target searches (its compiled
-    twins) answer as :func:`sim_world.rules.nearest_within`, with targets taken off the ground."""
+    """Check that the fast engine's nearest-target searches answer as the rule.
+
+    The fine-grid and coarse-grid searches (its compiled twins) answer as
+    :func:`sim_world.rules.nearest_within`, with targets taken off the ground.
+    """
     from sim_world.engine import kernels
     from sim_world.engine.simulation import Simulation
     sim = Simulation(small(world__targets=120, world__size=20.0, controller__view_range=3.0), seed=1)

@@ -1,0 +1,215 @@
+"""The reproduction report (reports/REPRODUCTION.md): current, its statistics and its verdict rules."""
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from sim_world.experiments import cli
+from sim_world.experiments.reproduction import (conditions, load_tables, README_BEGIN, readme_block,
+                                                README_END, write_reproduction)
+from sim_world.experiments.reproduction_checks import claim_verdict, evaluate, part_verdict
+from sim_world.experiments.statistics import (
+    bootstrap_ratio_of_ratios, ratio_ci, ratio_of_ratios, restricted_mean, welch_test)
+
+ROOT = Path(__file__).resolve().parents[2]
+COLUMNS = ["experiment", "cell", "algorithm", "rep", "seed", "distribution", "variant", "comm", "queue",
+           "world_size", "robots", "targets", "t90", "censored", "delivered", "total_targets", "sim_time",
+           "wall_time", "config_hash", "version"]
+
+
+def rows_of(spec, comm="ideal", queue=1, world=50.0, extra=None):
+    """{(distribution, variant): [t90 or None (censored at 5000 s)]} -> results.csv rows (strings)."""
+    rows = []
+    for (dist, variant), values in spec.items():
+        for rep, t in enumerate(values):
+            row = {"experiment": "x", "cell": f"distribution={dist}|algorithm={variant}",
+                   "algorithm": variant,
+                   "rep": str(rep), "seed": str(rep), "distribution": dist, "variant": variant, "comm": comm,
+                   "queue": str(queue), "world_size": str(world), "robots": "36", "targets": "200",
+                   "t90": "" if t is None else repr(float(t)), "censored": str(t is None),
+                   "delivered": "180", "total_targets": "200", "sim_time": "5000.0" if t is None else repr(t),
+                   "wall_time": "0.1", "config_hash": "h", "version": "0.1.0", **(extra or {})}
+            rows.append(row)
+    return rows
+
+
+def write_table(folder: Path, rows):
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / "results.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+# --------------------------------------------------------------------------- the committed report
+def test_committed_report_is_current(tmp_path):
+    """Regenerated from the committed tables, the report and the README block equal the committed ones."""
+    committed = ROOT / "reports" / "REPRODUCTION.md"
+    assert committed.is_file(), "run `repatt-experiments reproduce` and commit reports/REPRODUCTION.md"
+    out = tmp_path / "REPRODUCTION.md"
+    _, results = write_reproduction(ROOT / "reports", out, figures=False)
+    assert out.read_text() == committed.read_text(), \
+        "reports/REPRODUCTION.md is stale: run `repatt-experiments reproduce`"
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split(README_BEGIN, 1)[1].split(README_END, 1)[0]
+    assert block.strip("\n") == "\n".join(readme_block(results)), \
+        "README's reproduction block is stale: run `repatt-experiments reproduce`"
+    assert [r["id"] for r in results] == [f"C{i}" for i in range(1, 9)]
+
+
+# --------------------------------------------------------------------------- statistics
+def test_welch_hand_computed_and_scipy():
+    a, b = [1.0, 2.0, 4.0], [3.0, 5.0, 6.0, 9.0]
+    w = welch_test(a, b)
+    # va/na = (7/3)/3, vb/nb = 6.25/4: t = (7/3 - 5.75) / sqrt(7/9 + 1.5625)
+    assert w["t"] == pytest.approx((7 / 3 - 5.75) / math.sqrt(7 / 9 + 1.5625))
+    assert w["df"] == pytest.approx((7 / 9 + 1.5625) ** 2 / ((7 / 9) ** 2 / 2 + 1.5625 ** 2 / 3))
+    assert w["t"] == pytest.approx(-2.2334123138816575)
+    assert w["df"] == pytest.approx(4.906424158638268)
+    ref = stats.ttest_ind(a, b, equal_var=False)
+    assert w["p"] == pytest.approx(ref.pvalue)
+    assert w["p_less"] == pytest.approx(ref.pvalue / 2)
+    assert welch_test([1.0], b) is None
+
+
+def test_ratio_ci_delta_method_hand_computed():
+    r = ratio_ci([9.0, 10.0, 11.0], [4.0, 5.0, 6.0])
+    # var(log mean) = s^2 / (n m^2): 1/300 and 1/75; df = (5/300)^2 / ((1/300)^2/2 + (4/300)^2/2) = 25/8.5
+    se = math.sqrt(1 / 300 + 1 / 75)
+    assert r["se_log"] == pytest.approx(se)
+    assert r["df"] == pytest.approx(25 / 8.5)
+    q = stats.t.ppf(0.975, 25 / 8.5)
+    assert (r["ratio"], r["lo"], r["hi"]) == pytest.approx((2.0, 2 * math.exp(-q * se), 2 * math.exp(q * se)))
+    assert r["percent"] == pytest.approx(100.0)
+    assert r["lo"] * r["hi"] == pytest.approx(4.0)          # symmetric on the log scale
+
+
+def test_ratio_of_ratios_hand_computed_and_bootstrap():
+    a1, b1, a2, b2 = [9.0, 10.0, 11.0], [4.0, 5.0, 6.0], [19.0, 20.0, 21.0], [4.0, 5.0, 6.0]
+    rr = ratio_of_ratios(a1, b1, a2, b2)
+    se = math.sqrt(1 / 300 + 1 / 75 + 1 / 1200 + 1 / 75)
+    assert rr["ratio"] == pytest.approx(2.0)                  # (20/5) / (10/5)
+    assert rr["se_log"] == pytest.approx(se)
+    assert rr["z"] == pytest.approx(math.log(2.0) / se)
+    assert rr["p"] == pytest.approx(2 * stats.norm.sf(math.log(2.0) / se))
+    # a crafted data set, 200 runs a sample: the bootstrap (fixed seed) agrees with the delta method
+    rng = np.random.default_rng(7)
+    samples = [rng.normal(m, 0.1 * m, 200) for m in (500.0, 250.0, 1500.0, 500.0)]
+    delta, boot = ratio_of_ratios(*samples), bootstrap_ratio_of_ratios(*samples, n_boot=4000, seed=3)
+    assert boot["ratio"] == pytest.approx(delta["ratio"])
+    assert boot["lo"] == pytest.approx(delta["lo"], rel=0.01)
+    assert boot["hi"] == pytest.approx(delta["hi"], rel=0.01)
+    assert boot == bootstrap_ratio_of_ratios(*samples, n_boot=4000, seed=3)     # the seed fixes it
+    assert delta["p_greater"] < 1e-6 and boot["p_greater"] == 0.0
+
+
+def test_restricted_mean_counts_censored_runs_at_the_cap():
+    rows = rows_of({("uniform", "rep_att"): [10.0, 20.0, None]})
+    rm = restricted_mean(rows)
+    assert rm["cap"] == 5000.0 and rm["n"] == 3
+    assert rm["rmean"] == pytest.approx((10 + 20 + 5000) / 3)
+    half = stats.t.ppf(0.975, 2) * np.std([10, 20, 5000], ddof=1) / math.sqrt(3)
+    assert rm["rmean_ci"] == pytest.approx(half)
+    assert restricted_mean(rows_of({("uniform", "rep_att"): [10.0, 20.0]}))["rmean"] == pytest.approx(15.0)
+
+
+# --------------------------------------------------------------------------- checks and verdicts
+def test_verdict_rules():
+    assert part_verdict(["holds", "holds", "untested"]) == "reproduced"
+    assert part_verdict(["holds", "opposite"]) == "contradicted"
+    assert part_verdict(["holds", "not shown"]) == "partly"
+    assert part_verdict(["differs", "not shown"]) == "not reproduced"
+    assert part_verdict(["untested"]) == "untested"
+    assert claim_verdict(["reproduced", "reproduced"]) == "reproduced"
+    assert claim_verdict(["reproduced", "contradicted"]) == "partly"
+    assert claim_verdict(["not reproduced", "contradicted"]) == "contradicted"
+    assert claim_verdict(["reproduced", "untested"]) == "reproduced"
+    assert claim_verdict(["untested"]) == "not reproduced"
+
+
+def _tables(fast, slow, comm="ideal"):
+    rows = rows_of({("uniform", "rep_att"): fast, ("uniform", "random_walk"): slow}, comm=comm)
+    return {"t": rows}
+
+
+def _spec(kind, **extra):
+    return {"kind": kind, "table": "t", "where": {"distribution": "uniform", "world_size": 50},
+            "a": {"variant": "rep_att"}, "b": {"variant": "random_walk"}, "label": "x", **extra}
+
+
+def test_faster_check_outcomes():
+    fast, slow = [100.0, 102.0, 98.0, 101.0], [200.0, 205.0, 195.0, 199.0]
+    assert evaluate(_spec("faster"), _tables(fast, slow)).outcome == "holds"
+    assert evaluate(_spec("faster"), _tables(slow, fast)).outcome == "opposite"
+    assert evaluate(_spec("faster"), _tables(fast, [90.0, 110.0, 100.0, 104.0])).outcome == "not shown"
+    assert evaluate(_spec("faster"), {}).outcome == "untested"          # the table is not there
+    censored = evaluate(_spec("faster"), _tables(fast + [None], slow))
+    assert censored.censored == (1, 0) and "censored 1/0" in censored.test
+
+
+def test_value_and_bound_check_outcomes():
+    fast, slow = [100.0, 102.0, 98.0, 101.0], [200.0, 205.0, 195.0, 199.0]     # ratio about 0.5
+    tables = _tables(fast, slow)
+    assert evaluate(_spec("ratio_value", paper=0.5), tables).outcome == "holds"
+    assert evaluate(_spec("ratio_value", paper=0.3), tables).outcome == "differs"
+    assert evaluate(_spec("ratio_value", paper=2.0), tables).outcome == "opposite"
+    assert evaluate(_spec("ratio_bound", paper=0.6), tables).outcome == "holds"
+    assert evaluate(_spec("ratio_bound", paper=0.3), tables).outcome == "opposite"
+
+
+def test_missing_tables_are_not_yet_run_and_robustness_is_used(tmp_path):
+    fast, slow = [100.0, 102.0, 98.0, 101.0], [200.0, 205.0, 195.0, 199.0]
+    write_table(tmp_path / "exp1_idealised",
+                rows_of({(d, v): (fast if v == "rep_att" else slow) for d in ("uniform", "one_cluster")
+                         for v in ("rep_att", "random_walk", "repeller")}))
+    tables, sources, extras = load_tables(tmp_path)
+    assert tables["exp2_noise_queue"] is None
+    assert {s["name"]: s["note"] for s in sources}["exp7_robustness"] == "not yet run"
+    layout = [dict(r, layout=lay) for lay in ("seed_a", "seed_b")
+              for r in rows_of({("uniform", "rep_att"): fast if lay == "seed_a" else slow,
+                                ("uniform", "random_walk"): slow})]
+    write_table(tmp_path / "exp7_robustness", layout)
+    out = tmp_path / "REPRODUCTION.md"
+    write_reproduction(tmp_path, out, figures=False)
+    text = out.read_text()
+    assert "not yet run (exp2_noise_queue)" in text
+    assert "| layout=seed_a |" in text and "| layout=seed_b |" in text
+    assert "uniform: Rep-Att < Random Walk: not shown" in text        # seed_b: equal times
+    assert [c for c, _ in conditions(layout)] == ["layout=seed_a", "layout=seed_b"]
+
+
+def test_sensitivity_table_borrows_random_walk_and_separates_the_filter(tmp_path):
+    fast, slow, mid = [100.0, 102.0, 98.0, 101.0], [200.0, 205.0, 195.0, 199.0], [150.0, 152.0, 148.0, 151.0]
+    rows = [dict(r, choice="default") for r in
+            rows_of({("uniform", "random_walk"): slow}, comm="noisy_sound", queue=40)
+            + rows_of({("uniform", "rep_att"): fast}, comm="noisy_sound", queue=40)]
+    rows += [dict(r, choice="sliding_filter")                 # no Random Walk: it hears nothing
+             for r in rows_of({("uniform", "rep_att"): [300.0, 305.0, 295.0, 299.0]}, comm="noisy_sound",
+                              queue=40)]
+    rows += [dict(r, choice="noise_free_q40")
+             for r in rows_of({("uniform", "rep_att"): mid}, comm="sound", queue=40)]
+    rows += [dict(r, choice="noise_free_q1") for r in rows_of({("uniform", "rep_att"): slow}, comm="sound")]
+    write_table(tmp_path / "sens_choices", rows)
+    out = tmp_path / "REPRODUCTION.md"
+    write_reproduction(tmp_path, out, figures=False)
+    c5 = out.read_text().split("## C5")[1].split("## C6")[0]
+    assert "| choice=default | 2 | partly |" in c5              # C5's two uniform checks against Random Walk
+    assert "| choice=sliding_filter | 2 | contradicted |" in c5  # 300 s against the default's 200 s
+    c6 = out.read_text().split("## C6")[1].split("## C7")[0]
+    assert "The filter apart from the noise (`sens_choices`" in c6
+    assert "| uniform | 0.752 (" in c6                  # noise-free Q40 / noise-free Q1 = 150.25 / 199.75
+
+
+def test_cli_reproduce_writes_report_and_readme(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n\n{README_BEGIN}\nSTALE BLOCK\n{README_END}\n\nrest\n")
+    write_table(tmp_path / "reports" / "exp1_idealised",
+                rows_of({("uniform", v): [100.0, 102.0, 98.0] for v in ("rep_att", "random_walk")}))
+    assert cli.main(["reproduce", "--reports", str(tmp_path / "reports"), "--readme", str(readme)]) == 0
+    assert (tmp_path / "reports" / "REPRODUCTION.md").is_file()
+    text = readme.read_text()
+    assert text.startswith("intro\n") and text.endswith("\n\nrest\n") and "STALE BLOCK" not in text
+    assert "- **C1** (exp 1)" in text
