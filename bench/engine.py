@@ -36,12 +36,12 @@ import os
 
 os.environ["NUMBA_NUM_THREADS"] = "1"  # before numba is imported
 
-import argparse  # noqa: E402
+import argparse  # noqa: E402, I100
 import json  # noqa: E402
+from pathlib import Path  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
-from pathlib import Path  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
@@ -93,7 +93,7 @@ def measure_engine(overrides, seeds, sim_seconds):
 
 
 def measure_reference(seconds):
-    """(simulated s, wall s) of the plain-Python reference world."""
+    """Return (simulated s, wall s) of the plain-Python reference world."""
     from repatt_ros.core.params import load_params
     from sim_world.engine.reference import ReferenceWorld
 

@@ -2,6 +2,7 @@
 """Benchmark of the ROS 2 + pybullet swarm: real-time factor and messages per second.
 
     python bench/ros_swarm.py [--robots 36] [--sim-time 20] [--json]
+    python bench/ros_swarm.py --live [--sim-time 20] [--repeats 3] [--concurrent] [--json]
 
 Measured side by side in one run, on this machine:
 
@@ -16,6 +17,13 @@ Measured side by side in one run, on this machine:
   EventsExecutor, one process), from which ``message_floor_ms_per_step`` (the
   messages of one lockstep step at that cost) follows.
 
+``--live``: instead, the cost of ``repatt-swarm --live`` (issue 14: at most 10 %): a
+4-robot lockstep run (composed, seed 1) of ``--sim-time`` s without the live view, with it
+(no viewer) and with it and a viewer subscribed to every channel, interleaved
+``--repeats`` times after one warm-up run (the numba cache; ``--concurrent``: the three of
+a repeat at the same time, sharing the load of a busy machine); wall and CPU times in s,
+medians; and ``tick``: the time of one update of the view for 36 robots, in process.
+
 Target (issue 4): >= 2x real time for 36 robots.  The wall time of a lockstep step is
 at least physics + controllers + messages x per-message cost, all in Python.
 """
@@ -24,10 +32,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from pathlib import Path
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -47,6 +55,169 @@ def swarm(robots: int, sim_time: float, workers: int) -> dict:
             "steps": s["steps"], "startup_s": round(s["startup_s"], 2),
             "ms_per_step": round(1e3 * s["sim_time"] / s["real_time_factor"] / s["steps"], 2),
             "processes": s["processes"]}
+
+
+def _viewer(proc, counts: dict) -> None:
+    """Be a Foxglove viewer of ``proc`` (a ``repatt-swarm --live 0``) until it closes.
+
+    Reads the port from its stderr, subscribes to every channel and counts the messages.
+    """
+    import re
+    import struct
+    from websockets.sync.client import connect
+    for line in proc.stderr:
+        m = re.search(r"ws://localhost:(\d+)", line)
+        if m:
+            break
+    else:
+        return
+    try:
+        with connect(f"ws://127.0.0.1:{m.group(1)}",
+                     subprotocols=["foxglove.websocket.v1", "foxglove.sdk.v1"]) as ws:
+            while True:
+                data = ws.recv(timeout=600)
+                if isinstance(data, str):
+                    msg = json.loads(data)
+                    if msg["op"] == "advertise":
+                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                            {"id": c["id"], "channelId": c["id"]} for c in msg["channels"]]}))
+                elif data[0] == 1:
+                    counts["messages"] = counts.get("messages", 0) + 1
+                    counts["bytes"] = counts.get("bytes", 0) + len(data)
+                    counts["last_log_time_s"] = struct.unpack_from("<Q", data, 5)[0] / 1e9
+    except Exception:  # noqa: BLE001 - the run ended: the server closed the connection
+        pass
+
+
+def live_run(robots: int, sim_time: float, live: str) -> dict:
+    """Run one composed lockstep swarm; return its wall times (s).
+
+    ``live``: "off", "server" (``--live 0``) or "viewer" (and a client subscribed to every channel).
+    """
+    import threading
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    argv = [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(robots),
+            "--time-cap", str(sim_time), "--seed", "1", "--json", "--no-progress"]
+    argv += [] if live == "off" else ["--live", "0"]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    counts: dict = {}
+    reader = threading.Thread(target=_viewer if live == "viewer" else
+                              (lambda p, c: c.update(stderr=p.stderr.read())), args=(proc, counts))
+    reader.start()
+    out = proc.stdout.read()
+    _, status, usage = os.wait4(proc.pid, 0)     # CPU time: steadier than wall on a busy machine
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    reader.join()
+    if proc.returncode != 0:
+        raise RuntimeError(f"{live}: exit {proc.returncode}: {counts.get('stderr', '')[-2000:]}")
+    s = json.loads(out.strip().splitlines()[-1])
+    run_wall = s["sim_time"] / s["real_time_factor"]
+    return {"wall_time_s": round(s["wall_time"], 2), "run_wall_s": round(run_wall, 2),
+            "cpu_s": round(usage.ru_utime + usage.ru_stime, 2), "steps": s["steps"],
+            **({"viewer": counts} if live == "viewer" else {})}
+
+
+def live_tick(robots: int, ticks: int = 300) -> dict:
+    """Time one update of the live view (:meth:`LiveView.tick`) in this process.
+
+    The world: the paper scenario's with ``robots``; without and with a viewer subscribed
+    to every channel; the fraction of wall time the view takes at its rate follows.
+    """
+    import threading
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("ROS_DOMAIN_ID", str(180 + os.getpid() % 20))
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+    from repatt_ros.ros.world_node import WorldNode
+    from repatt_ros.tools.live_view import LIVE_PERIOD_S, LiveView
+    rclpy.init()
+    out = {"robots": robots, "period_s": LIVE_PERIOD_S}
+    try:
+        world = WorldNode(parameter_overrides=[Parameter("robots", value=robots)])
+        view = LiveView(world, 0, period=3600.0)          # ticks by hand only
+        ex = EventsExecutor()
+        for n in (world, view.node):
+            ex.add_node(n)
+        world.markers_pub.publish(world.markers(world.world.observe(), world.stamp()))
+        end = time.time() + 30
+        while len(view.latest) < len(view.markers) and time.time() < end:
+            ex.spin_once(timeout_sec=0.05)
+        out["marker_bytes"] = {t: len(b) for t, b in view.latest.items()}
+        viewer = {"messages": 0}
+        for case in ("no_viewer", "viewer"):
+            if case == "viewer":
+                threading.Thread(target=_tick_viewer, args=(view.port, viewer), daemon=True).start()
+                while viewer["messages"] < 1 and time.time() < end + 30:
+                    view.tick()
+                    time.sleep(0.05)
+            t0 = time.perf_counter()
+            for _ in range(ticks):
+                view.tick()
+            ms = 1e3 * (time.perf_counter() - t0) / ticks
+            out[f"{case}_ms_per_tick"] = round(ms, 3)
+            out[f"{case}_wall_fraction"] = round(ms / 1e3 / LIVE_PERIOD_S, 5)
+        out["viewer_messages"] = viewer["messages"]
+        view.close()
+        view.node.destroy_node()
+        world.destroy_node()
+    finally:
+        rclpy.shutdown()
+    return out
+
+
+def _tick_viewer(port: int, counts: dict) -> None:
+    """Be a Foxglove client on ``port`` subscribed to every channel; count the messages."""
+    from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
+    with connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.websocket.v1", "foxglove.sdk.v1"]) as ws:
+        try:
+            while True:
+                data = ws.recv(timeout=600)
+                if isinstance(data, str):
+                    msg = json.loads(data)
+                    if msg["op"] == "advertise":
+                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                            {"id": c["id"], "channelId": c["id"]} for c in msg["channels"]]}))
+                else:
+                    counts["messages"] += data[0] == 1
+        except ConnectionClosed:          # the view was closed
+            pass
+
+
+def live_overhead(robots: int, sim_time: float, repeats: int, concurrent: bool = False) -> dict:
+    """Run without / with ``--live`` (no viewer / a viewer), interleaved; return the medians.
+
+    The overhead of each: its run wall time after start-up relative to the run without.
+    ``concurrent``: the three kinds of each repeat run at the same time, so that they share
+    whatever else loads the machine.
+    """
+    import statistics
+    import threading
+    live_run(robots, min(sim_time, 5.0), "off")            # warm-up: compiles the numba cache
+    runs: dict = {"off": [], "server": [], "viewer": []}
+    for _ in range(repeats):
+        if not concurrent:
+            for mode in runs:
+                runs[mode].append(live_run(robots, sim_time, mode))
+            continue
+        threads = [threading.Thread(target=lambda m=m: runs[m].append(live_run(robots, sim_time, m)))
+                   for m in runs]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    out = {"robots": robots, "sim_time_s": sim_time, "repeats": repeats, "concurrent": concurrent,
+           "runs": runs}
+    base = statistics.median(r["run_wall_s"] for r in runs["off"])
+    for mode, rs in runs.items():
+        med = statistics.median(r["run_wall_s"] for r in rs)
+        out[f"{mode}_run_wall_s"] = round(med, 2)
+        out[f"{mode}_wall_time_s"] = round(statistics.median(r["wall_time_s"] for r in rs), 2)
+        out[f"{mode}_cpu_s"] = round(statistics.median(r["cpu_s"] for r in rs), 2)
+        out[f"{mode}_overhead"] = round(med / base - 1.0, 3)
+    return out
 
 
 def physics(robots: int, steps: int = 200) -> dict:
@@ -123,8 +294,21 @@ def main(argv=None) -> int:
     ap.add_argument("--sim-time", type=float, default=20.0, help="s simulated per swarm run")
     ap.add_argument("--modes", default="workers_1,workers_2,inline")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--live", action="store_true",
+                    help="measure repatt-swarm --live instead (4 robots unless --robots is given)")
+    ap.add_argument("--repeats", type=int, default=3, help="runs of each kind with --live")
+    ap.add_argument("--concurrent", action="store_true",
+                    help="with --live: the three kinds of each repeat at the same time (a busy machine)")
     args = ap.parse_args(argv)
     t0 = time.time()
+    if args.live:
+        robots = args.robots if "--robots" in (argv if argv is not None else sys.argv) else 4
+        out = {"tick": live_tick(36)}                        # the paper's swarm: the largest
+        out.update(live_overhead(robots, args.sim_time, args.repeats, args.concurrent))
+        out["wall_time_s"] = round(time.time() - t0, 1)
+        print(json.dumps(out) if args.json else
+              "\n".join(f"{k}: {v}" for k, v in out.items() if k != "runs"))
+        return 0
     out = {"robots": args.robots, "sim_time_s": args.sim_time, "cores": os.cpu_count(),
            "target_real_time_factor": 2.0}
     for mode in args.modes.split(","):

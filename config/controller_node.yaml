@@ -13,6 +13,8 @@ controller_node:
     nest_y: 0.0              # m, the nest in the odom frame (y)
     lockstep: false          # true: step once per full set of inputs (mic/*, bumper, targets, carried,
                              # processing, odom: one each), the world node's lockstep; false: per odom
+    frame_prefix: ""         # frames of this robot: "" keeps the driver's odom / base_link (one real
+                             # robot); repatt-swarm sets robot_<i>/ (robot_<i>/odom, robot_<i>/base_link)
     virtual_walls: false     # true: the rectangle below (odom frame) acts as walls that bump the robot
                              # (SPEC experiment 5, a real robot in a 5 m x 3 m arena)
     virtual_walls_center_x: 0.0   # m, centre of the virtual arena in odom (x)

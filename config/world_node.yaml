@@ -10,7 +10,11 @@ world_node:
     lockstep: true           # step k+1 only once every robot sent its step-k commands (count barrier)
     step_timeout: 5.0        # s of wall time before the laggards of a step are logged
     fail_on_timeout: false   # true: stop (raise) at the first step_timeout instead of waiting on
+    connect_timeout: 60.0    # s of wall time without a new controller connection (counted from the last
+                             # new one) before a lockstep world that misses some exits 1 naming them
     realtime: false          # true: pace the steps to the wall clock at robot.control_rate (40 Hz)
+    cmd_vel_timeout: 0.5     # s of sim time a free-running world drives a robot on its last cmd_vel before
+                             # stopping its wheels (a dead controller); 0: no watchdog
     max_steps: 0             # stop after this many steps; 0: no limit
     markers_period: 0.25     # s of sim time between /world/markers (MarkerArray for Foxglove); 0: none
     config_file: ""          # a partial params file (config/params.yaml layout) applied over the defaults,

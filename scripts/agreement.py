@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Do the fast engine and the ROS 2 + pybullet stack agree?  The same reduced scenario,
-run ``--runs`` times on each platform, compared by its T distribution.
+"""Do the fast engine and the ROS 2 + pybullet stack agree?  The same reduced scenario.
+
+Run ``--runs`` times on each platform, compared by its T distribution.
 
     python scripts/agreement.py [--runs 20] [--jobs 1] [--out reports/agreement]
 
@@ -16,20 +17,20 @@ a two-sided Mann-Whitney U test and a figure (strip plot and empirical CDFs).
 from __future__ import annotations
 
 import argparse
+from concurrent.futures import as_completed, ThreadPoolExecutor
 import json
 import os
+from pathlib import Path
 import subprocess
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
-from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sim_world.experiments.runner import ResultsTable, append_session  # noqa: E402
+from sim_world.experiments.runner import append_session, ResultsTable  # noqa: E402
 
 SCENARIO = {"robots": 8, "targets": 40, "world_size": 20.0, "distribution": "two_clusters",
             "variant": "rep_att", "comm": "ideal", "queue": 1, "fraction": 0.5, "time_cap": 1500.0}
@@ -124,7 +125,7 @@ def report(rows, out: Path, meta: dict) -> Path:
 
 
 def _check_row(row: dict) -> None:
-    """ValueError unless ``row`` is a complete results row (a killed writer's is cut)."""
+    """Raise ValueError unless ``row`` is a complete results row (a killed writer's is cut)."""
     int(row["seed"]), float(row["sim_time"])
     if row["t"]:
         float(row["t"])

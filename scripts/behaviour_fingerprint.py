@@ -16,12 +16,12 @@ check to a few minutes; the censoring rule is part of what is compared.
 from __future__ import annotations
 
 import argparse
+from concurrent.futures import ThreadPoolExecutor
 import json
 import os
 import shutil
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 
 SEEDS = (1, 2, 3, 4, 5)
 VARIANTS = ("random_walk", "repeller", "rep_att")

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Experiment 5 (single-robot sound-source localisation) on the ROS 2 + pybullet stack,
-reported beside the fast engine's runs of the same settings.
+"""Experiment 5 (single-robot sound-source localisation) on the ROS 2 + pybullet stack.
+
+Reported beside the fast engine's runs of the same settings.
 
     python scripts/exp5_ros.py [--reps 30] [--jobs 2] [--out reports/exp5_ros]
 
@@ -18,21 +19,21 @@ more time within 1 m than Random Walk, per platform) adds the fast engine's rows
 from __future__ import annotations
 
 import argparse
+from concurrent.futures import as_completed, ThreadPoolExecutor
 import csv
 import json
 import os
+from pathlib import Path
 import subprocess
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
-from pathlib import Path
 
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sim_world.experiments.runner import ResultsTable, append_session  # noqa: E402
+from sim_world.experiments.runner import append_session, ResultsTable  # noqa: E402
 
 DEFINITION = ROOT / "config" / "experiments" / "exp5_source_localisation.yaml"
 FAST_RESULTS = ROOT / "reports" / "exp5_source_localisation" / "results.csv"
@@ -43,7 +44,7 @@ BASE_SEED = 5005
 
 
 def swarm_command(definition: dict, variant: str, seed: int, time_cap: float) -> list[str]:
-    """The repatt-swarm command line of one run (world keys via --world-set, controller via --set)."""
+    """Return the repatt-swarm command line of one run (world keys via --world-set, controller via --set)."""
     base = definition["base"]
     cmd = [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", "1", "--targets", "0",
            "--world-size", str(base["world.size"]), "--variant", variant,
@@ -92,7 +93,7 @@ def fast_rows() -> list[dict]:
 
 
 def _check_row(row: dict) -> None:
-    """ValueError unless ``row`` is a complete results row (a killed writer's is cut)."""
+    """Raise ValueError unless ``row`` is a complete results row (a killed writer's is cut)."""
     int(row["rep"]), int(row["seed"]), float(row["sim_time"])
     [float(row[c]) for c in BAND_COLUMNS]
 

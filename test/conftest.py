@@ -17,6 +17,9 @@ import pytest  # noqa: E402
 from repatt_ros.core.params import load_params  # noqa: E402
 
 LAYERS = ("core", "worlds", "experiments", "ros", "e2e")
+#: the ament_python template's linter tests, at the top of test/ as the template has them
+#: (marked ``linter`` and ``flake8`` / ``pep257`` by the files themselves)
+LINTER_TESTS = ("test_flake8.py", "test_pep257.py")
 _HERE = Path(__file__).resolve().parent
 
 
@@ -25,6 +28,8 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         rel = Path(str(item.fspath)).resolve().relative_to(_HERE)
         layer = rel.parts[0] if len(rel.parts) > 1 else None
+        if layer is None and rel.name in LINTER_TESTS:
+            continue
         if layer not in LAYERS:
             raise pytest.UsageError(f"{rel}: every test lives in one of the layer folders {LAYERS}")
         item.add_marker(getattr(pytest.mark, layer))
@@ -42,7 +47,7 @@ def rng():
 
 @pytest.fixture(scope="module")
 def ros():
-    """rclpy initialised for one test module (ROS tests: real pub/sub on loopback)."""
+    """Initialise rclpy for one test module (ROS tests: real pub/sub on loopback)."""
     rclpy = pytest.importorskip("rclpy")
     rclpy.init()
     yield
@@ -51,7 +56,7 @@ def ros():
 
 @pytest.fixture
 def two_tone_wav(tmp_path):
-    """A WAV of :func:`helpers.two_tone_signal` (16 kHz)."""
+    """Return a WAV of :func:`helpers.two_tone_signal` (16 kHz)."""
     path = tmp_path / "two_tones.wav"
     from helpers import RATE, two_tone_signal
     from repatt_ros.core.mic_analysis import write_wav

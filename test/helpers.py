@@ -31,7 +31,8 @@ def wait_until(cond, timeout=30.0, what=None):
         if cond():
             return True
         time.sleep(0.005)
-    raise AssertionError(f"timed out waiting for {what or 'the condition on line %d' % cond.__code__.co_firstlineno}")
+    raise AssertionError(
+        f"timed out waiting for {what or 'the condition on line %d' % cond.__code__.co_firstlineno}")
 
 
 class WallTicks:

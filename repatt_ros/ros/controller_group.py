@@ -4,7 +4,8 @@
 
 ``repatt-swarm`` starts one such process per group of robots (its composed mode);
 every robot ``i`` of the group is a :class:`repatt_ros.ros.controller_node.ControllerNode`
-in namespace ``/robot_<i>`` with ``robot_id = i``, ``seed``, ``lockstep = true`` and
+in namespace ``/robot_<i>`` with ``robot_id = i``, ``frame_prefix = robot_<i>/``, ``seed``,
+``lockstep = true`` and
 the ``--set`` parameters (``section.key=value`` of config/params.yaml or a node
 parameter of config/controller_node.yaml).  The nodes share rclpy's C++
 ``EventsExecutor``.  The process exits 0 on SIGINT / SIGTERM and when its parent
@@ -45,7 +46,7 @@ def die_with_parent() -> None:
 
 
 def typed(value: str):
-    """A ``--set`` value as the YAML scalar it spells (0.05 -> float, true -> bool)."""
+    """Return a ``--set`` value as the YAML scalar it spells (0.05 -> float, true -> bool)."""
     import yaml
     return yaml.safe_load(value)
 
@@ -98,7 +99,8 @@ def main(argv=None) -> int:
     code = 0
     try:
         for i in robots:
-            values = {"robot_id": i, "seed": args.seed, "lockstep": True, **extra}
+            values = {"robot_id": i, "seed": args.seed, "lockstep": True,
+                      "frame_prefix": itf.robot_frame_prefix(i), **extra}
             nodes.append(ControllerNode(namespace=itf.robot_namespace(i), parameter_overrides=[
                 Parameter(k, value=v) for k, v in values.items()]))
         ex = EventsExecutor() if args.executor == "events" else SingleThreadedExecutor()

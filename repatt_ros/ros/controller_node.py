@@ -2,7 +2,8 @@
 
 Subscribes to the robot's sensor topics, keeps the latest of each, and on every
 ``odom`` message runs one control step of :class:`repatt_ros.core.robot_controller.RobotController`
-(:func:`repatt_ros.core.policy.controller_step` with N = 1, the very code the fast engine runs), then publishes ``cmd_vel``, ``speaker``,
+(:func:`repatt_ros.core.policy.controller_step` with N = 1, the very code the fast engine runs),
+then publishes ``cmd_vel``, ``speaker``,
 ``state`` and ``requests`` (see :mod:`repatt_ros.ros.protocol`).  Positions given to
 the core are relative to the nest (``nest_x``, ``nest_y`` in odom).  A watchdog
 publishes a zero ``cmd_vel`` when no odometry arrived for ``watchdog_timeout``
@@ -25,6 +26,21 @@ range); a bad value is refused with a message naming it.  robot_id, seed, nest_x
 nest_y and lockstep are read-only; a change of a Rep-Att key restarts the controller
 on the new values, a change of the walls or the watchdog applies at once.
 
+Input checks (:mod:`repatt_ros.ros.input_checks`, through :func:`repatt_ros.ros.protocol.feed`):
+a non-finite or negative microphone intensity, a non-finite odometry pose and an unknown
+bumper code are dropped and counted, never handed to the core, which keeps its last valid
+value.  In lockstep a dropped message still counts for the barrier, so the step goes on
+(on a bad odometry: with the last valid pose, the odom origin before any); free-running,
+a bad odometry runs no step.  The counts go out on ``/diagnostics``
+(:mod:`repatt_ros.ros.diagnostics`, hardware_id ``robot_<robot_id>``): in lockstep after
+the step whose odometry stamp (sim time) reaches the next whole second, so the statuses
+are deterministic; free-running once a second of the node's clock.
+
+Frames: ``frame_prefix`` (read-only, default "": a single real robot keeps the driver's
+``odom`` / ``base_link``; ``repatt-swarm`` sets ``robot_<i>/``) names the frame the
+odometry should come in (``<frame_prefix>odom``); a message in another frame is used all
+the same, with one warning per frame.
+
 Virtual walls (SPEC experiment 5, a real robot in an arena drawn in odometry): with
 ``virtual_walls: true`` the robot treats the rectangle of ``virtual_walls_size_x`` x
 ``virtual_walls_size_y`` m centred on (``virtual_walls_center_x``, ``_center_y``) in
@@ -33,13 +49,14 @@ twice robot.radius.  Off by default, and then nothing changes.
 """
 from __future__ import annotations
 
-
-from repatt_ros.ros import protocol as itf
-from repatt_ros.ros.node_params import CONTROLLER_KEYS, SchemaNode
-from repatt_ros.ros.lockstep import InputCounter
-from repatt_ros.core.params import ParamError, apply_overrides, load_params
+from repatt_ros.core.params import apply_overrides, load_params, ParamError
 from repatt_ros.core.robot_controller import RobotController
 from repatt_ros.core.virtual_walls import PARAMETERS as WALL_PARAMETERS, walls_from_settings
+from repatt_ros.ros import protocol as itf
+from repatt_ros.ros.diagnostics import Every, NodeDiagnostics
+from repatt_ros.ros.input_checks import DropCounts
+from repatt_ros.ros.lockstep import InputCounter
+from repatt_ros.ros.node_params import CONTROLLER_KEYS, SchemaNode
 
 #: the per-step input topics whose messages the lockstep barrier counts (the protocol's)
 LOCKSTEP_INPUTS = itf.LOCKSTEP_INPUTS
@@ -56,6 +73,13 @@ class ControllerNode(SchemaNode):
         self.lockstep = values["lockstep"]
         self.counter = InputCounter(LOCKSTEP_INPUTS)   # lockstep: messages since the last step
         self._odom = None
+        self._pose = None                              # the last valid (x, y, heading) in odom
+        self.drops = DropCounts(LOCKSTEP_INPUTS)       # inputs dropped by the checks
+        self.odom_frame = itf.frame_ids(values["frame_prefix"])[0]
+        self._warned_frames: set[str] = set()
+        self.diagnostics = NodeDiagnostics(self, f"robot_{values['robot_id']}",
+                                           t0_s=0.0 if self.lockstep else None)
+        self._diag_due = Every()
         qos = itf.QOS_DEPTH
         for topic in LOCKSTEP_INPUTS:                  # in the world's order: odom, the trigger, last
             callback = self._on_odom if topic == itf.ODOM else \
@@ -67,6 +91,10 @@ class ControllerNode(SchemaNode):
         self.last_odom = self.get_clock().now()
         self.stopped = False
         self.create_timer(WATCHDOG_PERIOD_S, self._watchdog)
+        if not self.lockstep:      # a robot or its rehearsal: one line saying it is up
+            self.get_logger().info(
+                f"robot_{values['robot_id']}: {self.params.controller.variant}, free-running (a step "
+                f"per odom), virtual walls {'off' if self.walls is None else 'on'}; waiting for odom")
 
     @property
     def steps(self) -> int:
@@ -75,8 +103,11 @@ class ControllerNode(SchemaNode):
 
     # --- parameters --------------------------------------------------------
     def _derive(self, values: dict):
-        """(Params of the core keys, the virtual walls or None); ValueError names a wall size
-        not above 2 * robot.radius.  Run on every change (repatt_ros.ros.node_params)."""
+        """(Params of the core keys, the virtual walls or None).
+
+        ValueError names a wall size not above 2 * robot.radius.  Run on every change
+        (repatt_ros.ros.node_params).
+        """
         params = apply_overrides(getattr(self, "params", None) or load_params(),
                                  {k: values[k] for k in CONTROLLER_KEYS})
         walls = walls_from_settings({k: values[k] for k in WALL_PARAMETERS}, params.robot.radius)
@@ -99,12 +130,18 @@ class ControllerNode(SchemaNode):
 
     # --- inputs ------------------------------------------------------------
     def _on_input(self, topic, msg):
-        """A sensor message (any input but odom): decoded into the controller."""
-        try:
-            itf.feed(self.robot, topic, msg)
-        except ValueError as exc:       # a bad bumper code: logged and ignored
-            self.get_logger().warn(str(exc))
+        """Check and decode a sensor message (any input but odom) into the controller.
+
+        A bad value is dropped and counted; the lockstep barrier counts the message either way.
+        """
+        if not itf.feed(self.robot, topic, msg):
+            self._dropped(topic)
         self._arrived(topic)
+
+    def _dropped(self, topic):
+        self.drops.drop(topic)
+        self.get_logger().warn(f"{topic}: dropped a non-finite or out-of-range value "
+                               f"({self.drops.counts[topic]} so far)", throttle_duration_sec=5.0)
 
     def _arrived(self, topic):
         """Lockstep: count a message of ``topic``; step once every input has one."""
@@ -126,19 +163,40 @@ class ControllerNode(SchemaNode):
             self._step(msg)
 
     def _step(self, msg):
-        self._publish(self.robot.step(*itf.decode_pose(msg)))
+        """One control step on odometry ``msg`` (lockstep: also when its pose was dropped)."""
+        pose = itf.decode_valid_pose(msg)
+        if pose is None:
+            self._dropped(itf.ODOM)
+            if not self.lockstep:
+                return                      # free-running: no step; the watchdog keeps count
+            pose = self._pose or (0.0, 0.0, 0.0)
+        else:
+            self._pose = pose
+        if msg.header.frame_id != self.odom_frame and msg.header.frame_id not in self._warned_frames:
+            self._warned_frames.add(msg.header.frame_id)
+            self.get_logger().warn(f"odom in frame {msg.header.frame_id!r}, expected "
+                                   f"{self.odom_frame!r} (parameter frame_prefix); using it")
+        self._publish(self.robot.step(*pose))
         self.last_odom = self.get_clock().now()
         self.stopped = False
+        if self.lockstep:                   # sim time of the step: deterministic statuses
+            t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            if self._diag_due.due(t_ns):
+                self.diagnostics.publish(t_ns * 1e-9, self.steps, self.drops.counts,
+                                         stamp=msg.header.stamp)
 
     # --- outputs -----------------------------------------------------------
     def _publish(self, d):
-        """The four outputs of decision ``d``, in :data:`repatt_ros.ros.protocol.OUTPUTS` order."""
+        """Publish the four outputs of decision ``d``, in :data:`repatt_ros.ros.protocol.OUTPUTS` order."""
         for topic, msg in itf.encode_decision(d, self._out).items():
             self.pubs[topic].publish(msg)
 
     def _watchdog(self):
         if self.lockstep:   # the world waits for our commands: silence is a pause, not a fault
             return
+        now_ns = self.get_clock().now().nanoseconds
+        if self._diag_due.due(now_ns):     # free-running: once a second of the node's clock
+            self.diagnostics.publish(now_ns * 1e-9, self.steps, self.drops.counts)
         timeout = float(self.get_parameter("watchdog_timeout").value)
         silent = (self.get_clock().now() - self.last_odom).nanoseconds * 1e-9
         if silent > timeout and not self.stopped:
@@ -150,7 +208,6 @@ class ControllerNode(SchemaNode):
 def main(args=None) -> int:
     from repatt_ros.ros.node_main import run_node
     return run_node("controller_node", ControllerNode, args, {ParamError: 2})
-
 
 
 if __name__ == "__main__":

@@ -23,6 +23,11 @@ one: one line naming it, exit status 2) and read-only afterwards.
 ``kobuki_ros_interfaces`` is imported only by :func:`main`; without it the node says so
 in one line and exits with status 1.
 
+Input checks (:mod:`repatt_ros.ros.input_checks`): a BumperEvent with an unknown code and
+an odometry message with a non-finite pose are dropped and counted (:attr:`KobukiBridge.drops`,
+per input topic parameter ``kobuki_bumper`` / ``kobuki_odom``), and the counts go out on
+``/diagnostics`` once a second of the node's clock (:mod:`repatt_ros.ros.diagnostics`).
+
 The mappings are the pure functions :func:`bumper_data` and :func:`velocity`.
 :class:`KobukiBridge` takes the bumper message type as an argument (``bumper_type``,
 ``bumper_fields``) only so that tests can run it without the Kobuki package; on the
@@ -32,8 +37,8 @@ from __future__ import annotations
 
 import importlib
 import math
-import sys
 from operator import attrgetter
+import sys
 from typing import Callable, Mapping
 
 from geometry_msgs.msg import Twist
@@ -42,9 +47,11 @@ from rclpy.exceptions import InvalidTopicNameException
 from rclpy.validate_topic_name import validate_topic_name
 from std_msgs.msg import UInt8MultiArray
 
-from repatt_ros.ros import protocol as itf
-from repatt_ros.ros.node_params import SchemaNode
 from repatt_ros.core.params import ParamError
+from repatt_ros.ros import protocol as itf
+from repatt_ros.ros.diagnostics import NodeDiagnostics
+from repatt_ros.ros.input_checks import bumper_ok, DropCounts, pose_ok
+from repatt_ros.ros.node_params import SchemaNode
 
 NODE_NAME = "kobuki_bridge"
 KOBUKI_PACKAGE = "kobuki_ros_interfaces"
@@ -61,28 +68,30 @@ class KobukiInterfacesMissing(ImportError):
 
 # --- pure mappings ---------------------------------------------------------------
 def bumper_data(bumper: int, state: int) -> list[int]:
-    """The controller's ``bumper`` data of a Kobuki BumperEvent: ``[bumper, state]``.
+    """Return the controller's ``bumper`` data of a Kobuki BumperEvent: ``[bumper, state]``.
 
     Kobuki's constants are the controller's (LEFT=0 CENTER=1 RIGHT=2, RELEASED=0
     PRESSED=1); anything else raises ValueError.
     """
-    if bumper not in itf.BUMPER_BEARING:
-        raise ValueError(f"BumperEvent.bumper = {bumper!r} is not LEFT=0, CENTER=1 or RIGHT=2")
-    if state not in (itf.RELEASED, itf.PRESSED):
+    if not bumper_ok(bumper, state):
+        if bumper not in itf.BUMPER_BEARING:
+            raise ValueError(f"BumperEvent.bumper = {bumper!r} is not LEFT=0, CENTER=1 or RIGHT=2")
         raise ValueError(f"BumperEvent.state = {state!r} is not RELEASED=0 or PRESSED=1")
     return [int(bumper), int(state)]
 
 
 def velocity(linear_x: float, angular_z: float) -> tuple[float, float]:
-    """The Kobuki's (linear.x, angular.z) for a controller command; non-finite -> (0, 0)."""
+    """Return the Kobuki's (linear.x, angular.z) for a controller command; non-finite -> (0, 0)."""
     if not (math.isfinite(linear_x) and math.isfinite(angular_z)):
         return 0.0, 0.0
     return float(linear_x), float(angular_z)
 
 
 def check_topics(values: Mapping) -> None:
-    """ParamError naming the first of the (each already checked) topic parameters that is
-    not a valid ROS topic name."""
+    """Raise ParamError naming the first topic parameter that is not a valid ROS topic name.
+
+    The parameters are each already checked.
+    """
     for key in TOPIC_PARAMETERS:
         try:
             validate_topic_name(values[key])
@@ -103,8 +112,11 @@ def load_bumper_type():
 
 # --- the node --------------------------------------------------------------------
 class KobukiBridge(SchemaNode):
-    """The bridge.  ``bumper_type`` is the Kobuki BumperEvent class (tests: a stand-in),
-    ``bumper_fields(msg) -> (bumper, state)`` reads one (default: its two fields)."""
+    """The bridge.
+
+    ``bumper_type`` is the Kobuki BumperEvent class (tests: a stand-in), ``bumper_fields(msg) -> (bumper,
+    state)`` reads one (default: its two fields).
+    """
 
     def __init__(self, bumper_type, bumper_fields: Callable | None = None,
                  name: str = NODE_NAME, **kwargs):
@@ -126,6 +138,10 @@ class KobukiBridge(SchemaNode):
         if s["odom_rate"] > 0.0:
             self.create_timer(1.0 / s["odom_rate"], self._forward_latest_odom)
         self.counts = dict.fromkeys(("cmd_vel", "bumper", "odom"), 0)
+        self.drops = DropCounts(("kobuki_bumper", "kobuki_odom"))
+        ns = self.get_namespace().strip("/")
+        self.diagnostics = NodeDiagnostics(self, ns)
+        self.create_timer(1.0, self._publish_diagnostics)
         r = self.resolved
         self.get_logger().info(
             f"{r['controller_cmd_vel']} -> {r['kobuki_velocity']}, {r['kobuki_bumper']} -> "
@@ -133,8 +149,10 @@ class KobukiBridge(SchemaNode):
             + (f"(at {s['odom_rate']:g} Hz)" if s["odom_rate"] > 0 else "(every message)"))
 
     def _resolve(self, values: Mapping) -> dict:
-        """The topic names resolved in the node's namespace; ParamError for an invalid one
-        or an input that resolves to its own output."""
+        """Return the topic names resolved in the node's namespace.
+
+        ParamError for an invalid one or an input that resolves to its own output.
+        """
         check_topics(values)
         resolved = {k: self.resolve_topic_name(values[k]) for k in TOPIC_PARAMETERS}
         for a, b in TOPIC_PAIRS:
@@ -156,17 +174,30 @@ class KobukiBridge(SchemaNode):
         try:
             data = bumper_data(*self.bumper_fields(msg))
         except (ValueError, TypeError, IndexError) as exc:
-            self.get_logger().warn(f"bumper event ignored: {exc}")
+            self.drops.drop("kobuki_bumper")
+            self.get_logger().warn(f"bumper event dropped: {exc} ({self.drops.counts['kobuki_bumper']} "
+                                   "so far)", throttle_duration_sec=5.0)
             return
         self.bumper_pub.publish(UInt8MultiArray(data=data))
         self.counts["bumper"] += 1
 
     def _on_odom(self, msg):
+        p = msg.pose.pose
+        if not pose_ok(p.position.x, p.position.y, p.orientation.z, p.orientation.w):
+            self.drops.drop("kobuki_odom")
+            self.get_logger().warn(f"odometry with a non-finite pose dropped "
+                                   f"({self.drops.counts['kobuki_odom']} so far)",
+                                   throttle_duration_sec=5.0)
+            return
         if self.settings["odom_rate"] > 0.0:
             self._latest_odom = msg
         else:
             self.odom_pub.publish(msg)
             self.counts["odom"] += 1
+
+    def _publish_diagnostics(self):
+        self.diagnostics.publish(self.get_clock().now().nanoseconds * 1e-9, self.counts["odom"],
+                                 self.drops.counts)
 
     def _forward_latest_odom(self):
         msg, self._latest_odom = self._latest_odom, None

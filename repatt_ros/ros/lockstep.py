@@ -44,8 +44,10 @@ class CommandBarrier:
         return False
 
     def pop(self) -> list[dict]:
-        """The oldest message of every robot and topic, [{topic: msg}, ...] per robot (call
-        only when :attr:`ready`)."""
+        """Return the oldest message of every robot and topic.
+
+        [{topic: msg}, ...] per robot (call only when :attr:`ready`).
+        """
         out = [{t: box[t].popleft() for t in self.topics} for box in self.boxes]
         self._filled = [sum(1 for t in self.topics if box[t]) for box in self.boxes]
         self._ready = sum(1 for f in self._filled if f == len(self.topics))
@@ -69,8 +71,11 @@ class InputCounter:
         self.pending = dict.fromkeys(self.topics, 0)
 
     def arrived(self, topic: str) -> list[str] | None:
-        """Count one message of ``topic``.  When every topic has one since the last step,
-        reset and return the topics that got more than one (usually []); else None."""
+        """Count one message of ``topic``.
+
+        When every topic has one since the last step, reset and return the topics that got more than one
+        (usually []); else None.
+        """
         self.pending[topic] += 1
         if not all(self.pending.values()):
             return None

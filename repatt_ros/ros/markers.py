@@ -1,12 +1,15 @@
 """``/world/markers``: the arena as a visualization_msgs/MarkerArray (for Foxglove / RViz).
 
-All markers are in the fixed frame ``odom`` (:data:`repatt_ros.ros.protocol.ODOM_FRAME`,
-the world frame of the simulation, nest at the origin); sizes in m.  Namespaces:
-``arena`` (LINE_STRIP of the walls), ``nest`` (CYLINDER), ``sources`` (CYLINDER per static
-speaker), ``targets`` (one SPHERE_LIST of the ground targets) and ``robots`` (CYLINDER per
-robot, id = its index, coloured by its state with
+All markers are in the fixed frame ``world`` (:data:`repatt_ros.ros.protocol.WORLD_FRAME`,
+the world frame of the simulation, nest at the origin, with which every robot's
+``robot_<i>/odom`` coincides); sizes in m.  Namespaces: ``arena`` (LINE_STRIP of the
+walls), ``nest`` (CYLINDER), ``sources`` (CYLINDER per static speaker), ``targets`` (one
+SPHERE_LIST of the ground targets) and ``robots`` (CYLINDER per robot, id = its index, at
+the robot's pose in ``world``: position and heading, since there is no ``/tf`` to place
+``robot_<i>/base_link``; coloured by its state with
 :func:`repatt_ros.core.params.state_colors`).  :func:`world_markers` builds them (the world
-node); :func:`apply_markers`, :func:`ground_targets`, :func:`arena_half_sizes` and
+node), :func:`static_markers` the arena, nest and sources alone (the transient-local
+``/world/arena_markers``); :func:`apply_markers`, :func:`ground_targets`, :func:`arena_half_sizes` and
 :func:`nest_disc` read them back (``repatt-replay render``, on rclpy-free decoded
 messages: importing this module loads no ROS package).
 """
@@ -16,8 +19,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from repatt_ros.core.frames import quaternion_from_yaw
 from repatt_ros.core.policy import STATE_NAMES
-from repatt_ros.ros.protocol import ODOM_FRAME
+from repatt_ros.ros.protocol import WORLD_FRAME
 
 if TYPE_CHECKING:
     from builtin_interfaces.msg import Time
@@ -45,11 +49,11 @@ ROBOT_HEIGHT = 0.12
 def marker(out: MarkerArray, time: Time, ns: str, mid: int, kind: int, rgba,
            x: float = 0.0, y: float = 0.0, z: float = 0.0,
            sx: float = 1.0, sy: float = 1.0, sz: float = 1.0) -> Marker:
-    """Append an ADD marker at (x, y, z) m in odom with scale (sx, sy, sz) m to ``out``."""
+    """Append an ADD marker at (x, y, z) m in ``world`` with scale (sx, sy, sz) m to ``out``."""
     from std_msgs.msg import ColorRGBA
     from visualization_msgs.msg import Marker
     m = Marker()
-    m.header.stamp, m.header.frame_id = time, ODOM_FRAME
+    m.header.stamp, m.header.frame_id = time, WORLD_FRAME
     m.ns, m.id, m.type, m.action = ns, mid, kind, ADD
     m.pose.position.x, m.pose.position.y, m.pose.position.z = float(x), float(y), float(z)
     m.pose.orientation.w = 1.0
@@ -59,15 +63,16 @@ def marker(out: MarkerArray, time: Time, ns: str, mid: int, kind: int, rgba,
     return m
 
 
-def world_markers(world, x, y, states, colors: dict, time: Time) -> MarkerArray:
-    """The markers of ``world`` (a :class:`sim_world.bullet.world.BulletWorld`: its scenario,
-    ground targets and robot radius) with the robots at ``x``, ``y`` (float [n], m, odom)
-    in ``states`` (int [n], indices of STATE_NAMES) coloured by ``colors`` ({state name:
-    (r, g, b, a)}), stamped ``time``."""
+def static_markers(world, time: Time, out: MarkerArray | None = None) -> MarkerArray:
+    """Return the markers that never change: arena, nest and sources.
+
+    Of ``world`` (a :class:`sim_world.bullet.world.BulletWorld`), stamped ``time``, appended
+    to ``out`` (default: a new MarkerArray).
+    """
     from geometry_msgs.msg import Point
     from visualization_msgs.msg import Marker, MarkerArray
     scn = world.scenario
-    out = MarkerArray()
+    out = MarkerArray() if out is None else out
     arena = marker(out, time, "arena", 0, Marker.LINE_STRIP, WALL_RGBA, sx=WALL_WIDTH)
     hx, hy = scn.half_x, scn.half_y
     arena.points = [Point(x=float(px), y=float(py)) for px, py in
@@ -78,6 +83,20 @@ def world_markers(world, x, y, states, colors: dict, time: Time) -> MarkerArray:
     for q, (ox, oy, r) in enumerate(scn.obstacle_xyr):
         marker(out, time, "sources", q, Marker.CYLINDER, SOURCE_RGBA, ox, oy, SOURCE_HEIGHT / 2,
                2 * r, 2 * r, SOURCE_HEIGHT)
+    return out
+
+
+def world_markers(world, x, y, states, colors: dict, time: Time, yaw=None) -> MarkerArray:
+    """Return every marker of ``world``, stamped ``time``.
+
+    ``world``: a :class:`sim_world.bullet.world.BulletWorld` (its scenario, ground targets and
+    robot radius); the robots at ``x``, ``y`` (float [n], m, world) heading ``yaw`` (float
+    [n], rad; None: 0) in ``states`` (int [n], indices of STATE_NAMES) coloured by
+    ``colors`` ({state name: (r, g, b, a)}).
+    """
+    from geometry_msgs.msg import Point
+    from visualization_msgs.msg import Marker
+    out = static_markers(world, time)
     targets = marker(out, time, "targets", 0, Marker.SPHERE_LIST, TARGET_RGBA,
                      z=TARGET_SIZE / 2, sx=TARGET_SIZE, sy=TARGET_SIZE, sz=TARGET_SIZE)
     targets.points = [Point(x=float(tx), y=float(ty))
@@ -85,15 +104,19 @@ def world_markers(world, x, y, states, colors: dict, time: Time) -> MarkerArray:
     r = world.p.radius
     for i in range(world.n_robots):
         rgba = colors[STATE_NAMES[int(states[i])]]
-        marker(out, time, "robots", i, Marker.CYLINDER, rgba, x[i], y[i], ROBOT_HEIGHT / 2,
-               2 * r, 2 * r, ROBOT_HEIGHT)
+        m = marker(out, time, "robots", i, Marker.CYLINDER, rgba, x[i], y[i], ROBOT_HEIGHT / 2,
+                   2 * r, 2 * r, ROBOT_HEIGHT)
+        if yaw is not None:
+            m.pose.orientation.z, m.pose.orientation.w = quaternion_from_yaw(float(yaw[i]))
     return out
 
 
 # ---------------------------------------------------------------------------- reading back
 def apply_markers(store: dict, msg) -> None:
-    """Update ``store`` ({(ns, id): marker}, the latest of each) with a MarkerArray ``msg``:
-    ADD / MODIFY replace, DELETE removes one, DELETEALL every one of its ns (all: ns "")."""
+    """Update ``store`` ({(ns, id): marker}, the latest of each) with a MarkerArray ``msg``.
+
+    ADD / MODIFY replace, DELETE removes one, DELETEALL every one of its ns (all: ns "").
+    """
     for m in msg.markers:
         if m.action == DELETEALL:
             for key in [k for k in store if not m.ns or k[0] == m.ns]:
@@ -105,7 +128,7 @@ def apply_markers(store: dict, msg) -> None:
 
 
 def ground_targets(store: dict) -> np.ndarray | None:
-    """float [k, 2]: x, y m in odom of the ground targets (the "targets" marker), or None."""
+    """Return float [k, 2]: x, y m in world of the ground targets (the "targets" marker), or None."""
     m = store.get(("targets", 0))
     if m is None:
         return None
@@ -123,7 +146,7 @@ def arena_half_sizes(store: dict) -> tuple[float, float] | None:
 
 
 def nest_disc(store: dict) -> tuple[float, tuple[float, float]] | None:
-    """(radius m, (x, y) m in odom) of the nest (the "nest" CYLINDER), or None."""
+    """(radius m, (x, y) m in world) of the nest (the "nest" CYLINDER), or None."""
     nest = next((m for (ns, _), m in store.items() if ns == "nest"), None)
     if nest is None or not nest.scale.x > 0:
         return None

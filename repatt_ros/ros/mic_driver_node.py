@@ -20,6 +20,11 @@ level and sums sources, which holds for amplitudes, not decibels.  Clipped
 periods are logged as warnings (throttled) and counted (``clipped_periods``,
 ``silent_periods``; input overflows of the device in ``overflows``).
 
+Input checks (:mod:`repatt_ros.ros.input_checks`): a reading whose intensity or band
+intensity is not finite (a float WAV with NaN or inf samples, a broken driver) is dropped and
+counted (:attr:`MicDriverNode.drops`), never published; the counts go out on
+``/diagnostics`` once a second of the node's clock (:mod:`repatt_ros.ros.diagnostics`).
+
 A file is replayed on a timer of the node's clock (so ``use_sim_time`` works):
 one period every ``period / rate`` s (``rate`` 1.0 real time, 0 as fast as the
 executor goes: a slow subscriber with a keep-last queue may then drop readings,
@@ -45,10 +50,12 @@ import rclpy
 from rclpy.task import Future
 from std_msgs.msg import Float32
 
-from repatt_ros.ros import protocol as itf
-from repatt_ros.ros.node_params import MIC_BANDS as BAND_PARAMS, SchemaNode
 from repatt_ros.core import mic_analysis as ma
 from repatt_ros.core.params import ParamError
+from repatt_ros.ros import protocol as itf
+from repatt_ros.ros.diagnostics import NodeDiagnostics
+from repatt_ros.ros.input_checks import DropCounts, mic_ok
+from repatt_ros.ros.node_params import MIC_BANDS as BAND_PARAMS, SchemaNode
 
 MIC_INTENSITY = "mic/intensity"
 MIC_INTENSITY_DB = "mic/intensity_db"
@@ -61,9 +68,11 @@ class DeviceError(RuntimeError):
 # --- the rules across parameters (no ROS) ------------------------------------------------
 
 def check_rules(values: dict) -> tuple[ma.Band, ...]:
-    """The rules that tie the (each already checked) parameter values together: a file for
-    ``source: file``, both bands or neither, band widths and overlap; returns the bands,
-    else :class:`ParamError` naming the parameters."""
+    """Return the rules that tie the (each already checked) parameter values together.
+
+    A file for ``source: file``, both bands or neither, band widths and overlap; returns the bands, else
+    :class:`ParamError` naming the parameters.
+    """
     if values["source"] == "file" and not values["file"]:
         raise ParamError("file: empty; source: file needs the path of a WAV file")
     centres = [values[c] for c, _ in BAND_PARAMS.values()]
@@ -74,7 +83,7 @@ def check_rules(values: dict) -> tuple[ma.Band, ...]:
 
 
 def bands(values: dict) -> tuple[ma.Band, ...]:
-    """The configured bands (none when both centres are 0), else :class:`ParamError`."""
+    """Return the configured bands, none when both centres are 0; raise :class:`ParamError` if bad."""
     if not any(values[c] for c, _ in BAND_PARAMS.values()):
         return ()
     out = []
@@ -92,7 +101,7 @@ def bands(values: dict) -> tuple[ma.Band, ...]:
 
 
 def mic_config(values: dict, sample_rate: float, period: float) -> ma.MicConfig:
-    """The analysis configuration of validated ``values`` at ``sample_rate`` Hz, ``period`` s."""
+    """Return the analysis configuration of validated ``values`` at ``sample_rate`` Hz, ``period`` s."""
     cfg = ma.MicConfig(sample_rate=float(sample_rate), period=period, gain=values["gain"],
                        bands=bands(values), silence_threshold=values["silence_threshold"])
     try:
@@ -107,7 +116,7 @@ def mic_config(values: dict, sample_rate: float, period: float) -> ma.MicConfig:
 
 
 def open_input_stream(values: dict, callback):
-    """An unstarted ``sounddevice.InputStream`` (float32 blocks) calling ``callback``.
+    """Return an unstarted ``sounddevice.InputStream`` (float32 blocks) calling ``callback``.
 
     Raises :class:`DeviceError` (one line) when the sounddevice package or the
     PortAudio library is missing or the device cannot be opened.
@@ -152,6 +161,9 @@ class MicDriverNode(SchemaNode):
         self.db_pub = self.create_publisher(Float32, MIC_INTENSITY_DB, qos)
         self.rep_pub = self.create_publisher(Float32, itf.MIC_REPULSION, qos)
         self.att_pub = self.create_publisher(Float32, itf.MIC_ATTRACTION, qos)
+        self.drops = DropCounts((MIC_INTENSITY,))
+        self.diagnostics = NodeDiagnostics(self, self.get_namespace().strip("/"))
+        self.create_timer(1.0, self._publish_diagnostics)
         try:
             self.values, _ = self.declare_schema("mic_driver_node", self._derive, self._apply)
             self.period = self.values["period"] or ma.default_period()
@@ -173,7 +185,7 @@ class MicDriverNode(SchemaNode):
         self.n_periods = self.analyser.cfg.count_periods(self.samples.shape[0])
         if self.n_periods == 0:
             raise ParamError(f"file: {self.values['file']}: shorter than one period "
-                                f"({self.period:g} s)")
+                             f"({self.period:g} s)")
         rate = self.values["rate"]
         self._timer = self.create_timer(self.period / rate if rate > 0 else 0.0, self._tick_file)
         self.get_logger().info(
@@ -212,7 +224,7 @@ class MicDriverNode(SchemaNode):
                                f"channel(s), periods of {self.period:g} s")
 
     def _audio_callback(self, indata, frames, time_info, status):
-        """PortAudio's thread: hand the block to the executor."""
+        """Hand the block to the executor (runs in PortAudio's thread)."""
         self._blocks.put((indata.copy(), bool(status and getattr(status, "input_overflow", False))))
         self._wake.trigger()
 
@@ -231,7 +243,16 @@ class MicDriverNode(SchemaNode):
                 self._publish(reading)
 
     # --- output ----------------------------------------------------------------
+    def _publish_diagnostics(self):
+        self.diagnostics.publish(self.get_clock().now().nanoseconds * 1e-9, self.published,
+                                 self.drops.counts)
+
     def _publish(self, r: ma.Reading):
+        if not (mic_ok(r.intensity) and all(mic_ok(b) for b in r.bands)):
+            self.drops.drop(MIC_INTENSITY)
+            self.get_logger().warn(f"period {r.index}: non-finite intensity dropped "
+                                   f"({self.drops.total} so far)", throttle_duration_sec=5.0)
+            return
         if r.bands:
             self.rep_pub.publish(Float32(data=float(r.bands[0])))
             self.att_pub.publish(Float32(data=float(r.bands[1])))
@@ -254,7 +275,7 @@ class MicDriverNode(SchemaNode):
 
     # --- parameters ------------------------------------------------------------
     def _derive(self, values: dict):
-        """The rules across parameters; once running, the analysis configuration they give."""
+        """Return the rules across parameters; once running, the analysis configuration they give."""
         check_rules(values)
         if not hasattr(self, "analyser"):
             return None      # start-up: the sample rate is the file's or the device's, not known yet
@@ -279,7 +300,6 @@ def main(args=None) -> int:
     from repatt_ros.ros.node_main import run_node
     return run_node("mic_driver_node", MicDriverNode, args, {ParamError: 2, DeviceError: 1},
                     spin=lambda node: rclpy.spin_until_future_complete(node, node.done))
-
 
 
 if __name__ == "__main__":

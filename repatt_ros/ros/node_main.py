@@ -7,8 +7,9 @@ from typing import Callable
 
 def run_node(name: str, make_node: Callable, args=None, errors: dict | None = None,
              spin: Callable | None = None) -> int:
-    """Create the node with ``make_node()``, spin it until shutdown (Ctrl-C, SIGTERM) and
-    clean up; return the exit code.
+    """Create the node with ``make_node()``, spin it until shutdown (Ctrl-C, SIGTERM) and clean up.
+
+    Return the exit code.
 
     ``errors`` maps exception types to exit codes: such an exception (a bad parameter,
     no audio device ...) prints one line ``<name>: error: <message>``, not a traceback.

@@ -35,20 +35,20 @@ microphone bands or neither, an input topic that is not its own output) are the 
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 import functools
 import math
-import re
-from dataclasses import dataclass
 from pathlib import Path
+import re
 from typing import Any, Callable, Iterable, Mapping
 
-import yaml
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 from rclpy.node import Node
+import yaml
 
 from repatt_ros.core.mic_analysis import BAND_NAMES
-from repatt_ros.core.params import SCHEMA, ParamError, Spec, config_dir, load_params, resolve_key
+from repatt_ros.core.params import config_dir, load_params, ParamError, resolve_key, SCHEMA, Spec
 
 
 @dataclass(frozen=True)
@@ -83,18 +83,23 @@ class NodeParam:
 
 @dataclass(frozen=True)
 class NodeTable:
-    """The parameters of one node; ``dynamic_typing``: a value may change its ROS type
-    (an int for a float, as ``-p sample_rate:=44100`` writes it); ``prefix`` starts
-    every refusal (the world node's ``parameter robots: ...``)."""
+    """The parameters of one node.
+
+    ``dynamic_typing``: a value may change its ROS type (an int for a float, as ``-p sample_rate:=44100``
+    writes it); ``prefix`` starts every refusal (the world node's ``parameter robots: ...``).
+    """
 
     params: Mapping[str, NodeParam]
     dynamic_typing: bool = False
     prefix: str = ""
 
 
-_TEXT = dict(pattern=r"(?s).*", pattern_text="a string")
-_TOPIC = dict(pattern=r"(?s).+", pattern_text="a topic name")
-_FOREVER = dict(hi=math.inf, hi_open=True)           # finite: a number, not .inf
+_TEXT = {"pattern": r"(?s).*", "pattern_text": "a string"}
+_TOPIC = {"pattern": r"(?s).+", "pattern_text": "a topic name"}
+_FOREVER = {"hi": math.inf, "hi_open": True}         # finite: a number, not .inf
+#: a frame prefix: "" (the driver's frames) or names ending in "/" (``robot_3/``)
+_FRAME_PREFIX = Spec(str, pattern=r"([A-Za-z_][A-Za-z0-9_]*/)*",
+                     pattern_text='"" or a frame prefix ending in "/", e.g. robot_3/')
 
 #: the Rep-Att keys a controller_node declares under their own names (config/params.yaml)
 CONTROLLER_KEYS = tuple(f"{s}.{k}" for s in ("robot", "controller", "signal") for k in SCHEMA[s]) + (
@@ -118,6 +123,7 @@ TABLES: dict[str, NodeTable] = {
         "nest_x": NodeParam(Spec(float, "m"), read_only=True),
         "nest_y": NodeParam(Spec(float, "m"), read_only=True),
         "lockstep": NodeParam(Spec(bool), read_only=True),
+        "frame_prefix": NodeParam(_FRAME_PREFIX, read_only=True),
         "virtual_walls": NodeParam(Spec(bool)),
         "virtual_walls_center_x": NodeParam(Spec(float, "m")),
         "virtual_walls_center_y": NodeParam(Spec(float, "m")),
@@ -131,7 +137,11 @@ TABLES: dict[str, NodeTable] = {
         "lockstep": NodeParam(Spec(bool), read_only=True),
         "step_timeout": NodeParam(Spec(float, "s", lo=0.0, lo_open=True, **_FOREVER), read_only=True),
         "fail_on_timeout": NodeParam(Spec(bool), read_only=True),
+        "connect_timeout": NodeParam(Spec(float, "s", lo=0.0, lo_open=True, **_FOREVER),
+                                     read_only=True),
         "realtime": NodeParam(Spec(bool), read_only=True),
+        "cmd_vel_timeout": NodeParam(Spec(float, "s", lo=0.0, **_FOREVER), read_only=True,
+                                     note="0: off"),
         "max_steps": NodeParam(Spec(int, "steps", lo=0), read_only=True, note="0: no limit"),
         "markers_period": NodeParam(Spec(float, "s", lo=0.0, **_FOREVER), read_only=True,
                                     note="0: no markers"),
@@ -172,7 +182,7 @@ TABLES: dict[str, NodeTable] = {
 # --- defaults and descriptions from config/ ------------------------------------------
 
 def node_defaults(node: str) -> dict[str, Any]:
-    """The node's own parameters with their defaults: ``config/<node>.yaml`` ``ros__parameters``."""
+    """Return the node's own parameters with their defaults: ``config/<node>.yaml`` ``ros__parameters``."""
     return dict(_config(node, str(config_dir()))[0])
 
 
@@ -187,8 +197,10 @@ def declared_defaults(node: str) -> dict[str, Any]:
 
 
 def descriptor(node: str, name: str, folder: str | None = None) -> ParameterDescriptor:
-    """The ParameterDescriptor ``name`` is declared with (``type`` left to ROS); ``folder``:
-    the config folder (default :func:`repatt_ros.core.params.config_dir`)."""
+    """Return the ParameterDescriptor ``name`` is declared with (``type`` left to ROS).
+
+    ``folder``: the config folder (default :func:`repatt_ros.core.params.config_dir`).
+    """
     table = TABLES[node]
     entry = table.params[name]
     spec = entry.schema()
@@ -207,7 +219,7 @@ def descriptor(node: str, name: str, folder: str | None = None) -> ParameterDesc
 
 
 def _int_end(bound: float, open_: bool, inward: int) -> int:
-    """The closed int64 end of an int range: ``bound`` (or the next integer inwards when open)."""
+    """Return the closed int64 end of an int range: ``bound`` (or the next integer inwards when open)."""
     limit = 2**63 - 1
     if math.isinf(bound):
         return -limit - 1 if bound < 0 else limit
@@ -219,8 +231,10 @@ def _int_end(bound: float, open_: bool, inward: int) -> int:
 
 @functools.lru_cache(maxsize=None)
 def _config(node: str, folder: str) -> tuple[dict, dict, dict]:
-    """(own defaults, every default, name -> description) of ``node`` from ``folder``; the
-    node's YAML must list exactly the table's own parameters."""
+    """(own defaults, every default, name -> description) of ``node`` from ``folder``.
+
+    The node's YAML must list exactly the table's own parameters.
+    """
     path = Path(folder) / f"{node}.yaml"
     try:
         own = dict(yaml.safe_load(path.read_text())[node]["ros__parameters"])
@@ -255,8 +269,10 @@ _COMMENT_LINE = re.compile(r"^(\s*)#\s?(.*?)\s*$")
 
 
 def yaml_comments(path: Path) -> dict[str, str]:
-    """Dotted key (``robot.speed``) -> the comment after it in a block-style YAML file;
-    comment lines right below, indented past the key, continue it."""
+    """Dotted key (``robot.speed``) -> the comment after it in a block-style YAML file.
+
+    Comment lines right below, indented past the key, continue it.
+    """
     out: dict[str, str] = {}
     stack: list[tuple[int, str]] = []          # (indent, name) of the enclosing keys
     last = None                                # (dotted key, indent) the next comment line may continue
@@ -283,11 +299,36 @@ def yaml_comments(path: Path) -> dict[str, str]:
     return out
 
 
+def help_text(node: str, usage: str = "") -> str:
+    """Return the parameters of ``node`` as ``--help`` prints them.
+
+    Per parameter its name, default, allowed values (with the unit) and description, from
+    :data:`TABLES` and config/ (no node built).
+    """
+    folder = str(config_dir())
+    _, every, texts = _config(node, folder)
+    lines = [usage or f"usage: {node} [--ros-args -p NAME:=VALUE ...]", "",
+             f"{node} parameters (defaults from config/{node}.yaml and config/params.yaml; "
+             "set with --ros-args -p NAME:=VALUE):", ""]
+    for name, entry in TABLES[node].params.items():
+        flag = ", read-only" if entry.read_only else ""
+        lines.append(f"  {name} (default {_yaml_scalar(every[name])}; {entry.describe()}{flag})")
+        lines.append(f"      {texts[name]}")
+    return "\n".join(lines) + "\n"
+
+
+def _yaml_scalar(value: Any) -> str:
+    """``value`` as it would be written after ``-p NAME:=`` (YAML: true, 0.5, "" ...)."""
+    return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip()
+
+
 # --- checks ----------------------------------------------------------------------------
 
 def check_one(node: str, name: str, value: Any) -> Any:
-    """``value`` of parameter ``name`` of ``node`` as its Spec types it, else ParamError
-    naming the parameter (and, for a schema key under another name, the key)."""
+    """``value`` of parameter ``name`` of ``node`` as its Spec types it.
+
+    Else ParamError naming the parameter (and, for a schema key under another name, the key).
+    """
     table = TABLES[node]
     entry = table.params.get(name) or BUILTIN[name]
     key = entry.key or name
@@ -310,8 +351,10 @@ def check_one(node: str, name: str, value: Any) -> Any:
 
 
 def check_values(node: str, values: Mapping[str, Any]) -> dict[str, Any]:
-    """Typed copy of ``values`` (name -> value) for ``node``; ParamError names an unknown
-    parameter or a bad value (e.g. the ``--set`` values of repatt-swarm)."""
+    """Typed copy of ``values`` (name -> value) for ``node``.
+
+    ParamError names an unknown parameter or a bad value (e.g. the ``--set`` values of repatt-swarm).
+    """
     table = TABLES[node].params
     out = {}
     for name, value in values.items():
@@ -336,8 +379,9 @@ class SchemaNode(Node):
 
     def declare_schema(self, node: str, derive: Derive | None = None,
                        apply: Apply | None = None) -> tuple[dict, Any]:
-        """Declare every parameter of ``node`` with its descriptor; return the checked values
-        (name -> value) and what ``derive(values)`` made of them.
+        """Declare every parameter of ``node`` with its descriptor.
+
+        Return the checked values (name -> value) and what ``derive(values)`` made of them.
 
         ``derive(values)`` ties parameters together (raises ValueError, whose message starts
         with the parameter's name, to refuse); ``apply(values, derived, changed)`` takes a
@@ -364,8 +408,10 @@ class SchemaNode(Node):
         return values, derived
 
     def _review(self, changes: Iterable) -> tuple[dict, Any, set]:
-        """The values after ``changes`` (rclpy Parameters), what derive makes of them and
-        the names changed; ParamError when one is refused."""
+        """Return the values after ``changes`` (rclpy Parameters), what derive makes of them, names changed.
+
+        ParamError when one is refused.
+        """
         node, derive, _ = self._schema
         table = TABLES[node]
         values, changed = dict(self.param_values), set()

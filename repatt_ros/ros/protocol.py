@@ -5,10 +5,14 @@ encode / decode their messages here, so a topic or an encoding is changed in one
 
 Per-robot topics are relative to the robot's namespace ``/robot_<i>/``
 (:func:`robot_namespace`).  Frames follow REP-105: ``odom`` (:data:`ODOM_FRAME`:
-world-fixed, the controller's frame; in simulation the world frame, nest at the
-origin; a controller's nest is at its ``nest_x``, ``nest_y`` parameters) and
-``base_link`` (:data:`BASE_FRAME`: the robot, x forward, y left).  Units: metres,
-seconds, radians.  "in" and "out" are seen from the controller.
+world-fixed, the controller's frame; a controller's nest is at its ``nest_x``, ``nest_y``
+parameters) and ``base_link`` (:data:`BASE_FRAME`: the robot, x forward, y left), each
+behind the robot's frame prefix (:func:`frame_ids`): a swarm robot's frames are
+``robot_<i>/odom`` and ``robot_<i>/base_link`` (:func:`robot_frame_prefix`), a single real
+robot keeps the driver's ``odom`` and ``base_link`` (prefix "").  In simulation every
+``robot_<i>/odom`` coincides with the fixed frame ``world`` (:data:`WORLD_FRAME`, nest at
+the origin), the frame of the markers.  Units: metres, seconds, radians.  "in" and "out"
+are seen from the controller.
 
 ============== ========================== ==== ==========================================
 topic          type                       dir  content
@@ -29,7 +33,14 @@ requests       std_msgs/UInt8MultiArray   out  data = [pickup, finish_pickup, de
 
 World topics (absolute): ``/clock`` (rosgraph_msgs/Clock, sim time), ``/world/delivered``
 (std_msgs/Int32, targets delivered so far) and ``/world/markers``
-(visualization_msgs/MarkerArray in ``odom``).
+(visualization_msgs/MarkerArray in ``world``); ``/world/arena_markers``
+(:data:`ARENA_MARKERS_TOPIC`, the static markers: arena, nest, sources) is published once,
+transient-local (:func:`latched_qos`), so a viewer that connects late still gets it.
+Every node publishes its status on ``/diagnostics`` (:mod:`repatt_ros.ros.diagnostics`).
+
+Input checks: :func:`feed` and :func:`decode_valid_pose` drop a non-finite or negative
+microphone intensity, a non-finite pose and an unknown bumper code
+(:mod:`repatt_ros.ros.input_checks`); the core keeps its last valid value.
 
 Lockstep: a lockstep controller steps once it has one message of each of the seven
 :data:`INPUTS` (the world publishes them in that order, ``odom`` last) and answers
@@ -55,12 +66,13 @@ from __future__ import annotations
 
 import math
 import re
-from typing import TYPE_CHECKING, Iterable
+from typing import Iterable, TYPE_CHECKING
 
 from repatt_ros.core.frames import (  # noqa: F401 - the bumper codes travel in messages
-    BUMPER_BEARING, BUMPER_CENTER, BUMPER_LEFT, BUMPER_RIGHT, PRESSED, RELEASED, bump_normal,
-    quaternion_from_yaw, to_odom, yaw_from_quaternion)
+    bump_normal, BUMPER_BEARING, BUMPER_CENTER, BUMPER_LEFT, BUMPER_RIGHT, PRESSED, quaternion_from_yaw,
+    RELEASED, to_odom, yaw_from_quaternion)
 from repatt_ros.core.policy import STATE_NAMES
+from repatt_ros.ros.input_checks import bumper_ok, mic_ok, pose_ok
 
 # ---------------------------------------------------------------------------- names
 MIC_REPULSION = "mic/repulsion"
@@ -78,10 +90,18 @@ REQUESTS = "requests"
 CLOCK_TOPIC = "/clock"
 DELIVERED_TOPIC = "/world/delivered"
 MARKERS_TOPIC = "/world/markers"
+#: the static markers (arena, nest, sources), published once, transient-local
+ARENA_MARKERS_TOPIC = "/world/arena_markers"
+#: diagnostic_msgs/DiagnosticArray, one status per node (REP-107's topic)
+DIAGNOSTICS_TOPIC = "/diagnostics"
 
-#: frame of the poses (the world frame in simulation) and of the robot
+#: frame of a robot's poses and of the robot itself (behind its frame prefix, :func:`frame_ids`)
 ODOM_FRAME = "odom"
 BASE_FRAME = "base_link"
+#: the fixed frame of the markers; in simulation every robot's odom coincides with it
+WORLD_FRAME = "world"
+#: history depth of the transient-local publishers (one MarkerArray holds every static marker)
+LATCHED_DEPTH = 1
 #: history depth (keep-last, messages) of the nodes' publishers and subscriptions
 QOS_DEPTH = 10
 
@@ -106,7 +126,7 @@ _MESSAGE_NAMES = ("builtin_interfaces/msg/Time", "geometry_msgs/msg/Pose",
                   *TYPE_NAMES.values(), *WORLD_TYPE_NAMES.values())
 
 if TYPE_CHECKING:   # the annotations only
-    from builtin_interfaces.msg import Time
+    from builtin_interfaces.msg import Time  # noqa: I300 (the block stays by the names it annotates)
     from geometry_msgs.msg import PoseArray, Twist
     from nav_msgs.msg import Odometry
     from rosgraph_msgs.msg import Clock
@@ -114,8 +134,7 @@ if TYPE_CHECKING:   # the annotations only
 
 
 class _Messages:
-    """The message classes used here, as attributes (``classes.Float32`` ...), imported on
-    first use."""
+    """The message classes used here, as attributes (``classes.Float32`` ...), imported on first use."""
 
     def __getattr__(self, name: str):
         import importlib
@@ -136,9 +155,11 @@ def message_types() -> dict:
 
 
 def __getattr__(name: str):
-    """``TYPES`` (topic -> class of every per-robot topic), ``INPUT_TYPES``, ``OUTPUT_TYPES``
-    (in :data:`INPUTS` / :data:`OUTPUTS` order) and ``WORLD_TYPES`` (world topic -> class):
-    module attributes built on first use (they import the ROS message packages)."""
+    """``TYPES`` (topic -> class of every per-robot topic), ``INPUT_TYPES``.
+
+    ``OUTPUT_TYPES`` (in :data:`INPUTS` / :data:`OUTPUTS` order) and ``WORLD_TYPES`` (world topic -> class):
+    module attributes built on first use (they import the ROS message packages).
+    """
     if name not in ("TYPES", "WORLD_TYPES", "INPUT_TYPES", "OUTPUT_TYPES"):
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     every = message_types()
@@ -159,7 +180,7 @@ def robot_namespace(i: int) -> str:
 
 
 def robot_topic(i: int, topic: str) -> str:
-    """The absolute name of robot ``i``'s ``topic`` (one of :data:`TYPES`)."""
+    """Return the absolute name of robot ``i``'s ``topic`` (one of :data:`TYPES`)."""
     return f"/robot_{i}/{topic}"
 
 
@@ -169,9 +190,32 @@ def split_robot_topic(name: str) -> tuple[int, str] | None:
     return (int(m.group(1)), m.group(2)) if m else None
 
 
+def robot_frame_prefix(i: int) -> str:
+    """``robot_<i>/``: the frame prefix of swarm robot ``i``."""
+    return f"robot_{i}/"
+
+
+def frame_ids(prefix: str = "") -> tuple[str, str]:
+    """(odom frame, base frame) behind ``prefix`` ("" = the driver's ``odom``, ``base_link``)."""
+    return prefix + ODOM_FRAME, prefix + BASE_FRAME
+
+
+def latched_qos():
+    """Return the rclpy QoSProfile of the static markers.
+
+    Reliable, transient-local, depth :data:`LATCHED_DEPTH`: a late subscriber asking for
+    transient-local gets the last one.
+    """
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=LATCHED_DEPTH, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                      reliability=ReliabilityPolicy.RELIABLE)
+
+
 def record_topics(n_robots: int) -> list[tuple[str, type]]:
-    """(name, type) of every topic of a swarm of ``n_robots``: the world topics, then per
-    robot its inputs and outputs (what ``repatt-swarm --record`` logs)."""
+    """(name, type) of every topic of a swarm of ``n_robots``.
+
+    The world topics, then per robot its inputs and outputs (what ``repatt-swarm --record`` logs).
+    """
     every = message_types()
     out = [(t, every[t]) for t in WORLD_TYPE_NAMES]
     for i in range(n_robots):
@@ -205,7 +249,7 @@ def decode_mic(msg: Float32) -> float:
 
 
 def bumper_events(pressed: tuple, lockstep: bool) -> list[tuple[int, int]]:
-    """The (bumper, state) events to publish for the bumper codes ``pressed`` during a step.
+    """Return the (bumper, state) events to publish for the bumper codes ``pressed`` during a step.
 
     Lockstep: exactly one per step, ``(pressed[-1], PRESSED)`` (the highest code, ``pressed``
     being sorted: the one a per-bumper stream would leave the controller with) or
@@ -217,7 +261,7 @@ def bumper_events(pressed: tuple, lockstep: bool) -> list[tuple[int, int]]:
 
 
 def encode_bumper(bumper: int, state: int) -> UInt8MultiArray:
-    """A Kobuki BumperEvent as ``data = [bumper, state]``."""
+    """Return a Kobuki BumperEvent as ``data = [bumper, state]``."""
     return classes.UInt8MultiArray(data=[int(bumper), int(state)])
 
 
@@ -227,11 +271,13 @@ def decode_bumper(msg: UInt8MultiArray) -> tuple[int, int] | None:
     return (int(data[0]), int(data[1])) if len(data) >= 2 else None
 
 
-def encode_targets(points, time: Time) -> PoseArray:
-    """Visible targets: ``points`` an iterable of (x, y) m in ``base_link``, as poses with
-    identity orientation, stamped ``time``."""
+def encode_targets(points, time: Time, frame: str = BASE_FRAME) -> PoseArray:
+    """Encode the visible targets as poses with identity orientation, stamped ``time``.
+
+    ``points``: an iterable of (x, y) m in the robot's base frame ``frame``.
+    """
     msg = classes.PoseArray()
-    msg.header.stamp, msg.header.frame_id = time, BASE_FRAME
+    msg.header.stamp, msg.header.frame_id = time, frame
     for bx, by in points:
         pose = classes.Pose()
         pose.position.x, pose.position.y = float(bx), float(by)
@@ -261,18 +307,23 @@ def decode_processing(msg: Bool) -> bool:
     return msg.data
 
 
-def new_odometry() -> Odometry:
-    """An Odometry with the frames set (``odom``, child ``base_link``), to fill and reuse."""
+def new_odometry(prefix: str = "") -> Odometry:
+    """Return an Odometry with the frames set, to fill and reuse.
+
+    Frames: ``<prefix>odom``, child ``<prefix>base_link``.
+    """
     msg = classes.Odometry()
-    msg.header.frame_id, msg.child_frame_id = ODOM_FRAME, BASE_FRAME
+    msg.header.frame_id, msg.child_frame_id = frame_ids(prefix)
     return msg
 
 
 def encode_odometry(x: float, y: float, yaw: float, velocity: tuple[float, float, float],
                     time: Time, msg: Odometry | None = None) -> Odometry:
-    """Pose (x, y m, yaw rad in ``odom``) and ``velocity`` (vx, vy m/s in ``odom``, yaw rate
-    rad/s) as an Odometry whose twist is in ``base_link`` (forward, left); fills ``msg``
-    (from :func:`new_odometry`; building one costs ~45 us in rclpy) or a new one."""
+    """Encode a pose and a velocity as an Odometry whose twist is in ``base_link`` (forward, left).
+
+    Pose: x, y m, yaw rad in ``odom``; ``velocity``: vx, vy m/s in ``odom``, yaw rate rad/s.
+    Fills ``msg`` (from :func:`new_odometry`; building one costs ~45 us in rclpy) or a new one.
+    """
     msg = new_odometry() if msg is None else msg
     msg.header.stamp = time
     p = msg.pose.pose
@@ -292,21 +343,35 @@ def decode_pose(msg: Odometry) -> tuple[float, float, float]:
     return p.position.x, p.position.y, yaw_from_quaternion(p.orientation.z, p.orientation.w)
 
 
+def decode_valid_pose(msg: Odometry) -> tuple[float, float, float] | None:
+    """:func:`decode_pose`, or None for a non-finite pose (dropped: the core keeps its last)."""
+    p = msg.pose.pose
+    o = p.orientation
+    if not pose_ok(p.position.x, p.position.y, o.z, o.w):
+        return None
+    return p.position.x, p.position.y, yaw_from_quaternion(o.z, o.w)
+
+
 def observation_messages(obs, i: int, time: Time, velocity: tuple[float, float, float],
                          lockstep: bool = True, odom: Odometry | None = None) -> list:
-    """Robot ``i``'s messages of one observation, [(topic, message), ...] in :data:`INPUTS`
-    order (odom last; :func:`bumper_events` decides the number of bumper messages).
+    """Return robot ``i``'s messages of one observation, [(topic, message), ...].
+
+    In :data:`INPUTS` order (odom last; :func:`bumper_events` decides the number of bumper
+    messages).
 
     ``obs``: a :class:`sim_world.bullet.world.BulletObservation` (x, y, yaw [n] in the
-    world frame = odom; intensity [n, 2]; bumpers; targets [k_i, 2] in base_link; carried;
-    processing); ``velocity``: robot i's (vx, vy m/s world frame, yaw rate rad/s);
-    ``odom``: a reused Odometry to fill (:func:`encode_odometry`).
+    world frame = robot i's odom; intensity [n, 2]; bumpers; targets [k_i, 2] in base_link;
+    carried; processing); ``velocity``: robot i's (vx, vy m/s world frame, yaw rate rad/s);
+    ``odom``: a reused Odometry to fill (:func:`encode_odometry`; a new one has robot i's
+    frames ``robot_<i>/odom``, ``robot_<i>/base_link``, and so have the targets).
     """
+    if odom is None:
+        odom = new_odometry(robot_frame_prefix(i))
     out = [(MIC_REPULSION, encode_mic(obs.intensity[i, 0])),
            (MIC_ATTRACTION, encode_mic(obs.intensity[i, 1]))]
     out += [(BUMPER, encode_bumper(side, state))
             for side, state in bumper_events(obs.bumpers[i], lockstep)]
-    out += [(TARGETS, encode_targets(obs.targets[i], time)),
+    out += [(TARGETS, encode_targets(obs.targets[i], time, odom.child_frame_id)),
             (CARRIED, encode_carried(obs.carried[i])),
             (PROCESSING, encode_processing(obs.processing[i])),
             (ODOM, encode_odometry(float(obs.x[i]), float(obs.y[i]), float(obs.yaw[i]),
@@ -323,50 +388,71 @@ def decode_delivered(msg: Int32) -> int:
 
 
 def delivered_from_cdr(cdr: bytes) -> int:
-    """The value of a ``/world/delivered`` std_msgs/Int32 from its CDR bytes (4 bytes of
-    encapsulation header, then the int32), without deserialising (fast, for summaries)."""
+    """Return the value of a ``/world/delivered`` std_msgs/Int32 from its CDR bytes.
+
+    4 bytes of encapsulation header, then the int32; read without deserialising (fast, for
+    summaries).
+    """
     order = "little" if cdr[1] & 1 else "big"
     return int.from_bytes(cdr[4:8], order, signed=True)
 
 
-def _feed_repulsion(robot, msg) -> None:
-    robot.set_mic(decode_mic(msg), None)
+def _feed_repulsion(robot, msg) -> bool:
+    value = decode_mic(msg)
+    if not mic_ok(value):
+        return False
+    robot.set_mic(value, None)
+    return True
 
 
-def _feed_attraction(robot, msg) -> None:
-    robot.set_mic(None, decode_mic(msg))
+def _feed_attraction(robot, msg) -> bool:
+    value = decode_mic(msg)
+    if not mic_ok(value):
+        return False
+    robot.set_mic(None, value)
+    return True
 
 
-def _feed_bumper(robot, msg) -> None:
+def _feed_bumper(robot, msg) -> bool:
     event = decode_bumper(msg)
-    if event is not None:
-        robot.bumper_event(*event)
+    if event is None or not bumper_ok(*event):
+        return False
+    robot.bumper_event(*event)
+    return True
 
 
-def _feed_targets(robot, msg) -> None:
+def _feed_targets(robot, msg) -> bool:
     robot.set_targets(decode_targets(msg))
+    return True
 
 
-def _feed_carried(robot, msg) -> None:
+def _feed_carried(robot, msg) -> bool:
     robot.set_carried(decode_carried(msg))
+    return True
 
 
-def _feed_processing(robot, msg) -> None:
+def _feed_processing(robot, msg) -> bool:
     robot.set_processing(decode_processing(msg))
+    return True
 
 
-#: input topic (odom aside: it is the step, :func:`decode_pose`) -> f(robot, msg) handing
-#: the decoded message to a RobotController
+#: input topic (odom aside: it is the step, :func:`decode_valid_pose`) -> f(robot, msg)
+#: handing the decoded message to a RobotController; False: the value was dropped
 FEEDERS = {MIC_REPULSION: _feed_repulsion, MIC_ATTRACTION: _feed_attraction,
            BUMPER: _feed_bumper, TARGETS: _feed_targets, CARRIED: _feed_carried,
            PROCESSING: _feed_processing}
 
 
-def feed(robot, topic: str, msg) -> None:
-    """Hand one message of input ``topic`` (any of :data:`INPUTS` but odom) to ``robot``, a
-    :class:`repatt_ros.core.robot_controller.RobotController`: the setter the controller
-    node calls.  A bumper message with a bad code raises ValueError (the node logs it)."""
-    FEEDERS[topic](robot, msg)
+def feed(robot, topic: str, msg) -> bool:
+    """Hand one message of input ``topic`` to ``robot``; False when it was dropped.
+
+    ``topic``: any of :data:`INPUTS` but odom; ``robot``: a
+    :class:`repatt_ros.core.robot_controller.RobotController` (the setter the controller
+    node calls).  False when the value failed its check (:mod:`repatt_ros.ros.input_checks`:
+    a non-finite or negative intensity, an unknown bumper code, a bumper message of fewer
+    than two values) and was dropped: the robot keeps its last valid value.
+    """
+    return FEEDERS[topic](robot, msg)
 
 
 # ---------------------------------------------------------------------------- outputs
@@ -384,16 +470,20 @@ def decode_cmd_vel(msg: Twist | None) -> tuple[float, float]:
 
 
 def encode_flags(flags: Iterable, msg: UInt8MultiArray | None = None) -> UInt8MultiArray:
-    """``speaker`` ([repulsion on, attraction on]) or ``requests`` ([pickup, finish_pickup,
-    deposit]) as 0/1 values (fills ``msg`` or a new one)."""
+    """Encode ``speaker`` or ``requests`` flags as 0/1 values (fills ``msg`` or a new one).
+
+    ``speaker``: [repulsion on, attraction on]; ``requests``: [pickup, finish_pickup, deposit].
+    """
     msg = classes.UInt8MultiArray() if msg is None else msg
     msg.data = list(flags)
     return msg
 
 
 def decode_speaker(msg: UInt8MultiArray | None) -> tuple[bool, bool] | None:
-    """(repulsion on, attraction on); None for no message or fewer than two values (the
-    speakers keep their setting)."""
+    """(repulsion on, attraction on).
+
+    None for no message or fewer than two values (the speakers keep their setting).
+    """
     if msg is None or len(msg.data) < 2:
         return None
     return bool(msg.data[0]), bool(msg.data[1])
@@ -414,7 +504,7 @@ def encode_state(name: str, msg: String | None = None) -> String:
 
 
 def decode_state_name(msg: String) -> str:
-    """The state's name as sent (one of STATE_NAMES from a controller)."""
+    """Return the state's name as sent (one of STATE_NAMES from a controller)."""
     return msg.data
 
 
@@ -431,9 +521,11 @@ def new_outputs() -> dict:
 
 
 def encode_decision(d, msgs: dict | None = None) -> dict:
-    """The four output messages {topic: msg} (:data:`OUTPUTS` order) of ``d``, a
-    :class:`repatt_ros.core.robot_controller.Decision`; fills ``msgs`` (from
-    :func:`new_outputs`) or new ones."""
+    """Return the four output messages {topic: msg} (:data:`OUTPUTS` order) of ``d``.
+
+    A :class:`repatt_ros.core.robot_controller.Decision`; fills ``msgs`` (from :func:`new_outputs`) or new
+    ones.
+    """
     msgs = new_outputs() if msgs is None else msgs
     encode_cmd_vel(d.linear, d.angular, msgs[CMD_VEL])
     encode_flags(d.speaker, msgs[SPEAKER])
@@ -443,9 +535,11 @@ def encode_decision(d, msgs: dict | None = None) -> dict:
 
 
 def decode_commands(cmd, i: int, msgs: dict) -> None:
-    """Write robot ``i``'s outputs ``msgs`` ({topic: msg or None}, :data:`OUTPUTS`) into row
-    ``i`` of ``cmd``, a :class:`repatt_ros.core.policy.Command` (a missing cmd_vel: stand
-    still; a missing speaker: unchanged; a missing state: searching; missing requests: none)."""
+    """Write robot ``i``'s outputs ``msgs`` ({topic: msg or None}, :data:`OUTPUTS`) into ``cmd``.
+
+    Row ``i`` of ``cmd``, a :class:`repatt_ros.core.policy.Command` (a missing cmd_vel: stand
+    still; a missing speaker: unchanged; a missing state: searching; missing requests: none).
+    """
     cmd.linear[i], cmd.angular[i] = decode_cmd_vel(msgs[CMD_VEL])
     speaker = decode_speaker(msgs[SPEAKER])
     if speaker is not None:
@@ -455,9 +549,11 @@ def decode_commands(cmd, i: int, msgs: dict) -> None:
 
 
 def output_value(topic: str, msg):
-    """The whole content of an output message as JSON values, for comparing decisions:
-    cmd_vel ``{"linear": [x, y, z], "angular": [x, y, z]}`` (m/s, rad/s), state its name,
-    speaker and requests a list of ints."""
+    """Return the whole content of an output message as JSON values, for comparing decisions.
+
+    cmd_vel ``{"linear": [x, y, z], "angular": [x, y, z]}`` (m/s, rad/s), state its name, speaker and requests
+    a list of ints.
+    """
     if topic == CMD_VEL:
         return {"linear": [msg.linear.x, msg.linear.y, msg.linear.z],
                 "angular": [msg.angular.x, msg.angular.y, msg.angular.z]}
@@ -467,9 +563,11 @@ def output_value(topic: str, msg):
 
 
 def decision_values(d) -> dict:
-    """{topic: :func:`output_value` of its message} for the four messages
-    :func:`encode_decision` makes of ``d``, computed without building them (no ROS import:
-    ``repatt-replay check`` compares a log's decisions with these)."""
+    """Return {topic: :func:`output_value` of its message} for the four messages of ``d``.
+
+    The messages :func:`encode_decision` makes of ``d``, computed without building them (no ROS
+    import: ``repatt-replay check`` compares a log's decisions with these).
+    """
     return {CMD_VEL: {"linear": [d.linear, 0.0, 0.0], "angular": [0.0, 0.0, d.angular]},
             SPEAKER: [int(v) for v in d.speaker], STATE: d.state,
             REQUESTS: [int(v) for v in d.requests]}

@@ -2,12 +2,15 @@
 
 Every control step the node publishes, per robot i under ``/robot_<i>/`` (see
 :mod:`repatt_ros.ros.protocol`): ``mic/repulsion``, ``mic/attraction``, ``bumper``,
-``targets`` (base_link), ``carried``, ``processing`` and, last, ``odom`` (frame
-``odom`` = the world frame, nest at the origin; child ``base_link``; stamps are sim
-time); then ``/clock`` and ``/world/delivered``, and every ``markers_period`` s of sim
-time ``/world/markers`` (visualization_msgs/MarkerArray in the fixed frame ``odom``:
-arena, nest, static sources, ground targets, robots coloured by state; for Foxglove; built
-by :mod:`repatt_ros.ros.markers`).  It subscribes to every robot's ``cmd_vel``,
+``targets`` (in ``robot_<i>/base_link``), ``carried``, ``processing`` and, last, ``odom``
+(frame ``robot_<i>/odom``, which coincides with the world frame ``world``, nest at the
+origin; child ``robot_<i>/base_link``; stamps are sim time); then ``/clock`` and
+``/world/delivered``, and every ``markers_period`` s of sim time ``/world/markers``
+(visualization_msgs/MarkerArray in the fixed frame ``world``: arena, nest, static sources,
+ground targets, robots coloured by state, each robot's marker at its pose in ``world``; for
+Foxglove; built by :mod:`repatt_ros.ros.markers`).  The static markers (arena, nest,
+sources) also go out once, at construction, on ``/world/arena_markers``, transient-local,
+so a viewer that connects late gets them.  It subscribes to every robot's ``cmd_vel``,
 ``speaker``, ``state`` and ``requests`` and turns them into the
 :class:`repatt_ros.core.policy.Command` of :meth:`BulletWorld.step`.  Every message is
 encoded and decoded by :mod:`repatt_ros.ros.protocol`; the node composes the world, the
@@ -35,11 +38,32 @@ RELEASED]`` when none was.
 ``realtime: true`` paces the steps to the wall clock at ``robot.control_rate``
 (40 Hz); without lockstep the world steps on that clock with the latest commands
 (none yet: standing still) and publishes one ``bumper`` message per pressed bumper.
+Free-running, a watchdog stops a robot whose controller went silent: a robot that got
+no ``cmd_vel`` for ``cmd_vel_timeout`` s of sim time (default 0.5 s = 20 steps; 0: off)
+drives on zero velocity (speaker and state as last sent) until the next ``cmd_vel``, as
+the Kobuki driver does with ``cmd_vel_timeout_sec``; so a controller process that dies
+and is started again mid-run leaves its robot standing meanwhile and then drives it
+again (the world needs no handshake after step 0; :attr:`WorldNode.watchdog` logs the
+stops and resumptions in steps).
 
 The world node is the clock: it publishes ``/clock`` (sim time = steps x 1/40 s) and
 stamps every message with it, while its own timer (start-up, pacing, timeouts) runs on
 the wall clock, so it must not itself run with ``use_sim_time``; every other node of a
 swarm does (``repatt-swarm`` sets it).
+
+Start-up: the world waits until every robot is connected.  In lockstep, when no new
+connection (a peer matched on one more robot topic) came for ``connect_timeout`` s of wall
+time (default 60, counted from the last new one, so a slow start of many processes is not
+cut off) while some are still missing, the node logs the robots that never came and
+``main`` exits 1 (:attr:`WorldNode.failed` says why).  ``world_node --help`` prints the
+parameters (:func:`repatt_ros.ros.node_params.help_text`) and exits 0 without building a
+world.
+
+Diagnostics (:mod:`repatt_ros.ros.diagnostics`): one status on ``/diagnostics`` per second
+of sim time (every 40 steps; deterministic in lockstep), and while the world waits for
+connections or commands once per second of wall time naming the laggards; the node also
+collects the statuses of the controllers (:attr:`WorldNode.diagnostics_in`, the swarm
+summary's ``dropped_inputs``).
 
 Parameters: the node's own (config/world_node.yaml) and the world's shape
 ``robots``, ``targets``, ``world_size``, ``distribution``, ``variant``, ``comm``,
@@ -53,19 +77,20 @@ it (``parameter robots: world.robots: 0 is out of range ...``).
 """
 from __future__ import annotations
 
+import math
 import time
 
-import numpy as np
 from builtin_interfaces.msg import Time
+import numpy as np
 from visualization_msgs.msg import MarkerArray
 
-from repatt_ros.ros import protocol as itf
-from repatt_ros.ros.lockstep import CommandBarrier, LockstepTimeout, describe_laggards
-from repatt_ros.ros.markers import world_markers
-from repatt_ros.ros.node_params import WORLD_KEYS, SchemaNode
-from repatt_ros.core.params import (ParamError, apply_overrides, load_params, parse_override,
-                                    state_colors)
+from repatt_ros.core.params import apply_overrides, load_params, ParamError, parse_override, state_colors
 from repatt_ros.core.policy import make_command
+from repatt_ros.ros import protocol as itf
+from repatt_ros.ros.diagnostics import DiagnosticsCollector, Every, NodeDiagnostics
+from repatt_ros.ros.lockstep import CommandBarrier, describe_laggards, LockstepTimeout
+from repatt_ros.ros.markers import static_markers, world_markers
+from repatt_ros.ros.node_params import SchemaNode, WORLD_KEYS
 from sim_world.bullet.world import BulletWorld
 
 #: the world's side of the protocol: it publishes every robot's inputs and subscribes to its
@@ -78,14 +103,22 @@ CLOCK_TOPIC, DELIVERED_TOPIC, MARKERS_TOPIC = itf.CLOCK_TOPIC, itf.DELIVERED_TOP
 LOCKSTEP_POLL_S = 0.02
 #: timer ticks per control period of a paced world (realtime or free-running)
 PACING_TICKS = 5
+#: s of wall time between the statuses of a waiting world
+WAITING_DIAGNOSTICS_S = 1.0
+
+
+class ConnectTimeout(LockstepTimeout):
+    """No new controller connected for ``connect_timeout`` s while some robots are missing."""
 
 
 def world_params(values: dict):
-    """Params of the world from the node's (each already checked) parameter values:
-    config/params.yaml, then ``config_file`` (a partial params file, e.g. a fitted sound
-    model), then ``overrides`` ("section.key=value" separated by spaces or semicolons), then
-    the :data:`WORLD_KEYS` parameters; ParamError names config_file or overrides (the
-    node's derive hook, :mod:`repatt_ros.ros.node_params`)."""
+    """Params of the world from the node's (each already checked) parameter values.
+
+    config/params.yaml, then ``config_file`` (a partial params file, e.g. a fitted sound model), then
+    ``overrides`` ("section.key=value" separated by spaces or semicolons), then the :data:`WORLD_KEYS`
+    parameters; ParamError names config_file or overrides (the node's derive hook,
+    :mod:`repatt_ros.ros.node_params`).
+    """
     try:
         params = load_params(values["config_file"] or None)
     except (ParamError, OSError) as exc:
@@ -96,6 +129,47 @@ def world_params(values: dict):
     except ParamError as exc:
         raise ParamError(f"overrides: {exc}") from None
     return apply_overrides(params, {key: values[name] for name, key in WORLD_KEYS.items()})
+
+
+class CmdVelWatchdog:
+    """Free-running: which robots' last ``cmd_vel`` is too old, counted in world steps.
+
+    A ``cmd_vel`` heard at step k drives the steps k .. k + ``timeout_steps`` - 1
+    (``timeout_steps`` = ceil(``timeout_s`` / ``dt``), ``timeout_s`` and ``dt`` in s; 0
+    s: never expires).  :attr:`stops` and :attr:`resumes` list (robot, step, step of the
+    last cmd_vel before it) of every stop and every first cmd_vel after one.
+    """
+
+    def __init__(self, n: int, timeout_s: float, dt: float):
+        self.timeout_s = float(timeout_s)
+        self.timeout_steps = math.ceil(self.timeout_s / dt - 1e-9) if self.timeout_s > 0 else 0
+        self.last: list[int | None] = [None] * n     # step of each robot's last cmd_vel
+        self.stopped: set[int] = set()
+        self.stops: list[tuple[int, int, int]] = []
+        self.resumes: list[tuple[int, int, int]] = []
+
+    def heard(self, i: int, step: int) -> bool:
+        """Note robot ``i``'s cmd_vel that arrived at world step ``step``; True if it was stopped."""
+        previous, self.last[i] = self.last[i], step
+        if i not in self.stopped:
+            return False
+        self.stopped.discard(i)
+        self.resumes.append((i, step, previous))
+        return True
+
+    def expired(self, step: int) -> list[int]:
+        """Return the robots to stop at world step ``step`` (they are then stopped).
+
+        Those whose last cmd_vel is ``timeout_steps`` or more steps old and not stopped yet.
+        """
+        if not self.timeout_steps:
+            return []
+        out = [i for i, k in enumerate(self.last) if k is not None and i not in self.stopped
+               and step - k >= self.timeout_steps]
+        for i in out:
+            self.stopped.add(i)
+            self.stops.append((i, step, self.last[i]))
+        return out
 
 
 class WorldNode(SchemaNode):
@@ -109,6 +183,7 @@ class WorldNode(SchemaNode):
         self.max_steps = int(own["max_steps"])
         self.world = BulletWorld(self.params, seed=self.params.run.seed)
         self.dt = self.world.p.dt
+        self.watchdog = CmdVelWatchdog(self.world.n_robots, own["cmd_vel_timeout"], self.dt)
         self.colors = state_colors(self.params)     # of the robots in the markers
         n = self.world.n_robots
         qos = itf.QOS_DEPTH
@@ -125,8 +200,18 @@ class WorldNode(SchemaNode):
         self.markers_pub = self.create_publisher(types[MARKERS_TOPIC], MARKERS_TOPIC, qos)
         self.markers_every = (max(1, int(round(own["markers_period"] / self.dt)))
                               if own["markers_period"] > 0 else 0)   # steps between markers
+        self.arena_pub = self.create_publisher(types[MARKERS_TOPIC], itf.ARENA_MARKERS_TOPIC,
+                                               itf.latched_qos())
+        self.arena_pub.publish(static_markers(self.world, itf.stamp(0.0)))   # kept for late viewers
+        self.connect_timeout = float(own["connect_timeout"])
+        self._connect_missing: int | None = None   # robot topics without a peer at the last look
+        self._connect_since = time.monotonic()     # the last new connection
+        self.diagnostics = NodeDiagnostics(self, laggards=True, t0_s=0.0)   # sim time
+        self.diagnostics_in = DiagnosticsCollector(self)       # the controllers' statuses
+        self._diag_due = Every()
+        self._diag_wall = 0.0                       # wall time of the last waiting status
         self.barrier = CommandBarrier(n, INPUTS)                        # lockstep queues
-        self._odom_msgs = [itf.new_odometry() for _ in range(n)]       # reused
+        self._odom_msgs = [itf.new_odometry(itf.robot_frame_prefix(i)) for i in range(n)]   # reused
         self.latest = [dict.fromkeys(INPUTS) for _ in range(n)]         # free-running
         self.cmd = make_command(n)
         self.started = False
@@ -152,6 +237,8 @@ class WorldNode(SchemaNode):
                 self.try_advance()
         else:
             self.latest[i][topic] = msg
+            if topic == itf.CMD_VEL and self.watchdog.heard(i, self.world.steps):
+                self.get_logger().info(f"robot_{i}: cmd_vel again at step {self.world.steps}")
 
     def unconnected(self) -> dict[int, list[str]]:
         """Robot -> topics without a peer yet (outputs without subscriber, inputs without publisher)."""
@@ -183,6 +270,8 @@ class WorldNode(SchemaNode):
             waiting = self.unconnected()
             if waiting:
                 self._waiting(waiting, now, "not connected")
+                if self.lockstep:
+                    self._check_connect_timeout(waiting, now)
                 return False
             self.started = True
             self._publish_observation()
@@ -200,10 +289,40 @@ class WorldNode(SchemaNode):
                 return False
             commands = self.barrier.pop()
         else:
+            for i in self.watchdog.expired(self.world.steps):
+                self.latest[i][itf.CMD_VEL] = None      # stand still until the next cmd_vel
+                self.get_logger().warn(
+                    f"robot_{i}: no cmd_vel for {self.watchdog.timeout_steps} steps "
+                    f"(cmd_vel_timeout {self.watchdog.timeout_s:g} s) at step {self.world.steps}: "
+                    "stopping its wheels")
             commands = self.latest
         self._step(commands)
         self._restart_wait(now)
         return True
+
+    def _check_connect_timeout(self, waiting: dict, now: float) -> None:
+        """Fail when no robot topic found a peer for ``connect_timeout`` s.
+
+        Only while ``waiting`` ({robot: topics}) is not empty; sets :attr:`failed`, which
+        ``main`` turns into a :class:`ConnectTimeout` (exit 1).
+        """
+        missing = sum(len(v) for v in waiting.values())
+        if self._connect_missing is None or missing < self._connect_missing:
+            self._connect_since = now              # a new connection: the clock starts again
+        self._connect_missing = missing
+        if now - self._connect_since < self.connect_timeout:
+            return
+        per_robot = len(OUTPUTS) + len(INPUTS)
+        never = [i for i, ts in waiting.items() if i >= 0 and len(ts) == per_robot]
+        partial = {i: ts for i, ts in waiting.items() if i not in never}
+        msg = (f"no new controller connected for {self.connect_timeout:g} s (connect_timeout); "
+               f"{len(never)} of {self.world.n_robots} robots never came: "
+               f"{', '.join(f'robot_{i}' for i in never) or 'none'}")
+        if partial:
+            msg += f"; partly connected: {describe_laggards(partial)}"
+        self.failed = msg
+        self.timer.cancel()
+        self.get_logger().error(msg)
 
     def _restart_wait(self, now: float) -> None:
         self.laggards = {}
@@ -214,8 +333,15 @@ class WorldNode(SchemaNode):
             self._due = now + self.dt
 
     def _waiting(self, waiting, now: float, what: str) -> None:
-        """Report (or with fail_on_timeout raise) once per step_timeout; ``waiting`` is the
-        {robot: topics} dict or a function giving it."""
+        """Report (or with fail_on_timeout raise) once per step_timeout.
+
+        ``waiting`` is the {robot: topics} dict or a function giving it; a status on /diagnostics once per
+        :data:`WAITING_DIAGNOSTICS_S` of waiting.
+        """
+        if now - self._wait_since >= WAITING_DIAGNOSTICS_S <= now - self._diag_wall:
+            waiting = waiting() if callable(waiting) else waiting
+            self._diag_wall = now
+            self._publish_diagnostics(describe_laggards(waiting))
         if now < self._next_report:
             return
         if callable(waiting):
@@ -245,6 +371,25 @@ class WorldNode(SchemaNode):
             self.delivered_series.append((round(self.world.time, 9), int(self.world.delivered)))
         self.received += len(commands) * len(INPUTS)
         self._publish_observation()
+        if self._diag_due.due(self._sim_ns()):     # once per s of sim time: deterministic
+            self._publish_diagnostics("")
+
+    def _sim_ns(self) -> int:
+        return int(round(self.world.steps * self.dt * 1e9))
+
+    def _publish_diagnostics(self, laggards: str) -> None:
+        """Publish the world's status: its steps, rates and ``laggards`` (robots it waits for)."""
+        self.diagnostics.publish(self._sim_ns() * 1e-9, self.world.steps, {}, laggards,
+                                 stamp=self.stamp())
+
+    def dropped_inputs(self) -> dict[str, int]:
+        """Return {robot_<i>: input messages its controller dropped}.
+
+        From the controllers' latest /diagnostics statuses; every robot of the world listed,
+        0 without a status.
+        """
+        got = self.diagnostics_in.dropped_by_robot()
+        return {f"robot_{i}": got.get(f"robot_{i}", 0) for i in range(self.world.n_robots)}
 
     # ------------------------------------------------------------------ outputs
     def stamp(self) -> Time:
@@ -252,8 +397,10 @@ class WorldNode(SchemaNode):
         return itf.stamp(self.world.steps * self.dt)
 
     def _publish_observation(self) -> None:
-        """Every robot's observation (:func:`repatt_ros.ros.protocol.observation_messages`),
-        then /world/delivered; /clock first; the markers every ``markers_every`` steps."""
+        """Every robot's observation (:func:`repatt_ros.ros.protocol.observation_messages`).
+
+        Then /world/delivered; /clock first; the markers every ``markers_every`` steps.
+        """
         w = self.world
         obs = w.observe()
         stamp = self.stamp()
@@ -272,12 +419,14 @@ class WorldNode(SchemaNode):
             self.sent += 1
 
     def markers(self, obs, stamp: Time) -> MarkerArray:
-        """/world/markers of the world now, robots at ``obs`` in their commanded state
-        (:func:`repatt_ros.ros.markers.world_markers`)."""
-        return world_markers(self.world, obs.x, obs.y, self.cmd.state, self.colors, stamp)
+        """/world/markers of the world now.
+
+        Robots at ``obs`` in their commanded state (:func:`repatt_ros.ros.markers.world_markers`).
+        """
+        return world_markers(self.world, obs.x, obs.y, self.cmd.state, self.colors, stamp, obs.yaw)
 
     def poses(self) -> np.ndarray:
-        """float [n, 3]: x m, y m, yaw rad of every robot (world frame = odom)."""
+        """Return float [n, 3]: x m, y m, yaw rad of every robot (world frame = odom)."""
         return self.world.poses()
 
     def destroy_node(self):
@@ -287,11 +436,30 @@ class WorldNode(SchemaNode):
             super().destroy_node()
 
 
-def main(args=None) -> int:
-    from repatt_ros.ros.node_main import run_node
-    # LockstepTimeout: the node has already logged the laggards
-    return run_node("world_node", WorldNode, args, {ParamError: 2, LockstepTimeout: 1})
+def spin_until_failed(node: WorldNode) -> None:
+    """Spin ``node`` until shutdown; raise :class:`ConnectTimeout` once it failed to connect."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    executor = SingleThreadedExecutor()     # what rclpy.spin uses, kept across calls
+    executor.add_node(node)
+    while rclpy.ok() and not node.failed:
+        executor.spin_once(timeout_sec=0.1)
+    if node.failed:
+        raise ConnectTimeout(node.failed)
 
+
+def main(args=None) -> int:
+    import sys
+    from repatt_ros.ros.node_main import run_node
+    from repatt_ros.ros.node_params import help_text
+    argv = list(sys.argv[1:] if args is None else args)
+    own = argv[:argv.index("--ros-args")] if "--ros-args" in argv else argv
+    if "--help" in own or "-h" in own:
+        print(help_text("world_node", "usage: world_node [--help] [--ros-args -p NAME:=VALUE ...]"))
+        return 0
+    # LockstepTimeout: the node has already logged the laggards or the robots that never came
+    return run_node("world_node", WorldNode, args, {ParamError: 2, LockstepTimeout: 1},
+                    spin=spin_until_failed)
 
 
 if __name__ == "__main__":

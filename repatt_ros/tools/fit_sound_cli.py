@@ -27,10 +27,11 @@ import argparse
 import json
 import shlex
 import sys
+import warnings
 
+from repatt_ros.core.params import load_params, ParamError
 from repatt_ros.tools import sound_fit as sf
 from repatt_ros.tools.cli_parser import OneLineParser
-from repatt_ros.core.params import ParamError, load_params
 
 PROG = "repatt-fit-sound"
 
@@ -119,9 +120,20 @@ def _text(out: dict) -> str:
     ])
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    """Show a warning of the MCAP reader (a damaged chunk left out, a truncated log) as one line."""
+    sys.stderr.write(f"{PROG}: warning: {' '.join(str(message).split())}\n")
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
+    with warnings.catch_warnings():
+        warnings.showwarning = _one_line_warning
+        return _main(args, argv)
+
+
+def _main(args, argv) -> int:
     try:
         if args.synthesize:
             return _synthesize(args)

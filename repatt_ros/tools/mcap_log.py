@@ -7,19 +7,29 @@ message definition with its dependencies, as ``ros2 bag`` writes it) and channel
 metadata ``offered_qos_profiles``.  Such files open with the ``mcap`` reader plus
 ``mcap-ros2-support``, with ``rosbags.highlevel.AnyReader`` and in Foxglove.
 
-:func:`read_messages` reads a log back in log-time order; a file cut short (the
-writer was killed) has no summary, so it is read as a stream up to the last
-complete record, and the warning says how much was left unread.
+:func:`read_messages` reads a log back in log-time order through
+:class:`repatt_ros.tools.mcap_reading.McapLog` (chunk CRCs validated, a damaged chunk left
+out and named); a file cut short (the writer was killed) has no summary, so it is read
+as a stream up to the last complete record, and the warning says how much was left unread.
+
+A write that fails (``ENOSPC``: the disk is full) raises :class:`RecordingFailed`; the
+file is cut back to the end of its last complete record, so the chunks written so far
+stay readable, and the recorder writes nothing more.
 """
 from __future__ import annotations
 
+import errno
 import os
-import re
-import sys
-import warnings
 from pathlib import Path
+import re
+import struct
+import sys
+import zlib
 
 from mcap.writer import CompressionType, Writer
+
+from repatt_ros.tools.mcap_reading import damage_warnings, DamagedLog, McapLog, TruncatedLog  # noqa: F401
+from repatt_ros.tools.mcap_reading import MAGIC as MCAP_MAGIC
 
 #: name of the metadata record in which ``repatt-swarm --record`` describes the run (the
 #: command, the world's and every controller's parameters), read back by ``repatt-replay``
@@ -95,30 +105,195 @@ def datatype_of(msg) -> str:
     return f"{mod}/msg/{type(msg).__name__}"
 
 
-class McapRecorder:
-    """Write ROS 2 messages into an MCAP file (context manager)."""
+class RecordingFailed(RuntimeError):
+    """A write to the log failed (e.g. ENOSPC: the disk is full).
 
-    def __init__(self, path, chunk_size: int = 1 << 20, compression: str = "zstd"):
+    The message is one line naming the file, the error and the log time reached.  The log
+    stays readable up to its last complete record.
+    """
+
+
+class _TrackedFile:
+    """An unbuffered file for the MCAP writer that knows where its last complete write ended.
+
+    ``end`` (bytes): a failed write is cut back to it, a record boundary.
+    """
+
+    def __init__(self, path: Path):
+        self._raw = open(path, "w+b", buffering=0)
+        self.end = 0
+
+    def _put(self, view) -> int:
+        return self._raw.write(view)
+
+    def write(self, data) -> int:
+        view = memoryview(data).cast("B")
+        done = 0
+        while done < len(view):
+            n = self._put(view[done:])
+            if not n:
+                raise OSError(errno.EIO, "short write")
+            done += n
+        self.end += done
+        return done
+
+    def tell(self) -> int:
+        return self.end
+
+    def flush(self) -> None:
+        """Nothing to flush: every write goes straight to the file."""
+
+    def cut_back(self) -> None:
+        """Cut the file back to the end of its last complete write (frees what a failed one left)."""
+        try:
+            os.ftruncate(self._raw.fileno(), self.end)
+            self._raw.seek(self.end)           # a partial write moved the position past it
+        except OSError:
+            pass
+
+    def end_with_summary(self, records) -> None:
+        """End a cut-back file properly: data end, summary section, footer, magic.
+
+        The summary indexes its complete chunks and metadata records (``records``: the Schema
+        and Channel records registered).
+        """
+        from mcap.data_stream import RecordBuilder
+        from mcap.records import DataEnd, Footer, Statistics
+        chunks, metas, counts = _index_records(self._raw.fileno(), self.end)
+        builder = RecordBuilder()
+        DataEnd(data_section_crc=0).write(builder)
+        start = self.end + builder.count
+        for record in records:
+            record.write(builder)
+        Statistics(attachment_count=0, channel_count=sum(1 for r in records if hasattr(r, "topic")),
+                   channel_message_counts=counts, chunk_count=len(chunks),
+                   message_count=sum(counts.values()),
+                   message_end_time=max((c.message_end_time for c in chunks), default=0),
+                   message_start_time=min((c.message_start_time for c in chunks), default=0),
+                   metadata_count=len(metas),
+                   schema_count=sum(1 for r in records if hasattr(r, "encoding"))).write(builder)
+        for index in chunks + metas:
+            index.write(builder)
+        data = builder.end()
+        summary = data[start - self.end:]
+        crc = zlib.crc32(struct.pack("<BQQQ", 0x02, 20, start, 0), zlib.crc32(summary))
+        Footer(summary_start=start, summary_offset_start=0, summary_crc=crc).write(builder)
+        self.write(data + builder.end() + MCAP_MAGIC)
+
+    @property
+    def closed(self) -> bool:
+        return self._raw.closed
+
+    def close(self) -> None:
+        self._raw.close()
+
+
+def _index_records(fd: int, end: int):
+    """Index the top-level records of the first ``end`` bytes of an MCAP file (descriptor ``fd``).
+
+    Returns (ChunkIndex list, MetadataIndex list, {channel id: messages}) of the complete
+    chunks (with their message indexes) and metadata records, as a writer's summary holds them.
+    """
+    from mcap.records import ChunkIndex, MetadataIndex
+    chunks, metas, counts = [], [], {}
+    pos, cur = len(MCAP_MAGIC), None
+    while pos + 9 <= end:
+        op, length = struct.unpack("<BQ", os.pread(fd, 9, pos))
+        if pos + 9 + length > end:
+            break
+        if op == 0x06:                                    # chunk
+            head = os.pread(fd, 32, pos + 9)
+            t0, t1, size, _, n = struct.unpack("<QQQII", head)
+            comp = os.pread(fd, n, pos + 9 + 32).decode()
+            (csize,) = struct.unpack("<Q", os.pread(fd, 8, pos + 9 + 32 + n))
+            cur = ChunkIndex(message_start_time=t0, message_end_time=t1, chunk_start_offset=pos,
+                             chunk_length=9 + length, message_index_offsets={},
+                             message_index_length=0, compression=comp, compressed_size=csize,
+                             uncompressed_size=size)
+            chunks.append(cur)
+        elif op == 0x07 and cur is not None:              # message index of the chunk before
+            cid, n = struct.unpack("<HI", os.pread(fd, 6, pos + 9))
+            cur.message_index_offsets[cid] = pos
+            cur.message_index_length += 9 + length
+            counts[cid] = counts.get(cid, 0) + n // 16
+        elif op == 0x0C:                                  # metadata
+            (n,) = struct.unpack("<I", os.pread(fd, 4, pos + 9))
+            metas.append(MetadataIndex(offset=pos, length=9 + length,
+                                       name=os.pread(fd, n, pos + 13).decode()))
+            cur = None
+        else:
+            cur = None
+        pos += 9 + length
+    return chunks, metas, counts
+
+
+class McapRecorder:
+    """Write ROS 2 messages into an MCAP file (context manager).
+
+    A failed write (disk full ...) raises :class:`RecordingFailed` once: the file is cut back
+    to its last complete record and closed, and later writes are ignored (``failed`` holds
+    the error).
+    """
+
+    def __init__(self, path, chunk_size: int = 1 << 20, compression: str = "zstd",
+                 time_label: str = "log time"):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, "wb")
+        self.time_label = time_label
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = _TrackedFile(self.path)
+        except OSError as exc:
+            raise RecordingFailed(f"{self.path}: cannot write: {exc.strerror or exc}") from None
         comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
                 "none": CompressionType.NONE}[compression]
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=comp)
-        self._writer.start(profile="ros2", library="repatt_ros")
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
+        self._records: list = []          # Schema and Channel records, for a summary after a failure
         self.count = 0
+        self.last_time_ns: int | None = None
+        self.failed: RecordingFailed | None = None
+        self._guarded(self._writer.start, profile="ros2", library="repatt_ros")
+
+    def _guarded(self, fn, *args, **kwargs):
+        """Call a writer method; an OSError cuts the file back and raises RecordingFailed."""
+        if self.failed is not None:
+            return None
+        try:
+            return fn(*args, **kwargs)
+        except OSError as exc:
+            self._file.cut_back()
+            end, how = self._file.end, "with its summary"
+            try:
+                self._file.end_with_summary(self._records)
+            except Exception:  # noqa: BLE001 - no room for the summary: the chunks stay readable
+                self._file.end = end
+                self._file.cut_back()
+                how = "without a summary"
+            self._file.close()
+            when = "before the first message" if self.last_time_ns is None else \
+                f"at {self.time_label} {self.last_time_ns * 1e-9:.3f} s"
+            self.failed = RecordingFailed(
+                f"{self.path}: {exc.strerror or exc} while recording {when}; recording stopped, "
+                f"the log is readable up to its last complete chunk ({end} bytes, {how})")
+            raise self.failed from None
 
     def channel(self, topic: str, datatype: str, qos_yaml: str = DEFAULT_QOS_YAML) -> int:
         """Channel id of ``topic`` (registered with its schema on first use)."""
+        from mcap.records import Channel, Schema
         if topic not in self._channels:
             if datatype not in self._schemas:
-                self._schemas[datatype] = self._writer.register_schema(
-                    name=datatype, encoding="ros2msg", data=message_definition(datatype).encode())
-            self._channels[topic] = self._writer.register_channel(
-                topic=topic, message_encoding="cdr", schema_id=self._schemas[datatype],
-                metadata={"offered_qos_profiles": qos_yaml})
+                definition = message_definition(datatype).encode()
+                self._schemas[datatype] = self._guarded(
+                    self._writer.register_schema, name=datatype, encoding="ros2msg", data=definition)
+                self._records.append(Schema(id=self._schemas[datatype], name=datatype,
+                                            encoding="ros2msg", data=definition))
+            meta = {"offered_qos_profiles": qos_yaml}
+            self._channels[topic] = self._guarded(
+                self._writer.register_channel, topic=topic, message_encoding="cdr",
+                schema_id=self._schemas[datatype], metadata=meta)
+            self._records.append(Channel(id=self._channels[topic], topic=topic, message_encoding="cdr",
+                                         schema_id=self._schemas[datatype], metadata=meta))
         return self._channels[topic]
 
     def write(self, topic: str, msg, log_time_ns: int, publish_time_ns: int | None = None) -> None:
@@ -127,23 +302,29 @@ class McapRecorder:
         self.write_raw(topic, datatype_of(msg), serialize_message(msg), log_time_ns, publish_time_ns)
 
     def write_raw(self, topic, datatype, cdr: bytes, log_time_ns, publish_time_ns=None):
-        """Record CDR bytes (as a raw rclpy subscription delivers them)."""
+        """Record CDR bytes (as a raw rclpy subscription delivers them); nothing after a failure."""
+        if self.failed is not None:
+            return
         ch = self.channel(topic, datatype)
-        self._writer.add_message(ch, log_time=int(log_time_ns), data=cdr,
-                                 publish_time=int(log_time_ns if publish_time_ns is None
-                                                  else publish_time_ns))
+        self._guarded(self._writer.add_message, ch, log_time=int(log_time_ns), data=cdr,
+                      publish_time=int(log_time_ns if publish_time_ns is None else publish_time_ns))
+        self.last_time_ns = int(log_time_ns)
         self.count += 1
 
     def metadata(self, name: str, values: dict) -> None:
-        """A metadata record (string keys and values; others are JSON-encoded)."""
+        """Write a metadata record (string keys and values; others are JSON-encoded)."""
         import json
-        self._writer.add_metadata(name, {str(k): v if isinstance(v, str) else json.dumps(v)
-                                         for k, v in values.items()})
+        self._guarded(self._writer.add_metadata, name,
+                      {str(k): v if isinstance(v, str) else json.dumps(v) for k, v in values.items()})
 
     def close(self) -> None:
+        """Write the last chunk and the summary section (statistics, chunk indexes) and close.
+
+        Raises :class:`RecordingFailed` when that write fails (once).
+        """
         if self._file.closed:
             return
-        self._writer.finish()
+        self._guarded(self._writer.finish)
         self._file.close()
 
     def __enter__(self):
@@ -153,69 +334,16 @@ class McapRecorder:
         self.close()
 
 
-class TruncatedLog(UserWarning):
-    """The log ends without its summary: read up to the last complete record."""
-
-
 def read_messages(path, topics=None, decode=True):
-    """Messages of an MCAP log as (topic, log_time_ns, message) in file order.
+    """Messages of an MCAP log as (topic, log_time_ns, message) in log-time order.
 
     ``decode``: rclpy-free decoding by mcap-ros2-support (objects with the fields as
-    attributes); ``False`` gives the CDR bytes.  A truncated file is read as a stream
-    up to its last complete record, with a :class:`TruncatedLog` warning.
+    attributes); ``False`` gives the CDR bytes.  Read by
+    :class:`repatt_ros.tools.mcap_reading.McapLog`: chunks validated, a damaged one left out
+    with a :class:`DamagedLog` warning naming its log-time range; a file without a usable
+    summary is read as a stream up to its last complete record, with a
+    :class:`TruncatedLog` warning.
     """
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
-    from mcap.stream_reader import StreamReader
-    from mcap.records import Channel, Message, Schema
-
-    factory = None
-    if decode:
-        from mcap_ros2.decoder import DecoderFactory
-        factory = DecoderFactory()
-    wanted = set(topics) if topics else None
-    size = Path(path).stat().st_size
-    with open(path, "rb") as f:
-        try:
-            reader = make_reader(f, decoder_factories=[factory] if factory else [])
-            if reader.get_summary() is None:
-                raise McapError("no summary")
-            it = reader.iter_decoded_messages(topics=topics, log_time_order=True) if decode \
-                else reader.iter_messages(topics=topics, log_time_order=True)
-            for item in it:
-                channel, message = item[1], item[2]
-                yield channel.topic, message.log_time, (item[3] if decode else message.data)
-            return
-        except (McapError, ValueError, EOFError, KeyError):
-            pass
-    # no usable summary: stream the records
-    schemas, channels, decoders = {}, {}, {}
-    read_to = 0
-    with open(path, "rb") as f:
-        stream = StreamReader(f)
-        try:
-            for record in stream.records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Message):
-                    ch = channels[record.channel_id]
-                    if wanted is None or ch.topic in wanted:
-                        if decode:
-                            if ch.id not in decoders:
-                                decoders[ch.id] = factory.decoder_for(ch.message_encoding,
-                                                                      schemas[ch.schema_id])
-                            yield ch.topic, record.log_time, decoders[ch.id](record.data)
-                        else:
-                            yield ch.topic, record.log_time, record.data
-                read_to = f.tell()
-        except Exception as exc:  # noqa: BLE001 - any damage at the cut ends the stream
-            lost = max(0, size - read_to)
-            warnings.warn(f"{path}: log is truncated ({type(exc).__name__}); read up to byte "
-                          f"{read_to} of {size}, about {lost} bytes after the last complete "
-                          "chunk are lost", TruncatedLog, stacklevel=2)
-            return
-        warnings.warn(f"{path}: log has no summary (writer did not finish); all complete "
-                      "records were read", TruncatedLog, stacklevel=2)
-
+    with McapLog(path) as log:
+        yield from log.messages(list(topics) if topics else None, decode=decode)
+        damage_warnings(log, stacklevel=3)

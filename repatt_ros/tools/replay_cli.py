@@ -7,7 +7,10 @@
 
 ``check`` exits 0 when the re-executed decisions equal the recorded ones for every
 checked robot, 1 at a divergence (the first is reported: step, sim time, topic,
-expected vs recorded).  A truncated log is read up to its last complete record, with
+expected vs recorded), 3 when the log has a damaged chunk (its log-time range is named;
+the check stops at its start).  Every chunk read is validated (CRC, decompression): a
+damaged one is left out with one warning line on stderr naming its log-time range
+(``summary`` still exits 0).  A truncated log is read up to its last complete record, with
 one warning line on stderr.  Bad input: one line on stderr, exit status 2.
 The logic is in :mod:`repatt_ros.tools.replay`.
 """
@@ -91,7 +94,8 @@ def _summary(args) -> int:
         return 0
     print(f"{args.log}: {s['messages']} messages on {len(s['topics'])} topics, "
           f"{s['duration_s']:.3f} s of log time"
-          + (" (truncated: the recovered part)" if s["truncated"] else ""))
+          + (" (truncated: the recovered part)" if s["truncated"] else "")
+          + (f" ({len(s['damaged'])} damaged chunk(s) left out)" if s["damaged"] else ""))
     width = max([len(t) for t in s["topics"]] + [5])
     print(f"  {'topic':<{width}}  {'count':>7}  type")
     for name, t in s["topics"].items():
@@ -130,6 +134,12 @@ def _check(args) -> int:
                       f"{res['divergent_steps']} of {res['steps']} steps differ{extra}")
         if r["truncated"]:
             print("(truncated log: only the recovered part was checked)")
+        for d in r["damaged"]:
+            print(f"damaged log: log time {d['start_s']:.3f}-{d['end_s']:.3f} s (chunk at byte "
+                  f"{d['offset']}) is unreadable ({d['reason']}); checked up to t = "
+                  f"{r['checked_until_s']:.3f} s only")
+    if r["damaged"]:
+        return 3
     return 0 if r["match"] else 1
 
 
@@ -165,12 +175,13 @@ def main(argv=None) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     if getattr(args, "domain_id", None) is not None:
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
-    from repatt_ros.tools.mcap_log import TruncatedLog
+    from repatt_ros.tools.mcap_log import DamagedLog, TruncatedLog
     from repatt_ros.core.params import ParamError
     from repatt_ros.tools.replay import ReplayError
     run = {"summary": _summary, "check": _check, "render": _render, "play": _play}[args.command]
     with warnings.catch_warnings():
         warnings.simplefilter("always", TruncatedLog)
+        warnings.simplefilter("always", DamagedLog)
         warnings.showwarning = _one_line_warnings()
         try:
             return run(args)

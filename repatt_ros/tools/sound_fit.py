@@ -34,12 +34,12 @@ Eq 4 and eq 5 are evaluated by :func:`repatt_ros.core.signals.sound_amplitude` a
 from __future__ import annotations
 
 import csv
+from dataclasses import dataclass, field
 import datetime as _dt
 import math
-import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence
+import warnings
 
 import numpy as np
 
@@ -166,7 +166,7 @@ def _jacobian(distance, a0, alpha, ae):
 
 def synthesize(a0: float, alpha: float, ae: float, noise: float, runs: int = 5, seed: int = 0,
                start_distance: float = 15.0, speed: float = 0.1, rate: float = 40.0) -> SoundLog:
-    """A log like the paper's experiment: ``runs`` approaches from ``start_distance`` m to 0.
+    """Return a log like the paper's experiment: ``runs`` approaches from ``start_distance`` m to 0.
 
     The robot drives at ``speed`` m/s and samples at ``rate`` Hz, so each run holds
     ``round(start_distance / speed * rate) + 1`` samples (6001 by default) at times
@@ -211,7 +211,7 @@ def write_csv(log: SoundLog, path) -> None:
 
 def _finish(name: str, labels: list[str], time, distance, intensity, order_tolerance: float,
             sources: list[str]) -> SoundLog:
-    """SoundLog of raw columns (run labels as strings), sorted by run then time, validated."""
+    """Return the SoundLog of raw columns (run labels as strings), sorted by run then time, validated."""
     run_names = list(dict.fromkeys(labels))
     index = {lab: i for i, lab in enumerate(run_names)}
     run = np.array([index[lab] for lab in labels], dtype=np.int64)
@@ -275,14 +275,10 @@ def _ns(namespace: str) -> str:
 
 def mcap_topics(path) -> list[str]:
     """Topic names of an MCAP log (from its summary, else by reading it through)."""
-    from mcap.reader import make_reader
-    try:
-        with open(path, "rb") as f:
-            summary = make_reader(f).get_summary()
-        if summary is not None:
-            return sorted({ch.topic for ch in summary.channels.values()})
-    except Exception:  # noqa: BLE001 - no usable summary: read it through
-        pass
+    from repatt_ros.tools.mcap_reading import McapLog
+    with McapLog(path) as log:          # the project's one reader: summary CRC checked
+        if log.indexed:
+            return sorted({ch.topic for ch in log.channels.values()})
     from repatt_ros.tools.mcap_log import read_messages
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -351,7 +347,7 @@ def load_mcap(path, source_x: float, source_y: float, robot_namespace: str | Non
 
 
 def is_mcap(path) -> bool:
-    """True when the file starts with the MCAP magic bytes."""
+    """Return True when the file starts with the MCAP magic bytes."""
     try:
         with open(path, "rb") as f:
             return f.read(len(MCAP_MAGIC)) == MCAP_MAGIC
@@ -515,7 +511,7 @@ def noise_ratio(log: SoundLog, segment_length: float = 1.0, min_points: int = 10
 # --------------------------------------------------------------------------- outputs
 
 def summary(result: FitResult, noise: NoiseResult) -> dict:
-    """The JSON object of ``repatt-fit-sound --json``."""
+    """Return the JSON object of ``repatt-fit-sound --json``."""
     return {
         "a0": result.a0, "alpha": result.alpha, "ae": result.ae,
         "a0_se": result.a0_se, "alpha_se": result.alpha_se, "ae_se": result.ae_se,

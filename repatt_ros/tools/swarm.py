@@ -1,7 +1,7 @@
-"""``repatt-swarm``: a Rep-Att swarm on the ROS 2 stack (pybullet world + controller nodes).
+r"""``repatt-swarm``: a Rep-Att swarm on the ROS 2 stack (pybullet world + controller nodes).
 
-    repatt-swarm --robots 36 --distribution two_clusters --variant rep_att --comm ideal \\
-        --queue 1 --world-size 50 --targets 200 --seed 1 --until-fraction 0.9 \\
+    repatt-swarm --robots 36 --distribution two_clusters --variant rep_att --comm ideal \
+        --queue 1 --world-size 50 --targets 200 --seed 1 --until-fraction 0.9 \
         --time-cap 3000 --record run.mcap [--processes] [--json]
 
 Starts the pybullet ``world_node`` (in this process, lockstep) and one lockstep
@@ -24,21 +24,24 @@ summary with T90 (``--json``: one object).  ``--record FILE`` writes every topic
 MCAP (:mod:`repatt_ros.tools.mcap_log`, log time = simulated time, metadata ``repatt_run``
 with the command and every node's parameters); ``--summary FILE`` writes the summary
 JSON, ``--snapshot FILE`` a PNG of the final state; ``--out DIR`` sets all three to
-DIR/run.mcap, DIR/summary.json and DIR/snapshot.png.
+DIR/run.mcap, DIR/summary.json and DIR/snapshot.png.  ``--live [PORT]`` serves the running
+swarm to Foxglove on ws://localhost:PORT (default 8765; 0: a free port, printed on stderr):
+the markers, each robot's state and the delivered count (:mod:`repatt_ros.tools.live_view`).
 """
 from __future__ import annotations
 
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 
-from repatt_ros.core.params import ParamError, load_params, parse_override
+from repatt_ros.core.params import load_params, ParamError, parse_override
 from repatt_ros.tools.cli_parser import OneLineParser
-from repatt_ros.tools.swarm_loop import ControllerDied, Progress, flush, run_loop
-from repatt_ros.tools.swarm_processes import (Children, StopFlag, claim_loopback_domain,
-                                              controller_values, start_controllers)
-from repatt_ros.tools.swarm_recording import start_recorder
-from repatt_ros.tools.swarm_summary import WallTimes, report, summarise
+from repatt_ros.tools.live_view import LIVE_PORT, LiveViewError, start_live_view
+from repatt_ros.tools.swarm_loop import ControllerDied, flush, Progress, run_loop
+from repatt_ros.tools.swarm_processes import (Children, claim_loopback_domain, controller_values,
+                                              start_controllers, StopFlag)
+from repatt_ros.tools.swarm_recording import RecordingFailed, start_recorder
+from repatt_ros.tools.swarm_summary import report, summarise, WallTimes
 
 
 def build_parser():
@@ -68,6 +71,9 @@ def build_parser():
     ap.add_argument("--world-set", action="append", default=[], metavar="KEY=VALUE",
                     help="world parameter (any key of config/params.yaml), e.g. world.arena_height=3")
     ap.add_argument("--realtime", action="store_true", help="pace the world to the wall clock")
+    ap.add_argument("--live", type=int, nargs="?", const=LIVE_PORT, metavar="PORT",
+                    help=f"serve the run to Foxglove on ws://localhost:PORT (default {LIVE_PORT}; "
+                         "0: a free port)")
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--json", action="store_true")
     return ap
@@ -79,7 +85,7 @@ def _fail(msg: str, code: int = 2) -> int:
 
 
 def _check_args(args) -> str | None:
-    """The first problem with the command line, or None; fills in the ``--out`` files."""
+    """Return the first problem with the command line, or None; fills in the ``--out`` files."""
     if args.robots < 1:
         return "--robots must be >= 1"
     if not 0.0 < args.until_fraction <= 1.0:
@@ -88,6 +94,8 @@ def _check_args(args) -> str | None:
         return "--time-cap must be > 0 s"
     if args.workers < 0:
         return "--workers must be >= 0"
+    if args.live is not None and not 0 <= args.live <= 65535:
+        return "--live PORT must be in 0..65535"
     if args.out:
         out = Path(args.out)
         args.record = args.record or str(out / "run.mcap")
@@ -97,8 +105,12 @@ def _check_args(args) -> str | None:
 
 
 def _settings(args) -> tuple[dict, str]:
-    """(the controllers' parameters, the world's ``overrides`` string) from ``--set`` and
-    ``--world-set``; a bad one raises ParamError / ValueError naming it."""
+    """Return (the controllers' parameters, the world's ``overrides`` string) from the options.
+
+    The options: ``--set`` and ``--world-set``.
+
+    A bad one raises ParamError / ValueError naming it.
+    """
     values = controller_values(args, dict(parse_override(s) for s in args.set))
     for item in args.world_set:
         parse_override(item)                       # refused here, with its name, if bad
@@ -116,8 +128,7 @@ def _world_node(args, world_overrides: str):
 
 
 def _executor():
-    """rclpy's C++ EventsExecutor (``REPATT_EXECUTOR=events``, the default) or its
-    SingleThreadedExecutor."""
+    """Return rclpy's C++ EventsExecutor (``REPATT_EXECUTOR=events``, default) or SingleThreadedExecutor."""
     import os
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.experimental import EventsExecutor
@@ -126,13 +137,16 @@ def _executor():
 
 
 class _Run:
-    """What a run holds until it ends: nodes of this process, controller processes, recorder."""
+    """What a run holds until it ends: nodes of this process, controllers, recorder, live view."""
 
     def __init__(self):
         self.nodes, self.recorder, self.children = [], None, Children()
+        self.live = None
 
     def close(self) -> None:
         self.children.stop()
+        if self.live is not None:
+            self.live.close()
         if self.recorder is not None:
             self.recorder.close()
         for n in self.nodes:
@@ -140,8 +154,10 @@ class _Run:
 
 
 def _swarm(args, values: dict, world_overrides: str, run: _Run) -> int:
-    """Build the world, start the controllers (and the recorder), run to the goal or the
-    cap and report; the exit status."""
+    """Build the world, start the controllers (and the recorder), run to the goal or the cap and report.
+
+    The exit status.
+    """
     from sim_world.rules import run_goal
     t_begin = time.perf_counter()
     try:
@@ -154,18 +170,32 @@ def _swarm(args, values: dict, world_overrides: str, run: _Run) -> int:
     total = world.world.n_targets
     goal = run_goal(total, args.until_fraction)          # None without targets: to the cap
     if args.record:
-        run.recorder, rec_node = start_recorder(args, world, values)
+        try:
+            run.recorder, rec_node = start_recorder(args, world, values)
+        except RecordingFailed as exc:
+            return _fail(str(exc), 1)
         run.nodes.append(rec_node)
+    if args.live is not None:
+        try:
+            run.live = start_live_view(world, args.live)
+        except LiveViewError as exc:
+            return _fail(str(exc))
+        run.nodes.append(run.live.node)
     for n in run.nodes:
         ex.add_node(n)
     progress = Progress(not args.json and not args.no_progress, goal,
                         "starting the controllers" if run.children.procs else "starting")
     try:
         t90, t_start = run_loop(ex, world, run.children, goal, args.time_cap, progress)
-    except ControllerDied as exc:
+        flush(ex, world, run.recorder is not None)
+        if run.recorder is not None:
+            run.recorder.finish()           # the summary section: a full disk shows here too
+    except (ControllerDied, RecordingFailed) as exc:
+        progress.close()
         return _fail(str(exc), 1)
-    flush(ex, world, run.recorder is not None)
     times = WallTimes(t_begin, t_start, time.perf_counter())
+    if run.live is not None:
+        run.live.tick()                                   # the final state, to the viewers
     progress.close(world.world.delivered)
     summary = summarise(args, world, t90, goal, mode, 1 + len(run.children.procs), times)
     report(args, world, summary, times)

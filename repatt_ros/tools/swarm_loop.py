@@ -32,8 +32,10 @@ class ControllerDied(RuntimeError):
 
 
 class Progress:
-    """The progress bar on stderr (delivered / goal, sim time, real-time factor), or
-    nothing when ``enabled`` is false."""
+    """The progress bar on stderr (delivered / goal, sim time, real-time factor).
+
+    Or nothing when ``enabled`` is false.
+    """
 
     def __init__(self, enabled: bool, goal: int | None, starting: str):
         self.bar = None
@@ -62,9 +64,9 @@ class Progress:
 
 def run_loop(executor, world_node, children, goal: int | None, time_cap: float,
              progress: Progress) -> tuple[float | None, float]:
-    """Spin until ``goal`` targets are delivered, ``time_cap`` s are simulated or the world
-    failed; returns (T90 in simulated s or None, ``perf_counter`` at the world's first step
-    or 0.0).
+    """Spin until ``goal`` targets are delivered, ``time_cap`` s are simulated or the world failed.
+
+    Returns (T90 in simulated s or None, ``perf_counter`` at the world's first step or 0.0).
 
     Raises KeyboardInterrupt on SIGINT / SIGTERM (:class:`StopFlag`) and
     :class:`ControllerDied` (after closing the progress bar) when a controller process exits.
@@ -93,8 +95,10 @@ def run_loop(executor, world_node, children, goal: int | None, time_cap: float,
 
 
 def flush(executor, world_node, recording: bool) -> None:
-    """Stop stepping the world and, when ``recording``, spin :data:`FLUSH_S` more so the
-    last messages reach the recorder."""
+    """Stop stepping the world and, when ``recording``.
+
+    Spin :data:`FLUSH_S` more so the last messages reach the recorder.
+    """
     world_node.done = True
     flush_end = time.perf_counter() + (FLUSH_S if recording else 0.0)
     while time.perf_counter() < flush_end:

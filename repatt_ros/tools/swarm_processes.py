@@ -14,12 +14,12 @@ Nothing here imports rclpy at module level: the domain is claimed before rclpy s
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 #: s a stopped controller process gets to exit after SIGINT before it is killed
 STOP_TIMEOUT_S = 5.0
@@ -32,7 +32,7 @@ _DOMAIN_LOCK = None   # the open lock file of the domain id this process holds
 
 
 def fresh_domain_id(low: int = DOMAIN_IDS[0], high: int = DOMAIN_IDS[1]) -> int:
-    """A ROS_DOMAIN_ID in [low, high] that no other repatt-swarm on this machine holds.
+    """Return a ROS_DOMAIN_ID in [low, high] that no other repatt-swarm on this machine holds.
 
     Each id is claimed by an exclusive ``flock`` on ``$TMPDIR/repatt_ros_domain_<id>.lock``
     kept until this process exits, so parallel runs never share a domain (they would
@@ -56,9 +56,11 @@ def fresh_domain_id(low: int = DOMAIN_IDS[0], high: int = DOMAIN_IDS[1]) -> int:
 
 
 def claim_loopback_domain(domain_id: int | None) -> int:
-    """Set ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and ``ROS_DOMAIN_ID`` (``domain_id``,
-    or a fresh one when None) in this process's environment, which the children inherit;
-    returns the domain id."""
+    """Set ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and ``ROS_DOMAIN_ID``; return the domain id.
+
+    ``ROS_DOMAIN_ID`` is ``domain_id``, or a fresh one when None, set in this process's
+    environment, which the children inherit.
+    """
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     dom = domain_id if domain_id is not None else fresh_domain_id()
     os.environ["ROS_DOMAIN_ID"] = str(dom)
@@ -66,7 +68,7 @@ def claim_loopback_domain(domain_id: int | None) -> int:
 
 
 def ros_arg(value) -> str:
-    """A parameter value as ``--ros-args -p name:=value`` spells it (YAML)."""
+    """Return a parameter value as ``--ros-args -p name:=value`` spells it (YAML)."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
@@ -80,8 +82,10 @@ def _die_with_parent():
 
 
 class Children:
-    """Controller processes: started in their own process group (Ctrl-C reaches this one
-    only), logs in a temporary folder, stopped with SIGINT then SIGKILL."""
+    """Controller processes: started in their own process group (Ctrl-C reaches this one only).
+
+    Logs in a temporary folder, stopped with SIGINT then SIGKILL.
+    """
 
     def __init__(self):
         self.procs: list[tuple[str, subprocess.Popen, Path]] = []
@@ -104,8 +108,11 @@ class Children:
         return None
 
     def death_report(self, sim_time: float) -> str | None:
-        """The error message for the first child that has exited (its name, pid, exit code
-        and the last lines of its log), or None while all run; ``sim_time`` in s."""
+        """Return the error message for the first child that has exited, or None while all run.
+
+        The message names the child, its pid, exit code and the last lines of its log;
+        ``sim_time`` in s.
+        """
         died = self.dead()
         if not died:
             return None
@@ -117,8 +124,7 @@ class Children:
         return msg
 
     def stop(self, timeout: float = STOP_TIMEOUT_S) -> None:
-        """SIGINT to every running child, then SIGKILL to those still running after
-        ``timeout`` s."""
+        """Send SIGINT to every running child, then SIGKILL to those still running after ``timeout`` s."""
         for _, proc, _ in self.procs:
             if proc.poll() is None:
                 try:
@@ -135,14 +141,16 @@ class Children:
 
 
 def groups(n: int, k: int) -> list[list[int]]:
-    """Robots 0..n-1 dealt round-robin into ``k`` groups (1 <= k <= n)."""
+    """Return robots 0..n-1 dealt round-robin into ``k`` groups, 1 <= k <= n."""
     k = max(1, min(k, n))
     return [list(range(n))[g::k] for g in range(k)]
 
 
 class StopFlag:
-    """SIGINT / SIGTERM set a flag the main loop reads (an exception raised by the handler
-    could land inside a node's callback)."""
+    """SIGINT / SIGTERM set a flag the main loop reads.
+
+    An exception raised by the handler could land inside a node's callback.
+    """
 
     signal = None
 
@@ -157,7 +165,7 @@ class StopFlag:
 
 
 def controller_values(args, extra: dict) -> dict:
-    """The controller parameters every robot gets (besides robot_id), validated and typed."""
+    """Return the controller parameters every robot gets (besides robot_id), validated and typed."""
     from repatt_ros.ros.node_params import check_values
     return check_values("controller_node", {
         "seed": args.seed, "lockstep": True, "use_sim_time": True,
@@ -176,7 +184,8 @@ def start_controllers(args, values: dict, children: Children, nodes: list) -> st
     if args.processes:
         for i in range(args.robots):
             argv = [sys.executable, "-m", "repatt_ros.ros.controller_node", "--ros-args",
-                    "-r", f"__ns:={itf.robot_namespace(i)}", "-p", f"robot_id:={i}"]
+                    "-r", f"__ns:={itf.robot_namespace(i)}", "-p", f"robot_id:={i}",
+                    "-p", f"frame_prefix:={itf.robot_frame_prefix(i)}"]
             for k, v in values.items():
                 argv += ["-p", f"{k}:={ros_arg(v)}"]
             children.start(f"robot_{i}", argv)
@@ -194,5 +203,7 @@ def start_controllers(args, values: dict, children: Children, nodes: list) -> st
     from repatt_ros.ros.controller_node import ControllerNode
     for i in range(args.robots):
         nodes.append(ControllerNode(namespace=itf.robot_namespace(i), parameter_overrides=[
-            Parameter(k, value=v) for k, v in {"robot_id": i, **values}.items()]))
+            Parameter(k, value=v) for k, v in {"robot_id": i,
+                                               "frame_prefix": itf.robot_frame_prefix(i),
+                                               **values}.items()]))
     return "composed"

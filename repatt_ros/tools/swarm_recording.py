@@ -1,5 +1,9 @@
 """``repatt-swarm --record``: every topic of the run to MCAP, with the run's metadata.
 
+A failed write (the disk is full) stops the run: the world stops stepping (its
+``failed``), and :meth:`Recorder.finish` raises :class:`RecordingFailed`, one line naming
+the file and the simulated time reached; the log stays readable up to its last complete chunk.
+
 The log time of each message is the world's simulated time (ns); the ``repatt_run``
 metadata holds the command and every node's parameters, so that ``repatt-replay check``
 can re-run each robot's controller (:func:`run_metadata`).
@@ -8,7 +12,7 @@ from __future__ import annotations
 
 import sys
 
-from repatt_ros.tools.mcap_log import RUN_METADATA, McapRecorder
+from repatt_ros.tools.mcap_log import McapRecorder, RecordingFailed, RUN_METADATA
 
 #: messages each recorder subscription may queue (history depth)
 RECORD_QUEUE_DEPTH = 1000
@@ -17,12 +21,17 @@ RECORD_QUEUE_DEPTH = 1000
 class Recorder:
     """Raw subscriptions to the given topics, written to MCAP with the world's sim time.
 
-    ``topics``: (topic name, message class) pairs; ``clock()``: the simulated time in s.
+    ``topics``: (topic name, message class) pairs; ``clock()``: the simulated time in s;
+    ``on_failure(message)``: called once when a write fails (the disk is full), so that the
+    run stops; the error is raised by :meth:`finish`.  ``time_label``: what the clock's time
+    is called in that error ("sim time"; "log time" for a wall clock).
     """
 
-    def __init__(self, node, path, topics, clock):
-        self.rec = McapRecorder(path)
+    def __init__(self, node, path, topics, clock, on_failure=None, time_label: str = "sim time"):
+        self.rec = McapRecorder(path, time_label=time_label)
         self.clock = clock
+        self.on_failure = on_failure
+        self._reported = False
         for topic, msg_type in topics:
             datatype = f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
             node.create_subscription(msg_type, topic,
@@ -30,14 +39,38 @@ class Recorder:
                                      RECORD_QUEUE_DEPTH, raw=True)
 
     def _on(self, topic, datatype, raw):
-        self.rec.write_raw(topic, datatype, raw, int(round(self.clock() * 1e9)))
+        """Write one message; after a failed write nothing more (``on_failure`` was told)."""
+        try:
+            self.rec.write_raw(topic, datatype, raw, int(round(self.clock() * 1e9)))
+        except RecordingFailed as exc:
+            if self.on_failure is not None:
+                self.on_failure(str(exc))
+
+    def finish(self):
+        """Write the last chunk and the summary section.
+
+        Raises :class:`RecordingFailed` when a write failed, now or during the run.
+        """
+        try:
+            if self.rec.failed is not None:
+                raise self.rec.failed
+            self.rec.close()
+        except RecordingFailed:
+            self._reported = True
+            raise
 
     def close(self):
-        self.rec.close()
+        """Finish the log if not done yet; a failure not reported yet goes to stderr, never raised."""
+        reported = self._reported
+        try:
+            self.finish()
+        except RecordingFailed as exc:
+            if not reported:
+                sys.stderr.write(f"repatt-swarm: error: {exc}\n")
 
 
 def run_metadata(args, world, controllers: list[dict]) -> dict:
-    """What a log needs to be re-run: the command, the world's and every controller's parameters.
+    """Return what a log needs to be re-run: the command, the world's and every controller's parameters.
 
     ``controllers``: a list of {namespace, every parameter of config/controller_node.yaml
     (robot_id, seed, nest_x, nest_y, lockstep, virtual_walls ...), params: {section.key:
@@ -50,7 +83,7 @@ def run_metadata(args, world, controllers: list[dict]) -> dict:
 
 
 def controller_entry(i: int, values: dict) -> dict:
-    """The metadata entry of robot i: node parameters at top level, core keys under params."""
+    """Return the metadata entry of robot i: node parameters at top level, core keys under params."""
     from repatt_ros.ros.node_params import CONTROLLER_KEYS, declared_defaults, node_defaults
     defaults = declared_defaults("controller_node")
     own = {k: v for k, v in values.items() if k not in CONTROLLER_KEYS and k != "use_sim_time"}
@@ -60,8 +93,10 @@ def controller_entry(i: int, values: dict) -> dict:
 
 
 def start_recorder(args, world, values: dict):
-    """A recorder node subscribed to every topic (``protocol.record_topics``), writing
-    ``args.record`` with the run's metadata; returns (Recorder, its node).
+    """Start a recorder node subscribed to every topic (``protocol.record_topics``).
+
+    It writes ``args.record`` with the run's metadata; returns (Recorder, its node).  Raises
+    :class:`RecordingFailed` when the file cannot be written.
 
     The world then waits for two subscribers (controller and recorder) on every robot
     output before its first step, so that the log starts at step 0.
@@ -72,8 +107,17 @@ def start_recorder(args, world, values: dict):
     rec_node = rclpy.create_node("repatt_recorder", parameter_overrides=[
         Parameter("use_sim_time", value=True)])
     w = world.world
-    recorder = Recorder(rec_node, args.record, record_topics(args.robots), lambda: w.time)
-    recorder.rec.metadata(RUN_METADATA, run_metadata(
-        args, world, [controller_entry(i, values) for i in range(args.robots)]))
+
+    def stop_the_world(message: str) -> None:       # a full disk: the run loop stops at once
+        world.failed = message
+
+    try:
+        recorder = Recorder(rec_node, args.record, record_topics(args.robots), lambda: w.time,
+                            on_failure=stop_the_world)
+        recorder.rec.metadata(RUN_METADATA, run_metadata(
+            args, world, [controller_entry(i, values) for i in range(args.robots)]))
+    except RecordingFailed:
+        rec_node.destroy_node()
+        raise
     world.expected_subscribers = 2
     return recorder, rec_node

@@ -7,9 +7,9 @@ a readable line).  Times in seconds: simulated (``t90``, ``sim_time``) or wall-c
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 import json
 import os
-from dataclasses import dataclass
 from pathlib import Path
 
 #: decimals of the simulated times reported (s): the world's step times are exact to this
@@ -18,8 +18,11 @@ TIME_DIGITS = 9
 
 @dataclass(frozen=True)
 class WallTimes:
-    """``time.perf_counter()`` readings (s): before the world was built (``begin``), at its
-    first step (``start``, 0.0 if it never started) and after the last message (``end``)."""
+    """``time.perf_counter()`` readings (s).
+
+    Before the world was built (``begin``), at its first step (``start``, 0.0 if it never started) and after
+    the last message (``end``).
+    """
 
     begin: float
     start: float
@@ -37,9 +40,12 @@ class WallTimes:
 
 
 def summarise(args, world_node, t90, goal, mode: str, processes: int, times: WallTimes) -> dict:
-    """The summary of a run (the ``--json`` object): T90 (None when censored), delivered
-    counts and series [(sim time s, delivered)], speed (real-time factor, messages per s),
-    the band edges (m) and time fractions, and the run's settings."""
+    """Return the summary of a run (the ``--json`` object).
+
+    T90 (None when censored), delivered counts and series [(sim time s, delivered)], speed (real-time factor,
+    messages per s), the band edges (m) and time fractions, the input messages the controllers dropped
+    (``dropped_inputs``) and the run's settings.
+    """
     w = world_node.world
     run_wall = times.run
     messages = world_node.sent + world_node.received
@@ -55,12 +61,23 @@ def summarise(args, world_node, t90, goal, mode: str, processes: int, times: Wal
             "seed": args.seed, "robots": args.robots, "variant": args.variant,
             "distribution": args.distribution, "comm": args.comm, "queue": args.queue,
             "world_size": args.world_size, "mode": mode, "processes": processes,
+            "dropped_inputs": dropped_inputs(world_node),
             "domain_id": int(os.environ["ROS_DOMAIN_ID"]), "record": args.record,
             "snapshot": args.snapshot}
 
 
+def dropped_inputs(world_node) -> dict:
+    """Return ``{"robots": {robot_<i>: n}, "total": n}``, the inputs the controllers dropped.
+
+    Non-finite or out-of-range sensor values (:mod:`repatt_ros.ros.input_checks`), from each
+    controller's latest ``/diagnostics`` status (at most 1 s of sim time old).
+    """
+    robots = world_node.dropped_inputs()
+    return {"robots": robots, "total": int(sum(robots.values()))}
+
+
 def draw_final_snapshot(world_node, path, title: str) -> None:
-    """A PNG of the world's final state: ground targets and robots coloured by state."""
+    """Draw a PNG of the world's final state: ground targets and robots coloured by state."""
     from repatt_ros.core.policy import STATE_NAMES
     from sim_world.snapshots import snapshot_png
     w = world_node.world
@@ -72,9 +89,10 @@ def draw_final_snapshot(world_node, path, title: str) -> None:
 
 
 def report(args, world_node, summary: dict, times: WallTimes) -> None:
-    """Write ``--snapshot`` and ``--summary`` where asked, then print the summary:
-    ``--json`` one object, else one line (T90, delivered, wall time, real-time factor)
-    and the files written."""
+    """Write ``--snapshot`` and ``--summary`` where asked, then print the summary.
+
+    ``--json`` one object, else one line (T90, delivered, wall time, real-time factor) and the files written.
+    """
     w = world_node.world
     t90, total, mode = summary["t90"], summary["total_targets"], summary["mode"]
     tag = f"T{round(100 * args.until_fraction)}"

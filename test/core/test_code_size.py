@@ -1,5 +1,7 @@
-"""Short units: in the non-test code no function or method over 120 lines, no module over
-650 lines.  Pure AST and line counts: the modules are read as text, never imported."""
+"""Short units: in the non-test code no function or method over 120 lines, no module over 650 lines.
+
+Pure AST and line counts: the modules are read as text, never imported.
+"""
 import ast
 from pathlib import Path
 
@@ -16,8 +18,11 @@ def code_files() -> list[Path]:
 
 
 def long_functions(source: str, limit: int = MAX_FUNCTION_LINES) -> list[tuple[str, int, int]]:
-    """(qualified name, first line, lines) of every function or method longer than ``limit``
-    lines (from ``def`` to its last line; nested functions count inside their parent too)."""
+    """Return (qualified name, first line, lines) of every function longer than ``limit`` lines.
+
+    Functions and methods, from ``def`` to the last line; nested functions count inside their
+    parent too.
+    """
     out = []
 
     def visit(node, prefix):

@@ -1,22 +1,22 @@
 """repatt-fit-sound: eq 4 fitted to synthetic logs (CSV and MCAP), noise ratio, YAML, errors."""
 import csv
 import json
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from repatt_ros.tools import fit_sound_cli as cli
-from repatt_ros.tools import sound_fit as sf
 from repatt_ros.core.params import load_params
 from repatt_ros.core.signals import noisy_amplitude, sound_amplitude
+from repatt_ros.tools import fit_sound_cli as cli
+from repatt_ros.tools import sound_fit as sf
 
 ROOT = Path(__file__).resolve().parents[2]
 # the paper's model (config/params.yaml) and a different one
-PAPER = dict(a0=140.5193, alpha=0.1193, ae=48.1824, noise=0.06)
-OTHER = dict(a0=90.0, alpha=0.25, ae=20.0, noise=0.1)
+PAPER = {"a0": 140.5193, "alpha": 0.1193, "ae": 48.1824, "noise": 0.06}
+OTHER = {"a0": 90.0, "alpha": 0.25, "ae": 20.0, "noise": 0.1}
 #: |noise_ratio - sigma| / sigma allowed: the estimate's spread between seeds is about
 #: 0.5 % of sigma for 5 runs (0.8 % for 2), its bias about -0.2 % (simulated, 200 seeds)
 NOISE_TOL = 0.02

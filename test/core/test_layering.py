@@ -20,13 +20,13 @@ install_requires, and every console script is declared.
 from __future__ import annotations
 
 import ast
+from concurrent.futures import ThreadPoolExecutor
 import json
 import os
+from pathlib import Path
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
-from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
 import pytest
 
@@ -49,7 +49,8 @@ class _Spy:
     def find_spec(self, name, path=None, target=None):
         if name not in importer:
             f = sys._getframe(1)
-            while f is not None and (f.f_globals.get("__name__") or "").startswith(("importlib", "_frozen_importlib")):
+            while f is not None and (f.f_globals.get("__name__") or "").startswith(
+                    ("importlib", "_frozen_importlib")):
                 f = f.f_back
             importer[name] = f.f_globals.get("__name__") if f is not None else None
         return None
@@ -102,7 +103,7 @@ def _matches(name: str, prefixes) -> bool:
 
 
 def _chain(name: str, loaded: dict, root: str) -> list[str]:
-    """Importers from ``root`` down to ``name`` (``root -> ... -> name``), as far as known."""
+    """Return the importers from ``root`` down to ``name`` (``root -> ... -> name``), as far as known."""
     chain = [name]
     while len(chain) < 50:
         parent = loaded.get(chain[-1])
@@ -217,8 +218,10 @@ def test_core_has_no_lazy_import_of_a_higher_layer():
 # --- the checker can fail ---------------------------------------------------------------
 
 def _write_package(tmp_path: Path) -> Path:
-    """``leaky``: ``a`` imports ``b`` imports sim_world (a world), ``c`` imports a fake rclpy,
-    ``ok`` imports json only, ``broken`` raises."""
+    """``leaky``: ``a`` imports ``b`` imports sim_world (a world), ``c`` imports a fake rclpy.
+
+    ``ok`` imports json only, ``broken`` raises.
+    """
     pkg = tmp_path / "leaky"
     pkg.mkdir()
     (pkg / "__init__.py").write_text("")

@@ -13,11 +13,10 @@ import math
 import numpy as np
 import pytest
 
+from helpers import BANDS, N, nyquist_square, RATE, S2, tone, TWO_TONE_EXPECTED, two_tone_signal  # noqa: F401
 from repatt_ros.core import mic_analysis as ma
-from repatt_ros.tools import mic_cli
 from repatt_ros.core.params import load_params
-
-from helpers import BANDS, N, RATE, S2, TWO_TONE_EXPECTED, nyquist_square, tone, two_tone_signal  # noqa: F401
+from repatt_ros.tools import mic_cli
 
 
 # --- analysis ---------------------------------------------------------------------------
@@ -44,9 +43,11 @@ def test_square_steps_give_exact_rms_gain_and_db(tmp_path):
 
 
 def test_white_noise_readings_are_proportional_to_the_amplitude_steps(tmp_path, rng):
-    """Gaussian noise of std a: per-period RMS a within 15 % (the RMS of 400 samples has a
-    relative spread 1 / sqrt(2 * 400) = 3.5 %, so 15 % is over 4 sigma); 10-period means
-    within 5 %, and their ratios follow the amplitude ratios within 5 %."""
+    """Gaussian noise of std a: per-period RMS a within 15 %, 10-period means within 5 %.
+
+    The RMS of 400 samples has a relative spread 1 / sqrt(2 * 400) = 3.5 %, so 15 % is over
+    4 sigma; the means' ratios follow the amplitude ratios within 5 %.
+    """
     amps = np.array([0.02, 0.05, 0.1, 0.2])
     noise = rng.standard_normal(40 * N)
     signal = noise * np.repeat(amps, 10 * N)
@@ -211,5 +212,3 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys, two_tone_wav, ar
     rc, out, err = run_cli(["analyse"] + [a.format(**paths) for a in args], capsys)
     assert rc == 2 and out == ""
     assert err.startswith("repatt-mic analyse: error: ") and err.count("\n") == 1 and words in err
-
-

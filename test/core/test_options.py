@@ -12,7 +12,7 @@ import pytest
 
 from repatt_ros.core import options
 from repatt_ros.core.gradient_filter import filter_update, make_filter_state
-from repatt_ros.core.params import SCHEMA, load_params
+from repatt_ros.core.params import load_params, SCHEMA
 from repatt_ros.core.policy import should_home, turn_probability
 from repatt_ros.core.signals import sense_intensities
 

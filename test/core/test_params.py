@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from repatt_ros.core.params import SCHEMA, ParamError, load_params, parse_override, state_colors
+from repatt_ros.core.params import load_params, ParamError, parse_override, SCHEMA, state_colors
 from repatt_ros.core.policy import STATE_NAMES
 
 

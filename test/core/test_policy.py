@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from repatt_ros.core.params import load_params
-from repatt_ros.core.policy import (ACQUIRING, AVOIDING, HOMING, SEARCHING, broadcasts, controller_step,
-                               make_command, make_controller_state, make_observation,
-                               should_home, turn_probability)
+from repatt_ros.core.policy import (ACQUIRING, AVOIDING, broadcasts, controller_step, HOMING, make_command,
+                                    make_controller_state, make_observation, SEARCHING, should_home,
+                                    turn_probability)
 
 PB = 0.0025
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from repatt_ros.core.signals import (linear_amplitude, noisy_amplitude, sense_intensities,
-                                sound_amplitude, source_amplitude)
+                                     sound_amplitude, source_amplitude)
 from sim_world.idealized import idealized_time, mean_neighbour_distance, mean_nest_distance
 
 

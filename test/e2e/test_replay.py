@@ -1,12 +1,12 @@
 """repatt-replay: summary, check, render and play on a real lockstep log of repatt-swarm."""
+from collections import Counter
 import json
 import math
 import os
+from pathlib import Path
 import subprocess
 import sys
 import time
-from collections import Counter
-from pathlib import Path
 
 import pytest
 
@@ -14,7 +14,7 @@ pytest.importorskip("rclpy")
 pytest.importorskip("mcap_ros2")
 
 from repatt_ros.tools import replay  # noqa: E402
-from repatt_ros.tools.mcap_log import McapRecorder, TruncatedLog, read_messages  # noqa: E402
+from repatt_ros.tools.mcap_log import McapRecorder, read_messages, TruncatedLog  # noqa: E402
 from repatt_ros.tools.replay_cli import main  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -23,7 +23,7 @@ STEPS, ROBOTS, DT = 200, 2, 0.025
 
 @pytest.fixture(scope="module")
 def log(tmp_path_factory):
-    """A 5 s lockstep run of 2 robots (200 steps), recorded once per module."""
+    """Return a 5 s lockstep run of 2 robots (200 steps), recorded once per module."""
     out = tmp_path_factory.mktemp("replay") / "run.mcap"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.run(
@@ -37,8 +37,11 @@ def log(tmp_path_factory):
 
 
 def rewrite(src, dst, change=None, meta=True, chunk_size=1 << 20, extra=(), drop=()):
-    """Copy a log with McapRecorder; ``change(topic, index, cdr) -> cdr`` doctors messages,
-    ``extra``: (topic, msg, log_time_ns) written first, ``drop``: topics left out."""
+    """Copy a log with McapRecorder.
+
+    ``change(topic, index, cdr) -> cdr`` doctors messages, ``extra``: (topic, msg, log_time_ns) written first,
+    ``drop``: topics left out.
+    """
     info = replay.channels(src)
     seen = Counter()
     with McapRecorder(dst, chunk_size=chunk_size) as rec:
@@ -226,6 +229,7 @@ def test_frames_take_robots_from_odom_and_targets_from_the_latest_markers(log, t
 
     from geometry_msgs.msg import Point
     from visualization_msgs.msg import Marker, MarkerArray
+
     def targets(points, t_ns):
         m = Marker(ns="targets", id=0, type=Marker.SPHERE_LIST)
         m.header.frame_id = "odom"
@@ -353,8 +357,10 @@ def test_bad_input_is_one_line_and_exit_2(log, tmp_path, capsys):
 
 # ------------------------------------------------------- a real robot's log: no metadata
 def _real_robot_log(path, steps=4000):
-    """A free-running log as ros2 bag would record a real robot: per step mic readings, then
-    odom; the controller (virtual walls of config/turtlebot2_real.yaml on) answers each odom."""
+    """Return a free-running log as ros2 bag would record a real robot: per step mic readings, then odom.
+
+    The controller (virtual walls of config/turtlebot2_real.yaml on) answers each odom.
+    """
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
     from std_msgs.msg import Float32, String, UInt8MultiArray

@@ -1,11 +1,11 @@
 """repatt-swarm end to end (composed mode): a small lockstep swarm, recorded, twice."""
 import json
 import os
+from pathlib import Path
 import re
 import subprocess
 import sys
 import threading
-from pathlib import Path
 
 import pytest
 
@@ -39,6 +39,7 @@ def test_small_swarm_runs_records_and_repeats(tmp_path):
     b, path_b = run_swarm(tmp_path, "b", 3)
     assert a["steps"] == 200 and a["sim_time"] == pytest.approx(5.0) and a["censored"]
     assert a["domain_id"] == int(os.environ["ROS_DOMAIN_ID"])
+    assert a["dropped_inputs"] == {"robots": {"robot_0": 0, "robot_1": 0}, "total": 0}   # all valid
     sa, sb = odom_series(path_a), odom_series(path_b)
     assert len(sa) == 2 * 201 and sa == sb                # same seed: the same run, step by step
     _, path_c = run_swarm(tmp_path, "c", 4)
@@ -105,7 +106,7 @@ def test_small_swarm_reaches_its_goal_logs_every_topic_and_repeats(tmp_path):
         n = 0
         for conn, _, raw in reader.messages(connections=markers):
             msg = reader.deserialize(raw, conn.msgtype)
-            assert {m.header.frame_id for m in msg.markers} == {"odom"}
+            assert {m.header.frame_id for m in msg.markers} == {"world"}
             n += 1
         assert n == counts["/world/markers"] > 0
 
@@ -156,7 +157,7 @@ class _Stderr:
         return b"".join(self.chunks).decode(errors="replace")
 
     def sim_time(self) -> float:
-        """The last simulated time (s) the progress bar showed, 0 before the first step."""
+        """Return the last simulated time (s) the progress bar showed, 0 before the first step."""
         found = self.SIM.findall(self.text())
         return float(found[-1]) if found else 0.0
 
@@ -166,8 +167,11 @@ class _Stderr:
 
 
 def _start_long_swarm(tmp_path, seed, extra=()):
-    """A long run (2 robots, one controller process); returns once its progress bar shows
-    RUNNING_S of simulated time: discovery done, every lockstep input answered, steps taken."""
+    """Return a long run (2 robots, one controller process).
+
+    Returns once its progress bar shows RUNNING_S of simulated time: discovery done, every lockstep input
+    answered, steps taken.
+    """
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen([sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", "2",
                              "--world-size", "10", "--targets", "6", "--seed", str(seed),

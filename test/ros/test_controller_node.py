@@ -5,20 +5,18 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
-from geometry_msgs.msg import Pose, PoseArray, Twist  # noqa: E402
+from geometry_msgs.msg import Pose, PoseArray, Twist  # noqa: E402, I100
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import Float32, String, UInt8MultiArray  # noqa: E402
 
-from repatt_ros.ros import protocol as itf  # noqa: E402
-from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
+from helpers import wait_until  # noqa: E402
 from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.core.policy import (controller_step, make_command, make_controller_state,  # noqa: E402
-                               make_observation)
-from helpers import wait_until  # noqa: E402
-
-
+                                    make_observation)
+from repatt_ros.ros import protocol as itf  # noqa: E402
+from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
 
 
 class Harness:

@@ -8,7 +8,7 @@ import pytest
 from repatt_ros.tools import fit_sound_cli as cli
 from repatt_ros.tools import sound_fit as sf
 
-PAPER = dict(a0=140.5193, alpha=0.1193, ae=48.1824, noise=0.06)
+PAPER = {"a0": 140.5193, "alpha": 0.1193, "ae": 48.1824, "noise": 0.06}
 
 
 def _run(argv, capsys):

@@ -1,5 +1,7 @@
-"""kobuki_bridge: pure mappings, real publish / subscribe on loopback, the missing-package
-error, and config/turtlebot2_real.yaml as the nodes read it."""
+"""kobuki_bridge: pure mappings, real publish / subscribe on loopback, the missing-package error.
+
+And config/turtlebot2_real.yaml as the nodes read it.
+"""
 import math
 import subprocess
 import sys
@@ -8,20 +10,20 @@ import threading
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
-from geometry_msgs.msg import Twist  # noqa: E402
+from geometry_msgs.msg import Twist  # noqa: E402, I100
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import UInt8MultiArray  # noqa: E402
 
-from repatt_ros.ros import protocol as itf  # noqa: E402
+from helpers import wait_until, WallTicks  # noqa: E402
+from repatt_ros.core.params import config_dir, ParamError  # noqa: E402
 from repatt_ros.ros import kobuki_bridge as kb  # noqa: E402
+from repatt_ros.ros import protocol as itf  # noqa: E402
 from repatt_ros.ros.node_params import check_values, node_defaults  # noqa: E402
-from repatt_ros.core.params import ParamError, config_dir  # noqa: E402
-from helpers import WallTicks, wait_until  # noqa: E402
 
 #: test-only stand-in for kobuki_ros_interfaces/msg/BumperEvent: data = [bumper, state]
-STANDIN = dict(bumper_type=UInt8MultiArray, bumper_fields=lambda m: (m.data[0], m.data[1]))
+STANDIN = {"bumper_type": UInt8MultiArray, "bumper_fields": lambda m: (m.data[0], m.data[1])}
 
 
 # --- pure mappings ------------------------------------------------------------------

@@ -1,20 +1,21 @@
 """MCAP logs: ros2 profile, CDR + ros2msg, readable by mcap and rosbags, recoverable when cut."""
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import warnings
-from pathlib import Path
 
 import pytest
 
 pytest.importorskip("rclpy")
-from geometry_msgs.msg import Twist  # noqa: E402
+from geometry_msgs.msg import Twist  # noqa: E402, I100
 from nav_msgs.msg import Odometry  # noqa: E402
 from std_msgs.msg import Float32  # noqa: E402
-from visualization_msgs.msg import MarkerArray, Marker  # noqa: E402
+from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
-from repatt_ros.tools.mcap_log import McapRecorder, TruncatedLog, message_definition, read_messages  # noqa: E402
+from repatt_ros.tools.mcap_log import (McapRecorder, message_definition, read_messages,  # noqa: E402
+                                       TruncatedLog)
 
 
 def test_message_definition_includes_dependencies():

@@ -10,9 +10,9 @@ import types
 import numpy as np
 import pytest
 
+from helpers import (BANDS, N, nyquist_square, RATE, S2, tone, TWO_TONE_EXPECTED,  # noqa: F401
+                     wait_until, WallTicks)
 from repatt_ros.core import mic_analysis as ma
-from helpers import (BANDS, N, RATE, S2, TWO_TONE_EXPECTED, WallTicks, nyquist_square,  # noqa: F401
-                     tone, wait_until)
 
 # --- mic_driver_node by real publish / subscribe -----------------------------------------
 
@@ -28,8 +28,6 @@ except ImportError:
     rclpy = None
 
 TOPICS = ("mic/intensity_db", "mic/repulsion", "mic/attraction", "mic/intensity")
-
-
 
 
 class Harness:

@@ -1,5 +1,8 @@
-"""Node parameters through the schema (repatt_ros.ros.node_params): descriptors and checks,
-by real parameter-service calls from another node on loopback, as ``ros2 param`` makes them."""
+"""Node parameters through the schema (repatt_ros.ros.node_params).
+
+Descriptors and checks, by real parameter-service calls from another node on loopback, as ``ros2 param`` makes
+them.
+"""
 import math
 import threading
 
@@ -11,18 +14,20 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 
-from repatt_ros.core.params import SCHEMA, ParamError, config_dir  # noqa: E402
+from helpers import wait_until  # noqa: E402
+from repatt_ros.core.params import config_dir, ParamError, SCHEMA  # noqa: E402
 from repatt_ros.ros import node_params as np_  # noqa: E402
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
-from helpers import wait_until  # noqa: E402
 
 NS = "/robot_5"
 REMOTE = f"{NS}/controller_node"
 
 
 class Remote:
-    """A node under test and a separate 'ros2 param' node talking to it over the parameter
-    services, both spun by one executor in a thread."""
+    """A node under test and a separate 'ros2 param' node talking to it over the parameter services.
+
+    Both spun by one executor in a thread.
+    """
 
     def __init__(self, node, remote_name):
         self.node = node
@@ -45,7 +50,7 @@ class Remote:
     def get(self, name):
         return parameter_value_to_python(self.call(self.client.get_parameters([name])).values[0])
 
-    def set(self, **values):
+    def set(self, **values):  # noqa: A003 - as rclpy's set_parameters
         params = [Parameter(k.replace("__", "."), value=v) for k, v in values.items()]
         return self.call(self.client.set_parameters(params)).results
 
@@ -151,8 +156,8 @@ def test_world_node_parameters_are_read_only_with_the_schema_ranges(ros):
     pytest.importorskip("pybullet")
     from repatt_ros.ros.world_node import WorldNode
     r = Remote(WorldNode(parameter_overrides=[Parameter("robots", value=1),
-                                               Parameter("targets", value=0),
-                                               Parameter("world_size", value=10)]), "/world_node")
+                                              Parameter("targets", value=0),
+                                              Parameter("world_size", value=10)]), "/world_node")
     try:
         d = r.describe("robots", "world_size", "step_timeout", "max_steps")
         assert all(x.read_only for x in d.values())
@@ -237,7 +242,7 @@ def test_yaml_comments_follow_keys_and_their_continuation_lines(tmp_path):
     path.write_text("# header\nnode:\n  ros__parameters:\n"
                     "    a: 1.0        # m, first line\n"
                     "                  # second line\n"
-                    "    b: \"#abc\"     # a colour\n"
+                    '    b: "#abc"     # a colour\n'
                     "    # about c\n"
                     "    c: 2\n"
                     "other:            # a section\n"

@@ -1,6 +1,8 @@
-"""The protocol's codec (repatt_ros.ros.protocol), the lockstep barriers and the markers'
-round trip, with hand-computed values; and that the world node, the controller node and
-replay all use the protocol's lockstep sets."""
+"""The protocol's codec (repatt_ros.ros.protocol), the lockstep barriers and the markers' round trip.
+
+With hand-computed values; and that the world node, the controller node and replay all use the protocol's
+lockstep sets.
+"""
 import math
 import subprocess
 import sys
@@ -13,7 +15,7 @@ pytest.importorskip("std_msgs")
 from std_msgs.msg import Int32  # noqa: E402
 
 from repatt_ros.core.params import load_params  # noqa: E402
-from repatt_ros.core.policy import STATE_NAMES, make_command  # noqa: E402
+from repatt_ros.core.policy import make_command, STATE_NAMES  # noqa: E402
 from repatt_ros.core.robot_controller import Decision, RobotController  # noqa: E402
 from repatt_ros.ros import lockstep, markers  # noqa: E402
 from repatt_ros.ros import protocol as itf  # noqa: E402
@@ -100,8 +102,10 @@ def test_bumper_codec_and_the_lockstep_rule():
     robot = RobotController(load_params())
     itf.feed(robot, itf.BUMPER, msg)
     assert robot.bumper == itf.BUMPER_RIGHT
-    with pytest.raises(ValueError, match="bumper: 7"):
-        itf.feed(robot, itf.BUMPER, SimpleNamespace(data=[7, 1]))
+    # an unknown code is dropped (False), the robot keeps its last valid event
+    assert itf.feed(robot, itf.BUMPER, SimpleNamespace(data=[7, 1])) is False
+    assert itf.feed(robot, itf.BUMPER, SimpleNamespace(data=b"\x01")) is False
+    assert robot.bumper == itf.BUMPER_RIGHT
 
 
 def test_scalar_inputs_round_trip():
@@ -281,11 +285,11 @@ def test_node_callbacks_and_replay_decode_through_the_same_functions(ros, monkey
     from repatt_ros.ros.controller_node import ControllerNode
     from repatt_ros.tools.replay import RobotCheck
     calls = []
-    real_feed, real_pose = itf.feed, itf.decode_pose
+    real_feed, real_pose = itf.feed, itf.decode_valid_pose
     monkeypatch.setattr(itf, "feed", lambda robot, topic, msg: (calls.append(("feed", topic)),
-                                                                 real_feed(robot, topic, msg)))
-    monkeypatch.setattr(itf, "decode_pose", lambda msg: (calls.append(("pose", itf.ODOM)),
-                                                         real_pose(msg))[1])
+                                                                real_feed(robot, topic, msg)))
+    monkeypatch.setattr(itf, "decode_valid_pose", lambda msg: (calls.append(("pose", itf.ODOM)),
+                                                               real_pose(msg))[1])
     obs = SimpleNamespace(x=np.array([1.0]), y=np.array([2.0]), yaw=np.array([0.3]),
                           intensity=np.array([[0.5, 0.25]]), bumpers=((2,),),
                           targets=(np.array([[1.0, -1.0]]),), carried=np.array([0]),

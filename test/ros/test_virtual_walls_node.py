@@ -4,8 +4,8 @@ import threading
 
 import pytest
 
-from repatt_ros.core.virtual_walls import VirtualWalls
 from helpers import wait_until  # noqa: E402
+from repatt_ros.core.virtual_walls import VirtualWalls
 
 PI = math.pi
 R = 0.177
@@ -14,15 +14,13 @@ ARENA = VirtualWalls(0.0, 0.0, 5.0, 3.0, R)       # touch lines x = +-2.323, y =
 
 # --- controller_node --------------------------------------------------------------
 rclpy = pytest.importorskip("rclpy")
-from nav_msgs.msg import Odometry  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402, I100
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
 from repatt_ros.ros import protocol as itf  # noqa: E402
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
-
-
 
 
 def wait(cond, timeout=30.0, what=None):

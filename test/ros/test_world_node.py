@@ -8,19 +8,17 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 pytest.importorskip("pybullet")
-from geometry_msgs.msg import Twist  # noqa: E402
+from geometry_msgs.msg import Twist  # noqa: E402, I100
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import String, UInt8MultiArray  # noqa: E402
 
+from helpers import wait_until  # noqa: E402
+from repatt_ros.core.params import ParamError  # noqa: E402
 from repatt_ros.ros import protocol as itf  # noqa: E402
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
-from repatt_ros.core.params import ParamError  # noqa: E402
-from repatt_ros.ros.world_node import INPUTS, OUTPUTS, OUTPUT_TYPES, WorldNode  # noqa: E402
-from helpers import wait_until  # noqa: E402
-
-
+from repatt_ros.ros.world_node import INPUTS, OUTPUT_TYPES, OUTPUTS, WorldNode  # noqa: E402
 
 
 def overrides(**kw):
@@ -32,8 +30,11 @@ def wait(cond, timeout=10.0, what=None):
 
 
 class Spinner:
-    """Nodes spun by one executor in a thread (no callback blocks, so one thread serves all:
-    rclpy's MultiThreadedExecutor is several times slower here)."""
+    """Nodes spun by one executor in a thread.
+
+    No callback blocks, so one thread serves all: rclpy's MultiThreadedExecutor is several
+    times slower here.
+    """
 
     def __init__(self, *nodes):
         self.nodes = list(nodes)
@@ -130,7 +131,7 @@ def run_lockstep(seed, steps=200):
         lambda m, i=i: poses[i].append((m.header.stamp.sec, m.header.stamp.nanosec,
                                         m.pose.pose.position.x, m.pose.pose.position.y,
                                         m.pose.pose.orientation.z, m.pose.pose.orientation.w)), 10)
-        for i in range(2)]
+            for i in range(2)]
     sp = Spinner(rec, *ctrls)
     try:
         # every peer matched before the world starts publishing step 0
@@ -265,7 +266,7 @@ def test_markers_show_arena_targets_and_robots_by_state(ros):
     try:
         wait(lambda: world.done and len(got) == 3, timeout=20.0, what="markers of steps 0, 2, 4")
         by = {(m.ns, m.id): m for m in got[-1].markers}
-        assert all(m.header.frame_id == "odom" for m in got[-1].markers)
+        assert all(m.header.frame_id == "world" for m in got[-1].markers)
         arena = by[("arena", 0)]
         assert arena.type == Marker.LINE_STRIP
         assert [(p.x, p.y) for p in arena.points] == [(-5, -5), (5, -5), (5, 5), (-5, 5), (-5, -5)]

@@ -19,22 +19,24 @@ One module per verb, their public names re-exported here (``replay.check`` ...):
 A truncated log (the writer was killed) is read up to its last complete record
 (:func:`repatt_ros.tools.mcap_log.read_messages`, which warns with
 :class:`repatt_ros.tools.mcap_log.TruncatedLog` how much was lost); everything here works
-on the recovered part.  Bad input raises :class:`ReplayError` (one clear line).  Only
+on the recovered part.  Every chunk read is validated (CRC, decompression): a damaged one
+is left out and named by its log-time range
+(:class:`repatt_ros.tools.mcap_reading.DamagedLog`), never read as data; ``check`` stops at
+it.  Bad input raises :class:`ReplayError` (one clear line).  Only
 ``play`` needs rclpy; the others decode the log without it.
 """
-from repatt_ros.tools.replay.log import (MCAP_MAGIC, RUN_METADATA, ChannelInfo, ReplayError,
-                                         channels, messages, metadata, open_log, robots_in,
-                                         run_metadata, summary_section, time_range)
-from repatt_ros.tools.replay.summary import summarize
-from repatt_ros.tools.replay.checking import (RobotCheck, check, controller_for,
-                                              controllers_from_params_file)
-from repatt_ros.tools.replay.rendering import (Frame, Geometry, frame_times, frames, geometry,
-                                               output_kind, render)
+from repatt_ros.tools.replay.checking import check, controller_for, controllers_from_params_file, RobotCheck
+from repatt_ros.tools.replay.log import (ChannelInfo, channels, MCAP_MAGIC, messages, metadata, open_log,
+                                         open_reader, ReplayError, robots_in, RUN_METADATA, run_metadata,
+                                         summary_section, time_range)
 from repatt_ros.tools.replay.playback import message_class, paced, play, qos_profile
+from repatt_ros.tools.replay.rendering import (Frame, frame_times, frames, Geometry, geometry, output_kind,
+                                               render)
+from repatt_ros.tools.replay.summary import summarize
 
 __all__ = [
     "MCAP_MAGIC", "RUN_METADATA", "ChannelInfo", "ReplayError", "channels", "messages",
-    "metadata", "open_log", "robots_in", "run_metadata", "summary_section", "time_range",
+    "metadata", "open_log", "open_reader", "robots_in", "run_metadata", "summary_section", "time_range",
     "summarize",
     "RobotCheck", "check", "controller_for", "controllers_from_params_file",
     "Frame", "Geometry", "frame_times", "frames", "geometry", "output_kind", "render",

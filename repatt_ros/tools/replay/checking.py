@@ -22,8 +22,8 @@ from pathlib import Path
 from typing import Iterable
 
 from repatt_ros.ros import protocol as itf
-from repatt_ros.tools.replay.log import (ReplayError, channels, messages, open_log, robots_in,
-                                         run_metadata, summary_section)
+from repatt_ros.tools.mcap_reading import damage_warnings
+from repatt_ros.tools.replay.log import channels, open_log, open_reader, ReplayError, robots_in, run_metadata
 
 
 def controller_for(meta: dict | None, robot: int, overrides=(), seed: int | None = None,
@@ -67,8 +67,11 @@ def controller_for(meta: dict | None, robot: int, overrides=(), seed: int | None
 
 
 def _virtual_walls(entry: dict, radius: float):
-    """The controller's virtual walls when its metadata entry holds the controller_node
-    ``virtual_walls*`` parameters (:mod:`repatt_ros.core.virtual_walls`), else None."""
+    """Return the controller's virtual walls, or None.
+
+    Walls when its metadata entry holds the controller_node ``virtual_walls*`` parameters
+    (:mod:`repatt_ros.core.virtual_walls`).
+    """
     try:
         from repatt_ros.core.virtual_walls import PARAMETERS, walls_from_settings
     except ImportError:
@@ -121,15 +124,23 @@ class RobotCheck:
                 self._apply(topic, msg)
 
     def _apply(self, topic: str, msg) -> None:
-        """Hand a message of input ``topic`` to the controller as controller_node does
-        (:func:`repatt_ros.ros.protocol.feed`; a bad bumper code is ignored, the node logs it)."""
+        """Hand a message of input ``topic`` to the controller as controller_node does.
+
+        :func:`repatt_ros.ros.protocol.feed`; a bad bumper code is ignored, the node logs it.
+        """
         try:
             itf.feed(self.ctrl, topic, msg)
         except ValueError:
             pass
 
     def _step(self, log_time_ns: int, odom) -> None:
-        d = self.ctrl.step(*itf.decode_pose(odom))
+        pose = itf.decode_valid_pose(odom)    # a non-finite pose, as the node: dropped; in
+        if pose is None:                      # lockstep the step goes on with the last valid one
+            if not self.lockstep:
+                return
+            pose = getattr(self, "_pose", None) or (0.0, 0.0, 0.0)
+        self._pose = pose
+        d = self.ctrl.step(*pose)
         k, t = self.steps_run, log_time_ns * 1e-9
         self.steps_run += 1
         self.step_times.append(t)
@@ -156,7 +167,7 @@ class RobotCheck:
                 self._diverge(k, t, topic, want, got)
 
     def result(self) -> dict:
-        """``{"steps", "match", "first_divergence", ...}`` once the log is read."""
+        """Return ``{"steps", "match", "first_divergence", ...}`` once the log is read."""
         for topic, rec in self.recorded.items():     # recorded decisions of no recorded step
             k = self.compared[topic]
             for t, got in rec:
@@ -179,11 +190,13 @@ def _flatten(d: dict, prefix: str = "") -> dict:
 
 
 def controllers_from_params_file(params_file, robots: Iterable[int]) -> dict:
-    """``repatt_run``-like metadata for ``robots`` from a ROS 2 parameter file (e.g.
-    config/turtlebot2_real.yaml): the ``ros__parameters`` of its ``controller_node`` key
+    """Return ``repatt_run``-like metadata for ``robots`` from a ROS 2 parameter file.
+
+    E.g. config/turtlebot2_real.yaml: the ``ros__parameters`` of its ``controller_node`` key
     (``controller_node``, ``/**/controller_node`` or ``/robot_<i>/controller_node``);
     ``section.key`` entries are core parameters, the others node parameters (seed,
-    virtual_walls ...).  For logs of a real robot, which carry no metadata."""
+    virtual_walls ...).  For logs of a real robot, which carry no metadata.
+    """
     import yaml
     from repatt_ros.ros.node_params import CONTROLLER_KEYS, node_defaults
     try:
@@ -215,9 +228,13 @@ def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | N
     ``params_file``: take the controllers' parameters from this ROS 2 parameter file
     instead of the log's metadata (:func:`controllers_from_params_file`).
 
-    Returns ``{"robots": {"<i>": {steps, match, first_divergence, ...}}, "match": bool,
-    "truncated": bool}``; ``first_divergence`` is None or ``{step, time_s, topic, expected,
-    recorded}`` (``expected`` None: a recorded decision of a step whose inputs are not in the log).
+    Only the checked robots' input and output topics are read.  Returns ``{"robots": {"<i>":
+    {steps, match, first_divergence, ...}}, "match": bool, "truncated": bool, "damaged":
+    [{start_s, end_s, offset, reason}], "checked_until_s": None or s}``; ``first_divergence``
+    is None or ``{step, time_s, topic, expected, recorded}`` (``expected`` None: a recorded
+    decision of a step whose inputs are not in the log).  A damaged chunk (CRC, decompression)
+    ends the check at its start (``checked_until_s``): what follows a gap cannot be paired with
+    what precedes it, so it is never compared as data.
     """
     path = open_log(path)
     present = robots_in(channels(path))
@@ -238,9 +255,15 @@ def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | N
     for r, c in checks.items():
         for t in itf.INPUTS + itf.OUTPUTS:
             route[itf.robot_topic(r, t)] = (c, t)
-    for topic, t, msg in messages(path, topics=list(route)):
-        c, rel = route[topic]
-        c.feed(rel, t, msg)
+    with open_reader(path) as log:
+        for topic, t, msg in log.messages(list(route), decode=True, until_damage=True):
+            c, rel = route[topic]
+            c.feed(rel, t, msg)
+        cut = log.damage_cut()
+        damaged = log.verify()
+        damage_warnings(log, stacklevel=2)
+        truncated = not log.indexed
     results = {str(r): c.result() for r, c in checks.items()}
     return {"robots": results, "match": all(v["match"] for v in results.values()),
-            "truncated": summary_section(path) is None}
+            "truncated": truncated, "damaged": [d.as_dict() for d in damaged],
+            "checked_until_s": None if cut is None else round(cut * 1e-9, 9)}

@@ -1,14 +1,17 @@
 """Reading an MCAP log of ``repatt-swarm --record``: checks, channels, metadata, messages.
 
+Every read goes through :class:`repatt_ros.tools.mcap_reading.McapLog` (:func:`open_reader`):
+topics, types, counts and the time range from the summary section, messages from the
+chunks holding the wanted topics only, every chunk read validated (a damaged one is left
+out and named with its log-time range: :class:`repatt_ros.tools.mcap_reading.DamagedLog`).
 A truncated log (the writer was killed) is read up to its last complete record
-(:func:`repatt_ros.tools.mcap_log.read_messages`, which warns with
-:class:`repatt_ros.tools.mcap_log.TruncatedLog` how much was lost).  Times are log times
+(:class:`repatt_ros.tools.mcap_log.TruncatedLog` says how much was lost).  Times are log times
 in ns (the world's sim time).  Bad input raises :class:`ReplayError` (one clear line).
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
+import json
 from pathlib import Path
 from typing import Iterable, Iterator
 
@@ -39,22 +42,37 @@ def open_log(path) -> Path:
     return p
 
 
-def summary_section(path):
-    """The MCAP summary section, or None (a truncated or unfinished log)."""
-    from mcap.reader import make_reader
+def open_reader(path):
+    """Open the log for reading: a :class:`repatt_ros.tools.mcap_reading.McapLog`.
+
+    Indexed, chunk CRCs validated, damage named; a context manager.
+    """
+    from repatt_ros.tools.mcap_reading import McapLog
+    p = open_log(path)
     try:
-        with open(path, "rb") as f:
-            return make_reader(f).get_summary()
-    except Exception:  # noqa: BLE001 - any damage: no usable summary
-        return None
+        return McapLog(p)
+    except OSError as exc:
+        raise ReplayError(f"{p}: cannot read: {exc.strerror or exc}") from None
+
+
+def summary_section(path):
+    """Return the MCAP summary section (its CRC checked), or None.
+
+    None: a truncated, unfinished or damaged-at-the-end log.
+    """
+    with open_reader(path) as log:
+        return log.summary
 
 
 def _stream_records(path):
-    """Records of the file up to the last complete one (any damage ends the stream)."""
+    """Yield the top-level records of the file up to the last complete one.
+
+    Chunks are not opened; any damage ends the stream.
+    """
     from mcap.stream_reader import StreamReader
     with open(path, "rb") as f:
         try:
-            yield from StreamReader(f, skip_magic=False).records
+            yield from StreamReader(f, skip_magic=False, emit_chunks=True).records
         except Exception:  # noqa: BLE001 - the cut of a truncated log
             return
 
@@ -67,30 +85,28 @@ class ChannelInfo:
 
 
 def channels(path) -> dict[str, ChannelInfo]:
-    """Topic -> :class:`ChannelInfo` of every channel of the log (from the summary, else streamed)."""
-    from mcap.records import Channel, Schema
-    path = open_log(path)
-    summ = summary_section(path)
-    if summ is not None:
-        schemas, chans = summ.schemas, summ.channels.values()
-    else:
-        schemas, chans = {}, []
-        for record in _stream_records(path):
-            if isinstance(record, Schema):
-                schemas[record.id] = record
-            elif isinstance(record, Channel):
-                chans.append(record)
-    out = {}
-    for ch in chans:
-        schema = schemas.get(ch.schema_id)
-        out[ch.topic] = ChannelInfo(ch.topic, schema.name if schema is not None else "",
-                                    ch.metadata.get("offered_qos_profiles", ""))
+    """Return topic -> :class:`ChannelInfo` of every channel of the log.
+
+    From the summary; without one from the records read up to the last complete one.
+    """
+    with open_reader(path) as log:
+        if not log.indexed:
+            for _ in log.messages(topics=()):     # registers the channels and schemas met
+                pass
+        out = {}
+        for ch in log.channels.values():
+            schema = log.schemas.get(ch.schema_id)
+            out[ch.topic] = ChannelInfo(ch.topic, schema.name if schema is not None else "",
+                                        ch.metadata.get("offered_qos_profiles", ""))
     return out
 
 
 def metadata(path) -> dict[str, dict[str, str]]:
-    """Metadata records ``{name: {key: value}}`` (through the summary's index, else streamed:
-    a truncated log keeps the records written before its last complete one)."""
+    """Return the metadata records ``{name: {key: value}}``.
+
+    Through the summary's index, else streamed: a truncated log keeps the records written
+    before its last complete one.
+    """
     from mcap.reader import make_reader
     from mcap.records import Metadata
     path = open_log(path)
@@ -111,7 +127,7 @@ def metadata(path) -> dict[str, dict[str, str]]:
 
 
 def run_metadata(path) -> dict | None:
-    """The ``repatt_run`` record of ``repatt-swarm --record`` with JSON values decoded, or None."""
+    """Return the ``repatt_run`` record of ``repatt-swarm --record`` with JSON values decoded, or None."""
     raw = metadata(path).get(RUN_METADATA)
     if raw is None:
         return None
@@ -125,24 +141,30 @@ def run_metadata(path) -> dict | None:
 
 
 def messages(path, topics=None, decode=True) -> Iterator[tuple[str, int, object]]:
-    """(topic, log_time_ns, message or CDR bytes) in log-time order (see mcap_log.read_messages;
-    decoded messages are rclpy-free objects with the fields of the recorded type)."""
+    """Yield (topic, log_time_ns, message or CDR bytes) in log-time order.
+
+    See mcap_log.read_messages (chunks validated, damage warned); decoded messages are
+    rclpy-free objects with the fields of the recorded type.
+    """
     from repatt_ros.tools.mcap_log import read_messages
     yield from read_messages(str(open_log(path)), topics=list(topics) if topics else None,
                              decode=decode)
 
 
 def robots_in(topics: Iterable[str]) -> list[int]:
-    """Indices i of the robots with a ``/robot_<i>/odom`` topic, sorted."""
+    """Return the indices i of the robots with a ``/robot_<i>/odom`` topic, sorted."""
     return sorted(i for i, rel in filter(None, map(itf.split_robot_topic, topics))
                   if rel == itf.ODOM)
 
 
 def time_range(path) -> tuple[int, int] | None:
-    """(first, last) log time in ns of the messages (None: no message)."""
-    summ = summary_section(path)
-    if summ is not None and summ.statistics is not None and summ.statistics.message_count:
-        return summ.statistics.message_start_time, summ.statistics.message_end_time
+    """Return the (first, last) log time in ns of the messages (None: no message).
+
+    From the summary's statistics, else read through.
+    """
+    with open_reader(path) as log:
+        if log.indexed:
+            return log.time_range()
     t0 = t1 = None
     for _, t, _ in messages(path, decode=False):
         t0 = t if t0 is None else min(t0, t)

@@ -14,11 +14,11 @@ import time
 from typing import Callable, Iterable, Iterator
 
 from repatt_ros.ros import protocol as itf
-from repatt_ros.tools.replay.log import ReplayError, channels, messages, open_log
+from repatt_ros.tools.replay.log import channels, messages, open_log, ReplayError
 
 
 def message_class(datatype: str):
-    """The rclpy message class of ``pkg/msg/Name`` (or ``pkg/Name``), imported with importlib."""
+    """Return the rclpy message class of ``pkg/msg/Name`` (or ``pkg/Name``), imported with importlib."""
     parts = datatype.split("/")
     if len(parts) == 3 and parts[1] == "msg":
         pkg, name = parts[0], parts[2]
@@ -46,8 +46,10 @@ def qos_profile(qos_yaml: str = "", depth: int = 1000):
 def paced(items: Iterable[tuple[str, int, bytes]], rate: float,
           now: Callable[[], float] = time.monotonic,
           sleep: Callable[[float], None] = time.sleep) -> Iterator[tuple[str, int, bytes]]:
-    """``items`` (topic, log_time_ns, data) released at wall time start + (t - t_first) / rate;
-    ``rate`` 0: as fast as possible."""
+    """Release ``items`` (topic, log_time_ns, data) at wall time start + (t - t_first) / rate.
+
+    ``rate`` 0: as fast as possible.
+    """
     if rate < 0 or math.isnan(rate) or math.isinf(rate):
         raise ReplayError(f"--rate: {rate!r} is not allowed; expected a number >= 0 (0: as fast "
                           "as possible)")

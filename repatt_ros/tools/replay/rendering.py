@@ -8,8 +8,8 @@ colours) into PNGs, a GIF or an MP4.  Positions in m in odom (the world frame), 
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+import math
 from pathlib import Path
 from typing import Iterator
 
@@ -17,8 +17,8 @@ import numpy as np
 
 from repatt_ros.ros import protocol as itf
 from repatt_ros.ros.markers import apply_markers, arena_half_sizes, ground_targets, nest_disc
-from repatt_ros.tools.replay.log import (ReplayError, channels, messages, open_log, robots_in,
-                                         run_metadata, time_range)
+from repatt_ros.tools.replay.log import (channels, messages, open_log, ReplayError, robots_in, run_metadata,
+                                         time_range)
 
 
 @dataclass
@@ -39,8 +39,11 @@ def _robot_radius() -> float:
 
 @dataclass
 class Geometry:
-    """What is drawn besides the robots: arena half sizes, nest radius and centre, robot
-    radius (m; default config/params.yaml's robot.radius) and the number of targets."""
+    """What is drawn besides the robots.
+
+    Arena half sizes, nest radius and centre, robot radius (m; default config/params.yaml's
+    robot.radius) and the number of targets.
+    """
 
     half_x: float
     half_y: float
@@ -51,9 +54,12 @@ class Geometry:
 
 
 def geometry(path, meta: dict | None = None) -> Geometry:
-    """Arena, nest and robot size from the run metadata (world_size, world.nest_radius,
-    robot.radius, targets), falling back to defaults of config/params.yaml; a
-    ``/world/markers`` arena / nest marker, when present, is preferred by :func:`frames`."""
+    """Return the arena, nest and robot size from the run metadata.
+
+    world_size, world.nest_radius, robot.radius, targets, falling back to defaults of
+    config/params.yaml; a ``/world/markers`` arena / nest marker, when present, is preferred
+    by :func:`frames`.
+    """
     from repatt_ros.core.params import load_params
     meta = run_metadata(path) if meta is None else meta
     p = load_params()
@@ -88,11 +94,14 @@ def frame_times(path, every: float) -> list[int]:
 
 
 def frames(path, every: float = 1.0, geo: Geometry | None = None) -> Iterator[Frame]:
-    """The run at each of :func:`frame_times`: robots from ``odom``, colours from ``state``,
+    """Yield the run at each of :func:`frame_times`.
+
+    Robots from ``odom``, colours from ``state``,
     delivered from ``/world/delivered``, ground targets from the latest ``/world/markers``
     "targets" marker (none drawn when the log has no markers); ``geo`` (a
     :class:`Geometry`, default :func:`geometry` of the log) is updated from the "arena" /
-    "nest" markers when present."""
+    "nest" markers when present.
+    """
     path = open_log(path)
     times = frame_times(path, every)
     geo = geometry(path) if geo is None else geo
