@@ -214,13 +214,21 @@ def latched_qos():
 def record_topics(n_robots: int) -> list[tuple[str, type]]:
     """(name, type) of every topic of a swarm of ``n_robots``.
 
-    The world topics, then per robot its inputs and outputs (what ``repatt-swarm --record`` logs).
+    The world topics, then per robot its inputs and outputs, then the static markers
+    (:data:`ARENA_MARKERS_TOPIC`, see :data:`LATCHED_TOPICS`) and ``/diagnostics``: what
+    ``repatt-swarm --record`` logs.
     """
     every = message_types()
     out = [(t, every[t]) for t in WORLD_TYPE_NAMES]
     for i in range(n_robots):
         out += [(robot_topic(i, t), every[t]) for t in INPUTS + OUTPUTS]
+    from diagnostic_msgs.msg import DiagnosticArray
+    out += [(ARENA_MARKERS_TOPIC, every[MARKERS_TOPIC]), (DIAGNOSTICS_TOPIC, DiagnosticArray)]
     return out
+
+
+#: recorded topics published transient-local (a recorder subscribes so, to get them late)
+LATCHED_TOPICS = frozenset({ARENA_MARKERS_TOPIC})
 
 
 # ---------------------------------------------------------------------------- time

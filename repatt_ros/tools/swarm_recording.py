@@ -32,11 +32,13 @@ class Recorder:
         self.clock = clock
         self.on_failure = on_failure
         self._reported = False
+        from repatt_ros.ros.protocol import LATCHED_TOPICS, latched_qos
         for topic, msg_type in topics:
             datatype = f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
+            qos = latched_qos() if topic in LATCHED_TOPICS else RECORD_QUEUE_DEPTH
             node.create_subscription(msg_type, topic,
                                      lambda raw, t=topic, d=datatype: self._on(t, d, raw),
-                                     RECORD_QUEUE_DEPTH, raw=True)
+                                     qos, raw=True)
 
     def _on(self, topic, datatype, raw):
         """Write one message; after a failed write nothing more (``on_failure`` was told)."""

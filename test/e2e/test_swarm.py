@@ -88,7 +88,7 @@ def test_small_swarm_reaches_its_goal_logs_every_topic_and_repeats(tmp_path):
     png = (tmp_path / "a" / "snapshot.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     log = tmp_path / "a" / "run.mcap"
-    expected = {"/clock", "/world/delivered", "/world/markers"} | {
+    expected = {"/clock", "/world/delivered", "/world/markers", "/world/arena_markers", "/diagnostics"} | {
         f"/robot_{i}/{t}" for i in range(4) for t in OUTPUTS + INPUTS}
     counts = {}
     delivered = []
@@ -99,6 +99,8 @@ def test_small_swarm_reaches_its_goal_logs_every_topic_and_repeats(tmp_path):
     assert set(counts) == expected
     assert counts["/robot_3/odom"] == a["steps"] + 1 and counts["/robot_0/cmd_vel"] == a["steps"] + 1
     assert delivered[1:] == a["delivered_series"]          # the log tells the same story
+    assert counts["/world/arena_markers"] == 1             # published once, latched, recorded
+    assert counts["/diagnostics"] >= 1
     rosbags = pytest.importorskip("rosbags.highlevel")
     with rosbags.AnyReader([log]) as reader:                 # an independent reader
         assert {c.topic for c in reader.connections} == expected

@@ -42,8 +42,11 @@ def test_message_types_match_their_names():
     assert itf.INPUT_TYPES == tuple(itf.TYPES[t] for t in itf.INPUTS)
     assert itf.OUTPUT_TYPES == tuple(itf.TYPES[t] for t in itf.OUTPUTS)
     rec = itf.record_topics(2)
-    assert len(rec) == 3 + 2 * 11 and rec[0] == (itf.CLOCK_TOPIC, itf.WORLD_TYPES[itf.CLOCK_TOPIC])
+    assert len(rec) == 3 + 2 * 11 + 2 and rec[0] == (itf.CLOCK_TOPIC, itf.WORLD_TYPES[itf.CLOCK_TOPIC])
     assert ("/robot_1/cmd_vel", itf.TYPES[itf.CMD_VEL]) in rec
+    names = [t for t, _ in rec]
+    assert names[-2:] == [itf.ARENA_MARKERS_TOPIC, itf.DIAGNOSTICS_TOPIC]
+    assert itf.LATCHED_TOPICS <= set(names)
 
 
 def test_importing_the_protocol_loads_no_ros_package():
