@@ -50,13 +50,15 @@ bench: setup
 	$(BIN)/python bench/engine.py
 	$(BIN)/python bench/ros_swarm.py
 
-# Every experiment of SPEC section 6 at full size, results and reports under reports/NAME/.
+# Every experiment of SPEC section 6 at full size, results and reports under reports/NAME/,
+# then reports/REPRODUCTION.md from their tables.
 EXPERIMENTS := exp1_idealised exp2_noise_queue exp3_realistic_sound exp4_large_world \
 	exp5_source_localisation sens_choices exp7_robustness
 experiments: setup
 	@for e in $(EXPERIMENTS); do \
 		$(BIN)/repatt-experiments run $$e && $(BIN)/repatt-experiments report $$e || exit 1; \
 	done
+	$(BIN)/repatt-experiments reproduce
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache
