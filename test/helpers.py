@@ -91,3 +91,27 @@ def two_tone_signal():
 TWO_TONE_EXPECTED = [(math.sqrt(0.3 ** 2 / 2 + 0.1 ** 2 / 2), 0.3 / S2, 0.1 / S2),
                      (0.3 / S2, 0.3 / S2, 0.0),
                      (0.1 / S2, 0.0, 0.1 / S2)]
+
+
+def assert_engine_matches_reference(p, seed: int, steps: int) -> None:
+    """Step the engine and the reference world of params ``p`` side by side for ``steps`` steps.
+
+    Every step: the poses (x m, y m, heading rad) of every robot bit-identical and the same
+    delivered count; at the end the same targets on the ground.  The run must have gone
+    through bumps and pick-ups, or the comparison proved little.
+    """
+    from sim_world.engine.reference import ReferenceWorld
+    from sim_world.engine.simulation import Simulation
+    sim = Simulation(p, seed=seed)
+    ref = ReferenceWorld(p, seed=seed)
+    bumps = picks = 0
+    for k in range(1, steps + 1):
+        sim.advance_to(k * sim.core.dt)
+        a = ref.step()
+        b = np.column_stack([sim.world.px, sim.world.py, sim.world.heading])
+        assert np.array_equal(a, b), f"diverged at step {k}"
+        assert ref.delivered == sim.delivered
+        bumps += int(sim.world.bumped.sum())
+        picks += int(sim.cmd.pickup.sum())
+    assert ref.on_ground.tolist() == sim.world.alive.tolist()
+    assert bumps > 0 and picks > 0    # the comparison went through contacts and pick-ups

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from helpers import small
+from helpers import assert_engine_matches_reference, small
 from sim_world.engine.reference import ReferenceWorld
 from sim_world.engine.simulation import Simulation
 from sim_world.layouts import generate_layout, layout_for, load_world_file
@@ -33,19 +33,7 @@ R = 0.177   # m, robot radius
 ], ids=lambda d: ",".join(f"{k.split('__')[1]}={v}" for k, v in d.items()))
 def test_engine_matches_reference_under_each_option(extra):
     p = small(controller__variant="rep_att", **extra)
-    sim = Simulation(p, seed=4)
-    ref = ReferenceWorld(p, seed=4)
-    bumps = picks = 0
-    for k in range(1, 1501):
-        sim.advance_to(k * sim.core.dt)
-        a = ref.step()
-        b = np.column_stack([sim.world.px, sim.world.py, sim.world.heading])
-        assert np.array_equal(a, b), f"diverged at step {k}"
-        assert ref.delivered == sim.delivered
-        bumps += int(sim.world.bumped.sum())
-        picks += int(sim.cmd.pickup.sum())
-    assert ref.on_ground.tolist() == sim.world.alive.tolist()
-    assert bumps > 0 and picks > 0
+    assert_engine_matches_reference(p, seed=4, steps=1500)
 
 
 # --- start modes --------------------------------------------------------------------------

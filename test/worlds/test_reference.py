@@ -1,10 +1,7 @@
 """The pure-Python reference world and the fast engine, side by side: identical trajectories."""
-import numpy as np
 import pytest
 
-from helpers import small
-from sim_world.engine.reference import ReferenceWorld
-from sim_world.engine.simulation import Simulation
+from helpers import assert_engine_matches_reference, small
 
 
 @pytest.mark.parametrize("variant, comm, extra", [
@@ -15,19 +12,7 @@ from sim_world.engine.simulation import Simulation
 ])
 def test_engine_matches_reference_step_by_step(variant, comm, extra):
     p = small(controller__variant=variant, signal__comm=comm, **extra)
-    sim = Simulation(p, seed=3)
-    ref = ReferenceWorld(p, seed=3)
-    bumps = picks = 0
-    for k in range(1, 3001):
-        sim.advance_to(k * sim.core.dt)
-        a = ref.step()
-        b = np.column_stack([sim.world.px, sim.world.py, sim.world.heading])
-        assert np.array_equal(a, b), f"diverged at step {k}"
-        assert ref.delivered == sim.delivered
-        bumps += int(sim.world.bumped.sum())
-        picks += int(sim.cmd.pickup.sum())
-    assert ref.on_ground.tolist() == sim.world.alive.tolist()
-    assert bumps > 0 and picks > 0    # the comparison went through contacts and pick-ups
+    assert_engine_matches_reference(p, seed=3, steps=3000)
 
 
 def test_controller_source_runs_without_numba_to_the_same_result():
