@@ -133,6 +133,17 @@ def nearest_within(tx, ty, on_ground, x, y, reach):
 
 
 @njit(inline="always")
+def seen_count(count, capacity):
+    """Return the targets-in-view count a world reports: ``count`` up to ``capacity + 1``.
+
+    The controller compares ``Observation.n_seen`` only with 0 and with c_m
+    (``capacity``: acquire, home, broadcast attraction when more than c_m are in view),
+    so a count past c_m + 1 changes no decision; the fast engine stops counting there.
+    """
+    return min(count, capacity + 1)
+
+
+@njit(inline="always")
 def band_index(d, edges):
     """Distance band of ``d`` m for increasing ``edges`` [b] (m).
 

@@ -131,7 +131,17 @@ def make_controller_state(n: int, queue: int) -> ControllerState:
 
 @njit(inline="always")
 def wrap_angle(a):
-    """Angle ``a`` (rad) wrapped to [-pi, pi)."""
+    """Angle ``a`` (rad) wrapped to [-pi, pi).
+
+    An angle already in [-pi, pi) comes back unchanged (bit for bit); one within a turn
+    of that range is shifted by 2 pi, which is exact (Sterbenz); anything else takes the
+    floating-point modulo (a division: about 20 ns, against 1 ns for the shift).
+    """
+    if a >= -math.pi and a < math.pi:
+        return a
+    b = a - 2.0 * math.pi if a >= math.pi else a + 2.0 * math.pi
+    if b >= -math.pi and b < math.pi:
+        return b
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 

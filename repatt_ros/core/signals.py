@@ -6,7 +6,8 @@ Equations of SPEC section 1 (each exists here once):
 * eq 4 :func:`sound_amplitude`   ``A = A0 exp(-alpha d) + Ae``
 * eq 5 :func:`noisy_amplitude`   ``A_noisy = A (1 - sigma z)``, ``z ~ N(0, 1)``
   ([choice] ``signal.noise_kind``: ``std``, default; ``bound``: ``z ~ U(-1, 1)``, so the
-  factor is ``1 - U(-sigma, sigma)``; :func:`noise_draw`)
+  factor is ``1 - U(-sigma, sigma)``; :func:`noise_draw`); summed over the sources of
+  one reading, :func:`noisy_total` (one normal draw per reading, ``std`` only)
 * eq 2 :func:`sense_intensities` ``I_i = sum over broadcasting j != i of A_ij``
   (eq 3, the temporal difference, is the Q = 1 case of :mod:`repatt_ros.core.gradient_filter`).
 
@@ -17,8 +18,9 @@ The sound model has two readings ([choice] ``signal.sound_model``):
 
 * ``literal`` (default): eq 4 takes the place of eq 1 and nothing else changes;
   every broadcasting source within ``C_max`` adds ``A0 exp(-alpha d) + Ae`` with
-  its own noise draw, a source beyond ``C_max`` adds nothing, and a robot with no
-  source in range reads exactly 0.
+  its own noise (summed into one normal term per reading, :func:`noisy_total`), a
+  source beyond ``C_max`` adds nothing, and a robot with no source in range reads
+  exactly 0.
 * ``physical``: ambient once per reading, no range cut-off, the noise on the total.
 
 All functions are numba-compilable (see :mod:`repatt_ros.core.jit`) and are called
@@ -80,33 +82,133 @@ def source_amplitude(d, p):
     return sound_amplitude(d, p.a0, p.alpha, p.ambient)
 
 
-@njit
-def _receivers_are_emitters(rx, ry, ex, ey):
-    """Return True when receiver i sits exactly where emitter i is, for every receiver."""
-    if ex.shape[0] < rx.shape[0]:
-        return False
-    for i in range(rx.shape[0]):
-        if rx[i] != ex[i] or ry[i] != ey[i]:
-            return False
-    return True
+@njit(inline="always")
+def noisy_total(total, sum_sq, z, noise_std):
+    """Eq 5 summed over the sources of one reading: ``total - noise_std * sqrt(sum_sq) * z``.
+
+    Each source j adds ``A_j (1 - noise_std z_j)`` with independent N(0, 1) draws ``z_j``,
+    so the reading is ``sum_j A_j`` plus a normal term of variance ``noise_std^2 sum_j A_j^2``:
+    the very distribution of one N(0, 1) draw ``z`` scaled by ``sqrt(sum_sq)``, where
+    ``sum_sq = sum_j A_j^2``.  One draw per reading instead of one per pair
+    (``signal.noise_kind: std``; a sum of uniform draws is not uniform, so ``bound``
+    keeps a draw per source).
+    """
+    return total - noise_std * math.sqrt(sum_sq) * z
+
+
+#: receivers from which :func:`sense_intensities` sorts them into cells of side ``c_max``
+GRID_MIN_RECEIVERS = 64
+
+
+@njit(inline="always")
+def _add_run(j, xj, yj, b0, b1, rx, ry, order, lo, hi, skip_self, c_max, c2, p, noisy, out, sum_sq):
+    """Add emitter j's amplitude at the receivers ``order[lo:hi]`` to their sums (literal/linear).
+
+    ``out[i, k] += A`` and, when ``noisy``, ``sum_sq[i, k] += A^2`` for the types k it
+    broadcasts, for each receiver i within ``c_max`` m (not itself when ``skip_self``).
+    ``c2`` is a bound just above ``c_max^2``: pairs beyond it are skipped before the
+    square root; the cut-off itself is ``d <= c_max``.
+    """
+    for q in range(lo, hi):
+        i = order[q]
+        if skip_self and i == j:
+            continue
+        dx = xj - rx[i]
+        dy = yj - ry[i]
+        d2 = dx * dx + dy * dy
+        if d2 > c2:
+            continue
+        d = math.sqrt(d2)
+        if d > c_max:
+            continue
+        a = source_amplitude(d, p)
+        if b0:
+            out[i, 0] += a
+            if noisy:
+                sum_sq[i, 0] += a * a
+        if b1:
+            out[i, 1] += a
+            if noisy:
+                sum_sq[i, 1] += a * a
 
 
 @njit
-def _sense_swarm_linear(rx, ry, ex, ey, e_on, c_max, out):
-    """Noise-free linear model (eq 1) when receiver i is emitter i: the swarm hearing itself.
+def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, sum_sq):
+    """Eq 2's sums (literal and linear models), emitter by emitter in index order.
 
-    The very sums of the general loop of :func:`sense_intensities`, term for term and
-    in the same order (so the same bits), computed in branch-free loops over the
-    receivers, which vectorise: for each broadcasting emitter in index order, its
-    distance and amplitude at every receiver (``ex[j] - rx[i]``, the same expressions),
-    then added to the sums of the types it broadcasts, with a term of exactly +0.0
-    for a receiver out of range or the emitter itself (adding +0.0 to a sum that
-    starts at +0.0 and has no negative term changes no bit).
+    Each receiver's sum gets its terms in emitter index order, as a loop over the
+    emitters per receiver would add them (the same bits).  Noise-free linear signals
+    take branch-free loops over the receivers, which vectorise (a receiver out of range,
+    or the emitter itself, adds exactly +0.0, which changes no bit of a sum of
+    non-negative terms that starts at +0.0).  With at least GRID_MIN_RECEIVERS receivers
+    the receivers are sorted into square cells of side >= ``c_max`` (counting sort) and
+    each emitter visits only the (at most 3 x 3) cells within ``c_max`` of it: the cost
+    per receiver stays flat as the swarm grows at a fixed density.  ``sum_sq`` (float
+    [n_r, 2] when noisy, else empty) gets the sums of the squared amplitudes.
     """
     n_r = rx.shape[0]
-    acc0 = np.zeros(n_r)
-    acc1 = np.zeros(n_r)
-    arow = np.empty(n_r)
+    c_max = p.c_max
+    c2 = c_max * c_max * (1.0 + 1e-12) + 1e-300
+    noisy = sum_sq.shape[0] > 0
+    for i in range(n_r):
+        out[i, 0] = 0.0
+        out[i, 1] = 0.0
+    for i in range(sum_sq.shape[0]):
+        sum_sq[i, 0] = 0.0
+        sum_sq[i, 1] = 0.0
+    if n_r == 0:
+        return
+    if n_r < GRID_MIN_RECEIVERS or not (math.isfinite(c_max) and c_max > 0.0):
+        if p.signal_model == SIGNAL_LINEAR and not noisy:
+            arow = np.empty(n_r)
+            for j in range(ex.shape[0]):
+                b0 = e_on[j, 0]
+                b1 = e_on[j, 1]
+                if not (b0 or b1):
+                    continue
+                xj = ex[j]
+                yj = ey[j]
+                for i in range(n_r):
+                    dx = xj - rx[i]
+                    dy = yj - ry[i]
+                    d = math.sqrt(dx * dx + dy * dy)
+                    arow[i] = linear_amplitude(d, c_max) if d <= c_max else 0.0
+                if skip_self and j < n_r:
+                    arow[j] = 0.0   # a robot does not hear itself
+                if b0:
+                    for i in range(n_r):
+                        out[i, 0] += arow[i]
+                if b1:
+                    for i in range(n_r):
+                        out[i, 1] += arow[i]
+            return
+        order = np.arange(n_r)
+        for j in range(ex.shape[0]):
+            if e_on[j, 0] or e_on[j, 1]:
+                _add_run(j, ex[j], ey[j], e_on[j, 0], e_on[j, 1], rx, ry, order, 0, n_r, skip_self,
+                         c_max, c2, p, noisy, out, sum_sq)
+        return
+    x0 = rx.min()
+    y0 = ry.min()
+    # cells of side >= c_max, at most about 4 receivers' worth of cells
+    side = max(c_max, math.sqrt((rx.max() - x0) * (ry.max() - y0) / (4.0 * n_r)))
+    inv = 1.0 / side
+    reach = c_max * inv + 1e-9   # c_max in cells, with a margin for the rounding of the floors
+    ncx = int((rx.max() - x0) * inv) + 1
+    ncy = int((ry.max() - y0) * inv) + 1
+    cell = np.empty(n_r, dtype=np.int64)
+    start = np.zeros(ncx * ncy + 1, dtype=np.int64)
+    for i in range(n_r):
+        c = min(int((ry[i] - y0) * inv), ncy - 1) * ncx + min(int((rx[i] - x0) * inv), ncx - 1)
+        cell[i] = c
+        start[c + 1] += 1
+    for c in range(ncx * ncy):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(n_r, dtype=np.int64)
+    for i in range(n_r):
+        order[fill[cell[i]]] = i
+        fill[cell[i]] += 1
     for j in range(ex.shape[0]):
         b0 = e_on[j, 0]
         b1 = e_on[j, 1]
@@ -114,22 +216,17 @@ def _sense_swarm_linear(rx, ry, ex, ey, e_on, c_max, out):
             continue
         xj = ex[j]
         yj = ey[j]
-        for i in range(n_r):
-            dx = xj - rx[i]
-            dy = yj - ry[i]
-            d = math.sqrt(dx * dx + dy * dy)
-            arow[i] = linear_amplitude(d, c_max) if d <= c_max else 0.0
-        if j < n_r:
-            arow[j] = 0.0  # a robot does not hear itself
-        if b0:
-            for i in range(n_r):
-                acc0[i] += arow[i]
-        if b1:
-            for i in range(n_r):
-                acc1[i] += arow[i]
-    for i in range(n_r):
-        out[i, 0] = acc0[i]
-        out[i, 1] = acc1[i]
+        # the cells of the receivers within c_max of the emitter (the floors of its cell
+        # coordinate pushed out by c_max on either side)
+        gx0 = max(int(math.floor((xj - x0) * inv - reach)), 0)
+        gx1 = min(int(math.floor((xj - x0) * inv + reach)), ncx - 1)
+        gy0 = max(int(math.floor((yj - y0) * inv - reach)), 0)
+        gy1 = min(int(math.floor((yj - y0) * inv + reach)), ncy - 1)
+        for cy in range(gy0, gy1 + 1):
+            row = cy * ncx   # the cells gx0..gx1 of a row are one run of ``order``
+            if gx0 <= gx1:
+                _add_run(j, xj, yj, b0, b1, rx, ry, order, start[row + gx0], start[row + gx1 + 1],
+                         skip_self, c_max, c2, p, noisy, out, sum_sq)
 
 
 @njit
@@ -141,20 +238,29 @@ def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out):
         ex, ey:    emitter positions, shape [n_e].
         e_on:      bool [n_e, 2], emitter j broadcasts type k.
         skip_self: True when receiver i is emitter i (robots hear every robot but themselves).
-        p:         CoreParams; rng: numpy Generator (noise draws of :func:`noise_draw`, in
-                   receiver, type, emitter order).
+        p:         CoreParams; rng: numpy Generator (noise draws, see below).
         out:       float [n_r, 2], written: out[i, k] is I_i for type k.
 
-    Linear signals and the literal sound model sum :func:`source_amplitude` over
-    broadcasting emitters; the physical sound model reads
-    ``(Ae + sum A0 exp(-alpha d)) * (1 - sigma z)``, with no cut-off.
+    Linear signals and the literal sound model sum :func:`source_amplitude` over the
+    broadcasting emitters within ``c_max`` (in emitter index order, :func:`_sum_by_emitter`);
+    with noise (``noise_kind: std``) each reading with a source in range then takes one
+    N(0, 1) draw, in receiver then type order (:func:`noisy_total`).  The physical sound
+    model reads ``(Ae + sum A0 exp(-alpha d)) * (1 - sigma z)``, with no cut-off, one draw
+    per reading; ``noise_kind: bound`` draws per source, in receiver, type, emitter order.
     """
     n_r = rx.shape[0]
     n_e = ex.shape[0]
     physical = p.signal_model != SIGNAL_LINEAR and p.sound_model != SOUND_LITERAL
-    if (p.signal_model == SIGNAL_LINEAR and not p.noisy and skip_self
-            and _receivers_are_emitters(rx, ry, ex, ey)):
-        _sense_swarm_linear(rx, ry, ex, ey, e_on, p.c_max, out)
+    if not physical and not (p.noisy and p.noise_kind != NOISE_STD):
+        if p.noisy:
+            sum_sq = np.zeros((n_r, 2))
+            _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, sum_sq)
+            for i in range(n_r):
+                for k in range(2):
+                    if sum_sq[i, k] > 0.0:
+                        out[i, k] = noisy_total(out[i, k], sum_sq[i, k], rng.standard_normal(), p.noise_std)
+        else:
+            _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, np.zeros((0, 2)))
         return
     for i in range(n_r):
         for k in range(2):
@@ -176,7 +282,5 @@ def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out):
                         d = math.sqrt(dx * dx + dy * dy)
                         if d <= p.c_max:
                             a = source_amplitude(d, p)
-                            if p.noisy:
-                                a = noisy_amplitude(a, noise_draw(rng, p.noise_kind), p.noise_std)
-                            total += a
+                            total += noisy_amplitude(a, noise_draw(rng, p.noise_kind), p.noise_std)
             out[i, k] = total

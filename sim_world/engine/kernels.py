@@ -37,7 +37,7 @@ from repatt_ros.core.jit import njit
 from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import sense_intensities
 from sim_world.rules import (add_band_time, CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed,
-                             nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach)
+                             nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach, seen_count)
 
 # indices of World.counters
 C_STEP = 0        # control steps done
@@ -46,7 +46,7 @@ C_GROUND = 2      # targets on the ground
 C_EVENTS = 3      # deposit events recorded
 C_GOAL_STEP = 4   # step at whose end the goal was reached (-1: not yet)
 
-FINE_PER_CELL = 2   # fine cells per coarse cell side: the searches visit the fine cells a disc of V_r touches
+FINE_PER_CELL = 6   # fine cells per coarse cell side: the searches visit the fine cells a disc of V_r touches
 SEARCH_SLACK = 1e-6  # m, the searches visit a cell when it may hold a target this much beyond the radius
 
 
@@ -81,6 +81,15 @@ class World(NamedTuple):
     fine_id: np.ndarray      # int [m], target index in each slot
     slot_of: np.ndarray      # int [m], slot of each target
     nearest: np.ndarray      # int [n], scratch: nearest visible target of each robot (-1: none)
+    cos_h: np.ndarray        # float [n], cos(heading), recomputed when the heading changes
+    sin_h: np.ndarray        # float [n], sin(heading)
+    rg_size: float           # m, side of the cells of the robot grid (>= the contact distance 2 r)
+    rg_ncx: int
+    rg_ncy: int
+    rg_head: np.ndarray      # int [rg_ncx * rg_ncy], first robot in each cell (-1: none)
+    rg_next: np.ndarray      # int [n], next robot in the same cell (-1: none)
+    rg_prev: np.ndarray      # int [n], previous robot in the same cell (-1: it is the head)
+    rg_cell: np.ndarray      # int [n], cell of each robot
     obstacles: np.ndarray    # float [o, 3], discs x, y, radius (nest excluded)
     ex: np.ndarray           # float [n + s], emitter positions (robots, then static sources)
     ey: np.ndarray           # float [n + s]
@@ -113,6 +122,42 @@ def _bucket(t, half_x, half_y, cell):
     return ncx, ncy, order, np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
 
 
+ROBOT_CELL_MIN = 0.5  # m, smallest side of the robot grid's cells
+
+
+@njit(inline="always")
+def _robot_cell(x, y, hx, hy, size, ncx, ncy):
+    """Cell of the robot grid holding (x, y) (clamped to the grid)."""
+    cx = min(max(int((x + hx) / size), 0), ncx - 1)
+    cy = min(max(int((y + hy) / size), 0), ncy - 1)
+    return cy * ncx + cx
+
+
+@njit(inline="always")
+def _link(head, nxt, prev, cell, i, c):
+    """Put robot ``i`` at the head of cell ``c``'s list."""
+    h = head[c]
+    nxt[i] = h
+    prev[i] = -1
+    if h >= 0:
+        prev[h] = i
+    head[c] = i
+    cell[i] = c
+
+
+@njit(inline="always")
+def _unlink(head, nxt, prev, cell, i):
+    """Take robot ``i`` out of its cell's list."""
+    a = prev[i]
+    b = nxt[i]
+    if a >= 0:
+        nxt[a] = b
+    else:
+        head[cell[i]] = b
+    if b >= 0:
+        prev[b] = a
+
+
 def make_world(scn, p):
     """World for a :class:`sim_world.scenario.Scenario` and CoreParams ``p``."""
     n = scn.n_robots
@@ -135,13 +180,27 @@ def make_world(scn, p):
     slot_of[fine_id] = np.arange(m, dtype=np.int64)
     s = len(scn.sources)
     ex, ey, e_on = emitter_table(n, scn.sources)
+    heading = scn.robot_heading.astype(float).copy()
+    px = scn.robot_x.astype(float).copy()
+    py = scn.robot_y.astype(float).copy()
+    rg_size = max(2.0 * p.radius, ROBOT_CELL_MIN)
+    rg_ncx = max(1, int(math.ceil(2.0 * scn.half_x / rg_size)))
+    rg_ncy = max(1, int(math.ceil(2.0 * scn.half_y / rg_size)))
+    rg_head = np.full(rg_ncx * rg_ncy, -1, dtype=np.int64)
+    rg_next = np.full(n, -1, dtype=np.int64)
+    rg_prev = np.full(n, -1, dtype=np.int64)
+    rg_cell = np.zeros(n, dtype=np.int64)
+    cell_of = getattr(_robot_cell, "py_func", _robot_cell)   # plain Python here: nothing to compile
+    link = getattr(_link, "py_func", _link)
+    for i in range(n - 1, -1, -1):
+        link(rg_head, rg_next, rg_prev, rg_cell, i,
+             cell_of(px[i], py[i], scn.half_x, scn.half_y, rg_size, rg_ncx, rg_ncy))
     counters = np.zeros(5, dtype=np.int64)
     counters[C_GROUND] = m
     counters[C_GOAL_STEP] = -1
     return World(
         half_x=float(scn.half_x), half_y=float(scn.half_y), nest_radius=float(scn.nest_radius),
-        px=scn.robot_x.astype(float).copy(), py=scn.robot_y.astype(float).copy(),
-        heading=scn.robot_heading.astype(float).copy(),
+        px=px, py=py, heading=heading,
         carried=np.zeros(n, dtype=np.int64), processing=np.zeros(n, dtype=np.bool_),
         bumped=np.zeros(n, dtype=np.bool_), bump_normal=np.zeros(n),
         tx=t[:, 0].astype(float).copy() if m else np.zeros(0),
@@ -152,6 +211,8 @@ def make_world(scn, p):
         fine_x=t[fine_id, 0].astype(float).copy() if m else np.zeros(0),
         fine_y=t[fine_id, 1].astype(float).copy() if m else np.zeros(0),
         fine_id=fine_id, slot_of=slot_of, nearest=np.full(n, -1, dtype=np.int64),
+        cos_h=np.cos(heading), sin_h=np.sin(heading), rg_size=float(rg_size), rg_ncx=rg_ncx,
+        rg_ncy=rg_ncy, rg_head=rg_head, rg_next=rg_next, rg_prev=rg_prev, rg_cell=rg_cell,
         obstacles=np.asarray(scn.obstacle_xyr, dtype=float).reshape(-1, 3),
         ex=ex, ey=ey, e_on=e_on, counters=counters,
         ev_time=np.zeros(m + 1), ev_delivered=np.zeros(m + 1, dtype=np.int64),
@@ -212,20 +273,27 @@ def _nearest_target(tx, ty, alive, cell_start, cell_items, near_count, cs, hx, h
 
 @njit
 def _nearest_fine(fx, fy, fid, fstart, near_count, cs, fs, hx, hy, ncx, ncy, fncx, fncy,
-                  xs, ys, radius, count, best):
+                  xs, ys, radius, enough, count, best):
     """:func:`_nearest_target` for every point (xs[i], ys[i]) at once, on the fine grid.
 
-    Writes ``count[i]`` (ground targets within ``radius``, finite and <= ``cs``) and
-    ``best[i]`` (the nearest, ties to the lower target index; -1 when none): the same
-    answer as :func:`_nearest_target`.  A point far from every target answers after
-    the coarse ``near_count`` look-up; otherwise, row by row of fine cells, the slots
-    of the cells a disc of ``radius`` (plus SEARCH_SLACK) touches are scanned as one
-    run (a row's cells are consecutive slots).  Taken targets stay in their slots at
-    infinity, so they are never within reach.  One call for all points: a call per
-    robot, with its reference counting of the array arguments, costs more than the search.
+    Writes ``best[i]`` (the nearest ground target within ``radius``, finite and <= ``cs``;
+    ties to the lower target index; -1 when none), the same answer as
+    :func:`_nearest_target`, and ``count[i]``: the ground targets within ``radius``,
+    counted up to ``enough`` (``min(count, enough)``: the controller only compares the
+    count with 0 and c_m, :func:`sim_world.rules.seen_count`).
+
+    A point far from every target answers after the coarse ``near_count`` look-up.
+    Otherwise the rows of fine cells a disc of ``radius`` (plus SEARCH_SLACK) touches are
+    visited from the point's row outwards; in each, the slots of the cells the disc
+    touches are scanned as one run (a row's cells are consecutive slots).  Once
+    ``enough`` targets are counted, the disc shrinks to the nearest distance so far: rows
+    and cells beyond it are not visited.  Taken targets stay in their slots at infinity,
+    so they are never within reach.  One call for all points: a call per robot, with
+    its reference counting of the array arguments, costs more than the search.
     """
     r2 = radius * radius
     reach = radius + SEARCH_SLACK
+    inv = 1.0 / fs   # cell ranges by a product: they are padded by SEARCH_SLACK, far beyond its rounding
     for i in range(xs.shape[0]):
         x = xs[i]
         y = ys[i]
@@ -235,9 +303,15 @@ def _nearest_fine(fx, fy, fid, fstart, near_count, cs, fs, hx, hy, ncx, ncy, fnc
         cy = min(max(int((y + hy) / cs), 0), ncy - 1)
         if near_count[cy * ncx + cx] > 0:
             best_d2 = math.inf
-            gy0 = min(max(int((y - reach + hy) / fs), 0), fncy - 1)
-            gy1 = min(max(int((y + reach + hy) / fs), 0), fncy - 1)
-            for gy in range(gy0, gy1 + 1):
+            gy0 = min(max(int((y - reach + hy) * inv), 0), fncy - 1)
+            gy1 = min(max(int((y + reach + hy) * inv), 0), fncy - 1)
+            gyc = min(max(int((y + hy) * inv), 0), fncy - 1)
+            span = max(gyc - gy0, gy1 - gyc)
+            for step in range(2 * span + 1):
+                off = (step + 1) // 2
+                gy = gyc + off if step % 2 == 1 else gyc - off
+                if gy < gy0 or gy > gy1:
+                    continue
                 lo = gy * fs - hy
                 gap = 0.0
                 if y < lo:
@@ -245,9 +319,14 @@ def _nearest_fine(fx, fy, fid, fstart, near_count, cs, fs, hx, hy, ncx, ncy, fnc
                 elif y > lo + fs:
                     gap = y - (lo + fs)
                 gap = max(gap - SEARCH_SLACK, 0.0)
-                half = math.sqrt(max(reach * reach - gap * gap, 0.0)) + SEARCH_SLACK
-                gx0 = min(max(int((x - half + hx) / fs), 0), fncx - 1)
-                gx1 = min(max(int((x + half + hx) / fs), 0), fncx - 1)
+                lim = reach
+                if n_in >= enough:
+                    if gap * gap > best_d2:
+                        continue      # every target of this row is farther than the nearest so far
+                    lim = min(reach, math.sqrt(best_d2) + SEARCH_SLACK)
+                half = math.sqrt(max(lim * lim - gap * gap, 0.0)) + SEARCH_SLACK
+                gx0 = min(max(int((x - half + hx) * inv), 0), fncx - 1)
+                gx1 = min(max(int((x + half + hx) * inv), 0), fncx - 1)
                 row = gy * fncx
                 for q in range(fstart[row + gx0], fstart[row + gx1 + 1]):
                     dx = fx[q] - x
@@ -259,7 +338,7 @@ def _nearest_fine(fx, fy, fid, fstart, near_count, cs, fs, hx, hy, ncx, ncy, fnc
                         if d2 < best_d2 or (d2 == best_d2 and t < b):
                             best_d2 = d2
                             b = t
-        count[i] = n_in
+        count[i] = min(n_in, enough)
         best[i] = b
 
 
@@ -307,12 +386,13 @@ def observe(w, obs, p, rng):
     if math.isfinite(view):
         _nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
                       w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
-                      px, py, view, o_seen, nearest)
+                      px, py, view, p.capacity + 1, o_seen, nearest)
     else:
         for i in range(n):
-            o_seen[i], nearest[i] = _nearest_target(
+            seen, nearest[i] = _nearest_target(
                 tx, ty, w.alive, w.cell_start, w.cell_items, w.near_count, w.cell_size,
                 w.half_x, w.half_y, w.ncx, w.ncy, px[i], py[i], view)
+            o_seen[i] = seen_count(seen, p.capacity)
     for i in range(n):
         b = nearest[i]
         if b >= 0:
@@ -340,7 +420,7 @@ def apply_requests(w, cmd, p):
             found = np.full(1, -1, dtype=np.int64)
             _nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
                           w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
-                          px[i:i + 1], py[i:i + 1], grab, one, found)
+                          px[i:i + 1], py[i:i + 1], grab, 1, one, found)
             best = found[0]
             if best >= 0:
                 _take_target(w, best)
@@ -361,8 +441,18 @@ def apply_requests(w, cmd, p):
 
 @njit(inline="always")
 def move(w, cmd, p):
-    """Integrate the commands for one step; refused moves become bumps (module docstring)."""
+    """Integrate the commands for one step; refused moves become bumps (module docstring).
+
+    The heading's cosine and sine are kept per robot and recomputed only when the
+    heading changes (the same values: ``math.cos`` of the same heading).  The robots
+    that might block a move are found in the robot grid (cells of side >= 2 r around
+    the new position); the first blocking robot in index order gives the normal, as a
+    scan over every robot would.
+    """
     px, py, heading, bumped, bump_normal = w.px, w.py, w.heading, w.bumped, w.bump_normal
+    cos_h, sin_h = w.cos_h, w.sin_h
+    rg_head, rg_next, rg_prev, rg_cell = w.rg_head, w.rg_next, w.rg_prev, w.rg_cell
+    rg_size, rg_ncx, rg_ncy = w.rg_size, w.rg_ncx, w.rg_ncy
     linear, angular, state = cmd.linear, cmd.angular, cmd.state
     obstacles = w.obstacles
     n_obst = obstacles.shape[0]
@@ -373,15 +463,19 @@ def move(w, cmd, p):
     contact2 = (2.0 * r) * (2.0 * r)
     for i in range(n):
         bumped[i] = False
-        h = wrap_angle(heading[i] + angular[i] * dt)
+        old = heading[i]
+        h = wrap_angle(old + angular[i] * dt)
         heading[i] = h
+        if h != old:
+            cos_h[i] = math.cos(h)
+            sin_h[i] = math.sin(h)
         step = linear[i] * dt
         if step == 0.0:
             continue
         x = px[i]
         y = py[i]
-        nx = x + step * math.cos(h)
-        ny = y + step * math.sin(h)
+        nx = x + step * cos_h[i]
+        ny = y + step * sin_h[i]
         blocked = False
         normal = 0.0
         if nx > half_x - r and nx > x:
@@ -407,24 +501,35 @@ def move(w, cmd, p):
                     blocked, normal = True, math.atan2(y - oy, x - ox)
                     break
         if not blocked:
-            for j in range(n):
-                if j == i:
-                    continue
-                dxn = nx - px[j]
-                dyn = ny - py[j]
-                d2_new = dxn * dxn + dyn * dyn
-                if d2_new < contact2:
-                    dxo = x - px[j]
-                    dyo = y - py[j]
-                    if d2_new < dxo * dxo + dyo * dyo:
-                        blocked, normal = True, math.atan2(dyo, dxo)
-                        break
+            first = n
+            gx = min(max(int((nx + half_x) / rg_size), 0), rg_ncx - 1)
+            gy = min(max(int((ny + half_y) / rg_size), 0), rg_ncy - 1)
+            for cy in range(max(gy - 1, 0), min(gy + 2, rg_ncy)):
+                for cx in range(max(gx - 1, 0), min(gx + 2, rg_ncx)):
+                    j = rg_head[cy * rg_ncx + cx]
+                    while j >= 0:
+                        if j != i and j < first:
+                            dxn = nx - px[j]
+                            dyn = ny - py[j]
+                            d2_new = dxn * dxn + dyn * dyn
+                            if d2_new < contact2:
+                                dxo = x - px[j]
+                                dyo = y - py[j]
+                                if d2_new < dxo * dxo + dyo * dyo:
+                                    first = j
+                        j = rg_next[j]
+            if first < n:
+                blocked, normal = True, math.atan2(y - py[first], x - px[first])
         if blocked:
             bumped[i] = True
             bump_normal[i] = normal
         else:
             px[i] = nx
             py[i] = ny
+            c = _robot_cell(nx, ny, half_x, half_y, rg_size, rg_ncx, rg_ncy)
+            if c != rg_cell[i]:
+                _unlink(rg_head, rg_next, rg_prev, rg_cell, i)
+                _link(rg_head, rg_next, rg_prev, rg_cell, i, c)
 
 
 # The controller, compiled into the step loop below (the same source, inlined by numba):

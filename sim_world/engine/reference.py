@@ -19,7 +19,8 @@ from repatt_ros.core.policy import controller_step, make_command, make_controlle
     make_observation, wrap_angle
 from repatt_ros.core.signals import sense_intensities
 from sim_world.rules import (CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed, nearest_within,
-                             nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach, run_goal)
+                             nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach, run_goal,
+                             seen_count)
 from sim_world.scenario import build_scenario
 
 
@@ -63,7 +64,7 @@ class ReferenceWorld:
             o.carried[i], o.processing[i] = self.carried[i], self.processing[i]
             count, best = nearest_within(self.tx, self.ty, self.on_ground, self.x[i], self.y[i],
                                          self.p.view_range)
-            o.n_seen[i] = count
+            o.n_seen[i] = seen_count(count, self.p.capacity)
             if best >= 0:
                 o.target_x[i], o.target_y[i] = self.tx[best], self.ty[best]
         self.ex[:n] = self.x

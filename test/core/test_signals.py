@@ -65,20 +65,92 @@ def test_literal_sound_reads_zero_without_sources_in_range(defaults, rng):
     assert np.all(out == 0.0)
 
 
-def test_noisy_literal_draws_one_normal_per_source_in_order(defaults):
+def test_noisy_literal_draws_one_normal_per_reading_in_order(defaults):
+    """Eq 5 summed: ``sum A_j - sigma sqrt(sum A_j^2) z``, one N(0, 1) per reading with a source."""
     p = defaults.replace(signal__comm="noisy_sound").core()
     x, y = _three_robots()
     on = np.array([[True, False], [True, False], [True, False]])
     out = np.zeros((3, 2))
-    sense_intensities(x, y, x, y, on, True, p, np.random.default_rng(7), out)
-    z = np.random.default_rng(7).standard_normal(6)   # receivers 0, 1, 2; two sources each
+    rng = np.random.default_rng(7)
+    sense_intensities(x, y, x, y, on, True, p, rng, out)
+    z = np.random.default_rng(7).standard_normal(3)   # receivers 0, 1, 2, repulsion only (no attraction)
     a = lambda d: 140.5193 * math.exp(-0.1193 * d) + 48.1824  # noqa: E731
     d12 = math.sqrt(153.0)
-    expect0 = a(3.0) * (1 - 0.06 * z[0]) + a(12.0) * (1 - 0.06 * z[1])
-    expect1 = a(3.0) * (1 - 0.06 * z[2]) + a(d12) * (1 - 0.06 * z[3])
-    expect2 = a(12.0) * (1 - 0.06 * z[4]) + a(d12) * (1 - 0.06 * z[5])
+    expect0 = a(3.0) + a(12.0) - 0.06 * math.sqrt(a(3.0) ** 2 + a(12.0) ** 2) * z[0]
+    expect1 = a(3.0) + a(d12) - 0.06 * math.sqrt(a(3.0) ** 2 + a(d12) ** 2) * z[1]
+    expect2 = a(12.0) + a(d12) - 0.06 * math.sqrt(a(12.0) ** 2 + a(d12) ** 2) * z[2]
     assert out[:, 0] == pytest.approx([expect0, expect1, expect2], rel=1e-12)
     assert np.all(out[:, 1] == 0.0)
+    # exactly three draws were taken: the generators are in step
+    assert rng.standard_normal() == np.random.default_rng(7).standard_normal(4)[3]
+
+
+def test_noisy_total_has_the_distribution_of_a_draw_per_source(defaults):
+    """Mean and spread of the one-draw reading equal those of eq 5 applied per source."""
+    p = defaults.replace(signal__comm="noisy_sound").core()
+    x, y = _three_robots()
+    on = np.array([[True, False], [True, False], [True, False]])
+    rng = np.random.default_rng(11)
+    out = np.zeros((3, 2))
+    once = np.array([sense_intensities(x, y, x, y, on, True, p, rng, out) or out[0, 0]
+                     for _ in range(20000)])
+    a = np.array([source_amplitude(3.0, p), source_amplitude(12.0, p)])
+    z = np.random.default_rng(12).standard_normal((20000, 2))
+    per_source = (a * (1 - 0.06 * z)).sum(axis=1)
+    sd = 0.06 * math.sqrt((a ** 2).sum())
+    for sample in (once, per_source):
+        assert sample.mean() == pytest.approx(a.sum(), abs=4 * sd / math.sqrt(20000))
+        assert sample.std() == pytest.approx(sd, rel=0.03)
+
+
+def test_bound_noise_keeps_a_draw_per_source(defaults):
+    p = defaults.replace(signal__comm="noisy_sound", signal__noise_kind="bound").core()
+    x, y = _three_robots()
+    on = np.array([[True, False], [True, False], [True, False]])
+    out = np.zeros((3, 2))
+    sense_intensities(x, y, x, y, on, True, p, np.random.default_rng(7), out)
+    u = 2.0 * np.random.default_rng(7).random(6) - 1.0   # receivers 0, 1, 2; two sources each
+    a = lambda d: 140.5193 * math.exp(-0.1193 * d) + 48.1824  # noqa: E731
+    d12 = math.sqrt(153.0)
+    expect0 = a(3.0) * (1 - 0.06 * u[0]) + a(12.0) * (1 - 0.06 * u[1])
+    expect2 = a(12.0) * (1 - 0.06 * u[4]) + a(d12) * (1 - 0.06 * u[5])
+    assert out[[0, 2], 0] == pytest.approx([expect0, expect2], rel=1e-12)
+
+
+@pytest.mark.parametrize("comm", ["ideal", "sound", "noisy_sound"])
+def test_receiver_grid_gives_the_bits_of_the_plain_sum(defaults, comm):
+    """From GRID_MIN_RECEIVERS receivers on, the sums go through cells of side c_max: same bits."""
+    from repatt_ros.core import signals
+    p = defaults.replace(signal__comm=comm, signal__c_max=6.0).core()
+    rng = np.random.default_rng(3)
+    n = signals.GRID_MIN_RECEIVERS + 36
+    x = rng.uniform(-40, 40, n)
+    y = rng.uniform(-25, 25, n)
+    x[:5] = y[:5] = 0.0           # a few receivers on top of each other
+    ex = np.concatenate([x, [70.0, -3.0]])      # and two static sources, one far outside
+    ey = np.concatenate([y, [0.0, 2.0]])
+    on = np.zeros((n + 2, 2), dtype=bool)
+    on[:n] = rng.random((n, 2)) < 0.6
+    on[n:, 0] = True
+    grid = np.zeros((n, 2))
+    sense_intensities(x, y, ex, ey, on, True, p, np.random.default_rng(5), grid)
+    plain = np.zeros((n, 2))
+    for i in range(n):      # one receiver at a time: below the grid's threshold
+        one = np.zeros((1, 2))
+        mask_self = on.copy()
+        mask_self[i] = False    # robot i does not hear itself
+        sense_intensities(x[i:i + 1], y[i:i + 1], ex, ey, mask_self, False, p.__class__(
+            **{**p._asdict(), "noisy": False}), np.random.default_rng(0), one)
+        plain[i] = one[0]
+    if comm == "noisy_sound":
+        assert np.all(np.isfinite(grid)) and not np.array_equal(grid, plain)   # noise was added
+        grid_clean = np.zeros((n, 2))
+        clean = p.__class__(**{**p._asdict(), "noisy": False})
+        sense_intensities(x, y, ex, ey, on, True, clean, np.random.default_rng(0), grid_clean)
+        assert np.array_equal(grid_clean, plain)
+    else:
+        assert np.array_equal(grid, plain)
+    assert (plain > 0).any() and (plain == 0).any()
 
 
 def test_physical_model_ambient_once_no_cutoff(defaults, rng):

@@ -97,7 +97,7 @@ def test_global_detector_always_sees_the_nearest_target():
     sim = Simulation(p, seed=1)
     sim.advance_to(0.025)
     w, o = sim.world, sim.obs
-    assert np.all(o.n_seen == 40)
+    assert np.all(o.n_seen == p.controller.capacity + 1)   # 40 in view, counted up to c_m + 1
     for i in range(len(w.px)):
         d = np.hypot(w.tx - o.x[i], w.ty - o.y[i])
         assert (o.target_x[i], o.target_y[i]) == (w.tx[np.argmin(d)], w.ty[np.argmin(d)])
@@ -143,7 +143,9 @@ def test_headings_are_the_first_draws_of_the_seed():
     assert np.array_equal(sim.scenario.robot_heading, expect)
 
 
-def test_fine_grid_search_equals_brute_force():
+@pytest.mark.parametrize("enough", [1, 6, 10 ** 6])
+def test_fine_grid_search_equals_brute_force(enough):
+    """The nearest target exactly, the count up to ``enough`` (rows and cells past the nearest skipped)."""
     p = small(world__targets=300, world__distribution="half_cluster")
     sim = Simulation(p, seed=0)
     w = sim.world
@@ -151,16 +153,20 @@ def test_fine_grid_search_equals_brute_force():
     for t in np.flatnonzero(rng.random(len(w.alive)) < 0.3):
         engine._take_target(w, int(t))          # keeps coarse and fine grids in step
     pts = rng.uniform(-10, 10, size=(500, 2))
+    # points exactly between two targets: the tie goes to the lower index
+    ground = np.flatnonzero(w.alive)
+    a, b = ground[:20], ground[20:40]
+    pts = np.vstack([pts, np.column_stack([(w.tx[a] + w.tx[b]) / 2, (w.ty[a] + w.ty[b]) / 2])])
     for radius in (3.0, 0.177):
         count = np.zeros(len(pts), dtype=np.int64)
         best = np.zeros(len(pts), dtype=np.int64)
         engine._nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
                              w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
-                             pts[:, 0].copy(), pts[:, 1].copy(), radius, count, best)
-        for (x, y), c, b in zip(pts, count, best):
-            d = np.where(w.alive, np.hypot(w.tx - x, w.ty - y), np.inf)
-            assert c == int((d <= radius).sum())
-            assert b == (int(np.argmin(d)) if c else -1)
+                             pts[:, 0].copy(), pts[:, 1].copy(), radius, enough, count, best)
+        for (x, y), c, bb in zip(pts, count, best):
+            d2 = np.where(w.alive, (w.tx - x) ** 2 + (w.ty - y) ** 2, np.inf)
+            assert c == min(int((d2 <= radius * radius).sum()), enough)
+            assert bb == (int(np.argmin(d2)) if c else -1)
 
 
 def single_robot(**kw):

@@ -7,7 +7,7 @@ A grep for the text of an equation is fooled by rewriting it; this test is not. 
 fresh interpreter without numba (``REPATT_NO_JIT=1``: the core is then plain Python,
 and a call looks its callee up by name at call time) the public functions are
 replaced by *sentinels* (constants no real model gives: 1024 per linear source, 4096
-per sound source, +0.5 for the noise, P_t = 0.3125) in every loaded module of the
+per sound source, +0.5 for the noise of a reading, P_t = 0.3125) in every loaded module of the
 project, before the worlds are imported and again after.  Then the fast engine
 (:class:`sim_world.engine.simulation.Simulation`), the reference world and the pybullet
 world run a few steps with robots broadcasting, and the intensities they report must
@@ -82,6 +82,9 @@ def _sentinels(mode: str) -> dict:
     def noisy_amplitude(amplitude, z, noise_std):
         return amplitude + NOISE_ADD
 
+    def noisy_total(total, sum_sq, z, noise_std):
+        return total + NOISE_ADD
+
     def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out):
         out[:, 0] = SENSE_REP + np.arange(rx.shape[0])
         out[:, 1] = SENSE_ATT + np.arange(rx.shape[0])
@@ -91,7 +94,8 @@ def _sentinels(mode: str) -> dict:
 
     pairs = {"amplitudes": [(signals.linear_amplitude, linear_amplitude),
                             (signals.sound_amplitude, sound_amplitude),
-                            (signals.noisy_amplitude, noisy_amplitude)],
+                            (signals.noisy_amplitude, noisy_amplitude),
+                            (signals.noisy_total, noisy_total)],
              "sense": [(signals.sense_intensities, sense_intensities)],
              "turn": [(policy.turn_probability, turn_probability)]}[mode]
     return {id(orig): new for orig, new in pairs}
@@ -209,8 +213,8 @@ def _sentinel_sum(reading: dict, i: int, k: int, config: str) -> float:
     if physical:
         total = s.ambient + count * S_SND
         return total + NOISE_ADD if noisy else total
-    per_source = (S_SND if sound else S_LIN) + (NOISE_ADD if noisy else 0.0)
-    return count * per_source
+    total = count * (S_SND if sound else S_LIN)
+    return total + NOISE_ADD if noisy and count else total   # eq 5 summed: once per reading
 
 
 @pytest.mark.parametrize("world", ["engine", "reference", "bullet"])

@@ -149,7 +149,7 @@ def test_engine_grid_searches_equal_the_rule(view):
     best = np.zeros(len(xs), dtype=np.int64)
     kernels._nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
                           w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
-                          xs, ys, view, count, best)
+                          xs, ys, view, 10 ** 9, count, best)   # counted in full
     seen = 0
     for i in range(len(xs)):
         expect = tuple(nearest_within(w.tx, w.ty, w.alive, xs[i], ys[i], view))
