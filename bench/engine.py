@@ -27,8 +27,8 @@ Keys of ``--json``: ``random_walk``, ``rep_att_ideal``, ``rep_att_noisy_q40``,
 ``speedup_vs_reference`` (per engine scenario), ``sim_seconds`` / ``wall_seconds``
 (totals per scenario), ``t90`` (per scenario and seed, None when censored),
 ``seeds``, ``pinned_cpu``, ``numba``, ``numpy``, ``python``, ``targets``
-(the real-time factors the project asks for: rep_att_ideal >= 3000,
-rep_att_noisy_q40 >= 2000) and ``meets_targets``.
+(the real-time factors the project asks for, one core, issue 11: random_walk >= 15000,
+rep_att_ideal >= 10000, rep_att_noisy_q40 >= 5000) and ``meets_targets``.
 """
 from __future__ import annotations
 
@@ -51,7 +51,7 @@ SCENARIOS = {
     "rep_att_noisy_q40": ["controller.variant=rep_att", "signal.comm=noisy_sound", "signal.queue=40"],
 }
 REFERENCE = ["controller.variant=rep_att", "signal.comm=ideal"]
-TARGETS = {"rep_att_ideal": 3000.0, "rep_att_noisy_q40": 2000.0}
+TARGETS = {"random_walk": 15000.0, "rep_att_ideal": 10000.0, "rep_att_noisy_q40": 5000.0}
 WARMUP_SECONDS = 5.0
 
 

@@ -64,7 +64,8 @@ engine's order (:mod:`sim_world.engine.kernels`), after the controller has seen
 
 Randomness: one ``numpy.random.Generator`` seeded with the world's seed draws the
 scenario's start headings first, then the microphone noise (one draw per reading
-of the noisy comm model, in :func:`repatt_ros.core.signals.sense_intensities`' order).
+with a source in range in the noisy sound model, in
+:func:`repatt_ros.core.signals.sense_intensities`' order).
 pybullet DIRECT is deterministic for identical call sequences, so the same params,
 seed and commands give bit-identical poses.
 

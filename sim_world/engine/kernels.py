@@ -22,9 +22,13 @@ Each control step (``p.dt`` = 0.025 s at 40 Hz), in this order:
 
 The world is differential-drive kinematics with no slip; robots are discs of
 radius ``p.radius``; targets are points.  Randomness: one ``numpy.random.Generator``
-per run, drawn in the fixed order noise (receivers, types, emitters) then the
-controller's draws (robot order); numba's Generator gives the very same numbers
-as numpy's, so :mod:`sim_world.engine.reference` reproduces a run exactly.
+per run, drawn in the fixed order noise then the controller's draws (robot order).
+The noise of the noisy sound model (``noise_kind: std``, the default) is one N(0, 1)
+draw per reading that has a source in range, in receiver then type order (eq 5 summed
+over the sources, :func:`repatt_ros.core.signals.noisy_total`; until cd3303d it was a
+draw per receiver, type and source); ``noise_kind: bound`` and the physical model keep
+their order.  numba's Generator gives the very same numbers as numpy's, so
+:mod:`sim_world.engine.reference` reproduces a run exactly.
 """
 from __future__ import annotations
 
