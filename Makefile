@@ -48,6 +48,7 @@ test-core: setup
 
 bench: setup
 	$(BIN)/python bench/engine.py
+	$(BIN)/python bench/scale.py
 	$(BIN)/python bench/ros_swarm.py
 
 # Every experiment of SPEC section 6 at full size, results and reports under reports/NAME/,

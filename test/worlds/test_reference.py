@@ -34,3 +34,17 @@ def test_controller_source_runs_without_numba_to_the_same_result():
                               timeout=300, check=True)
         outs.append(json.loads(proc.stdout))
     assert outs[0] == outs[1]
+
+
+def test_crowded_swarm_through_the_grids_matches_reference():
+    """80 robots in a 12 m arena: the engine's grids against the reference world's scan of every pair.
+
+    The robot grid of the contacts, and the receiver grid of the sums (at least
+    GRID_MIN_RECEIVERS receivers).
+    """
+    from repatt_ros.core.signals import GRID_MIN_RECEIVERS
+    p = small(world__robots=80, world__size=12.0, world__targets=60, world__start_mode="uniform",
+              world__distribution="uniform", controller__variant="rep_att", signal__comm="noisy_sound",
+              signal__c_max=4.0, signal__queue=2)
+    assert p.world.robots >= GRID_MIN_RECEIVERS
+    assert_engine_matches_reference(p, seed=5, steps=200)
