@@ -54,7 +54,7 @@ engine's order (:mod:`sim_world.engine.kernels`), after the controller has seen
    the load;
 2. speakers: ``speaker[i, k]`` is what robot i broadcasts during the next readings;
 3. move: every robot gets ``apply_cmd(linear, angular)`` and the physics advances
-   ``substeps`` steps of ``p.dt / substeps`` s (1/240 s at 40 Hz); the bumpers that
+   ``substeps`` steps of ``p.dt / substeps`` s (1/120 s at 40 Hz); the bumpers that
    went down after any sub-step (pressed now, released the sub-step before) are the
    next observation's bump events.  As on a Kobuki (BumperEvent on each transition),
    a bumper held down against an obstacle is one event, not one per step: the policy
@@ -110,18 +110,31 @@ RIGHT_WHEEL_JOINT = "wheel_right_joint"
 LEFT_WHEEL_LINK = "wheel_left_link"
 
 GRAVITY = 9.81                # m/s^2
-PHYSICS_DT = 1.0 / 240.0      # s, the physics step aimed at (the control period is split evenly)
+PHYSICS_DT = 1.0 / 120.0      # s, the physics step aimed at (the control period is split evenly: 3
+#                               sub-steps at 40 Hz; 1/240 s cost twice the time, and the 5 m drift and
+#                               rotation tests of test/worlds/test_bullet_fidelity.py hold at 1/120 s)
 MAX_WHEEL_TORQUE = 0.2        # N m, force limit of each wheel's velocity motor: 5.7 N at the rim,
 #                               below the wheel's traction (friction 1 x about 9.7 N load while
 #                               accelerating), so the wheels do not slip (a slipping pair yaws the
 #                               robot in Bullet): 0 to 0.605 m/s in about 0.13 s
-SOLVER_ITERATIONS = 20        # Bullet's constraint-solver iterations per sub-step (its default 50 cost
-#                               1.5x the time for 36 robots with no visible change in the gait tests)
+SOLVER_ITERATIONS = 10        # Bullet's constraint-solver iterations per sub-step (its default 50 cost
+#                               1.5x the time of 20 for 36 robots, 20 1.2x the time of 10, with no change
+#                               the fidelity tests see)
+CONTACT_BREAKING_THRESHOLD = 1e-3   # m, Bullet keeps a contact point while the shapes are closer than
+#                               this (its default 0.02 m kept every caster, 1 mm above the ground, as a
+#                               contact to solve: 248 points for 36 robots instead of ~110)
+CONTACT_PROCESSING_THRESHOLD = 0.0  # m, contacts farther apart than this are not solved (speculative
+#                               contacts off); a bump counts from BUMP_DISTANCE anyway
 GROUND_FRICTION = 1.0         # lateral friction of the ground (Bullet multiplies the pair's values)
 WALL_THICKNESS = 0.2          # m
 WALL_HEIGHT = 0.3             # m
 OBSTACLE_HEIGHT = 0.3         # m, height of the nest and the obstacle discs
 PLACE_CLEARANCE = 1e-4        # m, a placed robot's wheels start this far above the ground
+
+#: the settings before issue 10 (1/240 s, 20 iterations, Bullet's contact distances), finer and
+#: twice as slow: BulletWorld(**FINE_PHYSICS) is what the fidelity tests compare the defaults with
+FINE_PHYSICS = {"physics_dt": 1.0 / 240.0, "solver_iterations": 20, "contact_breaking_threshold": 0.02,
+                "contact_processing_threshold": None}
 
 DEPOSIT_SLACK = 5e-3          # m, slack of the deposit rule (a body resting against the nest)
 NEST_CONTACT_INSET = 2e-3     # m, see the module docstring
@@ -162,11 +175,14 @@ class BulletRobot:
         x, y, yaw: initial pose (world frame, m, rad).
         urdf_path: the model (default ``sim_world/bullet/urdf/turtlebot2.urdf``).
         max_wheel_torque: force limit (N m) of each wheel's velocity motor.
+        accel_step: largest change of the linear speed per command, m/s.
+        contact_processing_threshold: m, Bullet's per-link setting (None: Bullet's default).
     """
 
     def __init__(self, client: BulletClient, x: float = 0.0, y: float = 0.0, yaw: float = 0.0,
                  urdf_path: str | Path = URDF_PATH, max_wheel_torque: float = MAX_WHEEL_TORQUE,
-                 accel_step: float = math.inf):
+                 accel_step: float = math.inf,
+                 contact_processing_threshold: float | None = CONTACT_PROCESSING_THRESHOLD):
         self.client = client
         self.max_wheel_torque = float(max_wheel_torque)
         self.accel_step = float(accel_step)  # m/s, largest change of the linear speed per command
@@ -189,8 +205,10 @@ class BulletRobot:
         self.wheel_radius = self._shape_radius(self.link_index[LEFT_WHEEL_LINK], pybullet.GEOM_SPHERE)  # m
         self.body_radius = self._shape_radius(-1, pybullet.GEOM_CYLINDER)  # m
         self._com_offset = np.asarray(client.getDynamicsInfo(self.body, -1)[3], dtype=float)
+        contacts = ({} if contact_processing_threshold is None else
+                    {"contactProcessingThreshold": float(contact_processing_threshold)})
         for link in self.link_index.values():
-            client.changeDynamics(self.body, link, linearDamping=0.0, angularDamping=0.0)
+            client.changeDynamics(self.body, link, linearDamping=0.0, angularDamping=0.0, **contacts)
         self.place(x, y, yaw)
 
     def _joint(self, name: str) -> int:
@@ -325,6 +343,10 @@ class BulletWorld:
                 ``substeps = round(p.dt / physics_dt)`` equal steps.
         urdf_path, max_wheel_torque: passed to every :class:`BulletRobot` (defaults
                 ``URDF_PATH``, ``MAX_WHEEL_TORQUE`` N m).
+        solver_iterations, contact_breaking_threshold (m), contact_processing_threshold
+                (m, None: Bullet's default): Bullet's settings (defaults ``SOLVER_ITERATIONS``,
+                ``CONTACT_BREAKING_THRESHOLD``, ``CONTACT_PROCESSING_THRESHOLD``); the fidelity
+                tests compare them with the finer settings of :data:`FINE_PHYSICS`.
 
     State (world frame): ``target_xy`` float [m, 2] m, ``on_ground`` bool [m],
     ``holder`` int [m] (robot processing or carrying a target, -1 otherwise),
@@ -334,7 +356,10 @@ class BulletWorld:
     """
 
     def __init__(self, params, seed: int | None = None, physics_dt: float = PHYSICS_DT,
-                 urdf_path: str | Path | None = None, max_wheel_torque: float | None = None):
+                 urdf_path: str | Path | None = None, max_wheel_torque: float | None = None,
+                 solver_iterations: int = SOLVER_ITERATIONS,
+                 contact_breaking_threshold: float = CONTACT_BREAKING_THRESHOLD,
+                 contact_processing_threshold: float | None = CONTACT_PROCESSING_THRESHOLD):
         self.params = params
         self.p = params.core()
         self.seed = int(params.run.seed if seed is None else seed)
@@ -349,7 +374,8 @@ class BulletWorld:
         c.setTimeStep(self.physics_dt)
         c.setPhysicsEngineParameter(fixedTimeStep=self.physics_dt, numSubSteps=0,
                                     deterministicOverlappingPairs=1,
-                                    numSolverIterations=SOLVER_ITERATIONS)
+                                    numSolverIterations=int(solver_iterations),
+                                    contactBreakingThreshold=float(contact_breaking_threshold))
         self.ground_id = c.createMultiBody(
             baseMass=0.0, baseCollisionShapeIndex=c.createCollisionShape(pybullet.GEOM_PLANE))
         c.changeDynamics(self.ground_id, -1, lateralFriction=GROUND_FRICTION)
@@ -358,7 +384,8 @@ class BulletWorld:
         self.robots = [BulletRobot(c, float(x), float(y), float(h), urdf_path=urdf_path or URDF_PATH,
                                    max_wheel_torque=(MAX_WHEEL_TORQUE if max_wheel_torque is None
                                                      else max_wheel_torque),
-                                   accel_step=accel_step)
+                                   accel_step=accel_step,
+                                   contact_processing_threshold=contact_processing_threshold)
                        for x, y, h in zip(scn.robot_x, scn.robot_y, scn.robot_heading)]
         self._robot_index = {r.body: i for i, r in enumerate(self.robots)}   # body id -> robot
         self.nest_id = None
@@ -380,6 +407,8 @@ class BulletWorld:
         self.delivered = 0
         self.steps = 0
         self._ex, self._ey, self._e_on = emitter_table(n, scn.sources)  # robots, then static sources
+        self._com_offsets = np.array([r._com_offset for r in self.robots]).reshape(n, 3)
+        self._poses: np.ndarray | None = None        # float [n, 3] after the last move, or None
         self._bumpers: list[set] = [set() for _ in range(n)]   # presses during the last step
         self._pressed: list[set] = [set() for _ in range(n)]   # bumpers held down now
         self.band_edges = np.asarray(scn.band_edges, dtype=float)   # m
@@ -421,6 +450,7 @@ class BulletWorld:
     def place_robot(self, i: int, x: float, y: float, yaw: float) -> None:
         """Put robot ``i`` at rest at (x, y) m, heading ``yaw`` rad (world frame); clears its bumps."""
         self.robots[i].place(x, y, yaw)
+        self._poses = None
         self._bumpers[i].clear()
         self._pressed[i].clear()
 
@@ -429,8 +459,33 @@ class BulletWorld:
         return tuple(sorted(self._pressed[i]))
 
     def poses(self) -> np.ndarray:
-        """Return float [n, 3]: x m, y m, yaw rad of every robot (world frame)."""
-        return np.array([r.pose() for r in self.robots], dtype=float).reshape(-1, 3)
+        """Return float [n, 3]: x m, y m, yaw rad of every robot's base_link (world frame).
+
+        Read from Bullet once after each move (and after :meth:`place_robot`), the base
+        poses of every robot converted together; a copy.
+        """
+        if self._poses is None:
+            get = self.client.getBasePositionAndOrientation
+            states = [get(r.body) for r in self.robots]
+            com = np.array([s[0] for s in states], dtype=float).reshape(-1, 3)
+            qx, qy, qz, qw = np.array([s[1] for s in states], dtype=float).reshape(-1, 4).T
+            # the rotation matrix of each unit quaternion, rows r[k, j] (pybullet's order x, y, z, w)
+            rot = np.empty((len(com), 3, 3))
+            rot[:, 0, 0] = 1.0 - 2.0 * (qy * qy + qz * qz)
+            rot[:, 0, 1] = 2.0 * (qx * qy - qz * qw)
+            rot[:, 0, 2] = 2.0 * (qx * qz + qy * qw)
+            rot[:, 1, 0] = 2.0 * (qx * qy + qz * qw)
+            rot[:, 1, 1] = 1.0 - 2.0 * (qx * qx + qz * qz)
+            rot[:, 1, 2] = 2.0 * (qy * qz - qx * qw)
+            rot[:, 2, 0] = 2.0 * (qx * qz - qy * qw)
+            rot[:, 2, 1] = 2.0 * (qy * qz + qx * qw)
+            rot[:, 2, 2] = 1.0 - 2.0 * (qx * qx + qy * qy)
+            origin = com - np.einsum("nij,nj->ni", rot, self._com_offsets)
+            poses = np.empty((len(com), 3))
+            poses[:, 0], poses[:, 1] = origin[:, 0], origin[:, 1]
+            poses[:, 2] = np.arctan2(rot[:, 1, 0], rot[:, 0, 0])
+            self._poses = poses
+        return self._poses.copy()
 
     def velocity(self, i: int) -> tuple[float, float, float]:
         """Robot ``i``'s base velocity now: vx, vy m/s (world frame) and yaw rate rad/s."""
@@ -457,6 +512,11 @@ class BulletWorld:
                 f"!= {k['total']}")
 
     # ------------------------------------------------------------------ step
+    def _pose_xy(self, i: int) -> tuple[float, float]:
+        if self._poses is None:
+            self.poses()
+        return float(self._poses[i, 0]), float(self._poses[i, 1])
+
     def request_pickup(self, i: int) -> int:
         """Pick up for robot ``i``: the nearest ground target in reach leaves the ground.
 
@@ -465,7 +525,7 @@ class BulletWorld:
         """
         if not pickup_allowed(True, bool(self.processing[i])):
             return -1
-        x, y, _ = self.robots[i].pose()
+        x, y = self._pose_xy(i)
         _, best = nearest_within(self.target_xy[:, 0], self.target_xy[:, 1], self.on_ground, x, y,
                                  pickup_reach(self.p.radius, self.p.pickup_margin))
         if best < 0:
@@ -492,7 +552,7 @@ class BulletWorld:
         """
         if self.carried[i] == 0:
             return 0
-        x, y, _ = self.robots[i].pose()
+        x, y = self._pose_xy(i)
         reach = nest_reach(self.scenario.nest_radius, self.p.radius, DEPOSIT_SLACK)
         if not deposit_allowed(True, int(self.carried[i]), x, y, reach):
             return 0
@@ -547,6 +607,7 @@ class BulletWorld:
                     now = set(self.robots[i].bumper_events(self, allowed, touching[i]))
                 self._bumpers[i] |= now - pressed[i]     # presses: released before, pressed now
                 pressed[i] = now
+        self._poses = None
         self.steps += 1
         if len(self.scenario.sources):
             self._add_band_time()

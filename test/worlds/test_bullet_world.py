@@ -104,12 +104,19 @@ def test_driving_into_the_east_wall_presses_the_right_bumper(world, yaw, expecte
     world.place_robot(0, 4.0, 0.0, yaw)  # the wall's inner face is at x = 5
     cmd = make_command(world.n_robots)
     cmd.linear[0] = 0.605
-    seen = run(world, cmd, 120)
-    pressed = [b for b in seen if b]
-    assert pressed, "the robot never touched the wall"
-    assert all(b == (expected,) for b in pressed), pressed
-    assert len(pressed) <= 2, pressed           # an event when it goes down, not every step
-    assert world.held(0) == (expected,)         # still pushing against it
+    seen, held = [], []
+    for _ in range(100):
+        world.step(cmd)
+        seen.append(world.observe().bumpers[0])
+        held.append(world.held(0))
+    first = next((k for k, b in enumerate(seen) if b), None)
+    assert first is not None, "the robot never touched the wall"
+    assert seen[first] == (expected,)
+    # pushing on for 0.5 s: the same bumper held down, and no second event (an event when it
+    # goes down, not every step).  (Pushing on for seconds at 45 degrees, the wall's friction
+    # turns the robot towards it, by about 8 degrees a second, until the centre bumper takes over.)
+    assert all(h == (expected,) for h in held[first:first + 20]), held[first:first + 20]
+    assert not any(seen[first + 1:first + 20]), seen[first:first + 20]
     x, _, _ = world.robots[0].pose()
     assert x < 5.0 - world.robots[0].body_radius + 0.01
     assert world.robots[0].tilt() < 0.05
