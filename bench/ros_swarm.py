@@ -1,21 +1,28 @@
 #!/usr/bin/env python3
 """Benchmark of the ROS 2 + pybullet swarm: real-time factor and messages per second.
 
-    python bench/ros_swarm.py [--robots 36] [--sim-time 20] [--json]
+    python bench/ros_swarm.py [--robots 36] [--sim-time 60] [--modes inline,workers_1] [--json]
     python bench/ros_swarm.py --live [--sim-time 20] [--repeats 3] [--concurrent] [--json]
 
 Measured side by side in one run, on this machine:
 
 * ``swarm_<mode>``: the full lockstep swarm (``repatt-swarm``, the paper scenario:
-  two clusters, 200 targets, 50 m, Rep-Att, idealised) for ``--sim-time`` s, with the
-  controllers in one extra process (``workers_1``, the default), two (``workers_2``) or
-  in the world's process (``inline``); real-time factor = simulated / wall time after
-  start-up, messages = every topic message the world sent and consumed;
+  two clusters, 200 targets, 50 m, Rep-Att, idealised) for ``--sim-time`` s (default 60),
+  with the controllers in the world's process (``inline``), one extra process
+  (``workers_1``) or two (``workers_2``); real-time factor = simulated / wall time after
+  start-up, messages = every topic message the world sent and consumed, and
+  ``step_budget_ms``: ms per step of physics, contacts (bumpers), observe, messages out,
+  messages in, controllers, recording (those of the run's main process) and other (the
+  executor, DDS, callback dispatch: the rest of the wall time);
+* ``swarm_record``: inline, every topic recorded (``--record``, as ``make run`` does);
+  ``swarm_4``: 4 robots, 10 m, 8 targets; ``swarm_100``: 100 robots, 100 m, 556 targets
+  (the paper's density) for ``--scale-sim-time`` s: the growth per robot-step from 36;
+  targets (issue 10): best mode >= 2x, swarm_record >= 1x, swarm_4 >= 8x (``meets_targets``);
 * where a step's time goes: ``physics`` (BulletWorld.step + observe for the same
   robots, no ROS), ``controllers`` (the 36 RobotController steps, no ROS), and
-  ``rclpy_message`` (publish + take + callback of one small message on loopback,
-  EventsExecutor, one process), from which ``message_floor_ms_per_step`` (the
-  messages of one lockstep step at that cost) follows.
+  ``rclpy_message`` (publish + take + callback of one small message on loopback, as CDR
+  bytes the way the nodes send them, EventsExecutor, one process), from which
+  ``message_floor_ms_per_step`` (the messages of one lockstep step at that cost) follows.
 
 ``--live``: instead, the cost of ``repatt-swarm --live`` (issue 14: at most 10 %): a
 4-robot lockstep run (composed, seed 1) of ``--sim-time`` s without the live view, with it
@@ -24,8 +31,8 @@ Measured side by side in one run, on this machine:
 a repeat at the same time, sharing the load of a busy machine); wall and CPU times in s,
 medians; and ``tick``: the time of one update of the view for 36 robots, in process.
 
-Target (issue 4): >= 2x real time for 36 robots.  The wall time of a lockstep step is
-at least physics + controllers + messages x per-message cost, all in Python.
+The wall time of a lockstep step is at least physics + controllers + messages x
+per-message cost, all in Python.
 """
 from __future__ import annotations
 
@@ -41,20 +48,32 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 
-def swarm(robots: int, sim_time: float, workers: int) -> dict:
+def swarm(robots: int, sim_time: float, workers: int, world_size: float = 50.0, targets: int = 200,
+          record: bool = False) -> dict:
+    """One ``repatt-swarm`` run (seed 1, Rep-Att, two clusters); its speed and step budget (ms)."""
+    import tempfile
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    proc = subprocess.run([sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(robots),
-                           "--time-cap", str(sim_time), "--workers", str(workers), "--seed", "1",
-                           "--json"], capture_output=True, text=True, env=env, timeout=3600)
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(robots),
+                "--world-size", str(world_size), "--targets", str(targets),
+                "--time-cap", str(sim_time), "--workers", str(workers), "--seed", "1", "--json"]
+        argv += ["--record", str(Path(tmp) / "run.mcap")] if record else []
+        proc = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=3600)
+        log_bytes = (Path(tmp) / "run.mcap").stat().st_size if record else None
     if proc.returncode != 0:
         raise RuntimeError(proc.stderr[-2000:])
     s = json.loads(proc.stdout.strip().splitlines()[-1])
-    return {"real_time_factor": round(s["real_time_factor"], 3),
-            "messages_per_s": round(s["messages_per_s"]), "messages": s["messages"],
-            "steps": s["steps"], "startup_s": round(s["startup_s"], 2),
-            "ms_per_step": round(1e3 * s["sim_time"] / s["real_time_factor"] / s["steps"], 2),
-            "processes": s["processes"]}
+    ms = 1e3 * s["sim_time"] / s["real_time_factor"] / s["steps"]
+    out = {"real_time_factor": round(s["real_time_factor"], 3), "robots": robots,
+           "world_size_m": world_size, "targets": targets,
+           "messages_per_s": round(s["messages_per_s"]), "messages": s["messages"],
+           "steps": s["steps"], "startup_s": round(s["startup_s"], 2), "ms_per_step": round(ms, 2),
+           "us_per_robot_step": round(1e3 * ms / robots, 1), "processes": s["processes"],
+           "step_budget_ms": s["step_budget_ms"]}
+    if record:
+        out["log_bytes"] = log_bytes
+    return out
 
 
 def _viewer(proc, counts: dict) -> None:
@@ -262,20 +281,19 @@ def rclpy_message(n: int = 20000) -> dict:
     try:
         node = rclpy.create_node("bench_msgs")
         got = []
-        node.create_subscription(Float32, "bench", lambda m: got.append(m.data), 1000)
+        node.create_subscription(Float32, "bench", got.append, 1000, raw=True)   # as the nodes: CDR
         pub = node.create_publisher(Float32, "bench", 1000)
         ex = EventsExecutor()
         ex.add_node(node)
         end = time.time() + 10
         while pub.get_subscription_count() < 1 and time.time() < end:
             ex.spin_once(timeout_sec=0.05)
-        msg = Float32()
+        from repatt_ros.ros import cdr
         t0 = time.perf_counter()
         sent = 0
         while sent < n:
             for _ in range(100):
-                msg.data = float(sent)
-                pub.publish(msg)
+                pub.publish(cdr.float32(float(sent)))
                 sent += 1
             while len(got) < sent - 200:
                 ex.spin_once(timeout_sec=0.01)
@@ -291,8 +309,12 @@ def rclpy_message(n: int = 20000) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--robots", type=int, default=36)
-    ap.add_argument("--sim-time", type=float, default=20.0, help="s simulated per swarm run")
-    ap.add_argument("--modes", default="workers_1,workers_2,inline")
+    ap.add_argument("--sim-time", type=float, default=60.0, help="s simulated per swarm run")
+    ap.add_argument("--modes", default="inline,workers_1")
+    ap.add_argument("--scale-sim-time", type=float, default=20.0,
+                    help="s simulated by swarm_100 (100 robots, 100 m, 556 targets)")
+    ap.add_argument("--no-extra", action="store_true",
+                    help="only the --modes runs and the parts (no swarm_record, swarm_4, swarm_100)")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--live", action="store_true",
                     help="measure repatt-swarm --live instead (4 robots unless --robots is given)")
@@ -301,6 +323,9 @@ def main(argv=None) -> int:
                     help="with --live: the three kinds of each repeat at the same time (a busy machine)")
     args = ap.parse_args(argv)
     t0 = time.time()
+    given = argv if argv is not None else sys.argv
+    if args.live and "--sim-time" not in given:
+        args.sim_time = 20.0
     if args.live:
         robots = args.robots if "--robots" in (argv if argv is not None else sys.argv) else 4
         out = {"tick": live_tick(36)}                        # the paper's swarm: the largest
@@ -314,6 +339,16 @@ def main(argv=None) -> int:
     for mode in args.modes.split(","):
         workers = 0 if mode == "inline" else int(mode.split("_")[1])
         out[f"swarm_{mode}"] = swarm(args.robots, args.sim_time, workers)
+    if not args.no_extra:
+        out["swarm_record"] = swarm(args.robots, args.sim_time, 0, record=True)   # as make run does
+        out["swarm_4"] = swarm(4, args.sim_time, 0, world_size=10.0, targets=8)
+        out["swarm_100"] = swarm(100, args.scale_sim_time, 0, world_size=100.0, targets=556)
+        out["targets"] = {"swarm_best": 2.0, "swarm_record": 1.0, "swarm_4": 8.0}
+        best = max(v["real_time_factor"] for k, v in out.items()
+                   if k.startswith("swarm_") and k[6:] in args.modes.split(","))
+        out["meets_targets"] = {"swarm_best": best >= 2.0,
+                                "swarm_record": out["swarm_record"]["real_time_factor"] >= 1.0,
+                                "swarm_4": out["swarm_4"]["real_time_factor"] >= 8.0}
     out["physics"] = physics(args.robots)
     out["controllers"] = controllers(args.robots)
     out["rclpy_message"] = rclpy_message()

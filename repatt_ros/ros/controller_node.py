@@ -16,7 +16,10 @@ received, since its previous step, one message on each per-step input topic
 order DDS delivers the topics in); the watchdog is then off, since silence means the
 world is paused, and an extra cmd_vel would break the world's barrier.  Messages are
 decoded and encoded by :mod:`repatt_ros.ros.protocol` (the functions ``repatt-replay
-check`` decodes a log with).
+check`` decodes a log with), as CDR bytes (:mod:`repatt_ros.ros.cdr`: subscriptions with
+``raw=True``, bytes published; the same messages on the wire as any driver's, at a
+fraction of the cost of rclpy message objects).  Bytes that are not the topic's type
+are dropped and counted like a bad value.
 
 Parameters: the node's own (config/controller_node.yaml) and every Rep-Att key of
 the sections robot, controller and signal plus world.nest_radius, named
@@ -49,10 +52,14 @@ twice robot.radius.  Off by default, and then nothing changes.
 """
 from __future__ import annotations
 
+import struct
+import time
+
 from repatt_ros.core.params import apply_overrides, load_params, ParamError
 from repatt_ros.core.robot_controller import RobotController
 from repatt_ros.core.virtual_walls import PARAMETERS as WALL_PARAMETERS, walls_from_settings
-from repatt_ros.ros import protocol as itf
+from repatt_ros.ros import cdr, protocol as itf
+from repatt_ros.ros.cdr import CdrError
 from repatt_ros.ros.diagnostics import Every, NodeDiagnostics
 from repatt_ros.ros.input_checks import DropCounts
 from repatt_ros.ros.lockstep import InputCounter
@@ -72,6 +79,9 @@ class ControllerNode(SchemaNode):
         self._reset_core()
         self.lockstep = values["lockstep"]
         self.counter = InputCounter(LOCKSTEP_INPUTS)   # lockstep: messages since the last step
+        #: wall time (s) so far in decoding inputs ("messages_in"), the core's steps
+        #: ("controllers") and publishing the decisions ("messages_out")
+        self.timing = {"messages_in": 0.0, "controllers": 0.0, "messages_out": 0.0}
         self._odom = None
         self._pose = None                              # the last valid (x, y, heading) in odom
         self.drops = DropCounts(LOCKSTEP_INPUTS)       # inputs dropped by the checks
@@ -84,10 +94,9 @@ class ControllerNode(SchemaNode):
         for topic in LOCKSTEP_INPUTS:                  # in the world's order: odom, the trigger, last
             callback = self._on_odom if topic == itf.ODOM else \
                 (lambda m, t=topic: self._on_input(t, m))
-            self.create_subscription(itf.TYPES[topic], topic, callback, qos)
+            self.create_subscription(itf.TYPES[topic], topic, callback, qos, raw=True)   # CDR bytes
         self.pubs = {t: self.create_publisher(itf.TYPES[t], t, qos) for t in itf.OUTPUTS}
         self.cmd_pub = self.pubs[itf.CMD_VEL]
-        self._out = itf.new_outputs()                  # reused (rclpy serialises on publish)
         self.last_odom = self.get_clock().now()
         self.stopped = False
         self.create_timer(WATCHDOG_PERIOD_S, self._watchdog)
@@ -134,7 +143,13 @@ class ControllerNode(SchemaNode):
 
         A bad value is dropped and counted; the lockstep barrier counts the message either way.
         """
-        if not itf.feed(self.robot, topic, msg):
+        t0 = time.perf_counter()
+        try:
+            ok = itf.feed(self.robot, topic, msg, raw=True)
+        except (CdrError, struct.error):            # not the message type's bytes
+            ok = False
+        self.timing["messages_in"] += time.perf_counter() - t0
+        if not ok:
             self._dropped(topic)
         self._arrived(topic)
 
@@ -163,8 +178,11 @@ class ControllerNode(SchemaNode):
             self._step(msg)
 
     def _step(self, msg):
-        """One control step on odometry ``msg`` (lockstep: also when its pose was dropped)."""
-        pose = itf.decode_valid_pose(msg)
+        """One control step on odometry ``msg`` (CDR bytes; lockstep: also when its pose was dropped)."""
+        try:
+            frame, pose = itf.decode_valid_pose_raw(msg)
+        except (CdrError, struct.error):            # not an Odometry's bytes
+            frame, pose = self.odom_frame, None
         if pose is None:
             self._dropped(itf.ODOM)
             if not self.lockstep:
@@ -172,24 +190,29 @@ class ControllerNode(SchemaNode):
             pose = self._pose or (0.0, 0.0, 0.0)
         else:
             self._pose = pose
-        if msg.header.frame_id != self.odom_frame and msg.header.frame_id not in self._warned_frames:
-            self._warned_frames.add(msg.header.frame_id)
-            self.get_logger().warn(f"odom in frame {msg.header.frame_id!r}, expected "
+        if frame != self.odom_frame and frame not in self._warned_frames:
+            self._warned_frames.add(frame)
+            self.get_logger().warn(f"odom in frame {frame!r}, expected "
                                    f"{self.odom_frame!r} (parameter frame_prefix); using it")
-        self._publish(self.robot.step(*pose))
+        t0 = time.perf_counter()
+        d = self.robot.step(*pose)
+        t1 = time.perf_counter()
+        self._publish(d)
+        self.timing["controllers"] += t1 - t0
+        self.timing["messages_out"] += time.perf_counter() - t1
         self.last_odom = self.get_clock().now()
         self.stopped = False
         if self.lockstep:                   # sim time of the step: deterministic statuses
-            t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            t_ns = cdr.read_stamp(msg)
             if self._diag_due.due(t_ns):
                 self.diagnostics.publish(t_ns * 1e-9, self.steps, self.drops.counts,
-                                         stamp=msg.header.stamp)
+                                         stamp=itf.stamp_ns(t_ns))
 
     # --- outputs -----------------------------------------------------------
     def _publish(self, d):
         """Publish the four outputs of decision ``d``, in :data:`repatt_ros.ros.protocol.OUTPUTS` order."""
-        for topic, msg in itf.encode_decision(d, self._out).items():
-            self.pubs[topic].publish(msg)
+        for topic, raw in itf.decision_cdr(d):
+            self.pubs[topic].publish(raw)
 
     def _watchdog(self):
         if self.lockstep:   # the world waits for our commands: silence is a pause, not a fault
@@ -200,7 +223,7 @@ class ControllerNode(SchemaNode):
         timeout = float(self.get_parameter("watchdog_timeout").value)
         silent = (self.get_clock().now() - self.last_odom).nanoseconds * 1e-9
         if silent > timeout and not self.stopped:
-            self.cmd_pub.publish(itf.encode_cmd_vel(0.0, 0.0))
+            self.cmd_pub.publish(cdr.twist(0.0, 0.0))
             self.stopped = True
             self.get_logger().warn(f"no odometry for {silent:.2f} s: stopping (zero cmd_vel)")
 

@@ -72,6 +72,7 @@ from repatt_ros.core.frames import (  # noqa: F401 - the bumper codes travel in 
     bump_normal, BUMPER_BEARING, BUMPER_CENTER, BUMPER_LEFT, BUMPER_RIGHT, PRESSED, quaternion_from_yaw,
     RELEASED, to_odom, yaw_from_quaternion)
 from repatt_ros.core.policy import STATE_NAMES
+from repatt_ros.ros import cdr
 from repatt_ros.ros.input_checks import bumper_ok, mic_ok, pose_ok
 
 # ---------------------------------------------------------------------------- names
@@ -242,7 +243,7 @@ def stamp_ns(ns: int) -> Time:
     return classes.Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
-def encode_clock(time: Time) -> Clock:
+def encode_clock(time: Time) -> Clock:  # noqa: D103
     return classes.Clock(clock=time)
 
 
@@ -275,8 +276,7 @@ def encode_bumper(bumper: int, state: int) -> UInt8MultiArray:
 
 def decode_bumper(msg: UInt8MultiArray) -> tuple[int, int] | None:
     """(bumper, state), or None for a message of fewer than two values."""
-    data = msg.data
-    return (int(data[0]), int(data[1])) if len(data) >= 2 else None
+    return _bumper_values(msg.data)
 
 
 def encode_targets(points, time: Time, frame: str = BASE_FRAME) -> PoseArray:
@@ -387,6 +387,28 @@ def observation_messages(obs, i: int, time: Time, velocity: tuple[float, float, 
     return out
 
 
+def observation_cdr(obs, i: int, stamp_ns: int, velocity: tuple[float, float, float],
+                    odom: cdr.OdometryTemplate, lockstep: bool = True) -> list[tuple[str, bytes]]:
+    """:func:`observation_messages` as CDR bytes: [(topic, bytes), ...], the same messages.
+
+    ``stamp_ns``: sim time (ns); ``odom``: robot i's :class:`repatt_ros.ros.cdr.OdometryTemplate`
+    (its frames; the targets go out in its child frame, ``base_link``).
+    """
+    x, y, yaw = float(obs.x[i]), float(obs.y[i]), float(obs.yaw[i])
+    qz, qw = quaternion_from_yaw(yaw)
+    vx, vy, wz = velocity
+    c, s = math.cos(yaw), math.sin(yaw)
+    out = [(MIC_REPULSION, cdr.float32(obs.intensity[i, 0])),
+           (MIC_ATTRACTION, cdr.float32(obs.intensity[i, 1]))]
+    out += [(BUMPER, cdr.uint8_array((side, state)))
+            for side, state in bumper_events(obs.bumpers[i], lockstep)]
+    out += [(TARGETS, cdr.pose_array(stamp_ns, odom.child_frame_id, obs.targets[i].tolist())),
+            (CARRIED, cdr.int32(int(obs.carried[i]))),
+            (PROCESSING, cdr.boolean(bool(obs.processing[i]))),
+            (ODOM, odom.pack(stamp_ns, x, y, qz, qw, c * vx + s * vy, -s * vx + c * vy, float(wz)))]
+    return out
+
+
 def encode_delivered(delivered: int) -> Int32:
     return classes.Int32(data=int(delivered))
 
@@ -405,62 +427,80 @@ def delivered_from_cdr(cdr: bytes) -> int:
     return int.from_bytes(cdr[4:8], order, signed=True)
 
 
-def _feed_repulsion(robot, msg) -> bool:
-    value = decode_mic(msg)
+def _feed_repulsion(robot, value: float) -> bool:
     if not mic_ok(value):
         return False
     robot.set_mic(value, None)
     return True
 
 
-def _feed_attraction(robot, msg) -> bool:
-    value = decode_mic(msg)
+def _feed_attraction(robot, value: float) -> bool:
     if not mic_ok(value):
         return False
     robot.set_mic(None, value)
     return True
 
 
-def _feed_bumper(robot, msg) -> bool:
-    event = decode_bumper(msg)
+def _feed_bumper(robot, event) -> bool:
     if event is None or not bumper_ok(*event):
         return False
     robot.bumper_event(*event)
     return True
 
 
-def _feed_targets(robot, msg) -> bool:
-    robot.set_targets(decode_targets(msg))
+def _feed_targets(robot, points) -> bool:
+    robot.set_targets(points)
     return True
 
 
-def _feed_carried(robot, msg) -> bool:
-    robot.set_carried(decode_carried(msg))
+def _feed_carried(robot, carried: int) -> bool:
+    robot.set_carried(carried)
     return True
 
 
-def _feed_processing(robot, msg) -> bool:
-    robot.set_processing(decode_processing(msg))
+def _feed_processing(robot, processing: bool) -> bool:
+    robot.set_processing(processing)
     return True
 
 
-#: input topic (odom aside: it is the step, :func:`decode_valid_pose`) -> f(robot, msg)
-#: handing the decoded message to a RobotController; False: the value was dropped
+def _bumper_values(data) -> tuple[int, int] | None:
+    """(bumper, state) of a bumper message's data; None for fewer than two values."""
+    return (int(data[0]), int(data[1])) if len(data) >= 2 else None
+
+
+#: input topic (odom aside: it is the step, :func:`decode_valid_pose`) -> f(robot, value)
+#: handing a decoded value to a RobotController; False: the value was dropped
 FEEDERS = {MIC_REPULSION: _feed_repulsion, MIC_ATTRACTION: _feed_attraction,
            BUMPER: _feed_bumper, TARGETS: _feed_targets, CARRIED: _feed_carried,
            PROCESSING: _feed_processing}
+#: input topic -> its decoder of a message object (the value :data:`FEEDERS` take)
+DECODERS = {MIC_REPULSION: decode_mic, MIC_ATTRACTION: decode_mic, BUMPER: decode_bumper,
+            TARGETS: decode_targets, CARRIED: decode_carried, PROCESSING: decode_processing}
+#: input topic -> its decoder of the message's CDR bytes (:mod:`repatt_ros.ros.cdr`)
+RAW_DECODERS = {MIC_REPULSION: cdr.read_float32, MIC_ATTRACTION: cdr.read_float32,
+                BUMPER: lambda raw: _bumper_values(cdr.read_uint8_array(raw)),
+                TARGETS: cdr.read_pose_array, CARRIED: cdr.read_int32, PROCESSING: cdr.read_bool}
 
 
-def feed(robot, topic: str, msg) -> bool:
+def feed(robot, topic: str, msg, raw: bool = False) -> bool:
     """Hand one message of input ``topic`` to ``robot``; False when it was dropped.
 
     ``topic``: any of :data:`INPUTS` but odom; ``robot``: a
     :class:`repatt_ros.core.robot_controller.RobotController` (the setter the controller
-    node calls).  False when the value failed its check (:mod:`repatt_ros.ros.input_checks`:
-    a non-finite or negative intensity, an unknown bumper code, a bumper message of fewer
-    than two values) and was dropped: the robot keeps its last valid value.
+    node calls); ``msg``: the message object, or with ``raw`` its CDR bytes.  False when the
+    value failed its check (:mod:`repatt_ros.ros.input_checks`: a non-finite or negative
+    intensity, an unknown bumper code, a bumper message of fewer than two values) and was
+    dropped: the robot keeps its last valid value.
     """
-    return FEEDERS[topic](robot, msg)
+    return FEEDERS[topic](robot, (RAW_DECODERS if raw else DECODERS)[topic](msg))
+
+
+def decode_valid_pose_raw(raw: bytes) -> tuple[str, tuple[float, float, float] | None]:
+    """(frame_id, :func:`decode_valid_pose` of them) of an Odometry's CDR bytes."""
+    frame, x, y, _, _, _, qz, qw = cdr.read_odometry(raw)
+    if not pose_ok(x, y, qz, qw):
+        return frame, None
+    return frame, (x, y, yaw_from_quaternion(qz, qw))
 
 
 # ---------------------------------------------------------------------------- outputs
@@ -487,21 +527,25 @@ def encode_flags(flags: Iterable, msg: UInt8MultiArray | None = None) -> UInt8Mu
     return msg
 
 
+def _speaker_values(data) -> tuple[bool, bool] | None:
+    return (bool(data[0]), bool(data[1])) if len(data) >= 2 else None
+
+
+def _request_values(data) -> tuple[bool, bool, bool]:
+    return tuple(bool(v) for v in (list(data) + [0, 0, 0])[:3])
+
+
 def decode_speaker(msg: UInt8MultiArray | None) -> tuple[bool, bool] | None:
     """(repulsion on, attraction on).
 
     None for no message or fewer than two values (the speakers keep their setting).
     """
-    if msg is None or len(msg.data) < 2:
-        return None
-    return bool(msg.data[0]), bool(msg.data[1])
+    return None if msg is None else _speaker_values(msg.data)
 
 
 def decode_requests(msg: UInt8MultiArray | None) -> tuple[bool, bool, bool]:
     """(pickup, finish_pickup, deposit); missing values are False."""
-    req = list(msg.data) if msg is not None else []
-    req += [0] * (3 - len(req))
-    return tuple(bool(v) for v in req[:3])
+    return _request_values(msg.data if msg is not None else [])
 
 
 def encode_state(name: str, msg: String | None = None) -> String:
@@ -516,10 +560,13 @@ def decode_state_name(msg: String) -> str:
     return msg.data
 
 
+def _state_index(name: str | None) -> int:
+    return STATE_NAMES.index(name) if name in STATE_NAMES else 0
+
+
 def decode_state(msg: String | None) -> int:
     """Index in STATE_NAMES of the state; 0 (searching) for no message or an unknown name."""
-    name = decode_state_name(msg) if msg is not None else None
-    return STATE_NAMES.index(name) if name in STATE_NAMES else 0
+    return _state_index(decode_state_name(msg) if msg is not None else None)
 
 
 def new_outputs() -> dict:
@@ -540,6 +587,28 @@ def encode_decision(d, msgs: dict | None = None) -> dict:
     encode_state(d.state, msgs[STATE])
     encode_flags(d.requests, msgs[REQUESTS])
     return msgs
+
+
+def decision_cdr(d) -> list[tuple[str, bytes]]:
+    """:func:`encode_decision` as CDR bytes: [(topic, bytes)] in :data:`OUTPUTS` order."""
+    return [(CMD_VEL, cdr.twist(d.linear, d.angular)), (SPEAKER, cdr.uint8_array(d.speaker)),
+            (STATE, cdr.string(d.state)), (REQUESTS, cdr.uint8_array(d.requests))]
+
+
+def decode_commands_raw(cmd, i: int, raws: dict) -> None:
+    """:func:`decode_commands` of the outputs' CDR bytes ({topic: bytes or None})."""
+    twist = raws[CMD_VEL]
+    if twist is None:
+        cmd.linear[i], cmd.angular[i] = 0.0, 0.0
+    else:
+        v = cdr.read_twist(twist)
+        cmd.linear[i], cmd.angular[i] = v[0], v[5]
+    speaker = None if raws[SPEAKER] is None else _speaker_values(cdr.read_uint8_array(raws[SPEAKER]))
+    if speaker is not None:
+        cmd.speaker[i] = speaker
+    cmd.state[i] = _state_index(None if raws[STATE] is None else cdr.read_string(raws[STATE]))
+    req = cdr.read_uint8_array(raws[REQUESTS]) if raws[REQUESTS] is not None else b""
+    cmd.pickup[i], cmd.finish_pickup[i], cmd.deposit[i] = _request_values(req)
 
 
 def decode_commands(cmd, i: int, msgs: dict) -> None:

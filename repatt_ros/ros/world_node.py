@@ -13,7 +13,9 @@ sources) also go out once, at construction, on ``/world/arena_markers``, transie
 so a viewer that connects late gets them.  It subscribes to every robot's ``cmd_vel``,
 ``speaker``, ``state`` and ``requests`` and turns them into the
 :class:`repatt_ros.core.policy.Command` of :meth:`BulletWorld.step`.  Every message is
-encoded and decoded by :mod:`repatt_ros.ros.protocol`; the node composes the world, the
+encoded and decoded by :mod:`repatt_ros.ros.protocol`, the per-step ones as CDR bytes
+(:mod:`repatt_ros.ros.cdr`: published as bytes, subscribed with ``raw=True``; the same messages
+on the wire, without building rclpy message objects); the node composes the world, the
 barrier (:mod:`repatt_ros.ros.lockstep`), the codec and the markers.
 
 Lockstep (parameter ``lockstep``, default true)
@@ -86,7 +88,7 @@ from visualization_msgs.msg import MarkerArray
 
 from repatt_ros.core.params import apply_overrides, load_params, ParamError, parse_override, state_colors
 from repatt_ros.core.policy import make_command
-from repatt_ros.ros import protocol as itf
+from repatt_ros.ros import cdr, protocol as itf
 from repatt_ros.ros.diagnostics import DiagnosticsCollector, Every, NodeDiagnostics
 from repatt_ros.ros.lockstep import CommandBarrier, describe_laggards, LockstepTimeout
 from repatt_ros.ros.markers import static_markers, world_markers
@@ -191,9 +193,9 @@ class WorldNode(SchemaNode):
         for i in range(n):
             self.pubs.append({t: self.create_publisher(m, itf.robot_topic(i, t), qos)
                               for t, m in zip(OUTPUTS, OUTPUT_TYPES)})
-            self.subs.append({t: self.create_subscription(
-                m, itf.robot_topic(i, t), lambda msg, i=i, t=t: self._on_command(i, t, msg), qos)
-                for t, m in zip(INPUTS, INPUT_TYPES)})
+            self.subs.append({t: self.create_subscription(      # CDR bytes (repatt_ros.ros.cdr)
+                m, itf.robot_topic(i, t), lambda msg, i=i, t=t: self._on_command(i, t, msg), qos,
+                raw=True) for t, m in zip(INPUTS, INPUT_TYPES)})
         types = itf.WORLD_TYPES
         self.clock_pub = self.create_publisher(types[CLOCK_TOPIC], CLOCK_TOPIC, qos)
         self.delivered_pub = self.create_publisher(types[DELIVERED_TOPIC], DELIVERED_TOPIC, qos)
@@ -211,7 +213,12 @@ class WorldNode(SchemaNode):
         self._diag_due = Every()
         self._diag_wall = 0.0                       # wall time of the last waiting status
         self.barrier = CommandBarrier(n, INPUTS)                        # lockstep queues
-        self._odom_msgs = [itf.new_odometry(itf.robot_frame_prefix(i)) for i in range(n)]   # reused
+        #: wall time (s) of the node's parts of the steps so far: "observe" (the world's
+        #: observation), "messages_out" (encoding and publishing it), "messages_in" (queueing
+        #: and decoding the commands); the physics' own are in ``world.timing``
+        self.timing = {"observe": 0.0, "messages_out": 0.0, "messages_in": 0.0}
+        self._odom_cdr = [cdr.OdometryTemplate(*itf.frame_ids(itf.robot_frame_prefix(i)))
+                          for i in range(n)]                            # filled per step
         self.latest = [dict.fromkeys(INPUTS) for _ in range(n)]         # free-running
         self.cmd = make_command(n)
         self.started = False
@@ -233,7 +240,10 @@ class WorldNode(SchemaNode):
     # ------------------------------------------------------------------ inputs
     def _on_command(self, i: int, topic: str, msg) -> None:
         if self.lockstep:
-            if self.barrier.put(i, topic, msg):    # the last missing message of the step
+            t0 = time.perf_counter()
+            ready = self.barrier.put(i, topic, msg)
+            self.timing["messages_in"] += time.perf_counter() - t0
+            if ready:                              # the last missing message of the step
                 self.try_advance()
         else:
             self.latest[i][topic] = msg
@@ -360,10 +370,12 @@ class WorldNode(SchemaNode):
     def _step(self, commands) -> None:
         """One world step with ``commands`` ([{topic: msg or None}] per robot, :data:`INPUTS`)."""
         c = self.cmd
+        t0 = time.perf_counter()
         for i, got in enumerate(commands):
-            itf.decode_commands(c, i, got)
+            itf.decode_commands_raw(c, i, got)
             if not self.lockstep:   # requests are one-shot
                 self.latest[i][itf.REQUESTS] = None
+        self.timing["messages_in"] += time.perf_counter() - t0
         before = self.world.delivered
         self.world.step(c)
         self.world.check_conservation()
@@ -402,20 +414,23 @@ class WorldNode(SchemaNode):
         Then /world/delivered; /clock first; the markers every ``markers_every`` steps.
         """
         w = self.world
+        t0 = time.perf_counter()
         obs = w.observe()
-        stamp = self.stamp()
-        self.clock_pub.publish(itf.encode_clock(stamp))
+        t1 = time.perf_counter()
+        stamp_ns = self._sim_ns()
+        self.clock_pub.publish(cdr.clock(stamp_ns))
         sent = 2
         for i, pubs in enumerate(self.pubs):
-            msgs = itf.observation_messages(obs, i, stamp, w.velocity(i), self.lockstep,
-                                            self._odom_msgs[i])
-            for topic, msg in msgs:
-                pubs[topic].publish(msg)
+            msgs = itf.observation_cdr(obs, i, stamp_ns, w.velocity(i), self._odom_cdr[i], self.lockstep)
+            for topic, raw in msgs:
+                pubs[topic].publish(raw)
             sent += len(msgs)
-        self.delivered_pub.publish(itf.encode_delivered(w.delivered))
+        self.delivered_pub.publish(cdr.int32(int(w.delivered)))
+        self.timing["observe"] += t1 - t0
+        self.timing["messages_out"] += time.perf_counter() - t1
         self.sent += sent
         if self.markers_every and w.steps % self.markers_every == 0:
-            self.markers_pub.publish(self.markers(obs, stamp))
+            self.markers_pub.publish(self.markers(obs, self.stamp()))
             self.sent += 1
 
     def markers(self, obs, stamp: Time) -> MarkerArray:

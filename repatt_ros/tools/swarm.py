@@ -197,7 +197,10 @@ def _swarm(args, values: dict, world_overrides: str, run: _Run) -> int:
     if run.live is not None:
         run.live.tick()                                   # the final state, to the viewers
     progress.close(world.world.delivered)
-    summary = summarise(args, world, t90, goal, mode, 1 + len(run.children.procs), times)
+    timings = [world.world.timing, world.timing] + [n.timing for n in run.nodes[1:] if hasattr(n, "timing")]
+    if run.recorder is not None:
+        timings.append(run.recorder.timing)
+    summary = summarise(args, world, t90, goal, mode, 1 + len(run.children.procs), times, timings)
     report(args, world, summary, times)
     return 0
 

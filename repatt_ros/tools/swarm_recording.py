@@ -11,6 +11,7 @@ can re-run each robot's controller (:func:`run_metadata`).
 from __future__ import annotations
 
 import sys
+import time
 
 from repatt_ros.tools.mcap_log import McapRecorder, RecordingFailed, RUN_METADATA
 
@@ -32,6 +33,7 @@ class Recorder:
         self.clock = clock
         self.on_failure = on_failure
         self._reported = False
+        self.timing = {"recording": 0.0}         # s of wall time writing messages so far
         from repatt_ros.ros.protocol import LATCHED_TOPICS, latched_qos
         for topic, msg_type in topics:
             datatype = f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
@@ -42,11 +44,13 @@ class Recorder:
 
     def _on(self, topic, datatype, raw):
         """Write one message; after a failed write nothing more (``on_failure`` was told)."""
+        t0 = time.perf_counter()
         try:
             self.rec.write_raw(topic, datatype, raw, int(round(self.clock() * 1e9)))
         except RecordingFailed as exc:
             if self.on_failure is not None:
                 self.on_failure(str(exc))
+        self.timing["recording"] += time.perf_counter() - t0
 
     def finish(self):
         """Write the last chunk and the summary section.

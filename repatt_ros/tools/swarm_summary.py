@@ -39,12 +39,36 @@ class WallTimes:
         return (self.start - self.begin) if self.start else None
 
 
-def summarise(args, world_node, t90, goal, mode: str, processes: int, times: WallTimes) -> dict:
+BUDGET_PHASES = ("physics", "contacts", "observe", "messages_out", "messages_in", "controllers",
+                 "recording")
+
+
+def step_budget(timings, steps: int, run_wall: float) -> dict:
+    """Return ms of wall time per step of each phase (:data:`BUDGET_PHASES`) and ``other``.
+
+    ``timings``: the ``timing`` dicts (phase -> s) of this process's parts (the world, its
+    node, composed controllers, the recorder), summed by phase; ``other`` is the rest of
+    the run's wall time ``run_wall`` (s): the executor, DDS's takes and deliveries, Python's
+    dispatch of the callbacks, and whatever ran in other processes meanwhile.
+    """
+    total = dict.fromkeys(BUDGET_PHASES, 0.0)
+    for timing in timings:
+        for phase, seconds in timing.items():
+            total[phase] += seconds
+    per = max(int(steps), 1)
+    out = {phase: round(1e3 * sec / per, 3) for phase, sec in total.items()}
+    out["other"] = round(1e3 * (run_wall - sum(total.values())) / per, 3)
+    out["total"] = round(1e3 * run_wall / per, 3)
+    return out
+
+
+def summarise(args, world_node, t90, goal, mode: str, processes: int, times: WallTimes,
+              timings=()) -> dict:
     """Return the summary of a run (the ``--json`` object).
 
     T90 (None when censored), delivered counts and series [(sim time s, delivered)], speed (real-time factor,
-    messages per s), the band edges (m) and time fractions, the input messages the controllers dropped
-    (``dropped_inputs``) and the run's settings.
+    messages per s, ``step_budget_ms``: :func:`step_budget` of ``timings``), the band edges (m) and time
+    fractions, the input messages the controllers dropped (``dropped_inputs``) and the run's settings.
     """
     w = world_node.world
     run_wall = times.run
@@ -55,6 +79,7 @@ def summarise(args, world_node, t90, goal, mode: str, processes: int, times: Wal
             "real_time_factor": (w.time / run_wall) if run_wall > 0 else None,
             "steps": int(w.steps), "messages": messages,
             "messages_per_s": (messages / run_wall if run_wall > 0 else None),
+            "step_budget_ms": step_budget(timings, w.steps, run_wall),
             "delivered_series": [list(x) for x in world_node.delivered_series],
             "band_edges": [float(e) for e in w.band_edges] if w.band_fractions() else [],
             "band_fractions": w.band_fractions(),

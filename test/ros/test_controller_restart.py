@@ -26,9 +26,11 @@ from repatt_ros.ros.world_node import CmdVelWatchdog, WorldNode  # noqa: E402
 DT = 0.025                 # s, one step at robot.control_rate 40 Hz
 TIMEOUT_STEPS = 20         # cmd_vel_timeout 0.5 s / 0.025 s
 MOVED_M = 0.05             # m: "the robot moves"
-STILL_M = 1e-4             # m (and rad): "the pose did not change" between two steps
+STILL_M = 5e-4             # m (and rad): "the pose did not change" over STILL_STEPS steps (a robot
+#                            at rest creeps ~0.4 mm/s in Bullet: test_bullet_fidelity.py)
 STILL_STEPS = 10           # consecutive steps with the pose unchanged: "the robot stopped"
-SPEED_STILL = 1e-3         # m/s and rad/s: the odometry's twist of a standing robot
+SPEED_STILL = 1e-2         # m/s and rad/s: the odometry's twist of a standing robot (contact jitter
+#                            of ~4 mrad/s in Bullet; driving is 0.6 m/s, rotating ~1.5 rad/s)
 STAND_M = 0.01             # m: a standing robot stays within this of where it stopped
 START_S = 300.0            # s of wall time a controller process may take to start (loaded CI)
 

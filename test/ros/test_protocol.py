@@ -17,7 +17,7 @@ from std_msgs.msg import Int32  # noqa: E402
 from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.core.policy import make_command, STATE_NAMES  # noqa: E402
 from repatt_ros.core.robot_controller import Decision, RobotController  # noqa: E402
-from repatt_ros.ros import lockstep, markers  # noqa: E402
+from repatt_ros.ros import cdr, lockstep, markers  # noqa: E402
 from repatt_ros.ros import protocol as itf  # noqa: E402
 
 
@@ -288,21 +288,25 @@ def test_node_callbacks_and_replay_decode_through_the_same_functions(ros, monkey
     from repatt_ros.ros.controller_node import ControllerNode
     from repatt_ros.tools.replay import RobotCheck
     calls = []
-    real_feed, real_pose = itf.feed, itf.decode_valid_pose
-    monkeypatch.setattr(itf, "feed", lambda robot, topic, msg: (calls.append(("feed", topic)),
-                                                                real_feed(robot, topic, msg)))
+    real_feed, real_pose, real_raw_pose = itf.feed, itf.decode_valid_pose, itf.decode_valid_pose_raw
+    monkeypatch.setattr(itf, "feed", lambda robot, topic, msg, **kw: (
+        calls.append(("feed", topic)), real_feed(robot, topic, msg, **kw))[1])
     monkeypatch.setattr(itf, "decode_valid_pose", lambda msg: (calls.append(("pose", itf.ODOM)),
                                                                real_pose(msg))[1])
+    monkeypatch.setattr(itf, "decode_valid_pose_raw", lambda raw: (
+        calls.append(("pose", itf.ODOM)), real_raw_pose(raw))[1])
     obs = SimpleNamespace(x=np.array([1.0]), y=np.array([2.0]), yaw=np.array([0.3]),
                           intensity=np.array([[0.5, 0.25]]), bumpers=((2,),),
                           targets=(np.array([[1.0, -1.0]]),), carried=np.array([0]),
                           processing=np.array([False]))
     msgs = itf.observation_messages(obs, 0, itf.stamp(0.0), (0.0, 0.0, 0.0))
+    raws = itf.observation_cdr(obs, 0, 0, (0.0, 0.0, 0.0), cdr.OdometryTemplate("odom", "base_link"))
+    assert [t for t, _ in raws] == [t for t, _ in msgs]
     node = ControllerNode()
     try:
         callbacks = {s.topic_name.lstrip("/"): s.callback for s in node.subscriptions}
-        for topic, msg in msgs:
-            callbacks[topic](msg)
+        for topic, raw in raws:               # the node subscribes raw: CDR bytes
+            callbacks[topic](raw)
     finally:
         node.destroy_node()
     by_node, calls[:] = list(calls), []
@@ -310,4 +314,5 @@ def test_node_callbacks_and_replay_decode_through_the_same_functions(ros, monkey
     for topic, msg in msgs:
         check.feed(topic, 0, msg)
     assert by_node == calls == [("feed", t) for t in itf.INPUTS[:-1]] + [("pose", itf.ODOM)]
+    assert node.robot.decision() == check.ctrl.decision()
     assert node.steps == check.steps_run == 1

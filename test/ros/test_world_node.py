@@ -247,7 +247,9 @@ def test_bumper_reports_the_side_by_pub_sub(ros):
         events = peer.bumper[0]
         assert events[0] == [itf.BUMPER_CENTER, itf.RELEASED]
         pressed = [e for e in events if e[1] == itf.PRESSED]
-        assert pressed and all(e == [itf.BUMPER_RIGHT, itf.PRESSED] for e in pressed)
+        # the press when it touches (pushing on for a second, the wall's friction turns the
+        # robot towards it until the centre bumper takes over: test_bullet_world.py)
+        assert pressed and pressed[0] == [itf.BUMPER_RIGHT, itf.PRESSED]
     finally:
         sp.close()
 

@@ -175,3 +175,29 @@ def test_pickup_at_the_target_at_the_same_step():
             reach = w.p.radius + w.p.pickup_margin
             assert 2.0 - x == pytest.approx(reach, abs=0.3 * w.p.dt + 0.01)
     assert abs(steps["default"] - steps["fine"]) <= 1, steps
+
+
+def creep(setting: str) -> float:
+    """Speed (m/s) of a robot standing on zero commands, 1 to 3 s after braking from 0.605 m/s."""
+    with make_world(setting) as w:
+        w.place_robot(1, 8.0, 8.0, 0.0)
+        w.place_robot(0, -3.0, 0.0, 0.3)
+        cmd = make_command(2)
+        cmd.linear[0] = 0.605
+        for _ in range(80):
+            w.step(cmd)
+        cmd.linear[0] = 0.0
+        for _ in range(40):
+            w.step(cmd)
+        x0, y0, _ = w.robots[0].pose()
+        for _ in range(80):
+            w.step(cmd)
+        x, y, _ = w.robots[0].pose()
+        return math.hypot(x - x0, y - y0) / (80 * w.p.dt)
+
+
+def test_a_stopped_robot_stands():
+    # the wheels' velocity motors hold it, up to the solver's residual: measured 0.42 mm/s
+    # (the fine settings 0.07 mm/s); either is a drift of millimetres over a processing stop
+    assert creep("default") < 1e-3
+    assert creep("fine") < 1e-3
