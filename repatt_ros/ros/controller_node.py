@@ -97,6 +97,9 @@ class ControllerNode(SchemaNode):
             self.create_subscription(itf.TYPES[topic], topic, callback, qos, raw=True)   # CDR bytes
         self.pubs = {t: self.create_publisher(itf.TYPES[t], t, qos) for t in itf.OUTPUTS}
         self.cmd_pub = self.pubs[itf.CMD_VEL]
+        #: f(topic, cdr bytes) called with every decision message as it is published (a
+        #: recorder in this process, :mod:`repatt_ros.tools.swarm_recording`), or None
+        self.tap = None
         self.last_odom = self.get_clock().now()
         self.stopped = False
         self.create_timer(WATCHDOG_PERIOD_S, self._watchdog)
@@ -211,8 +214,16 @@ class ControllerNode(SchemaNode):
     # --- outputs -----------------------------------------------------------
     def _publish(self, d):
         """Publish the four outputs of decision ``d``, in :data:`repatt_ros.ros.protocol.OUTPUTS` order."""
+        tap = self.tap
         for topic, raw in itf.decision_cdr(d):
-            self.pubs[topic].publish(raw)
+            pub = self.pubs[topic]
+            pub.publish(raw)
+            if tap is not None:
+                tap(pub.topic_name, raw)
+
+    def tapped_topics(self) -> list[str]:
+        """Return the topics whose every message goes to :attr:`tap` (the four decisions; absolute names)."""
+        return [self.pubs[t].topic_name for t in itf.OUTPUTS]
 
     def _watchdog(self):
         if self.lockstep:   # the world waits for our commands: silence is a pause, not a fault

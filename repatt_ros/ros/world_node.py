@@ -219,6 +219,10 @@ class WorldNode(SchemaNode):
         self.timing = {"observe": 0.0, "messages_out": 0.0, "messages_in": 0.0}
         self._odom_cdr = [cdr.OdometryTemplate(*itf.frame_ids(itf.robot_frame_prefix(i)))
                           for i in range(n)]                            # filled per step
+        self._topic_names = [{t: itf.robot_topic(i, t) for t in OUTPUTS} for i in range(n)]
+        #: f(topic, cdr bytes) called with every per-step message as it is published (a
+        #: recorder in this process: :mod:`repatt_ros.tools.swarm_recording`), or None
+        self.tap = None
         self.latest = [dict.fromkeys(INPUTS) for _ in range(n)]         # free-running
         self.cmd = make_command(n)
         self.started = False
@@ -254,17 +258,25 @@ class WorldNode(SchemaNode):
         """Robot -> topics without a peer yet (outputs without subscriber, inputs without publisher)."""
         out = {}
         k = self.expected_subscribers
-        if k > 1:    # a recorder: the world topics need it too
-            miss = [p.topic_name for p in (self.clock_pub, self.delivered_pub, self.markers_pub)
-                    if p.get_subscription_count() < k - 1]
+        tapped = self.tap is not None      # a recorder in this process takes them at publish
+        if k > 1:    # a recorder: the world topics it subscribes to need it too
+            world_pubs = (self.markers_pub,) if tapped else (self.clock_pub, self.delivered_pub,
+                                                             self.markers_pub)
+            miss = [p.topic_name for p in world_pubs if p.get_subscription_count() < k - 1]
             if miss:
                 out[-1] = miss
+        k_robot = 1 if tapped else k
         for i in range(self.world.n_robots):
-            miss = [t for t, p in self.pubs[i].items() if p.get_subscription_count() < k]
+            miss = [t for t, p in self.pubs[i].items() if p.get_subscription_count() < k_robot]
             miss += [t for t, s in self.subs[i].items() if s.get_publisher_count() < 1]
             if miss:
                 out[i] = miss
         return out
+
+    def tapped_topics(self) -> list[str]:
+        """Return the topics whose every message goes to :attr:`tap` (per step, /clock, delivered)."""
+        return [CLOCK_TOPIC, DELIVERED_TOPIC] + [name for names in self._topic_names
+                                                 for name in names.values()]
 
     def missing(self) -> dict[int, list[str]]:
         """Lockstep: robot -> command topics of the current step not received yet."""
@@ -418,14 +430,24 @@ class WorldNode(SchemaNode):
         obs = w.observe()
         t1 = time.perf_counter()
         stamp_ns = self._sim_ns()
-        self.clock_pub.publish(cdr.clock(stamp_ns))
+        tap = self.tap
+        clock = cdr.clock(stamp_ns)
+        self.clock_pub.publish(clock)
+        if tap is not None:
+            tap(CLOCK_TOPIC, clock)
         sent = 2
         for i, pubs in enumerate(self.pubs):
             msgs = itf.observation_cdr(obs, i, stamp_ns, w.velocity(i), self._odom_cdr[i], self.lockstep)
+            names = self._topic_names[i]
             for topic, raw in msgs:
                 pubs[topic].publish(raw)
+                if tap is not None:
+                    tap(names[topic], raw)
             sent += len(msgs)
-        self.delivered_pub.publish(cdr.int32(int(w.delivered)))
+        delivered = cdr.int32(int(w.delivered))
+        self.delivered_pub.publish(delivered)
+        if tap is not None:
+            tap(DELIVERED_TOPIC, delivered)
         self.timing["observe"] += t1 - t0
         self.timing["messages_out"] += time.perf_counter() - t1
         self.sent += sent

@@ -171,7 +171,7 @@ def _swarm(args, values: dict, world_overrides: str, run: _Run) -> int:
     goal = run_goal(total, args.until_fraction)          # None without targets: to the cap
     if args.record:
         try:
-            run.recorder, rec_node = start_recorder(args, world, values)
+            run.recorder, rec_node = start_recorder(args, world, values, run.nodes[1:])
         except RecordingFailed as exc:
             return _fail(str(exc), 1)
         run.nodes.append(rec_node)
@@ -198,8 +198,8 @@ def _swarm(args, values: dict, world_overrides: str, run: _Run) -> int:
         run.live.tick()                                   # the final state, to the viewers
     progress.close(world.world.delivered)
     timings = [world.world.timing, world.timing] + [n.timing for n in run.nodes[1:] if hasattr(n, "timing")]
-    if run.recorder is not None:
-        timings.append(run.recorder.timing)
+    if run.recorder is not None:       # the taps ran inside the publishers' messages_out
+        timings += [run.recorder.timing, {"messages_out": -run.recorder.tap_seconds}]
     summary = summarise(args, world, t90, goal, mode, 1 + len(run.children.procs), times, timings)
     report(args, world, summary, times)
     return 0

@@ -144,7 +144,7 @@ def build_node(args):
                                  lambda: node.get_clock().now().nanoseconds * 1e-9, on_failure=failed)
         if args.metadata:
             with open(args.metadata) as f:
-                node.recorder.rec.metadata(RUN_METADATA, json.load(f))
+                node.recorder.metadata(RUN_METADATA, json.load(f))
     if missing:
         say(f"not recording {', '.join(missing)}: message package not installed")
     what = f"recording {len(topics)} topics to {args.record}" if args.record else "monitoring robot_0"
@@ -155,7 +155,7 @@ def build_node(args):
         say(ready)
     if args.status_period > 0:
         node.create_timer(args.status_period, lambda: say(mon.line(
-            node.recorder.rec.count if node.recorder else None)),
+            node.recorder.count if node.recorder else None)),
             clock=Clock(clock_type=ClockType.STEADY_TIME))
     return node
 
@@ -193,7 +193,7 @@ def main(argv=None) -> int:
             try:
                 if node.recorder is not None:
                     node.recorder.close()
-                    print(f"closed {args.record}: {node.recorder.rec.count} messages", flush=True)
+                    print(f"closed {args.record}: {node.recorder.count} messages", flush=True)
             finally:
                 base()
         node.destroy_node = destroy
