@@ -8,8 +8,9 @@ Measured side by side in one run, on this machine:
 
 * ``swarm_<mode>``: the full lockstep swarm (``repatt-swarm``, the paper scenario:
   two clusters, 200 targets, 50 m, Rep-Att, idealised) for ``--sim-time`` s (default 60),
-  with the controllers in the world's process (``inline``), one extra process
-  (``workers_1``) or two (``workers_2``); real-time factor = simulated / wall time after
+  with the controllers in the world's process (``inline``: messages by the local bus,
+  ``inline_dds``: over DDS), one extra process (``workers_1``) or two (``workers_2``);
+  real-time factor = simulated / wall time after
   start-up, messages = every topic message the world sent and consumed, and
   ``step_budget_ms``: ms per step of physics, contacts (bumpers), observe, messages out,
   messages in, controllers, recording (those of the run's main process) and other (the
@@ -49,7 +50,7 @@ sys.path.insert(0, str(ROOT))
 
 
 def swarm(robots: int, sim_time: float, workers: int, world_size: float = 50.0, targets: int = 200,
-          record: bool = False) -> dict:
+          record: bool = False, local_bus: bool = True) -> dict:
     """One ``repatt-swarm`` run (seed 1, Rep-Att, two clusters); its speed and step budget (ms)."""
     import tempfile
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
@@ -59,6 +60,7 @@ def swarm(robots: int, sim_time: float, workers: int, world_size: float = 50.0, 
                 "--world-size", str(world_size), "--targets", str(targets),
                 "--time-cap", str(sim_time), "--workers", str(workers), "--seed", "1", "--json"]
         argv += ["--record", str(Path(tmp) / "run.mcap")] if record else []
+        argv += [] if local_bus else ["--no-local-bus"]
         proc = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=3600)
         log_bytes = (Path(tmp) / "run.mcap").stat().st_size if record else None
     if proc.returncode != 0:
@@ -310,7 +312,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--robots", type=int, default=36)
     ap.add_argument("--sim-time", type=float, default=60.0, help="s simulated per swarm run")
-    ap.add_argument("--modes", default="inline,workers_1")
+    ap.add_argument("--modes", default="inline,inline_dds,workers_1")
     ap.add_argument("--scale-sim-time", type=float, default=20.0,
                     help="s simulated by swarm_100 (100 robots, 100 m, 556 targets)")
     ap.add_argument("--no-extra", action="store_true",
@@ -337,8 +339,8 @@ def main(argv=None) -> int:
     out = {"robots": args.robots, "sim_time_s": args.sim_time, "cores": os.cpu_count(),
            "target_real_time_factor": 2.0}
     for mode in args.modes.split(","):
-        workers = 0 if mode == "inline" else int(mode.split("_")[1])
-        out[f"swarm_{mode}"] = swarm(args.robots, args.sim_time, workers)
+        workers = int(mode.split("_")[1]) if mode.startswith("workers_") else 0
+        out[f"swarm_{mode}"] = swarm(args.robots, args.sim_time, workers, local_bus=mode != "inline_dds")
     if not args.no_extra:
         out["swarm_record"] = swarm(args.robots, args.sim_time, 0, record=True)   # as make run does
         out["swarm_4"] = swarm(4, args.sim_time, 0, world_size=10.0, targets=8)

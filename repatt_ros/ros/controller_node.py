@@ -91,15 +91,18 @@ class ControllerNode(SchemaNode):
                                            t0_s=0.0 if self.lockstep else None)
         self._diag_due = Every()
         qos = itf.QOS_DEPTH
+        self._input_subs = {}
         for topic in LOCKSTEP_INPUTS:                  # in the world's order: odom, the trigger, last
             callback = self._on_odom if topic == itf.ODOM else \
                 (lambda m, t=topic: self._on_input(t, m))
-            self.create_subscription(itf.TYPES[topic], topic, callback, qos, raw=True)   # CDR bytes
+            self._input_subs[topic] = self.create_subscription(
+                itf.TYPES[topic], topic, callback, qos, raw=True)              # CDR bytes
         self.pubs = {t: self.create_publisher(itf.TYPES[t], t, qos) for t in itf.OUTPUTS}
         self.cmd_pub = self.pubs[itf.CMD_VEL]
         #: f(topic, cdr bytes) called with every decision message as it is published (a
         #: recorder in this process, :mod:`repatt_ros.tools.swarm_recording`), or None
         self.tap = None
+        self.bus = None                  # a LocalBus to the world of this process (attach_bus)
         self.last_odom = self.get_clock().now()
         self.stopped = False
         self.create_timer(WATCHDOG_PERIOD_S, self._watchdog)
@@ -214,12 +217,30 @@ class ControllerNode(SchemaNode):
     # --- outputs -----------------------------------------------------------
     def _publish(self, d):
         """Publish the four outputs of decision ``d``, in :data:`repatt_ros.ros.protocol.OUTPUTS` order."""
-        tap = self.tap
+        tap, bus = self.tap, self.bus
         for topic, raw in itf.decision_cdr(d):
             pub = self.pubs[topic]
-            pub.publish(raw)
+            if bus is None:
+                pub.publish(raw)
+            else:
+                bus.publish(pub.topic_name, raw)
+                if pub.get_subscription_count():         # someone outside the process listens
+                    pub.publish(raw)
             if tap is not None:
                 tap(pub.topic_name, raw)
+
+    def attach_bus(self, bus) -> None:
+        """Take the inputs from ``bus`` (a LocalBus of this process) instead of DDS, and send there.
+
+        See :meth:`repatt_ros.ros.world_node.WorldNode.attach_local`; the outputs still go
+        out on DDS whenever a subscriber outside the process listens.
+        """
+        self.bus = bus
+        for sub in self._input_subs.values():
+            name, callback = sub.topic_name, sub.callback
+            self.destroy_subscription(sub)
+            bus.subscribe(name, callback)
+        self._input_subs = {}
 
     def tapped_topics(self) -> list[str]:
         """Return the topics whose every message goes to :attr:`tap` (the four decisions; absolute names)."""

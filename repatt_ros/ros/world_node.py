@@ -223,6 +223,12 @@ class WorldNode(SchemaNode):
         #: f(topic, cdr bytes) called with every per-step message as it is published (a
         #: recorder in this process: :mod:`repatt_ros.tools.swarm_recording`), or None
         self.tap = None
+        self.bus = None                  # a LocalBus to robots of this process (attach_local)
+        self.local_robots: set[int] = set()
+        # a step whose last command came by the bus starts from the executor, at once: a
+        # timer re-armed then (rclpy's EventsExecutor has no guard conditions)
+        self._advance_timer = self.create_timer(1e-6, self._advance_now)
+        self._advance_timer.cancel()
         self.latest = [dict.fromkeys(INPUTS) for _ in range(n)]         # free-running
         self.cmd = make_command(n)
         self.started = False
@@ -267,11 +273,42 @@ class WorldNode(SchemaNode):
                 out[-1] = miss
         k_robot = 1 if tapped else k
         for i in range(self.world.n_robots):
+            if i in self.local_robots:       # its controller takes and sends by the bus
+                continue
             miss = [t for t, p in self.pubs[i].items() if p.get_subscription_count() < k_robot]
             miss += [t for t, s in self.subs[i].items() if s.get_publisher_count() < 1]
             if miss:
                 out[i] = miss
         return out
+
+    def attach_local(self, i: int, controller, bus) -> None:
+        """Exchange robot ``i``'s messages with ``controller`` (a node of this process) through ``bus``.
+
+        ``bus``: a :class:`repatt_ros.ros.local_bus.LocalBus`.  The world's DDS subscriptions
+        to robot i's commands and the controller's to its inputs are replaced by the bus's
+        deliveries; each side still publishes on DDS whenever a subscriber outside the
+        process listens.  A step whose commands came by the bus is started from the
+        executor (a one-shot timer), not from inside the delivery.
+        """
+        self.bus = bus
+        self.local_robots.add(i)
+        for sub in self.subs[i].values():
+            self.destroy_subscription(sub)
+        self.subs[i] = {}
+        for t in INPUTS:
+            bus.subscribe(itf.robot_topic(i, t), lambda raw, t=t: self._on_local_command(i, t, raw))
+        controller.attach_bus(bus)
+
+    def _on_local_command(self, i: int, topic: str, raw: bytes) -> None:
+        t0 = time.perf_counter()
+        ready = self.barrier.put(i, topic, raw)
+        self.timing["messages_in"] += time.perf_counter() - t0
+        if ready:                     # step from the executor, not inside the bus's delivery
+            self._advance_timer.reset()
+
+    def _advance_now(self) -> None:
+        self._advance_timer.cancel()
+        self.try_advance()
 
     def tapped_topics(self) -> list[str]:
         """Return the topics whose every message goes to :attr:`tap` (per step, /clock, delivered)."""
@@ -436,11 +473,19 @@ class WorldNode(SchemaNode):
         if tap is not None:
             tap(CLOCK_TOPIC, clock)
         sent = 2
+        bus, local = self.bus, self.local_robots
         for i, pubs in enumerate(self.pubs):
             msgs = itf.observation_cdr(obs, i, stamp_ns, w.velocity(i), self._odom_cdr[i], self.lockstep)
             names = self._topic_names[i]
+            on_bus = i in local
             for topic, raw in msgs:
-                pubs[topic].publish(raw)
+                pub = pubs[topic]
+                if on_bus:
+                    bus.publish(names[topic], raw)
+                    if pub.get_subscription_count():     # someone outside listens too
+                        pub.publish(raw)
+                else:
+                    pub.publish(raw)
                 if tap is not None:
                     tap(names[topic], raw)
             sent += len(msgs)
@@ -454,6 +499,8 @@ class WorldNode(SchemaNode):
         if self.markers_every and w.steps % self.markers_every == 0:
             self.markers_pub.publish(self.markers(obs, self.stamp()))
             self.sent += 1
+        if bus is not None:              # the robots of this process take their observations now
+            bus.pump()
 
     def markers(self, obs, stamp: Time) -> MarkerArray:
         """/world/markers of the world now.

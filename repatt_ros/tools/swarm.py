@@ -11,7 +11,10 @@ and parallel runs do not cross-talk.  Where the controllers run:
 
 * default (composed): every controller node composed with the world on one executor
   in this process (``--workers 0``, the fastest on a 2-core machine: bench/ros_swarm.py
-  measures the modes), or ``--workers
+  measures the modes), their messages delivered in process
+  (:mod:`repatt_ros.ros.local_bus`, as rclcpp's intra-process communication does; on DDS
+  too whenever a subscriber outside the process listens; ``--no-local-bus``: over DDS
+  only), or ``--workers
   K`` processes of :mod:`repatt_ros.ros.controller_group`, the robots split evenly, each
   group of nodes on one executor;
 * ``--processes``: one process per robot (``python -m repatt_ros.ros.controller_node``), as
@@ -65,6 +68,9 @@ def build_parser():
     ap.add_argument("--workers", type=int, default=0,
                     help="extra controller processes in composed mode (default 0: composed with "
                          "the world in this process, the fastest here: bench/ros_swarm.py)")
+    ap.add_argument("--no-local-bus", action="store_true",
+                    help="composed controllers talk to the world over DDS too (default: in process, "
+                         "by repatt_ros.ros.local_bus, and on DDS only to outside subscribers)")
     ap.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: a fresh one)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="controller parameter for every robot, e.g. controller.heading_tolerance=0.05")
@@ -167,6 +173,11 @@ def _swarm(args, values: dict, world_overrides: str, run: _Run) -> int:
     run.nodes.append(world)
     ex = _executor()
     mode = start_controllers(args, values, run.children, run.nodes)
+    if len(run.nodes) > 1 and not args.no_local_bus:   # composed here: messages by the LocalBus
+        from repatt_ros.ros.local_bus import LocalBus
+        bus = LocalBus()
+        for node in run.nodes[1:]:
+            world.attach_local(int(node.get_parameter("robot_id").value), node, bus)
     total = world.world.n_targets
     goal = run_goal(total, args.until_fraction)          # None without targets: to the cap
     if args.record:

@@ -120,19 +120,21 @@ def odom_xy(path):
 
 
 def test_processes_and_workers_run_the_same_lockstep_swarm(tmp_path):
-    # one process per robot, two composed groups, and everything in one process: one run
+    # one process per robot, two composed groups, everything in one process (by the local
+    # bus or over DDS): one run
     args = ["--robots", "2", "--distribution", "uniform", "--world-size", "10", "--targets", "6",
             "--seed", "5", "--time-cap", "3", "--json"]
     series = {}
     for mode, extra in (("processes", ["--processes"]), ("workers", ["--workers", "2"]),
-                        ("inline", ["--workers", "0"])):
+                        ("inline", ["--workers", "0"]), ("inline_dds", ["--no-local-bus"])):
         proc = swarm([*args, *extra, "--record", str(tmp_path / f"{mode}.mcap")])
         assert proc.returncode == 0, proc.stderr[-2000:]
         s = json.loads(proc.stdout.strip().splitlines()[-1])
-        assert s["processes"] == {"processes": 3, "workers": 3, "inline": 1}[mode]
+        assert s["processes"] == {"processes": 3, "workers": 3, "inline": 1, "inline_dds": 1}[mode]
         series[mode] = odom_xy(tmp_path / f"{mode}.mcap")
     assert len(series["inline"]) == 2 * 121
-    assert series["processes"] == series["inline"] == series["workers"]
+    # the in-process bus (inline) and DDS (the rest) carry the same messages: one run
+    assert series["processes"] == series["inline"] == series["workers"] == series["inline_dds"]
 
 
 def _children_of(seed_tag):

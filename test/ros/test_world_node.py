@@ -358,3 +358,30 @@ def test_world_loads_a_fitted_sound_model_file(ros, tmp_path):
         assert peer.att[0][0] == pytest.approx(90 * math.exp(-0.25 * 3.0) + 20, rel=1e-5)
     finally:
         sp.close()
+
+
+def test_local_bus_robots_step_in_process_and_outside_subscribers_still_get_the_topics(ros):
+    """A controller attached by the LocalBus: no DDS between it and the world, yet echoable."""
+    from repatt_ros.ros.local_bus import LocalBus
+    world = WorldNode(parameter_overrides=overrides(robots=1, targets=2, world_size=10.0,
+                                                    distribution="uniform", max_steps=40))
+    ctrl = ControllerNode(namespace=itf.robot_namespace(0), parameter_overrides=overrides(
+        robot_id=0, lockstep=True, frame_prefix="robot_0/"))
+    bus = LocalBus()
+    world.attach_local(0, ctrl, bus)
+    assert world.subs[0] == {} and not any(s.topic_name.endswith("/odom") for s in ctrl.subscriptions)
+    echo = rclpy.create_node("bus_echo")
+    got = []
+    echo.create_subscription(Odometry, itf.robot_topic(0, itf.ODOM), got.append, 100)
+    sp = Spinner(echo, ctrl)
+    try:
+        wait(lambda: world.pubs[0][itf.ODOM].get_subscription_count() >= 1, what="the echo matched")
+        sp.add(world)
+        wait(lambda: world.done and len(got) >= 41, timeout=60.0, what="40 steps echoed")
+        assert ctrl.steps >= 40                           # it stepped on the bus's messages
+        assert bus.delivered >= 40 * (len(itf.INPUTS) + len(itf.OUTPUTS))
+        stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in got]
+        assert stamps == [round(k * world.dt * 1e9) for k in range(len(got))]
+    finally:
+        sp.close()
+        echo.destroy_node()
