@@ -3,7 +3,7 @@
 
 Run ``--runs`` times on each platform, compared by its T distribution.
 
-    python scripts/agreement.py [--runs 20] [--jobs 1] [--out reports/agreement]
+    python scripts/agreement.py [--runs 20] [--jobs 1] [--scenario reduced|paper] [--out DIR]
 
 Scenario (both platforms, every other parameter the config/params.yaml default): 8
 robots, 40 targets, 20 m arena, two clusters (the committed layout scaled down), Rep-Att,
@@ -32,8 +32,13 @@ sys.path.insert(0, str(ROOT))
 
 from sim_world.experiments.runner import append_session, ResultsTable  # noqa: E402
 
-SCENARIO = {"robots": 8, "targets": 40, "world_size": 20.0, "distribution": "two_clusters",
-            "variant": "rep_att", "comm": "ideal", "queue": 1, "fraction": 0.5, "time_cap": 1500.0}
+SCENARIOS = {
+    "reduced": {"robots": 8, "targets": 40, "world_size": 20.0, "distribution": "two_clusters",
+                "variant": "rep_att", "comm": "ideal", "queue": 1, "fraction": 0.5, "time_cap": 1500.0},
+    # the paper scenario itself (make run's): 36 robots, 200 targets, 50 m, T90
+    "paper": {"robots": 36, "targets": 200, "world_size": 50.0, "distribution": "two_clusters",
+              "variant": "rep_att", "comm": "ideal", "queue": 1, "fraction": 0.9, "time_cap": 3000.0}}
+SCENARIO = SCENARIOS["reduced"]         # the one run_fast / run_ros / report use (main sets it)
 FIELDS = ["platform", "seed", "t", "censored", "delivered", "sim_time", "wall_time"]
 
 
@@ -75,14 +80,18 @@ def run_ros(seed: int) -> dict:
 def report(rows, out: Path, meta: dict) -> Path:
     from matplotlib.figure import Figure
     from scipy import stats
+    label = f"T{round(100 * SCENARIO['fraction'])}"
     t = {p: np.array([float(r["t"]) for r in rows if r["platform"] == p and r["t"] not in ("", None)])
          for p in ("fast", "ros")}
     cens = {p: sum(1 for r in rows if r["platform"] == p and str(r["censored"]) == "True")
             for p in ("fast", "ros")}
-    lines = ["# Fast engine vs ROS 2 + pybullet: the same reduced scenario", "",
-             __doc__.split("\n\n")[2].replace("\n", " ").strip(), ""]
+    name = next(k for k, v in SCENARIOS.items() if v is SCENARIO)
+    lines = [f"# Fast engine vs ROS 2 + pybullet: the same {name} scenario", ""]
+    lines += ([__doc__.split("\n\n")[2].replace("\n", " ").strip(), ""] if name == "reduced" else
+              [f"The paper scenario on both platforms, seeds 1..runs each, until {label} "
+               f"({SCENARIO['fraction']:.0%} of the targets home); the rest as the reduced one.", ""])
     lines += [f"- **{k}**: {v}" for k, v in meta.items()] + [""]
-    lines += ["| platform | runs | censored | mean T50 (s) | sd | median | 10 % | 90 % |",
+    lines += [f"| platform | runs | censored | mean {label} (s) | sd | median | 10 % | 90 % |",
               "|---|---|---|---|---|---|---|---|"]
     for p, name in (("fast", "fast engine"), ("ros", "ROS 2 + pybullet")):
         x = t[p]
@@ -96,8 +105,8 @@ def report(rows, out: Path, meta: dict) -> Path:
         lines += ["", f"Mann-Whitney U (two-sided) = {u.statistic:.1f}, p = {u.pvalue:.3g}; "
                   f"two-sample Kolmogorov-Smirnov D = {ks.statistic:.3f}, p = {ks.pvalue:.3g}. "
                   f"Ratio of means ROS / fast = {t['ros'].mean() / t['fast'].mean():.3f}.",
-                  "", "p >= 0.05: no evidence that the platforms' T50 distributions differ."
-                  if u.pvalue >= 0.05 else "p < 0.05: the platforms' T50 distributions differ.", ""]
+                  "", f"p >= 0.05: no evidence that the platforms' {label} distributions differ."
+                  if u.pvalue >= 0.05 else f"p < 0.05: the platforms' {label} distributions differ.", ""]
     fig = Figure(figsize=(9, 3.8))
     a1, a2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     rng = np.random.default_rng(0)
@@ -110,16 +119,16 @@ def report(rows, out: Path, meta: dict) -> Path:
             xs = np.sort(x)
             a2.step(xs, np.arange(1, len(xs) + 1) / len(xs), where="post", color=c, label=name)
     a1.set_xticks([0, 1], ["fast engine", "ROS 2 + pybullet"])
-    a1.set_ylabel("T50 (s)")
-    a1.set_title("T50 per run (line: median)")
-    a2.set_xlabel("T50 (s)")
+    a1.set_ylabel(f"{label} (s)")
+    a1.set_title(f"{label} per run (line: median)")
+    a2.set_xlabel(f"{label} (s)")
     a2.set_ylabel("fraction of runs")
     a2.set_title("empirical CDF")
     a2.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "agreement.png", dpi=110)
     fig.savefig(out / "agreement.svg")
-    lines += ["![T50 per platform](agreement.png)", ""]
+    lines += [f"![{label} per platform](agreement.png)", ""]
     (out / "REPORT.md").write_text("\n".join(lines) + "\n")
     return out / "REPORT.md"
 
@@ -135,9 +144,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=20)
     ap.add_argument("--jobs", type=int, default=1, help="ROS runs at a time")
-    ap.add_argument("--out", default=str(ROOT / "reports" / "agreement"))
+    ap.add_argument("--scenario", choices=sorted(SCENARIOS), default="reduced",
+                    help="reduced (default; reports/agreement) or paper (reports/agreement_paper)")
+    ap.add_argument("--out", help="default reports/agreement (reduced), reports/agreement_paper (paper)")
     args = ap.parse_args(argv)
-    out = Path(args.out)
+    global SCENARIO
+    SCENARIO = SCENARIOS[args.scenario]
+    out = Path(args.out or ROOT / "reports" / ("agreement" if args.scenario == "reduced"
+                                               else "agreement_paper"))
     out.mkdir(parents=True, exist_ok=True)
     table = ResultsTable(out / "results.csv", FIELDS, check=_check_row)
     done = {(r["platform"], int(r["seed"])) for r in table.rows}
