@@ -1,8 +1,10 @@
 """``repatt-swarm --record``: every topic of the run to MCAP, with the run's metadata.
 
 The file is written by a writer process (:class:`WriterProcess`, forked from the run's
-process, on the other core): the run only hands it the CDR bytes, in batches through a
-pipe, which blocks when full (back-pressure: nothing is dropped).  A failed write (the disk
+process, on the other core): the run only queues the CDR bytes, which a sender thread
+hands it in batches through a pipe; the run waits when the queue is full (back-pressure:
+nothing is dropped).  A signal (Ctrl-C, a stop) can neither garble the stream nor leave the
+file without its summary section.  A failed write (the disk
 is full) stops the run: the writer reports it, the world stops stepping (its ``failed``),
 and :meth:`Recorder.finish` raises :class:`RecordingFailed`, one line naming the file and
 the simulated time reached; the log stays readable up to its last complete chunk.
@@ -23,18 +25,30 @@ from repatt_ros.tools.mcap_log import McapRecorder, RecordingFailed, RUN_METADAT
 RECORD_QUEUE_DEPTH = 1000
 #: messages the run collects before it sends them to the writer process in one batch
 WRITER_BATCH = 512
+#: messages that may wait for the writer before the run waits for it (back-pressure)
+WRITER_QUEUE = 8 * WRITER_BATCH
+#: s of wall time after which a batch goes to the writer however small (a slow topic, a
+#: real robot: what a crash of the run's process can lose)
+WRITER_IDLE_S = 0.5
 
 
-def _serve(conn, status, path: str, time_label: str) -> None:
+def _serve(conn, status, path: str, time_label: str, parent_ends=()) -> None:
     """Run the writer process: open ``path``, then write what ``conn`` sends until "close".
 
     Reports on ``status``: ("ready",) or ("error", message) after opening, ("failed",
     message) once when a write fails (the rest is read and dropped, so the run never waits
-    on a dead writer), ("closed", messages written) at the end.
+    on a dead writer), ("closed", messages written) at the end.  The file is closed with its
+    summary section whatever ends the input: "close", the run's process gone (end of file:
+    killed, say) or input it cannot read.  In a process group of its own, so that a signal
+    to the run's group (SIGKILL after a stop timed out) leaves it to finish the file.
     """
+    import os
     import signal
+    for end in parent_ends:                 # the run's ends of the pipes: EOF once the run is gone
+        end.close()
     for sig in (signal.SIGINT, signal.SIGTERM):      # the run's process decides when to stop
         signal.signal(sig, signal.SIG_IGN)
+    os.setpgid(0, 0)
     try:
         rec = McapRecorder(path, time_label=time_label)
     except (RecordingFailed, OSError) as exc:
@@ -42,64 +56,165 @@ def _serve(conn, status, path: str, time_label: str) -> None:
         return
     status.send(("ready",))
     failed = False
-    while True:
-        kind, *body = conn.recv()
-        try:
-            if kind == "batch" and not failed:
+    try:
+        while True:
+            try:
+                kind, *body = conn.recv()
+            except EOFError:                 # the run's process is gone: finish the file
+                break
+            except Exception as exc:  # noqa: BLE001 - garbled input: keep what is written
+                status.send(("failed", f"{path}: the writer process got unreadable input ({exc}); "
+                             "recording stopped, the log holds what came before"))
+                failed = True
+                break
+            if kind == "close":
+                break
+            if failed:
+                continue
+            try:
                 for item in body[0]:
-                    rec.write_raw(*item)
-            elif kind == "meta":
-                rec.metadata(*body)
-            elif kind == "close":
-                rec.close()
-                status.send(("closed", rec.count))
-                return
+                    if item[0] is None:      # (None, name, values): a metadata record
+                        rec.metadata(item[1], item[2])
+                    else:
+                        rec.write_raw(*item)
+            except RecordingFailed as exc:
+                status.send(("failed", str(exc)))
+                failed = True
+    finally:
+        try:
+            rec.close()
         except RecordingFailed as exc:
             if not failed:
                 status.send(("failed", str(exc)))
-            failed = True
-            if kind == "close":
-                status.send(("closed", rec.count))
-                return
+        status.send(("closed", rec.count))
 
 
 class WriterProcess:
     """A forked process that owns the MCAP file ``path`` (:class:`McapRecorder`).
 
-    :meth:`send` hands it a batch of (topic, datatype, cdr, log_time_ns); :meth:`events`
-    returns its reports so far.  Raises :class:`RecordingFailed` when the file cannot be
-    opened.  Forked, so that it shares this process's modules as they are (a test's fake
-    disk included) and starts at once; it never touches rclpy.
+    :meth:`put` queues one (topic, datatype, cdr, log_time_ns), or (None, name, values) for
+    a metadata record; a sender thread of this process hands the queue to the writer in
+    batches of :data:`WRITER_BATCH` through a pipe (and what is queued after
+    :data:`WRITER_IDLE_S` s without a full batch).  The thread, not the caller, writes the
+    pipe, and the caller takes no lock: a signal's exception (KeyboardInterrupt) is raised
+    only in the main thread, between two of its bytecodes, so it can neither cut a batch in
+    half (which garbles the stream) nor leave a lock held.  :meth:`put` is one atomic
+    ``deque.append`` and, each batch, a byte on a wake-up pipe; it waits while
+    :data:`WRITER_QUEUE` messages are queued (nothing is dropped).  ``reports`` collects the
+    writer's reports (("failed", message), ("closed", written)).  Raises
+    :class:`RecordingFailed` when the file cannot be opened.  Forked, so that it shares this
+    process's modules as they are (a test's fake disk included) and starts at once; it never
+    touches rclpy.
     """
 
     def __init__(self, path, time_label: str = "sim time"):
+        import collections
         import multiprocessing
+        import os
+        import threading
         ctx = multiprocessing.get_context("fork")
         self.conn, child = ctx.Pipe()
         self.status, status_child = ctx.Pipe(duplex=False)
-        self.proc = ctx.Process(target=_serve, args=(child, status_child, str(path), time_label),
-                                name="mcap-writer", daemon=True)
+        self.proc = ctx.Process(target=_serve, name="mcap-writer", daemon=True,
+                                args=(child, status_child, str(path), time_label, (self.conn, self.status)))
         self.proc.start()
-        kind, *body = self.status.recv()
-        if kind == "error":
+        child.close()                         # so that a dead writer is an EOF here
+        status_child.close()
+        kind, *body = self._recv()
+        if kind != "ready":
             self.proc.join()
-            raise RecordingFailed(body[0])
+            raise RecordingFailed(body[0] if body else f"{path}: the writer process did not start")
+        self.queue: collections.deque = collections.deque()
+        self.reports: collections.deque = collections.deque()
+        self.closed: int | None = None        # messages written, once the writer closed the file
+        self.sent = 0                         # items through the pipe so far (the sender thread's)
+        self._closing = False
+        self._done = False                    # the sender thread has finished
+        self._wake_r, self._wake_w = os.pipe()
+        os.set_blocking(self._wake_w, False)
+        self._thread = threading.Thread(target=self._pump, name="mcap-sender", daemon=True)
+        self._thread.start()
 
-    def send(self, *message) -> None:
-        self.conn.send(message)
+    def _recv(self) -> tuple:
+        try:
+            return self.status.recv()
+        except (EOFError, OSError):
+            return ("gone",)
 
-    def events(self, wait: bool = False) -> list[tuple]:
-        """Return the writer's reports so far (``wait``: until it has closed the file)."""
-        out = []
-        while wait or self.status.poll():
+    def _poke(self) -> None:
+        import os
+        if self._wake_w is None:
+            return
+        try:
+            os.write(self._wake_w, b"!")
+        except BlockingIOError:               # wake-ups already pending
+            pass
+
+    def put(self, item: tuple) -> None:
+        """Queue ``item`` for the writer (waits while the queue is full and the sender runs)."""
+        self.queue.append(item)
+        n = len(self.queue)
+        if n == WRITER_BATCH:
+            self._poke()
+        elif n > WRITER_QUEUE:
+            self._poke()
+            while len(self.queue) > WRITER_QUEUE and not self._done:
+                time.sleep(0.001)
+
+    def _pump(self) -> None:
+        """Run the sender thread: batches to the writer, "close" when asked, the writer's reports."""
+        import os
+        import select
+        q, alive, idle = self.queue, True, False
+        while True:
+            closing = self._closing
+            while q and (closing or idle or len(q) >= WRITER_BATCH):
+                batch = [q.popleft() for _ in range(min(len(q), WRITER_BATCH))]
+                if alive:
+                    try:
+                        self.conn.send(("batch", batch))
+                        self.sent += len(batch)
+                    except OSError:           # the writer is gone: drop the rest
+                        alive = False
+                while alive and self.status.poll():
+                    event = self._recv()
+                    alive = event[0] != "gone"
+                    self.reports.append(event)
+                if not alive and not self.reports:
+                    self.reports.append(("gone",))
+            if closing:
+                break
+            idle = not select.select([self._wake_r], [], [], WRITER_IDLE_S)[0]
+            if not idle:
+                os.read(self._wake_r, 4096)
+        if alive:
             try:
-                event = self.status.recv()
-            except EOFError:                  # the writer is gone
+                self.conn.send(("close",))
+            except OSError:
+                pass
+        while True:                           # until "closed" or the writer is gone
+            event = self._recv()
+            self.reports.append(event)
+            if event[0] in ("closed", "gone"):
+                self.closed = event[1] if event[0] == "closed" else None
                 break
-            out.append(event)
-            if event[0] == "closed":
-                break
-        return out
+        self._done = True
+
+    def close(self, timeout: float = 60.0) -> None:
+        """Send what is queued, let the writer write the summary section, wait for it to exit.
+
+        Polls a flag rather than joining the thread: no lock a signal could leave held.
+        """
+        self._closing = True
+        self._poke()
+        import os
+        while not self._done:
+            time.sleep(0.005)
+        self.proc.join(timeout=timeout)
+        if self._wake_w is not None:
+            os.close(self._wake_r)
+            os.close(self._wake_w)
+            self._wake_w = None
 
 
 class Recorder:
@@ -128,7 +243,6 @@ class Recorder:
         self.failed: str | None = None
         self._closed = False
         self._reported = False
-        self._batch: list = []
         self.count = 0                            # messages handed to the writer
         self.tap_seconds = 0.0                    # of timing["recording"]: in the publishers' taps
         self.timing = {"recording": 0.0}         # s of wall time handing messages over so far
@@ -153,20 +267,18 @@ class Recorder:
 
     def _put(self, topic, datatype, raw):
         t0 = time.perf_counter()
-        self._batch.append((topic, datatype, raw, int(round(self.clock() * 1e9))))
+        self.writer.put((topic, datatype, raw, int(round(self.clock() * 1e9))))
         self.count += 1
-        if len(self._batch) >= WRITER_BATCH:
-            self._flush()
+        if self.writer.reports:
+            self._handle()
         self.timing["recording"] += time.perf_counter() - t0
 
-    def _flush(self) -> None:
-        if self._batch and self.failed is None:
-            self.writer.send("batch", self._batch)
-        self._batch = []
-        self._handle(self.writer.events())
-
-    def _handle(self, events) -> None:
-        for kind, *body in events:
+    def _handle(self) -> None:
+        reports = self.writer.reports
+        while reports:
+            kind, *body = reports.popleft()
+            if kind == "gone" and self.failed is None:
+                kind, body = "failed", [f"{self.path}: the MCAP writer process exited"]
             if kind == "failed" and self.failed is None:
                 self.failed = body[0]
                 if self.on_failure is not None:
@@ -174,19 +286,20 @@ class Recorder:
 
     def metadata(self, name: str, values: dict) -> None:
         """Write a metadata record."""
-        self.writer.send("meta", name, values)
+        self.writer.put((None, name, values))
 
     def finish(self):
         """Hand over the last messages, let the writer write the summary section and close.
 
-        Raises :class:`RecordingFailed` when a write failed, now or during the run.
+        ``count`` is then the number of messages written.  Raises :class:`RecordingFailed`
+        when a write failed, now or during the run.
         """
         if not self._closed:
             self._closed = True
-            self._flush()
-            self.writer.send("close")
-            self._handle(self.writer.events(wait=True))
-            self.writer.proc.join(timeout=60)
+            self.writer.close()
+            self._handle()
+            if self.writer.closed is not None:
+                self.count = self.writer.closed
         if self.failed is not None:
             self._reported = True
             raise RecordingFailed(self.failed)
