@@ -193,15 +193,17 @@ class BulletRobot:
             out.append((math.atan2(-ny, -nx) - yaw, other))
         return out
 
-    def bumper_events(self, world, ignore_bodies=(), contacts=None) -> list[int]:
+    def bumper_events(self, world, ignore_bodies=(), contacts=None, ahead: bool = False) -> list[int]:
         """Bumper codes (LEFT=0, CENTER=1, RIGHT=2, sorted, unique) pressed now.
 
         ``world`` is any object with a ``ground_id`` (the ground's body id, never a bump);
         contacts with ``ignore_bodies`` press nothing either.  Sectors: see
         :func:`bumper_for_bearing`; rear contacts press nothing.  ``contacts``: as for
-        :meth:`contact_bearings`.
+        :meth:`contact_bearings`.  ``ahead``: only contacts a forward move drives into
+        (bearing within +-90 degrees), not those the side bumpers reach beyond.
         """
         ignore = {world.ground_id, *ignore_bodies}
-        pressed = {bumper_for_bearing(b) for b, _ in self.contact_bearings(ignore, contacts)}
+        pressed = {bumper_for_bearing(b) for b, _ in self.contact_bearings(ignore, contacts)
+                   if not ahead or math.cos(b) > 0.0}
         pressed.discard(None)
         return sorted(pressed)

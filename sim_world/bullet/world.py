@@ -62,6 +62,15 @@ engine's order (:mod:`sim_world.engine.kernels`), after the controller has seen
    starts one avoidance per contact, as in the fast engine, where only a refused move
    is a bump (reporting the held bumper every step restarted the avoidance, and its
    rotation, every 25 ms while touching: 8 robots were in contact ~4 steps a second).
+   For the same reason a bumper counts as down only while the robot's command drives
+   it (``linear != 0``) and only for a contact it drives into (bearing within +-90
+   degrees; the side bumpers reach to 100): rotating in place against a wall, standing
+   while another robot pushes it, or driving off along a wall is no bump, as none is a
+   refused move in the engine; a bumper still in contact when the robot drives on into
+   the obstacle goes down then.
+   (Counting those presses re-started about half of all avoidances: in 6 runs of the
+   agreement scenario 335 of 660 presses came while an avoiding robot rotated in place,
+   and avoiding took 15.5 % of the robots' time against the engine's 13.7 %.)
 
 Randomness: one ``numpy.random.Generator`` seeded with the world's seed draws the
 scenario's start headings first, then the microphone noise (one draw per reading
@@ -404,6 +413,7 @@ class BulletWorld:
         if speaker is not None:
             self.speaker[:] = np.asarray(speaker, dtype=bool).reshape(n, 2)
         self.homing[:] = False if state is None else ~nest_is_obstacle(np.asarray(state).reshape(n))
+        driving = [float(v) != 0.0 for v in cmd.linear]
         for i, robot in enumerate(self.robots):
             robot.apply_cmd(float(cmd.linear[i]), float(cmd.angular[i]))
             self._bumpers[i].clear()
@@ -429,9 +439,9 @@ class BulletWorld:
                     touching.setdefault(index[b], []).append(cp)
             for i in range(n):
                 now = set()
-                if i in touching:
+                if i in touching and driving[i]:      # only a forward move is refused
                     allowed = (self.nest_id,) if self.homing[i] and self.nest_id is not None else ()
-                    now = set(self.robots[i].bumper_events(self, allowed, touching[i]))
+                    now = set(self.robots[i].bumper_events(self, allowed, touching[i], ahead=True))
                 self._bumpers[i] |= now - pressed[i]     # presses: released before, pressed now
                 pressed[i] = now
             self.timing["physics"] += t1 - t0
