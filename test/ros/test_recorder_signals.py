@@ -27,6 +27,7 @@ from repatt_ros.tools.mcap_log import read_messages  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 WAIT_S = 300           # s a child may take on a loaded machine
 PAD = 20_000           # bytes of padding per message: batches far larger than a pipe's buffer
+LIMIT = 400_000        # messages (8 GB) after which a child gives up waiting for its signal
 
 CHILD = """
 import os, signal, sys, time
@@ -40,6 +41,9 @@ class NoNode:
 
 path, mode, after = sys.argv[1], sys.argv[2], int(sys.argv[3])
 delay = float(sys.argv[4]) if len(sys.argv) > 4 else 0.0
+# SIGINT raises KeyboardInterrupt even where this process was started with SIGINT ignored
+# (a background job of a non-interactive shell: Python then leaves it ignored)
+signal.signal(signal.SIGINT, signal.default_int_handler)
 signal.signal(signal.SIGALRM, lambda *_: os.kill(os.getpid(), signal.SIGINT))
 rec = Recorder(NoNode(), path, [("/n", String)], time.monotonic, tapped=["/n"])
 pad = "x" * PAD
@@ -48,6 +52,9 @@ try:
     while True:
         rec.tap("/n", cdr.string(f"{k:08d}" + pad))
         k += 1
+        if k > LIMIT:                    # the signal never came: fail, do not fill the disk
+            print("no signal after", k, "messages", flush=True)
+            sys.exit(2)
         if k == (after if mode == "kill" else after * WRITER_BATCH):
             if mode == "kill":           # wait until all of them went through the pipe
                 while rec.writer.sent < k:
@@ -61,7 +68,7 @@ except KeyboardInterrupt:
     pass
 rec.finish()
 print("count", rec.count, flush=True)
-""".replace("PAD", str(PAD))
+""".replace("PAD", str(PAD)).replace("LIMIT", str(LIMIT))
 
 
 def _numbers(path: Path) -> list[int]:
