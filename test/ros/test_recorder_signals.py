@@ -60,8 +60,8 @@ try:
                 while rec.writer.sent < k:
                     time.sleep(0.01)
                 print("sent", k, flush=True)
-                while True:
-                    time.sleep(1)
+                while True:              # parked until the test kills this process group
+                    signal.pause()
             print("started", flush=True)
             signal.setitimer(signal.ITIMER_REAL, delay)   # SIGINT at a moment no code chooses
 except KeyboardInterrupt:
