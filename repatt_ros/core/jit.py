@@ -56,3 +56,39 @@ def njit(*args, **kwargs):
     if args and callable(args[0]):
         return _numba_njit(**kwargs)(args[0])
     return _numba_njit(*args, **kwargs)
+
+
+def typed_list(items) -> list:
+    """Return ``items`` as a numba typed List (a plain list without numba).
+
+    Compiled code takes a typed List as one object; a tuple or reflected list is
+    unboxed item by item at every call.  Objects such as numpy Generators are shared,
+    not copied.
+    """
+    items = list(items)
+    if _numba_njit is None:
+        return items
+    from numba.typed import List
+    out = List()
+    for x in items:
+        out.append(x)
+    return out
+
+
+def item_or_self(x, i):
+    """Return ``x[i]`` when ``x`` is a list (plain or :func:`typed_list`), else ``x`` itself.
+
+    Compiled, the choice is made from ``x``'s type at compile time: no test in the loop.
+    """
+    return x[i] if hasattr(x, "__getitem__") else x
+
+
+if _numba_njit is not None:  # pragma: no branch - depends on the install
+    from numba import types as _types
+    from numba.extending import overload as _overload
+
+    @_overload(item_or_self, inline="always")
+    def _item_or_self_compiled(x, i):
+        if isinstance(x, _types.ListType):
+            return lambda x, i: x[i]
+        return lambda x, i: x

@@ -51,6 +51,7 @@ from repatt_ros.core.jit import njit
 from repatt_ros.core.options import (ACQUIRING, AVOID_NORMAL, AVOIDING, COMBINE_OVERRIDE,  # noqa: F401
                                      HOMING, HOMING_FULL_OR_EMPTY_VIEW, HOMING_FULL_OR_TIMEOUT,
                                      RESTART_TURN, SEARCHING, STATE_NAMES)
+from repatt_ros.core.streams import rng_at
 
 
 class Observation(NamedTuple):
@@ -356,8 +357,9 @@ def controller_step(s, obs, cmd, p, rng):
     """One control step of every robot, in index order.
 
     ``s``: ControllerState (updated in place); ``obs``: Observation; ``cmd``: Command
-    (written); ``p``: CoreParams; ``rng``: numpy Generator.  Random draws, in robot
-    order: on a bump U(0,1) for the escape angle then U(0,1) for the straight's
+    (written); ``p``: CoreParams; ``rng``: numpy Generator, or one per robot
+    (:func:`repatt_ros.core.streams.robot_streams`: robot i draws from the i-th).  Random
+    draws, in robot order: on a bump U(0,1) for the escape angle then U(0,1) for the straight's
     length (``avoid_turn: random_turn``: N(0,1) for the turn angle instead of the first
     U(0,1)); while searching and not rotating U(0,1) for the turn decision, then
     N(0,1) for the turn angle when a turn starts.  With ``filter_restart:
@@ -389,6 +391,7 @@ def controller_step(s, obs, cmd, p, rng):
         c_finish[i] = False
         c_deposit[i] = False
         c_pt[i] = np.nan
+        r = rng_at(rng, i)
 
         # time with a partial load and nothing in view (full_or_timeout)
         if carried >= 1 and n_seen == 0 and (s_mode[i] == SEARCHING or s_mode[i] == AVOIDING):
@@ -399,10 +402,10 @@ def controller_step(s, obs, cmd, p, rng):
         if o_bumped[i] and not o_processing[i]:
             _enter(s, filt, i, AVOIDING)
             if p.avoid_turn == AVOID_NORMAL:
-                s_goal[i] = o_normal[i] + p.avoid_spread * (2.0 * rng.random() - 1.0)
+                s_goal[i] = o_normal[i] + p.avoid_spread * (2.0 * r.random() - 1.0)
             else:
-                s_goal[i] = wrap_angle(heading + p.turn_mean + p.turn_std * rng.standard_normal())
-            s_avoid_length[i] = p.avoid_distance_max * rng.random()
+                s_goal[i] = wrap_angle(heading + p.turn_mean + p.turn_std * r.standard_normal())
+            s_avoid_length[i] = p.avoid_distance_max * r.random()
             s_rotating[i] = True
 
         v = 0.0
@@ -437,7 +440,7 @@ def controller_step(s, obs, cmd, p, rng):
                     g_rep = filter_update(filt, i, 0, o_intensity[i, 0], p.filter_mode)
                     g_att = filter_update(filt, i, 1, o_intensity[i, 1], p.filter_mode)
                     v, w, rot, goal, pt, turned = _searching(heading, s_rotating[i], s_goal[i], g_rep,
-                                                             g_att, p, rng)
+                                                             g_att, p, r)
                     s_rotating[i] = rot
                     s_goal[i] = goal
                     c_pt[i] = pt

@@ -28,6 +28,7 @@ import numpy as np
 from repatt_ros.core import frames as itf
 from repatt_ros.core.policy import (controller_step, make_command, make_controller_state, make_observation,
                                     STATE_NAMES)
+from repatt_ros.core.streams import robot_streams
 
 
 class Decision(NamedTuple):
@@ -98,6 +99,16 @@ class RobotController:
     # --- one control step --------------------------------------------------
     def step(self, x: float, y: float, heading: float) -> Decision:
         """One control step at the odom pose (x, y in m, heading in rad)."""
+        self.prepare(x, y, heading)
+        controller_step(self.state, self.obs, self.cmd, self.core, self.rng)
+        return self.finish()
+
+    def prepare(self, x: float, y: float, heading: float) -> None:
+        """Write the observation of a step at the odom pose (x, y m, heading rad), consuming the bumper.
+
+        The first half of :meth:`step`; the core's step and :meth:`finish` follow (for N
+        controllers at once: :class:`ControllerBatch`).
+        """
         wall = None
         if self.virtual_walls is not None and self.bumper is None and self.cmd.linear[0] > 0.0:
             wall = self.virtual_walls.bump(x, y, heading)   # walls live in odom, not nest-relative
@@ -118,7 +129,9 @@ class RobotController:
             o.target_x[0], o.target_y[0] = itf.to_odom(x, y, heading, bx, by)
         o.carried[0] = self.carried
         o.processing[0] = self.processing
-        controller_step(self.state, o, self.cmd, self.core, self.rng)
+
+    def finish(self) -> Decision:
+        """Count the step the core just ran and return its :class:`Decision`."""
         self.steps += 1
         return self.decision()
 
@@ -128,3 +141,64 @@ class RobotController:
         return Decision(float(c.linear[0]), float(c.angular[0]),
                         (int(c.speaker[0, 0]), int(c.speaker[0, 1])), STATE_NAMES[int(c.state[0])],
                         (int(c.pickup[0]), int(c.finish_pickup[0]), int(c.deposit[0])))
+
+
+def _rows(arrays, i: int):
+    """Return the same (nested) NamedTuple of arrays with every array cut to row ``i`` (views)."""
+    if isinstance(arrays, np.ndarray):
+        return arrays[i:i + 1]
+    return type(arrays)(*(_rows(a, i) for a in arrays))
+
+
+def _stack(parts):
+    """Return one (nested) NamedTuple of arrays from N of one row each (copies, rows in order)."""
+    first = parts[0]
+    if isinstance(first, np.ndarray):
+        return np.ascontiguousarray(np.concatenate(parts))
+    return type(first)(*(_stack([p[k] for p in parts]) for k in range(len(first))))
+
+
+class ControllerBatch:
+    """N :class:`RobotController` stepped by one call of the core (arrays of N robots).
+
+    ``controllers``: controllers of one core (equal ``core`` parameters, ValueError
+    otherwise).  Their states, observations and commands move into arrays of N rows
+    (row k = ``controllers[k]``), and each controller keeps views of its row, so its
+    setters, :meth:`RobotController.prepare`, :meth:`RobotController.finish` and
+    :meth:`RobotController.decision` work unchanged; robot k draws from its own
+    generator (:func:`repatt_ros.core.streams.robot_streams`).  :meth:`step` gives, bit
+    for bit, what N calls of :meth:`RobotController.step` give, for the cost of about
+    one.  A controller that is :meth:`RobotController.reset` leaves the batch (it has
+    arrays of its own again): see :meth:`holds`.
+    """
+
+    def __init__(self, controllers):
+        self.controllers = list(controllers)
+        if not self.controllers:
+            raise ValueError("ControllerBatch: no controller given")
+        core = self.controllers[0].core
+        for c in self.controllers[1:]:
+            if c.core != core:
+                raise ValueError(f"ControllerBatch: robot {c.robot_id}'s core parameters differ "
+                                 f"from robot {self.controllers[0].robot_id}'s")
+        self.core = core
+        self.state = _stack([c.state for c in self.controllers])
+        self.obs = _stack([c.obs for c in self.controllers])
+        self.cmd = _stack([c.cmd for c in self.controllers])
+        self.rngs = robot_streams(c.rng for c in self.controllers)
+        for k, c in enumerate(self.controllers):
+            c.state, c.obs, c.cmd = _rows(self.state, k), _rows(self.obs, k), _rows(self.cmd, k)
+
+    def holds(self, controller) -> bool:
+        """Return True while ``controller`` works on its row of this batch (not reset since)."""
+        return controller.state.mode.base is self.state.mode and \
+            any(c is controller for c in self.controllers)
+
+    def step(self) -> list[Decision | None]:
+        """Run the core's step of every controller (each :meth:`RobotController.prepare`-d); their decisions.
+
+        None for a controller no longer held (:meth:`holds`): its row was stepped, not it.
+        """
+        controller_step(self.state, self.obs, self.cmd, self.core, self.rngs)
+        mode = self.state.mode
+        return [c.finish() if c.state.mode.base is mode else None for c in self.controllers]

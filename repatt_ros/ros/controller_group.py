@@ -58,6 +58,9 @@ def build_parser():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--executor", choices=("events", "single"), default="events")
+    ap.add_argument("--no-batch", action="store_true",
+                    help="step each controller's core alone (default: once for the group, "
+                    "repatt_ros.ros.controller_batch; the same decisions)")
     return ap
 
 
@@ -103,6 +106,9 @@ def main(argv=None) -> int:
                       "frame_prefix": itf.robot_frame_prefix(i), **extra}
             nodes.append(ControllerNode(namespace=itf.robot_namespace(i), parameter_overrides=[
                 Parameter(k, value=v) for k, v in values.items()]))
+        if not args.no_batch:
+            from repatt_ros.ros.controller_batch import LockstepBatch
+            LockstepBatch(nodes)                 # their cores step in one call
         ex = EventsExecutor() if args.executor == "events" else SingleThreadedExecutor()
         for n in nodes:
             ex.add_node(n)

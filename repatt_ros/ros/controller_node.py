@@ -62,6 +62,7 @@ from repatt_ros.ros import cdr, protocol as itf
 from repatt_ros.ros.cdr import CdrError
 from repatt_ros.ros.diagnostics import Every, NodeDiagnostics
 from repatt_ros.ros.input_checks import DropCounts
+from repatt_ros.ros.local_bus import OutsideListeners
 from repatt_ros.ros.lockstep import InputCounter
 from repatt_ros.ros.node_params import CONTROLLER_KEYS, SchemaNode
 
@@ -99,6 +100,10 @@ class ControllerNode(SchemaNode):
                 itf.TYPES[topic], topic, callback, qos, raw=True)              # CDR bytes
         self.pubs = {t: self.create_publisher(itf.TYPES[t], t, qos) for t in itf.OUTPUTS}
         self.cmd_pub = self.pubs[itf.CMD_VEL]
+        self._names = {t: p.topic_name for t, p in self.pubs.items()}   # absolute topic names
+        #: with a bus: which outputs a subscriber outside the process listens to (refreshed)
+        self.outside = OutsideListeners(self.pubs)
+        self.batch = None                # a LockstepBatch of this process's nodes, or None
         #: f(topic, cdr bytes) called with every decision message as it is published (a
         #: recorder in this process, :mod:`repatt_ros.tools.swarm_recording`), or None
         self.tap = None
@@ -201,13 +206,24 @@ class ControllerNode(SchemaNode):
             self.get_logger().warn(f"odom in frame {frame!r}, expected "
                                    f"{self.odom_frame!r} (parameter frame_prefix); using it")
         t0 = time.perf_counter()
+        batch = self.batch
+        if batch is not None and batch.takes(self):     # the core steps once for the batch
+            self.robot.prepare(*pose)
+            self.timing["controllers"] += time.perf_counter() - t0
+            batch.ready(self, msg, pose)                # may finish every node's step
+            return
         d = self.robot.step(*pose)
+        self.timing["controllers"] += time.perf_counter() - t0
+        self.finish_step(d, msg)
+
+    def finish_step(self, d, msg) -> None:
+        """Publish decision ``d`` of the step on odometry ``msg`` (CDR bytes); the step's status."""
         t1 = time.perf_counter()
         self._publish(d)
-        self.timing["controllers"] += t1 - t0
         self.timing["messages_out"] += time.perf_counter() - t1
-        self.last_odom = self.get_clock().now()
         self.stopped = False
+        if not self.lockstep:               # the watchdog's (lockstep: off)
+            self.last_odom = self.get_clock().now()
         if self.lockstep:                   # sim time of the step: deterministic statuses
             t_ns = cdr.read_stamp(msg)
             if self._diag_due.due(t_ns):
@@ -217,17 +233,17 @@ class ControllerNode(SchemaNode):
     # --- outputs -----------------------------------------------------------
     def _publish(self, d):
         """Publish the four outputs of decision ``d``, in :data:`repatt_ros.ros.protocol.OUTPUTS` order."""
-        tap, bus = self.tap, self.bus
+        tap, bus, names = self.tap, self.bus, self._names
+        outside = self.outside.listened() if bus is not None else None
         for topic, raw in itf.decision_cdr(d):
-            pub = self.pubs[topic]
             if bus is None:
-                pub.publish(raw)
+                self.pubs[topic].publish(raw)
             else:
-                bus.publish(pub.topic_name, raw)
-                if pub.get_subscription_count():         # someone outside the process listens
-                    pub.publish(raw)
+                bus.publish(names[topic], raw)
+                if topic in outside:                     # someone outside the process listens
+                    self.pubs[topic].publish(raw)
             if tap is not None:
-                tap(pub.topic_name, raw)
+                tap(names[topic], raw)
 
     def attach_bus(self, bus) -> None:
         """Take the inputs from ``bus`` (a LocalBus of this process) instead of DDS, and send there.
@@ -244,7 +260,7 @@ class ControllerNode(SchemaNode):
 
     def tapped_topics(self) -> list[str]:
         """Return the topics whose every message goes to :attr:`tap` (the four decisions; absolute names)."""
-        return [self.pubs[t].topic_name for t in itf.OUTPUTS]
+        return [self._names[t] for t in itf.OUTPUTS]
 
     def _watchdog(self):
         if self.lockstep:   # the world waits for our commands: silence is a pause, not a fault

@@ -18,7 +18,12 @@ same result as over DDS (test/ros/test_local_bus.py).
 from __future__ import annotations
 
 from collections import defaultdict, deque
+import math
+import time
 from typing import Callable
+
+#: s of wall time between two looks at who listens from outside (:class:`OutsideListeners`)
+OUTSIDE_REFRESH_S = 0.5
 
 
 class LocalBus:
@@ -55,3 +60,28 @@ class LocalBus:
                 callback(raw)
         finally:
             self._pumping = False
+
+
+class OutsideListeners:
+    """Which of a node's publishers a subscriber outside the process listens to, looked up now and then.
+
+    ``pubs``: {key: rclpy Publisher}.  :meth:`listened` returns the keys whose publisher
+    has a subscriber, as rclpy counted them at most :data:`OUTSIDE_REFRESH_S` s of wall
+    time ago.  A node that sends by the bus publishes on DDS too only for those: asking
+    rclpy per message (~2 us, 400 times a step) cost more than the message.  A viewer that
+    subscribes mid-run (``ros2 topic echo``) gets the messages from the next look on,
+    which DDS discovery outlasts anyway.  Nothing the lockstep run consumes depends on it.
+    """
+
+    def __init__(self, pubs: dict, refresh_s: float = OUTSIDE_REFRESH_S):
+        self.pubs = pubs
+        self.refresh_s = float(refresh_s)
+        self._at = -math.inf
+        self._keys: frozenset = frozenset()
+
+    def listened(self) -> frozenset:
+        now = time.monotonic()
+        if now - self._at >= self.refresh_s:
+            self._at = now
+            self._keys = frozenset(k for k, p in self.pubs.items() if p.get_subscription_count())
+        return self._keys

@@ -90,6 +90,7 @@ from repatt_ros.core.params import apply_overrides, load_params, ParamError, par
 from repatt_ros.core.policy import make_command
 from repatt_ros.ros import cdr, protocol as itf
 from repatt_ros.ros.diagnostics import DiagnosticsCollector, Every, NodeDiagnostics
+from repatt_ros.ros.local_bus import OutsideListeners
 from repatt_ros.ros.lockstep import CommandBarrier, describe_laggards, LockstepTimeout
 from repatt_ros.ros.markers import static_markers, world_markers
 from repatt_ros.ros.node_params import SchemaNode, WORLD_KEYS
@@ -220,6 +221,9 @@ class WorldNode(SchemaNode):
         self._odom_cdr = [cdr.OdometryTemplate(*itf.frame_ids(itf.robot_frame_prefix(i)))
                           for i in range(n)]                            # filled per step
         self._topic_names = [{t: itf.robot_topic(i, t) for t in OUTPUTS} for i in range(n)]
+        #: with a bus: the robot outputs (i, topic) a subscriber outside the process listens to
+        self.outside = OutsideListeners({(i, t): p for i, pubs in enumerate(self.pubs)
+                                         for t, p in pubs.items()})
         #: f(topic, cdr bytes) called with every per-step message as it is published (a
         #: recorder in this process: :mod:`repatt_ros.tools.swarm_recording`), or None
         self.tap = None
@@ -474,18 +478,18 @@ class WorldNode(SchemaNode):
             tap(CLOCK_TOPIC, clock)
         sent = 2
         bus, local = self.bus, self.local_robots
+        outside = self.outside.listened() if bus is not None else frozenset()
         for i, pubs in enumerate(self.pubs):
             msgs = itf.observation_cdr(obs, i, stamp_ns, w.velocity(i), self._odom_cdr[i], self.lockstep)
             names = self._topic_names[i]
             on_bus = i in local
             for topic, raw in msgs:
-                pub = pubs[topic]
                 if on_bus:
                     bus.publish(names[topic], raw)
-                    if pub.get_subscription_count():     # someone outside listens too
-                        pub.publish(raw)
+                    if (i, topic) in outside:            # someone outside listens too
+                        pubs[topic].publish(raw)
                 else:
-                    pub.publish(raw)
+                    pubs[topic].publish(raw)
                 if tap is not None:
                     tap(names[topic], raw)
             sent += len(msgs)

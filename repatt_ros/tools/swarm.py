@@ -71,6 +71,9 @@ def build_parser():
     ap.add_argument("--no-local-bus", action="store_true",
                     help="composed controllers talk to the world over DDS too (default: in process, "
                          "by repatt_ros.ros.local_bus, and on DDS only to outside subscribers)")
+    ap.add_argument("--no-batch", action="store_true",
+                    help="composed controllers step their cores one by one (default: in one call "
+                         "per process, repatt_ros.ros.controller_batch; the same decisions)")
     ap.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: a fresh one)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="controller parameter for every robot, e.g. controller.heading_tolerance=0.05")

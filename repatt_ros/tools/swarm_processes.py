@@ -195,15 +195,21 @@ def start_controllers(args, values: dict, children: Children, nodes: list) -> st
         for g, robots in enumerate(groups(args.robots, args.workers)):
             argv = [sys.executable, "-m", "repatt_ros.ros.controller_group",
                     "--robots", ",".join(map(str, robots)), "--seed", str(args.seed)]
+            argv += ["--no-batch"] if getattr(args, "no_batch", False) else []
             for s in sets:
                 argv += ["--set", s]
             children.start(f"group_{g}", argv)
         return "composed"
     from rclpy.parameter import Parameter
+    from repatt_ros.ros.controller_batch import LockstepBatch
     from repatt_ros.ros.controller_node import ControllerNode
+    mine = []
     for i in range(args.robots):
-        nodes.append(ControllerNode(namespace=itf.robot_namespace(i), parameter_overrides=[
+        mine.append(ControllerNode(namespace=itf.robot_namespace(i), parameter_overrides=[
             Parameter(k, value=v) for k, v in {"robot_id": i,
                                                "frame_prefix": itf.robot_frame_prefix(i),
                                                **values}.items()]))
+    nodes += mine
+    if not getattr(args, "no_batch", False):
+        LockstepBatch(mine)                      # their cores step in one call
     return "composed"

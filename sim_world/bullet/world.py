@@ -486,22 +486,36 @@ class BulletWorld:
         self._e_on[:n] = self.speaker
         intensity = np.zeros((n, 2))
         sense_intensities(x, y, self._ex, self._ey, self._e_on, True, self.p, self.rng, intensity)
-        targets, ids = [], []
-        ground = np.flatnonzero(self.on_ground)
-        for i in range(n):
-            dx = self.target_xy[ground, 0] - x[i]
-            dy = self.target_xy[ground, 1] - y[i]
-            d2 = dx * dx + dy * dy
-            seen = d2 <= self.p.view_range * self.p.view_range
-            order = np.argsort(d2[seen], kind="stable")  # nearest first, ties to the lower index
-            c, s = math.cos(yaw[i]), math.sin(yaw[i])
-            sx, sy = dx[seen][order], dy[seen][order]
-            targets.append(np.stack([c * sx + s * sy, -s * sx + c * sy], axis=1).reshape(-1, 2))
-            ids.append(ground[seen][order])
+        targets, ids = self._visible_targets(x, y, yaw)
         return BulletObservation(
             x=x, y=y, yaw=yaw, bumpers=tuple(tuple(sorted(b)) for b in self._bumpers),
             targets=tuple(targets), target_ids=tuple(ids), carried=self.carried.copy(),
             processing=self.processing.copy(), intensity=intensity)
+
+    def _visible_targets(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> tuple[list, list]:
+        """Ground targets within V_r of each robot at (x, y, yaw) (float [n] each, world frame).
+
+        Returns (targets, ids): per robot a float [k_i, 2] in base_link (x forward, y left, m),
+        nearest first (ties to the lower index), and the int [k_i] of their indices.  One
+        [n, m] distance array for the n robots and m ground targets; only a robot that sees
+        something is looked at further (the same numbers as a per-robot search).
+        """
+        ground = np.flatnonzero(self.on_ground)
+        gx, gy = self.target_xy[ground, 0], self.target_xy[ground, 1]
+        dx = gx[None, :] - x[:, None]
+        dy = gy[None, :] - y[:, None]
+        d2 = dx * dx + dy * dy
+        seen = d2 <= self.p.view_range * self.p.view_range
+        none_xy, none_ids = np.empty((0, 2)), ground[:0]
+        targets, ids = [none_xy] * len(x), [none_ids] * len(x)
+        for i in np.flatnonzero(seen.any(axis=1)):
+            s_i = seen[i]
+            order = np.argsort(d2[i][s_i], kind="stable")
+            c, s = math.cos(yaw[i]), math.sin(yaw[i])
+            sx, sy = dx[i][s_i][order], dy[i][s_i][order]
+            targets[i] = np.stack([c * sx + s * sy, -s * sx + c * sy], axis=1)
+            ids[i] = ground[s_i][order]
+        return targets, ids
 
     # ------------------------------------------------------------------ lifetime
     def close(self) -> None:

@@ -39,3 +39,28 @@ def test_a_failing_callback_leaves_the_bus_usable():
     bus.publish("/b", b"ok")
     bus.pump()
     assert seen == [b"ok"]
+
+
+class _Pub:
+    def __init__(self):
+        self.subscribers, self.asked = 0, 0
+
+    def get_subscription_count(self):
+        self.asked += 1
+        return self.subscribers
+
+
+def test_outside_listeners_are_looked_up_now_and_then_not_per_message():
+    from repatt_ros.ros.local_bus import OutsideListeners
+    pubs = {"a": _Pub(), "b": _Pub()}
+    pubs["b"].subscribers = 1
+    cached = OutsideListeners(pubs, refresh_s=3600.0)
+    assert cached.listened() == {"b"}
+    pubs["a"].subscribers = 2
+    for _ in range(100):
+        assert cached.listened() == {"b"}            # not asked again within refresh_s
+    assert pubs["a"].asked == 1
+    fresh = OutsideListeners(pubs, refresh_s=0.0)
+    assert fresh.listened() == {"a", "b"}
+    pubs["b"].subscribers = 0
+    assert fresh.listened() == {"a"}

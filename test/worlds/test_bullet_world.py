@@ -274,6 +274,30 @@ def test_visible_targets_are_in_the_robot_frame(world):
     np.testing.assert_allclose(o.targets[0], [[2.0, 0.0], [3.0, 0.0]], atol=1e-6)  # straight ahead
 
 
+def test_the_target_search_of_every_robot_at_once_is_the_per_robot_search():
+    """The one-array search gives each robot, bit for bit, what a search of its own gives."""
+    p = load_params(overrides={"world.robots": 30, "world.targets": 120, "world.size": 12.0})
+    with BulletWorld(p, seed=5) as w:
+        rng = np.random.default_rng(2)
+        w.target_xy[:] = np.round(rng.uniform(-5, 5, (w.n_targets, 2)), 1)   # ties in distance
+        w.on_ground[::7] = False                                             # some taken
+        x, y, yaw = (rng.uniform(-5, 5, 30), rng.uniform(-5, 5, 30), rng.uniform(-3, 3, 30))
+        x[:3], y[:3] = 30.0, 30.0                                            # seeing nothing
+        targets, ids = w._visible_targets(x, y, yaw)
+        ground = np.flatnonzero(w.on_ground)
+        r2 = p.controller.view_range ** 2
+        for i in range(30):
+            dx, dy = w.target_xy[ground, 0] - x[i], w.target_xy[ground, 1] - y[i]
+            d2 = dx * dx + dy * dy
+            order = sorted((j for j in range(len(ground)) if d2[j] <= r2), key=lambda j: (d2[j], j))
+            c, s = math.cos(yaw[i]), math.sin(yaw[i])
+            expect = [[c * dx[j] + s * dy[j], -s * dx[j] + c * dy[j]] for j in order]
+            assert ids[i].tolist() == ground[order].tolist()
+            assert targets[i].shape == (len(order), 2)
+            assert targets[i].tolist() == expect            # exact, not approximately
+        assert sum(len(t) for t in targets) > 30 and not len(targets[0])
+
+
 # (e) determinism, (f) isolation -------------------------------------------------------
 
 def drive(worlds, steps, seed=11):
