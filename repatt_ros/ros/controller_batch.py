@@ -9,7 +9,7 @@ inputs and prepare its observation as before, and once every node of the batch h
 its step's inputs, runs :class:`repatt_ros.core.robot_controller.ControllerBatch` (the
 same core function over arrays of N robots, robot i drawing from its own generator),
 then has every node publish its decision, in the batch's order.  The decisions are
-bit for bit those of N separate steps (test/core/test_controller_batch.py); only the
+bit for bit those of N separate steps (test/core/test_controller_batch.py, test/ros/test_lockstep_batch.py); only the
 order in which the robots' messages go out within a step changes, which the world's
 barrier does not look at.
 

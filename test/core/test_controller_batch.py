@@ -4,7 +4,7 @@ import pytest
 
 from repatt_ros.core.params import load_params
 from repatt_ros.core.robot_controller import ControllerBatch, RobotController
-from repatt_ros.core.streams import robot_streams, rng_at
+from repatt_ros.core.streams import rng_at, robot_streams
 
 N = 9
 
