@@ -9,9 +9,9 @@ inputs and prepare its observation as before, and once every node of the batch h
 its step's inputs, runs :class:`repatt_ros.core.robot_controller.ControllerBatch` (the
 same core function over arrays of N robots, robot i drawing from its own generator),
 then has every node publish its decision, in the batch's order.  The decisions are
-bit for bit those of N separate steps (test/core/test_controller_batch.py, test/ros/test_lockstep_batch.py); only the
-order in which the robots' messages go out within a step changes, which the world's
-barrier does not look at.
+bit for bit those of N separate steps (test/core/test_controller_batch.py,
+test/ros/test_lockstep_batch.py); only the order in which the robots' messages go out
+within a step changes, which the world's barrier does not look at.
 
 A node whose core is restarted (a parameter change) leaves the batch and steps alone
 from then on; nodes of different core parameters step in batches of their own.
