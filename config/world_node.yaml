@@ -16,7 +16,8 @@ world_node:
     cmd_vel_timeout: 0.5     # s of sim time a free-running world drives a robot on its last cmd_vel before
                              # stopping its wheels (a dead controller); 0: no watchdog
     max_steps: 0             # stop after this many steps; 0: no limit
-    markers_period: 0.25     # s of sim time between /world/markers (MarkerArray for Foxglove); 0: none
+    markers_period: 0.25     # s of sim time between /world/markers (MarkerArray for Foxglove; built only
+                             # while something subscribes); 0: none
     config_file: ""          # a partial params file (config/params.yaml layout) applied over the defaults,
                              # e.g. the sound model written by repatt-fit-sound
     overrides: ""            # "section.key=value ..." (spaces or semicolons), e.g.

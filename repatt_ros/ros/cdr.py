@@ -30,6 +30,14 @@ _BOOL = struct.Struct("<4s?3x")
 _TWIST = struct.Struct("<4s6d")
 _TIME = struct.Struct("<4siI")
 _POSE = struct.Struct("<7d")
+_U32 = struct.Struct("<I")
+_XY = struct.Struct("<2d")
+_U8A = struct.Struct("<III")           # UInt8MultiArray: dims, data_offset, data length
+_U32_BY_ORDER = {"<": _U32.unpack_from, ">": struct.Struct(">I").unpack_from}
+_UNPACK_LE = {"f": struct.Struct("<f").unpack_from, "i": struct.Struct("<i").unpack_from,
+              "6d": struct.Struct("<6d").unpack_from, "iI": struct.Struct("<iI").unpack_from}
+# Readers take the little-endian bytes every rmw here writes (HEADER) by a path of
+# precompiled structs, and anything else (big endian, a layout with dims) by the general one.
 
 
 class CdrError(ValueError):
@@ -53,8 +61,8 @@ def _string(text: str) -> bytes:
 
 
 def _read_string(buf: bytes, pos: int, order: str) -> tuple[str, int]:
-    pos = _align(pos, 4)
-    (n,) = struct.unpack_from(order + "I", buf, pos)
+    pos = 4 + (pos - 1) // 4 * 4                      # _align(pos, 4)
+    (n,) = _U32_BY_ORDER[order](buf, pos)
     end = pos + 4 + n
     if n < 1 or end > len(buf):
         raise CdrError("string runs past the end of the message")
@@ -81,16 +89,24 @@ def boolean(value: bool) -> bytes:
     return _BOOL.pack(HEADER, bool(value))
 
 
+def _unpack(fmt: str, buf: bytes, pos: int) -> tuple:
+    """Unpack struct ``fmt`` at ``pos`` in the message's byte order."""
+    if buf[:4] == HEADER:
+        return _UNPACK_LE[fmt](buf, pos)
+    return struct.unpack_from(_order(buf) + fmt, buf, pos)
+
+
 def read_float32(buf: bytes) -> float:
-    return struct.unpack_from(_order(buf) + "f", buf, 4)[0]
+    return _unpack("f", buf, 4)[0]
 
 
 def read_int32(buf: bytes) -> int:
-    return struct.unpack_from(_order(buf) + "i", buf, 4)[0]
+    return _unpack("i", buf, 4)[0]
 
 
 def read_bool(buf: bytes) -> bool:
-    _order(buf)
+    if buf[:4] != HEADER:
+        _order(buf)
     if len(buf) < 5:
         raise CdrError("Bool: 5 bytes at least")
     return buf[4] != 0
@@ -102,6 +118,10 @@ def string(text: str) -> bytes:
 
 
 def read_string(buf: bytes) -> str:
+    if buf[:4] == HEADER and len(buf) >= 8:
+        n = _U32.unpack_from(buf, 4)[0]
+        if 1 <= n and 8 + n <= len(buf):
+            return buf[8:7 + n].decode()
     return _read_string(buf, 4, _order(buf))[0]
 
 
@@ -113,6 +133,10 @@ def uint8_array(values) -> bytes:
 
 def read_uint8_array(buf: bytes) -> bytes:
     """Return the data of a std_msgs/UInt8MultiArray (the layout's dims are skipped)."""
+    if buf[:4] == HEADER and len(buf) >= 16:
+        ndim, _, n = _U8A.unpack_from(buf, 4)
+        if ndim == 0 and 16 + n <= len(buf):           # no dims: the data follows at once
+            return bytes(buf[16:16 + n])
     order = _order(buf)
     (ndim,) = struct.unpack_from(order + "I", buf, 4)
     pos = 8
@@ -134,7 +158,7 @@ def twist(linear_x: float, angular_z: float) -> bytes:
 
 def read_twist(buf: bytes) -> tuple[float, float, float, float, float, float]:
     """(linear x, y, z, angular x, y, z) of a geometry_msgs/Twist."""
-    return struct.unpack_from(_order(buf) + "6d", buf, 4)
+    return _unpack("6d", buf, 4)
 
 
 def clock(stamp_ns: int) -> bytes:
@@ -151,7 +175,7 @@ def _header(frame_id: str) -> tuple[bytearray, int]:
 
 def read_stamp(buf: bytes) -> int:
     """Stamp (ns) of a message that starts with a std_msgs/Header."""
-    sec, nsec = struct.unpack_from(_order(buf) + "iI", buf, 4)
+    sec, nsec = _unpack("iI", buf, 4)
     return sec * 1_000_000_000 + nsec
 
 
@@ -185,6 +209,14 @@ class OdometryTemplate:
 
 def read_odometry(buf: bytes) -> tuple[str, float, float, float, float, float, float, float, float]:
     """(frame_id, position x, y, z, orientation x, y, z, w) of a nav_msgs/Odometry; m, unit quaternion."""
+    if buf[:4] == HEADER and len(buf) >= 20:         # two strings, then the pose (8-aligned)
+        n1 = _U32.unpack_from(buf, 12)[0]
+        at = 4 + (15 + n1) // 4 * 4                   # _align(16 + n1, 4)
+        if n1 >= 1 and at + 4 <= len(buf):
+            n2 = _U32.unpack_from(buf, at)[0]
+            pos = 4 + (at + n2 + 7) // 8 * 8          # _align(at + 4 + n2, 8)
+            if n2 >= 1 and pos + 56 <= len(buf):
+                return (buf[16:15 + n1].decode(), *_POSE.unpack_from(buf, pos))
     order = _order(buf)
     frame, pos = _read_string(buf, 12, order)
     _, pos = _read_string(buf, pos, order)
@@ -194,21 +226,43 @@ def read_odometry(buf: bytes) -> tuple[str, float, float, float, float, float, f
     return (frame, *struct.unpack_from(order + "7d", buf, pos))
 
 
+_POSE_ARRAY_HEADS: dict[str, tuple[bytes, bytes]] = {}   # frame_id -> (after stamp to count, pad)
+
+
+def _pose_array_head(frame_id: str) -> tuple[bytes, bytes]:
+    """Return the bytes of a PoseArray after its stamp up to the pose count, and the padding after it."""
+    head = _POSE_ARRAY_HEADS.get(frame_id)
+    if head is None:
+        body, _ = _header(frame_id)
+        _pad(body, 4)
+        pad = _align(len(body) + 4, 8) - (len(body) + 4)
+        head = _POSE_ARRAY_HEADS[frame_id] = (bytes(body[12:]), b"\x00" * pad)
+    return head
+
+
 def pose_array(stamp_ns: int, frame_id: str, points) -> bytes:
     """geometry_msgs/PoseArray of ``points`` ((x, y) m in ``frame_id``), identity orientations."""
-    body, at = _header(frame_id)
-    struct.pack_into("<iI", body, at, stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000)
-    _pad(body, 4)
+    head, pad = _pose_array_head(frame_id)
     pts = list(points)
-    body += struct.pack("<I", len(pts))
-    _pad(body, 8)
-    for x, y in pts:
-        body += _POSE.pack(float(x), float(y), 0.0, 0.0, 0.0, 0.0, 1.0)
-    return bytes(body)
+    stamp = _TIME.pack(HEADER, stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000)
+    if not pts:
+        return stamp + head + _U32.pack(0) + pad
+    return b"".join([stamp, head, _U32.pack(len(pts)), pad,
+                     *(_POSE.pack(float(x), float(y), 0.0, 0.0, 0.0, 0.0, 1.0) for x, y in pts)])
 
 
 def read_pose_array(buf: bytes) -> list[tuple[float, float]]:
     """[(position x, y), ...] m of a geometry_msgs/PoseArray."""
+    if buf[:4] == HEADER and len(buf) >= 16:
+        n1 = _U32.unpack_from(buf, 12)[0]
+        at = 4 + (15 + n1) // 4 * 4                   # _align(16 + n1, 4): the pose count
+        if n1 >= 1 and at + 4 <= len(buf):
+            n = _U32.unpack_from(buf, at)[0]
+            if n == 0:
+                return []
+            pos = 4 + (at + 7) // 8 * 8               # _align(at + 4, 8)
+            if pos + 56 * n <= len(buf):
+                return [_XY.unpack_from(buf, pos + 56 * k) for k in range(n)]
     order = _order(buf)
     _, pos = _read_string(buf, 12, order)
     pos = _align(pos, 4)

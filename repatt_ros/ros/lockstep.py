@@ -69,6 +69,7 @@ class InputCounter:
     def __init__(self, topics: Iterable[str]):
         self.topics = tuple(topics)
         self.pending = dict.fromkeys(self.topics, 0)
+        self._missing = len(self.topics)    # topics without a message since the last step
 
     def arrived(self, topic: str) -> list[str] | None:
         """Count one message of ``topic``.
@@ -76,11 +77,17 @@ class InputCounter:
         When every topic has one since the last step, reset and return the topics that got more than one
         (usually []); else None.
         """
-        self.pending[topic] += 1
-        if not all(self.pending.values()):
+        pending = self.pending
+        k = pending[topic]
+        pending[topic] = k + 1
+        if k:                      # a second one: it cannot complete the step
             return None
-        extra = [t for t, k in self.pending.items() if k > 1]
+        self._missing -= 1
+        if self._missing:
+            return None
+        extra = [t for t, n in pending.items() if n > 1]
         self.pending = dict.fromkeys(self.topics, 0)
+        self._missing = len(self.topics)
         return extra
 
 

@@ -532,7 +532,8 @@ def _speaker_values(data) -> tuple[bool, bool] | None:
 
 
 def _request_values(data) -> tuple[bool, bool, bool]:
-    return tuple(bool(v) for v in (list(data) + [0, 0, 0])[:3])
+    n = len(data)
+    return (n > 0 and data[0] != 0, n > 1 and data[1] != 0, n > 2 and data[2] != 0)
 
 
 def decode_speaker(msg: UInt8MultiArray | None) -> tuple[bool, bool] | None:
@@ -561,7 +562,10 @@ def decode_state_name(msg: String) -> str:
 
 
 def _state_index(name: str | None) -> int:
-    return STATE_NAMES.index(name) if name in STATE_NAMES else 0
+    return _STATE_INDEX.get(name, 0)
+
+
+_STATE_INDEX = {name: k for k, name in enumerate(STATE_NAMES)}
 
 
 def decode_state(msg: String | None) -> int:

@@ -464,7 +464,9 @@ class WorldNode(SchemaNode):
     def _publish_observation(self) -> None:
         """Every robot's observation (:func:`repatt_ros.ros.protocol.observation_messages`).
 
-        Then /world/delivered; /clock first; the markers every ``markers_every`` steps.
+        Then /world/delivered; /clock first; the markers every ``markers_every`` steps while a
+        subscriber listens (a MarkerArray of every target and robot takes ms to build in Python;
+        with no subscriber DDS would deliver it to nobody).
         """
         w = self.world
         t0 = time.perf_counter()
@@ -500,7 +502,8 @@ class WorldNode(SchemaNode):
         self.timing["observe"] += t1 - t0
         self.timing["messages_out"] += time.perf_counter() - t1
         self.sent += sent
-        if self.markers_every and w.steps % self.markers_every == 0:
+        if self.markers_every and w.steps % self.markers_every == 0 and \
+                self.markers_pub.get_subscription_count():       # built only for a viewer or recorder
             self.markers_pub.publish(self.markers(obs, self.stamp()))
             self.sent += 1
         if bus is not None:              # the robots of this process take their observations now

@@ -115,3 +115,56 @@ def test_truncated_or_foreign_bytes_are_refused():
         cdr.read_pose_array(cdr.pose_array(0, "f", [(1.0, 2.0)])[:-8])
     with pytest.raises(cdr.CdrError):
         cdr.read_odometry(b"\x07\x07\x00\x00" + b"\x00" * 40)
+
+
+def _big_endian(raw: bytes, fmt_fields) -> bytes:
+    """Return the same message in CDR_BE.
+
+    The header's byte 1 is 0 and every field of ``fmt_fields`` ([(offset, struct format)])
+    swapped; strings' bytes stay.
+    """
+    import struct
+    out = bytearray(raw)
+    out[1] = 0
+    for at, fmt in fmt_fields:
+        struct.pack_into(">" + fmt, out, at, *struct.unpack_from("<" + fmt, raw, at))
+    return bytes(out)
+
+
+@pytest.mark.parametrize("frame_len", range(1, 10))
+@pytest.mark.parametrize("n", [0, 1, 3])
+def test_every_string_alignment_reads_as_rclpy_writes_it(frame_len, n):
+    """The little-endian fast paths against rclpy's bytes, for frame names of every length mod 8."""
+    frame, child = "f" * frame_len, "c" * (10 - frame_len)
+    pa = PoseArray()
+    pa.header.frame_id = frame
+    pts = [(0.5 * k - 1.0, 2.0 ** -k) for k in range(n)]
+    for x, y in pts:
+        pose = Pose()
+        pose.position.x, pose.position.y = x, y
+        pa.poses.append(pose)
+    assert cdr.read_pose_array(ser(pa)) == pts
+    assert de(cdr.pose_array(3, frame, pts), PoseArray).poses == pa.poses
+    o = Odometry()
+    o.header.frame_id, o.child_frame_id = frame, child
+    o.pose.pose.position.x, o.pose.pose.position.y = -1.5, 2.0 + frame_len
+    o.pose.pose.orientation.z, o.pose.pose.orientation.w = 0.6, 0.8
+    assert cdr.read_odometry(ser(o)) == (frame, -1.5, 2.0 + frame_len, 0.0, 0.0, 0.0, 0.6, 0.8)
+    s = "x" * frame_len
+    assert cdr.read_string(ser(String(data=s))) == s
+
+
+def test_big_endian_bytes_take_the_general_path():
+    twist = cdr.twist(0.25, -1.0)
+    assert cdr.read_twist(_big_endian(twist, [(4, "6d")])) == (0.25, 0.0, 0.0, 0.0, 0.0, -1.0)
+    arr = cdr.uint8_array((1, 0, 1))
+    assert cdr.read_uint8_array(_big_endian(arr, [(4, "III")])) == b"\x01\x00\x01"
+    s = cdr.string("homing")
+    assert cdr.read_string(_big_endian(s, [(4, "I")])) == "homing"
+    assert cdr.read_float32(_big_endian(cdr.float32(0.5), [(4, "f")])) == 0.5
+
+
+def test_a_uint8_array_with_dims_takes_the_general_path():
+    m = UInt8MultiArray(data=[3, 4])
+    m.layout.dim.append(std.MultiArrayDimension(label="xy", size=2, stride=2))
+    assert cdr.read_uint8_array(ser(m)) == b"\x03\x04"

@@ -287,6 +287,22 @@ def test_markers_show_arena_targets_and_robots_by_state(ros):
         sp.close()
 
 
+def test_markers_are_built_only_while_someone_subscribes(ros):
+    world = WorldNode(parameter_overrides=overrides(robots=2, targets=5, world_size=10.0,
+                                                    distribution="uniform", max_steps=6,
+                                                    markers_period=0.025))   # every step
+    built = []
+    draw = world.markers
+    world.markers = lambda obs, stamp: built.append(world.world.steps) or draw(obs, stamp)
+    peer = Peer(2, speaker=[(0, 0), (0, 0)])
+    sp = Spinner(peer.node, world)
+    try:
+        wait(lambda: world.done, timeout=20.0, what="6 steps")
+        assert built == [] and world.world.steps == 6        # nobody listened: none built
+    finally:
+        sp.close()
+
+
 def test_overrides_reach_every_key_static_source(ros):
     # one robot at (0, 0) facing +x, an attraction speaker at (-1.5, 0): eq 1 reads (15 - 1.5) / 15
     world = WorldNode(parameter_overrides=overrides(
