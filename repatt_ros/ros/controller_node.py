@@ -58,7 +58,7 @@ import time
 from repatt_ros.core.params import apply_overrides, load_params, ParamError
 from repatt_ros.core.robot_controller import RobotController
 from repatt_ros.core.virtual_walls import PARAMETERS as WALL_PARAMETERS, walls_from_settings
-from repatt_ros.ros import cdr, protocol as itf
+from repatt_ros.ros import bus_values, cdr, protocol as itf
 from repatt_ros.ros.cdr import CdrError
 from repatt_ros.ros.diagnostics import Every, NodeDiagnostics
 from repatt_ros.ros.input_checks import DropCounts
@@ -156,7 +156,7 @@ class ControllerNode(SchemaNode):
         """
         t0 = time.perf_counter()
         try:
-            ok = itf.feed(self.robot, topic, msg, raw=True)
+            ok = bus_values.feed_any(self.robot, topic, msg)     # CDR bytes, or a value by the bus
         except (CdrError, struct.error):            # not the message type's bytes
             ok = False
         self.timing["messages_in"] += time.perf_counter() - t0
@@ -191,7 +191,7 @@ class ControllerNode(SchemaNode):
     def _step(self, msg):
         """One control step on odometry ``msg`` (CDR bytes; lockstep: also when its pose was dropped)."""
         try:
-            frame, pose = itf.decode_valid_pose_raw(msg)
+            frame, pose = bus_values.odom_pose(msg)
         except (CdrError, struct.error):            # not an Odometry's bytes
             frame, pose = self.odom_frame, None
         if pose is None:
@@ -225,7 +225,7 @@ class ControllerNode(SchemaNode):
         if not self.lockstep:               # the watchdog's (lockstep: off)
             self.last_odom = self.get_clock().now()
         if self.lockstep:                   # sim time of the step: deterministic statuses
-            t_ns = cdr.read_stamp(msg)
+            t_ns = bus_values.odom_stamp_ns(msg)
             if self._diag_due.due(t_ns):
                 self.diagnostics.publish(t_ns * 1e-9, self.steps, self.drops.counts,
                                          stamp=itf.stamp_ns(t_ns))
@@ -235,6 +235,13 @@ class ControllerNode(SchemaNode):
         """Publish the four outputs of decision ``d``, in :data:`repatt_ros.ros.protocol.OUTPUTS` order."""
         tap, bus, names = self.tap, self.bus, self._names
         outside = self.outside.listened() if bus is not None else None
+        if bus is not None and tap is None:         # nobody needs bytes but outside listeners: values
+            for topic, value in bus_values.decision_bus_values(d):
+                bus.publish(names[topic], value)
+            for topic, raw in (itf.decision_cdr(d) if outside else ()):
+                if topic in outside:
+                    self.pubs[topic].publish(raw)
+            return
         for topic, raw in itf.decision_cdr(d):
             if bus is None:
                 self.pubs[topic].publish(raw)

@@ -134,6 +134,9 @@ if TYPE_CHECKING:   # the annotations only
     from std_msgs.msg import Bool, Float32, Int32, String, UInt8MultiArray
 
 
+_STATE_INDEX = {name: k for k, name in enumerate(STATE_NAMES)}
+
+
 class _Messages:
     """The message classes used here, as attributes (``classes.Float32`` ...), imported on first use."""
 
@@ -354,10 +357,7 @@ def decode_pose(msg: Odometry) -> tuple[float, float, float]:
 def decode_valid_pose(msg: Odometry) -> tuple[float, float, float] | None:
     """:func:`decode_pose`, or None for a non-finite pose (dropped: the core keeps its last)."""
     p = msg.pose.pose
-    o = p.orientation
-    if not pose_ok(p.position.x, p.position.y, o.z, o.w):
-        return None
-    return p.position.x, p.position.y, yaw_from_quaternion(o.z, o.w)
+    return valid_pose(p.position.x, p.position.y, p.orientation.z, p.orientation.w)
 
 
 def observation_messages(obs, i: int, time: Time, velocity: tuple[float, float, float],
@@ -498,9 +498,12 @@ def feed(robot, topic: str, msg, raw: bool = False) -> bool:
 def decode_valid_pose_raw(raw: bytes) -> tuple[str, tuple[float, float, float] | None]:
     """(frame_id, :func:`decode_valid_pose` of them) of an Odometry's CDR bytes."""
     frame, x, y, _, _, _, qz, qw = cdr.read_odometry(raw)
-    if not pose_ok(x, y, qz, qw):
-        return frame, None
-    return frame, (x, y, yaw_from_quaternion(qz, qw))
+    return frame, valid_pose(x, y, qz, qw)
+
+
+def valid_pose(x: float, y: float, qz: float, qw: float) -> tuple[float, float, float] | None:
+    """(x, y m, heading rad) of a position and planar quaternion; None unless all are finite."""
+    return (x, y, yaw_from_quaternion(qz, qw)) if pose_ok(x, y, qz, qw) else None
 
 
 # ---------------------------------------------------------------------------- outputs
@@ -562,10 +565,7 @@ def decode_state_name(msg: String) -> str:
 
 
 def _state_index(name: str | None) -> int:
-    return _STATE_INDEX.get(name, 0)
-
-
-_STATE_INDEX = {name: k for k, name in enumerate(STATE_NAMES)}
+    return _STATE_INDEX.get(name, 0)        # {name: index in STATE_NAMES}, below
 
 
 def decode_state(msg: String | None) -> int:
@@ -599,20 +599,14 @@ def decision_cdr(d) -> list[tuple[str, bytes]]:
             (STATE, cdr.string(d.state)), (REQUESTS, cdr.uint8_array(d.requests))]
 
 
-def decode_commands_raw(cmd, i: int, raws: dict) -> None:
-    """:func:`decode_commands` of the outputs' CDR bytes ({topic: bytes or None})."""
-    twist = raws[CMD_VEL]
-    if twist is None:
-        cmd.linear[i], cmd.angular[i] = 0.0, 0.0
-    else:
-        v = cdr.read_twist(twist)
-        cmd.linear[i], cmd.angular[i] = v[0], v[5]
-    speaker = None if raws[SPEAKER] is None else _speaker_values(cdr.read_uint8_array(raws[SPEAKER]))
+def decode_command_values(cmd, i: int, twist, speaker, state, requests) -> None:
+    """Write robot ``i``'s decoded outputs (None: missing) into row ``i`` of ``cmd``: :mod:`.bus_values`."""
+    cmd.linear[i], cmd.angular[i] = (0.0, 0.0) if twist is None else (twist[0], twist[5])
+    speaker = None if speaker is None else _speaker_values(speaker)
     if speaker is not None:
         cmd.speaker[i] = speaker
-    cmd.state[i] = _state_index(None if raws[STATE] is None else cdr.read_string(raws[STATE]))
-    req = cdr.read_uint8_array(raws[REQUESTS]) if raws[REQUESTS] is not None else b""
-    cmd.pickup[i], cmd.finish_pickup[i], cmd.deposit[i] = _request_values(req)
+    cmd.state[i] = _state_index(state)
+    cmd.pickup[i], cmd.finish_pickup[i], cmd.deposit[i] = _request_values(requests or b"")
 
 
 def decode_commands(cmd, i: int, msgs: dict) -> None:

@@ -88,7 +88,7 @@ from visualization_msgs.msg import MarkerArray
 
 from repatt_ros.core.params import apply_overrides, load_params, ParamError, parse_override, state_colors
 from repatt_ros.core.policy import make_command
-from repatt_ros.ros import cdr, protocol as itf
+from repatt_ros.ros import bus_values, cdr, protocol as itf
 from repatt_ros.ros.diagnostics import DiagnosticsCollector, Every, NodeDiagnostics
 from repatt_ros.ros.local_bus import OutsideListeners
 from repatt_ros.ros.lockstep import CommandBarrier, describe_laggards, LockstepTimeout
@@ -425,7 +425,7 @@ class WorldNode(SchemaNode):
         c = self.cmd
         t0 = time.perf_counter()
         for i, got in enumerate(commands):
-            itf.decode_commands_raw(c, i, got)
+            bus_values.decode_commands_any(c, i, got)       # CDR bytes or, by the bus, values
             if not self.lockstep:   # requests are one-shot
                 self.latest[i][itf.REQUESTS] = None
         self.timing["messages_in"] += time.perf_counter() - t0
@@ -481,9 +481,23 @@ class WorldNode(SchemaNode):
         sent = 2
         bus, local = self.bus, self.local_robots
         outside = self.outside.listened() if bus is not None else frozenset()
+        heard = {i for i, _ in outside}                  # robots with a topic listened from outside
         for i, pubs in enumerate(self.pubs):
-            msgs = itf.observation_cdr(obs, i, stamp_ns, w.velocity(i), self._odom_cdr[i], self.lockstep)
             names = self._topic_names[i]
+            if i in local and tap is None:   # nobody needs bytes but outside listeners: values
+                values = bus_values.observation_values(obs, i, stamp_ns, self._odom_cdr[i].frame_id,
+                                                       self.lockstep)
+                for topic, value in values:
+                    bus.publish(names[topic], value)
+                sent += len(values)
+                if i not in heard:
+                    continue
+            msgs = itf.observation_cdr(obs, i, stamp_ns, w.velocity(i), self._odom_cdr[i], self.lockstep)
+            if i in local and tap is None:   # the values went by the bus: DDS for outside listeners
+                for topic, raw in msgs:
+                    if (i, topic) in outside:
+                        pubs[topic].publish(raw)
+                continue
             on_bus = i in local
             for topic, raw in msgs:
                 if on_bus:
