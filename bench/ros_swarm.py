@@ -4,7 +4,7 @@
     python bench/ros_swarm.py [--robots 36] [--sim-time 60] [--modes inline,workers_1] [--json]
     python bench/ros_swarm.py --live [--sim-time 20] [--repeats 3] [--concurrent] [--json]
 
-Measured side by side in one run, on this machine:
+Measured side by side in one run, on this machine, after a 1-s warm-up swarm (numba's cache):
 
 * ``swarm_<mode>``: the full lockstep swarm (``repatt-swarm``, the paper scenario:
   two clusters, 200 targets, 50 m, Rep-Att, idealised) for ``--sim-time`` s (default 60),
@@ -20,7 +20,8 @@ Measured side by side in one run, on this machine:
   (the paper's density) for ``--scale-sim-time`` s: the growth per robot-step from 36;
   targets (issue 10): best mode >= 2x, swarm_record >= 1x, swarm_4 >= 8x (``meets_targets``);
 * where a step's time goes: ``physics`` (BulletWorld.step + observe for the same
-  robots, no ROS), ``controllers`` (the 36 RobotController steps, no ROS), and
+  robots, no ROS), ``controllers`` (the 36 RobotController steps, no ROS; ``batched``: in
+  one call of the core, as the composed controllers step), and
   ``rclpy_message`` (publish + take + callback of one small message on loopback, as CDR
   bytes the way the nodes send them, EventsExecutor, one process), from which
   ``message_floor_ms_per_step`` (the messages of one lockstep step at that cost) follows.
@@ -258,19 +259,32 @@ def physics(robots: int, steps: int = 200) -> dict:
 
 
 def controllers(robots: int, steps: int = 400) -> dict:
+    """Time the robots' RobotController steps, one core call each and (``batched``) one for all."""
     from repatt_ros.core.params import load_params
-    from repatt_ros.core.robot_controller import RobotController
+    from repatt_ros.core.robot_controller import ControllerBatch, RobotController
     p = load_params()
-    ctrl = [RobotController(p, seed=1, robot_id=i) for i in range(robots)]
-    for c in ctrl:
-        c.step(1.0, 1.0, 0.0)           # compiled / warmed up
-    t0 = time.perf_counter()
-    for k in range(steps):
-        for i, c in enumerate(ctrl):
-            c.set_mic(0.1 * (k % 7), 0.0)
-            c.step(1.0 + 0.01 * k, 1.0, 0.0)
-    dt = (time.perf_counter() - t0) / steps
-    return {"ms_per_step": round(1e3 * dt, 2), "us_per_robot_step": round(1e6 * dt / robots, 1)}
+    out = {}
+    for batched in (False, True):
+        ctrl = [RobotController(p, seed=1, robot_id=i) for i in range(robots)]
+        batch = ControllerBatch(ctrl) if batched else None
+        for c in ctrl:
+            c.step(1.0, 1.0, 0.0)           # compiled / warmed up
+        if batch is not None:
+            batch.step()
+        t0 = time.perf_counter()
+        for k in range(steps):
+            for c in ctrl:
+                c.set_mic(0.1 * (k % 7), 0.0)
+                if batch is None:
+                    c.step(1.0 + 0.01 * k, 1.0, 0.0)
+                else:
+                    c.prepare(1.0 + 0.01 * k, 1.0, 0.0)
+            if batch is not None:
+                batch.step()
+        dt = (time.perf_counter() - t0) / steps
+        part = {"ms_per_step": round(1e3 * dt, 2), "us_per_robot_step": round(1e6 * dt / robots, 1)}
+        out.update(part if not batched else {"batched": part})
+    return out
 
 
 def rclpy_message(n: int = 20000) -> dict:
@@ -338,6 +352,7 @@ def main(argv=None) -> int:
         return 0
     out = {"robots": args.robots, "sim_time_s": args.sim_time, "cores": os.cpu_count(),
            "target_real_time_factor": 2.0}
+    swarm(4, 1.0, 0, world_size=10.0, targets=8)     # warm-up: numba's cache, not measured
     for mode in args.modes.split(","):
         workers = int(mode.split("_")[1]) if mode.startswith("workers_") else 0
         out[f"swarm_{mode}"] = swarm(args.robots, args.sim_time, workers, local_bus=mode != "inline_dds")
@@ -358,7 +373,7 @@ def main(argv=None) -> int:
     out["messages_per_step"] = per_step
     out["message_floor_ms_per_step"] = round(per_step * out["rclpy_message"]["us_per_message"] / 1e3, 2)
     out["floor_ms_per_step"] = round(out["message_floor_ms_per_step"] + out["physics"]["ms_per_step"]
-                                     + out["controllers"]["ms_per_step"], 2)
+                                     + out["controllers"]["batched"]["ms_per_step"], 2)
     out["floor_real_time_factor"] = round(25.0 / out["floor_ms_per_step"], 2)
     out["wall_time_s"] = round(time.time() - t0, 1)
     if args.json:
