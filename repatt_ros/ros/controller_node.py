@@ -2,7 +2,9 @@
 
 Subscribes to the robot's sensor topics, keeps the latest of each, and on every
 ``odom`` message runs one control step of :class:`repatt_ros.core.robot_controller.RobotController`
-(:func:`repatt_ros.core.policy.controller_step` with N = 1, the very code the fast engine runs),
+(:func:`repatt_ros.core.policy.controller_step` with N = 1, the very code the fast engine runs;
+lockstep nodes composed in one process step their cores in one call instead,
+:mod:`repatt_ros.ros.controller_batch`, with the same decisions),
 then publishes ``cmd_vel``, ``speaker``,
 ``state`` and ``requests`` (see :mod:`repatt_ros.ros.protocol`).  Positions given to
 the core are relative to the nest (``nest_x``, ``nest_y`` in odom).  A watchdog
