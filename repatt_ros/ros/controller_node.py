@@ -237,20 +237,14 @@ class ControllerNode(SchemaNode):
         """Publish the four outputs of decision ``d``, in :data:`repatt_ros.ros.protocol.OUTPUTS` order."""
         tap, bus, names = self.tap, self.bus, self._names
         outside = self.outside.listened() if bus is not None else None
-        if bus is not None and tap is None:         # nobody needs bytes but outside listeners: values
+        if bus is not None:                         # the world takes the decoded values by the bus
             for topic, value in bus_values.decision_bus_values(d):
                 bus.publish(names[topic], value)
-            for topic, raw in (itf.decision_cdr(d) if outside else ()):
-                if topic in outside:
-                    self.pubs[topic].publish(raw)
-            return
-        for topic, raw in itf.decision_cdr(d):
-            if bus is None:
+            if tap is None and not outside:
+                return                              # nobody needs the bytes
+        for topic, raw in itf.decision_cdr(d):      # a recorder, DDS (outside listeners or no bus)
+            if bus is None or topic in outside:
                 self.pubs[topic].publish(raw)
-            else:
-                bus.publish(names[topic], raw)
-                if topic in outside:                     # someone outside the process listens
-                    self.pubs[topic].publish(raw)
             if tap is not None:
                 tap(names[topic], raw)
 

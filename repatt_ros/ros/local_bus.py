@@ -8,9 +8,9 @@ message published on a topic with a subscriber in this process goes straight to 
 subscriber's callback.  The nodes keep their ROS publishers, and publish on DDS too
 whenever a subscriber outside the process listens (``ros2 topic echo``, a viewer), so
 the topics stay visible; see :meth:`repatt_ros.ros.world_node.WorldNode.attach_local`.
-A message goes as its CDR bytes when a recorder in the process taps it, else as the value
-its receiver would decode from them (:mod:`repatt_ros.ros.bus_values`): no serialising,
-as rclcpp hands a composed node the message itself.
+A message goes by the bus as the value its receiver would decode from its CDR bytes
+(:mod:`repatt_ros.ros.bus_values`), as rclcpp hands a composed node the message itself;
+the bytes are built only for a recorder in the process (its tap) and outside listeners.
 
 Delivery order: :meth:`LocalBus.publish` only queues (one FIFO queue); :meth:`LocalBus.pump`,
 called by the publisher when it is done (the world node after an observation), delivers

@@ -484,31 +484,22 @@ class WorldNode(SchemaNode):
         heard = {i for i, _ in outside}                  # robots with a topic listened from outside
         for i, pubs in enumerate(self.pubs):
             names = self._topic_names[i]
-            if i in local and tap is None:   # nobody needs bytes but outside listeners: values
+            if i in local:                   # its controller takes the decoded values by the bus
                 values = bus_values.observation_values(obs, i, stamp_ns, self._odom_cdr[i].frame_id,
                                                        self.lockstep)
                 for topic, value in values:
                     bus.publish(names[topic], value)
                 sent += len(values)
-                if i not in heard:
-                    continue
+                if tap is None and i not in heard:
+                    continue                 # nobody needs this robot's bytes
             msgs = itf.observation_cdr(obs, i, stamp_ns, w.velocity(i), self._odom_cdr[i], self.lockstep)
-            if i in local and tap is None:   # the values went by the bus: DDS for outside listeners
-                for topic, raw in msgs:
-                    if (i, topic) in outside:
-                        pubs[topic].publish(raw)
-                continue
-            on_bus = i in local
-            for topic, raw in msgs:
-                if on_bus:
-                    bus.publish(names[topic], raw)
-                    if (i, topic) in outside:            # someone outside listens too
-                        pubs[topic].publish(raw)
-                else:
+            for topic, raw in msgs:          # the bytes: a recorder, DDS (outside listeners)
+                if i not in local or (i, topic) in outside:
                     pubs[topic].publish(raw)
                 if tap is not None:
                     tap(names[topic], raw)
-            sent += len(msgs)
+            if i not in local:
+                sent += len(msgs)
         delivered = cdr.int32(int(w.delivered))
         self.delivered_pub.publish(delivered)
         if tap is not None:

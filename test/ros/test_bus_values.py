@@ -78,8 +78,12 @@ def test_a_float32_reading_is_rounded_as_the_wire_rounds_it():
     assert bv.as_float32(0.1) == cdr.read_float32(cdr.float32(0.1)) != 0.1
 
 
-def _composed_run(tapped: bool, batch: bool, steps: int = 120):
-    """World and 3 lockstep controllers composed by the LocalBus (as repatt-swarm); their poses."""
+def _composed_run(tapped: bool, batch: bool, by_bus: bool = True, steps: int = 120):
+    """World and 3 lockstep controllers composed in this process (as repatt-swarm); their poses.
+
+    ``by_bus``: by the LocalBus (values), else over DDS (CDR bytes); ``tapped``: a tap
+    takes every message as CDR bytes, as a recorder does.
+    """
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
     from repatt_ros.ros.controller_batch import LockstepBatch
@@ -97,7 +101,8 @@ def _composed_run(tapped: bool, batch: bool, steps: int = 120):
     ctrls = [controller(i) for i in range(3)]
     bus, seen = LocalBus(), []
     for i, c in enumerate(ctrls):
-        world.attach_local(i, c, bus)
+        if by_bus:
+            world.attach_local(i, c, bus)
     if batch:
         LockstepBatch(ctrls)
     if tapped:                       # as a recorder in the process: every message as CDR bytes
@@ -118,8 +123,10 @@ def _composed_run(tapped: bool, batch: bool, steps: int = 120):
 
 def test_a_composed_run_by_values_is_the_run_by_cdr_bytes(ros):
     by_values = _composed_run(tapped=False, batch=True)
-    by_bytes = _composed_run(tapped=True, batch=False)
-    assert by_bytes[2] == {bytes} and by_values[1] == by_bytes[1] == 120
-    assert by_values[3] == by_bytes[3] == [121, 121, 121]     # step 0 and the observation after 120
-    assert by_values[0].tolist() == by_bytes[0].tolist()            # bit for bit
-    assert np.abs(by_values[0][:, :2]).max() > 0.3                  # the robots moved
+    by_dds = _composed_run(tapped=False, batch=False, by_bus=False)       # bytes, over DDS
+    recorded = _composed_run(tapped=True, batch=True)                     # values, and a tap
+    assert recorded[2] == {bytes} and by_values[1] == by_dds[1] == recorded[1] == 120
+    assert by_values[3] == recorded[3] == [121, 121, 121]    # step 0 and the 120 more (by the bus)
+    assert min(by_dds[3]) >= 120                # over DDS the last observation may still be on its way
+    assert by_values[0].tolist() == by_dds[0].tolist() == recorded[0].tolist()   # bit for bit
+    assert np.abs(by_values[0][:, :2]).max() > 0.3                      # the robots moved
