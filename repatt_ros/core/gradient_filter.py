@@ -107,15 +107,30 @@ def filter_update(f, i, k, reading, mode):
                 newer += f.ring[i, k, s if s < size else s - size]
             f.gradient[i, k] = newer / q - older / q
         return f.gradient[i, k]
-    f.block_sum[i, k] += reading
-    c = f.fill[i, k] + 1
-    if c == q:
-        mean = f.block_sum[i, k] / q
-        if f.primed[i, k]:
-            f.gradient[i, k] = mean - f.prev_mean[i, k]
-        f.prev_mean[i, k] = mean
-        f.primed[i, k] = True
-        f.block_sum[i, k] = 0.0
-        c = 0
-    f.fill[i, k] = c
+    (f.block_sum[i, k], f.fill[i, k], f.primed[i, k], f.prev_mean[i, k],
+     f.gradient[i, k]) = block_step(f.block_sum[i, k], f.fill[i, k], f.primed[i, k], f.prev_mean[i, k],
+                                    f.gradient[i, k], reading, q)
     return f.gradient[i, k]
+
+
+@njit(inline="always")
+def block_step(block_sum, fill, primed, prev_mean, gradient, reading, q):
+    """One reading into a ``block`` filter of queue size ``q``, on one robot's and type's values.
+
+    Takes and returns ``(block_sum, fill, primed, prev_mean, gradient)`` (the
+    :class:`FilterState` fields of one robot and type), so that a caller holding the arrays
+    (:func:`repatt_ros.core.policy.controller_step`) passes scalars, not the state tuple: a
+    tuple of arrays bound to a compiled call costs a reference-count pair per array.
+    """
+    block_sum += reading
+    c = fill + 1
+    if c == q:
+        mean = block_sum / q
+        if primed:
+            gradient = mean - prev_mean
+        prev_mean = mean
+        primed = True
+        block_sum = 0.0
+        c = 0
+    return block_sum, c, primed, prev_mean, gradient
+

@@ -83,9 +83,13 @@ def item_or_self(x, i):
     return x[i] if hasattr(x, "__getitem__") else x
 
 
+overload = None   # numba.extending.overload, or None without numba
+types = None      # numba.types, or None without numba
+
 if _numba_njit is not None:  # pragma: no branch - depends on the install
     from numba import types as _types
     from numba.extending import overload as _overload
+    overload, types = _overload, _types
 
     @_overload(item_or_self, inline="always")
     def _item_or_self_compiled(x, i):

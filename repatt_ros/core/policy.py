@@ -46,9 +46,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from repatt_ros.core.gradient_filter import filter_reset, filter_update, FilterState, make_filter_state
+from repatt_ros.core.gradient_filter import (block_step, filter_reset, filter_update, FilterState,  # noqa: F401
+                                            make_filter_state)
 from repatt_ros.core.jit import njit
-from repatt_ros.core.options import (ACQUIRING, AVOID_NORMAL, AVOIDING, COMBINE_OVERRIDE,  # noqa: F401
+from repatt_ros.core.options import (ACQUIRING, AVOID_NORMAL, AVOIDING, COMBINE_OVERRIDE, FILTER_BLOCK,  # noqa: F401
                                      HOMING, HOMING_FULL_OR_EMPTY_VIEW, HOMING_FULL_OR_TIMEOUT,
                                      RESTART_TURN, SEARCHING, STATE_NAMES)
 from repatt_ros.core.streams import rng_at
@@ -371,6 +372,9 @@ def controller_step(s, obs, cmd, p, rng):
     # Arrays taken out of the tuples once: an attribute look-up on a tuple of arrays
     # per robot costs an atomic reference-count pair, more than the robot's step.
     filt = s.filt
+    f_sum, f_fill, f_primed, f_prev, f_grad = (filt.block_sum, filt.fill, filt.primed, filt.prev_mean,
+                                               filt.gradient)
+    q = filt.ring.shape[2] // 2
     s_mode, s_rotating, s_goal = s.mode, s.rotating, s.goal_heading
     s_avoid_x, s_avoid_y, s_avoid_length = s.avoid_x, s.avoid_y, s.avoid_length
     s_avoid_driving, s_process, s_just, s_search = (s.avoid_driving, s.process_steps,
@@ -437,8 +441,20 @@ def controller_step(s, obs, cmd, p, rng):
             else:
                 nxt = _leaves_search(carried, n_seen, s_search[i], p)
                 if nxt == _STAY:  # the readings enter the filter only while searching
-                    g_rep = filter_update(filt, i, 0, o_intensity[i, 0], p.filter_mode)
-                    g_att = filter_update(filt, i, 1, o_intensity[i, 1], p.filter_mode)
+                    g_rep = 0.0
+                    g_att = 0.0
+                    if p.filter_mode == FILTER_BLOCK and (p.repel or p.attract):
+                        (f_sum[i, 0], f_fill[i, 0], f_primed[i, 0], f_prev[i, 0], f_grad[i, 0]) = block_step(
+                            f_sum[i, 0], f_fill[i, 0], f_primed[i, 0], f_prev[i, 0], f_grad[i, 0],
+                            o_intensity[i, 0], q)
+                        (f_sum[i, 1], f_fill[i, 1], f_primed[i, 1], f_prev[i, 1], f_grad[i, 1]) = block_step(
+                            f_sum[i, 1], f_fill[i, 1], f_primed[i, 1], f_prev[i, 1], f_grad[i, 1],
+                            o_intensity[i, 1], q)
+                        g_rep = f_grad[i, 0]
+                        g_att = f_grad[i, 1]
+                    elif p.repel or p.attract:   # Random Walk and the Global Detector use no gradient
+                        g_rep = filter_update(filt, i, 0, o_intensity[i, 0], p.filter_mode)
+                        g_att = filter_update(filt, i, 1, o_intensity[i, 1], p.filter_mode)
                     v, w, rot, goal, pt, turned = _searching(heading, s_rotating[i], s_goal[i], g_rep,
                                                              g_att, p, r)
                     s_rotating[i] = rot

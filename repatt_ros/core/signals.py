@@ -30,10 +30,11 @@ the replay tool.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
-from repatt_ros.core.jit import njit
+from repatt_ros.core.jit import njit, overload as _overload, types as _types
 from repatt_ros.core.options import NOISE_STD, SIGNAL_LINEAR, SOUND_LITERAL
 
 
@@ -100,6 +101,80 @@ def noisy_total(total, sum_sq, z, noise_std):
 GRID_MIN_RECEIVERS = 64
 
 
+class SoundScratch(NamedTuple):
+    """Work arrays of :func:`sense_intensities` for ``n_r`` receivers (reused from step to step).
+
+    A caller that senses every step (the fast engine) keeps one, so that the step allocates
+    nothing (the engine's step runs without numba's reference counting, which needs that).
+    """
+
+    sum_sq: np.ndarray   # float [n_r, 2], sums of the squared amplitudes (noisy readings)
+    arow: np.ndarray     # float [n_r], one emitter's amplitudes at every receiver
+    order: np.ndarray    # int [n_r], receivers sorted by grid cell
+    cell: np.ndarray     # int [n_r], grid cell of each receiver
+    start: np.ndarray    # int [cells + 1], CSR offsets of the cells' runs in ``order``
+    fill: np.ndarray     # int [cells], next free slot of each cell while sorting
+
+
+def grid_cells_bound(width, height, c_max) -> int:
+    """Most grid cells :func:`sense_intensities` uses for receivers spread over ``width`` x ``height`` m.
+
+    Its cells have a side of at least ``c_max`` m; 0 when it uses no grid (``c_max``
+    infinite or not positive).
+    """
+    if not (math.isfinite(c_max) and c_max > 0.0):
+        return 0
+    return (int(width / c_max) + 1) * (int(height / c_max) + 1)
+
+
+def make_sound_scratch(n_r: int, cells: int) -> SoundScratch:
+    """Work arrays for ``n_r`` receivers and a receiver grid of at most ``cells`` cells."""
+    return SoundScratch(sum_sq=np.zeros((n_r, 2)), arow=np.zeros(n_r), order=np.zeros(n_r, dtype=np.int64),
+                        cell=np.zeros(n_r, dtype=np.int64), start=np.zeros(cells + 1, dtype=np.int64),
+                        fill=np.zeros(cells, dtype=np.int64))
+
+
+def _scratch_for(scratch, rx, ry, c_max):
+    """Return ``scratch``, or (None) new work arrays for the receivers (rx, ry) [n_r]."""
+    if scratch is not None:
+        return scratch
+    n_r = rx.shape[0]
+    cells = 0
+    if n_r > 0:
+        cells = grid_cells_bound(rx.max() - rx.min(), ry.max() - ry.min(), c_max)
+    return make_sound_scratch(n_r, cells)
+
+
+if _overload is not None:  # pragma: no branch - depends on the install
+    @_overload(grid_cells_bound, inline="always")
+    def _grid_cells_bound_compiled(width, height, c_max):
+        def impl(width, height, c_max):
+            if not (math.isfinite(c_max) and c_max > 0.0):
+                return 0
+            return (int(width / c_max) + 1) * (int(height / c_max) + 1)
+        return impl
+
+    @_overload(make_sound_scratch)
+    def _make_sound_scratch_compiled(n_r, cells):
+        def impl(n_r, cells):
+            return SoundScratch(np.zeros((n_r, 2)), np.zeros(n_r), np.zeros(n_r, dtype=np.int64),
+                                np.zeros(n_r, dtype=np.int64), np.zeros(cells + 1, dtype=np.int64),
+                                np.zeros(cells, dtype=np.int64))
+        return impl
+
+    @_overload(_scratch_for)
+    def _scratch_for_compiled(scratch, rx, ry, c_max):
+        if isinstance(scratch, (_types.NoneType, _types.Omitted)):
+            def make(scratch, rx, ry, c_max):
+                n_r = rx.shape[0]
+                cells = 0
+                if n_r > 0:
+                    cells = grid_cells_bound(rx.max() - rx.min(), ry.max() - ry.min(), c_max)
+                return make_sound_scratch(n_r, cells)
+            return make
+        return lambda scratch, rx, ry, c_max: scratch
+
+
 @njit(inline="always")
 def _add_run(j, xj, yj, b0, b1, rx, ry, order, lo, hi, skip_self, c_max, c2, p, noisy, out, sum_sq):
     """Add emitter j's amplitude at the receivers ``order[lo:hi]`` to their sums (literal/linear).
@@ -132,8 +207,30 @@ def _add_run(j, xj, yj, b0, b1, rx, ry, order, lo, hi, skip_self, c_max, c2, p, 
                 sum_sq[i, 1] += a * a
 
 
+@njit(inline="always")
+def _any_on(e_on):
+    """Return True when some emitter of ``e_on`` (bool [n_e, 2]) broadcasts (Random Walk: none does)."""
+    for j in range(e_on.shape[0]):
+        if e_on[j, 0] or e_on[j, 1]:
+            return True
+    return False
+
+
+@njit(inline="always")
+def _min_max(a):
+    """(smallest, largest) of the non-empty float array ``a`` (a loop: numpy's reductions allocate)."""
+    lo = a[0]
+    hi = a[0]
+    for v in a:
+        if v < lo:
+            lo = v
+        elif v > hi:
+            hi = v
+    return lo, hi
+
+
 @njit
-def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, sum_sq):
+def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
     """Eq 2's sums (literal and linear models), emitter by emitter in index order.
 
     Each receiver's sum gets its terms in emitter index order, as a loop over the
@@ -143,24 +240,43 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, sum_sq):
     non-negative terms that starts at +0.0).  With at least GRID_MIN_RECEIVERS receivers
     the receivers are sorted into square cells of side >= ``c_max`` (counting sort) and
     each emitter visits only the (at most 3 x 3) cells within ``c_max`` of it: the cost
-    per receiver stays flat as the swarm grows at a fixed density.  ``sum_sq`` (float
-    [n_r, 2] when noisy, else empty) gets the sums of the squared amplitudes.
+    per receiver stays flat as the swarm grows at a fixed density (a grid larger than
+    ``ws`` holds takes the loop over every receiver instead: the same sums).  When
+    ``noisy``, ``ws.sum_sq`` gets the sums of the squared amplitudes.  ``ws``:
+    :class:`SoundScratch`; nothing is allocated.
     """
     n_r = rx.shape[0]
     c_max = p.c_max
     c2 = c_max * c_max * (1.0 + 1e-12) + 1e-300
-    noisy = sum_sq.shape[0] > 0
+    sum_sq = ws.sum_sq
     for i in range(n_r):
         out[i, 0] = 0.0
         out[i, 1] = 0.0
-    for i in range(sum_sq.shape[0]):
-        sum_sq[i, 0] = 0.0
-        sum_sq[i, 1] = 0.0
-    if n_r == 0:
+    if noisy:
+        for i in range(n_r):
+            sum_sq[i, 0] = 0.0
+            sum_sq[i, 1] = 0.0
+    if n_r == 0 or not _any_on(e_on):
         return
-    if n_r < GRID_MIN_RECEIVERS or not (math.isfinite(c_max) and c_max > 0.0):
+    grid = n_r >= GRID_MIN_RECEIVERS and math.isfinite(c_max) and c_max > 0.0
+    ncx = 0
+    ncy = 0
+    x0 = 0.0
+    y0 = 0.0
+    inv = 0.0
+    if grid:
+        x0, x1 = _min_max(rx)
+        y0, y1 = _min_max(ry)
+        # cells of side >= c_max, at most about 4 receivers' worth of cells
+        side = max(c_max, math.sqrt((x1 - x0) * (y1 - y0) / (4.0 * n_r)))
+        inv = 1.0 / side
+        ncx = int((x1 - x0) * inv) + 1
+        ncy = int((y1 - y0) * inv) + 1
+        grid = ncx * ncy <= ws.fill.shape[0]
+    order = ws.order
+    if not grid:
         if p.signal_model == SIGNAL_LINEAR and not noisy:
-            arow = np.empty(n_r)
+            arow = ws.arow
             for j in range(ex.shape[0]):
                 b0 = e_on[j, 0]
                 b1 = e_on[j, 1]
@@ -182,30 +298,26 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, sum_sq):
                     for i in range(n_r):
                         out[i, 1] += arow[i]
             return
-        order = np.arange(n_r)
+        for i in range(n_r):
+            order[i] = i
         for j in range(ex.shape[0]):
             if e_on[j, 0] or e_on[j, 1]:
                 _add_run(j, ex[j], ey[j], e_on[j, 0], e_on[j, 1], rx, ry, order, 0, n_r, skip_self,
                          c_max, c2, p, noisy, out, sum_sq)
         return
-    x0 = rx.min()
-    y0 = ry.min()
-    # cells of side >= c_max, at most about 4 receivers' worth of cells
-    side = max(c_max, math.sqrt((rx.max() - x0) * (ry.max() - y0) / (4.0 * n_r)))
-    inv = 1.0 / side
     reach = c_max * inv + 1e-9   # c_max in cells, with a margin for the rounding of the floors
-    ncx = int((rx.max() - x0) * inv) + 1
-    ncy = int((ry.max() - y0) * inv) + 1
-    cell = np.empty(n_r, dtype=np.int64)
-    start = np.zeros(ncx * ncy + 1, dtype=np.int64)
+    cell = ws.cell
+    start = ws.start
+    fill = ws.fill
+    for c in range(ncx * ncy + 1):
+        start[c] = 0
     for i in range(n_r):
         c = min(int((ry[i] - y0) * inv), ncy - 1) * ncx + min(int((rx[i] - x0) * inv), ncx - 1)
         cell[i] = c
         start[c + 1] += 1
     for c in range(ncx * ncy):
         start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    order = np.empty(n_r, dtype=np.int64)
+        fill[c] = start[c]
     for i in range(n_r):
         order[fill[cell[i]]] = i
         fill[cell[i]] += 1
@@ -230,7 +342,7 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, sum_sq):
 
 
 @njit
-def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out):
+def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out, scratch=None):
     """Eq 2: instantaneous intensity of both signal types at every receiver.
 
     Arguments (world frame, metres):
@@ -240,6 +352,9 @@ def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out):
         skip_self: True when receiver i is emitter i (robots hear every robot but themselves).
         p:         CoreParams; rng: numpy Generator (noise draws, see below).
         out:       float [n_r, 2], written: out[i, k] is I_i for type k.
+        scratch:   :class:`SoundScratch` for these receivers (:func:`make_sound_scratch`,
+                   with a grid of :func:`grid_cells_bound` cells for the receivers' extent),
+                   or None: made for this call.
 
     Linear signals and the literal sound model sum :func:`source_amplitude` over the
     broadcasting emitters within ``c_max`` (in emitter index order, :func:`_sum_by_emitter`);
@@ -252,15 +367,14 @@ def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out):
     n_e = ex.shape[0]
     physical = p.signal_model != SIGNAL_LINEAR and p.sound_model != SOUND_LITERAL
     if not physical and not (p.noisy and p.noise_kind != NOISE_STD):
+        ws = _scratch_for(scratch, rx, ry, p.c_max)
+        _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, p.noisy, ws)
         if p.noisy:
-            sum_sq = np.zeros((n_r, 2))
-            _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, sum_sq)
+            sum_sq = ws.sum_sq
             for i in range(n_r):
                 for k in range(2):
                     if sum_sq[i, k] > 0.0:
                         out[i, k] = noisy_total(out[i, k], sum_sq[i, k], rng.standard_normal(), p.noise_std)
-        else:
-            _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, np.zeros((0, 2)))
         return
     for i in range(n_r):
         for k in range(2):

@@ -39,7 +39,7 @@ import numpy as np
 
 from repatt_ros.core.jit import njit
 from repatt_ros.core.policy import controller_step, wrap_angle
-from repatt_ros.core.signals import sense_intensities
+from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
 from sim_world.rules import (add_band_time, CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed,
                              nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach, seen_count)
 
@@ -104,6 +104,9 @@ class World(NamedTuple):
     band_source: np.ndarray  # float [2], the first static source (nan: none), m
     band_edges: np.ndarray   # float [b], m, increasing
     band_time: np.ndarray    # float [b + 1], s robots spent at distance < e0, [e0, e1), ..., >= e_last
+    scratch_count: np.ndarray  # int [1], the pick-up search's count
+    scratch_best: np.ndarray   # int [1], the pick-up search's nearest target
+    sound: SoundScratch      # the microphones' work arrays (the step allocates nothing)
 
 
 def _bucket(t, half_x, half_y, cell):
@@ -224,6 +227,10 @@ def make_world(scn, p):
                      else np.full(2, np.nan)),
         band_edges=np.asarray(scn.band_edges, dtype=float),
         band_time=np.zeros(len(scn.band_edges) + 1),
+        scratch_count=np.zeros(1, dtype=np.int64), scratch_best=np.full(1, -1, dtype=np.int64),
+        # the robots stay in the arena: a grid over it (one cell of slack per side) is enough
+        sound=make_sound_scratch(n, grid_cells_bound(2.0 * scn.half_x + 2.0 * p.c_max,
+                                                     2.0 * scn.half_y + 2.0 * p.c_max, p.c_max)),
     )
 
 
@@ -361,8 +368,8 @@ def _take_target(w, t):
 
 
 @njit(inline="always")
-def observe(w, obs, p, rng):
-    """Fill ``obs`` from the world at the start of a step (see the module docstring).
+def observe_poses(w, obs):
+    """Observation part 1: poses, bumps, loads and processing flags; robot speakers at their poses.
 
     The arrays are taken out of the tuples once: per-robot attribute look-ups on
     the World / Observation tuples cost more than the work.
@@ -370,13 +377,9 @@ def observe(w, obs, p, rng):
     px, py, heading = w.px, w.py, w.heading
     ex, ey = w.ex, w.ey
     bumped, bump_normal, carried, processing = w.bumped, w.bump_normal, w.carried, w.processing
-    tx, ty = w.tx, w.ty
     o_x, o_y, o_heading = obs.x, obs.y, obs.heading
     o_bumped, o_normal, o_carried, o_processing = obs.bumped, obs.bump_normal, obs.carried, obs.processing
-    o_seen, o_tx, o_ty = obs.n_seen, obs.target_x, obs.target_y
-    nearest = w.nearest
-    n = px.shape[0]
-    for i in range(n):
+    for i in range(px.shape[0]):
         o_x[i] = px[i]
         o_y[i] = py[i]
         o_heading[i] = heading[i]
@@ -386,6 +389,15 @@ def observe(w, obs, p, rng):
         o_normal[i] = bump_normal[i]
         o_carried[i] = carried[i]
         o_processing[i] = processing[i]
+
+
+@njit(inline="always")
+def observe_targets(w, obs, p):
+    """Observation part 2: ground targets within V_r, their count and the nearest one's position."""
+    px, py, tx, ty = w.px, w.py, w.tx, w.ty
+    o_seen, o_tx, o_ty = obs.n_seen, obs.target_x, obs.target_y
+    nearest = w.nearest
+    n = px.shape[0]
     view = p.view_range
     if math.isfinite(view):
         _nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
@@ -402,7 +414,24 @@ def observe(w, obs, p, rng):
         if b >= 0:
             o_tx[i] = tx[b]
             o_ty[i] = ty[b]
-    sense_intensities(px, py, ex, ey, w.e_on, True, p, rng, obs.intensity)
+
+
+@njit(inline="always")
+def observe_sound(w, obs, p, rng):
+    """Observation part 3: the microphones, from the robots' and static speakers of the previous step."""
+    sense_intensities(w.px, w.py, w.ex, w.ey, w.e_on, True, p, rng, obs.intensity, w.sound)
+
+
+@njit(inline="always")
+def observe(w, obs, p, rng):
+    """Fill ``obs`` from the world at the start of a step (see the module docstring).
+
+    Poses (:func:`observe_poses`), targets in view (:func:`observe_targets`), then the
+    microphone readings from the speakers of the previous step (:func:`observe_sound`).
+    """
+    observe_poses(w, obs)
+    observe_targets(w, obs, p)
+    observe_sound(w, obs, p, rng)
 
 
 @njit(inline="always")
@@ -420,8 +449,8 @@ def apply_requests(w, cmd, p):
     reach = nest_reach(w.nest_radius, p.radius, CONTACT_EPS)
     for i in range(n):
         if pickup_allowed(pickup[i], processing[i]):
-            one = np.zeros(1, dtype=np.int64)
-            found = np.full(1, -1, dtype=np.int64)
+            one = w.scratch_count
+            found = w.scratch_best
             _nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
                           w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
                           px[i:i + 1], py[i:i + 1], grab, 1, one, found)
@@ -543,12 +572,19 @@ _controller_step_inlined = njit(inline="always", cache=False)(
     getattr(controller_step, "py_func", controller_step))
 
 
-@njit
+#: numba options of the step loop: no reference counting (``_nrt=False``).  With it, every
+#: array taken out of a state tuple in each phase costs an atomic increment and decrement
+#: per step (apply_requests alone: 19 -> 2.3 ns per robot-step measured without it); the
+#: price is that nothing in the step may allocate: every work array lives in the World.
+ADVANCE_OPTIONS = {"_nrt": False}
+
+
+@njit(**ADVANCE_OPTIONS)
 def advance(w, s, obs, cmd, p, rng, stop_step, goal_count):
     """Run control steps until ``stop_step`` or until ``goal_count`` targets are delivered.
 
     observe, the controller, apply_requests and move are inlined into this loop
-    (see ``_controller_step_inlined``).
+    (see ``_controller_step_inlined``).  Nothing here allocates (``ADVANCE_OPTIONS``).
     """
     counters = w.counters
     while counters[C_STEP] < stop_step:

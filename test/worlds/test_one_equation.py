@@ -85,7 +85,7 @@ def _sentinels(mode: str) -> dict:
     def noisy_total(total, sum_sq, z, noise_std):
         return total + NOISE_ADD
 
-    def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out):
+    def sense_intensities(rx, ry, ex, ey, e_on, skip_self, p, rng, out, scratch=None):
         out[:, 0] = SENSE_REP + np.arange(rx.shape[0])
         out[:, 1] = SENSE_ATT + np.arange(rx.shape[0])
 
