@@ -21,6 +21,7 @@ $(STAMP): requirements.txt requirements-ros.txt requirements-dev.txt setup.py se
 	$(BIN)/python -m pip install --quiet --no-deps -e .
 	$(BIN)/python -c "import numba, rclpy, std_msgs.msg, pybullet, mcap, catkin_pkg, ament_flake8, ament_pep257" >/dev/null
 	@test -x $(BIN)/colcon || { echo "setup: colcon missing from $(BIN)"; exit 1; }
+	$(BIN)/python -m sim_world.warm_kernels
 	@touch $(STAMP)
 	@echo "setup: $(VENV) ready"
 

@@ -84,7 +84,8 @@ NEEDS = {"scale_1000": (r"^\s*start_mode:.*\buniform\b", "world.start_mode: unif
 # Runs sim_world.cli of the working directory as __main__; afterwards (also on an exit) writes
 # the files of the project's imported modules to stderr.
 BOOT = """
-import json, os, runpy, sys, time
+import importlib.util, json, os, runpy, sys, time
+cli = importlib.util.find_spec("sim_world.cli").origin   # the file runpy runs as __main__
 if os.environ.get("REPATT_AB_CLOCK") == "cpu":
     time.perf_counter = time.process_time   # the engine's timer reads this process's CPU time
 sys.argv = ["repatt-sim"] + sys.argv[1:]
@@ -93,6 +94,7 @@ try:
 finally:
     mods = {k: getattr(m, "__file__", None) for k, m in list(sys.modules.items())
             if k.split(".")[0] in ("repatt_ros", "sim_world")}
+    mods["sim_world.cli"] = cli
     sys.stderr.write("\\nAB_MODULES " + json.dumps(mods) + "\\n")
 """
 

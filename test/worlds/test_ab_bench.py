@@ -1,0 +1,80 @@
+"""bench/ab.py: revisions exported into trees of their own, each child importing its own tree.
+
+On the tiny case without numba (``--no-jit``: nothing to compile, a run takes under a
+second) and with the CPU-time clock (steady while CI's other work shares the cores).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+AB = ROOT / "bench" / "ab.py"
+
+
+def _ab(*args, timeout=600):
+    return subprocess.run([sys.executable, str(AB), *args], capture_output=True, text=True,
+                          timeout=timeout, cwd=ROOT)
+
+
+def _in_git_checkout() -> bool:
+    return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True).returncode == 0
+
+
+needs_git = pytest.mark.skipif(not _in_git_checkout(), reason="needs the git checkout")
+
+
+@needs_git
+def test_a_revision_against_itself_is_within_a_quarter_and_each_child_imports_its_own_tree(tmp_path):
+    keep = tmp_path / "trees"
+    proc = _ab("HEAD", "HEAD", "--cases", "tiny", "--rounds", "5", "--seeds", "1", "--no-jit",
+               "--clock", "cpu", "--keep", str(keep), "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)            # the whole of stdout is one JSON document
+    names = [r["name"] for r in out["revisions"]]
+    assert names == ["HEAD#0", "HEAD#1"]
+    head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
+                          text=True).stdout.strip()
+    assert [r["commit"] for r in out["revisions"]] == [head, head]
+    trees = [Path(r["tree"]) for r in out["revisions"]]
+    assert trees[0] != trees[1] and all(keep in t.parents for t in trees)
+    per = out["cases"]["tiny"]["per_revision"]
+    assert len(per["HEAD#0"]["samples"]) == 5 and len(per["HEAD#1"]["samples"]) == 5
+    assert per["HEAD#0"]["ratio"] == 1.0
+    assert 0.8 <= per["HEAD#1"]["ratio"] <= 1.25, per
+    assert per["HEAD#0"]["min"] <= per["HEAD#0"]["median"] <= per["HEAD#0"]["max"]
+    for name, tree in zip(names, trees):
+        mods = out["modules"][name]
+        # paths relative to the revision's own tree: the child imported nothing of the checkout
+        assert mods["sim_world.cli"] == "sim_world/cli.py"
+        assert mods["sim_world.engine.kernels"] == "sim_world/engine/kernels.py"
+        assert (tree / mods["repatt_ros.core.params"]).is_file()
+    assert out["cpu"] and out["clock"] == "cpu"
+
+
+@needs_git
+def test_the_working_tree_is_a_revision_of_its_own(tmp_path):
+    keep = tmp_path / "trees"
+    proc = _ab("WORKTREE", "--cases", "tiny", "--rounds", "1", "--seeds", "1", "--no-jit",
+               "--keep", str(keep), "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    rev = out["revisions"][0]
+    assert rev["name"] == "WORKTREE"
+    tree = Path(rev["tree"])
+    assert (tree / "bench" / "ab.py").read_bytes() == AB.read_bytes()
+    assert not (tree / ".git").exists()
+    assert out["cases"]["tiny"]["per_revision"]["WORKTREE"]["median"] > 0
+
+
+@needs_git
+def test_a_bad_revision_or_case_is_one_line_and_exit_2(tmp_path):
+    proc = _ab("no-such-revision-xyz", "--cases", "tiny", "--no-jit", "--keep", str(tmp_path / "t"))
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "no-such-revision-xyz" in proc.stderr
+    proc = _ab("HEAD", "--cases", "nonsense")
+    assert proc.returncode == 2 and "nonsense" in proc.stderr
