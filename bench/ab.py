@@ -35,13 +35,14 @@ density, ``world.start_mode: uniform``, 20 simulated seconds; only for revisions
 better); ``tiny`` (8 robots, 30 simulated seconds: for the tests).
 
 Printed per case: each revision's median, min and max over the rounds and its ratio to
-the first revision's median (``ratio``: > 1 is faster for a real-time factor; for
-``cold_start`` the ratio is first / this, so > 1 is faster too), and the CPU model.
+the first revision's median (the first that has the case: its ``baseline``; ``ratio``: > 1
+is faster for a real-time factor; for ``cold_start`` the ratio is first / this, so > 1 is
+faster too), and the CPU model.
 ``--clock cpu`` makes the engine's timer read the child's CPU time instead of the wall
 clock (for a machine shared with other work; the cold start is always wall time).
 ``--json`` keys: ``cpu``, ``cores``, ``pinned_cpu``, ``python``, ``clock``, ``rounds``, ``seeds``,
 ``revisions`` (``name``, ``commit``, ``tree``), ``cases`` (per case: ``unit``,
-``higher_is_better``, ``args``, ``per_revision`` (per name: ``median``, ``min``, ``max``,
+``higher_is_better``, ``args``, ``baseline``, ``per_revision`` (per name: ``median``, ``min``, ``max``,
 ``samples``, ``ratio``, or ``skipped`` with the reason)), ``modules`` (per revision: the
 file of each imported project module, relative to its tree), ``wall_seconds``.
 Exit status 2 with one line on stderr for a bad revision or argument.
@@ -220,7 +221,7 @@ def _say(quiet: bool, text: str) -> None:
 
 
 def measure(revs: list, cases: list, rounds: int, seeds: list, cold_rounds: int, quiet: bool) -> dict:
-    """Samples per case and revision name (see the module docstring for the order)."""
+    """Return the samples per case and revision name (the module docstring gives the order)."""
     samples = {c: {r.name: [] for r in revs if r.has(c)} for c in cases}
     if "cold_start" in cases:
         for k in range(cold_rounds):
@@ -260,7 +261,9 @@ def summarise(revs: list, cases: list, samples: dict) -> dict:
         args, unit = CASES[c]
         higher = unit == "rtf"
         per = {}
-        base = statistics.median(samples[c][first]) if samples[c].get(first) else None
+        have = [r.name for r in revs if samples[c].get(r.name)]
+        base_name = have[0] if have else first   # the first revision that has the case
+        base = statistics.median(samples[c][base_name]) if have else None
         for r in revs:
             vals = samples[c].get(r.name)
             if vals is None:
@@ -275,7 +278,8 @@ def summarise(revs: list, cases: list, samples: dict) -> dict:
                 ratio = med / base if higher else base / med
             per[r.name] = {"median": med, "min": min(vals), "max": max(vals), "samples": vals,
                            "ratio": ratio}
-        out[c] = {"unit": unit, "higher_is_better": higher, "args": args, "per_revision": per}
+        out[c] = {"unit": unit, "higher_is_better": higher, "args": args, "baseline": base_name,
+                  "per_revision": per}
     return out
 
 
@@ -283,7 +287,7 @@ def table(result: dict) -> str:
     lines = [f"A/B of {len(result['revisions'])} revisions on {result['cpu']} "
              f"({result['cores']} cores, children pinned to cpu {result['pinned_cpu']}), "
              f"{result['rounds']} rounds, seeds {result['seeds']}, {result['clock']} clock",
-             "ratio: this revision's median against the first's (> 1: faster)",
+             "ratio: this revision's median against the first's that has the case (> 1: faster)",
              f"{'case':<18} {'revision':<16} {'median':>10} {'min':>10} {'max':>10} {'ratio':>7}"]
     for c, row in result["cases"].items():
         unit = "x" if row["unit"] == "rtf" else " s"
@@ -309,11 +313,13 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--cold-rounds", type=int, default=3, help="cold starts per revision (default 3)")
     ap.add_argument("--repo", default=str(Path(__file__).resolve().parent.parent),
                     help="the git repository (default: this file's)")
-    ap.add_argument("--keep", help="export the trees into this folder and keep them (default: a temporary one)")
+    ap.add_argument("--keep", help="export the trees into this folder and keep them "
+                                   "(default: a temporary one)")
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                     help="what the engine's timer reads: the wall clock (default), or the child's CPU time "
                          "(time.process_time: steadier while other work shares the cores)")
-    ap.add_argument("--no-jit", action="store_true", help="children run without numba (REPATT_NO_JIT=1; tests)")
+    ap.add_argument("--no-jit", action="store_true",
+                    help="children run without numba (REPATT_NO_JIT=1; tests)")
     ap.add_argument("--json", action="store_true", help="print one JSON document on stdout")
     return ap
 
@@ -323,7 +329,8 @@ def main(argv=None) -> int:
     cases = [c.strip() for c in args.cases.split(",") if c.strip()]
     bad = [c for c in cases if c not in CASES]
     if bad or not cases or args.rounds < 1 or args.seeds < 1 or args.cold_rounds < 0:
-        what = f"unknown case(s) {', '.join(bad)}" if bad else "--rounds and --seeds need >= 1, --cold-rounds >= 0"
+        what = (f"unknown case(s) {', '.join(bad)}" if bad
+                else "--rounds and --seeds need >= 1, --cold-rounds >= 0")
         print(f"ab.py: error: {what}", file=sys.stderr)
         return 2
     repo = Path(args.repo).resolve()

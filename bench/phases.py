@@ -27,11 +27,11 @@ phase), ``steps``, ``robots``, ``t90`` (this run's and the engine's own), ``rtf`
 """
 from __future__ import annotations
 
-import os
+import os  # noqa: I100
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
+import argparse  # noqa: E402, I100
 import json  # noqa: E402
 import math  # noqa: E402
 import sys  # noqa: E402
@@ -57,7 +57,7 @@ CASES = {
 
 @intrinsic
 def _cycles(typingctx):
-    """The CPU's cycle counter (``llvm.readcyclecounter``), uint64."""
+    """Read the CPU's cycle counter (``llvm.readcyclecounter``), uint64."""
     def codegen(context, builder, signature, args):
         fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.IntType(64), []),
                                             "llvm.readcyclecounter")
@@ -118,6 +118,7 @@ def advance_timed(w, s, obs, cmd, p, rng, stop_step, goal_count, cyc, limit):
 
 @njit(cache=False)
 def _read_cycles():
+    """Return the cycle counter now."""
     return _cycles()
 
 
@@ -189,7 +190,8 @@ def main(argv=None) -> int:
     print(f"{'case':<18}" + "".join(f"{p:>11}" for p in PHASES + ("total",)) + f"{'RTF':>9}{'RTF cpu':>9}")
     for c, r in out["cases"].items():
         ns = r["ns_per_robot_step"]
-        print(f"{c:<18}" + "".join(f"{ns[p]:>11.1f}" for p in PHASES + ("total",)) + f"{r['rtf']:>9.0f}{r['rtf_cpu']:>9.0f}")
+        cols = "".join(f"{ns[p]:>11.1f}" for p in PHASES + ("total",))
+        print(f"{c:<18}{cols}{r['rtf']:>9.0f}{r['rtf_cpu']:>9.0f}")
     return 0
 
 

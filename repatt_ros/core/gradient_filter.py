@@ -133,4 +133,3 @@ def block_step(block_sum, fill, primed, prev_mean, gradient, reading, q):
         block_sum = 0.0
         c = 0
     return block_sum, c, primed, prev_mean, gradient
-

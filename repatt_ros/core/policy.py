@@ -46,10 +46,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from repatt_ros.core.gradient_filter import (block_step, filter_reset, filter_update, FilterState,  # noqa: F401
-                                            make_filter_state)
+from repatt_ros.core.gradient_filter import (block_step, filter_reset, filter_update,  # noqa: F401
+                                             FilterState, make_filter_state)
 from repatt_ros.core.jit import njit
-from repatt_ros.core.options import (ACQUIRING, AVOID_NORMAL, AVOIDING, COMBINE_OVERRIDE, FILTER_BLOCK,  # noqa: F401
+from repatt_ros.core.options import (ACQUIRING, AVOID_NORMAL, AVOIDING, COMBINE_OVERRIDE,  # noqa: F401
+                                     FILTER_BLOCK,
                                      HOMING, HOMING_FULL_OR_EMPTY_VIEW, HOMING_FULL_OR_TIMEOUT,
                                      RESTART_TURN, SEARCHING, STATE_NAMES)
 from repatt_ros.core.streams import rng_at

@@ -114,6 +114,7 @@ class SoundScratch(NamedTuple):
     cell: np.ndarray     # int [n_r], grid cell of each receiver
     start: np.ndarray    # int [cells + 1], CSR offsets of the cells' runs in ``order``
     fill: np.ndarray     # int [cells], next free slot of each cell while sorting
+    amp: np.ndarray      # float [n_r, n_r] (empty from GRID_MIN_RECEIVERS on), robot-to-robot amplitudes
 
 
 def grid_cells_bound(width, height, c_max) -> int:
@@ -129,9 +130,10 @@ def grid_cells_bound(width, height, c_max) -> int:
 
 def make_sound_scratch(n_r: int, cells: int) -> SoundScratch:
     """Work arrays for ``n_r`` receivers and a receiver grid of at most ``cells`` cells."""
+    m = n_r if n_r < GRID_MIN_RECEIVERS else 0
     return SoundScratch(sum_sq=np.zeros((n_r, 2)), arow=np.zeros(n_r), order=np.zeros(n_r, dtype=np.int64),
                         cell=np.zeros(n_r, dtype=np.int64), start=np.zeros(cells + 1, dtype=np.int64),
-                        fill=np.zeros(cells, dtype=np.int64))
+                        fill=np.zeros(cells, dtype=np.int64), amp=np.zeros((m, m)))
 
 
 def _scratch_for(scratch, rx, ry, c_max):
@@ -157,9 +159,10 @@ if _overload is not None:  # pragma: no branch - depends on the install
     @_overload(make_sound_scratch)
     def _make_sound_scratch_compiled(n_r, cells):
         def impl(n_r, cells):
+            m = n_r if n_r < GRID_MIN_RECEIVERS else 0
             return SoundScratch(np.zeros((n_r, 2)), np.zeros(n_r), np.zeros(n_r, dtype=np.int64),
                                 np.zeros(n_r, dtype=np.int64), np.zeros(cells + 1, dtype=np.int64),
-                                np.zeros(cells, dtype=np.int64))
+                                np.zeros(cells, dtype=np.int64), np.zeros((m, m)))
         return impl
 
     @_overload(_scratch_for)
@@ -205,6 +208,66 @@ def _add_run(j, xj, yj, b0, b1, rx, ry, order, lo, hi, skip_self, c_max, c2, p, 
             out[i, 1] += a
             if noisy:
                 sum_sq[i, 1] += a * a
+
+
+@njit(inline="always")
+def _pairs_once(rx, ry, ex, ey, skip_self, amp):
+    """Return True when the receivers are the first emitters (robots hearing robots) and ``amp`` fits them.
+
+    Then robot j's amplitude at robot i is robot i's at robot j (the same distance, bit
+    for bit: the coordinate differences are exact negatives), so each pair is computed once.
+    """
+    n_r = rx.shape[0]
+    if not skip_self or amp.shape[0] != n_r or ex.shape[0] < n_r:
+        return False
+    for i in range(n_r):
+        if rx[i] != ex[i] or ry[i] != ey[i]:
+            return False
+    return True
+
+
+@njit(inline="always")
+def _robot_pairs(rx, ry, e_on, c_max, c2, p, noisy, out, sum_sq, amp):
+    """Add the robots' terms of eq 2 when every robot is a receiver and an emitter (:func:`_pairs_once`).
+
+    The amplitude of each pair of robots of which one broadcasts is computed once into ``amp``
+    (``source_amplitude``; 0 beyond ``c_max`` and on the diagonal); then each receiver adds its
+    terms in emitter index order, as :func:`_add_run` does (a pair out of range adds exactly
+    +0.0 to a sum of non-negative terms: the same bits as skipping it).
+    """
+    n_r = rx.shape[0]
+    for i in range(n_r):
+        amp[i, i] = 0.0
+        on_i = e_on[i, 0] or e_on[i, 1]
+        xi = rx[i]
+        yi = ry[i]
+        for j in range(i + 1, n_r):
+            if on_i or e_on[j, 0] or e_on[j, 1]:
+                dx = rx[j] - xi
+                dy = ry[j] - yi
+                d2 = dx * dx + dy * dy
+                a = 0.0
+                if d2 <= c2:
+                    d = math.sqrt(d2)
+                    if d <= c_max:
+                        a = source_amplitude(d, p)
+                amp[i, j] = a
+                amp[j, i] = a
+    for j in range(n_r):
+        b0 = e_on[j, 0]
+        b1 = e_on[j, 1]
+        if not (b0 or b1):
+            continue
+        for i in range(n_r):
+            a = amp[i, j]
+            if b0:
+                out[i, 0] += a
+                if noisy:
+                    sum_sq[i, 0] += a * a
+            if b1:
+                out[i, 1] += a
+                if noisy:
+                    sum_sq[i, 1] += a * a
 
 
 @njit(inline="always")
@@ -300,7 +363,11 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
             return
         for i in range(n_r):
             order[i] = i
-        for j in range(ex.shape[0]):
+        first = 0
+        if _pairs_once(rx, ry, ex, ey, skip_self, ws.amp):
+            _robot_pairs(rx, ry, e_on, c_max, c2, p, noisy, out, sum_sq, ws.amp)
+            first = n_r
+        for j in range(first, ex.shape[0]):
             if e_on[j, 0] or e_on[j, 1]:
                 _add_run(j, ex[j], ey[j], e_on[j, 0], e_on[j, 1], rx, ry, order, 0, n_r, skip_self,
                          c_max, c2, p, noisy, out, sum_sq)

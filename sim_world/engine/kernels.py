@@ -85,8 +85,9 @@ class World(NamedTuple):
     fine_id: np.ndarray      # int [m], target index in each slot
     slot_of: np.ndarray      # int [m], slot of each target
     nearest: np.ndarray      # int [n], scratch: nearest visible target of each robot (-1: none)
-    cos_h: np.ndarray        # float [n], cos(heading), recomputed when the heading changes
+    cos_h: np.ndarray        # float [n], cos(heading), recomputed when a robot drives on a changed heading
     sin_h: np.ndarray        # float [n], sin(heading)
+    trig_stale: np.ndarray   # bool [n], the heading changed since cos_h / sin_h were computed
     rg_size: float           # m, side of the cells of the robot grid (>= the contact distance 2 r)
     rg_ncx: int
     rg_ncy: int
@@ -218,7 +219,8 @@ def make_world(scn, p):
         fine_x=t[fine_id, 0].astype(float).copy() if m else np.zeros(0),
         fine_y=t[fine_id, 1].astype(float).copy() if m else np.zeros(0),
         fine_id=fine_id, slot_of=slot_of, nearest=np.full(n, -1, dtype=np.int64),
-        cos_h=np.cos(heading), sin_h=np.sin(heading), rg_size=float(rg_size), rg_ncx=rg_ncx,
+        cos_h=np.cos(heading), sin_h=np.sin(heading), trig_stale=np.zeros(n, dtype=np.bool_),
+        rg_size=float(rg_size), rg_ncx=rg_ncx,
         rg_ncy=rg_ncy, rg_head=rg_head, rg_next=rg_next, rg_prev=rg_prev, rg_cell=rg_cell,
         obstacles=np.asarray(scn.obstacle_xyr, dtype=float).reshape(-1, 3),
         ex=ex, ey=ey, e_on=e_on, counters=counters,
@@ -476,8 +478,8 @@ def apply_requests(w, cmd, p):
 def move(w, cmd, p):
     """Integrate the commands for one step; refused moves become bumps (module docstring).
 
-    The heading's cosine and sine are kept per robot and recomputed only when the
-    heading changes (the same values: ``math.cos`` of the same heading).  The robots
+    The heading's cosine and sine are kept per robot and recomputed only when the robot
+    drives after its heading changed (the same values: ``math.cos`` of the same heading).  The robots
     that might block a move are found in the robot grid (cells of side >= 2 r around
     the new position); the first blocking robot in index order gives the normal, as a
     scan over every robot would.
@@ -494,17 +496,21 @@ def move(w, cmd, p):
     n = px.shape[0]
     r = p.radius
     contact2 = (2.0 * r) * (2.0 * r)
+    trig_stale = w.trig_stale
     for i in range(n):
         bumped[i] = False
         old = heading[i]
         h = wrap_angle(old + angular[i] * dt)
         heading[i] = h
         if h != old:
-            cos_h[i] = math.cos(h)
-            sin_h[i] = math.sin(h)
+            trig_stale[i] = True
         step = linear[i] * dt
         if step == 0.0:
             continue
+        if trig_stale[i]:   # a robot rotating in place needs no trigonometry until it drives
+            cos_h[i] = math.cos(h)
+            sin_h[i] = math.sin(h)
+            trig_stale[i] = False
         x = px[i]
         y = py[i]
         nx = x + step * cos_h[i]
