@@ -99,6 +99,7 @@ Differences from the kinematic engine
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 import time
 from typing import NamedTuple
@@ -115,6 +116,19 @@ from sim_world.engine.simulation import ConservationError
 from sim_world.rules import (add_band_time, band_fractions, deposit_allowed, emitter_table, finish_allowed,
                              nearest_within, nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach)
 from sim_world.scenario import build_scenario
+
+
+class _DirectClient(BulletClient):
+    """A :class:`BulletClient` on a headless (DIRECT) simulation, connected without ``options``.
+
+    ``BulletClient`` passes ``options=''``, which pybullet's C code splits and prints as
+    ``argv[0]=`` on stdout (breaking ``--json`` output); ``connect(DIRECT)`` prints nothing.
+    """
+
+    def __init__(self):
+        self._shapes = {}
+        self._pid = os.getpid()
+        self._client = pybullet.connect(pybullet.DIRECT)
 
 GRAVITY = 9.81                # m/s^2
 PHYSICS_DT = 1.0 / 120.0      # s, the physics step aimed at (the control period is split evenly: 3
@@ -191,7 +205,7 @@ class BulletWorld:
         self.scenario = scn = build_scenario(params, self.rng, self.seed)
         self.substeps = max(1, int(round(self.p.dt / physics_dt)))
         self.physics_dt = self.p.dt / self.substeps  # s
-        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        self.client = _DirectClient()
         c = self.client
         c.resetSimulation()
         c.setGravity(0.0, 0.0, -GRAVITY)
