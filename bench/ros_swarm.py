@@ -66,7 +66,7 @@ def swarm(robots: int, sim_time: float, workers: int, world_size: float = 50.0, 
         log_bytes = (Path(tmp) / "run.mcap").stat().st_size if record else None
     if proc.returncode != 0:
         raise RuntimeError(proc.stderr[-2000:])
-    s = json.loads(proc.stdout.strip().splitlines()[-1])
+    s = json.loads(proc.stdout)
     ms = 1e3 * s["sim_time"] / s["real_time_factor"] / s["steps"]
     out = {"real_time_factor": round(s["real_time_factor"], 3), "robots": robots,
            "world_size_m": world_size, "targets": targets,
@@ -133,7 +133,7 @@ def live_run(robots: int, sim_time: float, live: str) -> dict:
     reader.join()
     if proc.returncode != 0:
         raise RuntimeError(f"{live}: exit {proc.returncode}: {counts.get('stderr', '')[-2000:]}")
-    s = json.loads(out.strip().splitlines()[-1])
+    s = json.loads(out)
     run_wall = s["sim_time"] / s["real_time_factor"]
     return {"wall_time_s": round(s["wall_time"], 2), "run_wall_s": round(run_wall, 2),
             "cpu_s": round(usage.ru_utime + usage.ru_stime, 2), "steps": s["steps"],

@@ -92,7 +92,7 @@ def run_child(model: str, n: int, sim_seconds: float, seed: int, cpu) -> dict:
         proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
     if proc.returncode != 0:
         raise SystemExit(f"scale child {model} n={n} failed:\n{proc.stderr[-2000:]}")
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return json.loads(proc.stdout)       # one JSON document: nothing else on stdout
 
 
 def main(argv=None):

@@ -71,7 +71,7 @@ def run_ros(seed: int) -> dict:
     if proc.returncode != 0:
         raise RuntimeError(f"seed {seed}: repatt-swarm exited {proc.returncode}: "
                            f"{proc.stderr.strip().splitlines()[-1:]}")
-    r = json.loads(proc.stdout.strip().splitlines()[-1])
+    r = json.loads(proc.stdout)          # one JSON document: nothing else on stdout
     return {"platform": "ros", "seed": seed, "t": r["t90"], "censored": r["censored"],
             "delivered": r["delivered"], "sim_time": r["sim_time"],
             "wall_time": round(r["wall_time"], 3)}

@@ -70,7 +70,7 @@ def run_one(definition, algorithm, variant, rep, time_cap):
     if proc.returncode != 0:
         raise RuntimeError(f"{algorithm} rep {rep}: repatt-swarm exited {proc.returncode}: "
                            f"{proc.stderr.strip().splitlines()[-1:]}")
-    s = json.loads(proc.stdout.strip().splitlines()[-1])
+    s = json.loads(proc.stdout)          # one JSON document: nothing else on stdout
     row = {"platform": "ros", "algorithm": algorithm, "cell": f"ros/{algorithm}", "rep": rep,
            "seed": seed, "variant": variant, "sim_time": s["sim_time"],
            "wall_time": round(s["wall_time"], 3), "real_time_factor": round(s["real_time_factor"], 3)}

@@ -95,7 +95,7 @@ def import_report(module: str, extra_path: str | None = None, jit: bool = False,
                           capture_output=True, text=True, timeout=timeout)
     if proc.returncode != 0:
         return {"error": f"exit {proc.returncode}: {proc.stderr[-2000:]}", "loaded": {}}
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return json.loads(proc.stdout)
 
 
 def _matches(name: str, prefixes) -> bool:

@@ -60,7 +60,7 @@ def listed(stdout):
 
 def sim_result(stdout):
     """Return repatt-sim's JSON line as a dict, less the wall time."""
-    out = json.loads(stdout.strip().splitlines()[-1])
+    out = json.loads(stdout)
     out.pop("wall_time")
     return out
 

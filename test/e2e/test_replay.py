@@ -32,7 +32,7 @@ def log(tmp_path_factory):
          "--record", str(out), "--json", "--domain-id", os.environ["ROS_DOMAIN_ID"]],
         capture_output=True, text=True, timeout=240, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert json.loads(proc.stdout.strip().splitlines()[-1])["steps"] == STEPS
+    assert json.loads(proc.stdout)["steps"] == STEPS
     return out
 
 

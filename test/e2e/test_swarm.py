@@ -25,7 +25,7 @@ def run_swarm(tmp_path, name, seed):
          "--record", str(out), "--json", "--domain-id", os.environ["ROS_DOMAIN_ID"]],
         capture_output=True, text=True, timeout=240, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    return json.loads(proc.stdout.strip().splitlines()[-1]), out
+    return json.loads(proc.stdout), out
 
 
 def odom_series(path):
@@ -78,7 +78,7 @@ def test_small_swarm_reaches_its_goal_logs_every_topic_and_repeats(tmp_path):
     for name in ("a", "b"):
         proc = swarm([*GOAL_ARGS, "--seed", "2", "--out", str(tmp_path / name), "--json"])
         assert proc.returncode == 0, proc.stderr[-2000:]
-        summary = json.loads(proc.stdout.strip().splitlines()[-1])
+        summary = json.loads(proc.stdout)
         assert summary == json.loads((tmp_path / name / "summary.json").read_text())
         runs.append(summary)
     a, b = runs
@@ -129,7 +129,7 @@ def test_processes_and_workers_run_the_same_lockstep_swarm(tmp_path):
                         ("inline", ["--workers", "0"]), ("inline_dds", ["--no-local-bus"])):
         proc = swarm([*args, *extra, "--record", str(tmp_path / f"{mode}.mcap")])
         assert proc.returncode == 0, proc.stderr[-2000:]
-        s = json.loads(proc.stdout.strip().splitlines()[-1])
+        s = json.loads(proc.stdout)
         assert s["processes"] == {"processes": 3, "workers": 3, "inline": 1, "inline_dds": 1}[mode]
         series[mode] = odom_xy(tmp_path / f"{mode}.mcap")
     assert len(series["inline"]) == 2 * 121

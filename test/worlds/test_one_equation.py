@@ -182,7 +182,7 @@ def _run_child(mode: str) -> dict:
     proc = subprocess.run([sys.executable, __file__, mode], env=env, capture_output=True, text=True,
                           timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return json.loads(proc.stdout)
 
 
 @pytest.fixture(scope="module")
