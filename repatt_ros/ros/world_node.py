@@ -241,6 +241,9 @@ class WorldNode(SchemaNode):
         self.expected_subscribers = 1
         self.delivered_series: list[tuple[float, int]] = []   # (sim time s, delivered) at changes
         self.sent = 0          # messages published
+        #: messages published per topic (full names; the observations counted once per robot
+        #: and topic whichever way they went: DDS, the local bus)
+        self.published: dict[str, int] = {itf.ARENA_MARKERS_TOPIC: 1}
         self.received = 0      # command messages consumed by steps
         self.laggards: dict[int, list[str]] = {}   # robot -> missing topics, at the last report
         self.failed: str | None = None
@@ -442,8 +445,12 @@ class WorldNode(SchemaNode):
     def _sim_ns(self) -> int:
         return int(round(self.world.steps * self.dt * 1e9))
 
+    def _count(self, topic: str, n: int = 1) -> None:
+        self.published[topic] = self.published.get(topic, 0) + n
+
     def _publish_diagnostics(self, laggards: str) -> None:
         """Publish the world's status: its steps, rates and ``laggards`` (robots it waits for)."""
+        self._count("/diagnostics")
         self.diagnostics.publish(self._sim_ns() * 1e-9, self.world.steps, {}, laggards,
                                  stamp=self.stamp())
 
@@ -476,6 +483,8 @@ class WorldNode(SchemaNode):
         tap = self.tap
         clock = cdr.clock(stamp_ns)
         self.clock_pub.publish(clock)
+        count = self._count
+        count(CLOCK_TOPIC)
         if tap is not None:
             tap(CLOCK_TOPIC, clock)
         sent = 2
@@ -489,11 +498,14 @@ class WorldNode(SchemaNode):
                                                        self.lockstep)
                 for topic, value in values:
                     bus.publish(names[topic], value)
+                    count(names[topic])
                 sent += len(values)
                 if tap is None and i not in heard:
                     continue                 # nobody needs this robot's bytes
             msgs = itf.observation_cdr(obs, i, stamp_ns, w.velocity(i), self._odom_cdr[i], self.lockstep)
             for topic, raw in msgs:          # the bytes: a recorder, DDS (outside listeners)
+                if i not in local:
+                    count(names[topic])
                 if i not in local or (i, topic) in outside:
                     pubs[topic].publish(raw)
                 if tap is not None:
@@ -502,6 +514,7 @@ class WorldNode(SchemaNode):
                 sent += len(msgs)
         delivered = cdr.int32(int(w.delivered))
         self.delivered_pub.publish(delivered)
+        count(DELIVERED_TOPIC)
         if tap is not None:
             tap(DELIVERED_TOPIC, delivered)
         self.timing["observe"] += t1 - t0
@@ -510,6 +523,7 @@ class WorldNode(SchemaNode):
         if self.markers_every and w.steps % self.markers_every == 0 and \
                 self.markers_pub.get_subscription_count():       # built only for a viewer or recorder
             self.markers_pub.publish(self.markers(obs, self.stamp()))
+            count(MARKERS_TOPIC)
             self.sent += 1
         if bus is not None:              # the robots of this process take their observations now
             bus.pump()

@@ -20,6 +20,13 @@ and parallel runs do not cross-talk.  Where the controllers run:
 * ``--processes``: one process per robot (``python -m repatt_ros.ros.controller_node``), as
   on real robots.
 
+``--free-running``: the world steps on the wall clock at ``robot.control_rate`` with the
+latest commands (world and controllers with ``lockstep`` false), as real robots do; a robot
+that got no ``cmd_vel`` for ``cmd_vel_timeout`` s stands still (the world's watchdog).
+``--respawn`` (free-running, controller processes): a controller process that exits is
+started again with the same command line, one line on stderr, and listed in the summary's
+``respawns``; without it a dead controller stops the swarm (exit 1).
+
 It shows progress (delivered / goal, sim time, real-time factor), stops at the goal or
 the time cap, shuts every process down cleanly (also on Ctrl-C / SIGTERM, exit 130;
 when a child dies it says which, with the tail of its log, and exits 1), and prints a
@@ -65,6 +72,13 @@ def build_parser():
     ap.add_argument("--snapshot", help="write a PNG of the final state here")
     ap.add_argument("--out", help="folder: run.mcap, summary.json and snapshot.png (unless given)")
     ap.add_argument("--processes", action="store_true", help="one process per robot")
+    ap.add_argument("--free-running", action="store_true",
+                    help="the world steps on the wall clock (robot.control_rate) with the latest "
+                         "commands instead of waiting for every controller (lockstep); a robot "
+                         "whose controller is silent is stopped by the world's cmd_vel watchdog")
+    ap.add_argument("--respawn", action="store_true",
+                    help="start a controller process that exits again (as a launch file's "
+                         "respawn=True); needs --free-running and --processes or --workers K")
     ap.add_argument("--workers", type=int, default=0,
                     help="extra controller processes in composed mode (default 0: composed with "
                          "the world in this process, the fastest here: bench/ros_swarm.py)")
@@ -105,6 +119,10 @@ def _check_args(args) -> str | None:
         return "--workers must be >= 0"
     if args.live is not None and not 0 <= args.live <= 65535:
         return "--live PORT must be in 0..65535"
+    if args.respawn and not args.free_running:
+        return "--respawn needs --free-running (a lockstep world waits for the dead controller)"
+    if args.respawn and not (args.processes or args.workers > 0):
+        return "--respawn needs controller processes: --processes or --workers K"
     if args.out:
         out = Path(args.out)
         args.record = args.record or str(out / "run.mcap")
@@ -133,6 +151,7 @@ def _world_node(args, world_overrides: str):
         "robots": args.robots, "targets": args.targets, "world_size": args.world_size,
         "distribution": args.distribution, "variant": args.variant, "comm": args.comm,
         "queue": args.queue, "seed": args.seed, "realtime": args.realtime,
+        "lockstep": not args.free_running,
         "overrides": world_overrides}.items()])
 
 
@@ -148,8 +167,8 @@ def _executor():
 class _Run:
     """What a run holds until it ends: nodes of this process, controllers, recorder, live view."""
 
-    def __init__(self):
-        self.nodes, self.recorder, self.children = [], None, Children()
+    def __init__(self, respawn: bool = False):
+        self.nodes, self.recorder, self.children = [], None, Children(respawn)
         self.live = None
 
     def close(self) -> None:
@@ -215,6 +234,9 @@ def _swarm(args, values: dict, world_overrides: str, run: _Run) -> int:
     if run.recorder is not None:       # the taps ran inside the publishers' messages_out
         timings += [run.recorder.timing, {"messages_out": -run.recorder.tap_seconds}]
     summary = summarise(args, world, t90, goal, mode, 1 + len(run.children.procs), times, timings)
+    summary["respawns"] = run.children.respawns
+    if run.recorder is not None:
+        summary["recording"] = run.recorder.stats()
     report(args, world, summary, times)
     return 0
 
@@ -233,7 +255,7 @@ def main(argv=None) -> int:
         return _fail(str(exc))
     StopFlag.install()
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    run = _Run()
+    run = _Run(args.respawn)
     try:
         return _swarm(args, values, world_overrides, run)
     except KeyboardInterrupt:

@@ -54,6 +54,13 @@ class Progress:
                                      f"{sim_time / max(run_wall, MIN_WALL_S):.2f}x real time")
         self.bar.refresh()
 
+    def write(self, line: str) -> None:
+        """Print ``line`` on stderr (above the progress bar when there is one)."""
+        if self.bar is not None:
+            self.bar.write(line, file=sys.stderr)
+        else:
+            sys.stderr.write(line + "\n")
+
     def close(self, delivered: int | None = None) -> None:
         if self.bar is None:
             return
@@ -69,7 +76,8 @@ def run_loop(executor, world_node, children, goal: int | None, time_cap: float,
     Returns (T90 in simulated s or None, ``perf_counter`` at the world's first step or 0.0).
 
     Raises KeyboardInterrupt on SIGINT / SIGTERM (:class:`StopFlag`) and
-    :class:`ControllerDied` (after closing the progress bar) when a controller process exits.
+    :class:`ControllerDied` (after closing the progress bar) when a controller process exits
+    (with ``children.respawn``: started again instead, one line on stderr).
     """
     w = world_node.world
     t90 = None
@@ -87,7 +95,10 @@ def run_loop(executor, world_node, children, goal: int | None, time_cap: float,
             return t90, t_start
         if now - last > CHECK_PERIOD_S:
             last = now
-            died = children.death_report(w.time)
+            if children.respawn:
+                for line in children.respawn_dead(w.time):
+                    progress.write(f"repatt-swarm: {line}")
+            died = None if children.respawn else children.death_report(w.time)
             if died:
                 progress.close()
                 raise ControllerDied(died)

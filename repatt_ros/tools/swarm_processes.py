@@ -84,19 +84,48 @@ def _die_with_parent():
 class Children:
     """Controller processes: started in their own process group (Ctrl-C reaches this one only).
 
-    Logs in a temporary folder, stopped with SIGINT then SIGKILL.
+    Logs in a temporary folder, stopped with SIGINT then SIGKILL.  ``respawn`` (as a launch
+    file's ``respawn=True``): :meth:`respawn_dead` starts a child that exited again, with the
+    same command line (its log appended to); :attr:`respawns` lists each restart.
     """
 
-    def __init__(self):
+    def __init__(self, respawn: bool = False):
         self.procs: list[tuple[str, subprocess.Popen, Path]] = []
         self.logdir = Path(tempfile.mkdtemp(prefix="repatt-swarm-"))
+        self.respawn = respawn
+        self.argv: dict[str, list[str]] = {}
+        #: one entry per restart: {name, pid, exit_code, sim_time_s, new_pid}
+        self.respawns: list[dict] = []
 
-    def start(self, name: str, argv: list[str]) -> None:
+    def _popen(self, name: str, argv: list[str], mode: str) -> tuple[subprocess.Popen, Path]:
         log = self.logdir / f"{name}.log"
-        with open(log, "wb") as f:
+        with open(log, mode) as f:
             proc = subprocess.Popen(argv, stdout=f, stderr=subprocess.STDOUT, env=os.environ.copy(),
                                     process_group=0, preexec_fn=_die_with_parent)
+        return proc, log
+
+    def start(self, name: str, argv: list[str]) -> None:
+        proc, log = self._popen(name, argv, "wb")
+        self.argv[name] = list(argv)
         self.procs.append((name, proc, log))
+
+    def respawn_dead(self, sim_time: float) -> list[str]:
+        """Start every child that has exited again; return one line per restart.
+
+        ``sim_time``: the world's time now (s), recorded in :attr:`respawns`.
+        """
+        lines = []
+        for k, (name, proc, _) in enumerate(self.procs):
+            code = proc.poll()
+            if code is None:
+                continue
+            new, log = self._popen(name, self.argv[name], "ab")
+            self.procs[k] = (name, new, log)
+            self.respawns.append({"name": name, "pid": proc.pid, "exit_code": code,
+                                  "sim_time_s": round(sim_time, 3), "new_pid": new.pid})
+            lines.append(f"controller process {name} (pid {proc.pid}) exited with code {code} at "
+                         f"sim time {sim_time:.2f} s; started again (pid {new.pid})")
+        return lines
 
     def dead(self):
         """(name, pid, exit code, log tail) of the first child that has exited, or None."""
@@ -168,7 +197,7 @@ def controller_values(args, extra: dict) -> dict:
     """Return the controller parameters every robot gets (besides robot_id), validated and typed."""
     from repatt_ros.ros.node_params import check_values
     return check_values("controller_node", {
-        "seed": args.seed, "lockstep": True, "use_sim_time": True,
+        "seed": args.seed, "lockstep": not getattr(args, "free_running", False), "use_sim_time": True,
         "controller.variant": args.variant, "signal.comm": args.comm, "signal.queue": args.queue,
         **extra})
 
@@ -210,6 +239,6 @@ def start_controllers(args, values: dict, children: Children, nodes: list) -> st
                                                "frame_prefix": itf.robot_frame_prefix(i),
                                                **values}.items()]))
     nodes += mine
-    if not getattr(args, "no_batch", False):
+    if not getattr(args, "no_batch", False) and not getattr(args, "free_running", False):
         LockstepBatch(mine)                      # their cores step in one call
     return "composed"

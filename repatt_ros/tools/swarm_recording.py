@@ -128,6 +128,9 @@ class WriterProcess:
         self.reports: collections.deque = collections.deque()
         self.closed: int | None = None        # messages written, once the writer closed the file
         self.sent = 0                         # items through the pipe so far (the sender thread's)
+        self.waits = 0                        # times put() waited for the writer (queue full)
+        self.waited_s = 0.0                   # s of wall time put() waited in all
+        self.longest_wait_s = 0.0             # s of wall time of the longest wait
         self._closing = False
         self._done = False                    # the sender thread has finished
         self._wake_r, self._wake_w = os.pipe()
@@ -158,8 +161,13 @@ class WriterProcess:
             self._poke()
         elif n > WRITER_QUEUE:
             self._poke()
+            t0 = time.perf_counter()
             while len(self.queue) > WRITER_QUEUE and not self._done:
                 time.sleep(0.001)
+            waited = time.perf_counter() - t0
+            self.waits += 1
+            self.waited_s += waited
+            self.longest_wait_s = max(self.longest_wait_s, waited)
 
     def _pump(self) -> None:
         """Run the sender thread: batches to the writer, "close" when asked, the writer's reports."""
@@ -283,6 +291,16 @@ class Recorder:
                 self.failed = body[0]
                 if self.on_failure is not None:
                     self.on_failure(body[0])
+
+    def stats(self) -> dict:
+        """Return ``{messages, waits, waited_s, longest_wait_s}``: messages handed to the writer.
+
+        And how often / how long (s of wall time) the run waited for it (its queue of
+        :data:`WRITER_QUEUE` messages full: back-pressure, nothing dropped).
+        """
+        w = self.writer
+        return {"messages": self.count, "waits": w.waits, "waited_s": round(w.waited_s, 3),
+                "longest_wait_s": round(w.longest_wait_s, 3)}
 
     def metadata(self, name: str, values: dict) -> None:
         """Write a metadata record."""

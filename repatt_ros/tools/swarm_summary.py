@@ -87,6 +87,8 @@ def summarise(args, world_node, t90, goal, mode: str, processes: int, times: Wal
             "distribution": args.distribution, "comm": args.comm, "queue": args.queue,
             "world_size": args.world_size, "mode": mode, "processes": processes,
             "dropped_inputs": dropped_inputs(world_node),
+            "published": dict(sorted(world_node.published.items())),
+            "free_running": bool(getattr(args, "free_running", False)),
             "domain_id": int(os.environ["ROS_DOMAIN_ID"]), "record": args.record,
             "snapshot": args.snapshot}
 
