@@ -88,6 +88,9 @@ def _args(argv):
 
 
 def _commit() -> str:
+    """Return the commit of this tree (``SOAK_COMMIT`` when run from an export of one), "-dirty" if changed."""
+    if os.environ.get("SOAK_COMMIT"):
+        return os.environ["SOAK_COMMIT"]
     try:
         head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
                               text=True, check=True).stdout.strip()
