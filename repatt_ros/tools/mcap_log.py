@@ -312,10 +312,17 @@ class McapRecorder:
         self.count += 1
 
     def metadata(self, name: str, values: dict) -> None:
-        """Write a metadata record (string keys and values; others are JSON-encoded)."""
+        """Write a metadata record (string keys and values; others are JSON-encoded).
+
+        With a ``crc32`` key (:func:`repatt_ros.tools.mcap_records.metadata_crc`): no CRC of
+        MCAP covers a metadata record, so the reader can tell a damaged one.
+        """
         import json
-        self._guarded(self._writer.add_metadata, name,
-                      {str(k): v if isinstance(v, str) else json.dumps(v) for k, v in values.items()})
+        from repatt_ros.tools.mcap_records import metadata_crc
+        record = {str(k): v if isinstance(v, str) else json.dumps(v) for k, v in values.items()
+                  if k != "crc32"}
+        record["crc32"] = metadata_crc(record)
+        self._guarded(self._writer.add_metadata, name, record)
 
     def close(self) -> None:
         """Write the last chunk and the summary section (statistics, chunk indexes) and close.

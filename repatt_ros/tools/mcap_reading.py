@@ -1,39 +1,47 @@
-"""Reading MCAP logs: one reader for every tool, indexed, validated, damage named.
+"""Reading MCAP logs: one reader for every tool, checked, never misread, damage named.
 
 :class:`McapLog` is the one way the project reads an MCAP file (``repatt-replay``,
-``repatt-fit-sound``, the scripts, through :func:`repatt_ros.tools.mcap_log.read_messages`):
+``repatt-fit-sound``, the scripts, through :func:`repatt_ros.tools.mcap_log.read_messages`).
+Nothing read from the file is used before it is checked against the bytes there
+(:mod:`repatt_ros.tools.mcap_records`), and no message is yielded from data that did not
+validate:
 
-* with a summary section (validated by its CRC in the footer) the topics, types, counts
-  and time range come from it without reading a message, and :meth:`McapLog.messages`
-  decompresses only the chunks that hold the wanted topics and picks their messages out by
-  the chunks' message indexes (``ros2 bag info`` / the mcap reader's way);
-* every chunk read is validated (its record against the chunk index, decompression, its
-  uncompressed CRC): a damaged chunk is left out and named in :attr:`McapLog.damaged`
-  (:class:`Damage`: its log-time range from the chunk index, in ns);
-* without a usable summary (a writer killed or out of disk space) the file is read as a
-  stream of records up to the last complete one, chunks validated the same way, and
-  :attr:`McapLog.notes` says how much was left unread.
+* with a summary section whose CRC (in the footer) holds and whose chunk indexes point
+  into the data section, the topics, types and time range come from it, and
+  :meth:`McapLog.messages` decompresses only the chunks that hold the wanted topics;
+* every chunk read is validated (its record against its index, decompression bounded by
+  the size it claims, its uncompressed CRC, the framing of every record in it): a damaged
+  chunk is left out and named in :attr:`McapLog.damaged` (:class:`Damage`: its log-time
+  range, its byte offset, why);
+* the messages of a chunk are taken from the validated chunk itself; its message indexes
+  (which no CRC covers) are checked against it by :meth:`McapLog.verify`, and a damaged
+  one is named in :attr:`McapLog.repaired` (nothing lost);
+* without a usable summary (a writer killed, the summary or footer damaged, a summary
+  without a CRC) the file is read as a stream of records: chunks validated the same way;
+  where the record framing is broken the reader resynchronises at the next chunk that
+  validates, naming the bytes skipped (log time between the chunks around them); a file
+  that ends mid-record is read up to its last complete record, and :attr:`McapLog.notes`
+  says how much was left unread.
 
 :func:`damage_warnings` turns what a read found into :class:`DamagedLog` /
-:class:`TruncatedLog` warnings.  Times are log times in ns (the world's sim time for
-``repatt-swarm --record``).
+:class:`TruncatedLog` warnings, one per damaged region.  Times are log times in ns (the
+world's sim time for ``repatt-swarm --record``), offsets bytes from the start of the file.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 import heapq
-import io
+import mmap
 from pathlib import Path
 import struct
 from typing import Iterable, Iterator
 import warnings
 import zlib
 
-MAGIC = b"\x89MCAP0\r\n"
-_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_MESSAGE_INDEX = 0x03, 0x04, 0x05, 0x06, 0x07
+from repatt_ros.tools import mcap_records as rec
+from repatt_ros.tools.mcap_records import Bad, MAGIC  # noqa: F401 - MAGIC: re-exported
+
 _FOOTER = struct.Struct("<BQQQI")        # opcode, length, summary_start, summary_offset_start, crc
-_MESSAGE = struct.Struct("<BQHIQQ")      # opcode, length, channel_id, sequence, log_time, publish_time
-_CHUNK_HEAD = struct.Struct("<BQQQQI")   # opcode, length, start, end, uncompressed_size, crc
 
 
 class TruncatedLog(UserWarning):
@@ -41,140 +49,121 @@ class TruncatedLog(UserWarning):
 
 
 class DamagedLog(UserWarning):
-    """A chunk of the log failed validation (CRC, decompression, framing) and was left out."""
+    """A region of the log failed validation (CRC, decompression, framing) and was left out."""
 
 
 @dataclass(frozen=True)
 class Damage:
-    """A chunk left out: log times ``start_ns`` .. ``end_ns`` (ns), at byte ``offset``."""
+    """A damaged region: log times ``start_ns`` .. ``end_ns`` (ns; None: the end of the log), at byte ``offset``.
+
+    ``lost``: the messages there were left out (a chunk, or bytes skipped to the next chunk);
+    False: a message index, its chunk's messages read from the chunk itself.
+    """
 
     start_ns: int
-    end_ns: int
+    end_ns: int | None
     offset: int
     reason: str
+    lost: bool = True
 
     def describe(self) -> str:
         """``log time A-B s (chunk at byte N): reason``."""
-        return (f"log time {self.start_ns * 1e-9:.3f}-{self.end_ns * 1e-9:.3f} s "
-                f"(chunk at byte {self.offset}): {self.reason}")
+        end = "end" if self.end_ns is None else f"{self.end_ns * 1e-9:.3f}"
+        what = "chunk" if self.lost else "message index"
+        return (f"log time {self.start_ns * 1e-9:.3f}-{end} s ({what} at byte {self.offset}): "
+                f"{self.reason}")
 
     def as_dict(self) -> dict:
-        """Return ``{start_s, end_s, offset, reason}`` (s of log time) for ``--json``."""
-        return {"start_s": round(self.start_ns * 1e-9, 9), "end_s": round(self.end_ns * 1e-9, 9),
-                "offset": self.offset, "reason": self.reason}
-
-
-class _Bad(Exception):
-    """A chunk that does not validate (the message says why)."""
-
-
-def _decompress(compression: str, data: bytes, size: int, crc: int) -> bytes:
-    """Return the uncompressed records of a chunk, checked against ``size`` (bytes) and ``crc``."""
-    try:
-        if compression == "zstd":
-            import zstandard
-            out = zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
-        elif compression == "lz4":
-            import lz4.frame
-            out = lz4.frame.decompress(data)
-        elif compression == "":
-            out = bytes(data)
-        else:
-            raise _Bad(f"unknown compression {compression!r}")
-    except _Bad:
-        raise
-    except Exception as exc:  # noqa: BLE001 - zstd / lz4 errors: the data is damaged
-        raise _Bad(f"{compression} decompression failed ({' '.join(str(exc).split()) or type(exc).__name__})")
-    if len(out) != size:
-        raise _Bad(f"uncompressed size {len(out)} instead of {size} bytes")
-    if crc and zlib.crc32(out) != crc:
-        raise _Bad("CRC mismatch")
-    return out
-
-
-def _scan(data: bytes, ids=None, defs: list | None = None) -> list[tuple[int, int, int, bytes]]:
-    """Return the messages (log_time, position, channel_id, data) of uncompressed chunk records.
-
-    ``ids``: only these channels; ``defs``: a list that gets the Schema and Channel records
-    met (mcap's records); a record running past the end raises :class:`_Bad`.
-    """
-    out, pos, end = [], 0, len(data)
-    while pos < end:
-        if pos + 9 > end:
-            raise _Bad("record framing")
-        op, length = struct.unpack_from("<BQ", data, pos)
-        stop = pos + 9 + length
-        if stop > end:
-            raise _Bad("record framing")
-        if op == _OP_MESSAGE:
-            _, _, cid, _, t, _ = _MESSAGE.unpack_from(data, pos)
-            if ids is None or cid in ids:
-                out.append((t, pos, cid, data[pos + _MESSAGE.size:stop]))
-        elif defs is not None and op in (_OP_SCHEMA, _OP_CHANNEL):
-            from mcap.data_stream import ReadDataStream
-            from mcap.records import Channel, Schema
-            kind = Schema if op == _OP_SCHEMA else Channel
-            defs.append(kind.read(ReadDataStream(io.BytesIO(data[pos + 9:stop]))))
-        pos = stop
-    return out
+        """Return ``{start_s, end_s, offset, reason, lost}`` (s of log time; end_s None: the end) for ``--json``."""
+        return {"start_s": round(self.start_ns * 1e-9, 9),
+                "end_s": None if self.end_ns is None else round(self.end_ns * 1e-9, 9),
+                "offset": self.offset, "reason": self.reason, "lost": self.lost}
 
 
 class McapLog:
     """An MCAP file opened for reading (context manager; see the module docstring).
 
-    Attributes: ``summary`` (mcap's Summary or None), ``channels`` {id: Channel},
-    ``schemas`` {id: Schema} (from the summary; without one, filled as the stream is
-    read), ``damaged`` {chunk offset: :class:`Damage`}, ``notes`` (what was not read and why).
+    Attributes: ``summary`` (mcap's Summary or None; ``summary_problem`` says why not),
+    ``channels`` {id: Channel}, ``schemas`` {id: Schema} (from the summary; without one,
+    filled as the stream is read), ``damaged`` {offset: :class:`Damage`} (messages lost),
+    ``repaired`` {offset: :class:`Damage`} (message indexes; nothing lost), ``notes`` (what
+    was not read and why).
     """
 
     def __init__(self, path):
         self.path = Path(path)
         self._f = open(self.path, "rb")
         self.size = self._f.seek(0, 2)
+        self.buf = mmap.mmap(self._f.fileno(), 0, access=mmap.ACCESS_READ) if self.size else b""
         self.damaged: dict[int, Damage] = {}
+        self.repaired: dict[int, Damage] = {}
         self.notes: list[str] = []
-        self._checked: set[int] = set()
+        self._checked: dict[int, dict[int, int]] = {}    # chunk offset -> {channel: messages}
         self._decoders: dict = {}
+        self._streamed_all = False
+        self._indexes_checked: set[int] = set()
+        #: offsets of the damage that is bytes skipped to the next valid chunk (a stream read)
+        self.regions: set[int] = set()
+        self._pending = None
+        self._footer_ok = False
+        self.require_crc = False
         self.summary = self._read_summary()
         self.channels = dict(self.summary.channels) if self.summary is not None else {}
         self.schemas = dict(self.summary.schemas) if self.summary is not None else {}
 
     # --- the summary section ----------------------------------------------
     def _read_summary(self):
-        """Return the summary section when the footer points to one whose CRC holds, else None.
-
-        ``summary_problem`` says why there is none.
-        """
+        """Return the summary section when it is usable (see the module docstring), else None."""
         self.summary_problem = None
-        if self.size < len(MAGIC) * 2 + _FOOTER.size:
+        foot = self.size - len(MAGIC) - _FOOTER.size
+        if foot < len(MAGIC):
             self.summary_problem = "too short for a footer"
             return None
-        self._f.seek(self.size - len(MAGIC) - _FOOTER.size)
-        tail = self._f.read(_FOOTER.size + len(MAGIC))
-        op, length, start, _, crc = _FOOTER.unpack_from(tail)
-        if tail[_FOOTER.size:] != MAGIC or op != 0x02 or length != 20:
-            self.summary_problem = "no footer (the writer did not finish)"
+        op, length, start, offsets, crc = _FOOTER.unpack_from(self.buf, foot)
+        if self.buf[foot + _FOOTER.size:] != MAGIC or op != rec.OP_FOOTER or length != 20:
+            self.summary_problem = f"no footer at byte {foot} (the writer did not finish, or damaged)"
             return None
-        if start == 0 or start >= self.size:
+        self._footer_ok = True
+        if start == 0:
             self.summary_problem = "no summary section"
             return None
-        if crc:
-            self._f.seek(start)
-            body = self._f.read(self.size - len(MAGIC) - 4 - start)
-            if zlib.crc32(body) != crc:
-                self.summary_problem = "summary section damaged (CRC mismatch)"
-                return None
+        if not len(MAGIC) < start <= foot or not (offsets == 0 or start <= offsets <= foot):
+            self.summary_problem = f"footer at byte {foot} damaged (summary offsets outside the file)"
+            return None
+        if not crc:
+            self.summary_problem = "summary section without a CRC (read as a stream)"
+            return None
+        if zlib.crc32(self.buf[start:foot + 1 + 8 + 8 + 8]) != crc:
+            self.summary_problem = f"summary section at byte {start} damaged (CRC mismatch)"
+            return None
         try:
             from mcap.reader import SeekingReader
             self._f.seek(0)
             summary = SeekingReader(self._f).get_summary()
         except Exception as exc:  # noqa: BLE001 - any damage: no usable summary
-            self.summary_problem = f"summary section unreadable ({type(exc).__name__})"
+            self.summary_problem = f"summary section at byte {start} unreadable ({type(exc).__name__})"
             return None
-        if summary is not None and summary.statistics is not None \
-                and summary.statistics.message_count and not summary.chunk_indexes:
-            self.summary_problem = "summary section has no chunk index"
+        if summary is None:
+            self.summary_problem = "no summary section"
             return None
+        if summary.statistics is not None and summary.statistics.message_count \
+                and not summary.chunk_indexes:
+            self.summary_problem = "summary section has no chunk index (messages outside chunks)"
+            return None
+        crcs = False
+        for ci in summary.chunk_indexes:
+            stop = ci.chunk_start_offset + ci.chunk_length
+            if ci.chunk_start_offset < len(MAGIC) or stop > start \
+                    or ci.uncompressed_size > rec.MAX_CHUNK_BYTES \
+                    or any(not stop <= at < start for at in ci.message_index_offsets.values()):
+                self.summary_problem = "summary section's chunk index points outside the data"
+                return None
+            try:
+                crcs = crcs or rec.parse_chunk(self.buf, ci.chunk_start_offset, stop).crc != 0
+            except (Bad, struct.error):
+                pass
+        self.require_crc = crcs          # a writer gives every chunk a CRC or none
+        self.data_end = start
         return summary
 
     @property
@@ -183,17 +172,12 @@ class McapLog:
         return self.summary is not None
 
     def counts(self) -> dict[str, int]:
-        """Return the messages per topic from the summary's statistics.
-
-        Less those of the damaged chunks found so far (their message indexes); requires
-        :attr:`indexed`.
-        """
-        stats = self.summary.statistics
-        per_id = dict(stats.channel_message_counts) if stats is not None else {}
-        for ci in self.summary.chunk_indexes:
-            if ci.chunk_start_offset in self.damaged:
-                for cid, n in self._index_counts(ci).items():
-                    per_id[cid] = max(0, per_id.get(cid, 0) - n)
+        """Return the readable messages per topic (every chunk validated; requires :attr:`indexed`)."""
+        self.verify()
+        per_id: dict[int, int] = {}
+        for got in self._checked.values():
+            for cid, n in got.items():
+                per_id[cid] = per_id.get(cid, 0) + n
         out: dict[str, int] = {}
         for cid, ch in self.channels.items():
             out[ch.topic] = out.get(ch.topic, 0) + per_id.get(cid, 0)
@@ -207,107 +191,62 @@ class McapLog:
         return stats.message_start_time, stats.message_end_time
 
     # --- chunks ------------------------------------------------------------
-    def _damage(self, offset: int, start: int, end: int, reason: str) -> None:
-        self.damaged.setdefault(offset, Damage(int(start), int(end), int(offset), reason))
+    def _damage(self, offset: int, start: int, end, reason: str, lost: bool = True) -> None:
+        (self.damaged if lost else self.repaired).setdefault(
+            offset, Damage(int(start), None if end is None else int(end), int(offset), reason, lost))
 
-    def _chunk(self, ci) -> bytes | None:
-        """Return the validated uncompressed records of the chunk of index ``ci``, or None (damaged)."""
+    def _chunk(self, ci):
+        """Return (uncompressed records, messages) of the chunk of index ``ci``, validated; None: damaged."""
         off = ci.chunk_start_offset
         if off in self.damaged:
             return None
         try:
-            self._f.seek(off)
-            raw = self._f.read(ci.chunk_length)
-            if len(raw) != ci.chunk_length or len(raw) < _CHUNK_HEAD.size + 4:
-                raise _Bad("chunk cut short")
-            op, length, start, end, size, crc = _CHUNK_HEAD.unpack_from(raw)
-            if op != _OP_CHUNK or 9 + length != ci.chunk_length or size != ci.uncompressed_size \
-                    or (start, end) != (ci.message_start_time, ci.message_end_time):
-                raise _Bad("chunk record does not match its index")
-            pos = _CHUNK_HEAD.size
-            (n,) = struct.unpack_from("<I", raw, pos)
-            compression = raw[pos + 4:pos + 4 + n].decode("utf-8", "replace")
-            pos += 4 + n
-            (n,) = struct.unpack_from("<Q", raw, pos)
-            if compression != ci.compression or n != ci.compressed_size or pos + 8 + n != len(raw):
-                raise _Bad("chunk record does not match its index")
-            data = _decompress(compression, raw[pos + 8:], size, crc)
-        except (_Bad, struct.error) as exc:
+            stop = off + ci.chunk_length
+            ch = rec.parse_chunk(self.buf, off, stop)
+            if ch.stop != stop or ch.size != ci.uncompressed_size \
+                    or (ch.start, ch.end) != (ci.message_start_time, ci.message_end_time) \
+                    or ch.compression != ci.compression or ch.data_len != ci.compressed_size:
+                raise Bad("chunk record does not match its index")
+            data, found = rec.chunk_records(self.buf, ch, self.require_crc)
+        except (Bad, struct.error) as exc:
             self._damage(off, ci.message_start_time, ci.message_end_time,
-                         str(exc) if isinstance(exc, _Bad) else "chunk framing")
+                         str(exc) if isinstance(exc, Bad) else "chunk framing")
             return None
-        self._checked.add(off)
-        return data
+        got: dict[int, int] = {}
+        for _, _, cid, _ in found:
+            got[cid] = got.get(cid, 0) + 1
+        self._checked[off] = got
+        return data, found
 
-    def _index_entries(self, ci, cid: int):
-        """Return the (log_time, offset) pairs of channel ``cid`` in the chunk (message index), or None."""
-        at = ci.message_index_offsets.get(cid)
-        if at is None:
-            return []
-        self._f.seek(at)
-        head = self._f.read(15)
-        if len(head) < 15:
-            return None
-        op, _, ch, n = struct.unpack("<BQHI", head)
-        if op != _OP_MESSAGE_INDEX or ch != cid or n % 16 or n > ci.uncompressed_size * 2:
-            return None
-        body = self._f.read(n)
-        if len(body) != n:
-            return None
-        return list(struct.iter_unpack("<QQ", body))
-
-    def _index_counts(self, ci) -> dict[int, int]:
-        out = {}
-        for cid in ci.message_index_offsets:
-            entries = self._index_entries(ci, cid)
-            out[cid] = len(entries) if entries else 0
-        return out
-
-    def _chunk_messages(self, ci, ids) -> list[tuple[int, int, int, bytes]]:
-        """Return the messages (log_time, position, channel_id, data) of channels ``ids`` in a chunk.
-
-        ``ids`` None: all.  Picked out by the chunk's message indexes (a whole scan when they
-        do not fit the chunk).
-        """
-        data = self._chunk(ci)
-        if data is None:
-            return []
-        if ids is None or not ci.message_index_offsets:
-            picked = None
-        else:
-            picked = []
-            for cid in ids & ci.message_index_offsets.keys():
-                entries = self._index_entries(ci, cid)
-                if entries is None:
-                    picked = None
-                    break
-                for t, pos in entries:
-                    try:
-                        op, length, ch, _, lt, _ = _MESSAGE.unpack_from(data, pos)
-                    except struct.error:
-                        op = None
-                    if op != _OP_MESSAGE or ch != cid or lt != t or pos + 9 + length > len(data):
-                        picked = None
-                        break
-                    picked.append((t, pos, cid, data[pos + _MESSAGE.size:pos + 9 + length]))
-                if picked is None:
-                    break
-        if picked is None:
+    def _check_indexes(self, ci, data: bytes, found) -> None:
+        """Check the chunk's message indexes against its validated records; name a damaged one."""
+        where: dict[int, list[int]] = {}
+        for _, pos, cid, _ in found:
+            where.setdefault(cid, []).append(pos)
+        for cid, at in sorted(ci.message_index_offsets.items(), key=lambda kv: kv[1]):
             try:
-                picked = _scan(data, ids)
-            except _Bad as exc:
-                self._damage(ci.chunk_start_offset, ci.message_start_time, ci.message_end_time,
-                             str(exc))
-                return []
-        picked.sort(key=lambda m: (m[0], m[1]))
-        return picked
+                entries = rec.message_index(self.buf, at, self.data_end, cid, data)
+                if sorted(pos for _, pos, _ in entries) != sorted(where.get(cid, [])):
+                    raise Bad("message index does not list the chunk's messages")
+            except (Bad, struct.error) as exc:
+                self._damage(at, ci.message_start_time, ci.message_end_time,
+                             f"{exc if isinstance(exc, Bad) else 'framing'}; its messages were "
+                             "read from the validated chunk", lost=False)
 
     def verify(self) -> list[Damage]:
-        """Validate every chunk not read yet; the damage found (sorted by offset)."""
+        """Validate every chunk and message index not checked yet; the lost-data damage found (by offset)."""
         if self.summary is not None:
             for ci in self.summary.chunk_indexes:
-                if ci.chunk_start_offset not in self._checked:
-                    self._chunk(ci)
+                off = ci.chunk_start_offset
+                if off in self.damaged or off in self._indexes_checked:
+                    continue
+                got = self._chunk(ci)
+                if got is not None:
+                    self._check_indexes(ci, *got)
+                self._indexes_checked.add(off)
+        elif not self._streamed_all:
+            for _ in self._streamed(frozenset()):
+                pass
         return [self.damaged[k] for k in sorted(self.damaged)]
 
     # --- messages -------------------------------------------------------------
@@ -327,19 +266,27 @@ class McapLog:
         Indexed: in log-time order, from the chunks holding the topics only.  Otherwise in
         file order up to the last complete record (:attr:`notes` says what was left).
         Damaged chunks are left out (:attr:`damaged`); ``until_damage``: stop before the
-        first message at or after the start of the first damaged chunk met (what follows a
+        first message at or after the start of the first damaged region met (what follows a
         gap cannot be paired with what precedes it).  ``decode``: rclpy-free objects
-        (mcap-ros2-support) with the fields of the recorded type as attributes.
+        (mcap-ros2-support) with the fields of the recorded type as attributes; a message
+        its schema cannot decode is left out and named.
         """
         wanted = None if topics is None else set(topics)
         source = self._indexed(wanted) if self.summary is not None else self._streamed(wanted)
         for cid, t, data in source:
-            if until_damage and self.damaged and t >= min(d.start_ns for d in self.damaged.values()):
+            if until_damage and self.damaged and t >= self.damage_cut():
                 return
-            yield self.channels[cid].topic, t, (self._decoded(cid, data) if decode else data)
+            if decode:
+                try:
+                    data = self._decoded(cid, data)
+                except Exception as exc:  # noqa: BLE001 - a schema that does not fit: named
+                    self._damage(-1 - cid, t, t, f"a message on {self.channels[cid].topic} does not "
+                                 f"decode with its schema ({type(exc).__name__})")
+                    continue
+            yield self.channels[cid].topic, t, data
 
     def damage_cut(self) -> int | None:
-        """Log time (ns) of the start of the earliest damaged chunk found, or None."""
+        """Log time (ns) of the start of the earliest lost-data damage found, or None."""
         return min((d.start_ns for d in self.damaged.values()), default=None)
 
     def _indexed(self, wanted) -> Iterator[tuple[int, int, bytes]]:
@@ -354,71 +301,156 @@ class McapLog:
         while k < len(chunks) or heap:
             while k < len(chunks) and (not heap or chunks[k].message_start_time <= heap[0][0]):
                 off = chunks[k].chunk_start_offset
-                for t, pos, cid, data in self._chunk_messages(chunks[k], ids):
-                    heapq.heappush(heap, (t, off, pos, cid, data))
+                got = self._chunk(chunks[k])
+                for t, pos, cid, data in (got[1] if got is not None else ()):
+                    if (ids is None or cid in ids) and cid in self.channels:
+                        heapq.heappush(heap, (t, off, pos, cid, data))
                 k += 1
             if heap:
                 t, _, _, cid, data = heapq.heappop(heap)
                 yield cid, t, data
 
+    # --- without a summary: the records as a stream ------------------------------------
     def _streamed(self, wanted) -> Iterator[tuple[int, int, bytes]]:
-        """Read the records from the start of the file up to the last complete one.
+        """Read the records from the start of the file to the data's end (or the last complete one).
 
-        Schemas, channels and messages, in and out of chunks.
+        Schemas, channels and messages, in and out of chunks; chunks validated; broken
+        framing skipped to the next chunk that validates (the bytes skipped named).
         """
-        from mcap.records import Channel, Chunk, Message, Schema
-        from mcap.stream_reader import StreamReader
-        self._f.seek(0)
-        read_to = 0
-        stream = StreamReader(self._f, skip_magic=False, emit_chunks=True)
-        try:
-            for record in stream.records:
-                if isinstance(record, Chunk):
-                    yield from self._stream_chunk(record, read_to, wanted)
-                elif isinstance(record, Schema):
-                    self.schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    self.channels[record.id] = record
-                elif isinstance(record, Message) and self._wants(record.channel_id, wanted):
-                    yield record.channel_id, record.log_time, record.data
-                read_to = self._f.tell()
-        except Exception as exc:  # noqa: BLE001 - any damage at the cut ends the stream
-            lost = max(0, self.size - read_to)
-            if not lost:        # the file ends at a record boundary (cut back after a failed write)
-                self.notes.append("log has no summary (writer did not finish); all complete "
-                                  "records were read")
-                return
-            self.notes.append(f"log is truncated ({type(exc).__name__}); read up to byte "
-                              f"{read_to} of {self.size}, about {lost} bytes after the last "
-                              "complete chunk are lost")
+        buf, size = self.buf, self.size
+        self._stream_defs: set[tuple[int, int]] = set()     # (opcode, id) defined inside a chunk
+        self.require_crc = False
+        self.notes = []
+        if buf[:len(MAGIC)] != MAGIC:
+            self.notes.append("not an MCAP file (no magic)")
+            self._streamed_all = True
             return
-        self.notes.append("log has no summary (writer did not finish); all complete records "
-                          "were read")
+        pos, prev_end = len(MAGIC), None
+        self._pending = None                  # (offset, reason) of bytes skipped, until the next chunk
+        while pos < size:
+            if pos + 9 > size:
+                break
+            op, length = struct.unpack_from("<BQ", buf, pos)
+            stop = pos + 9 + length
+            if op not in rec.KNOWN_OPS or length > size or stop > size:
+                found = self._resync(pos, "record framing broken", wanted, prev_end)
+                if found is None:
+                    break
+                pos, prev_end = found[0], found[1]
+                yield from found[2]
+                continue
+            if op == rec.OP_CHUNK:
+                try:
+                    ch = rec.parse_chunk(buf, pos, size)
+                    defs: list = []
+                    _, msgs = rec.chunk_records(buf, ch, self.require_crc, None, defs)
+                except (Bad, struct.error) as exc:
+                    found = self._resync(pos, f"chunk damaged ({exc if isinstance(exc, Bad) else 'framing'})",
+                                         wanted, prev_end)
+                    if found is None:
+                        break
+                    pos, prev_end = found[0], found[1]
+                    yield from found[2]
+                    continue
+                yield from self._took_chunk(ch, defs, msgs, wanted, prev_end)
+                pos, prev_end = ch.stop, ch.end
+                continue
+            if op in (rec.OP_DATA_END, rec.OP_FOOTER):
+                self._finish_stream(pos, prev_end, complete=True)
+                return
+            if op in (rec.OP_SCHEMA, rec.OP_CHANNEL):
+                try:
+                    d = rec.read_definition(op, buf[pos + 9:stop])
+                except Bad as exc:
+                    found = self._resync(pos, str(exc), wanted, prev_end)
+                    if found is None:
+                        break
+                    pos, prev_end = found[0], found[1]
+                    yield from found[2]
+                    continue
+                self._define(op, d, in_chunk=False)
+            elif op == rec.OP_MESSAGE and length >= 22:
+                _, _, cid, _, t, _ = struct.unpack_from("<BQHIQQ", buf, pos)
+                if self._wants(cid, wanted):
+                    yield cid, t, bytes(buf[pos + 31:stop])
+            pos = stop
+        self._finish_stream(pos, prev_end, complete=False)
+
+    def _define(self, op: int, d, in_chunk: bool) -> None:
+        """Register a Schema / Channel; one met inside a (validated) chunk wins over a top-level one."""
+        key = (op, d.id)
+        if not in_chunk and key in self._stream_defs:
+            return
+        if in_chunk:
+            self._stream_defs.add(key)
+        (self.schemas if op == rec.OP_SCHEMA else self.channels)[d.id] = d
+
+    def _took_chunk(self, ch, defs, msgs, wanted, prev_end):
+        """Register a validated streamed chunk: its definitions, the pending damage; yield its messages."""
+        if ch.crc:
+            self.require_crc = True       # a writer gives every chunk a CRC or none
+        if self._pending is not None:
+            off, reason = self._pending
+            self._pending = None
+            self._damage(off, prev_end if prev_end is not None else 0, ch.start, reason)
+        from mcap.records import Schema
+        for d in defs:
+            self._define(rec.OP_SCHEMA if isinstance(d, Schema) else rec.OP_CHANNEL, d, in_chunk=True)
+        for t, _, cid, payload in msgs:
+            if self._wants(cid, wanted):
+                yield cid, t, payload
+
+    def _resync(self, bad: int, reason: str, wanted, prev_end=None):
+        """Skip from the broken record at ``bad`` to the next chunk that validates.
+
+        Returns (position after it, its end time, its messages) or None (none left: the rest
+        is lost).  The bytes skipped are named once (log time from the end of the last good
+        chunk to the start of the next).
+        """
+        if self._pending is None:
+            self.regions.add(bad)
+            self._pending = (bad, reason)
+            self._damage_at_cut = prev_end if prev_end is not None else 0
+            self.damaged.setdefault(bad, Damage(int(self._damage_at_cut), None, bad, reason))
+        found = rec.find_chunk(self.buf, bad + 1, self.size, self.require_crc)
+        if found is None:
+            return None
+        ch, _, defs, msgs = found
+        if self.damaged.get(bad) is not None and self.damaged[bad].end_ns is None:
+            del self.damaged[bad]          # named again with its end, by _took_chunk
+        return ch.stop, ch.end, list(self._took_chunk(ch, defs, msgs, wanted, prev_end))
+
+    def _finish_stream(self, pos: int, prev_end, complete: bool) -> None:
+        """Note how the stream ended: at the data's end, or cut (what was left unread)."""
+        self._streamed_all = True
+        if self._pending is not None:      # bytes skipped and no chunk after them
+            off, reason = self._pending
+            self._pending = None
+            if self._footer_ok:            # the file is whole: damage up to its summary
+                return
+            self.damaged.pop(off, None)
+            self.notes.append(f"log is truncated ({reason} at byte {off}); read up to there, the "
+                              f"last {self.size - off} bytes are lost (log time "
+                              f"{(prev_end or 0) * 1e-9:.3f} s on)")
+            return
+        if complete:
+            self.notes.append(f"log read as a stream ({self.summary_problem or 'no summary'}); "
+                              "all its records were read")
+        elif pos >= self.size:
+            self.notes.append("log has no summary (writer did not finish); all complete records "
+                              "were read")
+        else:
+            self.notes.append(f"log is truncated; read up to byte {pos} of {self.size}, the last "
+                              f"{self.size - pos} bytes (after the last complete record) are lost")
 
     def _wants(self, cid: int, wanted) -> bool:
         ch = self.channels.get(cid)
         return ch is not None and (wanted is None or ch.topic in wanted)
 
-    def _stream_chunk(self, chunk, offset: int, wanted):
-        """Yield the messages of a streamed chunk, validated (its schemas and channels registered)."""
-        from mcap.records import Schema
-        defs: list = []
-        try:
-            data = _decompress(chunk.compression, chunk.data, chunk.uncompressed_size,
-                               chunk.uncompressed_crc)
-            found = _scan(data, None, defs)
-        except Exception as exc:  # noqa: BLE001 - CRC, decompression or framing
-            self._damage(offset, chunk.message_start_time, chunk.message_end_time,
-                         str(exc) if isinstance(exc, _Bad) else "chunk framing")
-            return
-        for record in defs:
-            (self.schemas if isinstance(record, Schema) else self.channels)[record.id] = record
-        for t, _, cid, payload in found:
-            if self._wants(cid, wanted):
-                yield cid, t, payload
-
     # --- file -------------------------------------------------------------------
     def close(self) -> None:
+        if isinstance(self.buf, mmap.mmap):
+            self.buf.close()
         self._f.close()
 
     def __enter__(self):
@@ -429,9 +461,17 @@ class McapLog:
 
 
 def damage_warnings(log: McapLog, stacklevel: int = 2) -> None:
-    """Warn once per damaged chunk (:class:`DamagedLog`) and per note (:class:`TruncatedLog`)."""
+    """Warn once per damaged region (:class:`DamagedLog`) and per note (:class:`TruncatedLog`).
+
+    Every chunk and message index is validated first (:meth:`McapLog.verify`), so that a
+    verb names every damaged region, not only those holding the topics it read.
+    """
+    log.verify()
     for d in sorted(log.damaged.values(), key=lambda d: d.offset):
-        warnings.warn(f"{log.path}: damaged chunk left out: {d.describe()}", DamagedLog,
-                      stacklevel=stacklevel + 1)
+        what = "damaged region left out" if d.offset in log.regions else "damaged chunk left out"
+        warnings.warn(f"{log.path}: {what}: {d.describe()}", DamagedLog, stacklevel=stacklevel + 1)
+    for d in sorted(log.repaired.values(), key=lambda d: d.offset):
+        warnings.warn(f"{log.path}: damaged message index (nothing lost): {d.describe()}",
+                      DamagedLog, stacklevel=stacklevel + 1)
     for note in log.notes:
         warnings.warn(f"{log.path}: {note}", TruncatedLog, stacklevel=stacklevel + 1)

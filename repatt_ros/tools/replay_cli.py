@@ -8,10 +8,14 @@
 ``check`` exits 0 when the re-executed decisions equal the recorded ones for every
 checked robot, 1 at a divergence (the first is reported: step, sim time, topic,
 expected vs recorded), 3 when the log has a damaged chunk (its log-time range is named;
-the check stops at its start).  Every chunk read is validated (CRC, decompression): a
-damaged one is left out with one warning line on stderr naming its log-time range
-(``summary`` still exits 0).  A truncated log is read up to its last complete record, with
-one warning line on stderr.  Bad input: one line on stderr, exit status 2.
+the check stops at its start).  Every chunk read is validated (CRC, decompression,
+framing; :mod:`repatt_ros.tools.mcap_reading`): each damaged region is named once, one
+warning line on stderr with its log-time range and byte offset, by every verb;
+``summary``, ``render`` and ``play`` leave it out and exit 0 (``summary`` counts what is
+readable).  A damaged message index loses nothing (its chunk is read whole): one warning
+line, no other effect.  A truncated log is read up to its last complete record, with one
+warning line on stderr.  A damaged metadata record (its ``crc32`` does not hold): one line,
+exit 3.  Bad input: one line on stderr, exit status 2.  See docs/logs.md.
 The logic is in :mod:`repatt_ros.tools.replay`.
 """
 from __future__ import annotations
@@ -135,9 +139,11 @@ def _check(args) -> int:
         if r["truncated"]:
             print("(truncated log: only the recovered part was checked)")
         for d in r["damaged"]:
-            print(f"damaged log: log time {d['start_s']:.3f}-{d['end_s']:.3f} s (chunk at byte "
-                  f"{d['offset']}) is unreadable ({d['reason']}); checked up to t = "
-                  f"{r['checked_until_s']:.3f} s only")
+            end = "end" if d["end_s"] is None else f"{d['end_s']:.3f}"
+            until = "" if r["checked_until_s"] is None else \
+                f"; checked up to t = {r['checked_until_s']:.3f} s only"
+            print(f"damaged log: log time {d['start_s']:.3f}-{end} s (byte {d['offset']}) is "
+                  f"unreadable ({d['reason']}){until}")
     if r["damaged"]:
         return 3
     return 0 if r["match"] else 1
@@ -178,6 +184,7 @@ def main(argv=None) -> int:
     from repatt_ros.tools.mcap_log import DamagedLog, TruncatedLog
     from repatt_ros.core.params import ParamError
     from repatt_ros.tools.replay import ReplayError
+    from repatt_ros.tools.replay.log import DamagedMetadata
     run = {"summary": _summary, "check": _check, "render": _render, "play": _play}[args.command]
     with warnings.catch_warnings():
         warnings.simplefilter("always", TruncatedLog)
@@ -185,6 +192,9 @@ def main(argv=None) -> int:
         warnings.showwarning = _one_line_warnings()
         try:
             return run(args)
+        except DamagedMetadata as exc:
+            sys.stderr.write(f"{PROG}: error: {exc}\n")
+            return 3
         except (ReplayError, ParamError, _Bad) as exc:
             sys.stderr.write(f"{PROG}: error: {exc}\n")
             return 2

@@ -261,9 +261,11 @@ def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | N
             c.feed(rel, t, msg)
         cut = log.damage_cut()
         damaged = log.verify()
+        repaired = [log.repaired[k].as_dict() for k in sorted(log.repaired)]
         damage_warnings(log, stacklevel=2)
         truncated = not log.indexed
     results = {str(r): c.result() for r, c in checks.items()}
     return {"robots": results, "match": all(v["match"] for v in results.values()),
             "truncated": truncated, "damaged": [d.as_dict() for d in damaged],
+            "repaired": repaired,
             "checked_until_s": None if cut is None else round(cut * 1e-9, 9)}

@@ -25,6 +25,10 @@ class ReplayError(ValueError):
     """Bad input (missing file, not an MCAP log, unknown robot or topic); one clear line."""
 
 
+class DamagedMetadata(ReplayError):
+    """The log's metadata record is damaged (its ``crc32`` does not hold); ``repatt-replay`` exits 3."""
+
+
 def open_log(path) -> Path:
     """``path`` as a Path after checking it is a readable MCAP file (else :class:`ReplayError`)."""
     p = Path(path)
@@ -109,20 +113,26 @@ def metadata(path) -> dict[str, dict[str, str]]:
     """
     from mcap.reader import make_reader
     from mcap.records import Metadata
+    from repatt_ros.tools.mcap_records import Bad, checked_metadata
     path = open_log(path)
     out = {}
     summ = summary_section(path)
+    records = None
     if summ is not None and summ.metadata_indexes is not None:
         try:
             with open(path, "rb") as f:
-                for record in make_reader(f).iter_metadata():
-                    out[record.name] = dict(record.metadata)
-            return out
-        except Exception:  # noqa: BLE001 - a damaged index: stream instead
-            out = {}
-    for record in _stream_records(path):
-        if isinstance(record, Metadata):
-            out[record.name] = dict(record.metadata)
+                records = [(r.name, dict(r.metadata)) for r in make_reader(f).iter_metadata()]
+        except Exception:  # noqa: BLE001 - a damaged index or record: stream instead
+            records = None
+    if records is None:
+        records = [(r.name, dict(r.metadata)) for r in _stream_records(path)
+                   if isinstance(r, Metadata)]
+    for name, values in records:
+        try:
+            out[name] = checked_metadata(values)
+        except Bad as exc:
+            raise DamagedMetadata(f"{path}: the {name!r} {exc}; give the parameters with "
+                                  "--params-file") from None
     return out
 
 

@@ -21,7 +21,8 @@ def summarize(path, rows: int = 8) -> dict:
     each), ``truncated`` (no summary: read up to the last complete record), ``start_s``,
     ``end_s`` (s of log time) and ``damaged`` ([{start_s, end_s, offset, reason}]: chunks
     that failed validation, left out of the counts and the series; each also a
-    :class:`repatt_ros.tools.mcap_reading.DamagedLog` warning).
+    :class:`repatt_ros.tools.mcap_reading.DamagedLog` warning) and ``repaired`` (damaged
+    message indexes: nothing lost).
     """
     series: list[tuple[int, int]] = []
     with open_reader(path) as log:
@@ -47,6 +48,8 @@ def summarize(path, rows: int = 8) -> dict:
             types[ch.topic] = schema.name if schema is not None else ""
             counts.setdefault(ch.topic, 0)
         damage_warnings(log, stacklevel=2)
+        damaged = log.verify()
+        repaired = [log.repaired[k].as_dict() for k in sorted(log.repaired)]
         truncated = not log.indexed
     return {
         "topics": {name: {"type": types.get(name, ""), "count": counts[name]}
@@ -58,6 +61,7 @@ def summarize(path, rows: int = 8) -> dict:
         "delivered": _sampled(series, t0, t1, rows),
         "truncated": truncated,
         "damaged": [d.as_dict() for d in damaged],
+        "repaired": repaired,
     }
 
 
