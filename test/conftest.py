@@ -54,6 +54,27 @@ def ros():
     rclpy.shutdown()
 
 
+@pytest.fixture(scope="session")
+def recorded_run(tmp_path_factory):
+    """Return (path, --json summary) of a 5 s lockstep run of 2 robots (200 steps), recorded once.
+
+    ``repatt-swarm --record`` (uniform, 10 m, 6 targets, seed 3); shared by the replay, damage
+    and fuzz tests, which only read it.
+    """
+    import json
+    import subprocess
+    import sys
+    out = tmp_path_factory.mktemp("recorded_run") / "run.mcap"
+    env = dict(os.environ, PYTHONPATH=str(_HERE.parent))
+    proc = subprocess.run(
+        [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", "2", "--distribution",
+         "uniform", "--world-size", "10", "--targets", "6", "--seed", "3", "--time-cap", "5",
+         "--record", str(out), "--json", "--domain-id", os.environ["ROS_DOMAIN_ID"]],
+        capture_output=True, text=True, timeout=240, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return out, json.loads(proc.stdout)
+
+
 @pytest.fixture
 def two_tone_wav(tmp_path):
     """Return a WAV of :func:`helpers.two_tone_signal` (16 kHz)."""

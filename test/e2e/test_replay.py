@@ -22,17 +22,10 @@ STEPS, ROBOTS, DT = 200, 2, 0.025
 
 
 @pytest.fixture(scope="module")
-def log(tmp_path_factory):
-    """Return a 5 s lockstep run of 2 robots (200 steps), recorded once per module."""
-    out = tmp_path_factory.mktemp("replay") / "run.mcap"
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.run(
-        [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(ROBOTS), "--distribution",
-         "uniform", "--world-size", "10", "--targets", "6", "--seed", "3", "--time-cap", "5",
-         "--record", str(out), "--json", "--domain-id", os.environ["ROS_DOMAIN_ID"]],
-        capture_output=True, text=True, timeout=240, env=env)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    assert json.loads(proc.stdout)["steps"] == STEPS
+def log(recorded_run):
+    """Return a 5 s lockstep run of 2 robots (200 steps), recorded once (conftest.recorded_run)."""
+    out, summary = recorded_run
+    assert summary["steps"] == STEPS
     return out
 
 

@@ -6,10 +6,7 @@ data of its middle chunk (found through the chunk index) are overwritten with ze
 """
 from collections import Counter
 import json
-import os
 from pathlib import Path
-import subprocess
-import sys
 import warnings
 
 import pytest
@@ -30,17 +27,9 @@ STEPS, ROBOTS = 200, 2
 
 
 @pytest.fixture(scope="module")
-def recorded(tmp_path_factory):
-    """Record a 5 s lockstep run of 2 robots (200 steps) with repatt-swarm --record."""
-    out = tmp_path_factory.mktemp("damage") / "run.mcap"
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.run(
-        [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(ROBOTS), "--distribution",
-         "uniform", "--world-size", "10", "--targets", "6", "--seed", "3", "--time-cap", "5",
-         "--record", str(out), "--json", "--domain-id", os.environ["ROS_DOMAIN_ID"]],
-        capture_output=True, text=True, timeout=240, env=env)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    return out
+def recorded(recorded_run):
+    """A 5 s lockstep run of 2 robots (200 steps) recorded with repatt-swarm --record (conftest)."""
+    return recorded_run[0]
 
 
 def copy_log(src, dst, compression="zstd", chunk_size=16384):
@@ -118,7 +107,8 @@ def test_summary_names_the_damaged_chunk_and_counts_the_rest(recorded, small_chu
     s = json.loads(out)
     assert s["damaged"] == [{"start_s": round(ci.message_start_time * 1e-9, 9),
                              "end_s": round(ci.message_end_time * 1e-9, 9),
-                             "offset": ci.chunk_start_offset, "reason": s["damaged"][0]["reason"]}]
+                             "offset": ci.chunk_start_offset, "reason": s["damaged"][0]["reason"],
+                             "lost": True}]
     assert {k: v["count"] for k, v in s["topics"].items()} == dict(full - lost) | \
         {k: 0 for k in full if full[k] == lost[k]}
     assert s["truncated"] is False and s["messages"] == sum(full.values()) - sum(lost.values())
