@@ -2,14 +2,15 @@
 """Fuzz the MCAP reader: seeded damage to a recorded log; nothing misread, no traceback.
 
     python scripts/fuzz_logs.py [--cases 1000] [--seed S] [--log run.mcap] [--robots 3] \
-        [--seconds 4] [--chunk-size 4096] [--render-every 10] [--json]
+        [--seconds 2] [--chunk-size 4096] [--render-every 25] [--play-every 100] \
+        [--fit-sound-every 5] [--json]
 
 Records a small lockstep run with ``repatt-swarm --record`` (unless ``--log`` gives one),
 copies it into ``--chunk-size``-byte chunks (so that a damaged chunk is a small part of the
 log), then applies ``--cases`` damages (one each, kinds dealt round-robin:
 :data:`repatt_ros.tools.mcap_damage.KINDS`), reads each damaged copy with the project's
-reader and runs ``repatt-replay summary`` and ``check`` on it (``render`` on every
-``--render-every``-th case), in this process (:mod:`repatt_ros.tools.mcap_damage`).
+reader and runs ``repatt-replay summary`` and ``check`` on it (``render``, ``play`` and
+``repatt-fit-sound`` on every N-th case), in this process (:mod:`repatt_ros.tools.mcap_damage`).
 Prints per damage kind the cases, messages recovered (each byte-identical to the undamaged
 log's), lost, misreads (must be 0) and tracebacks (must be 0); ``--json``: one JSON object
 with the command, seed, commit and wall time.  Exit status 1 when a misread, a traceback or
@@ -75,10 +76,13 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--log", help="an undamaged MCAP log (default: record a small run)")
-    ap.add_argument("--robots", type=int, default=3)
-    ap.add_argument("--seconds", type=float, default=4.0, help="s of sim time recorded")
+    ap.add_argument("--robots", type=int, default=2)
+    ap.add_argument("--seconds", type=float, default=2.0, help="s of sim time recorded")
     ap.add_argument("--chunk-size", type=int, default=4096, help="bytes per chunk of the copy")
-    ap.add_argument("--render-every", type=int, default=10, help="render every N-th case (0: never)")
+    ap.add_argument("--render-every", type=int, default=25, help="render every N-th case (0: never)")
+    ap.add_argument("--play-every", type=int, default=100, help="play every N-th case (0: never)")
+    ap.add_argument("--fit-sound-every", type=int, default=5,
+                    help="repatt-fit-sound every N-th case (0: never)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if args.cases < 1:
@@ -96,7 +100,8 @@ def main(argv=None) -> int:
             if not args.json and (n % 50 == 0 or n == total):
                 sys.stderr.write(f"fuzz_logs: {n}/{total} cases\n")
         r = fuzz(base, args.cases, args.seed, tmp / "cases",
-                 {"render": args.render_every}, progress)
+                 {"render": args.render_every, "play": args.play_every,
+                  "fit-sound": args.fit_sound_every}, progress)
     r.update(command="python scripts/fuzz_logs.py " + " ".join(argv if argv is not None else sys.argv[1:]),
              seed=args.seed, commit=_commit(), wall_s=round(time.perf_counter() - t0, 1),
              log_bytes=size)
