@@ -90,6 +90,7 @@ def main(argv=None) -> int:
     os.environ.setdefault("MPLBACKEND", "Agg")
     from repatt_ros.tools.mcap_damage import fuzz
     t0 = time.perf_counter()
+    commit = _commit()                    # at the start: the code that runs
     with tempfile.TemporaryDirectory(prefix="fuzz-logs-") as tmp:
         tmp = Path(tmp)
         src = Path(args.log) if args.log else record_small(tmp / "run.mcap", args.robots, args.seconds)
@@ -103,7 +104,7 @@ def main(argv=None) -> int:
                  {"render": args.render_every, "play": args.play_every,
                   "fit-sound": args.fit_sound_every}, progress)
     r.update(command="python scripts/fuzz_logs.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-             seed=args.seed, commit=_commit(), wall_s=round(time.perf_counter() - t0, 1),
+             seed=args.seed, commit=commit, wall_s=round(time.perf_counter() - t0, 1),
              log_bytes=size)
     r["problems"] = [{"case": n, "kind": k, "damage": what, "problem": p} for n, k, what, p in r["problems"]]
     bad = r["total"]["misreads"] or r["total"]["tracebacks"] or r["problems"]
