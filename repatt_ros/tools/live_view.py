@@ -14,9 +14,11 @@ schema encoding ``ros2msg`` (the full definition, :func:`repatt_ros.tools.mcap_l
   from that topic (the world node's command row);
 * ``/world/delivered`` (std_msgs/Int32): the targets delivered so far.
 
-The server needs clients to offer the WebSocket subprotocol ``foxglove.sdk.v1``
-(foxglove-sdk 0.30's name of the protocol first called ``foxglove.websocket.v1``; the
-Foxglove app offers it; a client offering only the old name gets HTTP 400).  It has the
+Clients may offer either name of the protocol, ``foxglove.sdk.v1`` (foxglove-sdk 0.30's,
+which its server alone accepts) or ``foxglove.websocket.v1`` (the first name, which older
+clients offer): the SDK server listens on a private loopback port and
+:class:`repatt_ros.tools.live_shim.HandshakeShim` on the public one accepts both and relays
+every message unchanged (docs/live_view.md says why and which clients were tried).  It has the
 ``time`` capability: the server time is the simulated time (ns), and so is every
 message's log time.
 
@@ -72,13 +74,19 @@ class LiveView:
         from foxglove.websocket import Capability
         from repatt_ros.ros import protocol as itf
         self.world_node = world_node
+        from repatt_ros.tools.live_shim import HandshakeShim, ShimError
         self.context = foxglove.Context()
         try:
-            self.server = foxglove.start_server(name="repatt-swarm", host=LIVE_HOST, port=port,
+            self.server = foxglove.start_server(name="repatt-swarm", host=LIVE_HOST, port=0,
                                                 capabilities=[Capability.Time], context=self.context)
         except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types
+            raise LiveViewError(f"--live: cannot start the Foxglove server: {exc}") from None
+        try:
+            self.shim = HandshakeShim(LIVE_HOST, port, f"ws://{LIVE_HOST}:{int(self.server.port)}")
+        except ShimError as exc:
+            self.server.stop()
             raise LiveViewError(f"--live: cannot serve on {LIVE_HOST}:{port}: {exc}") from None
-        self.port = int(self.server.port)
+        self.port = int(self.shim.port)
         self.node = rclpy.create_node("repatt_live_view")      # wall clock: the timer paces the view
         self.latest: dict[str, bytes] = {}                     # marker topic -> latest CDR bytes
         self.markers = {}
@@ -121,6 +129,7 @@ class LiveView:
     def close(self) -> None:
         """Stop the timer and the server (the node is destroyed with the swarm's nodes)."""
         self.timer.cancel()
+        self.shim.close()
         self.server.stop()
 
 

@@ -19,8 +19,8 @@ pytest.importorskip("foxglove")
 ws_client = pytest.importorskip("websockets.sync.client")
 
 ROOT = Path(__file__).resolve().parents[2]
-#: the subprotocols a client offers: the protocol's first name and foxglove-sdk's current one
-SUBPROTOCOLS = ["foxglove.websocket.v1", "foxglove.sdk.v1"]
+#: the protocol's first name (what clients before foxglove-sdk offer) and foxglove-sdk's name
+OLD_NAME, SDK_NAME = "foxglove.websocket.v1", "foxglove.sdk.v1"
 #: server -> client binary opcode of a message on a subscription
 MESSAGE_DATA = 0x01
 #: s of wall time any one condition may take on a loaded machine (a failing test pays it)
@@ -71,9 +71,9 @@ def test_live_view_serves_channels_and_markers():
         wait_until(lambda: err.port() is not None or proc.poll() is not None, TIMEOUT_S,
                    "the live view's address on stderr")
         assert err.port() is not None, err.text()[-2000:]
-        with ws_client.connect(f"ws://127.0.0.1:{err.port()}", subprotocols=SUBPROTOCOLS,
-                               open_timeout=TIMEOUT_S) as ws:
-            assert ws.subprotocol in SUBPROTOCOLS
+        with ws_client.connect(f"ws://127.0.0.1:{err.port()}", subprotocols=[OLD_NAME],
+                               open_timeout=TIMEOUT_S, max_size=None) as ws:
+            assert ws.subprotocol == OLD_NAME          # only the old name offered: accepted
             channels = {}
             expected = {itf.MARKERS_TOPIC, itf.ARENA_MARKERS_TOPIC, itf.DELIVERED_TOPIC,
                         "/robot_0/state", "/robot_1/state"}
@@ -101,6 +101,12 @@ def test_live_view_serves_channels_and_markers():
                 got[wanted[sub]["topic"]] = message
                 if wanted[sub]["schemaName"].endswith("MarkerArray"):
                     apply_markers(store, message)
+        for offered in ([SDK_NAME], [OLD_NAME, SDK_NAME]):      # the SDK's name, and both
+            with ws_client.connect(f"ws://127.0.0.1:{err.port()}", subprotocols=offered,
+                                   open_timeout=TIMEOUT_S, max_size=None) as ws:
+                assert ws.subprotocol in offered
+                first = json.loads(ws.recv(timeout=TIMEOUT_S))
+                assert first["op"] == "serverInfo" and first["name"] == "repatt-swarm"
         assert arena_half_sizes(store) == pytest.approx((5.0, 5.0))      # --world-size 10
         robots = {mid: m for (ns, mid), m in store.items() if ns == "robots"}
         assert sorted(robots) == [0, 1]
