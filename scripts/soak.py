@@ -88,7 +88,7 @@ def _args(argv):
 
 
 def _commit() -> str:
-    """Return the commit of this tree (``SOAK_COMMIT`` when run from an export of one), "-dirty" if changed."""
+    """Return the commit of this tree ("-dirty" if changed; ``SOAK_COMMIT`` when run from an export)."""
     if os.environ.get("SOAK_COMMIT"):
         return os.environ["SOAK_COMMIT"]
     try:
@@ -213,7 +213,8 @@ def run_swarm(args, log: Path, summary: Path) -> dict:
             if now >= next_rss:
                 next_rss = now + RSS_PERIOD_S
                 rss.append({"wall_s": round(now, 1), "procs": tree.rss()})
-                _say(f"{now / 60:.1f} min, sim {sim:.0f} s: {len(ctrls)} controllers, {len(faults)} faults so far, "
+                _say(f"{now / 60:.1f} min, sim {sim:.0f} s: {len(ctrls)} controllers, "
+                     f"{len(faults)} faults so far, "
                      f"RSS world {rss[-1]['procs'][0]['rss_mib'] if rss[-1]['procs'] else '?'} MiB")
             if stop_at is not None and sim >= stop_at:
                 w = tree.writer()

@@ -54,7 +54,7 @@ class DamagedLog(UserWarning):
 
 @dataclass(frozen=True)
 class Damage:
-    """A damaged region: log times ``start_ns`` .. ``end_ns`` (ns; None: the end of the log), at byte ``offset``.
+    """A damaged region: log times ``start_ns`` .. ``end_ns`` (ns; None: the log's end), at byte ``offset``.
 
     ``lost``: the messages there were left out (a chunk, or bytes skipped to the next chunk);
     False: a message index, its chunk's messages read from the chunk itself.
@@ -74,7 +74,7 @@ class Damage:
                 f"{self.reason}")
 
     def as_dict(self) -> dict:
-        """Return ``{start_s, end_s, offset, reason, lost}`` (s of log time; end_s None: the end) for ``--json``."""
+        """Return ``{start_s, end_s, offset, reason, lost}`` for ``--json`` (s; end_s None: the end)."""
         return {"start_s": round(self.start_ns * 1e-9, 9),
                 "end_s": None if self.end_ns is None else round(self.end_ns * 1e-9, 9),
                 "offset": self.offset, "reason": self.reason, "lost": self.lost}

@@ -229,9 +229,9 @@ def message_index(buf, offset: int, limit: int, cid: int, data: bytes) -> list[t
 
 
 def find_chunk(buf, start: int, limit: int, require_crc: bool):
-    """Return (Chunk, uncompressed data, definitions, messages) of the first chunk at or after ``start`` that validates.
+    """Return (Chunk, data, definitions, messages) of the first valid chunk at or after ``start``.
 
-    Or None.  Candidates are the bytes 0x06 whose header parses (:func:`parse_chunk`) and
+    Or None (data: uncompressed).  Candidates are the bytes 0x06 whose header parses (:func:`parse_chunk`) and
     whose data validates (:func:`chunk_records`); a candidate without a CRC is taken only when
     ``require_crc`` is false.
     """

@@ -130,6 +130,7 @@ class _DirectClient(BulletClient):
         self._pid = os.getpid()
         self._client = pybullet.connect(pybullet.DIRECT)
 
+
 GRAVITY = 9.81                # m/s^2
 PHYSICS_DT = 1.0 / 120.0      # s, the physics step aimed at (the control period is split evenly: 3
 #                               sub-steps at 40 Hz; 1/240 s cost twice the time, and the 5 m drift and

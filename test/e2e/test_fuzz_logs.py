@@ -28,7 +28,7 @@ import fuzz_logs  # noqa: E402, I100
 
 @pytest.fixture(scope="module")
 def base(recorded_run, tmp_path_factory):
-    """The tiny log: the first 2 s (80 steps) of the shared 2-robot run, in 4 KiB chunks."""
+    """Return the tiny log: the first 2 s (80 steps) of the shared 2-robot run, in 4 KiB chunks."""
     return fuzz_logs.small_chunks(recorded_run[0], tmp_path_factory.mktemp("fuzz") / "base.mcap",
                                   4096, until_s=2.0)
 

@@ -28,7 +28,7 @@ STEPS, ROBOTS = 200, 2
 
 @pytest.fixture(scope="module")
 def recorded(recorded_run):
-    """A 5 s lockstep run of 2 robots (200 steps) recorded with repatt-swarm --record (conftest)."""
+    """Return a 5 s lockstep run of 2 robots (200 steps) recorded by repatt-swarm --record (conftest)."""
     return recorded_run[0]
 
 

@@ -66,9 +66,10 @@ def test_a_killed_controller_is_respawned_and_drives_on(ros, tmp_path):
     reader.start()
     node = rclpy.create_node("respawn_observer")
     poses = []
-    node.create_subscription(Odometry, itf.robot_topic(0, itf.ODOM),
-                             lambda m: poses.append((m.pose.pose.position.x, m.pose.pose.position.y,
-                                                     m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)), 100)
+    node.create_subscription(
+        Odometry, itf.robot_topic(0, itf.ODOM),
+        lambda m: poses.append((m.pose.pose.position.x, m.pose.pose.position.y,
+                                m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)), 100)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     spin = threading.Thread(target=ex.spin, daemon=True)
@@ -79,7 +80,7 @@ def test_a_killed_controller_is_respawned_and_drives_on(ros, tmp_path):
                                       for x, y, _ in poses[k:])
 
     def stood_then_moved(k):
-        """True once the robot, after pose k, stood for STILL_POSES poses and then drove on."""
+        """Tell whether the robot, after pose k, stood for STILL_POSES poses and then drove on."""
         rows = list(poses[k:])
         for j in range(len(rows) - STILL_POSES):
             if all(math.hypot(x - rows[j][0], y - rows[j][1]) < STILL_M
