@@ -176,6 +176,14 @@ class _Bad(Exception):
     """Bad input found by the CLI itself."""
 
 
+def _name_damage(path) -> None:
+    """Warn once per damaged region of the log (all of it validated): a verb stopped early names them too."""
+    from repatt_ros.tools.mcap_reading import damage_warnings
+    from repatt_ros.tools.replay import open_reader
+    with open_reader(path) as log:
+        damage_warnings(log, stacklevel=2)
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -193,6 +201,7 @@ def main(argv=None) -> int:
         try:
             return run(args)
         except DamagedMetadata as exc:
+            _name_damage(args.log)          # every damaged region, as the other verbs name them
             sys.stderr.write(f"{PROG}: error: {exc}\n")
             return 3
         except (ReplayError, ParamError, _Bad) as exc:

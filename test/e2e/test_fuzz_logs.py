@@ -72,3 +72,27 @@ def test_every_verb_names_a_damaged_chunk_once(base, tmp_path):
     code, out, err, tb = mcap_damage._verb(["summary", str(bad)])
     assert tb is None and code == 0
     assert err.count("\n") == 1 and f"(chunk at byte {lay.chunk_headers[len(lay.chunk_data) // 2][0]})" in err
+
+
+def test_damaged_metadata_exits_3_and_still_names_every_damaged_chunk(base, tmp_path):
+    lay = mcap_damage.layout(base)
+    data = bytearray(base.read_bytes())
+    meta = data.find(b"repatt_run")                    # inside the metadata record (no MCAP CRC)
+    data[meta + 200] ^= 0x01
+    a, b = lay.chunk_data[-3]
+    data[(a + b) // 2] ^= 0x01                          # and one chunk
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(data))
+    r = mcap_damage.run_case(bad, mcap_damage.messages_of(base), ("summary", "check", "render"), tmp_path)
+    assert r["problems"] == [] and r["misreads"] == 0
+    assert r["codes"] == {"summary": 0, "check": 3, "render": 3}
+    code, _, err, tb = mcap_damage._verb(["check", str(bad)])
+    assert tb is None and code == 3 and "metadata record damaged" in err
+    assert f"(chunk at byte {lay.chunk_headers[-3][0]})" in err
+
+
+def test_render_of_a_log_cut_before_any_robot_topic_draws_nothing(base, tmp_path):
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(base.read_bytes()[:mcap_damage.layout(base).chunk_headers[1][0] + 20])
+    code, out, err, tb = mcap_damage._verb(["render", str(cut), "--out", str(tmp_path / "f"), "--json"])
+    assert tb is None and code in (0, 2), err

@@ -123,7 +123,7 @@ def frames(path, every: float = 1.0, geo: Geometry | None = None) -> Iterator[Fr
     k = 0
     if not times:
         return
-    for topic, t, msg in messages(path, topics=wanted):
+    for topic, t, msg in (messages(path, topics=wanted) if wanted else ()):   # []: none, not all
         while k < len(times) and times[k] < t:
             yield snapshot(times[k])
             k += 1
