@@ -61,6 +61,10 @@ WARMUP_S = 300.0
 MIN_FIT_S = 600.0
 #: s of sim time without a cmd_vel that counts as a gap (the controllers send one per 25 ms step)
 GAP_S = 0.3
+#: s of sim time: a kill's gap is at least this long (a new controller process takes seconds)
+KILL_GAP_S = 1.0
+#: s of sim time before the progress bar's reading at the kill from which its gap is looked for
+MATCH_SLACK_S = 2.0
 #: m a robot must move after a fault to count as driving on
 DROVE_M = 0.1
 #: s of sim time after the first new command within which it must have driven on
@@ -287,13 +291,19 @@ def analyse_faults(log: Path, robots: int, kills: list[dict]) -> list[dict]:
         by_robot.setdefault(k["robot"], []).append(k)
     for r, ks in by_robot.items():
         gaps = _gaps(cmd_t[r])
-        for j, k in enumerate(ks):
+        for k in ks:
             row = dict(k)
-            if j >= len(gaps):
+            # the kill's gap: the first one of at least KILL_GAP_S starting from just before the
+            # sim time the progress bar showed (it lags the world by a refresh); a loaded machine
+            # adds short gaps of its own, and a new controller may pause once after its start
+            after = int((k["progress_sim_s"] - MATCH_SLACK_S) * 1e9)
+            found = [g for g in gaps if g[0] >= after and g[1] - g[0] >= KILL_GAP_S * 1e9]
+            if not found:
                 row.update(found=False)
                 out.append(row)
                 continue
-            a, b = gaps[j]
+            a, b = found[0]
+            later = [g for g in gaps if b <= g[0] <= b + int(DRIVE_WINDOW_S * 1e9)]
             ps = [p for p in poses[r] if a - int(1e9) <= p[0] <= b + int(DRIVE_WINDOW_S * 1e9)]
             stood_ns, first_stand, moved_m, origin = 0, None, 0.0, None
             for (t0, x0, y0, h0), (t1, x1, y1, h1) in zip(ps, ps[1:]):
@@ -310,6 +320,7 @@ def analyse_faults(log: Path, robots: int, kills: list[dict]) -> list[dict]:
                     moved_m = max(moved_m, math.hypot(x1 - origin[0], y1 - origin[1]))
             row.update(found=True, sim_time_s=round(a * 1e-9, 3),
                        no_command_s=round((b - a) * 1e-9, 3),
+                       later_gaps_s=[round((g1 - g0) * 1e-9, 3) for g0, g1 in later],
                        stopped_after_s=(round((first_stand - a) * 1e-9, 3)
                                         if first_stand is not None else None),
                        stood_s=round(stood_ns * 1e-9, 3),
@@ -377,6 +388,7 @@ def main(argv=None) -> int:
     work.mkdir(parents=True, exist_ok=True)
     log = work / f"soak_seed{args.seed}.mcap"
     kept = work / f"soak_seed{args.seed}_run.json"
+    this = "python scripts/soak.py " + " ".join(argv if argv is not None else sys.argv[1:])
     if args.reanalyse:
         run = json.loads(kept.read_text())
         t_begin, commit = run["t_begin"], run["commit"]
@@ -386,12 +398,13 @@ def main(argv=None) -> int:
         t_begin = time.time()
         commit = _commit()
         run = run_swarm(args, log, work / f"soak_seed{args.seed}_summary.json")
+        run["soak_command"] = this
         kept.write_text(json.dumps({**run, "t_begin": t_begin, "commit": commit}))
     summ = run["summary"] or {}
     _say(f"swarm exited {run['returncode']} after {run['wall_s']:.0f} s; reading the log")
     kills = [f for f in run["faults"] if f["kind"] == "kill"]
     result = {
-        "command": "python scripts/soak.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+        "command": run.get("soak_command", this), "analysis_command": this,
         "swarm_command": run["command"], "seed": args.seed, "commit": commit,
         "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t_begin)),
         "wall_s": run["wall_s"], "returncode": run["returncode"],
