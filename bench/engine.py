@@ -38,12 +38,9 @@ os.environ["NUMBA_NUM_THREADS"] = "1"  # before numba is imported
 
 import argparse  # noqa: E402, I100
 import json  # noqa: E402
-from pathlib import Path  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 SCENARIOS = {
     "random_walk": ["controller.variant=random_walk"],

@@ -47,15 +47,13 @@ import sys
 import time
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 
 
 def swarm(robots: int, sim_time: float, workers: int, world_size: float = 50.0, targets: int = 200,
           record: bool = False, local_bus: bool = True) -> dict:
     """One ``repatt-swarm`` run (seed 1, Rep-Att, two clusters); its speed and step budget (ms)."""
     import tempfile
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     with tempfile.TemporaryDirectory() as tmp:
         argv = [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(robots),
                 "--world-size", str(world_size), "--targets", str(targets),
@@ -117,8 +115,7 @@ def live_run(robots: int, sim_time: float, live: str) -> dict:
     ``live``: "off", "server" (``--live 0``) or "viewer" (and a client subscribed to every channel).
     """
     import threading
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     argv = [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(robots),
             "--time-cap", str(sim_time), "--seed", "1", "--json", "--no-progress"]
     argv += [] if live == "off" else ["--live", "0"]

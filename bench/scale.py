@@ -82,8 +82,7 @@ def pin_one_core():
 
 
 def run_child(model: str, n: int, sim_seconds: float, seed: int, cpu) -> dict:
-    env = dict(os.environ, NUMBA_NUM_THREADS="1", PYTHONPATH=str(ROOT) + os.pathsep
-               + os.environ.get("PYTHONPATH", ""))
+    env = dict(os.environ, NUMBA_NUM_THREADS="1")
     cmd = [sys.executable, __file__, "--child", model, str(n), repr(sim_seconds), str(seed)]
     if cpu is not None and hasattr(os, "sched_setaffinity"):
         proc = subprocess.run(cmd, env=env, capture_output=True, text=True,

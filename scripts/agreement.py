@@ -27,10 +27,9 @@ import time
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+from sim_world.experiments.runner import append_session, ResultsTable
 
-from sim_world.experiments.runner import append_session, ResultsTable  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 SCENARIOS = {
     "reduced": {"robots": 8, "targets": 40, "world_size": 20.0, "distribution": "two_clusters",
@@ -60,8 +59,7 @@ def run_fast(seed: int) -> dict:
 
 def run_ros(seed: int) -> dict:
     s = SCENARIO
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     cmd = [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(s["robots"]),
            "--targets", str(s["targets"]), "--world-size", str(s["world_size"]),
            "--distribution", s["distribution"], "--variant", s["variant"], "--comm", s["comm"],

@@ -30,10 +30,9 @@ import time
 
 import yaml
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+from sim_world.experiments.runner import append_session, ResultsTable
 
-from sim_world.experiments.runner import append_session, ResultsTable  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 DEFINITION = ROOT / "config" / "experiments" / "exp5_source_localisation.yaml"
 FAST_RESULTS = ROOT / "reports" / "exp5_source_localisation" / "results.csv"
@@ -63,8 +62,7 @@ def swarm_command(definition: dict, variant: str, seed: int, time_cap: float) ->
 
 def run_one(definition, algorithm, variant, rep, time_cap):
     seed = BASE_SEED + rep
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     proc = subprocess.run(swarm_command(definition, variant, seed, time_cap), capture_output=True,
                           text=True, env=env, timeout=max(600.0, 2.0 * time_cap))
     if proc.returncode != 0:

@@ -17,9 +17,9 @@ import json
 from pathlib import Path
 import sys
 
+from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import load_params, ParamError, parse_override, resolve_key
 from repatt_ros.core.variants import COMM_MODELS, VARIANTS
-from repatt_ros.tools.cli_parser import OneLineParser
 from sim_world.layouts import DISTRIBUTIONS
 
 

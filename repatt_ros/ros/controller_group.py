@@ -14,11 +14,11 @@ bad parameter.
 """
 from __future__ import annotations
 
-import ctypes
 import signal
 import sys
 
-from repatt_ros.tools.cli_parser import OneLineParser
+from repatt_ros.common.cli import OneLineParser
+from repatt_ros.common.processes import die_with_parent
 
 
 def parse_robots(text: str) -> list[int]:
@@ -34,15 +34,6 @@ def parse_robots(text: str) -> list[int]:
             raise ValueError(f"--robots: {part!r} is not an ascending range of indices >= 0")
         out += range(lo, hi + 1)
     return out
-
-
-def die_with_parent() -> None:
-    """Linux: deliver SIGTERM to this process when its parent dies (no orphans)."""
-    try:
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGTERM)     # PR_SET_PDEATHSIG
-    except OSError:
-        pass
 
 
 def typed(value: str):

@@ -35,7 +35,6 @@ robot :func:`main` passes the real BumperEvent.
 """
 from __future__ import annotations
 
-import importlib
 import math
 from operator import attrgetter
 import sys
@@ -47,6 +46,7 @@ from rclpy.exceptions import InvalidTopicNameException
 from rclpy.validate_topic_name import validate_topic_name
 from std_msgs.msg import UInt8MultiArray
 
+from repatt_ros.common.messages import message_class
 from repatt_ros.core.params import ParamError
 from repatt_ros.ros import protocol as itf
 from repatt_ros.ros.diagnostics import NodeDiagnostics
@@ -103,7 +103,7 @@ def check_topics(values: Mapping) -> None:
 def load_bumper_type():
     """kobuki_ros_interfaces.msg.BumperEvent, or KobukiInterfacesMissing saying how to install it."""
     try:
-        return importlib.import_module(f"{KOBUKI_PACKAGE}.msg").BumperEvent
+        return message_class(f"{KOBUKI_PACKAGE}/msg/BumperEvent")
     except (ImportError, AttributeError):
         raise KobukiInterfacesMissing(
             f"the ROS 2 package {KOBUKI_PACKAGE} (message {KOBUKI_PACKAGE}/msg/BumperEvent) is not "

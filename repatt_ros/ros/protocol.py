@@ -141,10 +141,9 @@ class _Messages:
     """The message classes used here, as attributes (``classes.Float32`` ...), imported on first use."""
 
     def __getattr__(self, name: str):
-        import importlib
+        from repatt_ros.common.messages import message_class
         for full in _MESSAGE_NAMES:
-            pkg, _, cls = full.split("/")
-            setattr(self, cls, getattr(importlib.import_module(f"{pkg}.msg"), cls))
+            setattr(self, full.split("/")[-1], message_class(full))
         return object.__getattribute__(self, name)
 
 

@@ -29,9 +29,9 @@ import shlex
 import sys
 import warnings
 
+from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import load_params, ParamError
 from repatt_ros.tools import sound_fit as sf
-from repatt_ros.tools.cli_parser import OneLineParser
 
 PROG = "repatt-fit-sound"
 

@@ -18,8 +18,8 @@ import json
 import math
 import sys
 
+from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core import mic_analysis as ma
-from repatt_ros.tools.cli_parser import OneLineParser
 
 
 def _positive(text: str) -> float:

@@ -22,7 +22,7 @@ import os
 import sys
 import warnings
 
-from repatt_ros.tools.cli_parser import OneLineParser
+from repatt_ros.common.cli import OneLineParser
 
 PROG = "repatt-replay"
 

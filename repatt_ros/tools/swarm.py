@@ -37,8 +37,8 @@ from pathlib import Path
 import sys
 import time
 
+from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import load_params, ParamError, parse_override
-from repatt_ros.tools.cli_parser import OneLineParser
 from repatt_ros.tools.live_view import LIVE_PORT, LiveViewError, start_live_view
 from repatt_ros.tools.swarm_loop import ControllerDied, flush, Progress, run_loop
 from repatt_ros.tools.swarm_processes import (Children, claim_loopback_domain, controller_values,

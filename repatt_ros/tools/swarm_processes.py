@@ -21,6 +21,8 @@ import sys
 import tempfile
 import time
 
+from repatt_ros.common.processes import die_with_parent
+
 #: s a stopped controller process gets to exit after SIGINT before it is killed
 STOP_TIMEOUT_S = 5.0
 #: lines of a dead controller process's log quoted in the error
@@ -76,11 +78,6 @@ def ros_arg(value) -> str:
     return str(value)
 
 
-def _die_with_parent():
-    from repatt_ros.ros.controller_group import die_with_parent
-    die_with_parent()
-
-
 class Children:
     """Controller processes: started in their own process group (Ctrl-C reaches this one only).
 
@@ -95,7 +92,7 @@ class Children:
         log = self.logdir / f"{name}.log"
         with open(log, "wb") as f:
             proc = subprocess.Popen(argv, stdout=f, stderr=subprocess.STDOUT, env=os.environ.copy(),
-                                    process_group=0, preexec_fn=_die_with_parent)
+                                    process_group=0, preexec_fn=die_with_parent)
         self.procs.append((name, proc, log))
 
     def dead(self):

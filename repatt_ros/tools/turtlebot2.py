@@ -39,8 +39,8 @@ import shutil
 import sys
 import time
 
+from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import config_dir, ParamError, parse_override
-from repatt_ros.tools.cli_parser import OneLineParser
 from repatt_ros.tools.swarm_processes import claim_loopback_domain, StopFlag
 from repatt_ros.tools.turtlebot2_plan import (controller_entry, robot_plan, SIM_MARGIN_M, sim_plan,
                                               sim_world_values)

@@ -10,7 +10,6 @@ children group by group: SIGINT, then SIGTERM after the grace period, then SIGKI
 """
 from __future__ import annotations
 
-import ctypes
 import os
 from pathlib import Path
 import signal
@@ -19,6 +18,7 @@ import sys
 import threading
 import time
 
+from repatt_ros.common.processes import die_with_parent
 from repatt_ros.tools.swarm_processes import Children, STOP_TIMEOUT_S
 
 #: s a process gets after SIGTERM (which followed an unanswered SIGINT) before SIGKILL
@@ -26,17 +26,6 @@ TERM_TIMEOUT_S = 3.0
 #: environment of every child: unbuffered Python, line-buffered ROS logging, no colours
 CHILD_ENV = {"PYTHONUNBUFFERED": "1", "RCUTILS_LOGGING_BUFFERED_STREAM": "1",
              "RCUTILS_COLORIZED_OUTPUT": "0"}
-
-try:    # loaded here, not in the forked child: this process runs threads (the output pumps)
-    _LIBC = ctypes.CDLL("libc.so.6", use_errno=True)
-except OSError:
-    _LIBC = None
-
-
-def _die_with_parent() -> None:
-    """Linux: SIGTERM to the child when this process dies (as controller_group.die_with_parent)."""
-    if _LIBC is not None:
-        _LIBC.prctl(1, signal.SIGTERM)     # PR_SET_PDEATHSIG
 
 
 class PrefixedChildren(Children):
@@ -75,7 +64,7 @@ class PrefixedChildren(Children):
         env = {**os.environ, **CHILD_ENV}
         proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, env=env, process_group=0,
-                                preexec_fn=_die_with_parent)
+                                preexec_fn=die_with_parent)
         self.procs.append((name, proc, log))
         self.argv[name] = list(argv)
         self._seen[name] = {w: threading.Event() for w in watch}

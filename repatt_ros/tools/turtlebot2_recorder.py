@@ -20,10 +20,11 @@ are centred where the robot stands.  SIGINT closes the log (summary section writ
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import math
 import sys
+
+from repatt_ros.common.messages import message_class
 
 #: s of wall time between status lines (0: none)
 STATUS_PERIOD_S = 10.0
@@ -31,12 +32,6 @@ STATUS_PERIOD_S = 10.0
 MOVING = 1e-6
 #: the Kobuki driver's odometry reset (std_msgs/Empty), README "Run"
 RESET_TOPIC = "/commands/reset_odometry"
-
-
-def message_class(datatype: str):
-    """Return the message class of ``pkg/msg/Name``; ImportError when the package is missing."""
-    pkg, _, name = datatype.split("/")
-    return getattr(importlib.import_module(f"{pkg}.msg"), name)
 
 
 def topics_of(mode: str) -> tuple[list[tuple[str, type]], list[str]]:

@@ -21,8 +21,8 @@ import shlex
 import sys
 import time
 
+from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import ParamError
-from repatt_ros.tools.cli_parser import OneLineParser
 from sim_world.experiments.definitions import ALIASES, available, experiments_dir, load_experiment
 
 

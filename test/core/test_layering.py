@@ -9,7 +9,12 @@ Rules (SPEC layering, issue 9):
 
 * the core loads none of rclpy, pybullet, matplotlib, ``sim_world``, ``repatt_ros.ros``,
   ``repatt_ros.tools``;
-* no module of ``sim_world`` (experiments, CLI and snapshots included) loads rclpy;
+* no module of ``sim_world`` (experiments, CLI and snapshots included) loads rclpy or
+  ``repatt_ros.tools``;
+* no module of ``repatt_ros.ros`` (the nodes, ``controller_group`` and the other CLIs
+  included) loads ``repatt_ros.tools``;
+* ``repatt_ros.common`` (the shared helpers: the argument parser, child processes, message
+  classes by name) loads nothing of the project above it, nor rclpy, pybullet or matplotlib;
 * the world modules (``sim_world.engine``, ``sim_world.bullet``, ``sim_world.rules``,
   ``sim_world.layouts``, ``sim_world.scenario``) load nothing of ``repatt_ros.ros`` or
   ``repatt_ros.tools``.
@@ -34,7 +39,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 CORE_FORBIDDEN = ("rclpy", "pybullet", "pybullet_utils", "matplotlib", "sim_world",
                   "repatt_ros.ros", "repatt_ros.tools")
-SIM_FORBIDDEN = ("rclpy",)
+SIM_FORBIDDEN = ("rclpy", "repatt_ros.tools")
+ROS_FORBIDDEN = ("repatt_ros.tools",)
+COMMON_FORBIDDEN = CORE_FORBIDDEN + ("repatt_ros.core",)
 WORLD_FORBIDDEN = ("rclpy", "repatt_ros.ros", "repatt_ros.tools")
 WORLD_PREFIXES = ("sim_world.engine", "sim_world.bullet", "sim_world.rules", "sim_world.layouts",
                   "sim_world.scenario")
@@ -137,6 +144,8 @@ def leaks(module: str, forbidden, report: dict) -> list[str]:
 
 
 CORE_MODULES = module_names(ROOT / "repatt_ros" / "core", "repatt_ros.core")
+COMMON_MODULES = module_names(ROOT / "repatt_ros" / "common", "repatt_ros.common")
+ROS_MODULES = module_names(ROOT / "repatt_ros" / "ros", "repatt_ros.ros")
 SIM_MODULES = module_names(ROOT / "sim_world", "sim_world")
 WORLD_MODULES = [m for m in SIM_MODULES if _matches(m, WORLD_PREFIXES)]
 
@@ -144,7 +153,7 @@ WORLD_MODULES = [m for m in SIM_MODULES if _matches(m, WORLD_PREFIXES)]
 @pytest.fixture(scope="module")
 def reports():
     """One fresh interpreter per module (core and sim_world), a few at a time."""
-    modules = CORE_MODULES + SIM_MODULES
+    modules = CORE_MODULES + COMMON_MODULES + SIM_MODULES + ROS_MODULES
     with ThreadPoolExecutor(max_workers=max(2, min(4, os.cpu_count() or 2))) as pool:
         return dict(zip(modules, pool.map(import_report, modules)))
 
@@ -157,6 +166,9 @@ def test_the_module_lists_are_complete():
             "sim_world.rules", "sim_world.layouts", "sim_world.scenario"} <= set(WORLD_MODULES)
     assert {"sim_world.cli", "sim_world.snapshots", "sim_world.experiments.cli",
             "sim_world.experiments.report"} <= set(SIM_MODULES) - set(WORLD_MODULES)
+    assert {"repatt_ros.common.cli", "repatt_ros.common.processes"} <= set(COMMON_MODULES)
+    assert {"repatt_ros.ros.controller_group", "repatt_ros.ros.world_node",
+            "repatt_ros.ros.controller_node"} <= set(ROS_MODULES)
 
 
 def test_core_loads_neither_ros_nor_pybullet_nor_matplotlib_nor_the_worlds(reports):
@@ -166,6 +178,16 @@ def test_core_loads_neither_ros_nor_pybullet_nor_matplotlib_nor_the_worlds(repor
 
 def test_sim_world_loads_no_rclpy(reports):
     problems = [p for m in SIM_MODULES for p in leaks(m, SIM_FORBIDDEN, reports[m])]
+    assert not problems, "\n".join(problems)
+
+
+def test_the_ros_layer_loads_no_tool(reports):
+    problems = [p for m in ROS_MODULES for p in leaks(m, ROS_FORBIDDEN, reports[m])]
+    assert not problems, "\n".join(problems)
+
+
+def test_the_shared_helpers_sit_at_the_bottom(reports):
+    problems = [p for m in COMMON_MODULES for p in leaks(m, COMMON_FORBIDDEN, reports[m])]
     assert not problems, "\n".join(problems)
 
 
@@ -206,13 +228,39 @@ def _imports_of(path: Path):
             yield node.module
 
 
-def test_core_has_no_lazy_import_of_a_higher_layer():
+#: folder -> the modules none of its files may import, even inside a function
+STATIC_RULES = {"repatt_ros/core": CORE_FORBIDDEN, "repatt_ros/common": COMMON_FORBIDDEN,
+                "sim_world": SIM_FORBIDDEN, "repatt_ros/ros": ROS_FORBIDDEN}
+
+
+def static_leaks(root: Path, rules=None) -> list[tuple[str, str]]:
+    """(file, module) for every import statement under ``root`` that a folder's rule forbids."""
+    return [(str(p.relative_to(root)), m) for folder, forbidden in (rules or STATIC_RULES).items()
+            for p in sorted((root / folder).rglob("*.py")) for m in _imports_of(p)
+            if _matches(m, forbidden)]
+
+
+def test_no_lazy_import_of_a_higher_layer():
     """Imports inside functions run only when called, so the import test above cannot see them."""
-    bad = [(str(p.relative_to(ROOT)), m) for p in sorted((ROOT / "repatt_ros" / "core").rglob("*.py"))
-           for m in _imports_of(p) if _matches(m, CORE_FORBIDDEN)]
-    bad += [(str(p.relative_to(ROOT)), m) for p in sorted((ROOT / "sim_world").rglob("*.py"))
-            for m in _imports_of(p) if _matches(m, SIM_FORBIDDEN)]
-    assert not bad
+    assert not static_leaks(ROOT)
+
+
+@pytest.mark.parametrize("path, line", [
+    ("sim_world/cli.py", "from repatt_ros.tools.cli_parser import OneLineParser"),
+    ("sim_world/experiments/cli.py", "from repatt_ros.tools.cli_parser import OneLineParser"),
+    ("repatt_ros/ros/controller_group.py", "from repatt_ros.tools.cli_parser import OneLineParser"),
+])
+def test_an_import_put_back_is_found(tmp_path, path, line):
+    """On a copy of the tree with one of the old upward imports put back, the check names it."""
+    copy = tmp_path / path
+    copy.parent.mkdir(parents=True)
+    text = (ROOT / path).read_text()
+    copy.write_text(text.replace("from __future__ import annotations\n",
+                                 f"from __future__ import annotations\n\n{line}\n", 1))
+    rules = {str(Path(path).parent): dict(STATIC_RULES).get(str(Path(path).parent),
+                                                             STATIC_RULES["sim_world"])}
+    assert static_leaks(tmp_path, rules) == [(path, line.split()[1])]
+    assert static_leaks(ROOT, rules) == []
 
 
 # --- the checker can fail ---------------------------------------------------------------
@@ -270,3 +318,12 @@ def test_ros_wheels_are_not_install_requires():
                    "repatt-experiments =", "repatt-fit-sound =", "repatt-mic =", "repatt-replay =",
                    "controller_node =", "world_node =", "mic_driver_node =", "kobuki_bridge ="):
         assert script in setup, script
+
+
+def test_bench_and_scripts_edit_no_import_path():
+    """bench/ and scripts/ run with the installed package (``make setup``), not by editing the path."""
+    bad = [f"{p.relative_to(ROOT)}:{k}" for folder in ("bench", "scripts")
+           for p in sorted((ROOT / folder).glob("*.py"))
+           for k, line in enumerate(p.read_text().splitlines(), 1)
+           if "sys.path" in line or "PYTHONPATH" in line]
+    assert not bad, bad

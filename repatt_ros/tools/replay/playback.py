@@ -6,7 +6,6 @@ from the log time (:func:`repatt_ros.ros.protocol.encode_clock`).
 """
 from __future__ import annotations
 
-import importlib
 import math
 import os
 import re
@@ -19,16 +18,13 @@ from repatt_ros.tools.replay.log import channels, messages, open_log, ReplayErro
 
 def message_class(datatype: str):
     """Return the rclpy message class of ``pkg/msg/Name`` (or ``pkg/Name``), imported with importlib."""
-    parts = datatype.split("/")
-    if len(parts) == 3 and parts[1] == "msg":
-        pkg, name = parts[0], parts[2]
-    elif len(parts) == 2:
-        pkg, name = parts
-    else:
-        raise ReplayError(f"schema {datatype!r}: expected pkg/msg/Name")
+    from repatt_ros.common.messages import message_class as by_name
     try:
-        return getattr(importlib.import_module(f"{pkg}.msg"), name)
+        return by_name(datatype)
+    except ValueError:
+        raise ReplayError(f"schema {datatype!r}: expected pkg/msg/Name") from None
     except (ImportError, AttributeError):
+        pkg, name = datatype.split("/")[0], datatype.split("/")[-1]
         raise ReplayError(f"message type {datatype} is not installed (no {pkg}.msg.{name})") from None
 
 
