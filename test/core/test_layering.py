@@ -257,8 +257,8 @@ def test_an_import_put_back_is_found(tmp_path, path, line):
     text = (ROOT / path).read_text()
     copy.write_text(text.replace("from __future__ import annotations\n",
                                  f"from __future__ import annotations\n\n{line}\n", 1))
-    rules = {str(Path(path).parent): dict(STATIC_RULES).get(str(Path(path).parent),
-                                                             STATIC_RULES["sim_world"])}
+    folder = str(Path(path).parent)
+    rules = {folder: STATIC_RULES.get(folder, STATIC_RULES["sim_world"])}
     assert static_leaks(tmp_path, rules) == [(path, line.split()[1])]
     assert static_leaks(ROOT, rules) == []
 
