@@ -107,7 +107,7 @@ class ControllerNode(SchemaNode):
         self.outside = OutsideListeners(self.pubs)
         self.batch = None                # a LockstepBatch of this process's nodes, or None
         #: f(topic, cdr bytes) called with every decision message as it is published (a
-        #: recorder in this process, :mod:`repatt_ros.tools.swarm_recording`), or None
+        #: recorder in this process, :mod:`repatt_ros.tools.swarm.recording`), or None
         self.tap = None
         self.bus = None                  # a LocalBus to the world of this process (attach_bus)
         self.last_odom = self.get_clock().now()

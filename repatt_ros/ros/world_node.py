@@ -225,7 +225,7 @@ class WorldNode(SchemaNode):
         self.outside = OutsideListeners({(i, t): p for i, pubs in enumerate(self.pubs)
                                          for t, p in pubs.items()})
         #: f(topic, cdr bytes) called with every per-step message as it is published (a
-        #: recorder in this process: :mod:`repatt_ros.tools.swarm_recording`), or None
+        #: recorder in this process: :mod:`repatt_ros.tools.swarm.recording`), or None
         self.tap = None
         self.bus = None                  # a LocalBus to robots of this process (attach_local)
         self.local_robots: set[int] = set()

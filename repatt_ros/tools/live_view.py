@@ -4,7 +4,7 @@ A `foxglove-sdk <https://pypi.org/project/foxglove-sdk>`_ WebSocket server on
 ``127.0.0.1:PORT`` (:data:`LIVE_HOST`, default port :data:`LIVE_PORT`; 0: a free one)
 in the swarm's own process.  Its channels are named after the ROS topics and carry the
 ROS 2 messages themselves, as ``foxglove_bridge`` serves them: message encoding ``cdr``,
-schema encoding ``ros2msg`` (the full definition, :func:`repatt_ros.tools.mcap_log.message_definition`):
+schema encoding ``ros2msg`` (the full definition, :func:`repatt_ros.tools.mcap.log.message_definition`):
 
 * every visualization_msgs/MarkerArray topic the world node publishes (``/world/markers``:
   arena, nest, sources, targets, robots in the frame ``world``; ``/world/arena_markers``,
@@ -46,7 +46,7 @@ class LiveViewError(RuntimeError):
 
 def _ros_channel(foxglove, context, topic: str, datatype: str):
     """Return a foxglove Channel on ``topic`` for CDR bytes of ``datatype`` (``pkg/msg/Name``)."""
-    from repatt_ros.tools.mcap_log import message_definition
+    from repatt_ros.tools.mcap.log import message_definition
     schema = foxglove.Schema(name=datatype, encoding="ros2msg",
                              data=message_definition(datatype).encode())
     return foxglove.Channel(topic, schema=schema, message_encoding="cdr", context=context)

@@ -175,7 +175,7 @@ def main(argv=None) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     if getattr(args, "domain_id", None) is not None:
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
-    from repatt_ros.tools.mcap_log import DamagedLog, TruncatedLog
+    from repatt_ros.tools.mcap.log import DamagedLog, TruncatedLog
     from repatt_ros.core.params import ParamError
     from repatt_ros.tools.replay import ReplayError
     run = {"summary": _summary, "check": _check, "render": _render, "play": _play}[args.command]

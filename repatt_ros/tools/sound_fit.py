@@ -275,11 +275,11 @@ def _ns(namespace: str) -> str:
 
 def mcap_topics(path) -> list[str]:
     """Topic names of an MCAP log (from its summary, else by reading it through)."""
-    from repatt_ros.tools.mcap_reading import McapLog
+    from repatt_ros.tools.mcap.reading import McapLog
     with McapLog(path) as log:          # the project's one reader: summary CRC checked
         if log.indexed:
             return sorted({ch.topic for ch in log.channels.values()})
-    from repatt_ros.tools.mcap_log import read_messages
+    from repatt_ros.tools.mcap.log import read_messages
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return sorted({topic for topic, _, _ in read_messages(path, decode=False)})
@@ -297,7 +297,7 @@ def load_mcap(path, source_x: float, source_y: float, robot_namespace: str | Non
     with the latest odom message logged at or before it (log time); samples before
     the first odom are dropped.  Times are log times in s.
     """
-    from repatt_ros.tools.mcap_log import read_messages
+    from repatt_ros.tools.mcap.log import read_messages
     path = Path(path)
     rel_i = intensity_topic.strip("/")
     rel_o = odom_topic.strip("/")

@@ -132,7 +132,7 @@ def test_live_view_on_a_taken_port_exits_2_naming_it():
 
 
 def test_live_flag_defaults_to_8765():
-    from repatt_ros.tools.swarm import build_parser
+    from repatt_ros.tools.swarm.cli import build_parser
     parse = build_parser().parse_args
     assert parse([]).live is None
     assert parse(["--live"]).live == 8765

@@ -14,7 +14,7 @@ pytest.importorskip("rclpy")
 pytest.importorskip("mcap_ros2")
 
 from repatt_ros.tools import replay  # noqa: E402
-from repatt_ros.tools.mcap_log import McapRecorder, read_messages, TruncatedLog  # noqa: E402
+from repatt_ros.tools.mcap.log import McapRecorder, read_messages, TruncatedLog  # noqa: E402
 from repatt_ros.tools.replay_cli import main  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -29,7 +29,7 @@ def run_swarm(tmp_path, name, seed):
 
 
 def odom_series(path):
-    from repatt_ros.tools.mcap_log import read_messages
+    from repatt_ros.tools.mcap.log import read_messages
     return [(topic, t, round(m.pose.pose.position.x, 12), round(m.pose.pose.position.y, 12))
             for topic, t, m in read_messages(path) if topic.endswith("/odom")]
 
@@ -72,7 +72,7 @@ def swarm(args, timeout=300):
 
 
 def test_small_swarm_reaches_its_goal_logs_every_topic_and_repeats(tmp_path):
-    from repatt_ros.tools.mcap_log import read_messages
+    from repatt_ros.tools.mcap.log import read_messages
     from repatt_ros.ros.world_node import INPUTS, OUTPUTS
     runs = []
     for name in ("a", "b"):
@@ -114,7 +114,7 @@ def test_small_swarm_reaches_its_goal_logs_every_topic_and_repeats(tmp_path):
 
 
 def odom_xy(path):
-    from repatt_ros.tools.mcap_log import read_messages
+    from repatt_ros.tools.mcap.log import read_messages
     return [(topic, t, round(m.pose.pose.position.x, 12), round(m.pose.pose.position.y, 12))
             for topic, t, m in read_messages(path, topics=["/robot_0/odom", "/robot_1/odom"])]
 
@@ -213,7 +213,7 @@ def test_a_dying_controller_process_stops_the_swarm_and_is_named(tmp_path):
 def test_ctrl_c_shuts_every_process_down_and_closes_the_log(tmp_path):
     import signal
     import warnings
-    from repatt_ros.tools.mcap_log import TruncatedLog, read_messages
+    from repatt_ros.tools.mcap.log import TruncatedLog, read_messages
     log = tmp_path / "run.mcap"
     proc, kids, stderr = _start_long_swarm(tmp_path, 98762, ["--record", str(log)])
     proc.send_signal(signal.SIGINT)

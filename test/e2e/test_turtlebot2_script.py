@@ -20,7 +20,7 @@ pytest.importorskip("rclpy")
 pytest.importorskip("pybullet")
 pytest.importorskip("mcap")
 from helpers import wait_until  # noqa: E402
-from repatt_ros.tools.mcap_log import read_messages  # noqa: E402
+from repatt_ros.tools.mcap.log import read_messages  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "scripts" / "turtlebot2.py"

@@ -21,7 +21,7 @@ def _write_mcap(path, log, r, source, ns="/robot_0", theta=0.7):
     """Run ``r`` of ``log`` as an MCAP: odom and mic/intensity at each sample's time."""
     from nav_msgs.msg import Odometry
     from std_msgs.msg import Float32, String
-    from repatt_ros.tools.mcap_log import McapRecorder
+    from repatt_ros.tools.mcap.log import McapRecorder
 
     m = log.run == r
     t0 = 1_000_000_000_000 * (r + 1)

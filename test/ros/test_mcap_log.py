@@ -14,7 +14,7 @@ from nav_msgs.msg import Odometry  # noqa: E402
 from std_msgs.msg import Float32  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
-from repatt_ros.tools.mcap_log import (McapRecorder, message_definition, read_messages,  # noqa: E402
+from repatt_ros.tools.mcap.log import (McapRecorder, message_definition, read_messages,  # noqa: E402
                                        TruncatedLog)
 
 
@@ -83,7 +83,7 @@ def test_rosbags_anyreader_opens_it(tmp_path):
 def test_killed_writer_leaves_a_recoverable_log(tmp_path):
     path = tmp_path / "killed.mcap"
     code = ("import sys, time; from std_msgs.msg import Float32\n"
-            "from repatt_ros.tools.mcap_log import McapRecorder\n"
+            "from repatt_ros.tools.mcap.log import McapRecorder\n"
             "rec = McapRecorder(sys.argv[1], chunk_size=4096)\n"
             "k = 0\n"
             "while True:\n"

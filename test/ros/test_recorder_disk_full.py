@@ -19,8 +19,8 @@ pytest.importorskip("mcap_ros2")
 
 from std_msgs.msg import Float32  # noqa: E402
 
-from repatt_ros.tools import mcap_log  # noqa: E402
-from repatt_ros.tools.mcap_log import McapRecorder, read_messages, RecordingFailed, TruncatedLog  # noqa: E402
+from repatt_ros.tools.mcap import log as mcap_log  # noqa: E402
+from repatt_ros.tools.mcap.log import McapRecorder, read_messages, RecordingFailed, TruncatedLog  # noqa: E402
 from repatt_ros.tools.replay import summarize  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[2]
 #: the fake disk, also run inside repatt-swarm (see test_swarm_stops_cleanly_on_a_full_disk)
 FULL_DISK = """
 import errno
-from repatt_ros.tools import mcap_log
+from repatt_ros.tools.mcap import log as mcap_log
 
 def install(budget):
     state = {"left": budget}
@@ -137,7 +137,7 @@ def test_swarm_stops_cleanly_on_a_full_disk(tmp_path):
     out = tmp_path / "run.mcap"
     code = FULL_DISK + (
         "import functools, sys\n"
-        "from repatt_ros.tools import swarm_recording, swarm\n"
+        "from repatt_ros.tools.swarm import recording as swarm_recording, cli as swarm\n"
         "swarm_recording.McapRecorder = functools.partial(mcap_log.McapRecorder, chunk_size=32768)\n"
         "install(600_000)\n"
         "sys.exit(swarm.main(sys.argv[1:]))\n")

@@ -22,7 +22,7 @@ pytest.importorskip("mcap")
 
 from helpers import wait_until  # noqa: E402
 from repatt_ros.ros import cdr  # noqa: E402
-from repatt_ros.tools.mcap_log import read_messages  # noqa: E402
+from repatt_ros.tools.mcap.log import read_messages  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 WAIT_S = 300           # s a child may take on a loaded machine
@@ -33,7 +33,7 @@ CHILD = """
 import os, signal, sys, time
 from std_msgs.msg import String
 from repatt_ros.ros import cdr
-from repatt_ros.tools.swarm_recording import Recorder, WRITER_BATCH
+from repatt_ros.tools.swarm.recording import Recorder, WRITER_BATCH
 
 class NoNode:
     def create_subscription(self, *args, **kwargs):

@@ -17,11 +17,11 @@ One module per verb, their public names re-exported here (``replay.check`` ...):
   recorded types), in log-time order, paced by the log time, with ``/clock``.
 
 A truncated log (the writer was killed) is read up to its last complete record
-(:func:`repatt_ros.tools.mcap_log.read_messages`, which warns with
-:class:`repatt_ros.tools.mcap_log.TruncatedLog` how much was lost); everything here works
+(:func:`repatt_ros.tools.mcap.log.read_messages`, which warns with
+:class:`repatt_ros.tools.mcap.log.TruncatedLog` how much was lost); everything here works
 on the recovered part.  Every chunk read is validated (CRC, decompression): a damaged one
 is left out and named by its log-time range
-(:class:`repatt_ros.tools.mcap_reading.DamagedLog`), never read as data; ``check`` stops at
+(:class:`repatt_ros.tools.mcap.reading.DamagedLog`), never read as data; ``check`` stops at
 it.  Bad input raises :class:`ReplayError` (one clear line).  Only
 ``play`` needs rclpy; the others decode the log without it.
 """

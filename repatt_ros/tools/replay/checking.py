@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Iterable
 
 from repatt_ros.ros import protocol as itf
-from repatt_ros.tools.mcap_reading import damage_warnings
+from repatt_ros.tools.mcap.reading import damage_warnings
 from repatt_ros.tools.replay.log import channels, open_log, open_reader, ReplayError, robots_in, run_metadata
 
 

@@ -1,11 +1,11 @@
 """Reading an MCAP log of ``repatt-swarm --record``: checks, channels, metadata, messages.
 
-Every read goes through :class:`repatt_ros.tools.mcap_reading.McapLog` (:func:`open_reader`):
+Every read goes through :class:`repatt_ros.tools.mcap.reading.McapLog` (:func:`open_reader`):
 topics, types, counts and the time range from the summary section, messages from the
 chunks holding the wanted topics only, every chunk read validated (a damaged one is left
-out and named with its log-time range: :class:`repatt_ros.tools.mcap_reading.DamagedLog`).
+out and named with its log-time range: :class:`repatt_ros.tools.mcap.reading.DamagedLog`).
 A truncated log (the writer was killed) is read up to its last complete record
-(:class:`repatt_ros.tools.mcap_log.TruncatedLog` says how much was lost).  Times are log times
+(:class:`repatt_ros.tools.mcap.log.TruncatedLog` says how much was lost).  Times are log times
 in ns (the world's sim time).  Bad input raises :class:`ReplayError` (one clear line).
 """
 from __future__ import annotations
@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Iterable, Iterator
 
 from repatt_ros.ros import protocol as itf
-from repatt_ros.tools.mcap_log import RUN_METADATA  # noqa: F401 - the record repatt-swarm writes
+from repatt_ros.tools.mcap.log import RUN_METADATA  # noqa: F401 - the record repatt-swarm writes
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
@@ -43,11 +43,11 @@ def open_log(path) -> Path:
 
 
 def open_reader(path):
-    """Open the log for reading: a :class:`repatt_ros.tools.mcap_reading.McapLog`.
+    """Open the log for reading: a :class:`repatt_ros.tools.mcap.reading.McapLog`.
 
     Indexed, chunk CRCs validated, damage named; a context manager.
     """
-    from repatt_ros.tools.mcap_reading import McapLog
+    from repatt_ros.tools.mcap.reading import McapLog
     p = open_log(path)
     try:
         return McapLog(p)
@@ -146,7 +146,7 @@ def messages(path, topics=None, decode=True) -> Iterator[tuple[str, int, object]
     See mcap_log.read_messages (chunks validated, damage warned); decoded messages are
     rclpy-free objects with the fields of the recorded type.
     """
-    from repatt_ros.tools.mcap_log import read_messages
+    from repatt_ros.tools.mcap.log import read_messages
     yield from read_messages(str(open_log(path)), topics=list(topics) if topics else None,
                              decode=decode)
 

@@ -9,7 +9,7 @@ writer killed or out of disk space) the log is read through up to its last compl
 from __future__ import annotations
 
 from repatt_ros.ros import protocol as itf
-from repatt_ros.tools.mcap_reading import damage_warnings
+from repatt_ros.tools.mcap.reading import damage_warnings
 from repatt_ros.tools.replay.log import open_reader
 
 
@@ -21,7 +21,7 @@ def summarize(path, rows: int = 8) -> dict:
     each), ``truncated`` (no summary: read up to the last complete record), ``start_s``,
     ``end_s`` (s of log time) and ``damaged`` ([{start_s, end_s, offset, reason}]: chunks
     that failed validation, left out of the counts and the series; each also a
-    :class:`repatt_ros.tools.mcap_reading.DamagedLog` warning).
+    :class:`repatt_ros.tools.mcap.reading.DamagedLog` warning).
     """
     series: list[tuple[int, int]] = []
     with open_reader(path) as log:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import sys
 import time
 
-from repatt_ros.tools.mcap_log import McapRecorder, RecordingFailed, RUN_METADATA
+from repatt_ros.tools.mcap.log import McapRecorder, RecordingFailed, RUN_METADATA
 
 #: messages each recorder subscription may queue (history depth)
 RECORD_QUEUE_DEPTH = 1000

@@ -8,7 +8,7 @@ metadata ``offered_qos_profiles``.  Such files open with the ``mcap`` reader plu
 ``mcap-ros2-support``, with ``rosbags.highlevel.AnyReader`` and in Foxglove.
 
 :func:`read_messages` reads a log back in log-time order through
-:class:`repatt_ros.tools.mcap_reading.McapLog` (chunk CRCs validated, a damaged chunk left
+:class:`repatt_ros.tools.mcap.reading.McapLog` (chunk CRCs validated, a damaged chunk left
 out and named); a file cut short (the writer was killed) has no summary, so it is read
 as a stream up to the last complete record, and the warning says how much was left unread.
 
@@ -28,8 +28,8 @@ import zlib
 
 from mcap.writer import CompressionType, Writer
 
-from repatt_ros.tools.mcap_reading import damage_warnings, DamagedLog, McapLog, TruncatedLog  # noqa: F401
-from repatt_ros.tools.mcap_reading import MAGIC as MCAP_MAGIC
+from repatt_ros.tools.mcap.reading import damage_warnings, DamagedLog, McapLog, TruncatedLog  # noqa: F401
+from repatt_ros.tools.mcap.reading import MAGIC as MCAP_MAGIC
 
 #: name of the metadata record in which ``repatt-swarm --record`` describes the run (the
 #: command, the world's and every controller's parameters), read back by ``repatt-replay``
@@ -339,7 +339,7 @@ def read_messages(path, topics=None, decode=True):
 
     ``decode``: rclpy-free decoding by mcap-ros2-support (objects with the fields as
     attributes); ``False`` gives the CDR bytes.  Read by
-    :class:`repatt_ros.tools.mcap_reading.McapLog`: chunks validated, a damaged one left out
+    :class:`repatt_ros.tools.mcap.reading.McapLog`: chunks validated, a damaged one left out
     with a :class:`DamagedLog` warning naming its log-time range; a file without a usable
     summary is read as a stream up to its last complete record, with a
     :class:`TruncatedLog` warning.

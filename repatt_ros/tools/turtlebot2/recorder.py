@@ -1,16 +1,16 @@
 """The recorder and monitor of ``repatt-turtlebot2`` (a node process of its own).
 
-    python -m repatt_ros.tools.turtlebot2_recorder --mode sim|robot [--record FILE]
+    python -m repatt_ros.tools.turtlebot2.recorder --mode sim|robot [--record FILE]
         [--metadata FILE.json] [--status-period S]
 
 It watches robot_0 and prints, one line each: ``listening on N topics`` once its
 subscriptions exist, ``robot_0 running: ...`` at the first command that moves the robot
 (after an odometry message), and every ``--status-period`` s of wall time the robot's
 pose (m, odom), its state and the message counts.  With ``--record`` it writes MCAP with
-:class:`repatt_ros.tools.swarm_recording.Recorder` (the project's recorder): in ``sim``
+:class:`repatt_ros.tools.swarm.recording.Recorder` (the project's recorder): in ``sim``
 mode every topic of a one-robot swarm (``protocol.record_topics(1)``) with log time =
 the simulated time of ``/clock``, in ``robot`` mode the topics of
-:data:`repatt_ros.tools.turtlebot2_plan.BAG_TOPICS` (those whose message package is
+:data:`repatt_ros.tools.turtlebot2.plan.BAG_TOPICS` (those whose message package is
 installed) with log time = the system clock; ``--metadata`` is written as the log's
 ``repatt_run`` record.  With ``--reset-odometry`` (the driver started by the same run) it
 first resets the driver's odometry (:class:`OdometryReset`), so that the virtual walls
@@ -39,7 +39,7 @@ def topics_of(mode: str) -> tuple[list[tuple[str, type]], list[str]]:
     from repatt_ros.ros import protocol as itf
     if mode == "sim":
         return itf.record_topics(1), []
-    from repatt_ros.tools.turtlebot2_plan import BAG_TOPICS
+    from repatt_ros.tools.turtlebot2.plan import BAG_TOPICS
     out, missing = [], []
     for topic, datatype in BAG_TOPICS.items():
         try:
@@ -121,8 +121,8 @@ def build_node(args):
     from rclpy.clock import Clock, ClockType
     from rclpy.parameter import Parameter
     from repatt_ros.ros import protocol as itf
-    from repatt_ros.tools.mcap_log import RUN_METADATA
-    from repatt_ros.tools.swarm_recording import Recorder
+    from repatt_ros.tools.mcap.log import RUN_METADATA
+    from repatt_ros.tools.swarm.recording import Recorder
     node = rclpy.create_node("turtlebot2_recorder", parameter_overrides=[
         Parameter("use_sim_time", value=args.mode == "sim")])
     say = (lambda text: print(text, flush=True))
@@ -159,7 +159,7 @@ def spin(node) -> None:
     """Spin until shutdown (SIGINT) or a failed write (RecordingFailed, exit 1)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from repatt_ros.tools.mcap_log import RecordingFailed
+    from repatt_ros.tools.mcap.log import RecordingFailed
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     while rclpy.ok() and node.failed is None:
@@ -178,7 +178,7 @@ def main(argv=None) -> int:
                     help="robot: reset the driver's odometry before saying it listens")
     args = ap.parse_args(argv)
     from repatt_ros.ros.node_main import run_node
-    from repatt_ros.tools.mcap_log import RecordingFailed
+    from repatt_ros.tools.mcap.log import RecordingFailed
 
     def make():
         node = build_node(args)

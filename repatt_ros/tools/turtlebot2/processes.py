@@ -1,6 +1,6 @@
 """``repatt-turtlebot2``'s child processes: named, their output prefixed, stopped in stages.
 
-:class:`PrefixedChildren` extends :class:`repatt_ros.tools.swarm_processes.Children`
+:class:`PrefixedChildren` extends :class:`repatt_ros.tools.swarm.processes.Children`
 (the same ``procs`` of (name, Popen, log file), :meth:`dead` and die-with-parent start):
 every child's stdout and stderr go through one pipe that a thread reads line by line,
 writing ``[name] line`` to this process's stdout and the plain line to ``<logdir>/<name>.log``
@@ -19,7 +19,7 @@ import threading
 import time
 
 from repatt_ros.common.processes import die_with_parent
-from repatt_ros.tools.swarm_processes import Children, STOP_TIMEOUT_S
+from repatt_ros.tools.swarm.processes import Children, STOP_TIMEOUT_S
 
 #: s a process gets after SIGTERM (which followed an unanswered SIGINT) before SIGKILL
 TERM_TIMEOUT_S = 3.0

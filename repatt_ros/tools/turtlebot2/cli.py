@@ -8,7 +8,7 @@ config/turtlebot2_real.yaml): the Kobuki driver (``kobuki_node kobuki_ros_node``
 the ament index has it), ``kobuki_bridge``, ``mic_driver_node``, ``ros2 bag record`` of
 the README's topics (when ``ros2`` and rosbag2's MCAP storage are installed; otherwise
 the project's recorder writes them to run.mcap), a monitor and, last, ``controller_node``
-(:mod:`repatt_ros.tools.turtlebot2_plan`); it says what it skipped and why.  ``--sim``
+(:mod:`repatt_ros.tools.turtlebot2.plan`); it says what it skipped and why.  ``--sim``
 runs the same parameter file with ``world_node`` (free-running, one robot, the arena of
 the virtual walls plus a margin, the speaker of experiment 5) in place of the driver,
 the bridge and the microphone, recorded to run.mcap by the project's recorder, so the
@@ -41,10 +41,10 @@ import time
 
 from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import config_dir, ParamError, parse_override
-from repatt_ros.tools.swarm_processes import claim_loopback_domain, StopFlag
-from repatt_ros.tools.turtlebot2_plan import (controller_entry, robot_plan, SIM_MARGIN_M, sim_plan,
+from repatt_ros.tools.swarm.processes import claim_loopback_domain, StopFlag
+from repatt_ros.tools.turtlebot2.plan import (controller_entry, robot_plan, SIM_MARGIN_M, sim_plan,
                                               sim_world_values)
-from repatt_ros.tools.turtlebot2_processes import PrefixedChildren
+from repatt_ros.tools.turtlebot2.processes import PrefixedChildren
 
 NAME = "turtlebot2"
 #: s of wall time a process may take to print its ready line before the next one starts anyway

@@ -10,8 +10,8 @@ from __future__ import annotations
 import sys
 import time
 
-from repatt_ros.tools.swarm_processes import StopFlag
-from repatt_ros.tools.swarm_summary import TIME_DIGITS
+from repatt_ros.tools.swarm.processes import StopFlag
+from repatt_ros.tools.swarm.summary import TIME_DIGITS
 
 #: s of wall time one executor spin waits for work in the run loop
 SPIN_TIMEOUT_S = 0.05

@@ -24,7 +24,7 @@ It shows progress (delivered / goal, sim time, real-time factor), stops at the g
 the time cap, shuts every process down cleanly (also on Ctrl-C / SIGTERM, exit 130;
 when a child dies it says which, with the tail of its log, and exits 1), and prints a
 summary with T90 (``--json``: one object).  ``--record FILE`` writes every topic to
-MCAP (:mod:`repatt_ros.tools.mcap_log`, log time = simulated time, metadata ``repatt_run``
+MCAP (:mod:`repatt_ros.tools.mcap.log`, log time = simulated time, metadata ``repatt_run``
 with the command and every node's parameters); ``--summary FILE`` writes the summary
 JSON, ``--snapshot FILE`` a PNG of the final state; ``--out DIR`` sets all three to
 DIR/run.mcap, DIR/summary.json and DIR/snapshot.png.  ``--live [PORT]`` serves the running
@@ -40,11 +40,11 @@ import time
 from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import load_params, ParamError, parse_override
 from repatt_ros.tools.live_view import LIVE_PORT, LiveViewError, start_live_view
-from repatt_ros.tools.swarm_loop import ControllerDied, flush, Progress, run_loop
-from repatt_ros.tools.swarm_processes import (Children, claim_loopback_domain, controller_values,
+from repatt_ros.tools.swarm.loop import ControllerDied, flush, Progress, run_loop
+from repatt_ros.tools.swarm.processes import (Children, claim_loopback_domain, controller_values,
                                               start_controllers, StopFlag)
-from repatt_ros.tools.swarm_recording import RecordingFailed, start_recorder
-from repatt_ros.tools.swarm_summary import report, summarise, WallTimes
+from repatt_ros.tools.swarm.recording import RecordingFailed, start_recorder
+from repatt_ros.tools.swarm.summary import report, summarise, WallTimes
 
 
 def build_parser():

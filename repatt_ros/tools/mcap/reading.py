@@ -1,7 +1,7 @@
 """Reading MCAP logs: one reader for every tool, indexed, validated, damage named.
 
 :class:`McapLog` is the one way the project reads an MCAP file (``repatt-replay``,
-``repatt-fit-sound``, the scripts, through :func:`repatt_ros.tools.mcap_log.read_messages`):
+``repatt-fit-sound``, the scripts, through :func:`repatt_ros.tools.mcap.log.read_messages`):
 
 * with a summary section (validated by its CRC in the footer) the topics, types, counts
   and time range come from it without reading a message, and :meth:`McapLog.messages`

@@ -21,7 +21,7 @@ import shutil
 import sys
 
 from repatt_ros.ros import protocol as itf
-from repatt_ros.tools.swarm_processes import ros_arg
+from repatt_ros.tools.swarm.processes import ros_arg
 
 #: the robot of a Turtlebot2 run (its namespace /robot_0)
 ROBOT = 0
@@ -98,7 +98,7 @@ def node_argv(module: str, params_file: Path, extra: dict | None = None) -> list
 
 def recorder_argv(out: Path, mode: str, record: bool, metadata: Path | None,
                   reset_odometry: bool = False) -> list[str]:
-    argv = [sys.executable, "-m", "repatt_ros.tools.turtlebot2_recorder", "--mode", mode]
+    argv = [sys.executable, "-m", "repatt_ros.tools.turtlebot2.recorder", "--mode", mode]
     if reset_odometry:
         argv += ["--reset-odometry"]
     if record:

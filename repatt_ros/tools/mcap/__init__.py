@@ -1,0 +1,1 @@
+"""MCAP logs: :mod:`.log` writes them (and reads them back), :mod:`.reading` reads them robustly."""
