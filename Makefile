@@ -24,15 +24,14 @@ $(STAMP): requirements.txt requirements-ros.txt requirements-dev.txt setup.py se
 	@touch $(STAMP)
 	@echo "setup: $(VENV) ready"
 
-# The main job: the paper scenario (36 robots, 200 targets, two clusters, Rep-Att,
-# idealised communication, 50 m world) on the ROS 2 stack: the pybullet world node and 36
-# lockstep controller nodes over DDS on loopback, to T90 (the wall time it takes is in the
-# README, with the commit it was measured at), writing runs/latest/run.mcap, summary.json
-# and snapshot.png.
+# The main job: the paper scenario (config/scenarios/paper.yaml: 36 robots, 200 targets,
+# two clusters, Rep-Att, idealised communication, 50 m world, seed 1, cap 3000 s) on the
+# ROS 2 stack: the pybullet world node and 36 lockstep controller nodes composed in one
+# process, their messages on the in-process bus (repatt_ros/ros/local_bus.py; DDS stays on
+# loopback for any outside listener), to T90 (the wall time it takes: docs/performance.md),
+# writing runs/latest/run.mcap, summary.json and snapshot.png.
 run: setup
-	$(BIN)/repatt-swarm --robots 36 --distribution two_clusters --variant rep_att --comm ideal \
-		--queue 1 --world-size 50 --targets 200 --seed 1 --until-fraction 0.9 --time-cap 3000 \
-		--out runs/latest
+	$(BIN)/repatt-swarm --scenario paper --out runs/latest
 
 # The same scenario in the fast headless engine (a second), with snapshots at 10, 90, 200 s.
 run-fast: setup

@@ -3,7 +3,9 @@
 # Values are SPEC.md's (paper Table I) and the defaults of every [choice].
 # The schema (type, unit, allowed range) is in repatt_ros/core/params.py; a user
 # file passed with --config overrides any subset of these keys, and
-# `--set section.key=value` (or `--set key=value`) overrides single keys.
+# `--set section.key=value` (or `--set key=value`) overrides single keys.  Named
+# scenarios (partial files over these defaults) are in config/scenarios/: make run's
+# paper scenario is config/scenarios/paper.yaml.
 # Unknown keys, wrong types and out-of-range values are refused.
 
 robot:
@@ -90,7 +92,3 @@ display:                   # colours of the controller states in snapshots and R
   color_acquiring: "#1f77b4"   # matplotlib tab:blue
   color_homing: "#2ca02c"      # matplotlib tab:green
   color_avoiding: "#999999"    # grey 0.6
-
-swarm:                     # repatt-swarm (the ROS stack's swarm runner)
-  seed: 1                  # run seed when --seed is not given
-  time_cap: 3000.0         # s simulated when --time-cap is not given

@@ -18,22 +18,13 @@ from pathlib import Path
 import sys
 
 from repatt_ros.common.cli import OneLineParser
-from repatt_ros.core.params import load_params, ParamError, parse_override, resolve_key
-from repatt_ros.core.variants import COMM_MODELS, VARIANTS
-from sim_world.layouts import DISTRIBUTIONS
+from repatt_ros.core.params import ParamError
+from repatt_ros.core.run_params import add_flags, run_params, split_sets
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = OneLineParser(prog="repatt-sim", description="One run of the fast Rep-Att engine.")
-    ap.add_argument("--distribution", choices=DISTRIBUTIONS)
-    ap.add_argument("--variant", choices=tuple(VARIANTS))
-    ap.add_argument("--comm", choices=tuple(COMM_MODELS))
-    ap.add_argument("--queue", type=int, help="Q, readings per averaged gradient")
-    ap.add_argument("--world-size", type=float, help="arena side, m (50 or 100 in the paper)")
-    ap.add_argument("--robots", type=int)
-    ap.add_argument("--targets", type=int)
-    ap.add_argument("--seed", type=int)
-    ap.add_argument("--time-cap", type=float, help="s simulated (default 5000)")
+    add_flags(ap, FLAGS, source="config/params.yaml")
     ap.add_argument("--config", help="YAML file overriding config/params.yaml")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override one parameter, e.g. --set controller.homing_rule=full")
@@ -44,25 +35,14 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-_FLAG_KEYS = {"distribution": "world.distribution", "variant": "controller.variant",
-              "comm": "signal.comm", "queue": "signal.queue", "world_size": "world.size",
-              "robots": "world.robots", "targets": "world.targets", "seed": "run.seed",
-              "time_cap": "run.time_cap"}
+#: the flags of config/params.yaml keys (repatt_ros.core.run_params.FLAG_KEYS), in --help's order
+FLAGS = ("distribution", "variant", "comm", "queue", "world_size", "robots", "targets", "seed",
+         "time_cap")
 
 
 def params_from_args(args):
     """Params for parsed arguments (ParamError on bad input)."""
-    overrides = {key: getattr(args, flag) for flag, key in _FLAG_KEYS.items()
-                 if getattr(args, flag) is not None}
-    for item in args.set:
-        key, value = parse_override(item)
-        sec, name = resolve_key(key)
-        full = f"{sec}.{name}"
-        if full in overrides and overrides[full] != value:
-            raise ParamError(f"{full} given twice with different values "
-                             f"({overrides[full]!r} and {value!r})")
-        overrides[full] = value
-    return load_params(args.config, overrides)
+    return run_params(args, split_sets(args.set)[0], [args.config])
 
 
 def _parse_times(text):

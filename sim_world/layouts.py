@@ -32,7 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
-DISTRIBUTIONS = ("one_cluster", "two_clusters", "four_clusters", "uniform", "half_cluster")
+from repatt_ros.core.params import SCHEMA
+
+#: the target layouts (config/params.yaml world.distribution, the schema's one list)
+DISTRIBUTIONS = SCHEMA["world"]["distribution"].choices
 WORLD_DIR = Path(__file__).resolve().parent / "worlds"
 REFERENCE_SIZE = 50.0      # m, world the committed files were generated for
 REFERENCE_TARGETS = 200

@@ -5,7 +5,8 @@ Every default lives in ``config/params.yaml``; this module holds only the schema
 parameter has one name and one default.  Keys are ``section.name``; the sections
 are ``robot``, ``controller``, ``signal``, ``world``, ``bullet`` (the pybullet world only),
 ``run``, and the tools' own defaults ``display`` (state colours of snapshots and
-markers) and ``swarm`` (``repatt-swarm``).
+markers).  Named scenarios (partial parameter files) are in ``config/scenarios/``
+(:mod:`repatt_ros.core.run_params`).
 
 Typical use::
 
@@ -201,15 +202,10 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "color_homing": Spec(str, **_COLOUR),
         "color_avoiding": Spec(str, **_COLOUR),
     },
-    "swarm": {
-        "seed": Spec(int, "", lo=0, hi=2**63 - 1),
-        "time_cap": Spec(float, "s", **_POS),
-    },
 }
 
-#: Sections whose keys must be written with their section: a bare ``seed`` or
-#: ``time_cap`` is the run's (``run.seed``), never ``swarm.seed``.
-QUALIFIED_ONLY_SECTIONS = frozenset({"display", "swarm"})
+#: Sections whose keys must be written with their section (the tools' own defaults).
+QUALIFIED_ONLY_SECTIONS = frozenset({"display"})
 
 _SECTION_TYPES = {
     name: make_dataclass(name.capitalize() + "Params", [(k, s.kind) for k, s in spec.items()],

@@ -207,7 +207,9 @@ class KobukiBridge(SchemaNode):
 
 
 def main(args=None) -> int:
-    from repatt_ros.ros.node_main import run_node
+    from repatt_ros.ros.node_main import print_help, run_node
+    if print_help(NODE_NAME, args):
+        return 0
     try:
         bumper_type = load_bumper_type()
     except KobukiInterfacesMissing as exc:

@@ -5,9 +5,25 @@ import sys
 from typing import Callable
 
 
+def print_help(name: str, args=None) -> bool:
+    """Print node ``name``'s parameters; return True when ``--help`` / ``-h`` comes before ``--ros-args``.
+
+    The text is :func:`repatt_ros.ros.node_params.help_text` of the table ``name``; no node is built.
+    """
+    argv = list(sys.argv[1:] if args is None else args)
+    own = argv[:argv.index("--ros-args")] if "--ros-args" in argv else argv
+    if "--help" not in own and "-h" not in own:
+        return False
+    from repatt_ros.ros.node_params import help_text
+    print(help_text(name, f"usage: {name} [--help] [--ros-args -p NAME:=VALUE ...]"))
+    return True
+
+
 def run_node(name: str, make_node: Callable, args=None, errors: dict | None = None,
              spin: Callable | None = None) -> int:
     """Create the node with ``make_node()``, spin it until shutdown (Ctrl-C, SIGTERM) and clean up.
+
+    With ``--help`` it prints the node's parameters instead (:func:`print_help`) and returns 0.
 
     Return the exit code.
 
@@ -15,6 +31,8 @@ def run_node(name: str, make_node: Callable, args=None, errors: dict | None = No
     no audio device ...) prints one line ``<name>: error: <message>``, not a traceback.
     ``spin(node)`` replaces ``rclpy.spin(node)`` (e.g. spin until a future completes).
     """
+    if print_help(name, args):
+        return 0
     import rclpy
     from rclpy.executors import ExternalShutdownException
 

@@ -49,6 +49,8 @@ import yaml
 
 from repatt_ros.core.mic_analysis import BAND_NAMES
 from repatt_ros.core.params import config_dir, load_params, ParamError, resolve_key, SCHEMA, Spec
+#: the Rep-Att keys a controller_node declares under their own names (config/params.yaml)
+from repatt_ros.core.run_params import CONTROLLER_KEYS  # noqa: F401 - the nodes' table uses it
 
 
 @dataclass(frozen=True)
@@ -101,9 +103,6 @@ _FOREVER = {"hi": math.inf, "hi_open": True}         # finite: a number, not .in
 _FRAME_PREFIX = Spec(str, pattern=r"([A-Za-z_][A-Za-z0-9_]*/)*",
                      pattern_text='"" or a frame prefix ending in "/", e.g. robot_3/')
 
-#: the Rep-Att keys a controller_node declares under their own names (config/params.yaml)
-CONTROLLER_KEYS = tuple(f"{s}.{k}" for s in ("robot", "controller", "signal") for k in SCHEMA[s]) + (
-    "world.nest_radius",)
 #: world_node parameter name -> the Rep-Att key (config/params.yaml) it sets
 WORLD_KEYS = {"robots": "world.robots", "targets": "world.targets", "world_size": "world.size",
               "distribution": "world.distribution", "variant": "controller.variant",

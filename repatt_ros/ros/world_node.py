@@ -545,14 +545,7 @@ def spin_until_failed(node: WorldNode) -> None:
 
 
 def main(args=None) -> int:
-    import sys
     from repatt_ros.ros.node_main import run_node
-    from repatt_ros.ros.node_params import help_text
-    argv = list(sys.argv[1:] if args is None else args)
-    own = argv[:argv.index("--ros-args")] if "--ros-args" in argv else argv
-    if "--help" in own or "-h" in own:
-        print(help_text("world_node", "usage: world_node [--help] [--ros-args -p NAME:=VALUE ...]"))
-        return 0
     # LockstepTimeout: the node has already logged the laggards or the robots that never came
     return run_node("world_node", WorldNode, args, {ParamError: 2, LockstepTimeout: 1},
                     spin=spin_until_failed)

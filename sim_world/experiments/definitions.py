@@ -139,7 +139,7 @@ def band_names(edges) -> list[str]:
 
 #: Sections left out of :func:`config_hash`: the pybullet world's own (the fast engine never
 #: reads it) and the tools' defaults (colours, repatt-swarm), which change no run.
-UNHASHED_SECTIONS = frozenset({"bullet", "display", "swarm"})
+UNHASHED_SECTIONS = frozenset({"bullet", "display"})
 
 
 def config_hash(params: Params) -> str:

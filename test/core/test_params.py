@@ -99,16 +99,15 @@ def test_unreadable_config_file(tmp_path):
 
 
 def test_tool_sections_defaults(defaults):
-    assert (defaults.swarm.seed, defaults.swarm.time_cap) == (1, 3000.0)
     assert defaults.display.color_acquiring == "#1f77b4"
+    assert "swarm" not in defaults.as_dict()      # repatt-swarm's run: config/scenarios/paper.yaml
 
 
 def test_bare_seed_and_time_cap_are_the_runs():
     p = load_params(overrides=["seed=5", "time_cap=100"])
     assert (p.run.seed, p.run.time_cap) == (5, 100.0)
-    assert (p.swarm.seed, p.swarm.time_cap) == (1, 3000.0)
-    q = load_params(overrides=["swarm.seed=5"])
-    assert (q.swarm.seed, q.run.seed) == (5, 0)
+    with pytest.raises(ParamError, match="swarm"):
+        load_params(overrides=["swarm.seed=5"])
 
 
 def test_state_colors_are_rgba_from_the_display_section():

@@ -19,7 +19,7 @@ def test_hash_of_the_defaults_is_unchanged():
 
 
 @pytest.mark.parametrize("override", [
-    "display.color_homing=#000000", "swarm.seed=7", "swarm.time_cap=10", "bullet.accel_limit=1",
+    "display.color_homing=#000000", "bullet.accel_limit=1",
     "run.seed=99"])
 def test_tool_sections_and_the_seed_do_not_enter_the_hash(override):
     assert config_hash(load_params(overrides=[override])) == HASH_OF_DEFAULTS
@@ -31,7 +31,7 @@ def test_run_parameters_enter_the_hash():
 
 
 def test_unhashed_sections_exist():
-    assert UNHASHED_SECTIONS == {"bullet", "display", "swarm"}
+    assert UNHASHED_SECTIONS == {"bullet", "display"}
     assert UNHASHED_SECTIONS <= set(load_params().as_dict())
 
 

@@ -38,7 +38,9 @@ import sys
 import time
 
 from repatt_ros.common.cli import OneLineParser
-from repatt_ros.core.params import load_params, ParamError, parse_override
+from repatt_ros.core.params import ParamError
+from repatt_ros.core.run_params import (add_flags, check_read, layered_params, READERS, run_params,
+                                        scenario_file, split_sets, write_back)
 from repatt_ros.tools.live_view import LIVE_PORT, LiveViewError, start_live_view
 from repatt_ros.tools.swarm.loop import ControllerDied, flush, Progress, run_loop
 from repatt_ros.tools.swarm.processes import (Children, claim_loopback_domain, controller_values,
@@ -47,19 +49,23 @@ from repatt_ros.tools.swarm.recording import RecordingFailed, start_recorder
 from repatt_ros.tools.swarm.summary import report, summarise, WallTimes
 
 
+#: the scenario a run starts from unless ``--scenario`` names another (config/scenarios/)
+DEFAULT_SCENARIO = "paper"
+#: the flags of config/params.yaml keys (repatt_ros.core.run_params.FLAG_KEYS), in --help's order
+FLAGS = ("robots", "distribution", "variant", "comm", "queue", "world_size", "targets", "seed",
+         "until_fraction", "time_cap")
+#: controller_node parameters that --set may not give (each robot's own, or a run key's)
+NOT_SETTABLE = ("robot_id", "seed", "lockstep", "frame_prefix")
+
+
 def build_parser():
-    defaults = load_params().swarm        # repatt-swarm's own defaults (config/params.yaml)
+    defaults = layered_params([scenario_file(DEFAULT_SCENARIO)])
     ap = OneLineParser(prog="repatt-swarm", description="A Rep-Att swarm on ROS 2 + pybullet.")
-    ap.add_argument("--robots", type=int, default=36)
-    ap.add_argument("--distribution", default="two_clusters")
-    ap.add_argument("--variant", default="rep_att")
-    ap.add_argument("--comm", default="ideal")
-    ap.add_argument("--queue", type=int, default=1)
-    ap.add_argument("--world-size", type=float, default=50.0, help="m")
-    ap.add_argument("--targets", type=int, default=200)
-    ap.add_argument("--seed", type=int, default=defaults.seed)
-    ap.add_argument("--until-fraction", type=float, default=0.9)
-    ap.add_argument("--time-cap", type=float, default=defaults.time_cap, help="s simulated")
+    add_flags(ap, FLAGS, defaults, f"scenario {DEFAULT_SCENARIO}")
+    ap.add_argument("--scenario", default=DEFAULT_SCENARIO,
+                    help="NAME of config/scenarios/NAME.yaml, or a file: a partial params file over "
+                         f"config/params.yaml (default {DEFAULT_SCENARIO}: make run's seed 1, cap 3000 s)")
+    ap.add_argument("--config", help="a partial params file over the scenario's values")
     ap.add_argument("--record", help="MCAP file of every topic")
     ap.add_argument("--summary", help="write the summary JSON here")
     ap.add_argument("--snapshot", help="write a PNG of the final state here")
@@ -76,9 +82,11 @@ def build_parser():
                          "per process, repatt_ros.ros.controller_batch; the same decisions)")
     ap.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: a fresh one)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="controller parameter for every robot, e.g. controller.heading_tolerance=0.05")
+                    help="a key of config/params.yaml, given to every part that reads it (the world, "
+                         "every controller, the run loop), e.g. signal.c_max=5; or a controller_node "
+                         "parameter, e.g. watchdog_timeout=2")
     ap.add_argument("--world-set", action="append", default=[], metavar="KEY=VALUE",
-                    help="world parameter (any key of config/params.yaml), e.g. world.arena_height=3")
+                    help="deprecated: the same as --set")
     ap.add_argument("--realtime", action="store_true", help="pace the world to the wall clock")
     ap.add_argument("--live", type=int, nargs="?", const=LIVE_PORT, metavar="PORT",
                     help=f"serve the run to Foxglove on ws://localhost:PORT (default {LIVE_PORT}; "
@@ -95,12 +103,6 @@ def _fail(msg: str, code: int = 2) -> int:
 
 def _check_args(args) -> str | None:
     """Return the first problem with the command line, or None; fills in the ``--out`` files."""
-    if args.robots < 1:
-        return "--robots must be >= 1"
-    if not 0.0 < args.until_fraction <= 1.0:
-        return "--until-fraction must be in (0, 1]"
-    if not args.time_cap > 0:
-        return "--time-cap must be > 0 s"
     if args.workers < 0:
         return "--workers must be >= 0"
     if args.live is not None and not 0 <= args.live <= 65535:
@@ -113,27 +115,42 @@ def _check_args(args) -> str | None:
     return None
 
 
-def _settings(args) -> tuple[dict, str]:
-    """Return (the controllers' parameters, the world's ``overrides`` string) from the options.
+def _settings(args):
+    """Return (the run's one Params, the controllers' parameters) from the command line.
 
-    The options: ``--set`` and ``--world-set``.
-
-    A bad one raises ParamError / ValueError naming it.
+    config/params.yaml, ``--scenario``, ``--config``, the flags, ``--set`` (and its deprecated
+    alias ``--world-set``); the flags' attributes of ``args`` are set to the run's values.  A
+    bad value, or a key that no part of the run reads, raises ParamError naming it.
     """
-    values = controller_values(args, dict(parse_override(s) for s in args.set))
-    for item in args.world_set:
-        parse_override(item)                       # refused here, with its name, if bad
-    return values, " ".join(item.replace(" ", "") for item in args.world_set)
+    from repatt_ros.ros.node_params import TABLES
+    if args.world_set:
+        sys.stderr.write("repatt-swarm: warning: --world-set is deprecated; it is --set now "
+                         "(the world and every controller get the same value)\n")
+    own = [n for n, p in TABLES["controller_node"].params.items() if not p.key and n not in NOT_SETTABLE]
+    sets, node_extra = split_sets(args.set + args.world_set, own)
+    check_read(sets, READERS, "repatt-swarm")
+    params = run_params(args, sets, [scenario_file(args.scenario), args.config])
+    write_back(args, params)
+    return params, controller_values(params, node_extra)
 
 
-def _world_node(args, world_overrides: str):
+def _world_node(args, params_file: Path):
+    """Return the world node: ``config_file`` the run's params file, the world_node keys from it too."""
     from rclpy.parameter import Parameter
     from repatt_ros.ros.world_node import WorldNode
     return WorldNode(parameter_overrides=[Parameter(k, value=v) for k, v in {
         "robots": args.robots, "targets": args.targets, "world_size": args.world_size,
         "distribution": args.distribution, "variant": args.variant, "comm": args.comm,
         "queue": args.queue, "seed": args.seed, "realtime": args.realtime,
-        "overrides": world_overrides}.items()])
+        "config_file": str(params_file), "overrides": ""}.items()])
+
+
+def write_params(params, folder: Path) -> Path:
+    """Write the run's Params (every key) to ``folder``/params.yaml, the world's ``config_file``."""
+    import yaml
+    path = Path(folder) / "params.yaml"
+    path.write_text(yaml.safe_dump(params.as_dict(), sort_keys=False))
+    return path
 
 
 def _executor():
@@ -162,7 +179,7 @@ class _Run:
             n.destroy_node()
 
 
-def _swarm(args, values: dict, world_overrides: str, run: _Run) -> int:
+def _swarm(args, params, values: dict, run: _Run) -> int:
     """Build the world, start the controllers (and the recorder), run to the goal or the cap and report.
 
     The exit status.
@@ -170,7 +187,7 @@ def _swarm(args, values: dict, world_overrides: str, run: _Run) -> int:
     from sim_world.rules import run_goal
     t_begin = time.perf_counter()
     try:
-        world = _world_node(args, world_overrides)
+        world = _world_node(args, write_params(params, run.children.logdir))
     except (ParamError, ValueError) as exc:
         return _fail(str(exc))
     run.nodes.append(world)
@@ -228,14 +245,14 @@ def main(argv=None) -> int:
     import rclpy
     from rclpy.signals import SignalHandlerOptions
     try:
-        values, world_overrides = _settings(args)
+        params, values = _settings(args)
     except (ParamError, ValueError) as exc:
         return _fail(str(exc))
     StopFlag.install()
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     run = _Run()
     try:
-        return _swarm(args, values, world_overrides, run)
+        return _swarm(args, params, values, run)
     except KeyboardInterrupt:
         sys.stderr.write("\nrepatt-swarm: interrupted; stopping every process\n")
         return 130

@@ -161,13 +161,17 @@ class StopFlag:
             signal.signal(sig, cls.handler)
 
 
-def controller_values(args, extra: dict) -> dict:
-    """Return the controller parameters every robot gets (besides robot_id), validated and typed."""
+def controller_values(params, extra: dict) -> dict:
+    """Return the controller parameters every robot gets (besides robot_id), validated and typed.
+
+    Every key a controller reads from the run's Params ``params`` (and its seed), plus the
+    controller_node parameters ``extra``.
+    """
+    from repatt_ros.core.run_params import CONTROLLER_KEYS
     from repatt_ros.ros.node_params import check_values
     return check_values("controller_node", {
-        "seed": args.seed, "lockstep": True, "use_sim_time": True,
-        "controller.variant": args.variant, "signal.comm": args.comm, "signal.queue": args.queue,
-        **extra})
+        "seed": params.run.seed, "lockstep": True, "use_sim_time": True,
+        **{key: params.get(key) for key in CONTROLLER_KEYS}, **extra})
 
 
 def start_controllers(args, values: dict, children: Children, nodes: list) -> str:
@@ -188,25 +192,14 @@ def start_controllers(args, values: dict, children: Children, nodes: list) -> st
             children.start(f"robot_{i}", argv)
         return "processes"
     if args.workers > 0:
-        sets = [f"{k}={ros_arg(v)}" for k, v in values.items() if k != "seed"]
+        from repatt_ros.ros.controller_group import write_group_params
+        params_file = write_group_params(values, children.logdir / "controllers.json")
         for g, robots in enumerate(groups(args.robots, args.workers)):
             argv = [sys.executable, "-m", "repatt_ros.ros.controller_group",
-                    "--robots", ",".join(map(str, robots)), "--seed", str(args.seed)]
+                    "--robots", ",".join(map(str, robots)), "--params", str(params_file)]
             argv += ["--no-batch"] if getattr(args, "no_batch", False) else []
-            for s in sets:
-                argv += ["--set", s]
             children.start(f"group_{g}", argv)
         return "composed"
-    from rclpy.parameter import Parameter
-    from repatt_ros.ros.controller_batch import LockstepBatch
-    from repatt_ros.ros.controller_node import ControllerNode
-    mine = []
-    for i in range(args.robots):
-        mine.append(ControllerNode(namespace=itf.robot_namespace(i), parameter_overrides=[
-            Parameter(k, value=v) for k, v in {"robot_id": i,
-                                               "frame_prefix": itf.robot_frame_prefix(i),
-                                               **values}.items()]))
-    nodes += mine
-    if not getattr(args, "no_batch", False):
-        LockstepBatch(mine)                      # their cores step in one call
+    from repatt_ros.ros.controller_group import compose
+    nodes += compose(range(args.robots), values, batch=not getattr(args, "no_batch", False))
     return "composed"

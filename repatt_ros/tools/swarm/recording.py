@@ -317,6 +317,9 @@ class Recorder:
 def run_metadata(args, world, controllers: list[dict]) -> dict:
     """Return what a log needs to be re-run: the command, the world's and every controller's parameters.
 
+    ``params``: the run's one parameter set, every key of config/params.yaml (the world's
+    ``config_file`` is a temporary copy of it); logs written before it was added lack it.
+
     ``controllers``: a list of {namespace, every parameter of config/controller_node.yaml
     (robot_id, seed, nest_x, nest_y, lockstep, virtual_walls ...), params: {section.key:
     value}} (the core keys of config/params.yaml).
@@ -324,7 +327,7 @@ def run_metadata(args, world, controllers: list[dict]) -> dict:
     from repatt_ros.ros.node_params import declared_defaults
     world_params = {name: world.get_parameter(name).value for name in declared_defaults("world_node")}
     return {"command": " ".join(["repatt-swarm"] + list(sys.argv[1:])), "seed": args.seed,
-            "world": world_params, "controllers": controllers}
+            "world": world_params, "controllers": controllers, "params": world.params.as_dict()}
 
 
 def controller_entry(i: int, values: dict) -> dict:
