@@ -27,16 +27,18 @@ import time
 
 import numpy as np
 
+from repatt_ros.core.run_params import FLAG_KEYS
 from sim_world.experiments.runner import append_session, ResultsTable
 
 ROOT = Path(__file__).resolve().parent.parent
 
+#: scenario -> {flag of repatt_ros.core.run_params.FLAG_KEYS: value}
 SCENARIOS = {
     "reduced": {"robots": 8, "targets": 40, "world_size": 20.0, "distribution": "two_clusters",
-                "variant": "rep_att", "comm": "ideal", "queue": 1, "fraction": 0.5, "time_cap": 1500.0},
+                "variant": "rep_att", "comm": "ideal", "queue": 1, "until_fraction": 0.5, "time_cap": 1500.0},
     # the paper scenario itself (make run's): 36 robots, 200 targets, 50 m, T90
     "paper": {"robots": 36, "targets": 200, "world_size": 50.0, "distribution": "two_clusters",
-              "variant": "rep_att", "comm": "ideal", "queue": 1, "fraction": 0.9, "time_cap": 3000.0}}
+              "variant": "rep_att", "comm": "ideal", "queue": 1, "until_fraction": 0.9, "time_cap": 3000.0}}
 SCENARIO = SCENARIOS["reduced"]         # the one run_fast / run_ros / report use (main sets it)
 FIELDS = ["platform", "seed", "t", "censored", "delivered", "sim_time", "wall_time"]
 
@@ -45,11 +47,7 @@ def run_fast(seed: int) -> dict:
     from repatt_ros.core.params import load_params
     from sim_world.engine.simulation import run_simulation
     s = SCENARIO
-    p = load_params(overrides={"world.robots": s["robots"], "world.targets": s["targets"],
-                               "world.size": s["world_size"], "world.distribution": s["distribution"],
-                               "controller.variant": s["variant"], "signal.comm": s["comm"],
-                               "signal.queue": s["queue"], "run.goal_fraction": s["fraction"],
-                               "run.time_cap": s["time_cap"]})
+    p = load_params(overrides={FLAG_KEYS[flag]: value for flag, value in s.items()})
     t0 = time.perf_counter()
     r = run_simulation(p, seed=seed)
     return {"platform": "fast", "seed": seed, "t": r.t90, "censored": r.censored,
@@ -60,11 +58,9 @@ def run_fast(seed: int) -> dict:
 def run_ros(seed: int) -> dict:
     s = SCENARIO
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    cmd = [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(s["robots"]),
-           "--targets", str(s["targets"]), "--world-size", str(s["world_size"]),
-           "--distribution", s["distribution"], "--variant", s["variant"], "--comm", s["comm"],
-           "--queue", str(s["queue"]), "--until-fraction", str(s["fraction"]),
-           "--time-cap", str(s["time_cap"]), "--seed", str(seed), "--workers", "0", "--json"]
+    cmd = [sys.executable, "-m", "repatt_ros.tools.swarm", "--seed", str(seed), "--workers", "0", "--json"]
+    for flag, value in s.items():             # the same keys as run_fast's (FLAG_KEYS)
+        cmd += ["--" + flag.replace("_", "-"), str(value)]
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=7200)
     if proc.returncode != 0:
         raise RuntimeError(f"seed {seed}: repatt-swarm exited {proc.returncode}: "
@@ -78,7 +74,7 @@ def run_ros(seed: int) -> dict:
 def report(rows, out: Path, meta: dict) -> Path:
     from matplotlib.figure import Figure
     from scipy import stats
-    label = f"T{round(100 * SCENARIO['fraction'])}"
+    label = f"T{round(100 * SCENARIO['until_fraction'])}"
     t = {p: np.array([float(r["t"]) for r in rows if r["platform"] == p and r["t"] not in ("", None)])
          for p in ("fast", "ros")}
     cens = {p: sum(1 for r in rows if r["platform"] == p and str(r["censored"]) == "True")
@@ -87,7 +83,7 @@ def report(rows, out: Path, meta: dict) -> Path:
     lines = [f"# Fast engine vs ROS 2 + pybullet: the same {name} scenario", ""]
     lines += ([__doc__.split("\n\n")[2].replace("\n", " ").strip(), ""] if name == "reduced" else
               [f"The paper scenario on both platforms, seeds 1..runs each, until {label} "
-               f"({SCENARIO['fraction']:.0%} of the targets home); the rest as the reduced one.", ""])
+               f"({SCENARIO['until_fraction']:.0%} of the targets home); the rest as the reduced one.", ""])
     lines += [f"- **{k}**: {v}" for k, v in meta.items()] + [""]
     lines += [f"| platform | runs | censored | mean {label} (s) | sd | median | 10 % | 90 % |",
               "|---|---|---|---|---|---|---|---|"]

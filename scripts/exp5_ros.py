@@ -43,20 +43,16 @@ BASE_SEED = 5005
 
 
 def swarm_command(definition: dict, variant: str, seed: int, time_cap: float) -> list[str]:
-    """Return the repatt-swarm command line of one run (world keys via --world-set, controller via --set)."""
-    base = definition["base"]
-    cmd = [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", "1", "--targets", "0",
-           "--world-size", str(base["world.size"]), "--variant", variant,
-           "--comm", base["signal.comm"], "--queue", str(base["signal.queue"]),
-           "--seed", str(seed), "--time-cap", str(time_cap), "--workers", "0", "--json"]
-    for key, value in base.items():
-        if key.startswith(("world.", "run.")) and key not in ("world.size", "world.robots",
-                                                              "world.targets"):
-            if isinstance(value, list):
-                value = "[" + ",".join(map(str, value)) + "]"
-            cmd += ["--world-set", f"{key}={value}"]
-    cmd += ["--set", f"robot.speed={base['robot.speed']}",
-            "--set", f"world.nest_radius={float(base['world.nest_radius'])}"]
+    """Return the repatt-swarm command line of one run: every key of the definition's base by --set.
+
+    repatt-swarm gives each key to every part that reads it (the world, the controller).
+    """
+    cmd = [sys.executable, "-m", "repatt_ros.tools.swarm", "--variant", variant, "--seed", str(seed),
+           "--time-cap", str(time_cap), "--workers", "0", "--json"]
+    for key, value in definition["base"].items():
+        if isinstance(value, list):
+            value = "[" + ",".join(map(str, value)) + "]"
+        cmd += ["--set", f"{key}={value}"]
     return cmd
 
 

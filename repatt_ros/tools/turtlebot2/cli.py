@@ -40,7 +40,7 @@ import sys
 import time
 
 from repatt_ros.common.cli import OneLineParser
-from repatt_ros.core.params import config_dir, ParamError, parse_override
+from repatt_ros.core.params import config_dir, ParamError
 from repatt_ros.tools.swarm.processes import claim_loopback_domain, StopFlag
 from repatt_ros.tools.turtlebot2.plan import (controller_entry, robot_plan, SIM_MARGIN_M, sim_plan,
                                               sim_world_values)
@@ -66,9 +66,11 @@ def build_parser():
                     help="s of wall time from the robot's first command (default: until Ctrl-C)")
     ap.add_argument("--seed", type=int, help="the controller's seed (default: the file's)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="controller parameter, e.g. controller.variant=random_walk")
+                    help="a key of config/params.yaml for every part that reads it (the controller; "
+                         "with --sim the world too, e.g. world.source_x=-2), or a controller_node "
+                         "parameter, e.g. controller.variant=random_walk")
     ap.add_argument("--sim-set", action="append", default=[], metavar="KEY=VALUE",
-                    help="--sim: world key of config/params.yaml, e.g. world.source_x=-2")
+                    help="deprecated: the same as --set")
     ap.add_argument("--sim-margin", type=float, default=SIM_MARGIN_M,
                     help="--sim: m of floor beyond the virtual walls")
     ap.add_argument("--no-record", action="store_true", help="robot: no log")
@@ -88,11 +90,18 @@ def _fail(msg: str, code: int = 2) -> int:
 def _controller(args, params_file: Path) -> tuple[dict, dict, dict]:
     """Return the controller's extra -p parameters, its metadata entry and the world's parameters.
 
-    From the parameter file, ``--seed``, ``--set`` and ``--sim-set``; ParamError
-    names a bad one.
+    From the parameter file, ``--seed`` and ``--set`` (``--sim-set``: its deprecated alias):
+    a key of config/params.yaml goes to every part that reads it (the controller, with
+    ``--sim`` the world), a key no part reads is refused; ParamError names a bad one.
     """
-    from repatt_ros.ros.node_params import check_values, CONTROLLER_KEYS
-    extra = dict(parse_override(item) for item in args.set)
+    from repatt_ros.core.run_params import check_read, CONTROLLER_KEYS, split_sets
+    from repatt_ros.ros.node_params import check_values, TABLES
+    if args.sim_set:
+        sys.stderr.write("repatt-turtlebot2: warning: --sim-set is deprecated; it is --set now\n")
+    own = [n for n, p in TABLES["controller_node"].params.items() if not p.key and n != "seed"]
+    keys, extra = split_sets([*args.set, *args.sim_set], own)
+    check_read(keys, ("controllers", "world") if args.sim else ("controllers",), "repatt-turtlebot2")
+    extra.update({k: v for k, v in keys.items() if k in CONTROLLER_KEYS})
     if args.seed is not None:
         extra["seed"] = args.seed
     extra = check_values("controller_node", extra)
@@ -102,7 +111,7 @@ def _controller(args, params_file: Path) -> tuple[dict, dict, dict]:
             entry["params"][key] = value
         else:
             entry[key] = value
-    world = dict(parse_override(item) for item in args.sim_set)
+    world = {k: v for k, v in keys.items() if k not in CONTROLLER_KEYS}
     return extra, entry, sim_world_values(entry, entry["seed"], args.sim_margin, world)
 
 

@@ -187,18 +187,19 @@ def sim_world_values(entry: dict, seed: int, margin: float = SIM_MARGIN_M,
     robot starts facing +x, as the driver does) covers the virtual walls' rectangle plus
     ``margin`` m on each side, so the virtual walls, not the world's, keep the robot in;
     the static attraction speaker of config/params.yaml (world.source_x, source_y: (-1.5,
-    0) m); the controller's robot.* and signal.* keys, so that the world moves and hears
-    as the controller expects; ``extra``: any key of config/params.yaml on top.
+    0) m); every key of the controller's that the world reads too (robot.*, signal.*,
+    controller.variant, view_range, pickup_margin, world.nest_radius:
+    :data:`repatt_ros.core.run_params.WORLD_KEYS`), so that the world moves, hears and
+    grants pick-ups as the controller expects; ``extra``: world keys on top.
     """
     core = dict(entry.get("params", {}))
     half_x = abs(entry["virtual_walls_center_x"]) + entry["virtual_walls_size_x"] / 2 + margin
     half_y = abs(entry["virtual_walls_center_y"]) + entry["virtual_walls_size_y"] / 2 + margin
-    keys = {k: v for k, v in core.items() if k.startswith(("robot.", "signal."))}
+    from repatt_ros.core.run_params import WORLD_KEYS
+    keys = {k: v for k, v in core.items() if k in WORLD_KEYS}      # what the world reads of them
     keys.update({"world.arena_height": 2 * half_y, "world.start_mode": "pose", "world.start_x": 0.0,
                  "world.start_y": 0.0, "world.start_heading_deg": 0.0,
                  "world.source_signal": "attraction"})
-    if "world.nest_radius" in core:
-        keys["world.nest_radius"] = core["world.nest_radius"]
     keys.update(extra or {})
     values = {"robots": 1, "targets": 0, "world_size": 2 * half_x, "seed": int(seed),
               "lockstep": False, "overrides": " ".join(f"{k}={ros_arg(v)}" for k, v in keys.items())}
