@@ -1,7 +1,8 @@
 # Defaults of the controller node's own parameters (ROS 2 parameter file layout).
 # The Rep-Att parameters themselves (controller.*, signal.*, robot.*, world.nest_radius)
-# are declared by the node with the defaults of config/params.yaml; override them here
-# or with --ros-args -p controller.variant:=random_walk.
+# are declared by the node with the defaults of config/params.yaml (this file lists only
+# the node's own parameters: an extra key is refused); set them with
+# --ros-args -p controller.variant:=random_walk or a parameter file (--params-file).
 # The comment after a key is its ROS parameter description (ros2 param describe); the
 # allowed values are the node's table in repatt_ros/ros/node_params.py.
 controller_node:
