@@ -196,7 +196,8 @@ def start_controllers(args, values: dict, children: Children, nodes: list) -> st
         params_file = write_group_params(values, children.logdir / "controllers.json")
         for g, robots in enumerate(groups(args.robots, args.workers)):
             argv = [sys.executable, "-m", "repatt_ros.ros.controller_group",
-                    "--robots", ",".join(map(str, robots)), "--params", str(params_file)]
+                    "--robots", ",".join(map(str, robots)), "--params", str(params_file),
+                    "--seed", str(args.seed)]
             argv += ["--no-batch"] if getattr(args, "no_batch", False) else []
             children.start(f"group_{g}", argv)
         return "composed"
