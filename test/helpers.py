@@ -115,3 +115,32 @@ def assert_engine_matches_reference(p, seed: int, steps: int) -> None:
         picks += int(sim.cmd.pickup.sum())
     assert ref.on_ground.tolist() == sim.world.alive.tolist()
     assert bumps > 0 and picks > 0    # the comparison went through contacts and pick-ups
+
+
+def observation_messages(obs, i: int, time, velocity: tuple[float, float, float],
+                         lockstep: bool = True, odom=None) -> list:
+    """Test-only: the rclpy-message twin of :func:`repatt_ros.ros.protocol.observation_cdr`.
+
+    Return robot ``i``'s messages of one observation, [(topic, message), ...].
+
+    In ``INPUTS`` order (odom last; ``bumper_events`` decides the number of bumper messages).
+
+    ``obs``: a :class:`sim_world.bullet.world.BulletObservation` (x, y, yaw [n] in the
+    world frame = robot i's odom; intensity [n, 2]; bumpers; targets [k_i, 2] in base_link;
+    carried; processing); ``velocity``: robot i's (vx, vy m/s world frame, yaw rate rad/s);
+    ``odom``: a reused Odometry to fill (``encode_odometry``; a new one has robot i's
+    frames ``robot_<i>/odom``, ``robot_<i>/base_link``, and so have the targets).
+    """
+    from repatt_ros.ros import protocol as itf
+    if odom is None:
+        odom = itf.new_odometry(itf.robot_frame_prefix(i))
+    out = [(itf.MIC_REPULSION, itf.encode_mic(obs.intensity[i, 0])),
+           (itf.MIC_ATTRACTION, itf.encode_mic(obs.intensity[i, 1]))]
+    out += [(itf.BUMPER, itf.encode_bumper(side, state))
+            for side, state in itf.bumper_events(obs.bumpers[i], lockstep)]
+    out += [(itf.TARGETS, itf.encode_targets(obs.targets[i], time, odom.child_frame_id)),
+            (itf.CARRIED, itf.encode_carried(obs.carried[i])),
+            (itf.PROCESSING, itf.encode_processing(obs.processing[i])),
+            (itf.ODOM, itf.encode_odometry(float(obs.x[i]), float(obs.y[i]), float(obs.yaw[i]),
+                                           velocity, time, odom))]
+    return out

@@ -28,6 +28,17 @@ def quaternion_from_yaw(yaw: float) -> tuple[float, float]:
     return math.sin(0.5 * yaw), math.cos(0.5 * yaw)
 
 
+def base_twist(yaw: float, velocity: tuple[float, float, float]) -> tuple[float, float, float]:
+    """Rotate a velocity ``(vx, vy m/s, yaw rate rad/s)`` of the world (odom) frame into base_link.
+
+    Returns (forward m/s, left m/s, yaw rate rad/s) of a robot heading ``yaw`` rad: the twist of its
+    odometry.  The one place this rotation is written (both odometry encodings use it).
+    """
+    vx, vy, wz = velocity
+    c, s = math.cos(yaw), math.sin(yaw)
+    return c * vx + s * vy, -s * vx + c * vy, float(wz)
+
+
 def bump_normal(bumper: int, heading: float) -> float:
     """Outward normal (rad, odom frame) of the obstacle that pressed ``bumper``."""
     return heading + BUMPER_BEARING[bumper] + math.pi

@@ -64,12 +64,12 @@ them from :mod:`repatt_ros.core.frames`).
 """
 from __future__ import annotations
 
-import math
 import re
 from typing import Iterable, TYPE_CHECKING
 
 from repatt_ros.core.frames import (  # noqa: F401 - the bumper codes travel in messages
-    bump_normal, BUMPER_BEARING, BUMPER_CENTER, BUMPER_LEFT, BUMPER_RIGHT, PRESSED, quaternion_from_yaw,
+    base_twist, bump_normal, BUMPER_BEARING, BUMPER_CENTER, BUMPER_LEFT, BUMPER_RIGHT, PRESSED,
+    quaternion_from_yaw,
     RELEASED, to_odom, yaw_from_quaternion)
 from repatt_ros.core.policy import STATE_NAMES
 from repatt_ros.ros import cdr
@@ -339,11 +339,8 @@ def encode_odometry(x: float, y: float, yaw: float, velocity: tuple[float, float
     p = msg.pose.pose
     p.position.x, p.position.y = float(x), float(y)
     p.orientation.z, p.orientation.w = quaternion_from_yaw(yaw)
-    vx, vy, wz = velocity
-    c, s = math.cos(yaw), math.sin(yaw)
-    msg.twist.twist.linear.x = c * vx + s * vy      # base_link: forward, left
-    msg.twist.twist.linear.y = -s * vx + c * vy
-    msg.twist.twist.angular.z = float(wz)
+    tw = msg.twist.twist                             # base_link: forward, left
+    tw.linear.x, tw.linear.y, tw.angular.z = base_twist(yaw, velocity)
     return msg
 
 
@@ -359,44 +356,22 @@ def decode_valid_pose(msg: Odometry) -> tuple[float, float, float] | None:
     return valid_pose(p.position.x, p.position.y, p.orientation.z, p.orientation.w)
 
 
-def observation_messages(obs, i: int, time: Time, velocity: tuple[float, float, float],
-                         lockstep: bool = True, odom: Odometry | None = None) -> list:
-    """Return robot ``i``'s messages of one observation, [(topic, message), ...].
-
-    In :data:`INPUTS` order (odom last; :func:`bumper_events` decides the number of bumper
-    messages).
-
-    ``obs``: a :class:`sim_world.bullet.world.BulletObservation` (x, y, yaw [n] in the
-    world frame = robot i's odom; intensity [n, 2]; bumpers; targets [k_i, 2] in base_link;
-    carried; processing); ``velocity``: robot i's (vx, vy m/s world frame, yaw rate rad/s);
-    ``odom``: a reused Odometry to fill (:func:`encode_odometry`; a new one has robot i's
-    frames ``robot_<i>/odom``, ``robot_<i>/base_link``, and so have the targets).
-    """
-    if odom is None:
-        odom = new_odometry(robot_frame_prefix(i))
-    out = [(MIC_REPULSION, encode_mic(obs.intensity[i, 0])),
-           (MIC_ATTRACTION, encode_mic(obs.intensity[i, 1]))]
-    out += [(BUMPER, encode_bumper(side, state))
-            for side, state in bumper_events(obs.bumpers[i], lockstep)]
-    out += [(TARGETS, encode_targets(obs.targets[i], time, odom.child_frame_id)),
-            (CARRIED, encode_carried(obs.carried[i])),
-            (PROCESSING, encode_processing(obs.processing[i])),
-            (ODOM, encode_odometry(float(obs.x[i]), float(obs.y[i]), float(obs.yaw[i]),
-                                   velocity, time, odom))]
-    return out
-
-
 def observation_cdr(obs, i: int, stamp_ns: int, velocity: tuple[float, float, float],
                     odom: cdr.OdometryTemplate, lockstep: bool = True) -> list[tuple[str, bytes]]:
-    """:func:`observation_messages` as CDR bytes: [(topic, bytes), ...], the same messages.
+    """Robot ``i``'s messages of one observation as CDR bytes: [(topic, bytes), ...].
+
+    In :data:`INPUTS` order (odom last; :func:`bumper_events` decides the number of bumper
+    messages).  ``obs``: a :class:`sim_world.bullet.world.BulletObservation` (x, y, yaw [n] in
+    the world frame = robot i's odom; intensity [n, 2]; bumpers; targets [k_i, 2] in
+    base_link; carried; processing); ``velocity``: robot i's (vx, vy m/s world frame, yaw rate
+    rad/s).  The one observation encoding of the CDR wire form (the bus's values:
+    :func:`repatt_ros.ros.bus_values.observation_values`).
 
     ``stamp_ns``: sim time (ns); ``odom``: robot i's :class:`repatt_ros.ros.cdr.OdometryTemplate`
     (its frames; the targets go out in its child frame, ``base_link``).
     """
     x, y, yaw = float(obs.x[i]), float(obs.y[i]), float(obs.yaw[i])
     qz, qw = quaternion_from_yaw(yaw)
-    vx, vy, wz = velocity
-    c, s = math.cos(yaw), math.sin(yaw)
     out = [(MIC_REPULSION, cdr.float32(obs.intensity[i, 0])),
            (MIC_ATTRACTION, cdr.float32(obs.intensity[i, 1]))]
     out += [(BUMPER, cdr.uint8_array((side, state)))
@@ -404,7 +379,7 @@ def observation_cdr(obs, i: int, stamp_ns: int, velocity: tuple[float, float, fl
     out += [(TARGETS, cdr.pose_array(stamp_ns, odom.child_frame_id, obs.targets[i].tolist())),
             (CARRIED, cdr.int32(int(obs.carried[i]))),
             (PROCESSING, cdr.boolean(bool(obs.processing[i]))),
-            (ODOM, odom.pack(stamp_ns, x, y, qz, qw, c * vx + s * vy, -s * vx + c * vy, float(wz)))]
+            (ODOM, odom.pack(stamp_ns, x, y, qz, qw, *base_twist(yaw, velocity)))]
     return out
 
 

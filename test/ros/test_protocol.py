@@ -14,6 +14,7 @@ import pytest
 pytest.importorskip("std_msgs")
 from std_msgs.msg import Int32  # noqa: E402
 
+from helpers import observation_messages  # noqa: E402
 from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.core.policy import make_command, STATE_NAMES  # noqa: E402
 from repatt_ros.core.robot_controller import Decision, RobotController  # noqa: E402
@@ -150,7 +151,7 @@ def test_observation_messages_come_in_input_order():
                           intensity=np.array([[0.5, 0.25]]), bumpers=((0, 1),),
                           targets=(np.array([[1.0, -1.0]]),), carried=np.array([1]),
                           processing=np.array([False]))
-    msgs = itf.observation_messages(obs, 0, itf.stamp(0.1), (0.0, 0.0, 0.0), lockstep=True)
+    msgs = observation_messages(obs, 0, itf.stamp(0.1), (0.0, 0.0, 0.0), lockstep=True)
     assert [t for t, _ in msgs] == list(itf.INPUTS)
     by = dict(msgs)
     assert (itf.decode_mic(by[itf.MIC_REPULSION]), itf.decode_mic(by[itf.MIC_ATTRACTION])) == \
@@ -158,7 +159,7 @@ def test_observation_messages_come_in_input_order():
     assert itf.decode_bumper(by[itf.BUMPER]) == (1, itf.PRESSED)
     assert itf.decode_targets(by[itf.TARGETS]) == [(1.0, -1.0)]
     assert itf.decode_pose(by[itf.ODOM]) == pytest.approx((1.0, 2.0, 0.3))
-    free = itf.observation_messages(obs, 0, itf.stamp(0.1), (0.0, 0.0, 0.0), lockstep=False)
+    free = observation_messages(obs, 0, itf.stamp(0.1), (0.0, 0.0, 0.0), lockstep=False)
     assert [t for t, _ in free].count(itf.BUMPER) == 2
 
 
@@ -299,7 +300,7 @@ def test_node_callbacks_and_replay_decode_through_the_same_functions(ros, monkey
                           intensity=np.array([[0.5, 0.25]]), bumpers=((2,),),
                           targets=(np.array([[1.0, -1.0]]),), carried=np.array([0]),
                           processing=np.array([False]))
-    msgs = itf.observation_messages(obs, 0, itf.stamp(0.0), (0.0, 0.0, 0.0))
+    msgs = observation_messages(obs, 0, itf.stamp(0.0), (0.0, 0.0, 0.0))
     raws = itf.observation_cdr(obs, 0, 0, (0.0, 0.0, 0.0), cdr.OdometryTemplate("odom", "base_link"))
     assert [t for t, _ in raws] == [t for t, _ in msgs]
     node = ControllerNode()
