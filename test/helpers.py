@@ -144,3 +144,25 @@ def observation_messages(obs, i: int, time, velocity: tuple[float, float, float]
             (itf.ODOM, itf.encode_odometry(float(obs.x[i]), float(obs.y[i]), float(obs.yaw[i]),
                                            velocity, time, odom))]
     return out
+
+
+def new_outputs() -> dict:
+    """Test-only: one message of each of ``OUTPUTS``, to fill with :func:`encode_decision` and reuse."""
+    from repatt_ros.ros import protocol as itf
+    every = itf.message_types()
+    return {t: every[t]() for t in itf.OUTPUTS}
+
+
+def encode_decision(d, msgs: dict | None = None) -> dict:
+    """Test-only: the four output messages {topic: msg} (``OUTPUTS`` order) of ``d`` (rclpy objects).
+
+    A :class:`repatt_ros.core.robot_controller.Decision`; fills ``msgs`` (from :func:`new_outputs`) or new
+    ones.
+    """
+    from repatt_ros.ros import protocol as itf
+    msgs = new_outputs() if msgs is None else msgs
+    itf.encode_cmd_vel(d.linear, d.angular, msgs[itf.CMD_VEL])
+    itf.encode_flags(d.speaker, msgs[itf.SPEAKER])
+    itf.encode_state(d.state, msgs[itf.STATE])
+    itf.encode_flags(d.requests, msgs[itf.REQUESTS])
+    return msgs

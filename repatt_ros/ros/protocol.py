@@ -547,28 +547,12 @@ def decode_state(msg: String | None) -> int:
     return _state_index(decode_state_name(msg) if msg is not None else None)
 
 
-def new_outputs() -> dict:
-    """One message of each of :data:`OUTPUTS`, to fill with :func:`encode_decision` and reuse."""
-    every = message_types()
-    return {t: every[t]() for t in OUTPUTS}
-
-
-def encode_decision(d, msgs: dict | None = None) -> dict:
-    """Return the four output messages {topic: msg} (:data:`OUTPUTS` order) of ``d``.
-
-    A :class:`repatt_ros.core.robot_controller.Decision`; fills ``msgs`` (from :func:`new_outputs`) or new
-    ones.
-    """
-    msgs = new_outputs() if msgs is None else msgs
-    encode_cmd_vel(d.linear, d.angular, msgs[CMD_VEL])
-    encode_flags(d.speaker, msgs[SPEAKER])
-    encode_state(d.state, msgs[STATE])
-    encode_flags(d.requests, msgs[REQUESTS])
-    return msgs
-
-
 def decision_cdr(d) -> list[tuple[str, bytes]]:
-    """:func:`encode_decision` as CDR bytes: [(topic, bytes)] in :data:`OUTPUTS` order."""
+    """Return the four output messages of ``d`` as CDR bytes: [(topic, bytes)] in :data:`OUTPUTS` order.
+
+    ``d``: a :class:`repatt_ros.core.robot_controller.Decision`.  The one decision encoding
+    of the CDR wire form (the bus's values: :func:`repatt_ros.ros.bus_values.decision_bus_values`).
+    """
     return [(CMD_VEL, cdr.twist(d.linear, d.angular)), (SPEAKER, cdr.uint8_array(d.speaker)),
             (STATE, cdr.string(d.state)), (REQUESTS, cdr.uint8_array(d.requests))]
 
@@ -614,7 +598,7 @@ def output_value(topic: str, msg):
 def decision_values(d) -> dict:
     """Return {topic: :func:`output_value` of its message} for the four messages of ``d``.
 
-    The messages :func:`encode_decision` makes of ``d``, computed without building them (no ROS
+    The content of the messages :func:`decision_cdr` encodes, computed without building them (no ROS
     import: ``repatt-replay check`` compares a log's decisions with these).
     """
     return {CMD_VEL: {"linear": [d.linear, 0.0, 0.0], "angular": [0.0, 0.0, d.angular]},

@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("std_msgs")
 from std_msgs.msg import Int32  # noqa: E402
 
-from helpers import observation_messages  # noqa: E402
+from helpers import encode_decision, observation_messages  # noqa: E402
 from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.core.policy import make_command, STATE_NAMES  # noqa: E402
 from repatt_ros.core.robot_controller import Decision, RobotController  # noqa: E402
@@ -180,12 +180,12 @@ def test_command_codec_round_trips():
 
 def test_a_decision_encodes_into_the_values_replay_compares():
     d = Decision(0.25, -0.75, (0, 1), "homing", (0, 0, 1))
-    msgs = itf.encode_decision(d)
+    msgs = encode_decision(d)
     assert list(msgs) == list(itf.OUTPUTS)
     assert {t: itf.output_value(t, m) for t, m in msgs.items()} == itf.decision_values(d) == {
         "cmd_vel": {"linear": [0.25, 0.0, 0.0], "angular": [0.0, 0.0, -0.75]},
         "speaker": [0, 1], "state": "homing", "requests": [0, 0, 1]}
-    again = itf.encode_decision(Decision(0.0, 0.0, (1, 1), "searching", (1, 0, 0)), msgs)
+    again = encode_decision(Decision(0.0, 0.0, (1, 1), "searching", (1, 0, 0)), msgs)
     assert again is msgs and list(msgs[itf.SPEAKER].data) == [1, 1]
 
 
@@ -193,7 +193,7 @@ def test_decode_commands_writes_one_row_of_the_world_command():
     cmd = make_command(2)
     cmd.speaker[1] = (True, True)
     d = Decision(0.2, 0.4, (1, 0), "avoiding", (1, 0, 1))
-    itf.decode_commands(cmd, 0, itf.encode_decision(d))
+    itf.decode_commands(cmd, 0, encode_decision(d))
     itf.decode_commands(cmd, 1, dict.fromkeys(itf.OUTPUTS))      # nothing arrived
     assert (cmd.linear[0], cmd.angular[0]) == (0.2, 0.4)
     assert tuple(cmd.speaker[0]) == (True, False) and cmd.state[0] == STATE_NAMES.index("avoiding")
