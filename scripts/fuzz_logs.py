@@ -8,9 +8,9 @@
 Records a small lockstep run with ``repatt-swarm --record`` (unless ``--log`` gives one),
 copies it into ``--chunk-size``-byte chunks (so that a damaged chunk is a small part of the
 log), then applies ``--cases`` damages (one each, kinds dealt round-robin:
-:data:`repatt_ros.tools.mcap_damage.KINDS`), reads each damaged copy with the project's
+:data:`repatt_ros.tools.mcap.damage.KINDS`), reads each damaged copy with the project's
 reader and runs ``repatt-replay summary`` and ``check`` on it (``render``, ``play`` and
-``repatt-fit-sound`` on every N-th case), in this process (:mod:`repatt_ros.tools.mcap_damage`).
+``repatt-fit-sound`` on every N-th case), in this process (:mod:`repatt_ros.tools.mcap.damage`).
 Prints per damage kind the cases, messages recovered (each byte-identical to the undamaged
 log's), lost, misreads (must be 0) and tracebacks (must be 0); ``--json``: one JSON object
 with the command, seed, commit and wall time.  Exit status 1 when a misread, a traceback or
@@ -33,7 +33,7 @@ sys.path.insert(0, str(ROOT))
 
 def record_small(out: Path, robots: int, seconds: float) -> Path:
     """Record a lockstep run of ``robots`` robots for ``seconds`` s of sim time to ``out``."""
-    from repatt_ros.tools.swarm_processes import fresh_domain_id
+    from repatt_ros.tools.swarm.processes import fresh_domain_id
     env = dict(os.environ, PYTHONPATH=str(ROOT), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     dom = os.environ.get("ROS_DOMAIN_ID") or str(fresh_domain_id())
     proc = subprocess.run(
@@ -52,7 +52,7 @@ def small_chunks(src: Path, dst: Path, chunk_size: int, until_s: float | None = 
     ``until_s``: only the messages up to this log time (s).
     """
     from repatt_ros.tools import replay
-    from repatt_ros.tools.mcap_log import McapRecorder, read_messages
+    from repatt_ros.tools.mcap.log import McapRecorder, read_messages
     info = replay.channels(src)
     with McapRecorder(dst, chunk_size=chunk_size) as rec:
         rec.metadata(replay.RUN_METADATA, replay.run_metadata(src))
@@ -88,7 +88,7 @@ def main(argv=None) -> int:
     if args.cases < 1:
         ap.error("--cases must be >= 1")
     os.environ.setdefault("MPLBACKEND", "Agg")
-    from repatt_ros.tools.mcap_damage import fuzz
+    from repatt_ros.tools.mcap.damage import fuzz
     t0 = time.perf_counter()
     commit = _commit()                    # at the start: the code that runs
     with tempfile.TemporaryDirectory(prefix="fuzz-logs-") as tmp:

@@ -191,7 +191,7 @@ def _sim_time(stderr: Path) -> float:
 
 def run_swarm(args, log: Path, summary: Path) -> dict:
     """Run the swarm with its faults; return {faults, rss, wall_s, summary, returncode, stderr_tail}."""
-    from repatt_ros.tools.swarm_processes import fresh_domain_id
+    from repatt_ros.tools.swarm.processes import fresh_domain_id
     domain = fresh_domain_id()
     env = {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_DOMAIN_ID": str(domain)}
     sim_s = args.sim_minutes * 60.0
@@ -272,7 +272,7 @@ def analyse_faults(log: Path, robots: int, kills: list[dict]) -> list[dict]:
     import math
     from repatt_ros.ros import protocol as itf
     from repatt_ros.ros.bus_values import odom_pose
-    from repatt_ros.tools.mcap_reading import McapLog
+    from repatt_ros.tools.mcap.reading import McapLog
     cmd = {itf.robot_topic(i, itf.CMD_VEL): i for i in range(robots)}
     odo = {itf.robot_topic(i, itf.ODOM): i for i in range(robots)}
     cmd_t = {i: [] for i in range(robots)}
@@ -331,7 +331,7 @@ def analyse_faults(log: Path, robots: int, kills: list[dict]) -> list[dict]:
 
 def check_log(log: Path, published: dict) -> dict:
     """Messages per topic in the log vs the world's counts; the counts of rosbags and mcap."""
-    from repatt_ros.tools.mcap_reading import McapLog
+    from repatt_ros.tools.mcap.reading import McapLog
     counts: dict[str, int] = {}
     with McapLog(log) as mlog:
         for topic, _, _ in mlog.messages():

@@ -9,7 +9,7 @@
 checked robot, 1 at a divergence (the first is reported: step, sim time, topic,
 expected vs recorded), 3 when the log has a damaged chunk (its log-time range is named;
 the check stops at its start).  Every chunk read is validated (CRC, decompression,
-framing; :mod:`repatt_ros.tools.mcap_reading`): each damaged region is named once, one
+framing; :mod:`repatt_ros.tools.mcap.reading`): each damaged region is named once, one
 warning line on stderr with its log-time range and byte offset, by every verb;
 ``summary``, ``render`` and ``play`` leave it out and exit 0 (``summary`` counts what is
 readable).  A damaged message index loses nothing (its chunk is read whole): one warning
@@ -26,7 +26,7 @@ import os
 import sys
 import warnings
 
-from repatt_ros.tools.cli_parser import OneLineParser
+from repatt_ros.common.cli import OneLineParser
 
 PROG = "repatt-replay"
 
@@ -178,7 +178,7 @@ class _Bad(Exception):
 
 def _name_damage(path) -> None:
     """Warn once per damaged region of the log (all of it validated): a verb stopped early names them too."""
-    from repatt_ros.tools.mcap_reading import damage_warnings
+    from repatt_ros.tools.mcap.reading import damage_warnings
     from repatt_ros.tools.replay import open_reader
     with open_reader(path) as log:
         damage_warnings(log, stacklevel=2)
@@ -189,7 +189,7 @@ def main(argv=None) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     if getattr(args, "domain_id", None) is not None:
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
-    from repatt_ros.tools.mcap_log import DamagedLog, TruncatedLog
+    from repatt_ros.tools.mcap.log import DamagedLog, TruncatedLog
     from repatt_ros.core.params import ParamError
     from repatt_ros.tools.replay import ReplayError
     from repatt_ros.tools.replay.log import DamagedMetadata

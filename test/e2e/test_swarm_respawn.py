@@ -111,7 +111,7 @@ def test_a_killed_controller_is_respawned_and_drives_on(ros, tmp_path):
         reader.join(timeout=TIMEOUT_S)
     assert code == 130 and "Traceback" not in "".join(lines), "".join(lines)[-2000:]
     from repatt_ros.ros.bus_values import odom_pose
-    from repatt_ros.tools.mcap_reading import McapLog
+    from repatt_ros.tools.mcap.reading import McapLog
     cmd, odom = [], []
     with McapLog(log) as mlog:
         for topic, t, data in mlog.messages([itf.robot_topic(0, itf.CMD_VEL), itf.robot_topic(0, itf.ODOM)]):

@@ -1,6 +1,6 @@
 """MCAP records checked against the bytes there: chunks, message indexes, the summary's pointers.
 
-The low level of :class:`repatt_ros.tools.mcap_reading.McapLog`.  Nothing read from a file
+The low level of :class:`repatt_ros.tools.mcap.reading.McapLog`.  Nothing read from a file
 is used before it is checked against what the file holds:
 
 * :func:`parse_chunk`: a Chunk record's header (lengths within the record, a known

@@ -1,9 +1,9 @@
 """Reading MCAP logs: one reader for every tool, checked, never misread, damage named.
 
 :class:`McapLog` is the one way the project reads an MCAP file (``repatt-replay``,
-``repatt-fit-sound``, the scripts, through :func:`repatt_ros.tools.mcap_log.read_messages`).
+``repatt-fit-sound``, the scripts, through :func:`repatt_ros.tools.mcap.log.read_messages`).
 Nothing read from the file is used before it is checked against the bytes there
-(:mod:`repatt_ros.tools.mcap_records`), and no message is yielded from data that did not
+(:mod:`repatt_ros.tools.mcap.records`), and no message is yielded from data that did not
 validate:
 
 * with a summary section whose CRC (in the footer) holds and whose chunk indexes point
@@ -38,8 +38,8 @@ from typing import Iterable, Iterator
 import warnings
 import zlib
 
-from repatt_ros.tools import mcap_records as rec
-from repatt_ros.tools.mcap_records import Bad, MAGIC  # noqa: F401 - MAGIC: re-exported
+from repatt_ros.tools.mcap import records as rec
+from repatt_ros.tools.mcap.records import Bad, MAGIC  # noqa: F401 - MAGIC: re-exported
 
 _FOOTER = struct.Struct("<BQQQI")        # opcode, length, summary_start, summary_offset_start, crc
 

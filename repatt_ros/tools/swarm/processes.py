@@ -21,6 +21,8 @@ import sys
 import tempfile
 import time
 
+from repatt_ros.common.processes import die_with_parent
+
 #: s a stopped controller process gets to exit after SIGINT before it is killed
 STOP_TIMEOUT_S = 5.0
 #: lines of a dead controller process's log quoted in the error
@@ -76,11 +78,6 @@ def ros_arg(value) -> str:
     return str(value)
 
 
-def _die_with_parent():
-    from repatt_ros.ros.controller_group import die_with_parent
-    die_with_parent()
-
-
 class Children:
     """Controller processes: started in their own process group (Ctrl-C reaches this one only).
 
@@ -101,7 +98,7 @@ class Children:
         log = self.logdir / f"{name}.log"
         with open(log, mode) as f:
             proc = subprocess.Popen(argv, stdout=f, stderr=subprocess.STDOUT, env=os.environ.copy(),
-                                    process_group=0, preexec_fn=_die_with_parent)
+                                    process_group=0, preexec_fn=die_with_parent)
         return proc, log
 
     def start(self, name: str, argv: list[str]) -> None:
@@ -193,13 +190,17 @@ class StopFlag:
             signal.signal(sig, cls.handler)
 
 
-def controller_values(args, extra: dict) -> dict:
-    """Return the controller parameters every robot gets (besides robot_id), validated and typed."""
+def controller_values(params, extra: dict, lockstep: bool = True) -> dict:
+    """Return the controller parameters every robot gets (besides robot_id), validated and typed.
+
+    Every key a controller reads from the run's Params ``params`` (and its seed), plus the
+    controller_node parameters ``extra``; ``lockstep`` False for a free-running swarm.
+    """
+    from repatt_ros.core.run_params import CONTROLLER_KEYS
     from repatt_ros.ros.node_params import check_values
     return check_values("controller_node", {
-        "seed": args.seed, "lockstep": not getattr(args, "free_running", False), "use_sim_time": True,
-        "controller.variant": args.variant, "signal.comm": args.comm, "signal.queue": args.queue,
-        **extra})
+        "seed": params.run.seed, "lockstep": lockstep, "use_sim_time": True,
+        **{key: params.get(key) for key in CONTROLLER_KEYS}, **extra})
 
 
 def start_controllers(args, values: dict, children: Children, nodes: list) -> str:
@@ -220,25 +221,17 @@ def start_controllers(args, values: dict, children: Children, nodes: list) -> st
             children.start(f"robot_{i}", argv)
         return "processes"
     if args.workers > 0:
-        sets = [f"{k}={ros_arg(v)}" for k, v in values.items() if k != "seed"]
+        from repatt_ros.ros.controller_group import write_group_params
+        params_file = write_group_params(values, children.logdir / "controllers.json")
         for g, robots in enumerate(groups(args.robots, args.workers)):
             argv = [sys.executable, "-m", "repatt_ros.ros.controller_group",
-                    "--robots", ",".join(map(str, robots)), "--seed", str(args.seed)]
+                    "--robots", ",".join(map(str, robots)), "--params", str(params_file),
+                    "--seed", str(args.seed)]
             argv += ["--no-batch"] if getattr(args, "no_batch", False) else []
-            for s in sets:
-                argv += ["--set", s]
             children.start(f"group_{g}", argv)
         return "composed"
-    from rclpy.parameter import Parameter
-    from repatt_ros.ros.controller_batch import LockstepBatch
-    from repatt_ros.ros.controller_node import ControllerNode
-    mine = []
-    for i in range(args.robots):
-        mine.append(ControllerNode(namespace=itf.robot_namespace(i), parameter_overrides=[
-            Parameter(k, value=v) for k, v in {"robot_id": i,
-                                               "frame_prefix": itf.robot_frame_prefix(i),
-                                               **values}.items()]))
-    nodes += mine
-    if not getattr(args, "no_batch", False) and not getattr(args, "free_running", False):
-        LockstepBatch(mine)                      # their cores step in one call
+    from repatt_ros.ros.controller_group import compose
+    # free-running controllers step on their own (a lockstep batch waits for every node's step)
+    nodes += compose(range(args.robots), values, batch=not getattr(args, "no_batch", False)
+                     and not getattr(args, "free_running", False))
     return "composed"

@@ -3,7 +3,7 @@
 :func:`layout` finds the records of an undamaged log (chunks: header and data, message
 indexes, the summary section, the footer); :func:`damaged_copy` applies one damage of a
 :data:`KINDS` kind, drawn by a ``random.Random``; :func:`run_case` reads the damaged copy
-with :class:`repatt_ros.tools.mcap_reading.McapLog` and runs ``repatt-replay`` verbs on it
+with :class:`repatt_ros.tools.mcap.reading.McapLog` and runs ``repatt-replay`` verbs on it
 in this process, and :func:`fuzz` runs many cases.  A case counts:
 
 * ``recovered``: messages the reader yielded, each of them present, byte for byte with its
@@ -54,7 +54,7 @@ class Layout:
 
 def layout(path) -> Layout:
     """Return the :class:`Layout` of the undamaged MCAP file ``path``."""
-    from repatt_ros.tools import mcap_records as rec
+    from repatt_ros.tools.mcap import records as rec
     buf = Path(path).read_bytes()
     lay = Layout()
     lay.size = len(buf)
@@ -119,7 +119,7 @@ def damaged_copy(src, dst, kind: str, rng: random.Random, lay: Layout) -> str:
 
 def messages_of(path) -> Counter:
     """Return the Counter of (topic, log_time_ns, CDR bytes) of every message of an undamaged log."""
-    from repatt_ros.tools.mcap_reading import McapLog
+    from repatt_ros.tools.mcap.reading import McapLog
     with McapLog(path) as log:
         return Counter((topic, t, bytes(data)) for topic, t, data in log.messages())
 
@@ -156,7 +156,7 @@ def run_case(path, good: Counter, verbs=("summary", "check"), workdir=None) -> d
     """
     import json
     import re
-    from repatt_ros.tools.mcap_reading import McapLog
+    from repatt_ros.tools.mcap.reading import McapLog
     problems, tracebacks, got = [], 0, Counter()
     try:
         with warnings.catch_warnings():
