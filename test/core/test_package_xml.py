@@ -137,10 +137,13 @@ def test_every_exec_depend_is_needed(package):
 
 
 def test_readme_says_how_to_install_the_keyless_packages():
+    """The install page the README links to (docs/real_robot.md) names every keyless package."""
     readme = (ROOT / "README.md").read_text()
+    assert "docs/real_robot.md" in readme
+    page = (ROOT / "docs" / "real_robot.md").read_text()
     for module, pip_name in KEYLESS.items():
         if module in project_imports():
-            assert pip_name in readme, f"README.md does not say how a robot gets {pip_name} ({module})"
+            assert pip_name in page, f"docs/real_robot.md does not say how a robot gets {pip_name} ({module})"
 
 
 def test_package_metadata(package):
