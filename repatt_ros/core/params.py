@@ -19,6 +19,8 @@ allowed; command-line tools print that one line and exit non-zero.
 from __future__ import annotations
 
 from dataclasses import dataclass, make_dataclass
+import copy
+import functools
 import math
 import os
 from pathlib import Path
@@ -344,13 +346,26 @@ def config_dir() -> Path:
                      f"{', '.join(str(c) for c in candidates)}; set REPATT_CONFIG_DIR)")
 
 
+@functools.lru_cache(maxsize=32)
+def _parsed_yaml(text: str):
+    return yaml.safe_load(text)
+
+
+def _parse_yaml(text: str):
+    """``yaml.safe_load(text)``, parsed once per text (an experiment loads params.yaml for every run).
+
+    A deep copy each time: the caller may change what it gets.
+    """
+    return copy.deepcopy(_parsed_yaml(text))
+
+
 def _read_yaml(path: Path) -> dict:
     try:
         text = Path(path).read_text()
     except OSError as exc:
         raise ParamError(f"cannot read config file {path}: {exc.strerror or exc}") from None
     try:
-        data = yaml.safe_load(text)
+        data = _parse_yaml(text)
     except yaml.YAMLError as exc:
         raise ParamError(f"config file {path} is not valid YAML: {exc}") from None
     if data is None:
