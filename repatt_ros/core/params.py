@@ -18,8 +18,8 @@ allowed; command-line tools print that one line and exit non-zero.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, make_dataclass
 import copy
+from dataclasses import dataclass, make_dataclass
 import functools
 import math
 import os
