@@ -28,13 +28,12 @@ import tempfile
 import time
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 
 
 def record_small(out: Path, robots: int, seconds: float) -> Path:
     """Record a lockstep run of ``robots`` robots for ``seconds`` s of sim time to ``out``."""
     from repatt_ros.tools.swarm.processes import fresh_domain_id
-    env = dict(os.environ, PYTHONPATH=str(ROOT), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     dom = os.environ.get("ROS_DOMAIN_ID") or str(fresh_domain_id())
     proc = subprocess.run(
         [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(robots), "--distribution",

@@ -45,7 +45,6 @@ import sys
 import time
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 
 #: s of wall time a controller process lives at least before it may be killed (its start-up)
 MIN_ALIVE_S = 60.0

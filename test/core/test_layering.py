@@ -320,10 +320,16 @@ def test_ros_wheels_are_not_install_requires():
         assert script in setup, script
 
 
+#: files allowed to name the import path, and why: bench/ab.py puts each exported revision's
+#: own tree first on its children's PYTHONPATH (what it measures), never this checkout
+IMPORT_PATH_ALLOWED = {"bench/ab.py"}
+
+
 def test_bench_and_scripts_edit_no_import_path():
     """bench/ and scripts/ run with the installed package (``make setup``), not by editing the path."""
     bad = [f"{p.relative_to(ROOT)}:{k}" for folder in ("bench", "scripts")
            for p in sorted((ROOT / folder).glob("*.py"))
+           if p.relative_to(ROOT).as_posix() not in IMPORT_PATH_ALLOWED
            for k, line in enumerate(p.read_text().splitlines(), 1)
            if "sys.path" in line or "PYTHONPATH" in line]
     assert not bad, bad
