@@ -79,7 +79,6 @@ it (``parameter robots: world.robots: 0 is out of range ...``).
 """
 from __future__ import annotations
 
-import math
 import time
 
 from builtin_interfaces.msg import Time
@@ -89,6 +88,7 @@ from visualization_msgs.msg import MarkerArray
 from repatt_ros.core.params import apply_overrides, load_params, ParamError, parse_override, state_colors
 from repatt_ros.core.policy import make_command
 from repatt_ros.ros import bus_values, cdr, protocol as itf
+from repatt_ros.ros.cmd_vel_watchdog import CmdVelWatchdog  # noqa: F401 - part of the node's API
 from repatt_ros.ros.diagnostics import DiagnosticsCollector, Every, NodeDiagnostics
 from repatt_ros.ros.local_bus import OutsideListeners
 from repatt_ros.ros.lockstep import CommandBarrier, describe_laggards, LockstepTimeout
@@ -132,47 +132,6 @@ def world_params(values: dict):
     except ParamError as exc:
         raise ParamError(f"overrides: {exc}") from None
     return apply_overrides(params, {key: values[name] for name, key in WORLD_KEYS.items()})
-
-
-class CmdVelWatchdog:
-    """Free-running: which robots' last ``cmd_vel`` is too old, counted in world steps.
-
-    A ``cmd_vel`` heard at step k drives the steps k .. k + ``timeout_steps`` - 1
-    (``timeout_steps`` = ceil(``timeout_s`` / ``dt``), ``timeout_s`` and ``dt`` in s; 0
-    s: never expires).  :attr:`stops` and :attr:`resumes` list (robot, step, step of the
-    last cmd_vel before it) of every stop and every first cmd_vel after one.
-    """
-
-    def __init__(self, n: int, timeout_s: float, dt: float):
-        self.timeout_s = float(timeout_s)
-        self.timeout_steps = math.ceil(self.timeout_s / dt - 1e-9) if self.timeout_s > 0 else 0
-        self.last: list[int | None] = [None] * n     # step of each robot's last cmd_vel
-        self.stopped: set[int] = set()
-        self.stops: list[tuple[int, int, int]] = []
-        self.resumes: list[tuple[int, int, int]] = []
-
-    def heard(self, i: int, step: int) -> bool:
-        """Note robot ``i``'s cmd_vel that arrived at world step ``step``; True if it was stopped."""
-        previous, self.last[i] = self.last[i], step
-        if i not in self.stopped:
-            return False
-        self.stopped.discard(i)
-        self.resumes.append((i, step, previous))
-        return True
-
-    def expired(self, step: int) -> list[int]:
-        """Return the robots to stop at world step ``step`` (they are then stopped).
-
-        Those whose last cmd_vel is ``timeout_steps`` or more steps old and not stopped yet.
-        """
-        if not self.timeout_steps:
-            return []
-        out = [i for i, k in enumerate(self.last) if k is not None and i not in self.stopped
-               and step - k >= self.timeout_steps]
-        for i in out:
-            self.stopped.add(i)
-            self.stops.append((i, step, self.last[i]))
-        return out
 
 
 class WorldNode(SchemaNode):

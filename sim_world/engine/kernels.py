@@ -40,6 +40,7 @@ import numpy as np
 from repatt_ros.core.jit import njit
 from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
+from sim_world.engine.targets import bucket, nearest_fine, nearest_target
 from sim_world.rules import (add_band_time, CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed,
                              nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach, seen_count)
 
@@ -51,7 +52,6 @@ C_EVENTS = 3      # deposit events recorded
 C_GOAL_STEP = 4   # step at whose end the goal was reached (-1: not yet)
 
 FINE_PER_CELL = 6   # fine cells per coarse cell side: the searches visit the fine cells a disc of V_r touches
-SEARCH_SLACK = 1e-6  # m, the searches visit a cell when it may hold a target this much beyond the radius
 
 
 class World(NamedTuple):
@@ -110,26 +110,6 @@ class World(NamedTuple):
     sound: SoundScratch      # the microphones' work arrays (the step allocates nothing)
 
 
-def _bucket(t, half_x, half_y, cell):
-    """Targets float [m, 2] sorted into square cells of side ``cell`` (m) over the arena.
-
-    Returns ``(ncx, ncy, order, start)``: the grid size, the target indices sorted by
-    cell (stable) and the CSR offsets, int [ncx * ncy + 1], of each cell's run in ``order``.
-    """
-    ncx = max(1, int(math.ceil(2.0 * half_x / cell)))
-    ncy = max(1, int(math.ceil(2.0 * half_y / cell)))
-    if len(t):
-        cx = np.clip(((t[:, 0] + half_x) / cell).astype(np.int64), 0, ncx - 1)
-        cy = np.clip(((t[:, 1] + half_y) / cell).astype(np.int64), 0, ncy - 1)
-        cid = cy * ncx + cx
-        order = np.argsort(cid, kind="stable").astype(np.int64)
-        counts = np.bincount(cid, minlength=ncx * ncy)
-    else:
-        order = np.zeros(0, dtype=np.int64)
-        counts = np.zeros(ncx * ncy, dtype=np.int64)
-    return ncx, ncy, order, np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-
-
 ROBOT_CELL_MIN = 0.5  # m, smallest side of the robot grid's cells
 
 
@@ -176,14 +156,14 @@ def make_world(scn, p):
     cell = max(p.view_range, pickup_reach(p.radius, p.pickup_margin)) if math.isfinite(p.view_range) \
         else extent
     cell = min(max(cell, 1e-3), extent)
-    ncx, ncy, order, start = _bucket(t, scn.half_x, scn.half_y, cell)
+    ncx, ncy, order, start = bucket(t, scn.half_x, scn.half_y, cell)
     counts = np.diff(start)
     grid = counts.reshape(ncy, ncx)
     padded = np.pad(grid, 1)
     near = sum(padded[1 + dy:1 + dy + ncy, 1 + dx:1 + dx + ncx]
                for dy in (-1, 0, 1) for dx in (-1, 0, 1)).reshape(-1).astype(np.int64)
     fine = max(cell / FINE_PER_CELL, 1e-3)
-    fncx, fncy, fine_id, fine_start = _bucket(t, scn.half_x, scn.half_y, fine)
+    fncx, fncy, fine_id, fine_start = bucket(t, scn.half_x, scn.half_y, fine)
     slot_of = np.zeros(m, dtype=np.int64)
     slot_of[fine_id] = np.arange(m, dtype=np.int64)
     s = len(scn.sources)
@@ -237,125 +217,6 @@ def make_world(scn, p):
 
 
 @njit
-def _nearest_target(tx, ty, alive, cell_start, cell_items, near_count, cs, hx, hy, ncx, ncy,
-                    x, y, radius):
-    """(count of ground targets within ``radius`` of (x, y), index of the nearest or -1).
-
-    ``radius`` must be <= the cell side ``cs`` (or infinite: every ground target
-    counts).  ``near_count[c]`` holds the ground targets in the 3 x 3 block of cells
-    around cell c, so a robot far from every target answers after one look-up.
-    Ties go to the lower target index.  Arrays are passed one by one: unpacking the
-    World tuple per robot costs more than the search.
-    """
-    count = 0
-    best = -1
-    best_d2 = math.inf
-    if not math.isfinite(radius):
-        for t in range(tx.shape[0]):
-            if alive[t]:
-                dx = tx[t] - x
-                dy = ty[t] - y
-                d2 = dx * dx + dy * dy
-                count += 1
-                if d2 < best_d2:
-                    best_d2 = d2
-                    best = t
-        return count, best
-    cx = min(max(int((x + hx) / cs), 0), ncx - 1)
-    cy = min(max(int((y + hy) / cs), 0), ncy - 1)
-    if near_count[cy * ncx + cx] == 0:
-        return 0, -1
-    r2 = radius * radius
-    for gy in range(max(cy - 1, 0), min(cy + 2, ncy)):
-        for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-            c = gy * ncx + gx
-            for q in range(cell_start[c], cell_start[c + 1]):
-                t = cell_items[q]
-                if not alive[t]:
-                    continue
-                dx = tx[t] - x
-                dy = ty[t] - y
-                d2 = dx * dx + dy * dy
-                if d2 <= r2:
-                    count += 1
-                    if d2 < best_d2 or (d2 == best_d2 and t < best):
-                        best_d2 = d2
-                        best = t
-    return count, best
-
-
-@njit
-def _nearest_fine(fx, fy, fid, fstart, near_count, cs, fs, hx, hy, ncx, ncy, fncx, fncy,
-                  xs, ys, radius, enough, count, best):
-    """:func:`_nearest_target` for every point (xs[i], ys[i]) at once, on the fine grid.
-
-    Writes ``best[i]`` (the nearest ground target within ``radius``, finite and <= ``cs``;
-    ties to the lower target index; -1 when none), the same answer as
-    :func:`_nearest_target`, and ``count[i]``: the ground targets within ``radius``,
-    counted up to ``enough`` (``min(count, enough)``: the controller only compares the
-    count with 0 and c_m, :func:`sim_world.rules.seen_count`).
-
-    A point far from every target answers after the coarse ``near_count`` look-up.
-    Otherwise the rows of fine cells a disc of ``radius`` (plus SEARCH_SLACK) touches are
-    visited from the point's row outwards; in each, the slots of the cells the disc
-    touches are scanned as one run (a row's cells are consecutive slots).  Once
-    ``enough`` targets are counted, the disc shrinks to the nearest distance so far: rows
-    and cells beyond it are not visited.  Taken targets stay in their slots at infinity,
-    so they are never within reach.  One call for all points: a call per robot, with
-    its reference counting of the array arguments, costs more than the search.
-    """
-    r2 = radius * radius
-    reach = radius + SEARCH_SLACK
-    inv = 1.0 / fs   # cell ranges by a product: they are padded by SEARCH_SLACK, far beyond its rounding
-    for i in range(xs.shape[0]):
-        x = xs[i]
-        y = ys[i]
-        n_in = 0
-        b = -1
-        cx = min(max(int((x + hx) / cs), 0), ncx - 1)
-        cy = min(max(int((y + hy) / cs), 0), ncy - 1)
-        if near_count[cy * ncx + cx] > 0:
-            best_d2 = math.inf
-            gy0 = min(max(int((y - reach + hy) * inv), 0), fncy - 1)
-            gy1 = min(max(int((y + reach + hy) * inv), 0), fncy - 1)
-            gyc = min(max(int((y + hy) * inv), 0), fncy - 1)
-            span = max(gyc - gy0, gy1 - gyc)
-            for step in range(2 * span + 1):
-                off = (step + 1) // 2
-                gy = gyc + off if step % 2 == 1 else gyc - off
-                if gy < gy0 or gy > gy1:
-                    continue
-                lo = gy * fs - hy
-                gap = 0.0
-                if y < lo:
-                    gap = lo - y
-                elif y > lo + fs:
-                    gap = y - (lo + fs)
-                gap = max(gap - SEARCH_SLACK, 0.0)
-                lim = reach
-                if n_in >= enough:
-                    if gap * gap > best_d2:
-                        continue      # every target of this row is farther than the nearest so far
-                    lim = min(reach, math.sqrt(best_d2) + SEARCH_SLACK)
-                half = math.sqrt(max(lim * lim - gap * gap, 0.0)) + SEARCH_SLACK
-                gx0 = min(max(int((x - half + hx) * inv), 0), fncx - 1)
-                gx1 = min(max(int((x + half + hx) * inv), 0), fncx - 1)
-                row = gy * fncx
-                for q in range(fstart[row + gx0], fstart[row + gx1 + 1]):
-                    dx = fx[q] - x
-                    dy = fy[q] - y
-                    d2 = dx * dx + dy * dy
-                    if d2 <= r2:
-                        n_in += 1
-                        t = fid[q]
-                        if d2 < best_d2 or (d2 == best_d2 and t < b):
-                            best_d2 = d2
-                            b = t
-        count[i] = min(n_in, enough)
-        best[i] = b
-
-
-@njit
 def _take_target(w, t):
     """Target ``t`` leaves the ground (``alive``, the coarse counts, the fine slots)."""
     w.alive[t] = False
@@ -402,12 +263,12 @@ def observe_targets(w, obs, p):
     n = px.shape[0]
     view = p.view_range
     if math.isfinite(view):
-        _nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
-                      w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
-                      px, py, view, p.capacity + 1, o_seen, nearest)
+        nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
+                     w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
+                     px, py, view, p.capacity + 1, o_seen, nearest)
     else:
         for i in range(n):
-            seen, nearest[i] = _nearest_target(
+            seen, nearest[i] = nearest_target(
                 tx, ty, w.alive, w.cell_start, w.cell_items, w.near_count, w.cell_size,
                 w.half_x, w.half_y, w.ncx, w.ncy, px[i], py[i], view)
             o_seen[i] = seen_count(seen, p.capacity)
@@ -453,9 +314,9 @@ def apply_requests(w, cmd, p):
         if pickup_allowed(pickup[i], processing[i]):
             one = w.scratch_count
             found = w.scratch_best
-            _nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
-                          w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
-                          px[i:i + 1], py[i:i + 1], grab, 1, one, found)
+            nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
+                         w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
+                         px[i:i + 1], py[i:i + 1], grab, 1, one, found)
             best = found[0]
             if best >= 0:
                 _take_target(w, best)

@@ -6,6 +6,7 @@ import pytest
 
 from helpers import small
 from sim_world.engine import kernels as engine
+from sim_world.engine import targets
 from sim_world.engine.simulation import Simulation
 from sim_world.rules import goal_count
 
@@ -111,7 +112,7 @@ def test_grid_search_equals_brute_force():
     w.alive[rng.random(len(w.alive)) < 0.3] = False
     for x, y in rng.uniform(-10, 10, size=(400, 2)):
         for radius in (3.0, 0.177):
-            count, best = engine._nearest_target(w.tx, w.ty, w.alive, w.cell_start, w.cell_items,
+            count, best = targets.nearest_target(w.tx, w.ty, w.alive, w.cell_start, w.cell_items,
                                                  _near(w), w.cell_size, w.half_x, w.half_y,
                                                  w.ncx, w.ncy, x, y, radius)
             d = np.where(w.alive, np.hypot(w.tx - x, w.ty - y), np.inf)
@@ -160,7 +161,7 @@ def test_fine_grid_search_equals_brute_force(enough):
     for radius in (3.0, 0.177):
         count = np.zeros(len(pts), dtype=np.int64)
         best = np.zeros(len(pts), dtype=np.int64)
-        engine._nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
+        targets.nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
                              w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
                              pts[:, 0].copy(), pts[:, 1].copy(), radius, enough, count, best)
         for (x, y), c, bb in zip(pts, count, best):

@@ -135,7 +135,7 @@ def test_engine_grid_searches_equal_the_rule(view):
     The fine-grid and coarse-grid searches (its compiled twins) answer as
     :func:`sim_world.rules.nearest_within`, with targets taken off the ground.
     """
-    from sim_world.engine import kernels
+    from sim_world.engine import kernels, targets
     from sim_world.engine.simulation import Simulation
     sim = Simulation(small(world__targets=120, world__size=20.0, controller__view_range=3.0), seed=1)
     w = sim.world
@@ -147,18 +147,18 @@ def test_engine_grid_searches_equal_the_rule(view):
     ys = np.concatenate([w.ty[:40] + rng.normal(0, 0.1, 40), rng.uniform(-w.half_y, w.half_y, 200)])
     count = np.zeros(len(xs), dtype=np.int64)
     best = np.zeros(len(xs), dtype=np.int64)
-    kernels._nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
-                          w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
-                          xs, ys, view, 10 ** 9, count, best)   # counted in full
+    targets.nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
+                         w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
+                         xs, ys, view, 10 ** 9, count, best)   # counted in full
     seen = 0
     for i in range(len(xs)):
         expect = tuple(nearest_within(w.tx, w.ty, w.alive, xs[i], ys[i], view))
         assert (count[i], best[i]) == expect
-        coarse = kernels._nearest_target(w.tx, w.ty, w.alive, w.cell_start, w.cell_items, w.near_count,
-                                         w.cell_size, w.half_x, w.half_y, w.ncx, w.ncy, xs[i], ys[i], view)
+        coarse = targets.nearest_target(w.tx, w.ty, w.alive, w.cell_start, w.cell_items, w.near_count,
+                                        w.cell_size, w.half_x, w.half_y, w.ncx, w.ncy, xs[i], ys[i], view)
         assert tuple(coarse) == expect
         seen += expect[0] > 0
     assert seen > 20       # the comparison saw targets in reach
-    every = kernels._nearest_target(w.tx, w.ty, w.alive, w.cell_start, w.cell_items, w.near_count,
-                                    w.cell_size, w.half_x, w.half_y, w.ncx, w.ncy, 1.0, 2.0, math.inf)
+    every = targets.nearest_target(w.tx, w.ty, w.alive, w.cell_start, w.cell_items, w.near_count,
+                                   w.cell_size, w.half_x, w.half_y, w.ncx, w.ncy, 1.0, 2.0, math.inf)
     assert tuple(every) == tuple(nearest_within(w.tx, w.ty, w.alive, 1.0, 2.0, math.inf))

@@ -1,0 +1,157 @@
+"""Target search of the fast engine: which ground targets a robot sees, and the nearest one.
+
+Targets are points (world frame, m) bucketed into square cells over the arena
+(:func:`bucket`): a coarse grid of cells of side >= V_r whose ``near_count`` answers "no
+target near" in one look-up, and a fine grid (a sixth of that side) scanned row by row
+(:func:`nearest_fine`); :func:`nearest_target` is the plain search over the coarse cells
+(also the Global Detector's, with an infinite radius).  Used by
+:mod:`sim_world.engine.kernels`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from repatt_ros.core.jit import njit
+
+SEARCH_SLACK = 1e-6  # m, the searches visit a cell when it may hold a target this much beyond the radius
+
+
+def bucket(t, half_x, half_y, cell):
+    """Targets float [m, 2] sorted into square cells of side ``cell`` (m) over the arena.
+
+    Returns ``(ncx, ncy, order, start)``: the grid size, the target indices sorted by
+    cell (stable) and the CSR offsets, int [ncx * ncy + 1], of each cell's run in ``order``.
+    """
+    ncx = max(1, int(math.ceil(2.0 * half_x / cell)))
+    ncy = max(1, int(math.ceil(2.0 * half_y / cell)))
+    if len(t):
+        cx = np.clip(((t[:, 0] + half_x) / cell).astype(np.int64), 0, ncx - 1)
+        cy = np.clip(((t[:, 1] + half_y) / cell).astype(np.int64), 0, ncy - 1)
+        cid = cy * ncx + cx
+        order = np.argsort(cid, kind="stable").astype(np.int64)
+        counts = np.bincount(cid, minlength=ncx * ncy)
+    else:
+        order = np.zeros(0, dtype=np.int64)
+        counts = np.zeros(ncx * ncy, dtype=np.int64)
+    return ncx, ncy, order, np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+
+
+@njit
+def nearest_target(tx, ty, alive, cell_start, cell_items, near_count, cs, hx, hy, ncx, ncy,
+                   x, y, radius):
+    """(count of ground targets within ``radius`` of (x, y), index of the nearest or -1).
+
+    ``radius`` must be <= the cell side ``cs`` (or infinite: every ground target
+    counts).  ``near_count[c]`` holds the ground targets in the 3 x 3 block of cells
+    around cell c, so a robot far from every target answers after one look-up.
+    Ties go to the lower target index.  Arrays are passed one by one: unpacking the
+    World tuple per robot costs more than the search.
+    """
+    count = 0
+    best = -1
+    best_d2 = math.inf
+    if not math.isfinite(radius):
+        for t in range(tx.shape[0]):
+            if alive[t]:
+                dx = tx[t] - x
+                dy = ty[t] - y
+                d2 = dx * dx + dy * dy
+                count += 1
+                if d2 < best_d2:
+                    best_d2 = d2
+                    best = t
+        return count, best
+    cx = min(max(int((x + hx) / cs), 0), ncx - 1)
+    cy = min(max(int((y + hy) / cs), 0), ncy - 1)
+    if near_count[cy * ncx + cx] == 0:
+        return 0, -1
+    r2 = radius * radius
+    for gy in range(max(cy - 1, 0), min(cy + 2, ncy)):
+        for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+            c = gy * ncx + gx
+            for q in range(cell_start[c], cell_start[c + 1]):
+                t = cell_items[q]
+                if not alive[t]:
+                    continue
+                dx = tx[t] - x
+                dy = ty[t] - y
+                d2 = dx * dx + dy * dy
+                if d2 <= r2:
+                    count += 1
+                    if d2 < best_d2 or (d2 == best_d2 and t < best):
+                        best_d2 = d2
+                        best = t
+    return count, best
+
+
+@njit
+def nearest_fine(fx, fy, fid, fstart, near_count, cs, fs, hx, hy, ncx, ncy, fncx, fncy,
+                 xs, ys, radius, enough, count, best):
+    """:func:`nearest_target` for every point (xs[i], ys[i]) at once, on the fine grid.
+
+    Writes ``best[i]`` (the nearest ground target within ``radius``, finite and <= ``cs``;
+    ties to the lower target index; -1 when none), the same answer as
+    :func:`nearest_target`, and ``count[i]``: the ground targets within ``radius``,
+    counted up to ``enough`` (``min(count, enough)``: the controller only compares the
+    count with 0 and c_m, :func:`sim_world.rules.seen_count`).
+
+    A point far from every target answers after the coarse ``near_count`` look-up.
+    Otherwise the rows of fine cells a disc of ``radius`` (plus SEARCH_SLACK) touches are
+    visited from the point's row outwards; in each, the slots of the cells the disc
+    touches are scanned as one run (a row's cells are consecutive slots).  Once
+    ``enough`` targets are counted, the disc shrinks to the nearest distance so far: rows
+    and cells beyond it are not visited.  Taken targets stay in their slots at infinity,
+    so they are never within reach.  One call for all points: a call per robot, with
+    its reference counting of the array arguments, costs more than the search.
+    """
+    r2 = radius * radius
+    reach = radius + SEARCH_SLACK
+    inv = 1.0 / fs   # cell ranges by a product: they are padded by SEARCH_SLACK, far beyond its rounding
+    for i in range(xs.shape[0]):
+        x = xs[i]
+        y = ys[i]
+        n_in = 0
+        b = -1
+        cx = min(max(int((x + hx) / cs), 0), ncx - 1)
+        cy = min(max(int((y + hy) / cs), 0), ncy - 1)
+        if near_count[cy * ncx + cx] > 0:
+            best_d2 = math.inf
+            gy0 = min(max(int((y - reach + hy) * inv), 0), fncy - 1)
+            gy1 = min(max(int((y + reach + hy) * inv), 0), fncy - 1)
+            gyc = min(max(int((y + hy) * inv), 0), fncy - 1)
+            span = max(gyc - gy0, gy1 - gyc)
+            for step in range(2 * span + 1):
+                off = (step + 1) // 2
+                gy = gyc + off if step % 2 == 1 else gyc - off
+                if gy < gy0 or gy > gy1:
+                    continue
+                lo = gy * fs - hy
+                gap = 0.0
+                if y < lo:
+                    gap = lo - y
+                elif y > lo + fs:
+                    gap = y - (lo + fs)
+                gap = max(gap - SEARCH_SLACK, 0.0)
+                lim = reach
+                if n_in >= enough:
+                    if gap * gap > best_d2:
+                        continue      # every target of this row is farther than the nearest so far
+                    lim = min(reach, math.sqrt(best_d2) + SEARCH_SLACK)
+                half = math.sqrt(max(lim * lim - gap * gap, 0.0)) + SEARCH_SLACK
+                gx0 = min(max(int((x - half + hx) * inv), 0), fncx - 1)
+                gx1 = min(max(int((x + half + hx) * inv), 0), fncx - 1)
+                row = gy * fncx
+                for q in range(fstart[row + gx0], fstart[row + gx1 + 1]):
+                    dx = fx[q] - x
+                    dy = fy[q] - y
+                    d2 = dx * dx + dy * dy
+                    if d2 <= r2:
+                        n_in += 1
+                        t = fid[q]
+                        if d2 < best_d2 or (d2 == best_d2 and t < b):
+                            best_d2 = d2
+                            b = t
+        count[i] = min(n_in, enough)
+        best[i] = b
