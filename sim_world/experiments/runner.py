@@ -26,6 +26,7 @@ from multiprocessing import get_context
 import os
 from pathlib import Path
 import platform
+import signal
 import subprocess
 import sys
 import time
@@ -39,6 +40,10 @@ FIXED_COLUMNS = ["experiment", "cell", "rep", "seed", "distribution", "variant",
 #: Columns added after the first committed tables: optional when a table is read.
 PROVENANCE_COLUMNS = ["commit", "tree_clean"]
 _ROOT = Path(__file__).resolve().parents[2]
+#: Fault injection for tests: with this set to N, the sweep's process kills itself
+#: (SIGKILL, as a crash or an out-of-memory kill would) right after its N-th row of
+#: the session is on disk, so a test of resumption does not race a fast sweep.
+KILL_AFTER_ROWS_ENV = "REPATT_FAULT_KILL_AFTER_ROWS"
 
 
 def git_state(root=None) -> dict:
@@ -236,11 +241,14 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
         bar = tqdm(total=len(todo), unit="run", desc=exp.name, file=sys.stderr, smoothing=0.05)
     finished = 0
     censored = 0
+    kill_after = int(os.environ.get(KILL_AFTER_ROWS_ENV, "0") or 0)
 
     def record(cell, rep, fields):
         nonlocal finished, censored
         table.append({**_row(exp, cell, rep, fields), **state})
         finished += 1
+        if kill_after and finished >= kill_after:
+            os.kill(os.getpid(), signal.SIGKILL)
         censored += bool(fields["censored"])
         if bar is not None:
             bar.update(1)

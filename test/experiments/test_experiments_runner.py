@@ -5,13 +5,13 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
 from repatt_ros.core.params import ParamError
 from sim_world.experiments.definitions import available, load_experiment, run_seed
-from sim_world.experiments.runner import columns_for, ResultsTable, run_experiment, run_one
+from sim_world.experiments.runner import (columns_for, KILL_AFTER_ROWS_ENV, ResultsTable, run_experiment,
+                                          run_one)
 
 TINY = Path(__file__).parent / "data" / "tiny_experiment.yaml"
 
@@ -88,21 +88,25 @@ def test_partial_last_row_is_cut_and_redone(tmp_path):
 
 def test_killed_sweep_resumes_without_duplicates_or_losses(tmp_path):
     out = tmp_path / "killed"
-    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]))
+    # the sweep kills itself (SIGKILL) after its 5th row is on disk: no race with its speed
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]),
+               **{KILL_AFTER_ROWS_ENV: "5"})
     cmd = [sys.executable, "-m", "sim_world.experiments.cli", "run", str(TINY), "--reps", "6",
            "--workers", "1", "--out", str(out), "--json"]
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    # no pipes: the pool's worker could hold them open after its parent is gone
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
+    try:
+        proc.wait(timeout=600)
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)      # the pool's worker, if it outlived its parent
+        except ProcessLookupError:
+            pass
+    assert proc.returncode == -signal.SIGKILL
     results = out / "results.csv"
-    deadline = time.time() + 240
-    while time.time() < deadline:
-        if results.exists() and len(results.read_text().splitlines()) >= 4:
-            break
-        time.sleep(0.2)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
     before = read(results)
-    assert 3 <= len(before) < 24
+    assert len(before) == 5
     exp = load_experiment(str(TINY))
     s = run_experiment(exp, out, reps=6, workers=2, progress=False)
     rows = read(results)
