@@ -9,7 +9,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export MPLBACKEND := Agg
 
-.PHONY: setup run run-fast test test-core bench experiments clean
+.PHONY: setup run run-fast test test-core bench experiments experiments-ros clean
 
 setup: $(STAMP)
 
@@ -60,6 +60,13 @@ experiments: setup
 		$(BIN)/repatt-experiments run $$e && $(BIN)/repatt-experiments report $$e || exit 1; \
 	done
 	$(BIN)/repatt-experiments reproduce
+
+# The experiments on the ROS 2 + pybullet stack (about 1.5 h of both cores here): experiment 5,
+# the platforms' agreement, the C5 cells on both platforms (docs/experiments.md).
+experiments-ros: setup
+	$(BIN)/python scripts/exp5_ros.py
+	$(BIN)/python scripts/agreement.py
+	$(BIN)/repatt-experiments run c5_platforms && $(BIN)/repatt-experiments report c5_platforms
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

@@ -152,3 +152,23 @@ def write_band_report(name, rows, out_dir, definition=None, meta=None, level_key
     report = out_dir / "REPORT.md"
     report.write_text("\n".join(lines))
     return [report, png, svg]
+
+
+def write_platform_band_report(name, rows, out_dir, definition=None, meta=None):
+    """:func:`write_band_report` of rows from one platform or two (``platform`` column).
+
+    From two platforms the levels are ``platform/algorithm`` (``ros/rep_att``,
+    ``engine/rep_att``) and the comparisons each of the definition's pairs per platform,
+    then each algorithm across the platforms (ROS against the engine).
+    """
+    platforms = ordered_levels([r.get("platform") or "engine" for r in rows])
+    if len(platforms) < 2:
+        return write_band_report(name, rows, out_dir, definition=definition, meta=meta)
+    key = "level"
+    rows = [{**r, key: f"{r.get('platform') or 'engine'}/{r['algorithm']}"} for r in rows]
+    algorithms = ordered_levels([r["algorithm"] for r in rows])
+    pairs = [tuple(p) for p in (_get(definition, "compare") or [("rep_att", "random_walk")])]
+    compare = [[f"{p}/{a}", f"{p}/{b}"] for p in platforms for a, b in pairs]
+    compare += [[f"{platforms[1]}/{a}", f"{platforms[0]}/{a}"] for a in algorithms]
+    view = {"description": _get(definition, "description"), "compare": compare}
+    return write_band_report(name, rows, out_dir, definition=view, meta=meta, level_key=key)

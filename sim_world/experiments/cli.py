@@ -2,12 +2,20 @@
 
     repatt-experiments list
     repatt-experiments run exp1_idealised [--reps N] [--workers K] [--out DIR] [--dask tcp://host:port]
+    repatt-experiments run exp5_source_localisation --platform ros --out reports/exp5_ros
+    repatt-experiments plan c5_platforms [--platform ros] [--json]
     repatt-experiments report exp1_idealised [--out DIR]
+    repatt-experiments report exp5_source_localisation --platform ros --out reports/exp5_ros \
+        --beside reports/exp5_source_localisation
     repatt-experiments command exp1_idealised --cell 'distribution=uniform|algorithm=rep_att' --rep 3
     repatt-experiments reproduce [--reports DIR] [--out FILE] [--readme README.md]
 
-``run`` appends to DIR/results.csv (default reports/NAME) and resumes where an
-earlier run stopped; ``command`` prints the ``repatt-sim`` line that recomputes one
+``run`` appends to DIR/results.csv (default reports/NAME; reports/NAME_ros for
+``--platform ros`` on a definition that runs on the engine) and resumes where an earlier
+run stopped; each run runs where its definition says (``platform: engine | ros``, or a
+platform axis), or on ``--platform``'s; ``plan`` prints the runs, the expected simulated
+time and a wall-time estimate for this machine from short calibration runs; ``command``
+prints the ``repatt-sim`` line that recomputes one
 row exactly; ``reproduce`` writes reports/REPRODUCTION.md (the paper's claims C1 ... C8,
 verdicts and evidence, from the committed tables) and the README's generated verdicts.
 """
@@ -24,10 +32,12 @@ import time
 from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import ParamError
 from sim_world.experiments.definitions import ALIASES, available, experiments_dir, load_experiment
+from sim_world.experiments.platforms import RunFailed
 
 
 def build_parser():
-    ap = OneLineParser(prog="repatt-experiments", description="The paper's experiments, fast engine.")
+    ap = OneLineParser(prog="repatt-experiments",
+                       description="The paper's experiments, on the fast engine or the ROS 2 stack.")
     sub = ap.add_subparsers(dest="cmd", required=True, parser_class=OneLineParser)
     sub.add_parser("list", help="the experiments defined in config/experiments/")
     run = sub.add_parser("run", help="run (or resume) an experiment")
@@ -36,10 +46,25 @@ def build_parser():
     run.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
     run.add_argument("--out", help="results folder (default reports/NAME)")
     run.add_argument("--dask", metavar="ADDRESS", help="scheduler of an existing Dask cluster")
+    run.add_argument("--run-timeout", type=float, metavar="S",
+                     help="wall seconds a ROS run may take before it is killed "
+                          "(default max(600, 2 x the time cap))")
     run.add_argument("--json", action="store_true", help="print the summary as JSON")
+    plan = sub.add_parser("plan", help="runs, simulated time and a wall-time estimate, before running")
+    plan.add_argument("name")
+    plan.add_argument("--reps", type=int, help="repetitions per cell (default: the definition's)")
+    plan.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    plan.add_argument("--out", help="results folder whose rows count as done (default as run's)")
+    plan.add_argument("--json", action="store_true", help="print the plan as JSON")
     rep = sub.add_parser("report", help="statistics, figures and REPORT.md from the results")
     rep.add_argument("name")
     rep.add_argument("--out", help="results folder (default reports/NAME)")
+    rep.add_argument("--beside", metavar="DIR",
+                     help="a results folder of the same definition on the other platform, "
+                          "reported beside these rows")
+    for p in (run, plan, rep):
+        p.add_argument("--platform", choices=("engine", "ros"),
+                       help="run every cell there (with a platform axis: only that level's cells)")
     repro = sub.add_parser("reproduce",
                            help="REPRODUCTION.md: the paper's claims against the committed tables")
     repro.add_argument("--reports", default="reports",
@@ -95,6 +120,39 @@ def _provenance(rows, sessions) -> str:
     return ", ".join(f"{c[:12]} (clean: {t})" for c, t in pairs) or "not recorded"
 
 
+def _current(exp, path: Path) -> list[dict]:
+    """Return the rows of ``path`` that belong to ``exp`` as it is now; ParamError when there are none."""
+    from sim_world.experiments.runner import current_rows
+    if not path.is_file():
+        raise ParamError(f"no results at {path}; run `repatt-experiments run {exp.name}` first")
+    with open(path, newline="") as f:
+        rows, stale = current_rows(exp, list(csv.DictReader(f)))
+    if stale:
+        print(f"  {path}: {stale} rows of another version of the definition or platform are ignored")
+    if not rows:
+        raise ParamError(f"no results of the current definition in {path}")
+    return rows
+
+
+def _plan(args, exp, out: Path) -> int:
+    """Run the ``plan`` verb: print (or ``--json``) the runs and the estimated wall time."""
+    from sim_world.experiments.plan import describe, plan
+    if args.reps is not None and args.reps < 1:
+        raise ParamError("--reps must be >= 1")
+    if args.workers is not None and args.workers < 1:
+        raise ParamError("--workers must be >= 1")
+    path = out / "results.csv"
+    rows = []
+    if path.is_file():
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    say = None if args.json else (lambda line: sys.stderr.write(f"  {line}\n"))
+    p = plan(exp, rows, reps=args.reps, workers=args.workers, progress=say)
+    p["results"] = str(path)
+    print(json.dumps(p) if args.json else "\n".join(describe(p)))
+    return 0
+
+
 def _reproduce(args) -> int:
     """Run the ``reproduce`` verb: write the report and its figures, update the README's block."""
     from sim_world.experiments.reproduction import readme_block, update_readme, write_reproduction
@@ -128,7 +186,11 @@ def main(argv=None) -> int:
         if args.cmd == "reproduce":
             return _reproduce(args)
         exp = load_experiment(args.name)
-        out = Path(getattr(args, "out", None) or Path("reports") / exp.name)
+        base_platform = exp.platform
+        if getattr(args, "platform", None):
+            exp = exp.on_platform(args.platform)
+        default_dir = exp.name if exp.platform == base_platform else f"{exp.name}_{exp.platform}"
+        out = Path(getattr(args, "out", None) or Path("reports") / default_dir)
         if args.cmd == "command":
             cells = {c.key: c for c in exp.cells()}
             if args.cell not in cells:
@@ -140,9 +202,12 @@ def main(argv=None) -> int:
                 raise ParamError("--reps must be >= 1")
             if args.workers is not None and args.workers < 1:
                 raise ParamError("--workers must be >= 1")
+            if args.run_timeout is not None and args.run_timeout <= 0:
+                raise ParamError("--run-timeout must be > 0")
             from sim_world.experiments.runner import run_experiment
             summary = run_experiment(exp, out, reps=args.reps, workers=args.workers,
-                                     dask_address=args.dask, progress=not args.json)
+                                     dask_address=args.dask, progress=not args.json,
+                                     time_limit=args.run_timeout)
             if args.json:
                 print(json.dumps(summary))
             else:
@@ -153,18 +218,16 @@ def main(argv=None) -> int:
                 if summary["repaired_partial_row"]:
                     print("  a partial last row (interrupted writer) was discarded and redone")
             return 0
+        if args.cmd == "plan":
+            return _plan(args, exp, out)
         if args.cmd == "report":
             from sim_world.experiments.report import write_report
-            path = out / "results.csv"
-            if not path.is_file():
-                raise ParamError(f"no results at {path}; run `repatt-experiments run {exp.name}` first")
-            from sim_world.experiments.runner import current_rows
-            with open(path, newline="") as f:
-                rows, stale = current_rows(exp, list(csv.DictReader(f)))
-            if stale:
-                print(f"  {stale} rows from an earlier version of the definition are ignored")
-            if not rows:
-                raise ParamError(f"no results of the current definition in {path}")
+            rows = _current(exp, out / "results.csv")
+            if args.beside:
+                other = load_experiment(args.name)
+                other = other if exp.platform != other.platform else other.on_platform(
+                    "engine" if exp.platform == "ros" else "ros")
+                rows = rows + _current(other, Path(args.beside) / "results.csv")
             meta_path = out / "run_meta.json"
             meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
             sessions = meta.get("sessions", [])
@@ -173,9 +236,16 @@ def main(argv=None) -> int:
                     "cores": sessions[-1]["cores"] if sessions else os.cpu_count(),
                     "runs": len(rows), "report written": time.strftime("%Y-%m-%d %H:%M")}
             info["commit (tree clean)"] = _provenance(rows, sessions)
-            if "bands" in exp.metrics:
-                from sim_world.experiments.band_report import write_band_report
-                written = write_band_report(exp.name, rows, out, definition=exp, meta=info)
+            if args.beside:
+                info["rows beside"] = f"{args.beside}/results.csv"
+            if exp.report == "bands":
+                from sim_world.experiments.band_report import write_platform_band_report
+                written = write_platform_band_report(exp.name, rows, out, definition=exp, meta=info)
+            elif exp.report == "distributions":
+                from sim_world.experiments.distribution_report import write_distribution_report
+                goal = exp.params(exp.cells()[0]).run.goal_fraction
+                written = write_distribution_report(exp.name, rows, out, definition=exp, meta=info,
+                                                    goal_fraction=goal)
             else:
                 ideal = idealized_times(exp) if exp.idealized else None
                 written = write_report(exp.name, rows, out, definition=exp, idealized=ideal, meta=info)
@@ -185,6 +255,10 @@ def main(argv=None) -> int:
     except (ParamError, ValueError, OSError) as exc:
         sys.stderr.write(f"repatt-experiments: error: {exc}\n")
         return 2
+    except RunFailed as exc:
+        sys.stderr.write(f"repatt-experiments: error: {exc}; the finished runs are saved, "
+                         "run again to resume\n")
+        return 1
     except KeyboardInterrupt:
         sys.stderr.write("repatt-experiments: interrupted; finished runs are saved, run again to resume\n")
         return 130

@@ -25,6 +25,12 @@ choices that act on the signals only, which it never hears)::
 
 A name of :data:`ALIASES` loads the definition it stands for (its name, its folder).
 
+``platform: engine | ros`` (default ``engine``) says where the runs run (the fast engine
+or the ROS 2 + pybullet stack: :mod:`sim_world.experiments.platforms`); an axis
+``platform: [engine, ros]`` runs every other cell on both (its levels set no parameter),
+and ``repatt-experiments run NAME --platform ros`` runs a definition on one platform
+(:meth:`Experiment.on_platform`).
+
 Seeds derive from (base_seed, cell key, repetition) through numpy's SeedSequence
 (:func:`run_seed`; axes named in ``common_seeds_over`` are left out of the key, so
 their levels run on common random numbers), so any single row is recomputed exactly by
@@ -46,7 +52,11 @@ import yaml
 from repatt_ros.core.params import config_dir, load_params, ParamError, Params
 
 _TOP_KEYS = {"name", "description", "repetitions", "base_seed", "time_cap", "base", "axes",
-             "reference", "idealized", "figure", "compare", "metrics", "common_seeds_over", "exclude"}
+             "reference", "idealized", "figure", "compare", "metrics", "common_seeds_over", "exclude",
+             "platform", "report"}
+#: report kinds a definition may ask for (``report:``): the T90 tables and bars (default), the
+#: distance bands (also chosen by ``metrics: [bands]``), the distributions of T per level
+REPORTS = ("cells", "bands", "distributions")
 METRICS = ("bands",)   # extra measures a definition may ask for
 #: old experiment name -> the definition it now is (``repatt-experiments run exp6_choices``
 #: runs ``sens_choices`` into reports/sens_choices)
@@ -79,6 +89,29 @@ class Experiment:
     common_seeds_over: list = field(default_factory=list)
     exclude: list = field(default_factory=list)   # [{axis: [levels]}], cells left out
     path: Path | None = None
+    platform: str = "engine"      # where a cell without a platform axis runs
+    report: str = "cells"         # the report kind (REPORTS)
+    only_platform: str | None = None   # --platform on a definition with a platform axis
+
+    def platform_of(self, cell: "Cell") -> str:
+        """Return where ``cell`` runs: its ``platform`` level, else the definition's platform."""
+        return cell.levels.get("platform", self.platform)
+
+    def on_platform(self, platform: str) -> "Experiment":
+        """Return this definition run on ``platform`` only (``--platform``).
+
+        With a platform axis, the cells of the other platforms are left out (their seeds
+        stay as they are); without one, every cell runs on ``platform``.
+        """
+        from dataclasses import replace
+        from sim_world.experiments.platforms import check_platform
+        check_platform(platform)
+        if "platform" in self.axes:
+            if platform not in self.axes["platform"]:
+                raise ParamError(f"{self.name}: no cell runs on {platform!r} (its platform axis: "
+                                 f"{', '.join(self.axes['platform'])})")
+            return replace(self, only_platform=platform)
+        return replace(self, platform=platform)
 
     def band_columns(self) -> list[str]:
         """Columns of the time fractions per distance band (metric ``bands``), e.g. ``time_lt_0.5``."""
@@ -97,6 +130,8 @@ class Experiment:
                 levels[axis] = level
                 overrides.update(ov)
             if any(all(levels[a] in lv for a, lv in entry.items()) for entry in self.exclude):
+                continue
+            if self.only_platform is not None and levels.get("platform") != self.only_platform:
                 continue
             key = "|".join(f"{a}={levels[a]}" for a in names)
             out.append(Cell(key, levels, overrides))
@@ -158,6 +193,14 @@ def available() -> list[str]:
 
 
 def _normalise_axis(name, spec, source):
+    if name == "platform":                 # levels name where a cell runs; they set no parameter
+        from sim_world.experiments.platforms import PLATFORMS
+        levels = [str(v) for v in (spec if isinstance(spec, list) else [spec])]
+        bad = [v for v in levels if v not in PLATFORMS]
+        if bad or not levels:
+            raise ParamError(f"{source}: axis 'platform' levels must be among {', '.join(PLATFORMS)}"
+                             f" (got {', '.join(bad) or 'none'})")
+        return {v: {} for v in levels}
     if isinstance(spec, list):
         return {str(v): {name: v} for v in spec}
     if isinstance(spec, dict):
@@ -225,7 +268,15 @@ def load_experiment(name_or_path: str) -> Experiment:
                      figure=str(data.get("figure", "bars")), compare=list(data.get("compare") or []),
                      metrics=list(data.get("metrics") or []),
                      common_seeds_over=list(data.get("common_seeds_over") or []),
-                     exclude=_normalise_exclude(data.get("exclude") or [], axes, path), path=path)
+                     exclude=_normalise_exclude(data.get("exclude") or [], axes, path), path=path,
+                     platform=str(data.get("platform", "engine")),
+                     report=str(data.get("report", "bands" if "bands" in (data.get("metrics") or [])
+                                         else "cells")))
+    from sim_world.experiments.platforms import PLATFORMS
+    if exp.platform not in PLATFORMS:
+        raise ParamError(f"{path}: platform {exp.platform!r} is not one of {', '.join(PLATFORMS)}")
+    if exp.report not in REPORTS:
+        raise ParamError(f"{path}: report {exp.report!r} is not one of {', '.join(REPORTS)}")
     stray = [a for a in exp.common_seeds_over if a not in axes]
     if stray:
         raise ParamError(f"{path}: common_seeds_over names unknown axes {', '.join(stray)}")

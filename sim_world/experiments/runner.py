@@ -8,8 +8,13 @@ is cut off and that run redone.  ``DIR/run_meta.json`` accumulates the wall time
 of every session of the sweep.
 
 Runs go to local worker processes (``concurrent.futures``, spawn) or, with
-``dask_address``, to an existing Dask distributed cluster; both call
-:func:`run_one`, so the rows are the same.
+``dask_address``, to an existing Dask distributed cluster (refused when a worker's code is
+at another commit: :func:`check_workers`); both call
+:func:`sim_world.experiments.platforms.run_on`, so the rows are the same.  A run runs on
+the fast engine (:func:`run_one`) or on the ROS 2 stack (one ``repatt-swarm``:
+:func:`sim_world.experiments.platforms.run_ros`), as its cell's platform says; the row
+names it (``platform``) with the run's real-time factor.  A Dask worker killed during a
+run has that run redone by the scheduler elsewhere: the same seed, the same row.
 
 Every row and every session of ``run_meta.json`` records the commit of the code that
 produced it and whether the tree was clean (:func:`git_state`; ``unknown`` without git).
@@ -37,8 +42,11 @@ from sim_world.experiments.definitions import config_hash, Experiment
 FIXED_COLUMNS = ["experiment", "cell", "rep", "seed", "distribution", "variant", "comm", "queue",
                  "world_size", "robots", "targets", "t90", "censored", "delivered",
                  "total_targets", "sim_time", "wall_time", "config_hash", "version"]
-#: Columns added after the first committed tables: optional when a table is read.
+#: Columns added after the first committed tables: optional when a table is read (a row
+#: without a platform ran on the engine, where the column did not exist yet).
+PLATFORM_COLUMNS = ["platform", "real_time_factor"]
 PROVENANCE_COLUMNS = ["commit", "tree_clean"]
+OPTIONAL_COLUMNS = PLATFORM_COLUMNS + PROVENANCE_COLUMNS
 _ROOT = Path(__file__).resolve().parents[2]
 #: Fault injection for tests: with this set to N, the sweep's process kills itself
 #: (SIGKILL, as a crash or an out-of-memory kill would) right after its N-th row of
@@ -70,8 +78,8 @@ def git_state(root=None) -> dict:
 
 def columns_for(exp: Experiment) -> list[str]:
     """Return the fixed columns with one column per axis (after ``cell``) unless it is one already."""
-    return (FIXED_COLUMNS[:2] + [a for a in exp.axes if a not in FIXED_COLUMNS] + FIXED_COLUMNS[2:]
-            + exp.band_columns() + PROVENANCE_COLUMNS)
+    return (FIXED_COLUMNS[:2] + [a for a in exp.axes if a not in FIXED_COLUMNS + PLATFORM_COLUMNS]
+            + FIXED_COLUMNS[2:] + exp.band_columns() + OPTIONAL_COLUMNS)
 
 
 def run_one(overrides: dict, seed: int) -> dict:
@@ -89,7 +97,8 @@ def run_one(overrides: dict, seed: int) -> dict:
             "t90": "" if res.t90 is None else repr(res.t90), "censored": res.censored,
             "delivered": res.delivered, "total_targets": res.total_targets,
             "sim_time": repr(res.sim_time), "wall_time": f"{res.wall_time:.4f}",
-            "config_hash": config_hash(params), "version": __version__}
+            "real_time_factor": f"{res.sim_time / res.wall_time:.1f}" if res.wall_time > 0 else "",
+            "config_hash": config_hash(params), "version": __version__, "platform": "engine"}
 
 
 def _warm_up():
@@ -134,9 +143,13 @@ class ResultsTable:
         data = self.path.read_bytes()
         lines = data.split(b"\n")
         header = next(csv.reader([lines[0].decode()]))
-        older = [c for c in self.columns if c not in self.optional]
-        if header == older and header != self.columns:
+        missing = [c for c in self.columns if c not in header]
+        older = [c for c in self.columns if c in header]
+        if header == older and missing and all(c in self.optional for c in missing):
             self._load_rows(data, lines, header)
+            if "platform" in missing:               # rows of before the column: the engine's
+                for row in self.rows:
+                    row["platform"] = "engine"
             self._rewrite()
             return
         if header != self.columns:
@@ -179,7 +192,8 @@ class ResultsTable:
         os.replace(tmp, self.path)
 
     def done_keys(self) -> set:
-        return {(r["cell"], int(r["rep"]), int(r["seed"]), r["config_hash"]) for r in self.rows}
+        """{(cell, rep, seed, config hash, platform)} of the rows (no platform: the engine)."""
+        return {row_key(r) for r in self.rows}
 
     def append(self, row: dict) -> None:
         buf = io.StringIO()
@@ -191,14 +205,20 @@ class ResultsTable:
         self.rows.append({c: str(row[c]) for c in self.columns})
 
 
+def row_key(row: dict) -> tuple:
+    """(cell, rep, seed, config hash, platform) of a results row; no platform: the engine."""
+    return (row["cell"], int(row["rep"]), int(row["seed"]), row["config_hash"],
+            row.get("platform") or "engine")
+
+
 def run_keys(exp: Experiment, reps: int | None = None) -> dict:
-    """{(cell key, rep, seed, config hash): (cell, rep, seed)} of the definition as it is now."""
+    """{(cell key, rep, seed, config hash, platform): (cell, rep, seed)} of the definition now."""
     hashes = {}
     out = {}
     for cell, rep, seed in exp.runs(reps):
         if cell.key not in hashes:
             hashes[cell.key] = config_hash(exp.params(cell))
-        out[(cell.key, rep, seed, hashes[cell.key])] = (cell, rep, seed)
+        out[(cell.key, rep, seed, hashes[cell.key], exp.platform_of(cell))] = (cell, rep, seed)
     return out
 
 
@@ -207,18 +227,18 @@ def current_rows(exp: Experiment, rows: list[dict]) -> tuple[list[dict], int]:
     keys = run_keys(exp, None)
     reps = max([int(r["rep"]) for r in rows] + [exp.repetitions - 1]) + 1
     keys.update(run_keys(exp, reps))
-    keep = [r for r in rows if (r["cell"], int(r["rep"]), int(r["seed"]), r["config_hash"]) in keys]
+    keep = [r for r in rows if row_key(r) in keys]
     return keep, len(rows) - len(keep)
 
 
 def pending_runs(exp: Experiment, table: ResultsTable, reps: int | None = None):
-    """(cell, rep, seed, overrides) of every run not yet in the table.
+    """(cell, rep, seed, overrides, platform) of every run not yet in the table.
 
-    A row counts as done only with the same cell, repetition, seed and config hash:
-    after a definition changes, its stale rows are redone (and ignored by reports).
+    A row counts as done only with the same cell, repetition, seed, config hash and
+    platform: after a definition changes, its stale rows are redone (and ignored by reports).
     """
     done = table.done_keys()
-    return [(cell, rep, seed, cell.overrides)
+    return [(cell, rep, seed, cell.overrides, exp.platform_of(cell))
             for key, (cell, rep, seed) in run_keys(exp, reps).items() if key not in done]
 
 
@@ -226,11 +246,80 @@ def _row(exp, cell, rep, fields):
     return {"experiment": exp.name, "cell": cell.key, "rep": rep, **cell.levels, **fields}
 
 
+def default_workers(where: str) -> int:
+    """Local worker processes by default: one per core (a ROS run's swarm keeps one core busy)."""
+    return os.cpu_count() or 1
+
+
+def _run_local(todo, workers, where, time_limit, record):
+    """Run ``todo`` (all on platform ``where``) in ``workers`` spawned processes; ``record`` each row.
+
+    Engine workers load the compiled engine first (:func:`_warm_up`); ROS workers do not
+    (their runs are ``repatt-swarm`` processes).
+    """
+    from sim_world.experiments.platforms import run_on
+    init = _warm_up if where == "engine" else None
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=init) as pool:
+        futs = {pool.submit(run_on, where, ov, seed, time_limit): (cell, rep)
+                for cell, rep, seed, ov, _ in todo}
+        try:
+            for fut in as_completed(futs):
+                cell, rep = futs[fut]
+                record(cell, rep, fut.result())
+        except BaseException:
+            for f in futs:
+                f.cancel()
+            raise
+
+
+def worker_commits(client) -> dict:
+    """{worker address: git_state() of the tree its sim_world is imported from} of a Dask cluster."""
+    return client.run(git_state)
+
+
+def check_workers(client, expected: dict) -> None:
+    """Raise ValueError naming each Dask worker whose code is at another commit than ``expected``.
+
+    ``expected``: the client's :func:`git_state`.  A worker without git ("unknown") is
+    refused too when the client knows its commit: its rows could not be traced.
+    """
+    bad = {w: s["commit"] for w, s in worker_commits(client).items()
+           if s["commit"] != expected["commit"]}
+    if bad:
+        where = ", ".join(f"{w} at {c[:12]}" for w, c in sorted(bad.items()))
+        raise ValueError(f"Dask workers run other code than this client ({expected['commit'][:12]}): "
+                         f"{where}; start them from the same commit")
+
+
+def _run_dask(todo, client, dask_address, time_limit, record, state):
+    from distributed import Client
+    from distributed import as_completed as dask_completed
+    from sim_world.experiments.platforms import run_on
+    own = client is None
+    client = client or Client(dask_address)
+    try:
+        check_workers(client, state)
+        futs = {client.submit(run_on, where, ov, seed, time_limit, pure=False): (cell, rep)
+                for cell, rep, seed, ov, where in todo}
+        for fut in dask_completed(list(futs)):
+            cell, rep = futs[fut]
+            record(cell, rep, fut.result())
+    finally:
+        if own:
+            client.close()
+
+
 def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, workers: int | None = None,
-                   dask_address: str | None = None, progress: bool = True, client=None) -> dict:
-    """Run every pending run of ``exp``; returns a summary dict."""
+                   dask_address: str | None = None, progress: bool = True, client=None,
+                   time_limit: float | None = None) -> dict:
+    """Run every pending run of ``exp``; returns a summary dict.
+
+    ``workers``: local processes (default :func:`default_workers`); ``dask_address`` or
+    ``client``: a Dask cluster instead; ``time_limit``: wall seconds a ROS run may take
+    (default :func:`sim_world.experiments.platforms.ros_time_limit`).
+    """
     out_dir = Path(out_dir)
-    table = ResultsTable(out_dir / "results.csv", columns_for(exp), optional=PROVENANCE_COLUMNS)
+    table = ResultsTable(out_dir / "results.csv", columns_for(exp), optional=OPTIONAL_COLUMNS)
     state = git_state()
     todo = pending_runs(exp, table, reps)
     total = len(todo) + len(table.rows)
@@ -242,6 +331,7 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
     finished = 0
     censored = 0
     kill_after = int(os.environ.get(KILL_AFTER_ROWS_ENV, "0") or 0)
+    platforms = sorted({t[4] for t in todo})
 
     def record(cell, rep, fields):
         nonlocal finished, censored
@@ -258,41 +348,21 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
         if not todo:
             pass
         elif dask_address or client is not None:
-            from distributed import Client
-            from distributed import as_completed as dask_completed
-            own = client is None
-            client = client or Client(dask_address)
-            try:
-                futs = {client.submit(run_one, ov, seed, pure=False): (cell, rep)
-                        for cell, rep, seed, ov in todo}
-                for fut in dask_completed(list(futs)):
-                    cell, rep = futs[fut]
-                    record(cell, rep, fut.result())
-            finally:
-                if own:
-                    client.close()
+            _run_dask(todo, client, dask_address, time_limit, record, state)
         else:
-            workers = workers or os.cpu_count() or 1
-            with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
-                                     initializer=_warm_up) as pool:
-                futs = {pool.submit(run_one, ov, seed): (cell, rep) for cell, rep, seed, ov in todo}
-                try:
-                    for fut in as_completed(futs):
-                        cell, rep = futs[fut]
-                        record(cell, rep, fut.result())
-                except KeyboardInterrupt:
-                    for f in futs:
-                        f.cancel()
-                    raise
+            for where in platforms:             # the engine's (fast) runs first
+                _run_local([t for t in todo if t[4] == where], workers or default_workers(where), where,
+                           time_limit, record)
+            workers = workers or (default_workers(platforms[0]) if platforms else None)
     finally:
         if bar is not None:
             bar.close()
         wall = time.perf_counter() - t0
-        _update_meta(out_dir, exp, wall, finished, workers, dask_address)
+        _update_meta(out_dir, exp, wall, finished, workers, dask_address, platforms)
     return {"experiment": exp.name, "runs_total": total, "runs_done_now": finished,
             "runs_skipped": total - len(todo), "censored_now": censored,
             "repaired_partial_row": bool(table.repaired), "wall_time": wall,
-            "results": str(table.path)}
+            "platforms": platforms, "results": str(table.path)}
 
 
 def append_session(out_dir, session: dict, **fields) -> dict:
@@ -313,8 +383,9 @@ def append_session(out_dir, session: dict, **fields) -> dict:
     return meta
 
 
-def _update_meta(out_dir, exp, wall, finished, workers, dask_address):
+def _update_meta(out_dir, exp, wall, finished, workers, dask_address, platforms=()):
     append_session(out_dir, {
         "wall_time_s": round(wall, 2), "runs": finished, "workers": workers, "dask": dask_address,
+        "platforms": list(platforms),
         "command": " ".join(["repatt-experiments"] + sys.argv[1:]) if sys.argv else ""},
         experiment=exp.name, base_seed=exp.base_seed)

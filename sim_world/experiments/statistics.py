@@ -42,7 +42,7 @@ STAT_KEYS = ("n", "n_reached", "n_censored", "mean_t90", "std_t90", "ci_t90",
 STANDARD_COLUMNS = ("experiment", "cell", "rep", "seed", "distribution", "variant", "comm",
                     "queue", "world_size", "robots", "targets", "t90", "censored",
                     "delivered", "total_targets", "sim_time", "wall_time", "config_hash",
-                    "version", "commit", "tree_clean")
+                    "version", "commit", "tree_clean", "platform", "real_time_factor")
 _Q_LEVEL = re.compile(r"^q(\d+(?:\.\d+)?)$", re.IGNORECASE)
 
 
@@ -107,6 +107,8 @@ def axis_columns(rows) -> list[str]:
         for key in row:
             if key not in STANDARD_COLUMNS and key not in seen and key is not None:
                 seen.append(key)
+    if len({row.get("platform") or "engine" for row in rows}) > 1:
+        seen.insert(0, "platform")     # an axis where the rows ran on more than one platform
     return seen
 
 

@@ -22,7 +22,7 @@ def read(path):
 
 
 def key(row):
-    return {k: v for k, v in row.items() if k != "wall_time"}
+    return {k: v for k, v in row.items() if k not in ("wall_time", "real_time_factor")}
 
 
 def test_definitions_of_the_paper_experiments_validate():
