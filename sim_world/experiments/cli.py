@@ -62,9 +62,6 @@ def build_parser():
     rep.add_argument("--beside", metavar="DIR",
                      help="a results folder of the same definition on the other platform, "
                           "reported beside these rows")
-    for p in (run, plan, rep):
-        p.add_argument("--platform", choices=("engine", "ros"),
-                       help="run every cell there (with a platform axis: only that level's cells)")
     repro = sub.add_parser("reproduce",
                            help="REPRODUCTION.md: the paper's claims against the committed tables")
     repro.add_argument("--reports", default="reports",
@@ -73,20 +70,26 @@ def build_parser():
     repro.add_argument("--readme", default="README.md",
                        help="README whose generated verdicts block is updated "
                             "(default README.md; '' for none)")
-    cmd = sub.add_parser("command", help="the repatt-sim command recomputing one row")
+    cmd = sub.add_parser("command", help="the repatt-sim (or, for a ROS run, repatt-swarm) command "
+                                         "recomputing one row")
     cmd.add_argument("name")
     cmd.add_argument("--cell", required=True)
     cmd.add_argument("--rep", type=int, required=True)
+    for p in (run, plan, rep, cmd):
+        p.add_argument("--platform", choices=("engine", "ros"),
+                       help="run every cell there (with a platform axis: only that level's cells)")
     return ap
 
 
 def sim_command(exp, cell, rep):
+    """Return the command line that recomputes one row: ``repatt-sim``, or ``repatt-swarm`` for ROS."""
     seed = exp.seed(cell, rep)
-    parts = ["repatt-sim", "--seed", str(seed)]
+    ros = exp.platform_of(cell) == "ros"
+    parts = ["repatt-swarm" if ros else "repatt-sim", "--seed", str(seed)]
     for key, value in cell.overrides.items():
         v = {True: "true", False: "false"}.get(value, value) if isinstance(value, bool) else value
         parts += ["--set", f"{key}={v}"]
-    return " ".join(shlex.quote(p) for p in parts + ["--json"])
+    return " ".join(shlex.quote(p) for p in parts + (["--workers", "0", "--json"] if ros else ["--json"]))
 
 
 def idealized_times(exp):

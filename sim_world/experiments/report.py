@@ -577,6 +577,11 @@ def write_report(name, rows, out_dir, definition=None, idealized=None, meta=None
     if idealized:
         lines += _idealized_section(cells, idealized)
     lines += _ttest_section(cells, definition)
+    if "platform" in cells.other_axes:
+        from sim_world.experiments.platform_report import platform_section
+        pairs = [tuple(p) for p in (_get(definition, "compare") or DEFAULT_PAIRS)]
+        lines += platform_section(cells.rows, cells.level_key,
+                                  [p for p in pairs if p[0] in cells.levels and p[1] in cells.levels])
     if "choice" in cells.other_axes:
         lines += choice_effects(cells.rows, cells.level_key)
     figure_lines, written = _figures_section(name, cells, idealized, out_dir)

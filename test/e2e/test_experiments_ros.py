@@ -49,7 +49,7 @@ def test_ros_runs_fill_the_same_table_and_resume(local):
         assert r["platform"] == "ros" and r["robots"] == "2" and r["total_targets"] == "4"
         assert int(r["seed"]) == exp.seed(cell, int(r["rep"])) == engine.seed(cell, int(r["rep"]))
         assert len(r["commit"]) == 40 and r["tree_clean"] in ("True", "False")
-        assert float(r["sim_time"]) <= 40.0 + 1e-9
+        assert float(r["sim_time"]) <= 120.0 + 1e-9
     with open(Path(out) / "results.csv", newline="") as f:
         assert all(float(r["real_time_factor"]) > 0 for r in csv.DictReader(f))
     again = run_experiment(exp, out, workers=2, progress=False)
@@ -108,3 +108,23 @@ def test_a_ros_run_past_its_time_limit_is_killed_and_named(tmp_path):
     with pytest.raises(RunFailed, match=r"ran longer than 1 s \(wall\) and was killed"):
         run_ros(cell.overrides, exp.seed(cell, 0), time_limit=1.0)
     assert set(_swarms(psutil, {os.getpid()})) == before          # no swarm left behind
+
+
+def test_the_printed_command_recomputes_a_ros_row(local):
+    import json
+    import shlex
+    import subprocess
+    import sys
+    from sim_world.experiments.cli import sim_command
+    exp = load_experiment(str(TINY_ROS))
+    row = _rows(local[0])[0]
+    cell = next(c for c in exp.cells() if c.key == row["cell"])
+    argv = shlex.split(sim_command(exp, cell, int(row["rep"])))
+    assert argv[0] == "repatt-swarm" and argv[argv.index("--seed") + 1] == row["seed"]
+    proc = subprocess.run([sys.executable, "-m", "repatt_ros.tools.swarm", *argv[1:]], capture_output=True,
+                          text=True, timeout=600, env=dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    s = json.loads(proc.stdout)
+    assert ("" if s["t90"] is None else repr(float(s["t90"]))) == row["t90"]
+    assert str(s["delivered"]) == row["delivered"] and str(s["censored"]) == row["censored"]
+    assert repr(float(s["sim_time"])) == row["sim_time"]

@@ -177,3 +177,27 @@ def test_distributions_report_tests_and_figure(tmp_path):
     assert "| engine | 5 | 0 | 120.0 |" in text and "| ros | 6 | 1 | 220.0 |" in text
     assert "they differ" in text and "T50" in text
     assert all(p.exists() and p.stat().st_size > 1000 for p in written[1:])
+
+
+def _cell_rows(platform, algorithm, times):
+    return [{"distribution": "uniform", "world_size": "50.0", "platform": platform, "algorithm": algorithm,
+             "cell": f"platform={platform}|algorithm={algorithm}", "t90": repr(t), "censored": "False",
+             "sim_time": repr(t), "rep": str(k)} for k, t in enumerate(times)]
+
+
+def test_platform_section_gives_each_platforms_verdict_and_whether_they_agree():
+    from sim_world.experiments.platform_report import platform_section
+    fast = [300.0, 310.0, 290.0, 305.0, 295.0]
+    slow = [400.0, 410.0, 390.0, 405.0, 395.0]
+    rows = (_cell_rows("engine", "rep", fast) + _cell_rows("engine", "rw", slow)
+            + _cell_rows("ros", "rep", [300.0, 420.0, 350.0, 380.0, 310.0])
+            + _cell_rows("ros", "rw", [320.0, 400.0, 360.0, 330.0, 390.0]))
+    text = "\n".join(platform_section(rows, "algorithm", [("rep", "rw")]))
+    assert "| rep | rw | uniform | 50.0 | engine | 5 | 5 | 0/0 | 300.0 | 400.0 | 0.750 |" in text
+    assert "| engine | " in text and "rep faster" in text
+    assert "the platforms differ: engine: rep faster; ros: no significant difference." in text
+    same = _cell_rows("engine", "rep", fast) + _cell_rows("engine", "rw", slow)
+    same += _cell_rows("ros", "rep", [x + 1 for x in fast]) + _cell_rows("ros", "rw", [x + 1 for x in slow])
+    text = "\n".join(platform_section(same, "algorithm", [("rep", "rw")]))
+    assert "the platforms agree (rep faster)." in text
+    assert "| rep | uniform | 50.0 | 301.0 | 300.0 | 1.003 |" in text      # ros against engine

@@ -3,8 +3,8 @@ description: Four small runs on the ROS 2 stack for the platform tests.
 platform: ros
 repetitions: 2
 base_seed: 91
-time_cap: 40
-base: {world.robots: 2, world.targets: 4, world.size: 8.0, world.distribution: two_clusters}
+time_cap: 120
+base: {world.robots: 2, world.targets: 4, world.size: 6.0, world.distribution: two_clusters}
 axes:
   algorithm:
     random_walk: {controller.variant: random_walk}
