@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Experiment 5 (single-robot sound-source localisation) on the ROS 2 + pybullet stack.
+r"""Experiment 5 (single-robot sound-source localisation) on the ROS 2 + pybullet stack.
 
 A thin wrapper: the runs are ``repatt-experiments`` runs of
 config/experiments/exp5_source_localisation.yaml with ``--platform ros`` (one
@@ -11,7 +11,7 @@ the report puts the fast engine's rows (reports/exp5_source_localisation) beside
 is::
 
     repatt-experiments run exp5_source_localisation --platform ros --out reports/exp5_ros
-    repatt-experiments report exp5_source_localisation --platform ros --out reports/exp5_ros \\
+    repatt-experiments report exp5_source_localisation --platform ros --out reports/exp5_ros \
         --beside reports/exp5_source_localisation
 """
 from __future__ import annotations

@@ -31,7 +31,7 @@ def _rows(folder):
 
 @pytest.fixture(scope="module")
 def local(tmp_path_factory):
-    """The four runs of tiny_ros on local workers (2), and the summary."""
+    """Run the four runs of tiny_ros on local workers (2); (the folder, the summary)."""
     out = tmp_path_factory.mktemp("local")
     s = run_experiment(load_experiment(str(TINY_ROS)), out, workers=2, progress=False)
     return out, s
@@ -121,8 +121,9 @@ def test_the_printed_command_recomputes_a_ros_row(local):
     cell = next(c for c in exp.cells() if c.key == row["cell"])
     argv = shlex.split(sim_command(exp, cell, int(row["rep"])))
     assert argv[0] == "repatt-swarm" and argv[argv.index("--seed") + 1] == row["seed"]
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     proc = subprocess.run([sys.executable, "-m", "repatt_ros.tools.swarm", *argv[1:]], capture_output=True,
-                          text=True, timeout=600, env=dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"))
+                          text=True, timeout=600, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     s = json.loads(proc.stdout)
     assert ("" if s["t90"] is None else repr(float(s["t90"]))) == row["t90"]
