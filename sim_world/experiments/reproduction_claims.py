@@ -152,8 +152,8 @@ def c7(paper) -> list:
     """Time within 1 m of the source, Rep-Att against Random Walk, per platform (exp 5)."""
     sim = [{"kind": "within", "table": EXP5, "level_key": "algorithm", "a": "rep_att", "b": "random_walk",
             "label": "fast engine: Rep-Att > Random Walk within 1 m"},
-           {"kind": "within", "table": EXP5_ROS, "level_key": "cell", "a": "ros/rep_att",
-            "b": "ros/random_walk", "label": "ROS 2 + pybullet: Rep-Att > Random Walk within 1 m"}]
+           {"kind": "within", "table": EXP5_ROS, "level_key": "algorithm", "a": "rep_att",
+            "b": "random_walk", "label": "ROS 2 + pybullet: Rep-Att > Random Walk within 1 m"}]
     hardware = [{"kind": "untested", "label": "Turtlebot2: Rep-Att > Random Walk within 1 m",
                  "paper_text": "a > b, p < 0.05", "reason": "no hardware runs committed"}]
     return [("in simulation", sim), ("on hardware", hardware)]
