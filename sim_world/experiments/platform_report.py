@@ -14,7 +14,12 @@ from __future__ import annotations
 from sim_world.experiments.statistics import compare, ordered_levels
 
 
+UNTESTED = "not tested (fewer than 2 runs reached 90 % on a side)"
+
+
 def _verdict(c, a, b) -> str:
+    if c["p"] is None:
+        return UNTESTED
     if not c["significant"]:
         return "no significant difference"
     return f"{a} faster" if c["mean_a"] < c["mean_b"] else f"{a} slower"
@@ -26,6 +31,16 @@ def _f(x, digits=1):
 
 def _p(x):
     return "n/a" if x is None else f"{x:.3g}"
+
+
+def _agreement(verdicts: dict, platforms: list) -> str:
+    """Say whether the platforms' verdicts agree; not compared where one is missing or untested."""
+    each = "; ".join(f"{p}: {verdicts.get(p, 'no runs')}" for p in platforms)
+    if len(verdicts) < len(platforms) or UNTESTED in verdicts.values():
+        return f"not compared ({each})."
+    if len(set(verdicts.values())) == 1:
+        return f"the platforms agree ({next(iter(verdicts.values()))})."
+    return f"the platforms differ: {each}."
 
 
 def platform_section(rows, level_key, pairs) -> list[str]:
@@ -50,10 +65,7 @@ def platform_section(rows, level_key, pairs) -> list[str]:
                          _p(c["p"]), v])
             by_x.setdefault((c["distribution"], c["world_size"]), {})[c["platform"]] = v
         for (dist, world), verdicts in by_x.items():
-            same = len(set(verdicts.values())) == 1 and len(verdicts) == len(platforms)
-            agree.append(f"- {a} vs {b}, {dist} ({world} m): " + (
-                f"the platforms agree ({next(iter(verdicts.values()))})." if same else
-                "the platforms differ: " + "; ".join(f"{p}: {v}" for p, v in sorted(verdicts.items())) + "."))
+            agree.append(f"- {a} vs {b}, {dist} ({world} m): " + _agreement(verdicts, platforms))
     lines += ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
     lines += ["| " + " | ".join(str(x) for x in row) + " |" for row in body] + [""] + agree + [""]
     if len(platforms) == 2:
@@ -68,7 +80,8 @@ def platform_section(rows, level_key, pairs) -> list[str]:
             for c in compare(sel, platforms[1], platforms[0], "platform", ("distribution", "world_size")):
                 ratio = c["mean_a"] / c["mean_b"] if c["mean_a"] and c["mean_b"] else None
                 body.append([level, c["distribution"], c["world_size"], _f(c["mean_a"]), _f(c["mean_b"]),
-                             _f(ratio, 3), _p(c["p"]), "yes" if c["significant"] else "no"])
+                             _f(ratio, 3), _p(c["p"]),
+                             "n/a" if c["p"] is None else "yes" if c["significant"] else "no"])
         lines += ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
         lines += ["| " + " | ".join(str(x) for x in row) + " |" for row in body] + [""]
     return lines
