@@ -205,7 +205,8 @@ def test_platform_section_gives_each_platforms_verdict_and_whether_they_agree():
 
 def test_platform_section_compares_no_verdict_where_a_platform_has_no_runs_of_a_level():
     from sim_world.experiments.platform_report import platform_section
-    rows = (_cell_rows("engine", "rep", [300.0, 310.0, 290.0]) + _cell_rows("engine", "rw", [400.0, 410.0, 390.0])
+    rows = (_cell_rows("engine", "rep", [300.0, 310.0, 290.0])
+            + _cell_rows("engine", "rw", [400.0, 410.0, 390.0])
             + _cell_rows("ros", "rw", [320.0, 400.0, 360.0]))
     text = "\n".join(platform_section(rows, "algorithm", [("rep", "rw")]))
     assert "| ros | 0 | 3 | 0/0 | n/a | 360.0 | n/a | n/a | not tested" in text
