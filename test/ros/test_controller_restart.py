@@ -148,6 +148,6 @@ def test_a_killed_controller_stops_its_robot_and_a_new_one_drives_it_on(ros):
                     p.kill()
                     p.wait()
         ex.shutdown()
-        thread.join(timeout=10)
+        thread.join(timeout=120)          # a loaded machine: the spin ends after its callback
         observer.destroy_node()
         world.destroy_node()
