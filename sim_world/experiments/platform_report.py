@@ -33,13 +33,23 @@ def _p(x):
     return "n/a" if x is None else f"{x:.3g}"
 
 
-def _agreement(verdicts: dict, platforms: list) -> str:
-    """Say whether the platforms' verdicts agree; not compared where one is missing or untested."""
+def _agreement(verdicts: dict, ratios: dict, platforms: list) -> str:
+    """Say whether the platforms' verdicts agree; not compared where one is missing or untested.
+
+    Where the verdicts differ but the mean ratio A / B lies on the same side of 1 on every
+    platform, the sentence says so: the platforms then differ in significance, not in direction.
+    """
     each = "; ".join(f"{p}: {verdicts.get(p, 'no runs')}" for p in platforms)
     if len(verdicts) < len(platforms) or UNTESTED in verdicts.values():
         return f"not compared ({each})."
     if len(set(verdicts.values())) == 1:
         return f"the platforms agree ({next(iter(verdicts.values()))})."
+    sides = {(r > 1.0) - (r < 1.0) for r in ratios.values() if r is not None}
+    if len(sides) == 1 and 0 not in sides and len(ratios) == len(platforms):
+        side = "> 1" if sides == {1} else "< 1"
+        shown = ", ".join(f"{p} {ratios[p]:.3f}" for p in platforms)
+        return (f"the platforms differ in significance, not in direction ({each}; A / B {side} on "
+                f"both: {shown}).")
     return f"the platforms differ: {each}."
 
 
@@ -56,7 +66,7 @@ def platform_section(rows, level_key, pairs) -> list[str]:
             "mean A (s)", "mean B (s)", "A / B", "p", "verdict"]
     body, agree = [], []
     for a, b in pairs:
-        by_x = {}
+        by_x, ratios = {}, {}
         for c in compare(rows, a, b, level_key, match):
             ratio = c["mean_a"] / c["mean_b"] if c["mean_a"] and c["mean_b"] else None
             v = _verdict(c, a, b)
@@ -64,8 +74,9 @@ def platform_section(rows, level_key, pairs) -> list[str]:
                          f"{c['c_a']}/{c['c_b']}", _f(c["mean_a"]), _f(c["mean_b"]), _f(ratio, 3),
                          _p(c["p"]), v])
             by_x.setdefault((c["distribution"], c["world_size"]), {})[c["platform"]] = v
-        for (dist, world), verdicts in by_x.items():
-            agree.append(f"- {a} vs {b}, {dist} ({world} m): " + _agreement(verdicts, platforms))
+            ratios.setdefault((c["distribution"], c["world_size"]), {})[c["platform"]] = ratio
+        for x, verdicts in by_x.items():
+            agree.append(f"- {a} vs {b}, {x[0]} ({x[1]} m): " + _agreement(verdicts, ratios[x], platforms))
     lines += ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
     lines += ["| " + " | ".join(str(x) for x in row) + " |" for row in body] + [""] + agree + [""]
     if len(platforms) == 2:

@@ -190,8 +190,8 @@ def test_platform_section_gives_each_platforms_verdict_and_whether_they_agree():
     fast = [300.0, 310.0, 290.0, 305.0, 295.0]
     slow = [400.0, 410.0, 390.0, 405.0, 395.0]
     rows = (_cell_rows("engine", "rep", fast) + _cell_rows("engine", "rw", slow)
-            + _cell_rows("ros", "rep", [300.0, 420.0, 350.0, 380.0, 310.0])
-            + _cell_rows("ros", "rw", [320.0, 400.0, 360.0, 330.0, 390.0]))
+            + _cell_rows("ros", "rep", [330.0, 420.0, 380.0, 400.0, 340.0])       # mean 374
+            + _cell_rows("ros", "rw", [320.0, 400.0, 360.0, 330.0, 390.0]))        # mean 360
     text = "\n".join(platform_section(rows, "algorithm", [("rep", "rw")]))
     assert "| rep | rw | uniform | 50.0 | engine | 5 | 5 | 0/0 | 300.0 | 400.0 | 0.750 |" in text
     assert "| engine | " in text and "rep faster" in text
@@ -214,3 +214,14 @@ def test_platform_section_compares_no_verdict_where_a_platform_has_no_runs_of_a_
             in text)
     assert "platforms differ" not in text and "platforms agree" not in text
     assert "| rep | uniform | 50.0 | n/a | 300.0 | n/a | n/a | n/a |" in text
+
+
+def test_platform_section_says_when_the_platforms_differ_in_significance_only():
+    from sim_world.experiments.platform_report import platform_section
+    fast, slow = [300.0, 310.0, 290.0, 305.0, 295.0], [400.0, 410.0, 390.0, 405.0, 395.0]
+    rows = (_cell_rows("engine", "rep", fast) + _cell_rows("engine", "rw", slow)
+            + _cell_rows("ros", "rep", [300.0, 420.0, 350.0, 380.0, 310.0])        # mean 352
+            + _cell_rows("ros", "rw", [320.0, 400.0, 360.0, 330.0, 390.0]))        # mean 360
+    text = "\n".join(platform_section(rows, "algorithm", [("rep", "rw")]))
+    assert ("the platforms differ in significance, not in direction (engine: rep faster; ros: no "
+            "significant difference; A / B < 1 on both: engine 0.750, ros 0.978).") in text
