@@ -210,7 +210,9 @@ def main(argv=None) -> int:
             from sim_world.experiments.runner import run_experiment
             summary = run_experiment(exp, out, reps=args.reps, workers=args.workers,
                                      dask_address=args.dask, progress=not args.json,
-                                     time_limit=args.run_timeout)
+                                     time_limit=args.run_timeout,
+                                     command=" ".join(["repatt-experiments"]
+                                                      + list(sys.argv[1:] if argv is None else argv)))
             if args.json:
                 print(json.dumps(summary))
             else:

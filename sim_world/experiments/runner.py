@@ -311,12 +311,14 @@ def _run_dask(todo, client, dask_address, time_limit, record, state):
 
 def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, workers: int | None = None,
                    dask_address: str | None = None, progress: bool = True, client=None,
-                   time_limit: float | None = None) -> dict:
+                   time_limit: float | None = None, command: str | None = None) -> dict:
     """Run every pending run of ``exp``; returns a summary dict.
 
     ``workers``: local processes (default :func:`default_workers`); ``dask_address`` or
     ``client``: a Dask cluster instead; ``time_limit``: wall seconds a ROS run may take
-    (default :func:`sim_world.experiments.platforms.ros_time_limit`).
+    (default :func:`sim_world.experiments.platforms.ros_time_limit`); ``command``: the
+    command line recorded in the session (default ``repatt-experiments`` and ``sys.argv``).
+    The session records the commit and tree state taken at its start, as its rows do.
     """
     out_dir = Path(out_dir)
     table = ResultsTable(out_dir / "results.csv", columns_for(exp), optional=OPTIONAL_COLUMNS)
@@ -358,7 +360,7 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
         if bar is not None:
             bar.close()
         wall = time.perf_counter() - t0
-        _update_meta(out_dir, exp, wall, finished, workers, dask_address, platforms)
+        _update_meta(out_dir, exp, wall, finished, workers, dask_address, platforms, state, command)
     return {"experiment": exp.name, "runs_total": total, "runs_done_now": finished,
             "runs_skipped": total - len(todo), "censored_now": censored,
             "repaired_partial_row": bool(table.repaired), "wall_time": wall,
@@ -383,9 +385,11 @@ def append_session(out_dir, session: dict, **fields) -> dict:
     return meta
 
 
-def _update_meta(out_dir, exp, wall, finished, workers, dask_address, platforms=()):
+def _update_meta(out_dir, exp, wall, finished, workers, dask_address, platforms=(), state=None,
+                 command=None):
+    if command is None:
+        command = " ".join(["repatt-experiments"] + sys.argv[1:]) if sys.argv else ""
     append_session(out_dir, {
         "wall_time_s": round(wall, 2), "runs": finished, "workers": workers, "dask": dask_address,
-        "platforms": list(platforms),
-        "command": " ".join(["repatt-experiments"] + sys.argv[1:]) if sys.argv else ""},
+        "platforms": list(platforms), "command": command, **(state or {})},
         experiment=exp.name, base_seed=exp.base_seed)

@@ -154,3 +154,17 @@ def test_changed_definition_redoes_stale_rows_and_reports_ignore_them(tmp_path):
     assert s["runs_done_now"] == 4                # a new config hash: every run again
     rows, stale = current_rows(exp2, read(tmp_path / "results.csv"))
     assert len(rows) == 4 and stale == 4
+
+
+def test_session_records_the_commit_its_rows_ran_at_and_the_command(tmp_path, monkeypatch):
+    import json
+    from sim_world.experiments import runner
+    states = iter([{"commit": "a" * 40, "tree_clean": "True"}]
+                  + [{"commit": "b" * 40, "tree_clean": "False"}] * 9)
+    monkeypatch.setattr(runner, "git_state", lambda root=None: next(states))   # HEAD moves during the sweep
+    exp = load_experiment(TINY)
+    run_experiment(exp, tmp_path, reps=1, workers=1, progress=False, command="repatt-experiments run tiny")
+    assert {r["commit"] for r in read(tmp_path / "results.csv")} == {"a" * 40}
+    session = json.loads((tmp_path / "run_meta.json").read_text())["sessions"][-1]
+    assert (session["commit"], session["tree_clean"]) == ("a" * 40, "True")
+    assert session["command"] == "repatt-experiments run tiny"
