@@ -64,6 +64,20 @@ def swarm_command(params_file: Path, seed: int) -> list[str]:
             "--seed", str(seed), "--workers", "0", "--json", "--no-progress"]
 
 
+def same_code(cmd: list[str], env: dict) -> tuple[list[str], dict]:
+    """Return ``cmd`` and ``env`` so that the child imports the repatt_ros this process imported.
+
+    ``python -m`` puts the working directory first on ``sys.path``; from another checkout
+    the swarm would run other code than the row's ``commit`` names.  ``-P`` takes the
+    working directory off, and ``PYTHONPATH`` starts with the folder holding this
+    process's ``repatt_ros`` (a checkout, or site-packages of an install).
+    """
+    import repatt_ros
+    root = str(Path(repatt_ros.__file__).resolve().parents[1])
+    path = env.get("PYTHONPATH")
+    return [cmd[0], "-P", *cmd[1:]], {**env, "PYTHONPATH": root + (os.pathsep + path if path else "")}
+
+
 def _child_setup() -> None:
     """In the child: its own process group, and SIGKILL when the parent dies (Linux)."""
     os.setsid()
@@ -84,7 +98,7 @@ def swarm_summary(params, seed: int, time_limit: float | None = None) -> tuple[d
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     env.pop("ROS_DOMAIN_ID", None)          # repatt-swarm claims a free one on this machine
     with tempfile.TemporaryDirectory(prefix="repatt-ros-run-") as tmp:
-        cmd = swarm_command(write_run_params(params, Path(tmp)), seed)
+        cmd, env = same_code(swarm_command(write_run_params(params, Path(tmp)), seed), env)
         t0 = time.perf_counter()
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
                                 preexec_fn=_child_setup)

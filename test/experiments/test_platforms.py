@@ -225,3 +225,20 @@ def test_platform_section_says_when_the_platforms_differ_in_significance_only():
     text = "\n".join(platform_section(rows, "algorithm", [("rep", "rw")]))
     assert ("the platforms differ in significance, not in direction (engine: rep faster; ros: no "
             "significant difference; A / B < 1 on both: engine 0.750, ros 0.978).") in text
+
+
+def test_a_swarm_child_imports_this_processs_repatt_ros_from_any_working_directory(tmp_path):
+    import repatt_ros
+    from sim_world.experiments.platforms import same_code
+    decoy = tmp_path / "repatt_ros"               # another checkout's package in the working directory
+    decoy.mkdir()
+    (decoy / "__init__.py").write_text("")
+    (decoy / "where.py").write_text("print('decoy')\n")
+    cmd, env = same_code([sys.executable, "-m", "repatt_ros.where"], {"PATH": "/usr/bin:/bin"})
+    assert cmd[:2] == [sys.executable, "-P"]
+    probe = [sys.executable, "-P", "-c", "import repatt_ros; print(repatt_ros.__file__)"]
+    out = subprocess.run(probe, cwd=tmp_path, env=env, capture_output=True, text=True, check=True).stdout
+    assert Path(out.strip()).resolve() == Path(repatt_ros.__file__).resolve()
+    plain = subprocess.run([sys.executable, "-m", "repatt_ros.where"], cwd=tmp_path, capture_output=True,
+                           text=True, env={"PATH": "/usr/bin:/bin"}).stdout
+    assert plain.strip() == "decoy"               # what plain ``python -m`` there would have run
