@@ -94,8 +94,10 @@ def test_rows_name_their_platform_and_real_time_factor(tmp_path):
     rows = list(csv.DictReader((tmp_path / "results.csv").open()))
     for r in rows:
         assert r["platform"] == "engine"
-        assert float(r["real_time_factor"]) == pytest.approx(float(r["sim_time"]) / float(r["wall_time"]),
-                                                             rel=0.02, abs=0.2)
+        # wall_time is written to 4 decimals (a tiny run takes about 2 ms): the factor, taken
+        # from the unrounded wall time, lies between sim / (wall +- half a unit of the 4th decimal)
+        sim, wall, rtf = float(r["sim_time"]), float(r["wall_time"]), float(r["real_time_factor"])
+        assert sim / (wall + 5e-5) * 0.98 - 0.2 <= rtf <= sim / max(wall - 5e-5, 1e-9) * 1.02 + 0.2
     meta = json.loads((tmp_path / "run_meta.json").read_text())
     assert meta["sessions"][-1]["platforms"] == ["engine"]
 
