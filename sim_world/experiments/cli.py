@@ -211,8 +211,8 @@ def main(argv=None) -> int:
             summary = run_experiment(exp, out, reps=args.reps, workers=args.workers,
                                      dask_address=args.dask, progress=not args.json,
                                      time_limit=args.run_timeout,
-                                     command=" ".join(["repatt-experiments"]
-                                                      + list(sys.argv[1:] if argv is None else argv)))
+                                     command=None if argv is None
+                                     else " ".join(["repatt-experiments", *argv]))
             if args.json:
                 print(json.dumps(summary))
             else:

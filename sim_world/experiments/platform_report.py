@@ -14,7 +14,7 @@ from __future__ import annotations
 from sim_world.experiments.statistics import compare, ordered_levels
 
 
-UNTESTED = "not tested (fewer than 2 runs reached 90 % on a side)"
+UNTESTED = "not tested (too few runs reached the goal on a side)"
 
 
 def _verdict(c, a, b) -> str:
@@ -45,7 +45,7 @@ def _agreement(verdicts: dict, ratios: dict, platforms: list) -> str:
     if len(set(verdicts.values())) == 1:
         return f"the platforms agree ({next(iter(verdicts.values()))})."
     sides = {(r > 1.0) - (r < 1.0) for r in ratios.values() if r is not None}
-    if len(sides) == 1 and 0 not in sides and len(ratios) == len(platforms):
+    if len(sides) == 1 and 0 not in sides:
         side = "> 1" if sides == {1} else "< 1"
         shown = ", ".join(f"{p} {ratios[p]:.3f}" for p in platforms)
         return (f"the platforms differ in significance, not in direction ({each}; A / B {side} on "

@@ -378,7 +378,8 @@ def append_session(out_dir, session: dict, **fields) -> dict:
     meta = json.loads(path.read_text()) if path.exists() else {"sessions": []}
     meta["sessions"].append({
         "date": time.strftime("%Y-%m-%d %H:%M:%S"), "cores": os.cpu_count(),
-        "machine": platform.machine(), "python": platform.python_version(), **git_state(), **session})
+        "machine": platform.machine(), "python": platform.python_version(),
+        **({} if "commit" in session else git_state()), **session})
     meta.update(fields)
     meta["wall_time_total_s"] = round(sum(s.get("wall_time_s", 0.0) for s in meta["sessions"]), 2)
     path.write_text(json.dumps(meta, indent=1) + "\n")

@@ -212,7 +212,7 @@ def test_platform_section_compares_no_verdict_where_a_platform_has_no_runs_of_a_
             + _cell_rows("ros", "rw", [320.0, 400.0, 360.0]))
     text = "\n".join(platform_section(rows, "algorithm", [("rep", "rw")]))
     assert "| ros | 0 | 3 | 0/0 | n/a | 360.0 | n/a | n/a | not tested" in text
-    assert ("not compared (engine: rep faster; ros: not tested (fewer than 2 runs reached 90 % on a side))."
+    assert ("not compared (engine: rep faster; ros: not tested (too few runs reached the goal on a side))."
             in text)
     assert "platforms differ" not in text and "platforms agree" not in text
     assert "| rep | uniform | 50.0 | n/a | 300.0 | n/a | n/a | n/a |" in text
@@ -230,17 +230,17 @@ def test_platform_section_says_when_the_platforms_differ_in_significance_only():
 
 
 def test_a_swarm_child_imports_this_processs_repatt_ros_from_any_working_directory(tmp_path):
+    import os
     import repatt_ros
     from sim_world.experiments.platforms import same_code
     decoy = tmp_path / "repatt_ros"               # another checkout's package in the working directory
     decoy.mkdir()
     (decoy / "__init__.py").write_text("")
-    (decoy / "where.py").write_text("print('decoy')\n")
-    cmd, env = same_code([sys.executable, "-m", "repatt_ros.where"], {"PATH": "/usr/bin:/bin"})
-    assert cmd[:2] == [sys.executable, "-P"]
-    probe = [sys.executable, "-P", "-c", "import repatt_ros; print(repatt_ros.__file__)"]
-    out = subprocess.run(probe, cwd=tmp_path, env=env, capture_output=True, text=True, check=True).stdout
-    assert Path(out.strip()).resolve() == Path(repatt_ros.__file__).resolve()
-    plain = subprocess.run([sys.executable, "-m", "repatt_ros.where"], cwd=tmp_path, capture_output=True,
-                           text=True, env={"PATH": "/usr/bin:/bin"}).stdout
-    assert plain.strip() == "decoy"               # what plain ``python -m`` there would have run
+    probe = [sys.executable, "-c", "import repatt_ros; print(repatt_ros.__file__)"]
+    plain = subprocess.run(probe, cwd=tmp_path, capture_output=True, text=True, check=True).stdout
+    assert Path(plain.strip()).resolve() == (decoy / "__init__.py").resolve()   # what the cwd gives
+    cmd, env = same_code(probe, {"PATH": "/usr/bin:/bin", "PYTHONPATH": "/elsewhere"})
+    ours = Path(repatt_ros.__file__).resolve()
+    assert env["PYTHONPATH"].split(os.pathsep) == [str(ours.parents[1]), "/elsewhere"]
+    out = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, check=True).stdout
+    assert Path(out.strip()).resolve() == ours
