@@ -1,7 +1,8 @@
 """bench/ab.py: revisions exported into trees of their own, each child importing its own tree.
 
 On the tiny case without numba (``--no-jit``: nothing to compile, a run takes under a
-second) and with the CPU-time clock (steady while CI's other work shares the cores).
+second) and with the CPU-time clock.  The tests check what the bench computes and which code
+each child ran, never how fast: speed claims belong to the bench's own runs.
 """
 from __future__ import annotations
 
@@ -29,7 +30,12 @@ needs_git = pytest.mark.skipif(not _in_git_checkout(), reason="needs the git che
 
 
 @needs_git
-def test_a_revision_against_itself_is_within_a_quarter_and_each_child_imports_its_own_tree(tmp_path):
+def test_a_revision_against_itself_is_measured_in_rounds_and_each_child_imports_its_own_tree(tmp_path):
+    """Two copies of HEAD: five samples each, the ratio computed from the medians.
+
+    No bound on the ratio itself: two copies of one revision differ by what else the machine
+    runs (CI's loaded cores gave 1.41 on this tiny case), and a test never races speed.
+    """
     keep = tmp_path / "trees"
     proc = _ab("HEAD", "HEAD", "--cases", "tiny", "--rounds", "5", "--seeds", "1", "--no-jit",
                "--clock", "cpu", "--keep", str(keep), "--json")
@@ -45,8 +51,11 @@ def test_a_revision_against_itself_is_within_a_quarter_and_each_child_imports_it
     per = out["cases"]["tiny"]["per_revision"]
     assert len(per["HEAD#0"]["samples"]) == 5 and len(per["HEAD#1"]["samples"]) == 5
     assert per["HEAD#0"]["ratio"] == 1.0
-    assert 0.8 <= per["HEAD#1"]["ratio"] <= 1.25, per
-    assert per["HEAD#0"]["min"] <= per["HEAD#0"]["median"] <= per["HEAD#0"]["max"]
+    for name in names:
+        v = per[name]
+        assert v["min"] <= v["median"] <= v["max"] and v["median"] > 0
+        assert v["median"] == pytest.approx(sorted(v["samples"])[2])      # the middle of five
+    assert per["HEAD#1"]["ratio"] == pytest.approx(per["HEAD#1"]["median"] / per["HEAD#0"]["median"])
     for name, tree in zip(names, trees):
         mods = out["modules"][name]
         # paths relative to the revision's own tree: the child imported nothing of the checkout
