@@ -20,7 +20,7 @@ def small(**overrides):
     return load_params(overrides=base)
 
 
-def wait_until(cond, timeout=30.0, what=None):
+def wait_until(cond, timeout=120.0, what=None):
     """Poll ``cond()`` every 5 ms until it is true; AssertionError after ``timeout`` s of wall time.
 
     The default is generous (CI runs on a loaded 2-core machine): a condition that comes true

@@ -25,6 +25,8 @@ psutil = pytest.importorskip("psutil")
 ROOT = Path(__file__).resolve().parents[2]
 #: s of wall time a condition may take on a loaded machine (a controller's start included)
 TIMEOUT_S = 300.0
+#: s of wall time repatt-swarm may take to stop on SIGINT (it flushes and closes its log)
+STOP_S = 120.0
 MOVED_M = 0.05          # m: "the robot drives"
 GAP_S = 0.5             # s of sim time without cmd_vel: the watchdog's timeout (20 steps)
 STILL_M = 0.01          # m: a robot held by the watchdog stays within this
@@ -49,67 +51,117 @@ def _controllers(pid):
     return out
 
 
+class Track:
+    """The robot's odometry poses, read as they come: did it drive, did it stand then drive.
+
+    Each check reads only the poses that arrived since the last (the list grows at 40 Hz of
+    sim time for minutes): a poll every 5 ms that rescanned it would take a core of a
+    loaded 2-core machine from the swarm it waits for.
+    """
+
+    def __init__(self):
+        self.poses = []                 # (x, y) in m, odom frame; appended by the executor thread
+        self._seen = 0
+        self._origin = None             # pose the "moved" test measures from
+        self._still = None              # (first pose of the current still run, its length)
+        self.mark = None                # None: watch for a drive; "stand": a stand, then a drive
+        self.done = False
+
+    def watch(self, what: str) -> None:
+        """Start watching, from the next pose, for "drive" or "stand" (then a drive)."""
+        self._seen, self._origin, self._still = len(self.poses), None, None
+        self.mark, self.done = what, False
+
+    def check(self) -> bool:
+        """Read the new poses; return whether what :meth:`watch` asked for has happened."""
+        end = len(self.poses)
+        for k in range(self._seen, end):
+            if self.done:
+                break
+            x, y = self.poses[k]
+            if self.mark == "stand" and self._origin is None:     # not yet stood
+                if self._still and math.hypot(x - self._still[0][0], y - self._still[0][1]) < STILL_M:
+                    self._still = (self._still[0], self._still[1] + 1)
+                    if self._still[1] >= STILL_POSES:
+                        self._origin = (x, y)
+                else:
+                    self._still = ((x, y), 1)
+                continue
+            if self._origin is None:
+                self._origin = (x, y)
+            self.done = math.hypot(x - self._origin[0], y - self._origin[1]) > MOVED_M
+        self._seen = end
+        return self.done
+
+
+def _stop(proc, lines_text) -> int:
+    """Stop the swarm: SIGINT, then SIGKILL (with its controllers) if it does not exit; its code."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    try:
+        return proc.wait(timeout=STOP_S)
+    except subprocess.TimeoutExpired:
+        kids = psutil.Process(proc.pid).children(recursive=True)
+        for p in [psutil.Process(proc.pid), *kids]:
+            try:
+                p.kill()
+            except psutil.Error:
+                pass
+        proc.wait(timeout=STOP_S)
+        raise AssertionError(f"repatt-swarm did not stop on SIGINT within {STOP_S:g} s; "
+                             f"its stderr:\n{lines_text()[-2000:]}")
+
+
 def test_a_killed_controller_is_respawned_and_drives_on(ros, tmp_path):
     from nav_msgs.msg import Odometry
     from rclpy.executors import SingleThreadedExecutor
     from repatt_ros.ros import protocol as itf
     log = tmp_path / "run.mcap"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", "1", "--processes",
-         "--free-running", "--respawn", "--world-size", "10", "--targets", "4", "--seed", "2",
-         "--time-cap", "3000", "--record", str(log), "--no-progress",
-         "--domain-id", os.environ["ROS_DOMAIN_ID"]],
-        stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env)
+    with open(tmp_path / "stdout.txt", "w") as out:      # a file: no pipe left unread
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", "1", "--processes",
+             "--free-running", "--respawn", "--world-size", "10", "--targets", "4", "--seed", "2",
+             "--time-cap", "3000", "--record", str(log), "--no-progress",
+             "--domain-id", os.environ["ROS_DOMAIN_ID"]],
+            stderr=subprocess.PIPE, stdout=out, text=True, env=env)
     lines = []
     reader = threading.Thread(target=lambda: lines.extend(proc.stderr), daemon=True)
     reader.start()
+
+    def said():
+        return "".join(lines)[-2000:]
     node = rclpy.create_node("respawn_observer")
-    poses = []
+    track = Track()
     node.create_subscription(
         Odometry, itf.robot_topic(0, itf.ODOM),
-        lambda m: poses.append((m.pose.pose.position.x, m.pose.pose.position.y,
-                                m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)), 100)
+        lambda m: track.poses.append((m.pose.pose.position.x, m.pose.pose.position.y)), 100)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     spin = threading.Thread(target=ex.spin, daemon=True)
     spin.start()
 
-    def moved_since(k):
-        return len(poses) > k and any(math.hypot(x - poses[k][0], y - poses[k][1]) > MOVED_M
-                                      for x, y, _ in poses[k:])
-
-    def stood_then_moved(k):
-        """Tell whether the robot, after pose k, stood for STILL_POSES poses and then drove on."""
-        rows = list(poses[k:])
-        for j in range(len(rows) - STILL_POSES):
-            if all(math.hypot(x - rows[j][0], y - rows[j][1]) < STILL_M
-                   for x, y, _ in rows[j:j + STILL_POSES]):
-                return moved_since(k + j + STILL_POSES)
-        return False
+    def until(cond, what):
+        wait_until(lambda: cond() or proc.poll() is not None, TIMEOUT_S,
+                   f"{what} ({len(track.poses)} poses seen; repatt-swarm said: {said()!r})")
+        assert proc.poll() is None, f"repatt-swarm exited ({proc.returncode}) waiting for {what}:\n{said()}"
     try:
-        wait_until(lambda: moved_since(0) or proc.poll() is not None, TIMEOUT_S, "the robot to drive")
-        assert proc.poll() is None, "".join(lines)[-2000:]
+        track.watch("drive")
+        until(track.check, "the robot to drive")
         first = _controllers(proc.pid)
         assert len(first) == 1
-        killed_at = len(poses)
+        track.watch("stand")
         first[0].send_signal(signal.SIGKILL)
-        wait_until(lambda: any("started again" in ln for ln in lines) or proc.poll() is not None,
-                   TIMEOUT_S, "the controller to be started again")
-        assert proc.poll() is None, "".join(lines)[-2000:]
+        until(lambda: any("started again" in ln for ln in lines), "the controller to be started again")
         line = next(ln for ln in lines if "started again" in ln)
         assert re.search(rf"robot_0 \(pid {first[0].pid}\) exited with code -9 .*started again", line)
-        wait_until(lambda: stood_then_moved(killed_at) or proc.poll() is not None, TIMEOUT_S,
-                   "the robot to stand (the watchdog) and the new controller to drive it on")
-        assert proc.poll() is None, "".join(lines)[-2000:]
+        until(track.check, "the robot to stand (the watchdog) and the new controller to drive it on")
     finally:
         ex.shutdown()
         node.destroy_node()
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-        code = proc.wait(timeout=TIMEOUT_S)
-        reader.join(timeout=TIMEOUT_S)
-    assert code == 130 and "Traceback" not in "".join(lines), "".join(lines)[-2000:]
+        code = _stop(proc, said)
+        reader.join(timeout=STOP_S)
+    assert code == 130 and "Traceback" not in "".join(lines), said()
     from repatt_ros.ros.bus_values import odom_pose
     from repatt_ros.tools.mcap.reading import McapLog
     cmd, odom = [], []

@@ -50,7 +50,7 @@ class Harness:
         self.wait(lambda: all(p.get_subscription_count() > 0 for p in self.pubs.values()) and
                   all(p.get_subscription_count() > 0 for p in self.node.pubs.values()), 30.0)
 
-    def wait(self, cond, timeout=30.0):
+    def wait(self, cond, timeout=120.0):
         return wait_until(cond, timeout)
 
     def step(self, x, y, heading, rep=0.0, att=0.0):

@@ -63,7 +63,7 @@ class Harness:
                 self.times.append(time.monotonic())
         return record
 
-    def wait(self, cond, timeout=30.0):
+    def wait(self, cond, timeout=120.0):
         return wait_until(cond, timeout)
 
     def _spin(self):

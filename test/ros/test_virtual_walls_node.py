@@ -23,7 +23,7 @@ from repatt_ros.ros import protocol as itf  # noqa: E402
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
 
 
-def wait(cond, timeout=30.0, what=None):
+def wait(cond, timeout=120.0, what=None):
     return wait_until(cond, timeout, what)
 
 

@@ -25,7 +25,7 @@ def overrides(**kw):
     return [Parameter(k, value=v) for k, v in kw.items()]
 
 
-def wait(cond, timeout=10.0, what=None):
+def wait(cond, timeout=120.0, what=None):
     return wait_until(cond, timeout, what)
 
 
@@ -243,7 +243,7 @@ def test_bumper_reports_the_side_by_pub_sub(ros):
     peer = Peer(1, speaker=[(0, 0)], linear=0.3)
     sp = Spinner(peer.node, world)
     try:
-        wait(lambda: world.done, timeout=20.0, what="80 steps")
+        wait(lambda: world.done, timeout=120.0, what="80 steps")
         events = peer.bumper[0]
         assert events[0] == [itf.BUMPER_CENTER, itf.RELEASED]
         pressed = [e for e in events if e[1] == itf.PRESSED]
@@ -266,7 +266,7 @@ def test_markers_show_arena_targets_and_robots_by_state(ros):
     peer.node.create_subscription(MarkerArray, MARKERS_TOPIC, got.append, 10)
     sp = Spinner(peer.node, world)
     try:
-        wait(lambda: world.done and len(got) == 3, timeout=20.0, what="markers of steps 0, 2, 4")
+        wait(lambda: world.done and len(got) == 3, timeout=120.0, what="markers of steps 0, 2, 4")
         by = {(m.ns, m.id): m for m in got[-1].markers}
         assert all(m.header.frame_id == "world" for m in got[-1].markers)
         arena = by[("arena", 0)]
@@ -297,7 +297,7 @@ def test_markers_are_built_only_while_someone_subscribes(ros):
     peer = Peer(2, speaker=[(0, 0), (0, 0)])
     sp = Spinner(peer.node, world)
     try:
-        wait(lambda: world.done, timeout=20.0, what="6 steps")
+        wait(lambda: world.done, timeout=120.0, what="6 steps")
         assert built == [] and world.world.steps == 6        # nobody listened: none built
     finally:
         sp.close()
@@ -311,7 +311,7 @@ def test_overrides_reach_every_key_static_source(ros):
     peer = Peer(1, speaker=[(0, 0)])
     sp = Spinner(peer.node, world)
     try:
-        wait(lambda: world.done and len(peer.att[0]) == 3, timeout=20.0, what="2 steps")
+        wait(lambda: world.done and len(peer.att[0]) == 3, timeout=120.0, what="2 steps")
         assert world.world.scenario.half_y == pytest.approx(3.0)
         assert peer.att[0][0] == pytest.approx((15.0 - 1.5) / 15.0, abs=1e-3)
         assert peer.rep[0][0] == 0.0
@@ -370,7 +370,7 @@ def test_world_loads_a_fitted_sound_model_file(ros, tmp_path):
     sp = Spinner(peer.node, world)
     try:
         assert world.params.signal.a0 == pytest.approx(fitted.a0) == pytest.approx(90, rel=1e-6)
-        wait(lambda: world.done and len(peer.att[0]) == 2, timeout=20.0, what="1 step")
+        wait(lambda: world.done and len(peer.att[0]) == 2, timeout=120.0, what="1 step")
         assert peer.att[0][0] == pytest.approx(90 * math.exp(-0.25 * 3.0) + 20, rel=1e-5)
     finally:
         sp.close()
