@@ -162,6 +162,9 @@ def _reproduce(args) -> int:
     written, results = write_reproduction(args.reports, args.out)
     for p in written:
         print(p)
+    for r in results:
+        for line in r.get("prose_problems", []):
+            print(f"repatt-experiments reproduce: evidence contradicted: {line}", file=sys.stderr)
     if args.readme:
         readme = Path(args.readme)
         if readme.is_file() and update_readme(readme, readme_block(results)):

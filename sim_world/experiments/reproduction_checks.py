@@ -1,4 +1,4 @@
-"""The checks of a reproduction report: one tested statement each, and the verdict rules.
+"""The checks of a reproduction report: one tested statement each, and the labelling rules.
 
 A check is a spec (a dict) evaluated against the committed tables (``{experiment name:
 rows of its results.csv}``), so the same spec can be re-evaluated on another table (a
@@ -7,34 +7,56 @@ or [values]}`` on the standard columns every results.csv has (``variant``, ``com
 ``queue``, ``distribution``, ``world_size``), never by level names, so a check finds its
 runs in any experiment that ran them.  T90 values are seconds.
 
-Kinds of spec (``kind``):
+Kinds of spec (``kind``) and the test that decides each (:data:`ALPHA` two-sided,
+:data:`ALPHA_ONE` one-sided, so that every outcome can be read off the printed 95 % CI):
 
 =============== =================================================================
-faster          mean T90 of ``a`` below ``b``: Welch's t-test (two-sided p < 0.05)
-ratio_value     mean T90 ratio a / b against the paper's number (95 % CI, delta method)
-ratio_bound     the percentage 100 (a / b - 1) at most the paper's bound
-grows           ratio a / b in ``second`` above the one in ``first`` (ratio of ratios)
+faster          ``a`` faster than ``b``: Welch's t-test, two-sided p < 0.05
+ratio_value     ratio a / b equal to the paper's number within ``tolerance`` (relative,
+                default :data:`TOLERANCE`): holds when TOST (two one-sided t-tests on
+                log a / b, each at 0.025) puts the ratio inside the band, differs when
+                a one-sided test puts it outside
+ratio_bound     ratio a / b at most the paper's bound: holds when the one-sided test
+                puts it below, opposite when the one-sided test puts it above
+grows           ratio a / b in ``second`` above the one in ``first`` (ratio of ratios,
+                delta method, z-test, two-sided p < 0.05)
 within          band fraction within 1 m: ``a`` above ``b`` (Welch, bands experiments)
 untested        no data can test it (``reason``)
 =============== =================================================================
 
-Outcomes of a check (:data:`OUTCOMES`): ``holds``, ``differs`` (a number outside the
-CI, the estimate on the paper's side of 1), ``not shown`` (not significant),
-``opposite`` (significant the other way, or a number whose CI lies on the other side of 1
-from the paper's, or a bound exceeded significantly), ``untested`` (no data).
+Censored runs (no T90 by the cap) are never dropped: where a side has one, ``faster`` is
+decided by the log-rank test and the ratios are of restricted mean times up to the cap
+(:mod:`sim_world.experiments.survival`; normal quantiles), else of mean T90 (delta
+method on the log, Welch-Satterthwaite df).
+
+Outcomes of a check (:data:`OUTCOMES`): ``holds``, ``differs`` (another size: outside a
+value's band), ``not shown`` (no test decided), ``opposite`` (decided the other way: the
+other direction, a bound exceeded, a value on the other side of 1), ``untested``.  Each
+:class:`Check` keeps the p of the test that decided it (for ``not shown``: the nearest)
+and its threshold ``alpha``, so that :func:`holm_outcomes` can correct a family of them.
+Labels of parts and claims: :func:`part_verdict`, :func:`claim_verdict` (:data:`LABELS`).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 import math
 
+from scipy import stats as _st
+
+from sim_world.experiments import survival
 from sim_world.experiments.band_report import within_test
+from sim_world.experiments.multiple import holm
 from sim_world.experiments.statistics import (
-    ratio_ci, ratio_of_ratios, reached_t90, same, summarise, welch_test)
+    _log_mean_var, ratio_ci, ratio_of_ratios, reached_t90, same, summarise, welch_test)
 
 OUTCOMES = ("holds", "differs", "not shown", "opposite", "untested")
-VERDICTS = ("reproduced", "partly", "not reproduced", "contradicted")
-ALPHA = 0.05
+#: outcomes that contradict the paper (any of them shows in a part's label)
+CONTRA = ("differs", "opposite")
+LABELS = ("reproduced", "reproduced in part", "not shown", "contradicted in part", "contradicted",
+          "untested")
+ALPHA = 0.05            # two-sided tests
+ALPHA_ONE = ALPHA / 2   # one-sided tests: the side of the two-sided 95 % CI
+TOLERANCE = 0.10        # a value check's default band: the paper's number +- 10 % (relative)
 
 
 @dataclass
@@ -42,7 +64,10 @@ class Check:
     """One evaluated check: texts for the table, its outcome and its effect for the figure.
 
     ``effect``: (estimate, lo, hi) of a ratio (dimensionless) or None; ``paper_effect``:
-    the paper's ratio where it quotes one; ``censored``: censored runs on (a, b).
+    the paper's ratio where it quotes one; ``censored``: censored runs on (a, b); ``p``:
+    the p of the test that decided the outcome (for ``not shown``: of the nearest one),
+    ``alpha`` its threshold; ``p_holm`` (compared with :data:`ALPHA`) / ``outcome_holm``:
+    after :func:`holm_outcomes`.
     """
 
     label: str
@@ -55,42 +80,69 @@ class Check:
     paper_effect: float | None = None
     censored: tuple = (0, 0)
     p: float | None = None
+    alpha: float = ALPHA
+    p_holm: float | None = None
+    outcome_holm: str | None = None
+
+
+def _label(items, full: str, contra_full: set, contra_any: set, holding: set) -> str:
+    """Label of ``items`` (outcomes or labels): contradicted (in part), reproduced (in part), ..."""
+    tested = [x for x in items if x != "untested"]
+    if not tested:
+        return "untested"
+    if any(x in contra_any for x in tested):
+        return "contradicted" if all(x in contra_full for x in tested) else "contradicted in part"
+    if all(x == full for x in items):
+        return "reproduced"
+    if any(x in holding for x in tested):
+        return "reproduced in part"
+    return "not shown"
 
 
 def part_verdict(outcomes) -> str:
-    """Verdict of a part from its checks' outcomes (``untested`` ones left out).
+    """Label of a part from its checks' outcomes (one of :data:`LABELS`).
 
-    reproduced: every check holds; contradicted: any check is opposite; partly: some
-    hold; not reproduced: none holds (or differs / not shown); ``untested`` when no
-    check could be tested.
+    untested: no check tested; contradicted: every tested check differs or is opposite;
+    contradicted in part: some do; reproduced: every check holds (none untested);
+    reproduced in part: some hold (the others not shown or untested); not shown: none
+    decided.
     """
-    tested = [o for o in outcomes if o != "untested"]
-    if not tested:
-        return "untested"
-    if all(o == "holds" for o in tested):
-        return "reproduced"
-    if "opposite" in tested:
-        return "contradicted"
-    if "holds" in tested:
-        return "partly"
-    return "not reproduced"
+    return _label(list(outcomes), "holds", set(CONTRA), set(CONTRA), {"holds"})
 
 
 def claim_verdict(part_verdicts) -> str:
-    """Verdict of a claim from its parts' verdicts (``untested`` parts left out).
+    """Label of a claim from its parts' labels, by the rule of :func:`part_verdict`.
 
-    All tested parts alike: their verdict; any part reproduced or partly: partly;
-    otherwise (not reproduced and contradicted parts): contradicted.  A claim with no
-    tested part is ``not reproduced``.
+    Any contradicted part shows: contradicted when every tested part is (wholly)
+    contradicted, else contradicted in part; reproduced when every part is; reproduced in part when
+    some part is reproduced (in part); untested when no part was tested; else not shown.
+    An untested part keeps a claim from "reproduced" (:func:`untested_parts` names it).
     """
-    tested = [v for v in part_verdicts if v != "untested"]
-    if not tested:
-        return "not reproduced"
-    if all(v == tested[0] for v in tested):
-        return tested[0]
-    if any(v in ("reproduced", "partly") for v in tested):
-        return "partly"
-    return "contradicted"
+    return _label(list(part_verdicts), "reproduced", {"contradicted"},
+                  {"contradicted", "contradicted in part"}, {"reproduced", "reproduced in part"})
+
+
+def untested_parts(parts, part_verdicts) -> list[str]:
+    """Names of the parts labelled untested (shown beside a claim's label)."""
+    return [name for (name, _), v in zip(parts, part_verdicts) if v == "untested"]
+
+
+def holm_outcomes(checks) -> None:
+    """Holm-correct the p of every tested check in ``checks`` as one family; set ``p_holm``, ``outcome_holm``.
+
+    A one-sided p (threshold :data:`ALPHA_ONE`) enters the family doubled, so that every
+    adjusted p, ``p_holm``, compares with :data:`ALPHA`.  A decided outcome whose adjusted
+    p is not below :data:`ALPHA` becomes ``not shown``.
+    """
+    checks = list(checks)
+    scaled = [None if c.outcome == "untested" or c.p is None else min(1.0, c.p * ALPHA / c.alpha)
+              for c in checks]
+    for c, q in zip(checks, holm(scaled)):
+        if q is None:
+            c.p_holm, c.outcome_holm = None, c.outcome
+            continue
+        c.p_holm = q
+        c.outcome_holm = c.outcome if c.outcome == "not shown" or q < ALPHA else "not shown"
 
 
 # --------------------------------------------------------------------------- selection
@@ -137,15 +189,99 @@ def fmt_p(p) -> str:
     return "< 1e-300" if p < 1e-300 else f"{p:.3g}"
 
 
-def _welch_text(w, censored) -> str:
-    text = f"Welch t = {w['t']:.2f}, df = {w['df']:.1f}, p = {fmt_p(w['p'])}, n = {w['n_a']}/{w['n_b']}"
-    if any(censored):
-        text += f"; censored {censored[0]}/{censored[1]} (excluded)"
-    return text
+def _welch_text(w) -> str:
+    return f"Welch t = {w['t']:.2f}, df = {w['df']:.1f}, p = {fmt_p(w['p'])}, n = {w['n_a']}/{w['n_b']}"
 
 
 def _untested(spec, label, paper, why) -> Check:
     return Check(label, paper, why, "", "untested", spec)
+
+
+# --------------------------------------------------------------------------- two samples
+@dataclass
+class Pair:
+    """Two samples of a check, compared by mean T90 or, with a censored run, as survival data.
+
+    ``ratio``: a / b with ``lo``, ``hi`` (95 % CI), ``se_log``, ``df``; ``faster``: (p
+    two-sided, p that a is sooner, p that a is later, its text); ``basis``: the words for
+    what the ratio is of; ``logs``: (log mean, var of that log) per side for a growth.
+    """
+
+    ratio: dict
+    faster: tuple
+    basis: str
+    logs: tuple
+    censored: tuple
+
+
+def compare_pair(rows_a, rows_b) -> Pair | None:
+    """Compare two sides' rows; None when a side has fewer than 2 runs (or, uncensored, no variance).
+
+    No censored run: Welch's t-test and the ratio of mean T90 (:func:`ratio_ci`).  Any
+    censored run: the log-rank test and the ratio of restricted mean times up to the
+    largest censoring time (the cap) of either side, every run counted.
+    """
+    cens = (summarise(rows_a)["n_censored"], summarise(rows_b)["n_censored"])
+    if any(cens):
+        (ta, ra), (tb, rb) = survival.observations(rows_a), survival.observations(rows_b)
+        if ta.size < 2 or tb.size < 2 or ra.sum() == 0 or rb.sum() == 0:
+            return None
+        cap = float(max(ta[~ra].max(initial=0.0), tb[~rb].max(initial=0.0)))
+        ma, mb = survival.rmst(ta, ra, cap), survival.rmst(tb, rb, cap)
+        if ma["var"] == 0.0 and mb["var"] == 0.0:
+            return None
+        lr = survival.logrank(ta, ra, tb, rb)
+        text = (f"log-rank p = {fmt_p(lr['p'])}, n = {ta.size}/{tb.size}, censored {cens[0]}/{cens[1]} "
+                f"(kept: restricted mean to the cap, {cap:g} s)")
+        logs = tuple((math.log(m["rmst"]), m["var"] / m["rmst"] ** 2) for m in (ma, mb))
+        return Pair(survival.rmst_ratio(ma, mb), (lr["p"], lr["p_sooner"], lr["p_later"], text),
+                    "restricted mean time", logs, cens)
+    a, b = reached_t90(rows_a), reached_t90(rows_b)
+    w = welch_test(a, b)
+    if w is None:
+        return None
+    return Pair(ratio_ci(a, b), (w["p"], w["p_less"], 1.0 - w["p_less"], _welch_text(w)),
+                "mean T90", (_log_mean_var(a), _log_mean_var(b)), cens)
+
+
+def one_sided(r: dict, bound: float) -> tuple[float, float]:
+    """(p that the ratio is below ``bound``, p that it is above): t-tests on log r (df ``r['df']``)."""
+    t = (math.log(r["ratio"]) - math.log(bound)) / r["se_log"]
+    dist = _st.norm if math.isinf(r["df"]) else _st.t(r["df"])
+    return float(dist.cdf(t)), float(dist.sf(t))
+
+
+def value_outcome(r: dict, paper: float, tol: float) -> tuple[str, float, str]:
+    """(outcome, p, test text) of a value check: TOST inside paper * (1 +- tol), else outside.
+
+    holds: both one-sided tests (ratio above the lower edge, below the upper) at
+    :data:`ALPHA_ONE` (the 95 % CI inside the band); differs: a one-sided test puts it
+    below the lower or above the upper edge (the CI wholly outside), opposite when the CI
+    is moreover on the other side of 1 from ``paper``; not shown otherwise (a wide CI never
+    counts as agreement).
+    """
+    lo_edge, hi_edge = paper * (1.0 - tol), paper * (1.0 + tol)
+    below_lo, above_lo = one_sided(r, lo_edge)
+    below_hi, above_hi = one_sided(r, hi_edge)
+    p_tost, p_out = max(above_lo, below_hi), min(below_lo, above_hi)
+    band = f"[{lo_edge:.3g}, {hi_edge:.3g}]"
+    if p_tost < ALPHA_ONE:
+        return "holds", p_tost, f"TOST against {band}: p = {fmt_p(p_tost)}"
+    if p_out < ALPHA_ONE:
+        other = (r["hi"] < 1.0 <= paper) or (r["lo"] > 1.0 >= paper)
+        return ("opposite" if other else "differs"), p_out, f"outside {band}: one-sided p = {fmt_p(p_out)}"
+    return "not shown", min(p_tost, p_out), (f"TOST against {band}: p = {fmt_p(p_tost)}; "
+                                             f"outside: one-sided p = {fmt_p(p_out)}")
+
+
+def bound_outcome(r: dict, bound: float) -> tuple[str, float, str]:
+    """(outcome, p, test text) of "the ratio is at most ``bound``": one-sided tests at :data:`ALPHA_ONE`."""
+    below, above = one_sided(r, bound)
+    if below < ALPHA_ONE:
+        return "holds", below, f"one-sided p (below {bound:.4g}) = {fmt_p(below)}"
+    if above < ALPHA_ONE:
+        return "opposite", above, f"one-sided p (above {bound:.4g}) = {fmt_p(above)}"
+    return "not shown", min(below, above), f"one-sided p (below {bound:.4g}) = {fmt_p(below)}"
 
 
 # --------------------------------------------------------------------------- evaluation
@@ -159,38 +295,33 @@ def evaluate(spec: dict, tables: dict) -> Check:
         return _within(spec, tables, label, paper)
     if kind == "grows":
         return _grows(spec, tables, label, paper)
-    rows_a, a = _side(tables, {**spec, "sel": spec["a"]})
-    rows_b, b = _side(tables, {**spec, "sel": spec["b"]})
+    rows_a, _ = _side(tables, {**spec, "sel": spec["a"]})
+    rows_b, _ = _side(tables, {**spec, "sel": spec["b"]})
     if rows_a is None or rows_b is None:
         return _untested(spec, label, paper, f"not yet run ({spec['table']})")
-    if len(a) < 2 or len(b) < 2:
-        return _untested(spec, label, paper, "fewer than 2 runs reached 90 %")
-    censored = (summarise(rows_a)["n_censored"], summarise(rows_b)["n_censored"])
-    w, r = welch_test(a, b), ratio_ci(a, b)
-    if w is None:
-        return _untested(spec, label, paper, "no variance")
+    pair = compare_pair(rows_a, rows_b)
+    if pair is None:
+        return _untested(spec, label, paper, "fewer than 2 runs reached 90 % (or no variance)")
+    r = pair.ratio
     effect = (r["ratio"], r["lo"], r["hi"])
-    test = _welch_text(w, censored)
     if kind == "faster":
-        sig = w["p"] < ALPHA
-        outcome = ("holds" if w["t"] < 0 else "opposite") if sig else "not shown"
+        p, p_sooner, p_later, test = pair.faster
+        outcome = ("holds" if p_sooner < p_later else "opposite") if p < ALPHA else "not shown"
         project = f"{fmt(r['ratio'])} ({fmt(r['lo'])} to {fmt(r['hi'])})"
-        return Check(label, paper or "a < b, p < 0.05", project, test, outcome, spec, effect, None, censored,
-                     w["p"])
+        return Check(label, paper or "a < b, p < 0.05", project, test, outcome, spec, effect, None,
+                     pair.censored, p, ALPHA)
     show = spec.get("show", "ratio")
     paper_ratio = float(spec["paper"])
     if kind == "ratio_value":
-        inside = r["lo"] <= paper_ratio <= r["hi"]
-        other_side = (r["hi"] < 1.0 <= paper_ratio) or (r["lo"] > 1.0 >= paper_ratio)
-        outcome = "holds" if inside else ("opposite" if other_side else "differs")
+        outcome, p, test = value_outcome(r, paper_ratio, float(spec.get("tolerance", TOLERANCE)))
     elif kind == "ratio_bound":
-        if r["ratio"] <= paper_ratio:
-            outcome = "holds"
-        else:
-            outcome = "opposite" if r["lo"] > paper_ratio else "not shown"
+        outcome, p, test = bound_outcome(r, paper_ratio)
     else:
         raise ValueError(f"unknown check kind {kind!r}")
-    return Check(label, paper, _show(r, show), test, outcome, spec, effect, paper_ratio, censored, w["p"])
+    if pair.basis != "mean T90":
+        test += f"; {pair.faster[3]}"
+    return Check(label, paper, _show(r, show), test, outcome, spec, effect, paper_ratio, pair.censored,
+                 p, ALPHA_ONE)
 
 
 def _show(r, show) -> str:
@@ -204,25 +335,29 @@ def _show(r, show) -> str:
 
 
 def _grows(spec, tables, label, paper) -> Check:
-    """Ratio a / b of ``second`` over that of ``first`` above 1 (delta method on logs)."""
-    samples = []
+    """Ratio a / b of ``second`` over that of ``first`` above 1 (delta method on logs, z-test)."""
+    logs, cens = [], [0, 0]
     for which in ("first", "second"):
         part = spec[which]
-        for s in ("a", "b"):
-            rows, t = _side(tables, {**part, "sel": part[s]})
-            if rows is None:
-                return _untested(spec, label, paper, f"not yet run ({part['table']})")
-            if len(t) < 2:
-                return _untested(spec, label, paper, "fewer than 2 runs reached 90 %")
-            samples.append(t)
-    rr = ratio_of_ratios(*samples)
+        rows_a, _ = _side(tables, {**part, "sel": part["a"]})
+        rows_b, _ = _side(tables, {**part, "sel": part["b"]})
+        if rows_a is None or rows_b is None:
+            return _untested(spec, label, paper, f"not yet run ({part['table']})")
+        pair = compare_pair(rows_a, rows_b)
+        if pair is None:
+            return _untested(spec, label, paper, "fewer than 2 runs reached 90 % (or no variance)")
+        logs += list(pair.logs)
+        cens = [cens[0] + pair.censored[0], cens[1] + pair.censored[1]]
+    rr = ratio_of_ratios(*logs, from_logs=True)
     sig = rr["p"] < ALPHA
     outcome = ("holds" if rr["ratio"] > 1 else "opposite") if sig else "not shown"
     project = (f"{fmt(rr['ratio'])} ({fmt(rr['lo'])} to {fmt(rr['hi'])}); "
                f"{fmt(rr['ratio_1'], 2)} -> {fmt(rr['ratio_2'], 2)}")
     test = f"delta method on log means, z = {rr['z']:.2f}, p = {fmt_p(rr['p'])}"
+    if any(cens):
+        test += f"; censored {cens[0]}/{cens[1]} (kept: restricted means to the cap)"
     return Check(label, paper or "ratio of ratios > 1", project, test, outcome, spec,
-                 (rr["ratio"], rr["lo"], rr["hi"]), None)
+                 (rr["ratio"], rr["lo"], rr["hi"]), None, tuple(cens), rr["p"], ALPHA)
 
 
 def _within(spec, tables, label, paper) -> Check:
@@ -238,4 +373,5 @@ def _within(spec, tables, label, paper) -> Check:
     outcome = ("holds" if r["mean_a"] > r["mean_b"] else "opposite") if sig else "not shown"
     project = f"{r['mean_a']:.3f} vs {r['mean_b']:.3f} of the time"
     test = f"Welch t = {r['t']:.2f}, p = {fmt_p(r['p_two_sided'])}, n = {r['n_a']}/{r['n_b']}"
-    return Check(label, paper or "a > b, p < 0.05", project, test, outcome, spec)
+    return Check(label, paper or "a > b, p < 0.05", project, test, outcome, spec, None, None, (0, 0),
+                 r["p_two_sided"], ALPHA)

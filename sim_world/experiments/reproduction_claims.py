@@ -1,6 +1,8 @@
 """The checks of each of the paper's claims C1 ... C8, as specs of :mod:`reproduction_checks`.
 
-Each builder takes the claim's paper numbers (``config/claims.yaml``) and returns the
+Each builder takes the claim's paper numbers and the tolerances of its value checks
+(``paper`` and ``tolerance`` of ``config/claims.yaml``, both keyed by the number's name;
+a value check without one uses :data:`reproduction_checks.TOLERANCE`) and returns the
 claim's parts, ``[(part name, [check spec, ...])]``.  The algorithms are picked by
 selectors on the standard columns (see :data:`ALGORITHMS`), the experiments by the names
 of their committed tables (``reports/NAME/results.csv``).  Times are T90 in seconds; the
@@ -60,7 +62,7 @@ def faster(table, dist, a, b, world=50, label=None) -> dict:
                 paper_text="faster, p < 0.05")
 
 
-def c1(paper) -> list:
+def c1(paper, tol=None) -> list:
     """Rep-Att vs Random Walk and vs Repeller on every distribution (exp 1)."""
     return [(f"vs {NAMES[b]}", [faster(EXP1, d, "rep_att", b) for d in DISTRIBUTIONS])
             for b in ("random_walk", "repeller")]
@@ -76,7 +78,7 @@ def _gain_growth(behaviour, without, at, over) -> dict:
             "paper_text": "larger gain"}
 
 
-def c2(paper) -> list:
+def c2(paper, tol=None) -> list:
     """Check adding repulsion to attraction (and vice versa): where it helps, where it helps most."""
     rep = [faster(EXP1, d, "rep_att", "selective_attraction",
                   label=f"{DIST_NAMES[d]}: adding repulsion helps") for d in ("four_clusters", "uniform")]
@@ -89,27 +91,33 @@ def c2(paper) -> list:
     return [("repulsion on spread targets", rep), ("attraction on one cluster", att)]
 
 
-def c3(paper) -> list:
+def _tol(tol, key) -> dict:
+    """``{"tolerance": t}`` when ``config/claims.yaml`` states one for the number ``key``, else {}."""
+    return {"tolerance": float(tol[key])} if tol and key in tol else {}
+
+
+def c3(paper, tol=None) -> list:
     """Rep-Att's extra time over the Global Detector, two and four clusters (exp 1)."""
     return [(DIST_NAMES[d], [pair("ratio_value", EXP1, d, "rep_att", "global_detector", show="percent",
-                                  paper=1 + paper[d] / 100.0, paper_text=f"+{paper[d]:.2f} %",
+                                  paper=1 + paper[d] / 100.0, paper_text=f"+{paper[d]:.2f} %", **_tol(tol, d),
                                   label=f"{DIST_NAMES[d]}: Rep-Att over Global Detector")])
             for d in ("two_clusters", "four_clusters")]
 
 
-def c4(paper) -> list:
+def c4(paper, tol=None) -> list:
     """Noisy Q = 1 against Random Walk, the filter's repair, Q = 40 against its neighbours (exp 2)."""
     q1, q40, d = noisy_q(1), noisy_q(40), "two_clusters"
     five = [faster(EXP2, d, "random_walk_sound", q1, label="Random Walk < noisy Q1 (Q1 slower)"),
             pair("ratio_value", EXP2, d, q1, "random_walk_sound", show="ratio", paper=paper["q1_ratio"],
-                 paper_text=f"about {paper['q1_ratio']:g}x", label="two clusters: noisy Q1 / Random Walk")]
+                 paper_text=f"about {paper['q1_ratio']:g}x", label="two clusters: noisy Q1 / Random Walk",
+                 **_tol(tol, "q1_ratio"))]
     repair = [faster(EXP2, d, q40, q1), faster(EXP2, d, q40, "random_walk_sound")]
     best = [faster(EXP2, d, q40, noisy_q(q)) for q in (20, 60)]
     return [("Q = 1 about five times slower", five), ("the filter repairs it", repair),
             ("Q = 40 is best", best)]
 
 
-def c5(paper) -> list:
+def c5(paper, tol=None) -> list:
     """Noisy Q40 against noiseless Q1 and against Random Walk, per distribution (exp 3)."""
     bound = paper["worse_than_noiseless_max"]
     worse = [pair("ratio_bound", EXP3, d, "rep_att_noisy_q40", "rep_att_noiseless", show="percent",
@@ -117,12 +125,12 @@ def c5(paper) -> list:
                   label=f"{DIST_NAMES[d]}: noisy Q40 over noiseless Q1") for d in DISTRIBUTIONS]
     worse.append(pair("ratio_value", EXP3, "one_cluster", "rep_att_noisy_q40", "rep_att_noiseless",
                       show="percent", paper=1 + bound / 100.0, paper_text=f"+{bound:.2f} %",
-                      label="one cluster: the paper's maximum"))
+                      label="one cluster: the paper's maximum", **_tol(tol, "worse_than_noiseless_max")))
     beats = [faster(EXP3, d, "rep_att_noisy_q40", "random_walk_sound") for d in DISTRIBUTIONS]
     for d, key in (("uniform", "beats_rw_uniform"), ("one_cluster", "beats_rw_one_cluster")):
         beats.append(pair("ratio_value", EXP3, d, "rep_att_noisy_q40", "random_walk_sound", show="reduction",
                           paper=1 - paper[key] / 100.0, paper_text=f"{paper[key]:.2f} % less time",
-                          label=f"{DIST_NAMES[d]}: noisy Q40 less time than Random Walk"))
+                          label=f"{DIST_NAMES[d]}: noisy Q40 less time than Random Walk", **_tol(tol, key)))
     return [("at most 39.30 % worse than noiseless", worse), ("beats Random Walk", beats)]
 
 
@@ -132,7 +140,7 @@ def _advantage(table, dist, world, alg) -> dict:
             "a": ALGORITHMS["random_walk_sound"], "b": ALGORITHMS[alg]}
 
 
-def c6(paper) -> list:
+def c6(paper, tol=None) -> list:
     """Check the advantage Random Walk / Rep-Att at 100 m against 50 m; noisy vs noiseless at 100 m."""
     grows = []
     for alg in ("rep_att_noiseless", "rep_att_noisy_q40"):
@@ -148,7 +156,7 @@ def c6(paper) -> list:
     return [("advantage grows with the world", grows), ("noisy Q40 beats noiseless Q1 at 100 m", beats)]
 
 
-def c7(paper) -> list:
+def c7(paper, tol=None) -> list:
     """Time within 1 m of the source, Rep-Att against Random Walk, per platform (exp 5)."""
     sim = [{"kind": "within", "table": EXP5, "level_key": "algorithm", "a": "rep_att", "b": "random_walk",
             "label": "fast engine: Rep-Att > Random Walk within 1 m"},
@@ -159,7 +167,7 @@ def c7(paper) -> list:
     return [("in simulation", sim), ("on hardware", hardware)]
 
 
-def c8(paper) -> list:
+def c8(paper, tol=None) -> list:
     """Check the sound model fitted to recordings (exp 6): no recordings, untested."""
     text = ", ".join(f"{k} = {v}" for k, v in paper.items())
     return [("the fit", [{"kind": "untested", "label": "A0, alpha, Ae and the noise ratio",

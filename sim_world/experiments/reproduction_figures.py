@@ -4,7 +4,9 @@
   queue size Q (95 % CI, delta method), Random Walk and noiseless Rep-Att as lines, and
   the paper's marks (Q = 1 about 5x, Q = 40 best);
 - ``reproduction/effects.png``: every check's ratio with its 95 % CI on a log axis (a
-  forest plot), coloured by outcome, with the paper's number where it quotes one.
+  forest plot), coloured by outcome, with the paper's number where it quotes one;
+- ``reproduction/censored_km.png``: Kaplan-Meier curves (the share of runs not yet at
+  90 % against time) of every sensitivity cell with censored runs, beside the default's.
 
 Figures use matplotlib's object API (Agg canvas) and carry no date, like the report.
 """
@@ -16,7 +18,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
 from sim_world.experiments import reproduction_claims as rc
-from sim_world.experiments.reproduction_checks import fmt, fmt_p, md_table, select
+from sim_world.experiments import survival
+from sim_world.experiments.reproduction_checks import compare_pair, evaluate, fmt, fmt_p, md_table, select
 from sim_world.experiments.statistics import (
     q_value, ratio_ci, reached_t90, restricted_mean, summarise, welch_test)
 
@@ -123,32 +126,84 @@ def c6_lines(tables) -> list[str]:
              "growth on uniform, shown here but not a check):", ""] + md_table(head, body) + [""])
 
 
+#: the three Rep-Att cells of the sensitivity study that separate the filter from the noise
+FILTER_CELLS = {"noisy40": {"variant": "rep_att", "comm": "noisy_sound", "queue": 40, "choice": "default"},
+                "free40": {"variant": "rep_att", "comm": "sound", "queue": 40},
+                "free1": {"variant": "rep_att", "comm": "sound", "queue": 1}}
+
+
+def filter_costs(extras) -> dict:
+    """{distribution: {"filter", "noise", "both"}: Pair or None} of the sensitivity study (50 m).
+
+    filter: noise-free Q40 / noise-free Q1 (the delay of averaging 40 readings); noise:
+    noisy Q40 / noise-free Q40; both: noisy Q40 / noise-free Q1
+    (:func:`reproduction_checks.compare_pair`: censored runs kept).  Empty without the study.
+    """
+    found = (extras or {}).get("sensitivity")
+    if not found:
+        return {}
+    rows = found[1]
+    out = {}
+    for d in rc.DISTRIBUTIONS:
+        side = {k: select(rows, {"distribution": d}, v) for k, v in FILTER_CELLS.items()}
+        if len(side["free40"]) < 2 or len(side["free1"]) < 2:
+            continue
+        out[d] = {"filter": compare_pair(side["free40"], side["free1"]),
+                  "noise": compare_pair(side["noisy40"], side["free40"]) if side["noisy40"] else None,
+                  "both": compare_pair(side["noisy40"], side["free1"]) if side["noisy40"] else None}
+    return out
+
+
+def _pair_cell(pair) -> str:
+    if pair is None:
+        return "n/a"
+    r = pair.ratio
+    return f"{fmt(r['ratio'])} ({fmt(r['lo'])} to {fmt(r['hi'])}), p = {fmt_p(pair.faster[0])}"
+
+
 def filter_lines(extras) -> list[str]:
     """Tabulate the filter's effect apart from the noise's (sensitivity study, Rep-Att, 50 m).
 
     Noisy Q = 40 (the default choice), noise-free Q = 40 and noise-free Q = 1 per
-    distribution, as ratios of mean T90 with 95 % CI (delta method) and Welch p.
+    distribution, as ratios with 95 % CI and p (:func:`filter_costs`).
     """
     found = (extras or {}).get("sensitivity")
     if not found:
         return ["The filter apart from the noise (noise-free Q = 40 against noise-free Q = 1): the "
                 "sensitivity study `sens_choices` is not yet run.", ""]
-    name, rows = found
-    sel = {"noisy40": {"variant": "rep_att", "comm": "noisy_sound", "queue": 40, "choice": "default"},
-           "free40": {"variant": "rep_att", "comm": "sound", "queue": 40},
-           "free1": {"variant": "rep_att", "comm": "sound", "queue": 1}}
-    body = []
-    for d in rc.DISTRIBUTIONS:
-        t = {k: reached_t90(select(rows, {"distribution": d}, v)) for k, v in sel.items()}
-        if len(t["free40"]) < 2 or len(t["free1"]) < 2:
-            continue
-        body.append([rc.DIST_NAMES[d], _ratio_cell(t["free40"], t["free1"]),
-                     _ratio_cell(t["noisy40"], t["free40"]), _ratio_cell(t["noisy40"], t["free1"])])
-    if not body:
-        return [f"The filter apart from the noise: `{name}` has no noise-free Q = 40 and Q = 1 runs.", ""]
+    costs = filter_costs(extras)
+    if not costs:
+        return [f"The filter apart from the noise: `{found[0]}` has no noise-free Q = 40 and Q = 1 runs.", ""]
+    body = [[rc.DIST_NAMES[d], _pair_cell(c["filter"]), _pair_cell(c["noise"]), _pair_cell(c["both"])]
+            for d, c in costs.items()]
     head = ["distribution", "the filter alone (noise-free Q40 / noise-free Q1)",
             "the noise at Q = 40 (noisy Q40 / noise-free Q40)", "both (noisy Q40 / noise-free Q1)"]
-    return ([f"The filter apart from the noise (`{name}`, Rep-Att, time ratios below 1: faster):", ""]
+    return ([f"The filter apart from the noise (`{found[0]}`, Rep-Att, ratios of mean T90 with 95 % CI "
+             "and the two-sided p; above 1: slower):", ""] + md_table(head, body) + [""])
+
+
+def other_reading_lines(result, tables) -> list[str]:
+    """C5's bound under both readings of "at most 39.30 % worse" (the headline uses the first).
+
+    First: 100 (T_noisy / T_noiseless - 1) <= 39.30, a bound 1.393 on the ratio; second:
+    100 (1 - T_noiseless / T_noisy) <= 39.30, a bound 1 / (1 - 0.393) = 1.647 on it.
+    """
+    bound = result["paper"]["worse_than_noiseless_max"] / 100.0
+    body = []
+    for d in rc.DISTRIBUTIONS:
+        spec = rc.pair("ratio_bound", rc.EXP3, d, "rep_att_noisy_q40", "rep_att_noiseless", paper=1 + bound)
+        first = evaluate(spec, tables)
+        if first.outcome == "untested":
+            continue
+        second = evaluate(dict(spec, paper=1.0 / (1.0 - bound)), tables)
+        body.append([rc.DIST_NAMES[d], first.project, f"{first.outcome} ({first.test})",
+                     f"{second.outcome} ({second.test})"])
+    if not body:
+        return []
+    head = ["distribution", "noisy Q40 / noiseless Q1 (95 % CI)",
+            f"T_noisy / T_noiseless - 1 <= {100 * bound:.2f} % (ratio <= {1 + bound:.3f}; the headline)",
+            f"1 - T_noiseless / T_noisy <= {100 * bound:.2f} % (ratio <= {1 / (1 - bound):.3f})"]
+    return (['The bound "at most 39.30 % worse than noiseless" under both readings:', ""]
             + md_table(head, body) + [""])
 
 
@@ -156,6 +211,8 @@ def extra_sections(results, tables, extras=None) -> dict:
     """Return {claim id: extra markdown lines} printed after the claim's evidence."""
     by_id = {r["id"]: r for r in results}
     out = {"C2": c2_lines(tables), "C4": c4_lines(tables), "C6": c6_lines(tables) + filter_lines(extras)}
+    if "C5" in by_id:
+        out["C5"] = other_reading_lines(by_id["C5"], tables) + filter_lines(extras)
     if "C1" in by_id:
         out["C1"] = c1_lines(by_id["C1"])
     return out
@@ -222,7 +279,52 @@ def effects_figure(results):
     return fig
 
 
-def draw_figures(results, tables, fig_dir: Path, report_dir: Path, draw=True):
+def censored_cells(rows) -> list[tuple[str, str, list[str]]]:
+    """[(distribution, algorithm, [choices with a censored run])] of a sensitivity table, in order."""
+    found = {}
+    for r in rows:
+        if str(r.get("censored", "")).strip().lower() == "true":
+            found.setdefault((r["distribution"], r["algorithm"]), set()).add(r.get("choice", "default"))
+    order = {d: i for i, d in enumerate(rc.DISTRIBUTIONS)}
+    keys = sorted(found, key=lambda k: (order.get(k[0], 99), k[1]))
+    return [(d, a, sorted(found[(d, a)])) for d, a in keys]
+
+
+def censored_figure(rows, name="sens_choices"):
+    """Draw Kaplan-Meier curves of T90 per sensitivity cell with censored runs and its default (or None)."""
+    cells = censored_cells(rows)
+    if not cells:
+        return None
+    dists = list(dict.fromkeys(d for d, _, _ in cells))
+    algs = list(dict.fromkeys(a for _, a, _ in cells))
+    fig = Figure(figsize=(4.0 * len(algs), 2.6 * len(dists) + 0.6), layout="constrained")
+    axes = fig.subplots(len(dists), len(algs), squeeze=False, sharex=True)
+    for d, a, choices in cells:
+        ax = axes[dists.index(d)][algs.index(a)]
+        for choice in ["default", *choices]:
+            members = [r for r in rows if r["distribution"] == d and r["algorithm"] == a
+                       and r.get("choice", "default") == choice]
+            if not members:
+                continue
+            t, reached = survival.observations(members)
+            xs, ys = survival.kaplan_meier(t, reached)
+            n_cens = int((~reached).sum())
+            ax.step([0.0, *xs], [1.0, *ys], where="post", lw=1.2,
+                    label=f"{choice} ({n_cens} of {t.size} censored)")
+            if n_cens:
+                ax.axvline(float(t[~reached].max()), color="0.6", ls=":", lw=0.8)
+        ax.set_title(f"{rc.DIST_NAMES.get(d, d)}, {rc.NAMES.get(a, a)}", fontsize=9)
+        ax.set_ylim(-0.02, 1.02)
+        ax.legend(fontsize=6.5, frameon=False, loc="right")
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s, simulated); dotted: the cap")
+    for row in axes:
+        row[0].set_ylabel("share of runs not at 90 %")
+    fig.suptitle(f"Censored runs kept: Kaplan-Meier curves of T90 ({name})", fontsize=10)
+    return fig
+
+
+def draw_figures(results, tables, fig_dir: Path, report_dir: Path, draw=True, extras=None):
     """Draw the figures into ``fig_dir`` (only list them unless ``draw``).
 
     Returns ([(caption, path relative to report_dir)], [written paths]).
@@ -240,4 +342,11 @@ def draw_figures(results, tables, fig_dir: Path, report_dir: Path, draw=True):
         if draw:
             written.append(_save(effects_figure(results), p))
         figs.append(("Every check's ratio with its 95 % CI, coloured by outcome (x: the paper's number)", p))
+    found = (extras or {}).get("sensitivity")
+    if found and censored_cells(found[1]):
+        p = fig_dir / "censored_km.png"
+        if draw:
+            written.append(_save(censored_figure(found[1], found[0]), p))
+        figs.append(("Kaplan-Meier curves of every sensitivity cell with censored runs, beside the default's",
+                     p))
     return [(cap, p.relative_to(report_dir).as_posix()) for cap, p in figs], written

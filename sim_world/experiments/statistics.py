@@ -324,15 +324,16 @@ def ratio_ci(a, b, level=0.95) -> dict:
             "percent_hi": 100.0 * (hi - 1.0)}
 
 
-def ratio_of_ratios(a1, b1, a2, b2, level=0.95) -> dict:
+def ratio_of_ratios(a1, b1, a2, b2, level=0.95, from_logs=False) -> dict:
     """(mean a2 / mean b2) / (mean a1 / mean b1) with a delta-method CI and z-test on its log.
 
     E.g. a = Random Walk, b = Rep-Att, 1 = 50 m, 2 = 100 m: the advantage at 100 m over
     the advantage at 50 m.  se(log)^2 is the sum of the four s^2 / (n m^2) terms (four
     independent samples); ``z`` = log / se, ``p`` two-sided, ``p_greater`` one-sided for a
-    ratio above 1 (normal approximation, n >= 30 per sample).
+    ratio above 1 (normal approximation, n >= 30 per sample).  ``from_logs``: each argument
+    is already (log of its mean, variance of that log), e.g. of a restricted mean time.
     """
-    parts = [_log_mean_var(x) for x in (a1, b1, a2, b2)]
+    parts = [tuple(x) if from_logs else _log_mean_var(x) for x in (a1, b1, a2, b2)]
     log_rr = (parts[2][0] - parts[3][0]) - (parts[0][0] - parts[1][0])
     se = math.sqrt(sum(v for _, v in parts))
     q = float(_st.norm.ppf(0.5 + level / 2.0))

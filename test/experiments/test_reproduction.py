@@ -10,7 +10,8 @@ from scipy import stats
 from sim_world.experiments import cli
 from sim_world.experiments.reproduction import (conditions, load_tables, README_BEGIN, readme_block,
                                                 README_END, write_reproduction)
-from sim_world.experiments.reproduction_checks import claim_verdict, evaluate, part_verdict
+from sim_world.experiments.reproduction_checks import (
+    Check, claim_verdict, evaluate, holm_outcomes, one_sided, part_verdict, value_outcome)
 from sim_world.experiments.statistics import (
     bootstrap_ratio_of_ratios, ratio_ci, ratio_of_ratios, restricted_mean, welch_test)
 
@@ -118,16 +119,24 @@ def test_restricted_mean_counts_censored_runs_at_the_cap():
 
 # --------------------------------------------------------------------------- checks and verdicts
 def test_verdict_rules():
-    assert part_verdict(["holds", "holds", "untested"]) == "reproduced"
-    assert part_verdict(["holds", "opposite"]) == "contradicted"
-    assert part_verdict(["holds", "not shown"]) == "partly"
-    assert part_verdict(["differs", "not shown"]) == "not reproduced"
+    assert part_verdict(["holds", "holds"]) == "reproduced"
+    assert part_verdict(["holds", "holds", "untested"]) == "reproduced in part"   # untested: not all
+    assert part_verdict(["holds", "opposite"]) == "contradicted in part"          # the contradiction shows
+    assert part_verdict(["holds", "differs", "holds"]) == "contradicted in part"
+    assert part_verdict(["holds", "not shown"]) == "reproduced in part"
+    assert part_verdict(["differs", "opposite", "untested"]) == "contradicted"
+    assert part_verdict(["differs", "not shown"]) == "contradicted in part"
+    assert part_verdict(["not shown", "not shown"]) == "not shown"
     assert part_verdict(["untested"]) == "untested"
     assert claim_verdict(["reproduced", "reproduced"]) == "reproduced"
-    assert claim_verdict(["reproduced", "contradicted"]) == "partly"
-    assert claim_verdict(["not reproduced", "contradicted"]) == "contradicted"
-    assert claim_verdict(["reproduced", "untested"]) == "reproduced"
-    assert claim_verdict(["untested"]) == "not reproduced"
+    assert claim_verdict(["reproduced", "contradicted"]) == "contradicted in part"
+    assert claim_verdict(["contradicted in part", "contradicted in part"]) == "contradicted in part"
+    assert claim_verdict(["contradicted", "contradicted", "untested"]) == "contradicted"
+    assert claim_verdict(["reproduced", "untested"]) == "reproduced in part"      # C7: hardware untested
+    assert claim_verdict(["reproduced", "reproduced in part"]) == "reproduced in part"
+    assert claim_verdict(["not shown", "reproduced"]) == "reproduced in part"
+    assert claim_verdict(["not shown", "untested"]) == "not shown"
+    assert claim_verdict(["untested"]) == "untested"                              # C8: nothing tested
 
 
 def _tables(fast, slow, comm="ideal"):
@@ -148,16 +157,71 @@ def test_faster_check_outcomes():
     assert evaluate(_spec("faster"), {}).outcome == "untested"          # the table is not there
     censored = evaluate(_spec("faster"), _tables(fast + [None], slow))
     assert censored.censored == (1, 0) and "censored 1/0" in censored.test
+    assert censored.test.startswith("log-rank p = ")         # censored runs kept, as survival data
+
+
+def test_censored_runs_are_kept_as_survival_data():
+    """Dropping the censored (slowest) runs made a slow side look fast; the log-rank test keeps them."""
+    quick = [100.0, 101.0, 99.0, 100.5, 100.2, 99.8]
+    mixed = [90.0, 91.0, 89.0, None, None, None]             # half censored at the 5000-s cap
+    check = evaluate(_spec("faster"), _tables(mixed, quick))
+    assert check.outcome == "not shown"                      # Welch on the reached runs said "holds"
+    assert "censored 3/0" in check.test
+    # the ratio is of restricted means to the cap: (90 + 91 + 89 + 3 * 5000) / 6 over 100.083
+    assert check.effect[0] == pytest.approx(((90 + 91 + 89 + 15000) / 6) / np.mean(quick), rel=1e-9)
+    reached = evaluate(_spec("faster"), _tables([90.0, 91.0, 89.0], quick))
+    assert reached.outcome == "holds"                        # what dropping them would have said
 
 
 def test_value_and_bound_check_outcomes():
-    fast, slow = [100.0, 102.0, 98.0, 101.0], [200.0, 205.0, 195.0, 199.0]     # ratio about 0.5
+    fast, slow = [100.0, 102.0, 98.0, 101.0], [200.0, 205.0, 195.0, 199.0]     # ratio 0.5016
     tables = _tables(fast, slow)
     assert evaluate(_spec("ratio_value", paper=0.5), tables).outcome == "holds"
     assert evaluate(_spec("ratio_value", paper=0.3), tables).outcome == "differs"
     assert evaluate(_spec("ratio_value", paper=2.0), tables).outcome == "opposite"
     assert evaluate(_spec("ratio_bound", paper=0.6), tables).outcome == "holds"
     assert evaluate(_spec("ratio_bound", paper=0.3), tables).outcome == "opposite"
+    # the band: 0.5 +- 1 % is narrower than the CI (about 0.49 to 0.51): neither inside nor outside
+    narrow = evaluate(_spec("ratio_value", paper=0.5, tolerance=0.01), tables)
+    assert narrow.outcome == "not shown" and "TOST against [0.495, 0.505]" in narrow.test
+    # a bound the estimate keeps but the CI crosses is not shown (it held on the estimate before)
+    assert evaluate(_spec("ratio_bound", paper=0.5025), tables).outcome == "not shown"
+
+
+def test_a_wide_ci_is_never_agreement():
+    """The old rule held a value whenever the paper's number was inside the CI: imprecise data won."""
+    wide_a, wide_b = [50.0, 150.0, 100.0, 60.0, 140.0], [100.0, 100.5, 99.5, 100.0, 100.2]
+    tables = _tables(wide_a, wide_b)
+    check = evaluate(_spec("ratio_value", paper=1.0), tables)
+    assert check.effect[1] < 1.0 < check.effect[2]         # the paper's number inside the CI
+    assert check.outcome == "not shown"
+
+
+def test_tost_and_one_sided_p_by_hand():
+    """Log ratio 0, se 0.05, df 20: the t statistics against the band [0.9, 1.1] by hand."""
+    r = {"ratio": 1.0, "lo": 0.9, "hi": 1.1, "se_log": 0.05, "df": 20.0}
+    below, above = one_sided(r, 1.1)
+    t = (0.0 - math.log(1.1)) / 0.05                        # -1.906
+    assert below == pytest.approx(stats.t.cdf(t, 20)) and above == pytest.approx(stats.t.sf(t, 20))
+    outcome, p, text = value_outcome(r, 1.0, 0.10)
+    t_lo = (0.0 - math.log(0.9)) / 0.05                     # +2.107: above the lower edge
+    assert p == pytest.approx(max(stats.t.sf(t_lo, 20), stats.t.cdf(t, 20)))   # 0.0356
+    assert p == pytest.approx(0.0356, abs=5e-4)
+    assert outcome == "not shown"                            # TOST needs p < 0.025 (the 95 % CI inside)
+    outcome, p, _ = value_outcome(dict(r, se_log=0.03), 1.0, 0.10)
+    assert outcome == "holds" and p < 0.025
+
+
+def test_holm_turns_a_marginal_outcome_into_not_shown():
+    checks = [Check("a", "", "", "", "holds", p=0.001), Check("b", "", "", "", "holds", p=0.02),
+              Check("c", "", "", "", "holds", p=0.01, alpha=0.025), Check("d", "", "", "", "untested")]
+    holm_outcomes(checks)
+    # family of 3: 0.001 * 3; the one-sided 0.01 enters as 0.02 (rank 2 of 3, x2) -> 0.04; 0.02 * 1 -> 0.04
+    assert [c.p_holm for c in checks[:3]] == pytest.approx([0.003, 0.04, 0.04])
+    assert [c.outcome_holm for c in checks] == ["holds", "holds", "holds", "untested"]
+    checks = [Check("a", "", "", "", "holds", p=0.03), Check("b", "", "", "", "opposite", p=0.04)]
+    holm_outcomes(checks)
+    assert [c.outcome_holm for c in checks] == ["not shown", "not shown"]   # 0.06, 0.06
 
 
 def test_missing_tables_are_not_yet_run_and_robustness_is_used(tmp_path):
@@ -196,7 +260,7 @@ def test_sensitivity_table_borrows_random_walk_and_separates_the_filter(tmp_path
     out = tmp_path / "REPRODUCTION.md"
     write_reproduction(tmp_path, out, figures=False)
     c5 = out.read_text().split("## C5")[1].split("## C6")[0]
-    assert "| choice=default | 2 | partly |" in c5              # C5's two uniform checks against Random Walk
+    assert "| choice=default | 2 | contradicted in part |" in c5   # faster holds; its 10.38 % differs (50 %)
     assert "| choice=sliding_filter | 2 | contradicted |" in c5  # 300 s against the default's 200 s
     c6 = out.read_text().split("## C6")[1].split("## C7")[0]
     assert "The filter apart from the noise (`sens_choices`" in c6
