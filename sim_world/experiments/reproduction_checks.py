@@ -83,6 +83,7 @@ class Check:
     alpha: float = ALPHA
     p_holm: float | None = None
     outcome_holm: str | None = None
+    se_log: float | None = None     # standard error of log(effect), for the power of the check
 
 
 def _label(items, full: str, contra_full: set, contra_any: set, holding: set) -> str:
@@ -309,7 +310,7 @@ def evaluate(spec: dict, tables: dict) -> Check:
         outcome = ("holds" if p_sooner < p_later else "opposite") if p < ALPHA else "not shown"
         project = f"{fmt(r['ratio'])} ({fmt(r['lo'])} to {fmt(r['hi'])})"
         return Check(label, paper or "a < b, p < 0.05", project, test, outcome, spec, effect, None,
-                     pair.censored, p, ALPHA)
+                     pair.censored, p, ALPHA, se_log=r["se_log"])
     show = spec.get("show", "ratio")
     paper_ratio = float(spec["paper"])
     if kind == "ratio_value":
@@ -321,7 +322,7 @@ def evaluate(spec: dict, tables: dict) -> Check:
     if pair.basis != "mean T90":
         test += f"; {pair.faster[3]}"
     return Check(label, paper, _show(r, show), test, outcome, spec, effect, paper_ratio, pair.censored,
-                 p, ALPHA_ONE)
+                 p, ALPHA_ONE, se_log=r["se_log"])
 
 
 def _show(r, show) -> str:
@@ -357,7 +358,7 @@ def _grows(spec, tables, label, paper) -> Check:
     if any(cens):
         test += f"; censored {cens[0]}/{cens[1]} (kept: restricted means to the cap)"
     return Check(label, paper or "ratio of ratios > 1", project, test, outcome, spec,
-                 (rr["ratio"], rr["lo"], rr["hi"]), None, tuple(cens), rr["p"], ALPHA)
+                 (rr["ratio"], rr["lo"], rr["hi"]), None, tuple(cens), rr["p"], ALPHA, se_log=rr["se_log"])
 
 
 def _within(spec, tables, label, paper) -> Check:
