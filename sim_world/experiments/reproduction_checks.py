@@ -147,6 +147,17 @@ def holm_outcomes(checks) -> None:
 
 
 # --------------------------------------------------------------------------- selection
+class EveryTable(dict):
+    """A tables mapping that answers every name with the same rows (one condition's, one run's)."""
+
+    def __init__(self, rows):
+        super().__init__()
+        self.rows = rows
+
+    def get(self, key, default=None):
+        return self.rows
+
+
 def select(rows, where=None, sel=None) -> list:
     """Rows whose columns match every ``{column: value or [values]}`` of ``where`` and ``sel``."""
     want = {**(where or {}), **(sel or {})}
