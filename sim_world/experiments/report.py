@@ -288,15 +288,18 @@ def choice_effects(rows, level_key="algorithm", baseline="default") -> list[str]
     m = sum(q is not None for q in adjusted)
     lines = ["## Effect of each choice", "",
              f"Each choice against `{baseline}` for the same distribution and {level_key}: mean T90 "
-             "of the reached runs (Welch's t-test) and censored runs (Fisher's exact test); "
-             "the outcome changes when either p < 0.05. With many comparisons about one in "
+             "(Welch's t-test) or, where either side has censored runs, the restricted mean time "
+             "to the cap with every run kept (the log-rank test), and the share of censored runs "
+             "(Fisher's exact test); the outcome changes when either p < 0.05. With many comparisons "
+             "about one in "
              "twenty is significant by chance: the Holm columns correct for the "
              f"{m} tests of this table as one family (Fisher tests with no censored run on either "
              'side are left out: they cannot reject), and "after Holm" keeps the family-wise '
              "error rate at 5 %. Where the seeds are common to all choices, a "
              "choice that cannot act on an algorithm gives identical runs (p n/a).", ""]
-    lines += _table(["choice", "distribution", level_key, "mean T90 (s)", f"mean T90 {baseline} (s)",
-                     "ratio", "p (T90)", "Holm p (T90)", f"censored (choice/{baseline})", "p (censored)",
+    lines += _table(["choice", "distribution", level_key, "mean (s)", f"mean {baseline} (s)",
+                     "ratio", "p (T90: Welch; log-rank where censored)", "Holm p (T90)",
+                     f"censored (choice/{baseline})", "p (censored)",
                      "Holm p (censored)", "changes outcome", "after Holm"], body) + [""]
     if changed:
         lines += ["Choices that change the outcome significantly (uncorrected):", ""]
@@ -513,19 +516,20 @@ def _ttest_section(cells: _Cells, definition) -> list[str]:
     if not pairs:
         return lines + ["No pair of compared levels (e.g. rep_att vs random_walk) in the rows.", ""]
     lines += ["Welch's t-test (unequal variances, two-sided) on the T90 of the runs that "
-              "reached 90 % (n A, n B); the censored runs are left out of the test and counted; "
-              "significant: p < 0.05.", ""]
+              "reached 90 % (n A, n B); where either side has censored runs none is dropped: the "
+              "log-rank test (its z in the t column) and restricted mean times to the cap (the "
+              "area under the Kaplan-Meier curve) as the means; significant: p < 0.05.", ""]
     match = MATCH + tuple(other_axes)
     body = []
     for a, b in pairs:
         for c in compare(cells.rows, a, b, cells.level_key, match):
             body.append([a, b, c["distribution"], _world(c["world_size"]),
                          *(c.get(k) for k in other_axes), c["n_a"], c["n_b"], f"{c['c_a']}/{c['c_b']}",
-                         _fmt(c["mean_a"]), _fmt(c["mean_b"]),
+                         c["basis"], _fmt(c["mean_a"]), _fmt(c["mean_b"]), c["test"],
                          _fmt(c["t"], 3), _fmt_p(c["p"]), "yes" if c["significant"] else "no"])
     return lines + _table(["A", "B", "distribution", "world (m)", *other_axes, "n A", "n B",
-                           "censored A/B (excluded)", "mean A (s)", "mean B (s)", "t", "p", "significant"],
-                          body) + [""]
+                           "censored A/B", "means of", "mean A (s)", "mean B (s)", "test", "t (z)", "p",
+                           "significant"], body) + [""]
 
 
 def _figures_section(name, cells: _Cells, idealized, out_dir: Path) -> tuple[list[str], list[Path]]:

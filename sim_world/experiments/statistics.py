@@ -210,12 +210,17 @@ def welch(rows_a, rows_b):
 
 def compare(rows, a_level, b_level, level_key="algorithm",
             match=("distribution", "world_size")) -> list[dict]:
-    """Welch tests of ``a_level`` vs ``b_level`` per combination of ``match`` values.
+    """Test ``a_level`` against ``b_level`` per combination of ``match`` values.
 
     Each dict: the match values, mean_a, mean_b (s), n_a, n_b (reached runs), c_a, c_b
-    (censored runs, excluded from the test), t, p, significant (p < 0.05).  Combinations
-    holding neither level are skipped.
+    (censored runs), t, p, significant (p < 0.05), ``test`` and ``basis``.  Without a
+    censored run: Welch's t-test on T90, means of T90 (``basis`` "mean T90").  With one on
+    either side, no run is dropped: the log-rank test (``t`` is its z), and the means are
+    restricted mean times to the cap, the largest censoring time (``basis`` "restricted
+    mean", :mod:`sim_world.experiments.survival`).  Combinations holding neither level are
+    skipped.
     """
+    from sim_world.experiments import survival
     match = tuple(match)
     out = []
     for key, members in group_rows(rows, match):
@@ -224,12 +229,22 @@ def compare(rows, a_level, b_level, level_key="algorithm",
         if not ra and not rb:
             continue
         sa, sb = summarise(ra), summarise(rb)
-        test = welch(ra, rb)
-        t, p = test if test else (None, None)
+        mean_a, mean_b, kind, basis = sa["mean_t90"], sb["mean_t90"], "Welch", "mean T90"
+        if (sa["n_censored"] or sb["n_censored"]) and ra and rb:
+            (ta, ea), (tb, eb) = survival.observations(ra), survival.observations(rb)
+            cap = float(max(ta[~ea].max(initial=0.0), tb[~eb].max(initial=0.0)))
+            mean_a, mean_b = survival.rmst(ta, ea, cap)["rmst"], survival.rmst(tb, eb, cap)["rmst"]
+            lr = survival.logrank(ta, ea, tb, eb) if ea.any() or eb.any() else None
+            t, p = (lr["z"], lr["p"]) if lr else (None, None)
+            kind, basis = "log-rank", "restricted mean"
+        else:
+            test = welch(ra, rb)
+            t, p = test if test else (None, None)
         out.append({**dict(zip(match, key)), "a": a_level, "b": b_level,
-                    "mean_a": sa["mean_t90"], "mean_b": sb["mean_t90"],
+                    "mean_a": mean_a, "mean_b": mean_b,
                     "n_a": sa["n_reached"], "n_b": sb["n_reached"],
-                    "c_a": sa["n_censored"], "c_b": sb["n_censored"], "t": t, "p": p,
+                    "c_a": sa["n_censored"], "c_b": sb["n_censored"], "t": t, "p": p, "test": kind,
+                    "basis": basis,
                     "significant": bool(p is not None and not math.isnan(p) and p < 0.05)})
     return out
 
