@@ -54,7 +54,7 @@ bench: setup
 # Every experiment of SPEC section 6 at full size, results and reports under reports/NAME/,
 # then reports/REPRODUCTION.md from their tables.
 EXPERIMENTS := exp1_idealised exp2_noise_queue exp3_realistic_sound exp4_large_world \
-	exp5_source_localisation sens_choices exp7_robustness
+	exp5_source_localisation sens_choices exp7_robustness sens_q1 sens_gd precision
 experiments: setup
 	@for e in $(EXPERIMENTS); do \
 		$(BIN)/repatt-experiments run $$e && $(BIN)/repatt-experiments report $$e || exit 1; \

@@ -38,7 +38,8 @@ def test_censored_cells_are_marked_with_a_restricted_mean(tmp_path):
     assert f"(survivors; 0/3 censored, reference 1 censored; restricted {55.0 / rw_r:.3f})" in text
     assert "(survivors; 1/3 censored; restricted 1.000)" in text      # ... but never unmarked
     assert f"| {rw_r:.1f} |" in text and "1.000 *" in text
-    assert "censored A/B (excluded)" in text and "| 3 | 2 | 0/1 |" in text
+    # the test keeps the censored run: restricted means to the cap and the log-rank test
+    assert f"| 3 | 2 | 0/1 | restricted mean | 55.0 | {rw_r:.1f} | log-rank |" in text
     with open(tmp_path / "cell_stats.csv", newline="") as f:
         stats = {r["algorithm"]: r for r in csv.DictReader(f)}
     assert float(stats["random_walk"]["rmean_t90"]) == pytest.approx(rw_r)
