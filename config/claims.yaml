@@ -61,9 +61,11 @@ claims:
       clusters the difference from the Global Detector is not even significant. How long
       the Global Detector and Rep-Att take over the last, scattered targets depends on the
       homing rule for partial loads, which the paper does not state (SPEC section 5,
-      default `full_or_timeout`); the sensitivity study varies it for Random Walk and
-      Rep-Att. The Global Detector's own definition (what it sees and how it picks a
-      target) is not varied yet.
+      default `full_or_timeout`, 60 s); sens_gd runs both under each rule. With a 30-s
+      timeout the four-cluster difference lies inside the band around the paper's number
+      (it holds there), and with 120 s it shrinks on both layouts. A Global Detector whose
+      robots claim targets, so that two never head for the same one, is a further reading
+      not run yet.
     facts:
       - {says: "On both layouts the project's Rep-Att takes less extra time over the Global Detector than the paper's",
          check: "two clusters: Rep-Att over Global Detector", estimate: below paper}
@@ -72,6 +74,13 @@ claims:
       - {says: "the claim is not shown either way", claim: not shown}
       - {says: "On two clusters the difference from the Global Detector is not even significant",
          check: "two clusters: Rep-Att over Global Detector", ci_contains: 1.0}
+      - {says: "With a 30-s timeout the four-cluster difference lies inside the band around the paper's number",
+         under: "the Global Detector's homing rule", check: "four clusters: Rep-Att over Global Detector",
+         at: choice=timeout_30s, outcome: holds}
+      - {says: "with 120 s it shrinks on both layouts", under: "the Global Detector's homing rule",
+         check: "two clusters: Rep-Att over Global Detector", below_default: [choice=timeout_120s]}
+      - {says: "with 120 s it shrinks on both layouts", under: "the Global Detector's homing rule",
+         check: "four clusters: Rep-Att over Global Detector", below_default: [choice=timeout_120s]}
   C4:
     title: Noise breaks Q = 1, the filter repairs it, Q = 40 is best
     experiment: exp 2
@@ -83,19 +92,30 @@ claims:
     evidence: >-
       The shape of the curve is reproduced (Q = 1 far slower than Random Walk, falling to a
       minimum near Q = 40, rising again), its depth at Q = 1 is not: noisy Q = 1 is about
-      three times slower than Random Walk here, not five. How bad Q = 1 is depends on how
-      large the noise is against the gradient. At Q = 1 the block, sliding and adjacent
-      filters are one and the same (SPEC eq 3 on the last two readings), so the filter
-      cannot be the cause there; the noise's form (a standard deviation of 0.06, SPEC eq 5,
-      the default, against a bound 1 - U(-0.06, 0.06)) could be. The sensitivity study runs
-      noisy Rep-Att at Q = 40 only, so this is a hypothesis, not a tested finding.
+      three times slower than Random Walk here, not five. At Q = 1 the block, sliding and
+      adjacent filters are one and the same (SPEC eq 3 on the last two readings), so the
+      filter cannot set the depth; in sens_q1 their runs are the default's, run for run.
+      sens_q1 varies at Q = 1 each [choice] the depth may depend on (the noise as a bound,
+      the ambient level once, multiplying instead of overriding, the queue restart, the
+      homing rule, the turn rate): under every one of them noisy Q = 1 still differs from
+      five times Random Walk. Multiplying the probabilities comes closest, and faster
+      turns make Q = 1 less bad; the sensitivity study at Q = 40 (sens_choices) runs noisy
+      Rep-Att at Q = 40 only.
     facts:
       - {says: "The shape of the curve is reproduced", part: the filter repairs it, verdict: reproduced}
       - {says: "The shape of the curve is reproduced", part: Q = 40 is best, verdict: reproduced}
       - {says: "its depth at Q = 1 is not", check: "two clusters: noisy Q1 / Random Walk", outcome: differs}
       - {says: "not five", check: "two clusters: noisy Q1 / Random Walk", estimate: below paper}
-      - {says: "The sensitivity study runs noisy Rep-Att at Q = 40 only", sensitivity_queues: [40]}
       - {says: "At Q = 1 the block, sliding and adjacent filters are one and the same", filters_same_at_q: 1}
+      - {says: "in sens_q1 their runs are the default's, run for run", under: sensitivity at Q = 1,
+         same_as_default: [sliding_filter, adjacent_filter]}
+      - {says: "under every one of them noisy Q = 1 still differs from five times Random Walk",
+         under: sensitivity at Q = 1, check: "two clusters: noisy Q1 / Random Walk", outcome: differs}
+      - {says: "Multiplying the probabilities comes closest", under: sensitivity at Q = 1,
+         check: "two clusters: noisy Q1 / Random Walk", largest_at: choice=combine_multiply}
+      - {says: "faster turns make Q = 1 less bad", under: sensitivity at Q = 1,
+         check: "two clusters: noisy Q1 / Random Walk", below_default: [choice=turn_rate_3_14, choice=instant_turns]}
+      - {says: "runs noisy Rep-Att at Q = 40 only", sensitivity_queues: [40]}
   C5:
     title: Noisy Rep-Att with the filter still beats Random Walk
     experiment: exp 3

@@ -197,7 +197,9 @@ def _baseline(conds) -> list:
 
 
 def reevaluate(result: dict, rows) -> list[dict]:
-    """Per condition of ``rows``: {condition, outcomes [(label, outcome)], verdict} of one claim.
+    """Per condition of ``rows``: {condition, outcomes, verdict, censored, checks} of one claim.
+
+    ``outcomes``: [(label, outcome)]; ``checks``: {label: Check} of the tested checks.
 
     A condition without Random Walk runs (left out where a choice acts on the signals only,
     which Random Walk never hears) borrows the baseline condition's: on common seeds they
@@ -219,7 +221,9 @@ def reevaluate(result: dict, rows) -> list[dict]:
             verdicts = [part_verdict([c.outcome for c in checks if c.outcome != "untested"])
                         for _, checks in parts if any(c.outcome != "untested" for c in checks)]
             out.append({"condition": label, "outcomes": outcomes, "verdict": claim_verdict(verdicts),
-                        "censored": summarise(members)["n_censored"]})
+                        "censored": summarise(members)["n_censored"],
+                        "checks": {c.label: c for _, checks in parts for c in checks
+                                   if c.outcome != "untested"}})
     return out
 
 

@@ -5,8 +5,9 @@
   the paper's marks (Q = 1 about 5x, Q = 40 best);
 - ``reproduction/effects.png``: every check's ratio with its 95 % CI on a log axis (a
   forest plot), coloured by outcome, with the paper's number where it quotes one;
-- ``reproduction/censored_km.png``: Kaplan-Meier curves (the share of runs not yet at
-  90 % against time) of every sensitivity cell with censored runs, beside the default's.
+- ``reproduction/censored_km_NAME.png``: Kaplan-Meier curves (the share of runs not yet
+  at 90 % against time) of every cell of a sensitivity table NAME with censored runs,
+  beside the default's.
 
 Figures use matplotlib's object API (Agg canvas) and carry no date, like the report.
 """
@@ -342,11 +343,12 @@ def draw_figures(results, tables, fig_dir: Path, report_dir: Path, draw=True, ex
         if draw:
             written.append(_save(effects_figure(results), p))
         figs.append(("Every check's ratio with its 95 % CI, coloured by outcome (x: the paper's number)", p))
-    found = (extras or {}).get("sensitivity")
-    if found and censored_cells(found[1]):
-        p = fig_dir / "censored_km.png"
+    for found in (extras or {}).values():
+        if not found or found[0] == "precision" or not censored_cells(found[1]):
+            continue
+        p = fig_dir / f"censored_km_{found[0]}.png"
         if draw:
             written.append(_save(censored_figure(found[1], found[0]), p))
-        figs.append(("Kaplan-Meier curves of every sensitivity cell with censored runs, beside the default's",
-                     p))
+        figs.append((f"Kaplan-Meier curves of every `{found[0]}` cell with censored runs, beside the "
+                     "default's", p))
     return [(cap, p.relative_to(report_dir).as_posix()) for cap, p in figs], written

@@ -32,6 +32,15 @@ outcome: O``                        :data:`reproduction_claims.ALGORITHMS`) in e
                                     (:mod:`repatt_ros.core.gradient_filter`) give the same
                                     gradients at queue size Q (on a fixed noisy sequence)
 ``filters_differ_at_q: Q``          the opposite: some filter gives other gradients at Q
+``under: R, check: L, outcome: O``  under every condition of the re-evaluated table of role R
+                                    (``reproduction.REEVALUATED``) that has runs for check L,
+                                    its outcome is O (or one of a list)
+``under: R, check: L, at: C,``      under condition C alone, check L's outcome is O
+``outcome: O``
+``under: R, check: L, largest_at: C`` check L's estimate is largest under condition C
+``under: R, check: L, below_default: [C, ...]`` its estimate is below the default's under each C
+``under: R, same_as_default: [C, ...]`` each condition C's rows have the T90 of the default's,
+                                    repetition by repetition (a control that cannot act)
 =================================== ==========================================================
 """
 from __future__ import annotations
@@ -161,8 +170,65 @@ def _filters_same(q: int) -> str | None:
     return f"at Q = {q} the {', '.join(differ)} filter differs from block" if differ else None
 
 
+def _conditions(fact, result, extras):
+    """{condition: Check of fact's check} under each condition of role ``fact['under']`` that has its runs."""
+    from sim_world.experiments.reproduction import reevaluate
+    found = (extras or {}).get(fact["under"])
+    if not found:
+        return None
+    return {r["condition"]: r["checks"][fact["check"]] for r in reevaluate(result, found[1])
+            if fact["check"] in r["checks"]}
+
+
+def _same_as_default(fact, extras) -> str | None:
+    found = (extras or {}).get(fact["under"])
+    if not found:
+        return f"no table for {fact['under']!r}"
+    rows = found[1]
+
+    def times(choice):
+        return {(r["distribution"], r["algorithm"], r["rep"]): r["t90"] for r in rows
+                if r.get("choice") == choice}
+    base = times("default")
+    for choice in fact["same_as_default"]:
+        mine = times(choice)
+        if not mine or any(base.get(k) != v for k, v in mine.items()):
+            return f"{choice}: its runs are not the default's"
+    return None
+
+
+def _fact_under(fact, result, extras) -> str | None:
+    if "same_as_default" in fact:
+        return _same_as_default(fact, extras)
+    if _check(result, fact["check"]) is None:
+        return f"no check labelled {fact['check']!r}"
+    per = _conditions(fact, result, extras)
+    if not per:
+        return f"no condition of {fact['under']!r} tests {fact['check']!r}"
+    if "at" in fact:
+        c = per.get(fact["at"])
+        if c is None or not _one_of(c.outcome, fact["outcome"]):
+            got = c.outcome if c else "no runs"
+            return f"{fact['check']} under {fact['at']}: {got}, not {fact['outcome']}"
+        return None
+    if "outcome" in fact:
+        bad = {lab: c.outcome for lab, c in per.items() if not _one_of(c.outcome, fact["outcome"])}
+        return f"{fact['check']}: {bad}" if bad else None
+    if "largest_at" in fact:
+        top = max(per, key=lambda lab: per[lab].effect[0])
+        return None if top == fact["largest_at"] else f"{fact['check']}: largest under {top}"
+    if "below_default" in fact:
+        ref = next((c for lab, c in per.items() if lab.endswith("=default")), None)
+        bad = [lab for lab in fact["below_default"] if lab not in per or ref is None
+               or per[lab].effect[0] >= ref.effect[0]]
+        return f"{fact['check']}: not below the default under {bad}" if bad else None
+    raise ValueError(f"a fact 'under' with no condition: {fact}")
+
+
 def fact_problem(fact: dict, result: dict, tables: dict, extras: dict) -> str | None:
     """Return why ``fact`` is false for the evaluated claim ``result`` (None when it holds)."""
+    if "under" in fact:
+        return _fact_under(fact, result, extras)
     if "check" in fact:
         return _fact_check(fact, result)
     if "part" in fact:

@@ -63,3 +63,19 @@ def test_the_filters_differ_above_q1():
     from sim_world.experiments.reproduction_prose import _filters_same
     assert _filters_same(1) is None
     assert "sliding" in _filters_same(4) and "adjacent" in _filters_same(4)
+
+
+def test_facts_under_a_sensitivity_table_can_fail(evaluated):
+    """The Q = 1 study's facts, each turned false, are caught (sens_q1, C4's depth check)."""
+    results, tables, extras = evaluated
+    c4, label = results["C4"], "two clusters: noisy Q1 / Random Walk"
+    under = {"under": "sensitivity at Q = 1", "check": label}
+    assert fact_problem(dict(under, largest_at="choice=combine_multiply"), c4, tables, extras) is None
+    assert "largest under choice=combine_multiply" in fact_problem(
+        dict(under, largest_at="choice=instant_turns"), c4, tables, extras)
+    assert fact_problem(dict(under, outcome="holds"), c4, tables, extras)      # it differs everywhere
+    assert fact_problem(dict(under, below_default=["choice=combine_multiply"]), c4, tables, extras)
+    same = {"under": "sensitivity at Q = 1"}
+    assert fact_problem(dict(same, same_as_default=["sliding_filter"]), c4, tables, extras) is None
+    assert "combine_multiply" in fact_problem(dict(same, same_as_default=["combine_multiply"]), c4, tables,
+                                              extras)
