@@ -318,6 +318,13 @@ def summary_lines(results, link="REPRODUCTION.md") -> list[str]:
         "", f"Every claim with its numbers, tests and evidence: [{link}]({link})."]
 
 
+def _precision_label(result) -> str:
+    """Return a claim's label at the precision n (its headline label when no check needed a re-run)."""
+    if result["id"] not in HOLM_FAMILY:
+        return "(not in the family)"
+    return result.get("verdict_precision") or f"{result['verdict']} (none to re-run)"
+
+
 def render(results, sources, extras, extra_sections, figures) -> str:
     """Return the whole report as one string."""
     lines = ["# Reproduction of the paper's claims", "",
@@ -327,7 +334,7 @@ def render(results, sources, extras, extra_sections, figures) -> str:
              "## Verdicts", ""]
     body = [[r["id"], r["experiment"], r["title"], f"**{verdict_text(r)}**",
              verdict_text(r, holm=True) if r["id"] in HOLM_FAMILY else "(not in the family)",
-             r.get("verdict_precision") or "(no check re-run)",
+             _precision_label(r),
              "; ".join(f"{n}: {v}" for (n, _), v in zip(r["parts"], r["part_verdicts"]))] for r in results]
     lines += ["The headline is the label at each test's own level and the paper's 30 repetitions "
               "(the paper's practice); the Holm column corrects the checks of C1-C6 as one family; "
