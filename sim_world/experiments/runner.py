@@ -101,8 +101,20 @@ def run_one(overrides: dict, seed: int) -> dict:
             "config_hash": config_hash(params), "version": __version__, "platform": "engine"}
 
 
+def _worker_init(where: str) -> None:
+    """Initialise a pool worker: die with the sweep (no orphan if it is killed), then warm up.
+
+    Engine workers load the compiled engine first (:func:`_warm_up`); ROS workers do not
+    (their runs are ``repatt-swarm`` processes).
+    """
+    from repatt_ros.common.processes import die_with_parent
+    die_with_parent()
+    if where == "engine":
+        _warm_up()
+
+
 def _warm_up():
-    """Worker initialiser: load the compiled engine once."""
+    """Load the compiled engine once (a worker's first step)."""
     from repatt_ros.core.params import load_params
     from sim_world.engine.simulation import Simulation
     Simulation(load_params(overrides={"world.robots": 2, "world.targets": 5, "world.size": 10.0}))
@@ -254,11 +266,11 @@ def default_workers(where: str) -> int:
 def _run_local(todo, workers, where, time_limit, record):
     """Run ``todo`` (all on platform ``where``) in ``workers`` spawned processes; ``record`` each row.
 
-    Engine workers load the compiled engine first (:func:`_warm_up`); ROS workers do not
-    (their runs are ``repatt-swarm`` processes).
+    Each worker dies with the sweep (:func:`_worker_init`).
     """
+    from functools import partial
     from sim_world.experiments.platforms import run_on
-    init = _warm_up if where == "engine" else None
+    init = partial(_worker_init, where)
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=init) as pool:
         futs = {pool.submit(run_on, where, ov, seed, time_limit): (cell, rep)
                 for cell, rep, seed, ov, _ in todo}

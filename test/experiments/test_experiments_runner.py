@@ -8,6 +8,8 @@ import sys
 
 import pytest
 
+from helpers import wait_until
+
 from repatt_ros.core.params import ParamError
 from sim_world.experiments.definitions import available, load_experiment, run_seed
 from sim_world.experiments.runner import (columns_for, KILL_AFTER_ROWS_ENV, ResultsTable, run_experiment,
@@ -86,11 +88,25 @@ def test_partial_last_row_is_cut_and_redone(tmp_path):
     assert len(rows) == 4 and len({r["cell"] for r in rows}) == 4
 
 
+def _marked(marker):
+    """Pids of live processes whose environment holds ``REPATT_TEST_MARKER=marker``."""
+    psutil = pytest.importorskip("psutil")
+    found = []
+    for p in psutil.process_iter():
+        try:
+            if p.status() != psutil.STATUS_ZOMBIE and p.environ().get("REPATT_TEST_MARKER") == marker:
+                found.append(p.pid)
+        except psutil.Error:
+            pass
+    return found
+
+
 def test_killed_sweep_resumes_without_duplicates_or_losses(tmp_path):
     out = tmp_path / "killed"
     # the sweep kills itself (SIGKILL) after its 5th row is on disk: no race with its speed
+    marker = f"killed-sweep-{os.getpid()}-{tmp_path.name}"
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]),
-               **{KILL_AFTER_ROWS_ENV: "5"})
+               **{KILL_AFTER_ROWS_ENV: "5", "REPATT_TEST_MARKER": marker})
     cmd = [sys.executable, "-m", "sim_world.experiments.cli", "run", str(TINY), "--reps", "6",
            "--workers", "1", "--out", str(out), "--json"]
     # no pipes: the pool's worker could hold them open after its parent is gone
@@ -98,6 +114,8 @@ def test_killed_sweep_resumes_without_duplicates_or_losses(tmp_path):
                             start_new_session=True)
     try:
         proc.wait(timeout=600)
+        # only the sweep's own process was killed: its pool worker must follow it (PDEATHSIG)
+        wait_until(lambda: not _marked(marker), 120.0, "the killed sweep's pool worker to exit")
     finally:
         try:
             os.killpg(proc.pid, signal.SIGKILL)      # the pool's worker, if it outlived its parent
