@@ -109,11 +109,13 @@ def logrank(a_times, a_reached, b_times, b_reached) -> dict:
     """Log-rank test of a against b: ``p`` (two-sided), ``p_sooner`` (a reaches 90 % sooner), ``p_later``.
 
     ``scipy.stats.logrank``: its "greater" alternative is a's event rate above b's (a's
-    runs reach 90 % sooner), "less" the reverse.  ``z``: scipy's statistic (> 0: a sooner).
+    runs reach 90 % sooner), "less" the reverse.  ``z``: scipy's statistic (> 0: a sooner);
+    all nan when the samples leave the test no variance (e.g. the same times on both sides).
     """
     x, y = _data(a_times, a_reached), _data(b_times, b_reached)
-    two = _st.logrank(x, y)
-    sooner = _st.logrank(x, y, alternative="greater")
-    later = _st.logrank(x, y, alternative="less")
+    with np.errstate(invalid="ignore", divide="ignore"):     # no variance (identical samples): nan
+        two = _st.logrank(x, y)
+        sooner = _st.logrank(x, y, alternative="greater")
+        later = _st.logrank(x, y, alternative="less")
     return {"z": float(two.statistic), "p": float(two.pvalue), "p_sooner": float(sooner.pvalue),
             "p_later": float(later.pvalue)}

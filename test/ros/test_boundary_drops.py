@@ -60,7 +60,7 @@ def test_kobuki_bridge_drops_bad_odometry_and_bumper_codes_and_reports_them(ros)
         assert dropped_of(statuses[-1]) == {"kobuki_bumper": 1, "kobuki_odom": 1}
     finally:
         ex.shutdown()
-        thread.join(timeout=5.0)
+        thread.join(timeout=120.0)   # returns once spin ends; a loaded machine is slow
         node.destroy_node()
         peer.destroy_node()
 

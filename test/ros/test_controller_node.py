@@ -68,6 +68,7 @@ class Harness:
 
     def close(self):
         self.ex.shutdown()
+        self.thread.join(timeout=120.0)   # the spin thread done before its nodes are destroyed
         self.node.destroy_node()
         self.peer.destroy_node()
 

@@ -60,7 +60,7 @@ class Remote:
 
     def close(self):
         self.ex.shutdown()
-        self.thread.join(timeout=5.0)
+        self.thread.join(timeout=120.0)   # returns once spin ends; a loaded machine is slow
         self.cli_node.destroy_node()
         self.node.destroy_node()
 

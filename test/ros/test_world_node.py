@@ -50,7 +50,7 @@ class Spinner:
 
     def close(self):
         self.ex.shutdown()
-        self.thread.join(timeout=5.0)
+        self.thread.join(timeout=120.0)   # returns once spin ends; a loaded machine is slow
         for n in self.nodes:
             n.destroy_node()
 

@@ -43,7 +43,7 @@ def test_missing_controller_exits_1_naming_the_robot_that_never_came(ros):
                              capture_output=True, text=True, timeout=300, env=dict(os.environ))
     finally:
         ex.shutdown()
-        thread.join(timeout=5.0)
+        thread.join(timeout=120.0)   # returns once spin ends; a loaded machine is slow
         ctrl.destroy_node()
     assert res.returncode == 1, res.stderr
     line = [x for x in res.stderr.splitlines() if x.startswith("world_node: error: ")]
