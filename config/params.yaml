@@ -71,6 +71,9 @@ world:
   source_x: -1.5           # m, static speaker position
   source_y: 0.0            # m
   source_radius: 0.093     # m, the speaker set-up as an obstacle disc (touches a robot at 0.27 m centre-to-centre)
+  target_claims: false     # the Global Detector's reading [choice]: false, every robot sees the nearest remaining target
+                           # (SPEC); true, robots in index order each claim the nearest target they see, hidden from the
+                           # robots after them that step (a robot processing or full claims none); other variants ignore it
 
 # The pybullet world only (sim_world/bullet/world.py); the fast engine moves kinematically.
 bullet:

@@ -13,6 +13,9 @@ Units: metres, seconds; world frame, the nest at the origin.
 
 Requests (a robot's, in this order within one step, robots in index order):
 
+* target claims (:func:`claims_target`, ``world.target_claims``, a reading of the Global
+  Detector): robots in index order each claim the nearest target they see, hidden from
+  the robots after them for that step's observation;
 * pick-up (:func:`pickup_allowed`, :func:`pickup_reach`, :func:`nearest_within`): a
   robot not processing takes the nearest ground target within ``radius +
   pickup_margin + CONTACT_EPS`` of its centre (``controller.pickup_margin``, 0 by default:
@@ -130,6 +133,17 @@ def nearest_within(tx, ty, on_ground, x, y, reach):
                 best_d2 = d2
                 best = t
     return count, best
+
+
+@njit(inline="always")
+def claims_target(claims, processing, carried, capacity):
+    """Return True when a robot claims the target it sees (``world.target_claims``, the Global Detector).
+
+    With ``claims`` on, each step the robots in index order see the nearest ground target
+    not claimed by a robot before them, and a robot that is neither processing nor full
+    (``carried < capacity``) claims it: the robots after it do not see it that step.
+    """
+    return claims and not processing and carried < capacity
 
 
 @njit(inline="always")

@@ -5,9 +5,10 @@ description: >
   each homing rule SPEC section 5 allows (the default full_or_timeout with T = 60 s,
   T = 30 s and 120 s, full, full_or_empty_view). SPEC defines the Global Detector as
   Random Walk with V_r = infinity; it always sees a target, so its partial loads go home
-  by the rule alone, and the paper does not state the rule. A Global Detector whose
-  robots claim targets (two robots never heading for the same one) is a further
-  reading, not an engine option yet.
+  by the rule alone, and the paper does not state the rule. And a second reading of the
+  Global Detector itself: robots that claim targets, so that two never head for the
+  same one (world.target_claims; Rep-Att, with its finite view, ignores it and repeats
+  the default's runs).
 repetitions: 30
 base_seed: 1010
 time_cap: 5000
@@ -23,6 +24,7 @@ axes:
     timeout_120s: {controller.homing_timeout: 120.0}
     homing_full: {controller.homing_rule: full}
     homing_empty_view: {controller.homing_rule: full_or_empty_view}
+    target_claims: {world.target_claims: true}
 reference: global_detector
 compare: [[rep_att, global_detector]]
 common_seeds_over: [choice]   # each choice runs on the default's seeds: differences are the choice's

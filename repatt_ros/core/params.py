@@ -184,6 +184,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "source_x": Spec(float, "m"),
         "source_y": Spec(float, "m"),
         "source_radius": Spec(float, "m", lo=0.0, hi=100.0),
+        "target_claims": Spec(bool),
     },
     "run": {
         "seed": Spec(int, "", lo=0, hi=2**63 - 1),
@@ -259,6 +260,7 @@ class CoreParams(NamedTuple):
     noise_kind: int           # NOISE_CODES
     avoid_turn: int           # AVOID_CODES
     pickup_margin: float      # m, a target is reached within radius + this of the robot's centre
+    target_claims: bool       # the Global Detector (infinite view) only: robots claim targets
 
 
 class Params:
@@ -305,7 +307,7 @@ class Params:
             sound_model=SOUND_MODEL_CODES[s.sound_model], queue=s.queue,
             filter_mode=FILTER_CODES[s.filter], filter_restart=RESTART_CODES[s.filter_restart],
             noise_kind=NOISE_CODES[s.noise_kind], avoid_turn=AVOID_CODES[c.avoid_turn],
-            pickup_margin=c.pickup_margin,
+            pickup_margin=c.pickup_margin, target_claims=bool(w.target_claims) and math.isinf(view),
         )
 
     def __eq__(self, other: object) -> bool:

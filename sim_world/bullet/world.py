@@ -113,8 +113,9 @@ from sim_world.bullet.robot import (  # noqa: F401 - re-exported: the world's pu
     BulletRobot, BUMP_DISTANCE, BUMP_MIN_HORIZONTAL, BUMPER_CENTER_HALF_WIDTH, bumper_for_bearing,
     BUMPER_FRONT_HALF_WIDTH, CONTACT_PROCESSING_THRESHOLD, MAX_WHEEL_TORQUE, PLACE_CLEARANCE, URDF_PATH)
 from sim_world.engine.simulation import ConservationError
-from sim_world.rules import (add_band_time, band_fractions, deposit_allowed, emitter_table, finish_allowed,
-                             nearest_within, nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach)
+from sim_world.rules import (add_band_time, band_fractions, claims_target, deposit_allowed, emitter_table,
+                             finish_allowed, nearest_within, nest_is_obstacle, nest_reach, pickup_allowed,
+                             pickup_reach)
 from sim_world.scenario import build_scenario
 
 
@@ -501,11 +502,29 @@ class BulletWorld:
         self._e_on[:n] = self.speaker
         intensity = np.zeros((n, 2))
         sense_intensities(x, y, self._ex, self._ey, self._e_on, True, self.p, self.rng, intensity)
-        targets, ids = self._visible_targets(x, y, yaw)
+        targets, ids = self._claimed(*self._visible_targets(x, y, yaw))
         return BulletObservation(
             x=x, y=y, yaw=yaw, bumpers=tuple(tuple(sorted(b)) for b in self._bumpers),
             targets=tuple(targets), target_ids=tuple(ids), carried=self.carried.copy(),
             processing=self.processing.copy(), intensity=intensity)
+
+    def _claimed(self, targets: list, ids: list) -> tuple[list, list]:
+        """Apply ``world.target_claims`` (:func:`sim_world.rules.claims_target`) to the visible targets.
+
+        Robots in index order: each loses the targets claimed before it this step, then
+        claims its nearest one (unless processing or full).  Without claims: unchanged.
+        """
+        if not self.p.target_claims:
+            return targets, ids
+        claimed: set = set()
+        for i in range(len(ids)):
+            if claimed and len(ids[i]):
+                keep = np.array([t not in claimed for t in ids[i]], dtype=bool)
+                targets[i], ids[i] = targets[i][keep], ids[i][keep]
+            if len(ids[i]) and claims_target(True, bool(self.processing[i]), int(self.carried[i]),
+                                             self.p.capacity):
+                claimed.add(int(ids[i][0]))
+        return targets, ids
 
     def _visible_targets(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> tuple[list, list]:
         """Ground targets within V_r of each robot at (x, y, yaw) (float [n] each, world frame).

@@ -41,8 +41,9 @@ from repatt_ros.core.jit import njit
 from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
 from sim_world.engine.targets import bucket, nearest_fine, nearest_target
-from sim_world.rules import (add_band_time, CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed,
-                             nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach, seen_count)
+from sim_world.rules import (add_band_time, claims_target, CONTACT_EPS, deposit_allowed, emitter_table,
+                             finish_allowed, nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach,
+                             seen_count)
 
 # indices of World.counters
 C_STEP = 0        # control steps done
@@ -85,6 +86,7 @@ class World(NamedTuple):
     fine_id: np.ndarray      # int [m], target index in each slot
     slot_of: np.ndarray      # int [m], slot of each target
     nearest: np.ndarray      # int [n], scratch: nearest visible target of each robot (-1: none)
+    claimed: np.ndarray      # int [n], scratch: targets claimed this step (world.target_claims)
     cos_h: np.ndarray        # float [n], cos(heading), recomputed when a robot drives on a changed heading
     sin_h: np.ndarray        # float [n], sin(heading)
     trig_stale: np.ndarray   # bool [n], the heading changed since cos_h / sin_h were computed
@@ -199,6 +201,7 @@ def make_world(scn, p):
         fine_x=t[fine_id, 0].astype(float).copy() if m else np.zeros(0),
         fine_y=t[fine_id, 1].astype(float).copy() if m else np.zeros(0),
         fine_id=fine_id, slot_of=slot_of, nearest=np.full(n, -1, dtype=np.int64),
+        claimed=np.zeros(n, dtype=np.int64),
         cos_h=np.cos(heading), sin_h=np.sin(heading), trig_stale=np.zeros(n, dtype=np.bool_),
         rg_size=float(rg_size), rg_ncx=rg_ncx,
         rg_ncy=rg_ncy, rg_head=rg_head, rg_next=rg_next, rg_prev=rg_prev, rg_cell=rg_cell,
@@ -267,11 +270,18 @@ def observe_targets(w, obs, p):
                      w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
                      px, py, view, p.capacity + 1, o_seen, nearest)
     else:
+        claimed = 0                       # targets hidden (alive False) by claims this step
         for i in range(n):
             seen, nearest[i] = nearest_target(
                 tx, ty, w.alive, w.cell_start, w.cell_items, w.near_count, w.cell_size,
                 w.half_x, w.half_y, w.ncx, w.ncy, px[i], py[i], view)
             o_seen[i] = seen_count(seen, p.capacity)
+            if nearest[i] >= 0 and claims_target(p.target_claims, w.processing[i], w.carried[i], p.capacity):
+                w.alive[nearest[i]] = False
+                w.claimed[claimed] = nearest[i]
+                claimed += 1
+        for k in range(claimed):          # back on the ground for the rest of the step
+            w.alive[w.claimed[k]] = True
     for i in range(n):
         b = nearest[i]
         if b >= 0:

@@ -18,9 +18,9 @@ import numpy as np
 from repatt_ros.core.policy import controller_step, make_command, make_controller_state, \
     make_observation, wrap_angle
 from repatt_ros.core.signals import sense_intensities
-from sim_world.rules import (CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed, nearest_within,
-                             nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach, run_goal,
-                             seen_count)
+from sim_world.rules import (claims_target, CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed,
+                             nearest_within, nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach,
+                             run_goal, seen_count)
 from sim_world.scenario import build_scenario
 
 
@@ -58,15 +58,18 @@ class ReferenceWorld:
 
     def _observe(self):
         o, n = self.obs, len(self.x)
+        visible = self.on_ground.copy()          # less the targets claimed this step
         for i in range(n):
             o.x[i], o.y[i], o.heading[i] = self.x[i], self.y[i], self.heading[i]
             o.bumped[i], o.bump_normal[i] = self.bumped[i], self.bump_normal[i]
             o.carried[i], o.processing[i] = self.carried[i], self.processing[i]
-            count, best = nearest_within(self.tx, self.ty, self.on_ground, self.x[i], self.y[i],
+            count, best = nearest_within(self.tx, self.ty, visible, self.x[i], self.y[i],
                                          self.p.view_range)
             o.n_seen[i] = seen_count(count, self.p.capacity)
             if best >= 0:
                 o.target_x[i], o.target_y[i] = self.tx[best], self.ty[best]
+                if claims_target(self.p.target_claims, self.processing[i], self.carried[i], self.p.capacity):
+                    visible[best] = False
         self.ex[:n] = self.x
         self.ey[:n] = self.y
         sense_intensities(self.ex[:n].copy(), self.ey[:n].copy(), self.ex, self.ey, self.e_on, True,

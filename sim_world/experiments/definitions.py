@@ -175,12 +175,24 @@ def band_names(edges) -> list[str]:
 #: Sections left out of :func:`config_hash`: the pybullet world's own (the fast engine never
 #: reads it) and the tools' defaults (colours, repatt-swarm), which change no run.
 UNHASHED_SECTIONS = frozenset({"bullet", "display"})
+#: Options added after results were committed, with the value that is the behaviour from
+#: before them: at that value a key stays out of :func:`config_hash`, so the committed rows
+#: keep their hashes (a resumed sweep does not redo them); any other value enters it.
+NEUTRAL_DEFAULTS = {"world.target_claims": False}
 
 
 def config_hash(params: Params) -> str:
-    """Short hash of every parameter of a run except the seed and :data:`UNHASHED_SECTIONS`."""
+    """Return a short hash of every parameter of a run.
+
+    Left out: the seed, :data:`UNHASHED_SECTIONS` and the :data:`NEUTRAL_DEFAULTS` at their
+    neutral value.
+    """
     d = {sec: v for sec, v in params.as_dict().items() if sec not in UNHASHED_SECTIONS}
     d["run"] = {k: v for k, v in d["run"].items() if k != "seed"}
+    for key, neutral in NEUTRAL_DEFAULTS.items():
+        sec, name = key.split(".")
+        if d.get(sec, {}).get(name, neutral) == neutral:
+            d[sec].pop(name, None)
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
 
 

@@ -25,6 +25,12 @@ def test_tool_sections_and_the_seed_do_not_enter_the_hash(override):
     assert config_hash(load_params(overrides=[override])) == HASH_OF_DEFAULTS
 
 
+def test_a_new_option_at_its_neutral_value_leaves_the_hash_and_enters_it_otherwise():
+    """world.target_claims (after the committed tables): false is the old behaviour, true is not."""
+    assert config_hash(load_params(overrides=["world.target_claims=false"])) == HASH_OF_DEFAULTS
+    assert config_hash(load_params(overrides=["world.target_claims=true"])) != HASH_OF_DEFAULTS
+
+
 def test_run_parameters_enter_the_hash():
     assert config_hash(load_params(overrides=["signal.queue=2"])) != HASH_OF_DEFAULTS
     assert config_hash(load_params(overrides=["run.time_cap=100"])) != HASH_OF_DEFAULTS

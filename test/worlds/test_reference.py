@@ -9,6 +9,7 @@ from helpers import assert_engine_matches_reference, small
     ("repeller", "ideal", {}),
     ("selective_attraction", "sound", {"signal__filter": "sliding", "signal__queue": 3}),
     ("global_detector", "ideal", {"controller__homing_rule": "full_or_empty_view"}),
+    ("global_detector", "ideal", {"world__target_claims": True}),
 ])
 def test_engine_matches_reference_step_by_step(variant, comm, extra):
     p = small(controller__variant=variant, signal__comm=comm, **extra)
