@@ -63,9 +63,11 @@ claims:
       homing rule for partial loads, which the paper does not state (SPEC section 5,
       default `full_or_timeout`, 60 s); sens_gd runs both under each rule. With a 30-s
       timeout the four-cluster difference lies inside the band around the paper's number
-      (it holds there), and with 120 s it shrinks on both layouts. A Global Detector whose
-      robots claim targets, so that two never head for the same one, is a further reading
-      not run yet.
+      (it holds there), and with 120 s it shrinks on both layouts. The Global Detector's
+      other reading, robots that claim targets so that two never head for the same one
+      (`world.target_claims`), is faster: against it Rep-Att's extra time lies inside the
+      band around the paper's number on two clusters (it holds) and outside it on four
+      clusters (it differs). Which Global Detector the paper ran decides C3.
     facts:
       - {says: "On both layouts the project's Rep-Att takes less extra time over the Global Detector than the paper's",
          check: "two clusters: Rep-Att over Global Detector", estimate: below paper}
@@ -75,12 +77,21 @@ claims:
       - {says: "On two clusters the difference from the Global Detector is not even significant",
          check: "two clusters: Rep-Att over Global Detector", ci_contains: 1.0}
       - {says: "With a 30-s timeout the four-cluster difference lies inside the band around the paper's number",
-         under: "the Global Detector's homing rule", check: "four clusters: Rep-Att over Global Detector",
+         under: "the Global Detector's definition", check: "four clusters: Rep-Att over Global Detector",
          at: choice=timeout_30s, outcome: holds}
-      - {says: "with 120 s it shrinks on both layouts", under: "the Global Detector's homing rule",
+      - {says: "with 120 s it shrinks on both layouts", under: "the Global Detector's definition",
          check: "two clusters: Rep-Att over Global Detector", below_default: [choice=timeout_120s]}
-      - {says: "with 120 s it shrinks on both layouts", under: "the Global Detector's homing rule",
+      - {says: "with 120 s it shrinks on both layouts", under: "the Global Detector's definition",
          check: "four clusters: Rep-Att over Global Detector", below_default: [choice=timeout_120s]}
+      - {says: "inside the band around the paper's number on two clusters (it holds)",
+         under: "the Global Detector's definition", check: "two clusters: Rep-Att over Global Detector",
+         at: choice=target_claims, outcome: holds}
+      - {says: "outside it on four clusters (it differs)", under: "the Global Detector's definition",
+         check: "four clusters: Rep-Att over Global Detector", at: choice=target_claims, outcome: differs}
+      - {says: "is faster", under: "the Global Detector's definition",
+         check: "two clusters: Rep-Att over Global Detector", largest_at: choice=target_claims}
+      - {says: "is faster", under: "the Global Detector's definition",
+         check: "four clusters: Rep-Att over Global Detector", largest_at: choice=target_claims}
   C4:
     title: Noise breaks Q = 1, the filter repairs it, Q = 40 is best
     experiment: exp 2
