@@ -11,11 +11,12 @@ against the rules.
 
 Units: metres, seconds; world frame, the nest at the origin.
 
+Observation: a robot sees the ground targets within V_r; with ``world.target_claims`` (a
+reading of the Global Detector, :func:`claims_target`) the robots in index order each
+claim the nearest target they see, hidden from the robots after them that step.
+
 Requests (a robot's, in this order within one step, robots in index order):
 
-* target claims (:func:`claims_target`, ``world.target_claims``, a reading of the Global
-  Detector): robots in index order each claim the nearest target they see, hidden from
-  the robots after them for that step's observation;
 * pick-up (:func:`pickup_allowed`, :func:`pickup_reach`, :func:`nearest_within`): a
   robot not processing takes the nearest ground target within ``radius +
   pickup_margin + CONTACT_EPS`` of its centre (``controller.pickup_margin``, 0 by default:

@@ -172,13 +172,18 @@ def select(rows, where=None, sel=None) -> list:
     return [r for r in rows or [] if ok(r)]
 
 
-def _side(tables, side: dict):
-    """(rows, reached T90 in s) of one side ``{table, where, sel}``; rows None without the table."""
-    rows = tables.get(side["table"])
+def _pair(tables, part: dict) -> "Pair | str":
+    """Compare the two sides ``a``, ``b`` of ``part`` ({table, where, a, b}) in ``tables``.
+
+    Returns a :class:`Pair`, or the reason it is untested: the table is not run, or a side
+    has too few runs (:func:`compare_pair`).
+    """
+    rows = tables.get(part["table"])
     if rows is None:
-        return None, []
-    chosen = select(rows, side.get("where"), side.get("sel"))
-    return chosen, reached_t90(chosen)
+        return f"not yet run ({part['table']})"
+    where = part.get("where")
+    pair = compare_pair(select(rows, where, part["a"]), select(rows, where, part["b"]))
+    return pair if pair is not None else "fewer than 2 runs reached 90 % (or no variance)"
 
 
 def md_table(header, body) -> list[str]:
@@ -235,16 +240,14 @@ def compare_pair(rows_a, rows_b) -> Pair | None:
     """
     cens = (summarise(rows_a)["n_censored"], summarise(rows_b)["n_censored"])
     if any(cens):
-        (ta, ra), (tb, rb) = survival.observations(rows_a), survival.observations(rows_b)
-        if ta.size < 2 or tb.size < 2 or ra.sum() == 0 or rb.sum() == 0:
+        both = survival.compare_rows(rows_a, rows_b)
+        if both is None or min(both["n"]) < 2 or cens[0] == len(rows_a) or cens[1] == len(rows_b):
             return None
-        cap = float(max(ta[~ra].max(initial=0.0), tb[~rb].max(initial=0.0)))
-        ma, mb = survival.rmst(ta, ra, cap), survival.rmst(tb, rb, cap)
+        ma, mb, lr, cap = both["a"], both["b"], both["logrank"], both["cap"]
         if ma["var"] == 0.0 and mb["var"] == 0.0:
             return None
-        lr = survival.logrank(ta, ra, tb, rb)
-        text = (f"log-rank p = {fmt_p(lr['p'])}, n = {ta.size}/{tb.size}, censored {cens[0]}/{cens[1]} "
-                f"(kept: restricted mean to the cap, {cap:g} s)")
+        text = (f"log-rank p = {fmt_p(lr['p'])}, n = {both['n'][0]}/{both['n'][1]}, censored "
+                f"{cens[0]}/{cens[1]} (kept: restricted mean to the cap, {cap:g} s)")
         logs = tuple((math.log(m["rmst"]), m["var"] / m["rmst"] ** 2) for m in (ma, mb))
         return Pair(survival.rmst_ratio(ma, mb), (lr["p"], lr["p_sooner"], lr["p_later"], text),
                     "restricted mean time", logs, cens)
@@ -307,13 +310,9 @@ def evaluate(spec: dict, tables: dict) -> Check:
         return _within(spec, tables, label, paper)
     if kind == "grows":
         return _grows(spec, tables, label, paper)
-    rows_a, _ = _side(tables, {**spec, "sel": spec["a"]})
-    rows_b, _ = _side(tables, {**spec, "sel": spec["b"]})
-    if rows_a is None or rows_b is None:
-        return _untested(spec, label, paper, f"not yet run ({spec['table']})")
-    pair = compare_pair(rows_a, rows_b)
-    if pair is None:
-        return _untested(spec, label, paper, "fewer than 2 runs reached 90 % (or no variance)")
+    pair = _pair(tables, spec)
+    if isinstance(pair, str):
+        return _untested(spec, label, paper, pair)
     r = pair.ratio
     effect = (r["ratio"], r["lo"], r["hi"])
     if kind == "faster":
@@ -350,14 +349,9 @@ def _grows(spec, tables, label, paper) -> Check:
     """Ratio a / b of ``second`` over that of ``first`` above 1 (delta method on logs, z-test)."""
     logs, cens = [], [0, 0]
     for which in ("first", "second"):
-        part = spec[which]
-        rows_a, _ = _side(tables, {**part, "sel": part["a"]})
-        rows_b, _ = _side(tables, {**part, "sel": part["b"]})
-        if rows_a is None or rows_b is None:
-            return _untested(spec, label, paper, f"not yet run ({part['table']})")
-        pair = compare_pair(rows_a, rows_b)
-        if pair is None:
-            return _untested(spec, label, paper, "fewer than 2 runs reached 90 % (or no variance)")
+        pair = _pair(tables, spec[which])
+        if isinstance(pair, str):
+            return _untested(spec, label, paper, pair)
         logs += list(pair.logs)
         cens = [cens[0] + pair.censored[0], cens[1] + pair.censored[1]]
     rr = ratio_of_ratios(*logs, from_logs=True)

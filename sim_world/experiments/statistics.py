@@ -230,11 +230,9 @@ def compare(rows, a_level, b_level, level_key="algorithm",
             continue
         sa, sb = summarise(ra), summarise(rb)
         mean_a, mean_b, kind, basis = sa["mean_t90"], sb["mean_t90"], "Welch", "mean T90"
-        if (sa["n_censored"] or sb["n_censored"]) and ra and rb:
-            (ta, ea), (tb, eb) = survival.observations(ra), survival.observations(rb)
-            cap = float(max(ta[~ea].max(initial=0.0), tb[~eb].max(initial=0.0)))
-            mean_a, mean_b = survival.rmst(ta, ea, cap)["rmst"], survival.rmst(tb, eb, cap)["rmst"]
-            lr = survival.logrank(ta, ea, tb, eb) if ea.any() or eb.any() else None
+        both = survival.compare_rows(ra, rb) if sa["n_censored"] or sb["n_censored"] else None
+        if both is not None:
+            mean_a, mean_b, lr = both["a"]["rmst"], both["b"]["rmst"], both["logrank"]
             t, p = (lr["z"], lr["p"]) if lr else (None, None)
             kind, basis = "log-rank", "restricted mean"
         else:

@@ -14,6 +14,7 @@ mean towards the fast runs; these estimators keep them.  The "event" of a run is
   Klein and Moeschberger, *Survival Analysis*, section 4.5).
 - :func:`rmst_ratio`: RMST_a / RMST_b with a CI by the delta method on its log (normal).
 - :func:`logrank`: ``scipy.stats.logrank``, two-sided and both one-sided p.
+- :func:`compare_rows`: two sides' result rows by all of these, to the cap of either side.
 
 With no censored run and a cap above every T90, the RMST is the plain mean.
 """
@@ -119,3 +120,18 @@ def logrank(a_times, a_reached, b_times, b_reached) -> dict:
         later = _st.logrank(x, y, alternative="less")
     return {"z": float(two.statistic), "p": float(two.pvalue), "p_sooner": float(sooner.pvalue),
             "p_later": float(later.pvalue)}
+
+
+def compare_rows(rows_a, rows_b) -> dict | None:
+    """Compare two sides' result rows as survival data, to the largest censoring time (the cap).
+
+    Returns ``cap`` (s), ``a`` and ``b`` (:func:`rmst` of each), ``logrank`` (:func:`logrank`,
+    None when no run of either side reached 90 %), ``n`` (runs per side); None when a side
+    has no runs.
+    """
+    if not rows_a or not rows_b:
+        return None
+    (ta, ea), (tb, eb) = observations(rows_a), observations(rows_b)
+    cap = float(max(ta[~ea].max(initial=0.0), tb[~eb].max(initial=0.0)))
+    return {"cap": cap, "a": rmst(ta, ea, cap), "b": rmst(tb, eb, cap), "n": (ta.size, tb.size),
+            "logrank": logrank(ta, ea, tb, eb) if ea.any() or eb.any() else None}
