@@ -86,7 +86,6 @@ class World(NamedTuple):
     fine_id: np.ndarray      # int [m], target index in each slot
     slot_of: np.ndarray      # int [m], slot of each target
     nearest: np.ndarray      # int [n], scratch: nearest visible target of each robot (-1: none)
-    claimed: np.ndarray      # int [n], scratch: targets claimed this step (world.target_claims)
     cos_h: np.ndarray        # float [n], cos(heading), recomputed when a robot drives on a changed heading
     sin_h: np.ndarray        # float [n], sin(heading)
     trig_stale: np.ndarray   # bool [n], the heading changed since cos_h / sin_h were computed
@@ -201,7 +200,6 @@ def make_world(scn, p):
         fine_x=t[fine_id, 0].astype(float).copy() if m else np.zeros(0),
         fine_y=t[fine_id, 1].astype(float).copy() if m else np.zeros(0),
         fine_id=fine_id, slot_of=slot_of, nearest=np.full(n, -1, dtype=np.int64),
-        claimed=np.zeros(n, dtype=np.int64),
         cos_h=np.cos(heading), sin_h=np.sin(heading), trig_stale=np.zeros(n, dtype=np.bool_),
         rg_size=float(rg_size), rg_ncx=rg_ncx,
         rg_ncy=rg_ncy, rg_head=rg_head, rg_next=rg_next, rg_prev=rg_prev, rg_cell=rg_cell,
@@ -257,6 +255,30 @@ def observe_poses(w, obs):
         o_processing[i] = processing[i]
 
 
+@njit
+def nearest_claimed(w, p, o_seen, nearest):
+    """Run the Global Detector's search with ``world.target_claims`` (:func:`sim_world.rules.claims_target`).
+
+    Robots in index order: each sees the nearest ground target not claimed before it this
+    step and, unless processing or full, claims it (hidden by ``alive`` False until the
+    loop ends).  A function of its own, not inlined: the other searches' step loop stays
+    as it was without the option.
+    """
+    claimed = np.empty(w.px.shape[0], dtype=np.int64)
+    k = 0
+    for i in range(w.px.shape[0]):
+        seen, nearest[i] = nearest_target(
+            w.tx, w.ty, w.alive, w.cell_start, w.cell_items, w.near_count, w.cell_size,
+            w.half_x, w.half_y, w.ncx, w.ncy, w.px[i], w.py[i], p.view_range)
+        o_seen[i] = seen_count(seen, p.capacity)
+        if nearest[i] >= 0 and claims_target(True, w.processing[i], w.carried[i], p.capacity):
+            w.alive[nearest[i]] = False
+            claimed[k] = nearest[i]
+            k += 1
+    for j in range(k):                    # back on the ground for the rest of the step
+        w.alive[claimed[j]] = True
+
+
 @njit(inline="always")
 def observe_targets(w, obs, p):
     """Observation part 2: ground targets within V_r, their count and the nearest one's position."""
@@ -269,19 +291,14 @@ def observe_targets(w, obs, p):
         nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
                      w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
                      px, py, view, p.capacity + 1, o_seen, nearest)
+    elif p.target_claims:
+        nearest_claimed(w, p, o_seen, nearest)
     else:
-        claimed = 0                       # targets hidden (alive False) by claims this step
         for i in range(n):
             seen, nearest[i] = nearest_target(
                 tx, ty, w.alive, w.cell_start, w.cell_items, w.near_count, w.cell_size,
                 w.half_x, w.half_y, w.ncx, w.ncy, px[i], py[i], view)
             o_seen[i] = seen_count(seen, p.capacity)
-            if nearest[i] >= 0 and claims_target(p.target_claims, w.processing[i], w.carried[i], p.capacity):
-                w.alive[nearest[i]] = False
-                w.claimed[claimed] = nearest[i]
-                claimed += 1
-        for k in range(claimed):          # back on the ground for the rest of the step
-            w.alive[w.claimed[k]] = True
     for i in range(n):
         b = nearest[i]
         if b >= 0:
