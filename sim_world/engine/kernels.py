@@ -86,6 +86,7 @@ class World(NamedTuple):
     fine_id: np.ndarray      # int [m], target index in each slot
     slot_of: np.ndarray      # int [m], slot of each target
     nearest: np.ndarray      # int [n], scratch: nearest visible target of each robot (-1: none)
+    claimed: np.ndarray      # int [n], scratch: targets claimed this step (world.target_claims)
     cos_h: np.ndarray        # float [n], cos(heading), recomputed when a robot drives on a changed heading
     sin_h: np.ndarray        # float [n], sin(heading)
     trig_stale: np.ndarray   # bool [n], the heading changed since cos_h / sin_h were computed
@@ -200,6 +201,7 @@ def make_world(scn, p):
         fine_x=t[fine_id, 0].astype(float).copy() if m else np.zeros(0),
         fine_y=t[fine_id, 1].astype(float).copy() if m else np.zeros(0),
         fine_id=fine_id, slot_of=slot_of, nearest=np.full(n, -1, dtype=np.int64),
+        claimed=np.zeros(n, dtype=np.int64),
         cos_h=np.cos(heading), sin_h=np.sin(heading), trig_stale=np.zeros(n, dtype=np.bool_),
         rg_size=float(rg_size), rg_ncx=rg_ncx,
         rg_ncy=rg_ncy, rg_head=rg_head, rg_next=rg_next, rg_prev=rg_prev, rg_cell=rg_cell,
@@ -261,10 +263,10 @@ def nearest_claimed(w, p, o_seen, nearest):
 
     Robots in index order: each sees the nearest ground target not claimed before it this
     step and, unless processing or full, claims it (hidden by ``alive`` False until the
-    loop ends).  A function of its own, not inlined: the other searches' step loop stays
-    as it was without the option.
+    loop ends; ``w.claimed`` holds them).  A function of its own, not inlined: the other
+    searches' step loop stays as it was without the option.
     """
-    claimed = np.empty(w.px.shape[0], dtype=np.int64)
+    claimed = w.claimed
     k = 0
     for i in range(w.px.shape[0]):
         seen, nearest[i] = nearest_target(
