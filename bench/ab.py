@@ -22,7 +22,9 @@ Order: first the cold start (empty cache, the first ``repatt-sim --json`` of the
 the process's whole wall time) ``--cold-rounds`` times, revisions alternating; then one
 warm-up run of every case per revision (compiles or loads the case's kernels); then
 ``--rounds`` rounds, in each of which every case runs each of ``--seeds`` seeds on every
-revision in turn (A B C, A B C, ...; the same seeds for every revision).  A case's sample
+revision in turn, the order rotated by one each round and each seed (A B C, B C A, C A B,
+...; the same seeds for every revision): a revision run in the same slot every time read
+4-6 % slower than its own copy in the first slot, so no revision keeps a slot.  A case's sample
 of one round is its real-time factor over the round's seeds: total simulated seconds /
 total engine wall seconds (``wall_time`` of ``repatt-sim --json``: the stepping only,
 not the process start).
@@ -220,6 +222,12 @@ def _say(quiet: bool, text: str) -> None:
         print(text, file=sys.stderr, flush=True)
 
 
+def rotated(items: list, k: int) -> list:
+    """Return ``items`` rotated left by ``k`` (k = 1: B C A): the order of the k-th turn."""
+    k %= max(len(items), 1)
+    return items[k:] + items[:k]
+
+
 def measure(revs: list, cases: list, rounds: int, seeds: list, cold_rounds: int, quiet: bool) -> dict:
     """Return the samples per case and revision name (the module docstring gives the order)."""
     samples = {c: {r.name: [] for r in revs if r.has(c)} for c in cases}
@@ -236,17 +244,19 @@ def measure(revs: list, cases: list, rounds: int, seeds: list, cold_rounds: int,
             if r.has(c):
                 r.run(CASES[c][0] + ["--seed", "0"])     # warm-up: compile or load this case's kernels
         _say(quiet, f"  warmed {c}")
+    turn = 0
     for k in range(rounds):
         for c in timed:
             sim = {r.name: 0.0 for r in revs}
             wall = {r.name: 0.0 for r in revs}
             for seed in seeds:
-                for r in revs:
+                for r in rotated(revs, turn):
                     if not r.has(c):
                         continue
                     res, _ = r.run(CASES[c][0] + ["--seed", str(seed)])
                     sim[r.name] += res["sim_time"]
                     wall[r.name] += res["wall_time"]
+                turn += 1
             for name in samples[c]:
                 samples[c][name].append(sim[name] / wall[name])
             line = ", ".join(f"{n} {v[-1]:,.0f}x" for n, v in samples[c].items())

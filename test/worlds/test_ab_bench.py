@@ -87,3 +87,16 @@ def test_a_bad_revision_or_case_is_one_line_and_exit_2(tmp_path):
     assert proc.stderr.strip().count("\n") == 0 and "no-such-revision-xyz" in proc.stderr
     proc = _ab("HEAD", "--cases", "nonsense")
     assert proc.returncode == 2 and "nonsense" in proc.stderr
+
+
+def test_the_order_rotates_so_no_revision_keeps_a_slot():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("ab", AB)
+    ab = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ab)
+    revs = ["A", "B", "C"]
+    orders = [ab.rotated(revs, k) for k in range(3)]
+    assert orders == [["A", "B", "C"], ["B", "C", "A"], ["C", "A", "B"]]
+    for slot in range(3):                       # over three turns each revision has each slot once
+        assert sorted(o[slot] for o in orders) == revs
+    assert ab.rotated(revs, 4) == ["B", "C", "A"] and ab.rotated([], 2) == []
