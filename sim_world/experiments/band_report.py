@@ -16,7 +16,7 @@ import numpy as np
 from scipy import stats as sps
 
 from sim_world.experiments.report import _get, _save, _table
-from sim_world.experiments.statistics import ordered_levels
+from sim_world.experiments.statistics import check_one_cell, ordered_levels
 
 
 def _band_columns(rows):
@@ -44,6 +44,7 @@ def band_stats(rows, level_key="algorithm"):
     out = {}
     for level in ordered_levels([r[level_key] for r in rows]):
         sel = [r for r in rows if r[level_key] == level]
+        check_one_cell(sel, f"{level_key}={level}")   # a level is one cell: never pool several
         out[level] = {}
         for c in cols:
             x = np.array([float(r[c]) for r in sel])

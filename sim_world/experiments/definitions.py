@@ -204,6 +204,12 @@ def available() -> list[str]:
     return sorted(p.stem for p in experiments_dir().glob("*.yaml"))
 
 
+#: Columns of a results table named otherwise than their parameter: a list axis may use
+#: either name (``world_size: [50, 100]`` is ``world.size: [50, 100]``, its column stays
+#: ``world_size``).  Every other column is a parameter's short name (``robots``, ``queue``).
+COLUMN_PARAMS = {"world_size": "world.size"}
+
+
 def _normalise_axis(name, spec, source):
     if name == "platform":                 # levels name where a cell runs; they set no parameter
         from sim_world.experiments.platforms import PLATFORMS
@@ -214,7 +220,8 @@ def _normalise_axis(name, spec, source):
                              f" (got {', '.join(bad) or 'none'})")
         return {v: {} for v in levels}
     if isinstance(spec, list):
-        return {str(v): {name: v} for v in spec}
+        key = COLUMN_PARAMS.get(name, name)
+        return {str(v): {key: v} for v in spec}
     if isinstance(spec, dict):
         out = {}
         for level, ov in spec.items():

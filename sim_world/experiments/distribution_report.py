@@ -19,12 +19,12 @@ import numpy as np
 from scipy import stats as sps
 
 from sim_world.experiments.report import _get, _save, _table
-from sim_world.experiments.statistics import axis_columns, ordered_levels
+from sim_world.experiments.statistics import axis_columns, check_one_cell, ordered_levels
 
 
 def level_key(rows) -> str:
     """Return the axis compared: ``platform`` where the rows ran on more than one, else the first axis."""
-    axes = axis_columns(rows)
+    axes = [a for a in axis_columns(rows) if a not in ("distribution", "world_size")]
     return axes[0] if axes else "variant"
 
 
@@ -75,7 +75,8 @@ def write_distribution_report(name, rows, out_dir, definition=None, meta=None,
     levels = ordered_levels([r.get(key) for r in rows])
     label = f"T{round(100 * goal_fraction)}"
     data, cens = {}, {}
-    for lvl in levels:
+    for lvl in levels:      # a level is one cell of the definition: refuse to pool several
+        check_one_cell([r for r in rows if r.get(key) == lvl], f"{key}={lvl}")
         data[lvl], cens[lvl] = times(rows, key, lvl)
     lines = [f"# Experiment {name}", ""]
     desc = _get(definition, "description")

@@ -31,7 +31,7 @@ import matplotlib
 from matplotlib.figure import Figure
 
 from sim_world.experiments.statistics import (
-    axis_columns, cell_stats, compare, group_rows, is_q_level, normalise, number,
+    axis_columns, cell_stats, check_one_cell, compare, group_rows, is_q_level, normalise, number,
     ordered_levels, q_value, restricted_mean, same, summarise)
 
 DEFAULT_PAIRS = (("rep_att", "random_walk"), ("rep_att", "repeller"))
@@ -73,7 +73,12 @@ def _table(header, body) -> list[str]:
 
 
 def _level_key(rows) -> str:
-    axes = axis_columns(rows)
+    """Return the axis whose levels a report compares: ``algorithm``, else the first other axis.
+
+    The distribution and the world size are never the level axis (every table has them as
+    its x groups); without another axis the levels are the variants.
+    """
+    axes = [a for a in axis_columns(rows) if a not in MATCH]
     if "algorithm" in axes:
         return "algorithm"
     others = [a for a in axes if a not in ("q",)]
@@ -364,8 +369,10 @@ class _Cells:
         rows = list(rows)
         level_key = _level_key(rows)
         reference = _get(definition, "reference") or "random_walk"
-        other_axes = [a for a in axis_columns(rows) if a != level_key]
+        other_axes = [a for a in axis_columns(rows) if a != level_key and a not in MATCH]
         group_by = ("distribution", "world_size", *other_axes, level_key)
+        for key, members in group_rows(rows, group_by):   # one cell of the definition each
+            check_one_cell(members, ", ".join(f"{k}={v}" for k, v in zip(group_by, key)))
         stats = normalise(cell_stats(rows, group_by), reference, level_key, MATCH)
         _add_restricted(stats, rows, group_by, reference, level_key, _get(definition, "time_cap"))
         levels = ordered_levels([r.get(level_key) for r in rows])

@@ -100,16 +100,66 @@ def is_q_level(level) -> bool:
     return level is not None and bool(_Q_LEVEL.match(str(level).strip()))
 
 
+def cell_levels(row) -> dict:
+    """``{axis: level}`` of a row, read from its ``cell`` key (``"robots=6|queue=1"``).
+
+    The key is what the definition wrote for the row's cell (every axis, in the definition's
+    order), so it names the cell even where an axis shares its name with a table column
+    (``robots``, ``queue``, ``distribution``, ...) whose value the run's result sets.  An
+    empty key (a definition without axes) has no levels.
+    """
+    key = row.get("cell") or ""
+    return dict(part.partition("=")[::2] for part in key.split("|") if part)
+
+
 def axis_columns(rows) -> list[str]:
-    """Experiment-axis columns of ``rows`` (non-standard columns, first-seen order)."""
+    """Experiment-axis columns of ``rows``, in the definition's order.
+
+    The axes of each row's cell key (:func:`cell_levels`), also those named like a standard
+    column (``robots: [6, 12]``), then any other non-standard column (a table made by hand
+    may have no cell key).  ``platform`` comes first where the rows ran on more than one
+    platform.
+    """
     seen: list[str] = []
     for row in rows:
-        for key in row:
-            if key not in STANDARD_COLUMNS and key not in seen and key is not None:
-                seen.append(key)
+        for name in [*cell_levels(row), *(k for k in row if k not in STANDARD_COLUMNS)]:
+            if name is not None and name not in seen:
+                seen.append(name)
     if len({row.get("platform") or "engine" for row in rows}) > 1:
-        seen.insert(0, "platform")     # an axis where the rows ran on more than one platform
+        seen = ["platform"] + [a for a in seen if a != "platform"]
     return seen
+
+
+class PooledCellError(ValueError):
+    """Rows of more than one cell or resolved configuration would be summarised as one."""
+
+
+def check_one_cell(members, label: str) -> None:
+    """Refuse (:class:`PooledCellError`, one line) a group holding rows of several cells or configurations.
+
+    ``members``: the rows of one report cell; ``label``: how the report names that cell.  Rows
+    of several cell keys are named by the axes whose levels differ; rows of several config
+    hashes by the table columns that differ, else by the commits they ran at.
+    """
+    keys = sorted({r.get("cell") for r in members if r.get("cell") is not None})
+    hashes = sorted({r.get("config_hash") for r in members if r.get("config_hash")})
+    if len(keys) <= 1 and len(hashes) <= 1:
+        return
+    if len(keys) > 1:
+        levels = [cell_levels({"cell": k}) for k in keys]
+        differ = [a for a in dict.fromkeys(a for lv in levels for a in lv)
+                  if len({lv.get(a) for lv in levels}) > 1]
+        what = (f"cells {', '.join(keys)} (levels of {', '.join(differ)} differ, their values "
+                "in the table do not)")
+    else:
+        skip = {"rep", "seed", "t90", "censored", "delivered", "sim_time", "wall_time",
+                "real_time_factor", "config_hash", "tree_clean"}
+        cols = [c for c in dict.fromkeys(k for r in members for k in r)
+                if c not in skip and len({str(r.get(c)) for r in members}) > 1]
+        detail = "; ".join(f"{c}: {', '.join(sorted({str(r.get(c)) for r in members}))}"
+                           for c in cols) or "no column of the table (parameters it does not hold)"
+        what = f"{len(hashes)} configurations (config_hash {', '.join(hashes)}) that differ in {detail}"
+    raise PooledCellError(f"cell {label}: its rows are of {what}; refusing to pool them")
 
 
 def ordered_levels(values) -> list:
