@@ -28,7 +28,7 @@ $(STAMP): requirements.txt requirements-ros.txt requirements-dev.txt setup.py se
 # The main job: the paper scenario (config/scenarios/paper.yaml: 36 robots, 200 targets,
 # two clusters, Rep-Att, idealised communication, 50 m world, seed 1, cap 3000 s) on the
 # ROS 2 stack: the pybullet world node and 36 lockstep controller nodes composed in one
-# process, their messages on the in-process bus (repatt_ros/ros/local_bus.py; DDS stays on
+# process, their messages on the in-process bus (repatt_ros/ros/wire/local_bus.py; DDS stays on
 # loopback for any outside listener), to T90 (the wall time it takes: docs/performance.md),
 # writing runs/latest/run.mcap, summary.json and snapshot.png.
 run: setup

@@ -69,13 +69,13 @@ setup(
     entry_points={
         "console_scripts": [
             "repatt-sim = sim_world.cli:main",
-            "repatt-experiments = sim_world.experiments.cli:main",
+            "repatt-experiments = repatt_ros.tools.experiments.cli:main",
             "controller_node = repatt_ros.ros.controller_node:main",
             "repatt-swarm = repatt_ros.tools.swarm:main",
             "repatt-turtlebot2 = repatt_ros.tools.turtlebot2:main",
             "world_node = repatt_ros.ros.world_node:main",
-            "repatt-fit-sound = repatt_ros.tools.fit_sound_cli:main",
-            "repatt-replay = repatt_ros.tools.replay_cli:main",
+            "repatt-fit-sound = repatt_ros.tools.sound_fit.cli:main",
+            "repatt-replay = repatt_ros.tools.replay.cli:main",
             "kobuki_bridge = repatt_ros.ros.kobuki_bridge:main",
             "mic_driver_node = repatt_ros.ros.mic_driver_node:main",
             "repatt-mic = repatt_ros.tools.mic_cli:main",

@@ -150,7 +150,7 @@ def live_tick(robots: int, ticks: int = 300) -> dict:
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
     from repatt_ros.ros.world_node import WorldNode
-    from repatt_ros.tools.live_view import LIVE_PERIOD_S, LiveView
+    from repatt_ros.tools.live.view import LIVE_PERIOD_S, LiveView
     rclpy.init()
     out = {"robots": robots, "period_s": LIVE_PERIOD_S}
     try:
@@ -301,7 +301,7 @@ def rclpy_message(n: int = 20000) -> dict:
         end = time.time() + 10
         while pub.get_subscription_count() < 1 and time.time() < end:
             ex.spin_once(timeout_sec=0.05)
-        from repatt_ros.ros import cdr
+        from repatt_ros.ros.wire import cdr
         t0 = time.perf_counter()
         sent = 0
         while sent < n:

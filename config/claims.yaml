@@ -1,8 +1,8 @@
 # The paper's claims as its text states them (issue 12), the numbers they quote and the
 # explanation of any difference; read by `repatt-experiments reproduce`
-# (sim_world/experiments/reproduction.py), which computes the project's numbers, tests
+# (repatt_ros/tools/experiments/reproduction/report.py), which computes the project's numbers, tests
 # and verdicts from the committed tables. The checks themselves are code
-# (sim_world/experiments/reproduction_claims.py); the numbers they compare with are here.
+# (repatt_ros/tools/experiments/reproduction/claims.py); the numbers they compare with are here.
 # `tolerance`: per number the paper quotes, the relative band a value check allows around
 # it (0.10: the ratio within +-10 % of the paper's); a number without one gets 0.10.
 claims:

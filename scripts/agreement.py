@@ -17,7 +17,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sim_world.experiments.cli import main as experiments
+from repatt_ros.tools.experiments.cli import main as experiments
 
 DEFINITIONS = {"reduced": "agreement", "paper": "agreement_paper"}
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sim_world.experiments.cli import main as experiments
+from repatt_ros.tools.experiments.cli import main as experiments
 
 NAME, OUT, ENGINE = "exp5_source_localisation", "reports/exp5_ros", "reports/exp5_source_localisation"
 

@@ -8,9 +8,9 @@
 Records a small lockstep run with ``repatt-swarm --record`` (unless ``--log`` gives one),
 copies it into ``--chunk-size``-byte chunks (so that a damaged chunk is a small part of the
 log), then applies ``--cases`` damages (one each, kinds dealt round-robin:
-:data:`repatt_ros.tools.mcap.damage.KINDS`), reads each damaged copy with the project's
+:data:`repatt_ros.tools.mcap_fuzz.KINDS`), reads each damaged copy with the project's
 reader and runs ``repatt-replay summary`` and ``check`` on it (``render``, ``play`` and
-``repatt-fit-sound`` on every N-th case), in this process (:mod:`repatt_ros.tools.mcap.damage`).
+``repatt-fit-sound`` on every N-th case), in this process (:mod:`repatt_ros.tools.mcap_fuzz`).
 Prints per damage kind the cases, messages recovered (each byte-identical to the undamaged
 log's), lost, misreads (must be 0) and tracebacks (must be 0); ``--json``: one JSON object
 with the command, seed, commit and wall time.  Exit status 1 when a misread, a traceback or
@@ -87,7 +87,7 @@ def main(argv=None) -> int:
     if args.cases < 1:
         ap.error("--cases must be >= 1")
     os.environ.setdefault("MPLBACKEND", "Agg")
-    from repatt_ros.tools.mcap.damage import fuzz
+    from repatt_ros.tools.mcap_fuzz import fuzz
     t0 = time.perf_counter()
     commit = _commit()                    # at the start: the code that runs
     with tempfile.TemporaryDirectory(prefix="fuzz-logs-") as tmp:

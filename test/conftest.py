@@ -1,7 +1,7 @@
 """Shared fixtures and the layer markers; every process the tests start keeps DDS on loopback.
 
 Each folder of ``test/`` is one layer and gets its marker (registered in setup.cfg):
-``core``, ``worlds``, ``experiments``, ``ros``, ``e2e``.  ``make test-core`` runs
+``core``, ``worlds``, ``tools``, ``ros``, ``e2e``.  ``make test-core`` runs
 ``-m core`` alone (no ROS).  Plain helper functions are in ``helpers.py``.
 """
 import os
@@ -16,7 +16,7 @@ import pytest  # noqa: E402
 
 from repatt_ros.core.params import load_params  # noqa: E402
 
-LAYERS = ("core", "worlds", "experiments", "ros", "e2e")
+LAYERS = ("core", "worlds", "tools", "ros", "e2e")
 #: the ament_python template's linter tests, at the top of test/ as the template has them
 #: (marked ``linter`` and ``flake8`` / ``pep257`` by the files themselves)
 LINTER_TESTS = ("test_flake8.py", "test_pep257.py")

@@ -119,7 +119,7 @@ def assert_engine_matches_reference(p, seed: int, steps: int) -> None:
 
 def observation_messages(obs, i: int, time, velocity: tuple[float, float, float],
                          lockstep: bool = True, odom=None) -> list:
-    """Test-only: the rclpy-message twin of :func:`repatt_ros.ros.protocol.observation_cdr`.
+    """Test-only: the rclpy-message twin of :func:`repatt_ros.ros.wire.protocol.observation_cdr`.
 
     Return robot ``i``'s messages of one observation, [(topic, message), ...].
 
@@ -131,7 +131,7 @@ def observation_messages(obs, i: int, time, velocity: tuple[float, float, float]
     ``odom``: a reused Odometry to fill (``encode_odometry``; a new one has robot i's
     frames ``robot_<i>/odom``, ``robot_<i>/base_link``, and so have the targets).
     """
-    from repatt_ros.ros import protocol as itf
+    from repatt_ros.ros.wire import protocol as itf
     if odom is None:
         odom = itf.new_odometry(itf.robot_frame_prefix(i))
     out = [(itf.MIC_REPULSION, itf.encode_mic(obs.intensity[i, 0])),
@@ -148,7 +148,7 @@ def observation_messages(obs, i: int, time, velocity: tuple[float, float, float]
 
 def new_outputs() -> dict:
     """Test-only: one message of each of ``OUTPUTS``, to fill with :func:`encode_decision` and reuse."""
-    from repatt_ros.ros import protocol as itf
+    from repatt_ros.ros.wire import protocol as itf
     every = itf.message_types()
     return {t: every[t]() for t in itf.OUTPUTS}
 
@@ -159,7 +159,7 @@ def encode_decision(d, msgs: dict | None = None) -> dict:
     A :class:`repatt_ros.core.robot_controller.Decision`; fills ``msgs`` (from :func:`new_outputs`) or new
     ones.
     """
-    from repatt_ros.ros import protocol as itf
+    from repatt_ros.ros.wire import protocol as itf
     msgs = new_outputs() if msgs is None else msgs
     itf.encode_cmd_vel(d.linear, d.angular, msgs[itf.CMD_VEL])
     itf.encode_flags(d.speaker, msgs[itf.SPEAKER])

@@ -3,7 +3,7 @@ description: >
   The precision run of the reproduction report (issue 25): the cells of every check of
   C1-C6 that is "not shown" at the paper's 30 repetitions, run again on new seeds with
   the repetitions that give each check 80 % power (at the paper's effect where it states
-  one, else at the effect observed in the 30-run tables; sim_world/experiments/power.py).
+  one, else at the effect observed in the 30-run tables; repatt_ros/tools/experiments/stats/power.py).
   REPRODUCTION.md evaluates each such check on the first n80 repetitions of its cells and
   gives that verdict in a second column; the paper's n stays the headline. repetitions is
   the largest n80 (82, C1 uniform against Repeller, computed from the tables committed at

@@ -73,7 +73,7 @@ def compose(robots, values: dict, batch: bool = True) -> list:
     ``batch``: their cores step in one call (:class:`repatt_ros.ros.controller_batch.LockstepBatch`).
     """
     from rclpy.parameter import Parameter
-    from repatt_ros.ros import protocol as itf
+    from repatt_ros.ros.wire import protocol as itf
     from repatt_ros.ros.controller_node import ControllerNode
     nodes = []
     for i in robots:

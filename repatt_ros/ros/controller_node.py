@@ -6,19 +6,19 @@ Subscribes to the robot's sensor topics, keeps the latest of each, and on every
 lockstep nodes composed in one process step their cores in one call instead,
 :mod:`repatt_ros.ros.controller_batch`, with the same decisions),
 then publishes ``cmd_vel``, ``speaker``,
-``state`` and ``requests`` (see :mod:`repatt_ros.ros.protocol`).  Positions given to
+``state`` and ``requests`` (see :mod:`repatt_ros.ros.wire.protocol`).  Positions given to
 the core are relative to the nest (``nest_x``, ``nest_y`` in odom).  A watchdog
 publishes a zero ``cmd_vel`` when no odometry arrived for ``watchdog_timeout``
 seconds, as the Kobuki driver does for commands.
 
 With the parameter ``lockstep`` (default false) the node steps instead once it has
 received, since its previous step, one message on each per-step input topic
-(:data:`repatt_ros.ros.protocol.INPUTS`, in any order: a count barrier,
-:class:`repatt_ros.ros.lockstep.InputCounter`, for the world node's lockstep mode, whatever
+(:data:`repatt_ros.ros.wire.protocol.INPUTS`, in any order: a count barrier,
+:class:`repatt_ros.ros.wire.lockstep.InputCounter`, for the world node's lockstep mode, whatever
 order DDS delivers the topics in); the watchdog is then off, since silence means the
 world is paused, and an extra cmd_vel would break the world's barrier.  Messages are
-decoded and encoded by :mod:`repatt_ros.ros.protocol` (the functions ``repatt-replay
-check`` decodes a log with), as CDR bytes (:mod:`repatt_ros.ros.cdr`: subscriptions with
+decoded and encoded by :mod:`repatt_ros.ros.wire.protocol` (the functions ``repatt-replay
+check`` decodes a log with), as CDR bytes (:mod:`repatt_ros.ros.wire.cdr`: subscriptions with
 ``raw=True``, bytes published; the same messages on the wire as any driver's, at a
 fraction of the cost of rclpy message objects).  Bytes that are not the topic's type
 are dropped and counted like a bad value.
@@ -31,7 +31,7 @@ range); a bad value is refused with a message naming it.  robot_id, seed, nest_x
 nest_y and lockstep are read-only; a change of a Rep-Att key restarts the controller
 on the new values, a change of the walls or the watchdog applies at once.
 
-Input checks (:mod:`repatt_ros.ros.input_checks`, through :func:`repatt_ros.ros.protocol.feed`):
+Input checks (:mod:`repatt_ros.ros.wire.input_checks`, through :func:`repatt_ros.ros.wire.protocol.feed`):
 a non-finite or negative microphone intensity, a non-finite odometry pose and an unknown
 bumper code are dropped and counted, never handed to the core, which keeps its last valid
 value.  In lockstep a dropped message still counts for the barrier, so the step goes on
@@ -60,13 +60,13 @@ import time
 from repatt_ros.core.params import apply_overrides, load_params, ParamError
 from repatt_ros.core.robot_controller import RobotController
 from repatt_ros.core.virtual_walls import PARAMETERS as WALL_PARAMETERS, walls_from_settings
-from repatt_ros.ros import bus_values, cdr, protocol as itf
-from repatt_ros.ros.cdr import CdrError
 from repatt_ros.ros.diagnostics import Every, NodeDiagnostics
-from repatt_ros.ros.input_checks import DropCounts
-from repatt_ros.ros.local_bus import OutsideListeners
-from repatt_ros.ros.lockstep import InputCounter
 from repatt_ros.ros.node_params import CONTROLLER_KEYS, SchemaNode
+from repatt_ros.ros.wire import bus_values, cdr, protocol as itf
+from repatt_ros.ros.wire.cdr import CdrError
+from repatt_ros.ros.wire.input_checks import DropCounts
+from repatt_ros.ros.wire.local_bus import OutsideListeners
+from repatt_ros.ros.wire.lockstep import InputCounter
 
 #: the per-step input topics whose messages the lockstep barrier counts (the protocol's)
 LOCKSTEP_INPUTS = itf.LOCKSTEP_INPUTS
@@ -234,7 +234,7 @@ class ControllerNode(SchemaNode):
 
     # --- outputs -----------------------------------------------------------
     def _publish(self, d):
-        """Publish the four outputs of decision ``d``, in :data:`repatt_ros.ros.protocol.OUTPUTS` order."""
+        """Publish the four outputs of decision ``d``, in :data:`protocol.OUTPUTS` order."""
         tap, bus, names = self.tap, self.bus, self._names
         outside = self.outside.listened() if bus is not None else None
         if bus is not None:                         # the world takes the decoded values by the bus

@@ -13,7 +13,7 @@ key                value
 steps              control steps (controller) or world steps so far
 step_rate_hz       steps per second of the node's time base over the last period
 wall_step_rate_hz  steps per second of wall time over the last period
-dropped_total      input messages dropped by the checks (:mod:`repatt_ros.ros.input_checks`)
+dropped_total      input messages dropped by the checks (:mod:`repatt_ros.ros.wire.input_checks`)
 dropped/<topic>    the same per input topic (``dropped/mic/repulsion`` ...)
 laggards           world node: the robots the lockstep barrier waits for, with their topics
                    (``robot_1: cmd_vel, state``), "" when none
@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import time
 
-from repatt_ros.ros.protocol import DIAGNOSTICS_TOPIC, QOS_DEPTH
+from repatt_ros.ros.wire.protocol import DIAGNOSTICS_TOPIC, QOS_DEPTH
 
 #: diagnostic_msgs/DiagnosticStatus levels
 OK, WARN, ERROR = 0, 1, 2

@@ -3,7 +3,7 @@
 On a Turtlebot2 the Kobuki driver (``kobuki_node``, executable ``kobuki_ros_node``)
 listens on ``commands/velocity`` and publishes ``events/bumper``
 (``kobuki_ros_interfaces/msg/BumperEvent``) and ``odom``.  This node connects
-them to one controller_node (see :mod:`repatt_ros.ros.protocol`):
+them to one controller_node (see :mod:`repatt_ros.ros.wire.protocol`):
 
 ============================ ============================ ===================================
 from                         to                           how
@@ -23,7 +23,7 @@ one: one line naming it, exit status 2) and read-only afterwards.
 ``kobuki_ros_interfaces`` is imported only by :func:`main`; without it the node says so
 in one line and exits with status 1.
 
-Input checks (:mod:`repatt_ros.ros.input_checks`): a BumperEvent with an unknown code and
+Input checks (:mod:`repatt_ros.ros.wire.input_checks`): a BumperEvent with an unknown code and
 an odometry message with a non-finite pose are dropped and counted (:attr:`KobukiBridge.drops`,
 per input topic parameter ``kobuki_bumper`` / ``kobuki_odom``), and the counts go out on
 ``/diagnostics`` once a second of the node's clock (:mod:`repatt_ros.ros.diagnostics`).
@@ -48,10 +48,10 @@ from std_msgs.msg import UInt8MultiArray
 
 from repatt_ros.common.messages import message_class
 from repatt_ros.core.params import ParamError
-from repatt_ros.ros import protocol as itf
 from repatt_ros.ros.diagnostics import NodeDiagnostics
-from repatt_ros.ros.input_checks import bumper_ok, DropCounts, pose_ok
 from repatt_ros.ros.node_params import SchemaNode
+from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire.input_checks import bumper_ok, DropCounts, pose_ok
 
 NODE_NAME = "kobuki_bridge"
 KOBUKI_PACKAGE = "kobuki_ros_interfaces"

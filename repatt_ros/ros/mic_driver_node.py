@@ -20,7 +20,7 @@ level and sums sources, which holds for amplitudes, not decibels.  Clipped
 periods are logged as warnings (throttled) and counted (``clipped_periods``,
 ``silent_periods``; input overflows of the device in ``overflows``).
 
-Input checks (:mod:`repatt_ros.ros.input_checks`): a reading whose intensity or band
+Input checks (:mod:`repatt_ros.ros.wire.input_checks`): a reading whose intensity or band
 intensity is not finite (a float WAV with NaN or inf samples, a broken driver) is dropped and
 counted (:attr:`MicDriverNode.drops`), never published; the counts go out on
 ``/diagnostics`` once a second of the node's clock (:mod:`repatt_ros.ros.diagnostics`).
@@ -52,10 +52,10 @@ from std_msgs.msg import Float32
 
 from repatt_ros.core import mic_analysis as ma
 from repatt_ros.core.params import ParamError
-from repatt_ros.ros import protocol as itf
 from repatt_ros.ros.diagnostics import NodeDiagnostics
-from repatt_ros.ros.input_checks import DropCounts, mic_ok
 from repatt_ros.ros.node_params import MIC_BANDS as BAND_PARAMS, SchemaNode
+from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire.input_checks import DropCounts, mic_ok
 
 MIC_INTENSITY = "mic/intensity"
 MIC_INTENSITY_DB = "mic/intensity_db"

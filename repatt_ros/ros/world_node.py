@@ -1,7 +1,7 @@
 """world_node: the pybullet arena (:class:`sim_world.bullet.world.BulletWorld`) as a ROS 2 node.
 
 Every control step the node publishes, per robot i under ``/robot_<i>/`` (see
-:mod:`repatt_ros.ros.protocol`): ``mic/repulsion``, ``mic/attraction``, ``bumper``,
+:mod:`repatt_ros.ros.wire.protocol`): ``mic/repulsion``, ``mic/attraction``, ``bumper``,
 ``targets`` (in ``robot_<i>/base_link``), ``carried``, ``processing`` and, last, ``odom``
 (frame ``robot_<i>/odom``, which coincides with the world frame ``world``, nest at the
 origin; child ``robot_<i>/base_link``; stamps are sim time); then ``/clock`` and
@@ -13,10 +13,10 @@ sources) also go out once, at construction, on ``/world/arena_markers``, transie
 so a viewer that connects late gets them.  It subscribes to every robot's ``cmd_vel``,
 ``speaker``, ``state`` and ``requests`` and turns them into the
 :class:`repatt_ros.core.policy.Command` of :meth:`BulletWorld.step`.  Every message is
-encoded and decoded by :mod:`repatt_ros.ros.protocol`, the per-step ones as CDR bytes
-(:mod:`repatt_ros.ros.cdr`: published as bytes, subscribed with ``raw=True``; the same messages
+encoded and decoded by :mod:`repatt_ros.ros.wire.protocol`, the per-step ones as CDR bytes
+(:mod:`repatt_ros.ros.wire.cdr`: published as bytes, subscribed with ``raw=True``; the same messages
 on the wire, without building rclpy message objects); the node composes the world, the
-barrier (:mod:`repatt_ros.ros.lockstep`), the codec and the markers.
+barrier (:mod:`repatt_ros.ros.wire.lockstep`), the codec and the markers.
 
 Lockstep (parameter ``lockstep``, default true)
 ===============================================
@@ -87,13 +87,13 @@ from visualization_msgs.msg import MarkerArray
 
 from repatt_ros.core.params import apply_overrides, load_params, ParamError, parse_override, state_colors
 from repatt_ros.core.policy import make_command
-from repatt_ros.ros import bus_values, cdr, protocol as itf
 from repatt_ros.ros.cmd_vel_watchdog import CmdVelWatchdog  # noqa: F401 - part of the node's API
 from repatt_ros.ros.diagnostics import DiagnosticsCollector, Every, NodeDiagnostics
-from repatt_ros.ros.local_bus import OutsideListeners
-from repatt_ros.ros.lockstep import CommandBarrier, describe_laggards, LockstepTimeout
 from repatt_ros.ros.markers import static_markers, world_markers
 from repatt_ros.ros.node_params import SchemaNode, WORLD_KEYS
+from repatt_ros.ros.wire import bus_values, cdr, protocol as itf
+from repatt_ros.ros.wire.local_bus import OutsideListeners
+from repatt_ros.ros.wire.lockstep import CommandBarrier, describe_laggards, LockstepTimeout
 from sim_world.bullet.world import BulletWorld
 
 #: the world's side of the protocol: it publishes every robot's inputs and subscribes to its
@@ -153,7 +153,7 @@ class WorldNode(SchemaNode):
         for i in range(n):
             self.pubs.append({t: self.create_publisher(m, itf.robot_topic(i, t), qos)
                               for t, m in zip(OUTPUTS, OUTPUT_TYPES)})
-            self.subs.append({t: self.create_subscription(      # CDR bytes (repatt_ros.ros.cdr)
+            self.subs.append({t: self.create_subscription(      # CDR bytes (repatt_ros.ros.wire.cdr)
                 m, itf.robot_topic(i, t), lambda msg, i=i, t=t: self._on_command(i, t, msg), qos,
                 raw=True) for t, m in zip(INPUTS, INPUT_TYPES)})
         types = itf.WORLD_TYPES
@@ -250,7 +250,7 @@ class WorldNode(SchemaNode):
     def attach_local(self, i: int, controller, bus) -> None:
         """Exchange robot ``i``'s messages with ``controller`` (a node of this process) through ``bus``.
 
-        ``bus``: a :class:`repatt_ros.ros.local_bus.LocalBus`.  The world's DDS subscriptions
+        ``bus``: a :class:`repatt_ros.ros.wire.local_bus.LocalBus`.  The world's DDS subscriptions
         to robot i's commands and the controller's to its inputs are replaced by the bus's
         deliveries; each side still publishes on DDS whenever a subscriber outside the
         process listens.  A step whose commands came by the bus is started from the
@@ -428,7 +428,7 @@ class WorldNode(SchemaNode):
         return itf.stamp(self.world.steps * self.dt)
 
     def _publish_observation(self) -> None:
-        """Every robot's observation (:func:`repatt_ros.ros.protocol.observation_messages`).
+        """Every robot's observation (:func:`repatt_ros.ros.wire.protocol.observation_messages`).
 
         Then /world/delivered; /clock first; the markers every ``markers_every`` steps while a
         subscriber listens (a MarkerArray of every target and robot takes ms to build in Python;

@@ -43,7 +43,7 @@ def long_functions(source: str, limit: int = MAX_FUNCTION_LINES) -> list[tuple[s
 def test_the_checker_sees_the_code_and_flags_a_long_function():
     files = {p.relative_to(ROOT).as_posix() for p in code_files()}
     for known in ("repatt_ros/core/policy.py", "repatt_ros/tools/swarm/cli.py",
-                  "sim_world/experiments/report.py", "bench/engine.py"):
+                  "repatt_ros/tools/experiments/reports/cells.py", "bench/engine.py"):
         assert known in files
     body = [f"        x{i} = {i}" for i in range(MAX_FUNCTION_LINES)]
     src = "\n".join(["class A:", "    def long(self):", *body, "        return 0", "",

@@ -9,8 +9,10 @@ Rules (SPEC layering, issue 9):
 
 * the core loads none of rclpy, pybullet, matplotlib, ``sim_world``, ``repatt_ros.ros``,
   ``repatt_ros.tools``;
-* no module of ``sim_world`` (experiments, CLI and snapshots included) loads rclpy or
+* no module of ``sim_world`` (the CLI and snapshots included) loads rclpy or
   ``repatt_ros.tools``;
+* no module of ``repatt_ros.tools.experiments`` (the analysis, on the tools floor) loads
+  rclpy: a sweep's own process never starts ROS, its ROS runs are child processes;
 * no module of ``repatt_ros.ros`` (the nodes, ``controller_group`` and the other CLIs
   included) loads ``repatt_ros.tools``;
 * ``repatt_ros.common`` (the shared helpers: the argument parser, child processes, message
@@ -148,12 +150,15 @@ COMMON_MODULES = module_names(ROOT / "repatt_ros" / "common", "repatt_ros.common
 ROS_MODULES = module_names(ROOT / "repatt_ros" / "ros", "repatt_ros.ros")
 SIM_MODULES = module_names(ROOT / "sim_world", "sim_world")
 WORLD_MODULES = [m for m in SIM_MODULES if _matches(m, WORLD_PREFIXES)]
+EXPERIMENT_MODULES = module_names(ROOT / "repatt_ros" / "tools" / "experiments",
+                                  "repatt_ros.tools.experiments")
+EXPERIMENT_FORBIDDEN = ("rclpy",)
 
 
 @pytest.fixture(scope="module")
 def reports():
     """One fresh interpreter per module (core and sim_world), a few at a time."""
-    modules = CORE_MODULES + COMMON_MODULES + SIM_MODULES + ROS_MODULES
+    modules = CORE_MODULES + COMMON_MODULES + SIM_MODULES + ROS_MODULES + EXPERIMENT_MODULES
     with ThreadPoolExecutor(max_workers=max(2, min(4, os.cpu_count() or 2))) as pool:
         return dict(zip(modules, pool.map(import_report, modules)))
 
@@ -164,8 +169,9 @@ def test_the_module_lists_are_complete():
             "repatt_ros.core.robot_controller"} <= set(CORE_MODULES)
     assert {"sim_world.engine.kernels", "sim_world.engine.reference", "sim_world.bullet.world",
             "sim_world.rules", "sim_world.layouts", "sim_world.scenario"} <= set(WORLD_MODULES)
-    assert {"sim_world.cli", "sim_world.snapshots", "sim_world.experiments.cli",
-            "sim_world.experiments.report"} <= set(SIM_MODULES) - set(WORLD_MODULES)
+    assert {"sim_world.cli", "sim_world.snapshots"} <= set(SIM_MODULES) - set(WORLD_MODULES)
+    assert {"repatt_ros.tools.experiments.cli", "repatt_ros.tools.experiments.reports.cells",
+            "repatt_ros.tools.experiments.reproduction.report"} <= set(EXPERIMENT_MODULES)
     assert {"repatt_ros.common.cli", "repatt_ros.common.processes"} <= set(COMMON_MODULES)
     assert {"repatt_ros.ros.controller_group", "repatt_ros.ros.world_node",
             "repatt_ros.ros.controller_node"} <= set(ROS_MODULES)
@@ -178,6 +184,11 @@ def test_core_loads_neither_ros_nor_pybullet_nor_matplotlib_nor_the_worlds(repor
 
 def test_sim_world_loads_no_rclpy(reports):
     problems = [p for m in SIM_MODULES for p in leaks(m, SIM_FORBIDDEN, reports[m])]
+    assert not problems, "\n".join(problems)
+
+
+def test_the_experiments_load_no_rclpy(reports):
+    problems = [p for m in EXPERIMENT_MODULES for p in leaks(m, EXPERIMENT_FORBIDDEN, reports[m])]
     assert not problems, "\n".join(problems)
 
 
@@ -230,7 +241,8 @@ def _imports_of(path: Path):
 
 #: folder -> the modules none of its files may import, even inside a function
 STATIC_RULES = {"repatt_ros/core": CORE_FORBIDDEN, "repatt_ros/common": COMMON_FORBIDDEN,
-                "sim_world": SIM_FORBIDDEN, "repatt_ros/ros": ROS_FORBIDDEN}
+                "sim_world": SIM_FORBIDDEN, "repatt_ros/ros": ROS_FORBIDDEN,
+                "repatt_ros/tools/experiments": EXPERIMENT_FORBIDDEN}
 
 
 def static_leaks(root: Path, rules=None) -> list[tuple[str, str]]:
@@ -247,7 +259,9 @@ def test_no_lazy_import_of_a_higher_layer():
 
 @pytest.mark.parametrize("path, line", [
     ("sim_world/cli.py", "from repatt_ros.tools.cli_parser import OneLineParser"),
-    ("sim_world/experiments/cli.py", "from repatt_ros.tools.cli_parser import OneLineParser"),
+    ("sim_world/layouts.py", "from repatt_ros.tools.experiments.definitions import COLUMN_PARAMS"),
+    ("repatt_ros/ros/wire/protocol.py", "from repatt_ros.tools.swarm.cli import main"),
+    ("repatt_ros/tools/experiments/platforms.py", "from rclpy.node import Node"),
     ("repatt_ros/ros/controller_group.py", "from repatt_ros.tools.cli_parser import OneLineParser"),
 ])
 def test_an_import_put_back_is_found(tmp_path, path, line):
@@ -257,8 +271,8 @@ def test_an_import_put_back_is_found(tmp_path, path, line):
     text = (ROOT / path).read_text()
     copy.write_text(text.replace("from __future__ import annotations\n",
                                  f"from __future__ import annotations\n\n{line}\n", 1))
-    folder = str(Path(path).parent)
-    rules = {folder: STATIC_RULES.get(folder, STATIC_RULES["sim_world"])}
+    folder = next(f for f in sorted(STATIC_RULES, key=len, reverse=True) if path.startswith(f + "/"))
+    rules = {folder: STATIC_RULES[folder]}
     assert static_leaks(tmp_path, rules) == [(path, line.split()[1])]
     assert static_leaks(ROOT, rules) == []
 

@@ -105,7 +105,7 @@ def test_the_scan_finds_the_imports_it_must():
     imports = project_imports()
     # plain, lazy (inside a function), importlib message types and the *_PACKAGE constant
     assert "repatt_ros/tools/replay/rendering.py" in imports["PIL"]
-    assert "repatt_ros/ros/protocol.py" in imports["rosgraph_msgs"]
+    assert "repatt_ros/ros/wire/protocol.py" in imports["rosgraph_msgs"]
     assert "repatt_ros/ros/kobuki_bridge.py" in imports["kobuki_ros_interfaces"]
     assert "sim_world/bullet/world.py" in imports["pybullet"]
     assert "pytest" not in imports and "yaml" in imports

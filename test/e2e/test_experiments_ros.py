@@ -16,10 +16,10 @@ import threading
 import pytest
 
 from helpers import wait_until
-from sim_world.experiments.definitions import load_experiment
-from sim_world.experiments.runner import run_experiment
+from repatt_ros.tools.experiments.definitions import load_experiment
+from repatt_ros.tools.experiments.runner import run_experiment
 
-TINY_ROS = Path(__file__).resolve().parents[1] / "experiments" / "data" / "tiny_ros.yaml"
+TINY_ROS = Path(__file__).resolve().parents[1] / "tools" / "data" / "tiny_ros.yaml"
 TIMING = ("wall_time", "real_time_factor")
 
 
@@ -101,7 +101,7 @@ def test_a_killed_dask_worker_has_its_run_redone_with_the_same_row(local, tmp_pa
 
 def test_a_ros_run_past_its_time_limit_is_killed_and_named(tmp_path):
     psutil = pytest.importorskip("psutil")
-    from sim_world.experiments.platforms import run_ros, RunFailed
+    from repatt_ros.tools.experiments.platforms import run_ros, RunFailed
     exp = load_experiment(str(TINY_ROS))
     cell = exp.cells()[0]
     before = set(_swarms(psutil, {os.getpid()}))
@@ -115,7 +115,7 @@ def test_the_printed_command_recomputes_a_ros_row(local):
     import shlex
     import subprocess
     import sys
-    from sim_world.experiments.cli import sim_command
+    from repatt_ros.tools.experiments.cli import sim_command
     exp = load_experiment(str(TINY_ROS))
     row = _rows(local[0])[0]
     cell = next(c for c in exp.cells() if c.key == row["cell"])

@@ -2,7 +2,7 @@
 
 The first 2 s of a 2-robot lockstep run of repatt-swarm (conftest.recorded_run) are copied
 into 4 KiB chunks;
-54 damaged copies (6 of each kind of :data:`repatt_ros.tools.mcap.damage.KINDS`: byte flips,
+54 damaged copies (6 of each kind of :data:`repatt_ros.tools.mcap_fuzz.KINDS`: byte flips,
 overwritten and zeroed ranges, truncation anywhere, damage in chunk headers, chunk data,
 message indexes, the summary section and the footer) are read with the project's reader,
 and ``repatt-replay summary`` and ``check`` run on each (``render``, ``play`` and
@@ -17,8 +17,8 @@ import pytest
 pytest.importorskip("rclpy")
 pytest.importorskip("mcap_ros2")
 
-from repatt_ros.tools.mcap import damage as mcap_damage  # noqa: E402, I100
-from repatt_ros.tools.mcap.damage import fuzz, KINDS  # noqa: E402
+from repatt_ros.tools import mcap_fuzz as mcap_damage  # noqa: E402, I100
+from repatt_ros.tools.mcap_fuzz import fuzz, KINDS  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 CASES = 54                       # 6 per kind

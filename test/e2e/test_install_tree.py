@@ -17,8 +17,7 @@ import sys
 
 import pytest
 
-from sim_world.experiments import cli as experiments_cli
-
+from repatt_ros.tools.experiments import cli as experiments_cli
 ROOT = Path(__file__).resolve().parents[2]
 PY = f"python{sys.version_info.major}.{sys.version_info.minor}"
 #: A short repatt-sim run: 30 s at 40 Hz (config/params.yaml robot.control_rate) = 1200 steps.

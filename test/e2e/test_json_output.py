@@ -16,7 +16,7 @@ pytest.importorskip("rclpy")
 pytest.importorskip("pybullet")
 
 ROOT = Path(__file__).resolve().parents[2]
-TINY = ROOT / "test" / "experiments" / "data" / "tiny_experiment.yaml"
+TINY = ROOT / "test" / "tools" / "data" / "tiny_experiment.yaml"
 
 
 def run_json(argv, timeout=600, no_jit=True):
@@ -48,27 +48,27 @@ def test_repatt_sim_and_experiments_json(tmp_path):
     s = run_json(["-m", "sim_world.cli", "--robots", "3", "--targets", "4", "--time-cap", "5",
                   "--json"])
     assert s["sim_time"] == pytest.approx(5.0, abs=0.05)
-    s = run_json(["-m", "sim_world.experiments.cli", "run", TINY, "--reps", "1", "--workers", "1",
+    s = run_json(["-m", "repatt_ros.tools.experiments.cli", "run", TINY, "--reps", "1", "--workers", "1",
                   "--out", tmp_path / "exp", "--json"])
     assert s
 
 
 def test_repatt_replay_json_for_every_verb(recorded_run, tmp_path):
     log = recorded_run[0]
-    assert run_json(["-m", "repatt_ros.tools.replay_cli", "summary", log, "--json"])["messages"] > 0
-    assert run_json(["-m", "repatt_ros.tools.replay_cli", "check", log, "--json"])["match"] is True
-    assert run_json(["-m", "repatt_ros.tools.replay_cli", "render", log, "--out", tmp_path / "frames",
+    assert run_json(["-m", "repatt_ros.tools.replay.cli", "summary", log, "--json"])["messages"] > 0
+    assert run_json(["-m", "repatt_ros.tools.replay.cli", "check", log, "--json"])["match"] is True
+    assert run_json(["-m", "repatt_ros.tools.replay.cli", "render", log, "--out", tmp_path / "frames",
                      "--every", "2.5", "--dpi", "20", "--json"])["frames"] == 3
-    assert run_json(["-m", "repatt_ros.tools.replay_cli", "play", log, "--rate", "0",
+    assert run_json(["-m", "repatt_ros.tools.replay.cli", "play", log, "--rate", "0",
                      "--wait-for-subscribers", "0", *dom(), "--json"])["messages"] > 0
 
 
 def test_fit_sound_and_mic_json(tmp_path, two_tone_wav):
     csv = tmp_path / "fake.csv"
-    subprocess.run([sys.executable, "-m", "repatt_ros.tools.fit_sound_cli", "--synthesize", str(csv),
+    subprocess.run([sys.executable, "-m", "repatt_ros.tools.sound_fit.cli", "--synthesize", str(csv),
                     "--runs", "2", "--seed", "1"], check=True, capture_output=True,
                    env=dict(os.environ, PYTHONPATH=str(ROOT)))
-    assert run_json(["-m", "repatt_ros.tools.fit_sound_cli", csv, "--json"])["n_runs"] == 2
+    assert run_json(["-m", "repatt_ros.tools.sound_fit.cli", csv, "--json"])["n_runs"] == 2
     assert run_json(["-m", "repatt_ros.tools.mic_cli", "analyse", two_tone_wav, "--json"])
 
 

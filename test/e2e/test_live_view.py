@@ -63,7 +63,7 @@ def decoders(channel):
 
 def test_live_view_serves_channels_and_markers():
     from repatt_ros.core.policy import STATE_NAMES
-    from repatt_ros.ros import protocol as itf
+    from repatt_ros.ros.wire import protocol as itf
     from repatt_ros.ros.markers import apply_markers, arena_half_sizes
     proc = start_swarm("--live", "0")
     err = StderrLines(proc)

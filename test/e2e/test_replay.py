@@ -15,7 +15,7 @@ pytest.importorskip("mcap_ros2")
 
 from repatt_ros.tools import replay  # noqa: E402
 from repatt_ros.tools.mcap.log import McapRecorder, read_messages, TruncatedLog  # noqa: E402
-from repatt_ros.tools.replay_cli import main  # noqa: E402
+from repatt_ros.tools.replay.cli import main  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 STEPS, ROBOTS, DT = 200, 2, 0.025
@@ -290,7 +290,7 @@ def test_play_republishes_the_recorded_messages_in_order(log):
         env = dict(os.environ, PYTHONPATH=str(ROOT))
         env.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)               # play sets LOCALHOST itself
         proc = subprocess.Popen(
-            [sys.executable, "-m", "repatt_ros.tools.replay_cli", "play", str(log), "--rate", "0",
+            [sys.executable, "-m", "repatt_ros.tools.replay.cli", "play", str(log), "--rate", "0",
              "--topics", "/robot_0/odom", "/robot_1/cmd_vel", "--wait-for-subscribers", "20",
              "--domain-id", os.environ["ROS_DOMAIN_ID"], "--json"],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
@@ -342,7 +342,7 @@ def test_bad_input_is_one_line_and_exit_2(log, tmp_path, capsys):
         assert len(err.strip().splitlines()) == 1 and needle in err, (argv, err)
         assert err.startswith("repatt-replay") and "Traceback" not in err
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.run([sys.executable, "-m", "repatt_ros.tools.replay_cli", "check",
+    proc = subprocess.run([sys.executable, "-m", "repatt_ros.tools.replay.cli", "check",
                            str(tmp_path / "missing.mcap")], capture_output=True, text=True,
                           timeout=60, env=env)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "no such file" in proc.stderr
@@ -357,7 +357,7 @@ def _real_robot_log(path, steps=4000):
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
     from std_msgs.msg import Float32, String, UInt8MultiArray
-    from repatt_ros.ros import protocol as itf
+    from repatt_ros.ros.wire import protocol as itf
     entry = replay.controllers_from_params_file(ROOT / "config" / "turtlebot2_real.yaml", [0])
     ctrl, _ = replay.controller_for(entry, 0, seed=7)
     assert ctrl.virtual_walls is not None

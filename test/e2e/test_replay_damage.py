@@ -20,7 +20,7 @@ from mcap.stream_reader import breakup_chunk  # noqa: E402
 
 from repatt_ros.tools import replay  # noqa: E402
 from repatt_ros.tools.mcap.log import DamagedLog, McapRecorder, read_messages  # noqa: E402
-from repatt_ros.tools.replay_cli import main  # noqa: E402
+from repatt_ros.tools.replay.cli import main  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 STEPS, ROBOTS = 200, 2

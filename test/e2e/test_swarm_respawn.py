@@ -115,7 +115,7 @@ def _stop(proc, lines_text) -> int:
 def test_a_killed_controller_is_respawned_and_drives_on(ros, tmp_path):
     from nav_msgs.msg import Odometry
     from rclpy.executors import SingleThreadedExecutor
-    from repatt_ros.ros import protocol as itf
+    from repatt_ros.ros.wire import protocol as itf
     log = tmp_path / "run.mcap"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     with open(tmp_path / "stdout.txt", "w") as out:      # a file: no pipe left unread
@@ -162,7 +162,7 @@ def test_a_killed_controller_is_respawned_and_drives_on(ros, tmp_path):
         code = _stop(proc, said)
         reader.join(timeout=STOP_S)
     assert code == 130 and "Traceback" not in "".join(lines), said()
-    from repatt_ros.ros.bus_values import odom_pose
+    from repatt_ros.ros.wire.bus_values import odom_pose
     from repatt_ros.tools.mcap.reading import McapLog
     cmd, odom = [], []
     with McapLog(log) as mlog:

@@ -16,8 +16,8 @@ from helpers import N, RATE, tone, wait_until
 from repatt_ros.core import mic_analysis as ma
 from repatt_ros.ros import kobuki_bridge as kb
 from repatt_ros.ros import mic_driver_node as mdn
-from repatt_ros.ros import protocol as itf
 from repatt_ros.ros.diagnostics import dropped_of, values_of
+from repatt_ros.ros.wire import protocol as itf
 
 NAN = float("nan")
 

@@ -7,7 +7,7 @@ import pytest
 from repatt_ros.core.params import load_params
 from repatt_ros.core.policy import make_command
 from repatt_ros.core.robot_controller import Decision, RobotController
-from repatt_ros.ros import bus_values as bv, cdr, protocol as itf
+from repatt_ros.ros.wire import bus_values as bv, cdr, protocol as itf
 
 
 def observation(rng, n=5):
@@ -88,7 +88,7 @@ def _composed_run(tapped: bool, batch: bool, by_bus: bool = True, steps: int = 1
     from rclpy.parameter import Parameter
     from repatt_ros.ros.controller_batch import LockstepBatch
     from repatt_ros.ros.controller_node import ControllerNode
-    from repatt_ros.ros.local_bus import LocalBus
+    from repatt_ros.ros.wire.local_bus import LocalBus
     from repatt_ros.ros.world_node import WorldNode
     world = WorldNode(parameter_overrides=[Parameter(k, value=v) for k, v in {
         "robots": 3, "targets": 12, "world_size": 8.0, "distribution": "two_clusters",

@@ -1,10 +1,9 @@
-"""The CDR codec (repatt_ros.ros.cdr) against rclpy's own serialisation, both ways."""
+"""The CDR codec (repatt_ros.ros.wire.cdr) against rclpy's own serialisation, both ways."""
 import math
 
 import pytest
 
-from repatt_ros.ros import cdr
-
+from repatt_ros.ros.wire import cdr
 serialization = pytest.importorskip("rclpy.serialization")
 geo = pytest.importorskip("geometry_msgs.msg")
 std = pytest.importorskip("std_msgs.msg")

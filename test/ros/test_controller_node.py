@@ -15,8 +15,8 @@ from helpers import wait_until  # noqa: E402
 from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.core.policy import (controller_step, make_command, make_controller_state,  # noqa: E402
                                     make_observation)
-from repatt_ros.ros import protocol as itf  # noqa: E402
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
+from repatt_ros.ros.wire import protocol as itf  # noqa: E402
 
 
 class Harness:

@@ -20,7 +20,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 from helpers import wait_until  # noqa: E402
-from repatt_ros.ros import protocol as itf  # noqa: E402
+from repatt_ros.ros.wire import protocol as itf  # noqa: E402
 from repatt_ros.ros.world_node import CmdVelWatchdog, WorldNode  # noqa: E402
 
 DT = 0.025                 # s, one step at robot.control_rate 40 Hz

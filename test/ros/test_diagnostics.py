@@ -20,9 +20,9 @@ from std_msgs.msg import Bool, Float32, Int32, UInt8MultiArray
 from helpers import wait_until
 from repatt_ros.core.params import load_params
 from repatt_ros.core.robot_controller import RobotController
-from repatt_ros.ros import protocol as itf
 from repatt_ros.ros.controller_node import ControllerNode
 from repatt_ros.ros.diagnostics import DiagnosticsCollector, dropped_of, values_of, WARN
+from repatt_ros.ros.wire import protocol as itf
 
 NAN, INF = float("nan"), float("inf")
 NS = "/robot_2"

@@ -6,9 +6,9 @@ import pytest
 
 from repatt_ros.core.params import load_params
 from repatt_ros.core.robot_controller import RobotController
-from repatt_ros.ros import protocol as itf
 from repatt_ros.ros.diagnostics import Every, status_values
-from repatt_ros.ros.input_checks import bumper_ok, DropCounts, mic_ok, pose_ok
+from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire.input_checks import bumper_ok, DropCounts, mic_ok, pose_ok
 
 NAN, INF = float("nan"), float("inf")
 

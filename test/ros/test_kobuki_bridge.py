@@ -19,8 +19,8 @@ from std_msgs.msg import UInt8MultiArray  # noqa: E402
 from helpers import wait_until, WallTicks  # noqa: E402
 from repatt_ros.core.params import config_dir, ParamError  # noqa: E402
 from repatt_ros.ros import kobuki_bridge as kb  # noqa: E402
-from repatt_ros.ros import protocol as itf  # noqa: E402
 from repatt_ros.ros.node_params import check_values, node_defaults  # noqa: E402
+from repatt_ros.ros.wire import protocol as itf  # noqa: E402
 
 #: test-only stand-in for kobuki_ros_interfaces/msg/BumperEvent: data = [bumper, state]
 STANDIN = {"bumper_type": UInt8MultiArray, "bumper_fields": lambda m: (m.data[0], m.data[1])}

@@ -1,7 +1,7 @@
 """The in-process bus of composed nodes: delivery order, and the topics still seen from outside."""
 import pytest
 
-from repatt_ros.ros.local_bus import LocalBus
+from repatt_ros.ros.wire.local_bus import LocalBus
 
 
 def test_publish_queues_and_pump_delivers_in_order_without_recursion():
@@ -51,7 +51,7 @@ class _Pub:
 
 
 def test_outside_listeners_are_looked_up_now_and_then_not_per_message():
-    from repatt_ros.ros.local_bus import OutsideListeners
+    from repatt_ros.ros.wire.local_bus import OutsideListeners
     pubs = {"a": _Pub(), "b": _Pub()}
     pubs["b"].subscribers = 1
     cached = OutsideListeners(pubs, refresh_s=3600.0)

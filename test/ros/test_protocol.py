@@ -1,4 +1,4 @@
-"""The protocol's codec (repatt_ros.ros.protocol), the lockstep barriers and the markers' round trip.
+"""The protocol's codec (repatt_ros.ros.wire.protocol), the lockstep barriers and the markers' round trip.
 
 With hand-computed values; and that the world node, the controller node and replay all use the protocol's
 lockstep sets.
@@ -18,8 +18,9 @@ from helpers import encode_decision, observation_messages  # noqa: E402
 from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.core.policy import make_command, STATE_NAMES  # noqa: E402
 from repatt_ros.core.robot_controller import Decision, RobotController  # noqa: E402
-from repatt_ros.ros import cdr, lockstep, markers  # noqa: E402
-from repatt_ros.ros import protocol as itf  # noqa: E402
+from repatt_ros.ros import markers  # noqa: E402
+from repatt_ros.ros.wire import cdr, lockstep  # noqa: E402
+from repatt_ros.ros.wire import protocol as itf  # noqa: E402
 
 
 def test_topic_names_and_sets():
@@ -51,7 +52,7 @@ def test_message_types_match_their_names():
 
 
 def test_importing_the_protocol_loads_no_ros_package():
-    code = ("import sys, repatt_ros.ros.protocol, repatt_ros.ros.markers, repatt_ros.tools.replay;"
+    code = ("import sys, repatt_ros.ros.wire.protocol, repatt_ros.ros.markers, repatt_ros.tools.replay;"
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'std_msgs', "
             "'nav_msgs', 'geometry_msgs', 'visualization_msgs', 'builtin_interfaces')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

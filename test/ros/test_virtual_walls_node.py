@@ -19,8 +19,8 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from repatt_ros.ros import protocol as itf  # noqa: E402
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
+from repatt_ros.ros.wire import protocol as itf  # noqa: E402
 
 
 def wait(cond, timeout=120.0, what=None):

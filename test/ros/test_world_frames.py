@@ -15,8 +15,8 @@ from std_msgs.msg import String, UInt8MultiArray
 from visualization_msgs.msg import MarkerArray
 
 from helpers import wait_until
-from repatt_ros.ros import protocol as itf
 from repatt_ros.ros.diagnostics import OK, values_of, WARN
+from repatt_ros.ros.wire import protocol as itf
 from repatt_ros.ros.world_node import WorldNode
 
 

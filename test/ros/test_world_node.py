@@ -16,8 +16,8 @@ from std_msgs.msg import String, UInt8MultiArray  # noqa: E402
 
 from helpers import wait_until  # noqa: E402
 from repatt_ros.core.params import ParamError  # noqa: E402
-from repatt_ros.ros import protocol as itf  # noqa: E402
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
+from repatt_ros.ros.wire import protocol as itf  # noqa: E402
 from repatt_ros.ros.world_node import INPUTS, OUTPUT_TYPES, OUTPUTS, WorldNode  # noqa: E402
 
 
@@ -257,7 +257,7 @@ def test_bumper_reports_the_side_by_pub_sub(ros):
 def test_markers_show_arena_targets_and_robots_by_state(ros):
     from visualization_msgs.msg import Marker, MarkerArray
     from repatt_ros.core.params import state_colors
-    from repatt_ros.ros.protocol import MARKERS_TOPIC
+    from repatt_ros.ros.wire.protocol import MARKERS_TOPIC
     world = WorldNode(parameter_overrides=overrides(robots=2, targets=5, world_size=10.0,
                                                     distribution="uniform", max_steps=4,
                                                     markers_period=0.05))
@@ -356,7 +356,7 @@ def test_world_loads_a_fitted_sound_model_file(ros, tmp_path):
     import sys
     from repatt_ros.core.params import load_params
     csv_path, yaml_path = tmp_path / "log.csv", tmp_path / "sound.yaml"
-    common = [sys.executable, "-m", "repatt_ros.tools.fit_sound_cli"]
+    common = [sys.executable, "-m", "repatt_ros.tools.sound_fit.cli"]
     subprocess.run([*common, "--synthesize", str(csv_path), "--a0", "90", "--alpha", "0.25",
                     "--ae", "20", "--noise", "0.0", "--runs", "1", "--seed", "1"], check=True)
     subprocess.run([*common, str(csv_path), "--out", str(yaml_path)], check=True,
@@ -378,7 +378,7 @@ def test_world_loads_a_fitted_sound_model_file(ros, tmp_path):
 
 def test_local_bus_robots_step_in_process_and_outside_subscribers_still_get_the_topics(ros):
     """A controller attached by the LocalBus: no DDS between it and the world, yet echoable."""
-    from repatt_ros.ros.local_bus import LocalBus
+    from repatt_ros.ros.wire.local_bus import LocalBus
     world = WorldNode(parameter_overrides=overrides(robots=1, targets=2, world_size=10.0,
                                                     distribution="uniform", max_steps=40))
     ctrl = ControllerNode(namespace=itf.robot_namespace(0), parameter_overrides=overrides(

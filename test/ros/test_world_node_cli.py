@@ -7,9 +7,9 @@ import threading
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-from repatt_ros.ros import protocol as itf
 from repatt_ros.ros.controller_node import ControllerNode
 from repatt_ros.ros.node_params import TABLES
+from repatt_ros.ros.wire import protocol as itf
 
 WORLD = [sys.executable, "-m", "repatt_ros.ros.world_node"]
 

@@ -8,7 +8,7 @@ One module per verb, their public names re-exported here (``replay.check`` ...):
 * :mod:`.summary` -- :func:`summarize`: topics, message counts, duration, delivered over time.
 * :mod:`.checking` -- :func:`check`: re-executes one robot's recorded sensor streams through
   the controller core (:class:`repatt_ros.core.robot_controller.RobotController`, the code
-  ``controller_node`` runs, fed through the decoders of :mod:`repatt_ros.ros.protocol` the
+  ``controller_node`` runs, fed through the decoders of :mod:`repatt_ros.ros.wire.protocol` the
   node uses) and compares its decisions with the recorded ``cmd_vel`` / ``speaker`` /
   ``state`` / ``requests``, message by message.
 * :mod:`.rendering` -- :func:`render`: draws the run frame by frame as the paper's

@@ -3,11 +3,11 @@
 :func:`check` re-executes one robot's recorded sensor streams through the controller
 core (:class:`repatt_ros.core.robot_controller.RobotController`, the code
 ``controller_node`` runs), decoding every message with the functions of
-:mod:`repatt_ros.ros.protocol` the node decodes with, and compares its decisions with the
+:mod:`repatt_ros.ros.wire.protocol` the node decodes with, and compares its decisions with the
 recorded ``cmd_vel`` / ``speaker`` / ``state`` / ``requests``, message by message.
 
 Pairing: a lockstep controller steps once it has one message on each of the seven
-per-step inputs (:data:`repatt_ros.ros.protocol.INPUTS`), so step k uses the k-th message
+per-step inputs (:data:`repatt_ros.ros.wire.protocol.INPUTS`), so step k uses the k-th message
 of each input topic (in the order the world publishes them: mic/repulsion,
 mic/attraction, bumper, targets, carried, processing, then odom) and its decisions are
 the k-th recorded message of each output topic; the recorded values are fed as they are
@@ -21,7 +21,7 @@ from collections import deque
 from pathlib import Path
 from typing import Iterable
 
-from repatt_ros.ros import protocol as itf
+from repatt_ros.ros.wire import protocol as itf
 from repatt_ros.tools.mcap.reading import damage_warnings
 from repatt_ros.tools.replay.log import channels, open_log, open_reader, ReplayError, robots_in, run_metadata
 
@@ -126,7 +126,7 @@ class RobotCheck:
     def _apply(self, topic: str, msg) -> None:
         """Hand a message of input ``topic`` to the controller as controller_node does.
 
-        :func:`repatt_ros.ros.protocol.feed`; a bad bumper code is ignored, the node logs it.
+        :func:`repatt_ros.ros.wire.protocol.feed`; a bad bumper code is ignored, the node logs it.
         """
         try:
             itf.feed(self.ctrl, topic, msg)

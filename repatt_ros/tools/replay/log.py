@@ -15,7 +15,7 @@ import json
 from pathlib import Path
 from typing import Iterable, Iterator
 
-from repatt_ros.ros import protocol as itf
+from repatt_ros.ros.wire import protocol as itf
 from repatt_ros.tools.mcap.log import RUN_METADATA  # noqa: F401 - the record repatt-swarm writes
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"

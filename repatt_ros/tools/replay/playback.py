@@ -2,7 +2,7 @@
 
 The messages go out as the recorded CDR bytes through publishers of the recorded types
 (:func:`message_class`), in log-time order; ``/clock`` is played from the log or made
-from the log time (:func:`repatt_ros.ros.protocol.encode_clock`).
+from the log time (:func:`repatt_ros.ros.wire.protocol.encode_clock`).
 """
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import re
 import time
 from typing import Callable, Iterable, Iterator
 
-from repatt_ros.ros import protocol as itf
+from repatt_ros.ros.wire import protocol as itf
 from repatt_ros.tools.replay.log import channels, messages, open_log, ReplayError
 
 

@@ -15,8 +15,8 @@ from typing import Iterator
 
 import numpy as np
 
-from repatt_ros.ros import protocol as itf
 from repatt_ros.ros.markers import apply_markers, arena_half_sizes, ground_targets, nest_disc
+from repatt_ros.ros.wire import protocol as itf
 from repatt_ros.tools.replay.log import (channels, messages, open_log, ReplayError, robots_in, run_metadata,
                                          time_range)
 

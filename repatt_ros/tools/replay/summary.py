@@ -8,7 +8,7 @@ writer killed or out of disk space) the log is read through up to its last compl
 """
 from __future__ import annotations
 
-from repatt_ros.ros import protocol as itf
+from repatt_ros.ros.wire import protocol as itf
 from repatt_ros.tools.mcap.reading import damage_warnings
 from repatt_ros.tools.replay.log import open_reader
 

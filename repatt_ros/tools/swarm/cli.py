@@ -12,7 +12,7 @@ and parallel runs do not cross-talk.  Where the controllers run:
 * default (composed): every controller node composed with the world on one executor
   in this process (``--workers 0``, the fastest on a 2-core machine: bench/ros_swarm.py
   measures the modes), their messages delivered in process
-  (:mod:`repatt_ros.ros.local_bus`, as rclcpp's intra-process communication does; on DDS
+  (:mod:`repatt_ros.ros.wire.local_bus`, as rclcpp's intra-process communication does; on DDS
   too whenever a subscriber outside the process listens; ``--no-local-bus``: over DDS
   only), or ``--workers
   K`` processes of :mod:`repatt_ros.ros.controller_group`, the robots split evenly, each
@@ -36,7 +36,7 @@ with the command and every node's parameters); ``--summary FILE`` writes the sum
 JSON, ``--snapshot FILE`` a PNG of the final state; ``--out DIR`` sets all three to
 DIR/run.mcap, DIR/summary.json and DIR/snapshot.png.  ``--live [PORT]`` serves the running
 swarm to Foxglove on ws://localhost:PORT (default 8765; 0: a free port, printed on stderr):
-the markers, each robot's state and the delivered count (:mod:`repatt_ros.tools.live_view`).
+the markers, each robot's state and the delivered count (:mod:`repatt_ros.tools.live.view`).
 """
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import ParamError
 from repatt_ros.core.run_params import (add_flags, check_read, layered_params, READERS, run_params,
                                         scenario_file, split_sets, write_back)
-from repatt_ros.tools.live_view import LIVE_PORT, LiveViewError, start_live_view
+from repatt_ros.tools.live.view import LIVE_PORT, LiveViewError, start_live_view
 from repatt_ros.tools.swarm.loop import ControllerDied, flush, Progress, run_loop
 from repatt_ros.tools.swarm.processes import (Children, claim_loopback_domain, controller_values,
                                               start_controllers, StopFlag)
@@ -90,7 +90,7 @@ def build_parser():
                          "the world in this process, the fastest here: bench/ros_swarm.py)")
     ap.add_argument("--no-local-bus", action="store_true",
                     help="composed controllers talk to the world over DDS too (default: in process, "
-                         "by repatt_ros.ros.local_bus, and on DDS only to outside subscribers)")
+                         "by repatt_ros.ros.wire.local_bus, and on DDS only to outside subscribers)")
     ap.add_argument("--no-batch", action="store_true",
                     help="composed controllers step their cores one by one (default: in one call "
                          "per process, repatt_ros.ros.controller_batch; the same decisions)")
@@ -213,7 +213,7 @@ def _swarm(args, params, values: dict, run: _Run) -> int:
     ex = _executor()
     mode = start_controllers(args, values, run.children, run.nodes)
     if len(run.nodes) > 1 and not args.no_local_bus:   # composed here: messages by the LocalBus
-        from repatt_ros.ros.local_bus import LocalBus
+        from repatt_ros.ros.wire.local_bus import LocalBus
         bus = LocalBus()
         for node in run.nodes[1:]:
             world.attach_local(int(node.get_parameter("robot_id").value), node, bus)

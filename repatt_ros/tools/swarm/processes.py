@@ -210,7 +210,7 @@ def start_controllers(args, values: dict, children: Children, nodes: list) -> st
     K ``controller_group`` processes; otherwise nodes composed in this process, appended
     to ``nodes`` (both "composed").
     """
-    from repatt_ros.ros import protocol as itf
+    from repatt_ros.ros.wire import protocol as itf
     if args.processes:
         for i in range(args.robots):
             argv = [sys.executable, "-m", "repatt_ros.ros.controller_node", "--ros-args",

@@ -256,7 +256,7 @@ class Recorder:
         self.timing = {"recording": 0.0}         # s of wall time handing messages over so far
         self.datatypes = {}
         self.tapped = frozenset(tapped)
-        from repatt_ros.ros.protocol import LATCHED_TOPICS, latched_qos
+        from repatt_ros.ros.wire.protocol import LATCHED_TOPICS, latched_qos
         for topic, msg_type in topics:
             datatype = f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
             self.datatypes[topic] = datatype
@@ -370,7 +370,7 @@ def start_recorder(args, world, values: dict, composed_nodes=()):
     """
     import rclpy
     from rclpy.parameter import Parameter
-    from repatt_ros.ros.protocol import record_topics
+    from repatt_ros.ros.wire.protocol import record_topics
     rec_node = rclpy.create_node("repatt_recorder", parameter_overrides=[
         Parameter("use_sim_time", value=True)])
     w = world.world

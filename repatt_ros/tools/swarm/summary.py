@@ -96,7 +96,7 @@ def summarise(args, world_node, t90, goal, mode: str, processes: int, times: Wal
 def dropped_inputs(world_node) -> dict:
     """Return ``{"robots": {robot_<i>: n}, "total": n}``, the inputs the controllers dropped.
 
-    Non-finite or out-of-range sensor values (:mod:`repatt_ros.ros.input_checks`), from each
+    Non-finite or out-of-range sensor values (:mod:`repatt_ros.ros.wire.input_checks`), from each
     controller's latest ``/diagnostics`` status (at most 1 s of sim time old).
     """
     robots = world_node.dropped_inputs()

@@ -20,7 +20,7 @@ from pathlib import Path
 import shutil
 import sys
 
-from repatt_ros.ros import protocol as itf
+from repatt_ros.ros.wire import protocol as itf
 from repatt_ros.tools.swarm.processes import ros_arg
 
 #: the robot of a Turtlebot2 run (its namespace /robot_0)

@@ -36,7 +36,7 @@ RESET_TOPIC = "/commands/reset_odometry"
 
 def topics_of(mode: str) -> tuple[list[tuple[str, type]], list[str]]:
     """((topic, class) to record, topics left out because their message package is missing)."""
-    from repatt_ros.ros import protocol as itf
+    from repatt_ros.ros.wire import protocol as itf
     if mode == "sim":
         return itf.record_topics(1), []
     from repatt_ros.tools.turtlebot2.plan import BAG_TOPICS
@@ -120,7 +120,7 @@ def build_node(args):
     import rclpy
     from rclpy.clock import Clock, ClockType
     from rclpy.parameter import Parameter
-    from repatt_ros.ros import protocol as itf
+    from repatt_ros.ros.wire import protocol as itf
     from repatt_ros.tools.mcap.log import RUN_METADATA
     from repatt_ros.tools.swarm.recording import Recorder
     node = rclpy.create_node("turtlebot2_recorder", parameter_overrides=[

@@ -1,0 +1,1 @@
+"""Experiments: definitions (config/experiments/*.yaml), the runner, statistics and reports."""

@@ -1,0 +1,1 @@
+"""The reproduction report (reports/REPRODUCTION.md): claims, checks, figures, prose."""

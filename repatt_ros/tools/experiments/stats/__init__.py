@@ -1,0 +1,1 @@
+"""Statistics of experiment tables: T90 summaries and tests, survival, power, corrections."""

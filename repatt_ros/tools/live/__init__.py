@@ -1,0 +1,1 @@
+"""``repatt-swarm --live``: the running swarm over the Foxglove WebSocket protocol."""
