@@ -3,35 +3,280 @@
 The controller core is written in the subset of Python and numpy that numba
 compiles, so the fast engine runs it compiled while a robot without numba (or
 ``REPATT_NO_JIT=1``) runs the very same source as ordinary Python.
+
+The compiled kernels are cached on disk (``cache=True``) in :func:`cache_dir`: a folder
+of :func:`cache_base` (``$REPATT_NUMBA_CACHE``, else ``$XDG_CACHE_HOME/repatt_ros/numba``,
+else ``~/.cache/repatt_ros/numba``) named by :func:`kernel_source_digest`.  numba's own
+cache notices an edit of a kernel's own file only, not of the functions it calls or
+inlines from other files, so the folder is keyed on every file compiled code can come
+from (:func:`kernel_sources`, found by parsing the code, never from a list that could go
+stale): an edit there compiles afresh into a new folder, an edit anywhere else (a tool,
+a report, a test helper, a docstring outside the kernels) keeps the compiled kernels.
+Stale folders are pruned at import (:func:`prune_cache`, the newest :data:`CACHE_KEEP`
+stay).  This module only reads the sources of :mod:`sim_world`, it never imports them.
 """
 from __future__ import annotations
 
 import hashlib
 import os
 from pathlib import Path
+import re
+
+#: the project's packages: the folders searched for kernel modules and followed by imports
+PACKAGES = ("repatt_ros", "sim_world")
+#: the module of :func:`njit`; a module importing one of :data:`_COMPILING` from it holds compiled code
+JIT_MODULE = "repatt_ros.core.jit"
+_COMPILING = frozenset({"njit", "overload", "jit", "generated_jit", "vectorize", "guvectorize", "cfunc"})
+#: the real tree: the folder holding the installed (or source) ``repatt_ros`` and ``sim_world``
+ROOT = Path(__file__).resolve().parents[2]
+#: how many digest folders :func:`prune_cache` keeps under the cache base (the current one included)
+CACHE_KEEP = 3
+#: the file of :func:`cache_base` remembering :func:`kernel_sources` per tree (see there)
+MEMO_NAME = "kernel_sources.json"
+_MEMO_TREES = 8
+_DIGEST_NAME = re.compile(r"[0-9a-f]{16}")
+#: a file that may import this module or numba: an import statement naming ``jit`` or ``numba``
+#: (parenthesised or continued lines included); only such files are parsed to find the kernel modules
+_MAY_IMPORT_JIT = re.compile(rb"(?m)^[ \t]*(?:from|import)[ \t]+(?:[^\n()\\]|\\\n|\([^)]*\))*?(?:jit|numba)")
 
 
-def _source_digest() -> str:
-    """Hash of every Python source of repatt_ros and sim_world.
+def _module_of(rel: Path) -> list[str]:
+    """Return the dotted name (as parts) of the module of file ``rel`` (relative to the root)."""
+    parts = list(rel.with_suffix("").parts)
+    return parts[:-1] if parts[-1] == "__init__" else parts
 
-    numba's on-disk cache notices changes to a function's own file only, not to the
-    functions it inlines from other files; keying the cache folder on all sources
-    makes any edit recompile everything, so a stale kernel is never run.
+
+def _module_file(root: Path, parts: list[str]) -> Path | None:
+    """Return the file of module ``parts`` under ``root`` (``a/b.py`` or ``a/b/__init__.py``), or None."""
+    if not parts or parts[0] not in PACKAGES:
+        return None
+    base = root.joinpath(*parts)
+    for path in (base.with_name(base.name + ".py"), base / "__init__.py"):
+        if path.is_file():
+            return path
+    return None
+
+
+def _imports(body: list, inside: object | None, out: list) -> None:
+    """Append ``(import node, outermost function holding it or None)`` for every import in ``body``.
+
+    Only statements are visited (an import is a statement), which is much cheaper than
+    :func:`ast.walk` over every expression.
     """
+    import ast
+    for node in body:
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            out.append((node, inside))
+            continue
+        fn = inside if inside is not None or not isinstance(
+            node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)) else node
+        for field in ("body", "orelse", "finalbody", "handlers", "cases"):
+            sub = getattr(node, field, None)
+            if isinstance(sub, list):
+                _imports(sub, fn, out)
+
+
+def _scan(root: Path, rel: Path, data: bytes) -> tuple[bool, set[Path]]:
+    """Return (is a kernel module, the project files it imports where compiled code can see them).
+
+    A kernel module imports a compiling name (:data:`_COMPILING`) from :data:`JIT_MODULE` (or
+    the module itself), or imports numba, anywhere in the file.  The imports followed are
+    those of the module's namespace (at top level or nested in ``if``/``try``/``with``/
+    ``class``) and those inside a function whose source names a compiling decorator (a
+    factory of ``@njit`` closures, an ``@overload`` implementation); an import local to an
+    ordinary function binds a name compiled code never resolves (numba reads a kernel's
+    module globals and closure cells), and following those would pull the log readers
+    of ``repatt_ros/tools/sound_fit/fit.py``'s plain functions into the key.
+    """
+    import ast   # here, not at the top: a process without numba never needs it (nor json, shutil)
+    here = _module_of(rel)
+    package = here if rel.name == "__init__.py" else here[:-1]
+    kernel = False
+    aliases = set(_COMPILING)
+    found: list[tuple[list[list[str]], object | None]] = []   # (candidate modules, function)
+    nodes: list = []
+    _imports(ast.parse(data, str(rel)).body, None, nodes)
+    for node, fn in nodes:
+        if isinstance(node, ast.Import):
+            mods = [a.name.split(".") for a in node.names]
+            kernel |= any(a.name in (JIT_MODULE, "numba") or a.name.startswith("numba.") for a in node.names)
+        else:
+            mod = package[:len(package) - node.level + 1] if node.level else []
+            mod = mod + (node.module.split(".") if node.module else [])
+            name = ".".join(mod)
+            kernel |= name == "numba" or name.startswith("numba.")
+            if name == JIT_MODULE:
+                for a in node.names:
+                    if a.name in _COMPILING:
+                        kernel = True
+                        aliases.add(a.asname or a.name)
+            kernel |= name + ".jit" == JIT_MODULE and any(a.name == "jit" for a in node.names)
+            mods = [mod] + [mod + [a.name] for a in node.names if a.name != "*"]
+        found.append((mods, fn))
+    lines = data.splitlines()
+    words = re.compile(rb"\b(?:" + b"|".join(re.escape(a.encode()) for a in sorted(aliases)) + rb")\b")
+    files = set()
+    for mods, fn in found:
+        if fn is not None:
+            first = min([fn.lineno] + [d.lineno for d in getattr(fn, "decorator_list", ())])
+            if not words.search(b"\n".join(lines[first - 1:fn.end_lineno])):
+                continue
+        for mod in mods:
+            path = _module_file(root, mod)
+            if path is not None:
+                files.add(path)
+    return kernel, files
+
+
+def _read_memo(memo: Path) -> dict:
+    import json
+    try:
+        trees = json.loads(memo.read_text())["trees"]
+        return trees if isinstance(trees, dict) else {}
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+
+
+def _write_memo(memo: Path, key: str, files: list[str]) -> None:
+    import json
+    trees = {k: v for k, v in _read_memo(memo).items() if k != key}
+    trees[key] = files
+    trees = dict(list(trees.items())[-_MEMO_TREES:])
+    tmp = memo.with_name(f"{memo.name}.{os.getpid()}.tmp")
+    try:
+        memo.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_text(json.dumps({"trees": trees}, indent=1))
+        os.replace(tmp, memo)
+    except OSError:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+
+
+def kernel_sources(root: Path | str | None = None, memo: Path | str | None = None) -> list[str]:
+    """Return the files compiled code can come from, relative to ``root`` (posix paths, sorted).
+
+    Found from the code, not from a list: parsed with :mod:`ast` (nothing is imported, so
+    the core never loads :mod:`sim_world`), starting from the kernel modules (those that
+    import ``njit``/``overload`` from :data:`JIT_MODULE`, or numba) of the packages of
+    :data:`PACKAGES` under ``root`` and following their project imports (:func:`_scan`,
+    resolved to files under ``root``) transitively.  ``root`` is the folder holding the
+    packages (default :data:`ROOT`: the tree this file is in, a source tree or an install's
+    site-packages); a package missing there is skipped.  Only files with an import naming
+    ``jit`` or ``numba`` are parsed to find the kernel modules.
+
+    Parsing the closure takes some 20-35 ms, at every import of this module, so with
+    ``memo`` (a JSON file) the answer is remembered per tree: under a hash of the path and
+    bytes of every ``.py`` of the packages (about 3 ms to compute), so any edit anywhere
+    parses afresh and a memo can never answer for another tree.  A memo that cannot be
+    read or written is ignored.
+    """
+    root = Path(root) if root is not None else ROOT
+    sources = [(path, path.read_bytes()) for pkg in PACKAGES for path in sorted((root / pkg).rglob("*.py"))]
+    key = None
+    if memo is not None:
+        memo = Path(memo)
+        h = hashlib.sha256()
+        for path, data in sources:
+            h.update(path.relative_to(root).as_posix().encode() + b"\0" + data + b"\0")
+        key = h.hexdigest()
+        files = _read_memo(memo).get(key)
+        if isinstance(files, list) and all(isinstance(f, str) and (root / f).is_file() for f in files):
+            return files
+    scans: dict[Path, set[Path]] = {}
+    todo = []
+    for path, data in sources:
+        if _MAY_IMPORT_JIT.search(data):
+            kernel, scans[path] = _scan(root, path.relative_to(root), data)
+            if kernel:
+                todo.append(path)
+    seen: set[Path] = set()
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen.add(path)
+        if path not in scans:
+            scans[path] = _scan(root, path.relative_to(root), path.read_bytes())[1]
+        todo.extend(scans[path] - seen)
+    files = sorted(p.relative_to(root).as_posix() for p in seen)
+    if key is not None:
+        _write_memo(memo, key, files)
+    return files
+
+
+def kernel_source_digest(root: Path | str | None = None, memo: Path | str | None = None) -> str:
+    """Return the hash (16 hex digits) of the relative path and bytes of each file of :func:`kernel_sources`.
+
+    numba's on-disk cache checks the stamp of a kernel's own file only; keyed on every
+    file compiled code can come from, an edit there is never served a stale kernel, while
+    an edit elsewhere reuses the compiled kernels.  numba itself names its cache files by
+    the Python version and refuses an index written by another numba.  ``root`` and
+    ``memo``: see :func:`kernel_sources`.
+    """
+    root = Path(root) if root is not None else ROOT
     h = hashlib.sha256()
-    root = Path(__file__).resolve().parents[2]
-    for pkg in ("repatt_ros", "sim_world"):
-        for path in sorted((root / pkg).rglob("*.py")):
-            h.update(path.relative_to(root).as_posix().encode())
-            h.update(path.read_bytes())
+    for rel in kernel_sources(root, memo):
+        h.update(rel.encode() + b"\0" + (root / rel).read_bytes() + b"\0")
     return h.hexdigest()[:16]
 
 
+_DIGEST: str | None = None
+
+
+def cache_base() -> Path:
+    """Return the folder of the digest folders: $REPATT_NUMBA_CACHE, else ~/.cache/repatt_ros/numba.
+
+    ``~/.cache`` is ``$XDG_CACHE_HOME`` where that is set.
+    """
+    return Path(os.environ.get("REPATT_NUMBA_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "repatt_ros", "numba"))
+
+
 def cache_dir() -> Path:
-    """Folder of the compiled kernels: $REPATT_NUMBA_CACHE, else ~/.cache/repatt_ros/numba."""
-    base = os.environ.get("REPATT_NUMBA_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "repatt_ros", "numba")
-    return Path(base) / _source_digest()
+    """Return the folder of the compiled kernels: :func:`cache_base` / :func:`kernel_source_digest`."""
+    global _DIGEST
+    if _DIGEST is None:
+        _DIGEST = kernel_source_digest(memo=cache_base() / MEMO_NAME)
+    return cache_base() / _DIGEST
+
+
+def prune_cache(base: Path | str, current: Path | str, keep: int = CACHE_KEEP) -> list[Path]:
+    """Delete the stale digest folders under ``base``; return those deleted.
+
+    ``current`` (this tree's folder) is always kept and its mtime set to now, so that the
+    newest are the most recently used; of the other folders named like a digest (16 hex
+    digits; nothing else under ``base`` is touched) the ``keep - 1`` newest by mtime stay.
+    Never fails: a missing ``base``, or a folder another process deletes (or writes) at
+    the same time, is passed over.  A process still running on a deleted folder's tree
+    compiles again where it needs to (numba re-creates the folder).
+    """
+    import shutil
+    base, current = Path(base), Path(current)
+    try:
+        os.utime(current)
+    except OSError:
+        pass
+    others = []
+    try:
+        with os.scandir(base) as entries:
+            for entry in entries:
+                if entry.name == current.name or not _DIGEST_NAME.fullmatch(entry.name):
+                    continue
+                try:
+                    if entry.is_dir(follow_symlinks=False):
+                        others.append((entry.stat(follow_symlinks=False).st_mtime, entry.name))
+                except OSError:
+                    pass
+    except OSError:
+        return []
+    others.sort(reverse=True)
+    deleted = []
+    for _, name in others[max(keep - 1, 0):]:
+        shutil.rmtree(base / name, ignore_errors=True)
+        deleted.append(base / name)
+    return deleted
 
 
 try:  # pragma: no cover - depends on the install
@@ -44,6 +289,9 @@ try:  # pragma: no cover - depends on the install
 except ImportError:  # pragma: no cover
     _numba_njit = None
     HAVE_NUMBA = False
+
+if HAVE_NUMBA:  # pragma: no cover - depends on the install
+    prune_cache(cache_base(), cache_dir())
 
 
 def njit(*args, **kwargs):
