@@ -269,11 +269,11 @@ def _gaps(times_ns: list[int]) -> list[tuple[int, int]]:
 def analyse_faults(log: Path, robots: int, kills: list[dict]) -> list[dict]:
     """Per kill: the robot's command gap, how long it stood and whether it drove on (s of sim time, m)."""
     import math
-    from repatt_ros.ros.wire import protocol as itf
+    from repatt_ros.ros.wire import topics
     from repatt_ros.ros.wire.bus_values import odom_pose
     from repatt_ros.tools.mcap.reading import McapLog
-    cmd = {itf.robot_topic(i, itf.CMD_VEL): i for i in range(robots)}
-    odo = {itf.robot_topic(i, itf.ODOM): i for i in range(robots)}
+    cmd = {topics.robot_topic(i, topics.CMD_VEL): i for i in range(robots)}
+    odo = {topics.robot_topic(i, topics.ODOM): i for i in range(robots)}
     cmd_t = {i: [] for i in range(robots)}
     poses = {i: [] for i in range(robots)}
     with McapLog(log) as mlog:

@@ -131,26 +131,26 @@ def observation_messages(obs, i: int, time, velocity: tuple[float, float, float]
     ``odom``: a reused Odometry to fill (``encode_odometry``; a new one has robot i's
     frames ``robot_<i>/odom``, ``robot_<i>/base_link``, and so have the targets).
     """
-    from repatt_ros.ros.wire import protocol as itf
+    from repatt_ros.ros.wire import protocol, topics
     if odom is None:
-        odom = itf.new_odometry(itf.robot_frame_prefix(i))
-    out = [(itf.MIC_REPULSION, itf.encode_mic(obs.intensity[i, 0])),
-           (itf.MIC_ATTRACTION, itf.encode_mic(obs.intensity[i, 1]))]
-    out += [(itf.BUMPER, itf.encode_bumper(side, state))
-            for side, state in itf.bumper_events(obs.bumpers[i], lockstep)]
-    out += [(itf.TARGETS, itf.encode_targets(obs.targets[i], time, odom.child_frame_id)),
-            (itf.CARRIED, itf.encode_carried(obs.carried[i])),
-            (itf.PROCESSING, itf.encode_processing(obs.processing[i])),
-            (itf.ODOM, itf.encode_odometry(float(obs.x[i]), float(obs.y[i]), float(obs.yaw[i]),
-                                           velocity, time, odom))]
+        odom = protocol.new_odometry(topics.robot_frame_prefix(i))
+    out = [(topics.MIC_REPULSION, protocol.encode_mic(obs.intensity[i, 0])),
+           (topics.MIC_ATTRACTION, protocol.encode_mic(obs.intensity[i, 1]))]
+    out += [(topics.BUMPER, protocol.encode_bumper(side, state))
+            for side, state in protocol.bumper_events(obs.bumpers[i], lockstep)]
+    out += [(topics.TARGETS, protocol.encode_targets(obs.targets[i], time, odom.child_frame_id)),
+            (topics.CARRIED, protocol.encode_carried(obs.carried[i])),
+            (topics.PROCESSING, protocol.encode_processing(obs.processing[i])),
+            (topics.ODOM, protocol.encode_odometry(float(obs.x[i]), float(obs.y[i]), float(obs.yaw[i]),
+                                                   velocity, time, odom))]
     return out
 
 
 def new_outputs() -> dict:
     """Test-only: one message of each of ``OUTPUTS``, to fill with :func:`encode_decision` and reuse."""
-    from repatt_ros.ros.wire import protocol as itf
-    every = itf.message_types()
-    return {t: every[t]() for t in itf.OUTPUTS}
+    from repatt_ros.ros.wire import topics
+    every = topics.message_types()
+    return {t: every[t]() for t in topics.OUTPUTS}
 
 
 def encode_decision(d, msgs: dict | None = None) -> dict:
@@ -159,10 +159,10 @@ def encode_decision(d, msgs: dict | None = None) -> dict:
     A :class:`repatt_ros.core.robot_controller.Decision`; fills ``msgs`` (from :func:`new_outputs`) or new
     ones.
     """
-    from repatt_ros.ros.wire import protocol as itf
+    from repatt_ros.ros.wire import protocol, topics
     msgs = new_outputs() if msgs is None else msgs
-    itf.encode_cmd_vel(d.linear, d.angular, msgs[itf.CMD_VEL])
-    itf.encode_flags(d.speaker, msgs[itf.SPEAKER])
-    itf.encode_state(d.state, msgs[itf.STATE])
-    itf.encode_flags(d.requests, msgs[itf.REQUESTS])
+    protocol.encode_cmd_vel(d.linear, d.angular, msgs[topics.CMD_VEL])
+    protocol.encode_flags(d.speaker, msgs[topics.SPEAKER])
+    protocol.encode_state(d.state, msgs[topics.STATE])
+    protocol.encode_flags(d.requests, msgs[topics.REQUESTS])
     return msgs

@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from repatt_ros.core import frames as itf
+from repatt_ros.core import frames
 from repatt_ros.core.policy import (controller_step, make_command, make_controller_state, make_observation,
                                     STATE_NAMES)
 from repatt_ros.core.streams import robot_streams
@@ -81,8 +81,8 @@ class RobotController:
 
     def bumper_event(self, bumper: int, state: int) -> None:
         """Take a Kobuki BumperEvent: ``bumper`` LEFT=0 CENTER=1 RIGHT=2, ``state`` PRESSED=1."""
-        if state == itf.PRESSED:
-            if bumper not in itf.BUMPER_BEARING:
+        if state == frames.PRESSED:
+            if bumper not in frames.BUMPER_BEARING:
                 raise ValueError(f"bumper: {bumper} is not LEFT=0, CENTER=1 or RIGHT=2")
             self.bumper = int(bumper)
 
@@ -119,14 +119,14 @@ class RobotController:
         bumper, self.bumper = self.bumper, None
         o.bumped[0] = bumper is not None or wall is not None
         if bumper is not None:
-            o.bump_normal[0] = itf.bump_normal(bumper, heading)
+            o.bump_normal[0] = frames.bump_normal(bumper, heading)
         else:
             o.bump_normal[0] = wall if wall is not None else 0.0
             self.wall_bumps += wall is not None
         o.n_seen[0] = len(self.targets)
         if self.targets:
             bx, by = min(self.targets, key=lambda t: t[0] * t[0] + t[1] * t[1])
-            o.target_x[0], o.target_y[0] = itf.to_odom(x, y, heading, bx, by)
+            o.target_x[0], o.target_y[0] = frames.to_odom(x, y, heading, bx, by)
         o.carried[0] = self.carried
         o.processing[0] = self.processing
 

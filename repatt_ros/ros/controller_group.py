@@ -73,12 +73,12 @@ def compose(robots, values: dict, batch: bool = True) -> list:
     ``batch``: their cores step in one call (:class:`repatt_ros.ros.controller_batch.LockstepBatch`).
     """
     from rclpy.parameter import Parameter
-    from repatt_ros.ros.wire import protocol as itf
+    from repatt_ros.ros.wire import topics
     from repatt_ros.ros.controller_node import ControllerNode
     nodes = []
     for i in robots:
-        own = {"robot_id": i, "frame_prefix": itf.robot_frame_prefix(i), **values}
-        nodes.append(ControllerNode(namespace=itf.robot_namespace(i), parameter_overrides=[
+        own = {"robot_id": i, "frame_prefix": topics.robot_frame_prefix(i), **values}
+        nodes.append(ControllerNode(namespace=topics.robot_namespace(i), parameter_overrides=[
             Parameter(k, value=v) for k, v in own.items()]))
     if batch:
         from repatt_ros.ros.controller_batch import LockstepBatch

@@ -13,7 +13,7 @@ seconds, as the Kobuki driver does for commands.
 
 With the parameter ``lockstep`` (default false) the node steps instead once it has
 received, since its previous step, one message on each per-step input topic
-(:data:`repatt_ros.ros.wire.protocol.INPUTS`, in any order: a count barrier,
+(:data:`repatt_ros.ros.wire.topics.INPUTS`, in any order: a count barrier,
 :class:`repatt_ros.ros.wire.lockstep.InputCounter`, for the world node's lockstep mode, whatever
 order DDS delivers the topics in); the watchdog is then off, since silence means the
 world is paused, and an extra cmd_vel would break the world's barrier.  Messages are
@@ -62,14 +62,14 @@ from repatt_ros.core.robot_controller import RobotController
 from repatt_ros.core.virtual_walls import PARAMETERS as WALL_PARAMETERS, walls_from_settings
 from repatt_ros.ros.diagnostics import Every, NodeDiagnostics
 from repatt_ros.ros.node_params import CONTROLLER_KEYS, SchemaNode
-from repatt_ros.ros.wire import bus_values, cdr, protocol as itf
+from repatt_ros.ros.wire import bus_values, cdr, protocol, topics
 from repatt_ros.ros.wire.cdr import CdrError
 from repatt_ros.ros.wire.input_checks import DropCounts
 from repatt_ros.ros.wire.local_bus import OutsideListeners
 from repatt_ros.ros.wire.lockstep import InputCounter
 
 #: the per-step input topics whose messages the lockstep barrier counts (the protocol's)
-LOCKSTEP_INPUTS = itf.LOCKSTEP_INPUTS
+LOCKSTEP_INPUTS = topics.LOCKSTEP_INPUTS
 #: period of the watchdog's check for silent odometry, s (wall or sim time, as the node's clock)
 WATCHDOG_PERIOD_S = 0.1
 
@@ -88,20 +88,20 @@ class ControllerNode(SchemaNode):
         self._odom = None
         self._pose = None                              # the last valid (x, y, heading) in odom
         self.drops = DropCounts(LOCKSTEP_INPUTS)       # inputs dropped by the checks
-        self.odom_frame = itf.frame_ids(values["frame_prefix"])[0]
+        self.odom_frame = topics.frame_ids(values["frame_prefix"])[0]
         self._warned_frames: set[str] = set()
         self.diagnostics = NodeDiagnostics(self, f"robot_{values['robot_id']}",
                                            t0_s=0.0 if self.lockstep else None)
         self._diag_due = Every()
-        qos = itf.QOS_DEPTH
+        qos = topics.QOS_DEPTH
         self._input_subs = {}
         for topic in LOCKSTEP_INPUTS:                  # in the world's order: odom, the trigger, last
-            callback = self._on_odom if topic == itf.ODOM else \
+            callback = self._on_odom if topic == topics.ODOM else \
                 (lambda m, t=topic: self._on_input(t, m))
             self._input_subs[topic] = self.create_subscription(
-                itf.TYPES[topic], topic, callback, qos, raw=True)              # CDR bytes
-        self.pubs = {t: self.create_publisher(itf.TYPES[t], t, qos) for t in itf.OUTPUTS}
-        self.cmd_pub = self.pubs[itf.CMD_VEL]
+                topics.TYPES[topic], topic, callback, qos, raw=True)              # CDR bytes
+        self.pubs = {t: self.create_publisher(topics.TYPES[t], t, qos) for t in topics.OUTPUTS}
+        self.cmd_pub = self.pubs[topics.CMD_VEL]
         self._names = {t: p.topic_name for t, p in self.pubs.items()}   # absolute topic names
         #: with a bus: which outputs a subscriber outside the process listens to (refreshed)
         self.outside = OutsideListeners(self.pubs)
@@ -186,7 +186,7 @@ class ControllerNode(SchemaNode):
     def _on_odom(self, msg):
         if self.lockstep:
             self._odom = msg
-            self._arrived(itf.ODOM)
+            self._arrived(topics.ODOM)
         else:
             self._step(msg)
 
@@ -197,7 +197,7 @@ class ControllerNode(SchemaNode):
         except (CdrError, struct.error):            # not an Odometry's bytes
             frame, pose = self.odom_frame, None
         if pose is None:
-            self._dropped(itf.ODOM)
+            self._dropped(topics.ODOM)
             if not self.lockstep:
                 return                      # free-running: no step; the watchdog keeps count
             pose = self._pose or (0.0, 0.0, 0.0)
@@ -230,11 +230,11 @@ class ControllerNode(SchemaNode):
             t_ns = bus_values.odom_stamp_ns(msg)
             if self._diag_due.due(t_ns):
                 self.diagnostics.publish(t_ns * 1e-9, self.steps, self.drops.counts,
-                                         stamp=itf.stamp_ns(t_ns))
+                                         stamp=protocol.stamp_ns(t_ns))
 
     # --- outputs -----------------------------------------------------------
     def _publish(self, d):
-        """Publish the four outputs of decision ``d``, in :data:`protocol.OUTPUTS` order."""
+        """Publish the four outputs of decision ``d``, in :data:`topics.OUTPUTS` order."""
         tap, bus, names = self.tap, self.bus, self._names
         outside = self.outside.listened() if bus is not None else None
         if bus is not None:                         # the world takes the decoded values by the bus
@@ -242,7 +242,7 @@ class ControllerNode(SchemaNode):
                 bus.publish(names[topic], value)
             if tap is None and not outside:
                 return                              # nobody needs the bytes
-        for topic, raw in itf.decision_cdr(d):      # a recorder, DDS (outside listeners or no bus)
+        for topic, raw in protocol.decision_cdr(d):      # a recorder, DDS (outside listeners or no bus)
             if bus is None or topic in outside:
                 self.pubs[topic].publish(raw)
             if tap is not None:
@@ -263,7 +263,7 @@ class ControllerNode(SchemaNode):
 
     def tapped_topics(self) -> list[str]:
         """Return the topics whose every message goes to :attr:`tap` (the four decisions; absolute names)."""
-        return [self._names[t] for t in itf.OUTPUTS]
+        return [self._names[t] for t in topics.OUTPUTS]
 
     def _watchdog(self):
         if self.lockstep:   # the world waits for our commands: silence is a pause, not a fault

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import time
 
-from repatt_ros.ros.wire.protocol import DIAGNOSTICS_TOPIC, QOS_DEPTH
+from repatt_ros.ros.wire.topics import DIAGNOSTICS_TOPIC, QOS_DEPTH
 
 #: diagnostic_msgs/DiagnosticStatus levels
 OK, WARN, ERROR = 0, 1, 2

@@ -47,10 +47,10 @@ from rclpy.validate_topic_name import validate_topic_name
 from std_msgs.msg import UInt8MultiArray
 
 from repatt_ros.common.messages import message_class
+from repatt_ros.core import frames
 from repatt_ros.core.params import ParamError
 from repatt_ros.ros.diagnostics import NodeDiagnostics
 from repatt_ros.ros.node_params import SchemaNode
-from repatt_ros.ros.wire import protocol as itf
 from repatt_ros.ros.wire.input_checks import bumper_ok, DropCounts, pose_ok
 
 NODE_NAME = "kobuki_bridge"
@@ -74,7 +74,7 @@ def bumper_data(bumper: int, state: int) -> list[int]:
     PRESSED=1); anything else raises ValueError.
     """
     if not bumper_ok(bumper, state):
-        if bumper not in itf.BUMPER_BEARING:
+        if bumper not in frames.BUMPER_BEARING:
             raise ValueError(f"BumperEvent.bumper = {bumper!r} is not LEFT=0, CENTER=1 or RIGHT=2")
         raise ValueError(f"BumperEvent.state = {state!r} is not RELEASED=0 or PRESSED=1")
     return [int(bumper), int(state)]

@@ -1,6 +1,6 @@
 """``/world/markers``: the arena as a visualization_msgs/MarkerArray (for Foxglove / RViz).
 
-All markers are in the fixed frame ``world`` (:data:`repatt_ros.ros.wire.protocol.WORLD_FRAME`,
+All markers are in the fixed frame ``world`` (:data:`repatt_ros.ros.wire.topics.WORLD_FRAME`,
 the world frame of the simulation, nest at the origin, with which every robot's
 ``robot_<i>/odom`` coincides); sizes in m.  Namespaces: ``arena`` (LINE_STRIP of the
 walls), ``nest`` (CYLINDER), ``sources`` (CYLINDER per static speaker), ``targets`` (one
@@ -21,7 +21,7 @@ import numpy as np
 
 from repatt_ros.core.frames import quaternion_from_yaw
 from repatt_ros.core.policy import STATE_NAMES
-from repatt_ros.ros.wire.protocol import WORLD_FRAME
+from repatt_ros.ros.wire.topics import WORLD_FRAME
 
 if TYPE_CHECKING:
     from builtin_interfaces.msg import Time

@@ -54,7 +54,7 @@ from repatt_ros.core import mic_analysis as ma
 from repatt_ros.core.params import ParamError
 from repatt_ros.ros.diagnostics import NodeDiagnostics
 from repatt_ros.ros.node_params import MIC_BANDS as BAND_PARAMS, SchemaNode
-from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire import topics
 from repatt_ros.ros.wire.input_checks import DropCounts, mic_ok
 
 MIC_INTENSITY = "mic/intensity"
@@ -159,8 +159,8 @@ class MicDriverNode(SchemaNode):
         qos = 10
         self.intensity_pub = self.create_publisher(Float32, MIC_INTENSITY, qos)
         self.db_pub = self.create_publisher(Float32, MIC_INTENSITY_DB, qos)
-        self.rep_pub = self.create_publisher(Float32, itf.MIC_REPULSION, qos)
-        self.att_pub = self.create_publisher(Float32, itf.MIC_ATTRACTION, qos)
+        self.rep_pub = self.create_publisher(Float32, topics.MIC_REPULSION, qos)
+        self.att_pub = self.create_publisher(Float32, topics.MIC_ATTRACTION, qos)
         self.drops = DropCounts((MIC_INTENSITY,))
         self.diagnostics = NodeDiagnostics(self, self.get_namespace().strip("/"))
         self.create_timer(1.0, self._publish_diagnostics)

@@ -91,16 +91,16 @@ from repatt_ros.ros.cmd_vel_watchdog import CmdVelWatchdog  # noqa: F401 - part 
 from repatt_ros.ros.diagnostics import DiagnosticsCollector, Every, NodeDiagnostics
 from repatt_ros.ros.markers import static_markers, world_markers
 from repatt_ros.ros.node_params import SchemaNode, WORLD_KEYS
-from repatt_ros.ros.wire import bus_values, cdr, protocol as itf
+from repatt_ros.ros.wire import bus_values, cdr, protocol, topics
 from repatt_ros.ros.wire.local_bus import OutsideListeners
 from repatt_ros.ros.wire.lockstep import CommandBarrier, describe_laggards, LockstepTimeout
 from sim_world.bullet.world import BulletWorld
 
 #: the world's side of the protocol: it publishes every robot's inputs and subscribes to its
 #: outputs (names kept for repatt-swarm and the tests; the protocol is the source)
-OUTPUTS, OUTPUT_TYPES = itf.INPUTS, itf.INPUT_TYPES
-INPUTS, INPUT_TYPES = itf.OUTPUTS, itf.OUTPUT_TYPES
-CLOCK_TOPIC, DELIVERED_TOPIC, MARKERS_TOPIC = itf.CLOCK_TOPIC, itf.DELIVERED_TOPIC, itf.MARKERS_TOPIC
+OUTPUTS, OUTPUT_TYPES = topics.INPUTS, topics.INPUT_TYPES
+INPUTS, INPUT_TYPES = topics.OUTPUTS, topics.OUTPUT_TYPES
+CLOCK_TOPIC, DELIVERED_TOPIC, MARKERS_TOPIC = topics.CLOCK_TOPIC, topics.DELIVERED_TOPIC, topics.MARKERS_TOPIC
 #: timer period of a lockstep world that is not paced (s of wall time): how often it looks
 #: for the start-up connections and for timeouts (a complete barrier steps at once)
 LOCKSTEP_POLL_S = 0.02
@@ -148,23 +148,23 @@ class WorldNode(SchemaNode):
         self.watchdog = CmdVelWatchdog(self.world.n_robots, own["cmd_vel_timeout"], self.dt)
         self.colors = state_colors(self.params)     # of the robots in the markers
         n = self.world.n_robots
-        qos = itf.QOS_DEPTH
+        qos = topics.QOS_DEPTH
         self.pubs, self.subs = [], []
         for i in range(n):
-            self.pubs.append({t: self.create_publisher(m, itf.robot_topic(i, t), qos)
+            self.pubs.append({t: self.create_publisher(m, topics.robot_topic(i, t), qos)
                               for t, m in zip(OUTPUTS, OUTPUT_TYPES)})
             self.subs.append({t: self.create_subscription(      # CDR bytes (repatt_ros.ros.wire.cdr)
-                m, itf.robot_topic(i, t), lambda msg, i=i, t=t: self._on_command(i, t, msg), qos,
+                m, topics.robot_topic(i, t), lambda msg, i=i, t=t: self._on_command(i, t, msg), qos,
                 raw=True) for t, m in zip(INPUTS, INPUT_TYPES)})
-        types = itf.WORLD_TYPES
+        types = topics.WORLD_TYPES
         self.clock_pub = self.create_publisher(types[CLOCK_TOPIC], CLOCK_TOPIC, qos)
         self.delivered_pub = self.create_publisher(types[DELIVERED_TOPIC], DELIVERED_TOPIC, qos)
         self.markers_pub = self.create_publisher(types[MARKERS_TOPIC], MARKERS_TOPIC, qos)
         self.markers_every = (max(1, int(round(own["markers_period"] / self.dt)))
                               if own["markers_period"] > 0 else 0)   # steps between markers
-        self.arena_pub = self.create_publisher(types[MARKERS_TOPIC], itf.ARENA_MARKERS_TOPIC,
-                                               itf.latched_qos())
-        self.arena_pub.publish(static_markers(self.world, itf.stamp(0.0)))   # kept for late viewers
+        self.arena_pub = self.create_publisher(types[MARKERS_TOPIC], topics.ARENA_MARKERS_TOPIC,
+                                               topics.latched_qos())
+        self.arena_pub.publish(static_markers(self.world, protocol.stamp(0.0)))   # kept for late viewers
         self.connect_timeout = float(own["connect_timeout"])
         self._connect_missing: int | None = None   # robot topics without a peer at the last look
         self._connect_since = time.monotonic()     # the last new connection
@@ -177,9 +177,9 @@ class WorldNode(SchemaNode):
         #: observation), "messages_out" (encoding and publishing it), "messages_in" (queueing
         #: and decoding the commands); the physics' own are in ``world.timing``
         self.timing = {"observe": 0.0, "messages_out": 0.0, "messages_in": 0.0}
-        self._odom_cdr = [cdr.OdometryTemplate(*itf.frame_ids(itf.robot_frame_prefix(i)))
+        self._odom_cdr = [cdr.OdometryTemplate(*topics.frame_ids(topics.robot_frame_prefix(i)))
                           for i in range(n)]                            # filled per step
-        self._topic_names = [{t: itf.robot_topic(i, t) for t in OUTPUTS} for i in range(n)]
+        self._topic_names = [{t: topics.robot_topic(i, t) for t in OUTPUTS} for i in range(n)]
         #: with a bus: the robot outputs (i, topic) a subscriber outside the process listens to
         self.outside = OutsideListeners({(i, t): p for i, pubs in enumerate(self.pubs)
                                          for t, p in pubs.items()})
@@ -202,7 +202,7 @@ class WorldNode(SchemaNode):
         self.sent = 0          # messages published
         #: messages published per topic (full names; the observations counted once per robot
         #: and topic whichever way they went: DDS, the local bus)
-        self.published: dict[str, int] = {itf.ARENA_MARKERS_TOPIC: 1}
+        self.published: dict[str, int] = {topics.ARENA_MARKERS_TOPIC: 1}
         self.received = 0      # command messages consumed by steps
         self.laggards: dict[int, list[str]] = {}   # robot -> missing topics, at the last report
         self.failed: str | None = None
@@ -223,7 +223,7 @@ class WorldNode(SchemaNode):
                 self.try_advance()
         else:
             self.latest[i][topic] = msg
-            if topic == itf.CMD_VEL and self.watchdog.heard(i, self.world.steps):
+            if topic == topics.CMD_VEL and self.watchdog.heard(i, self.world.steps):
                 self.get_logger().info(f"robot_{i}: cmd_vel again at step {self.world.steps}")
 
     def unconnected(self) -> dict[int, list[str]]:
@@ -262,7 +262,7 @@ class WorldNode(SchemaNode):
             self.destroy_subscription(sub)
         self.subs[i] = {}
         for t in INPUTS:
-            bus.subscribe(itf.robot_topic(i, t), lambda raw, t=t: self._on_local_command(i, t, raw))
+            bus.subscribe(topics.robot_topic(i, t), lambda raw, t=t: self._on_local_command(i, t, raw))
         controller.attach_bus(bus)
 
     def _on_local_command(self, i: int, topic: str, raw: bytes) -> None:
@@ -315,7 +315,7 @@ class WorldNode(SchemaNode):
             commands = self.barrier.pop()
         else:
             for i in self.watchdog.expired(self.world.steps):
-                self.latest[i][itf.CMD_VEL] = None      # stand still until the next cmd_vel
+                self.latest[i][topics.CMD_VEL] = None      # stand still until the next cmd_vel
                 self.get_logger().warn(
                     f"robot_{i}: no cmd_vel for {self.watchdog.timeout_steps} steps "
                     f"(cmd_vel_timeout {self.watchdog.timeout_s:g} s) at step {self.world.steps}: "
@@ -389,7 +389,7 @@ class WorldNode(SchemaNode):
         for i, got in enumerate(commands):
             bus_values.decode_commands_any(c, i, got)       # CDR bytes or, by the bus, values
             if not self.lockstep:   # requests are one-shot
-                self.latest[i][itf.REQUESTS] = None
+                self.latest[i][topics.REQUESTS] = None
         self.timing["messages_in"] += time.perf_counter() - t0
         before = self.world.delivered
         self.world.step(c)
@@ -425,7 +425,7 @@ class WorldNode(SchemaNode):
     # ------------------------------------------------------------------ outputs
     def stamp(self) -> Time:
         """Sim time of the current step (steps x dt)."""
-        return itf.stamp(self.world.steps * self.dt)
+        return protocol.stamp(self.world.steps * self.dt)
 
     def _publish_observation(self) -> None:
         """Every robot's observation (:func:`repatt_ros.ros.wire.protocol.observation_messages`).
@@ -461,7 +461,7 @@ class WorldNode(SchemaNode):
                 sent += len(values)
                 if tap is None and i not in heard:
                     continue                 # nobody needs this robot's bytes
-            msgs = itf.observation_cdr(obs, i, stamp_ns, w.velocity(i), self._odom_cdr[i], self.lockstep)
+            msgs = protocol.observation_cdr(obs, i, stamp_ns, w.velocity(i), self._odom_cdr[i], self.lockstep)
             for topic, raw in msgs:          # the bytes: a recorder, DDS (outside listeners)
                 if i not in local:
                     count(names[topic])

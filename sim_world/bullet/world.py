@@ -19,7 +19,7 @@ World frame: x right, y up, z up out of the ground, metres, the nest centred at 
 origin (as :mod:`sim_world.scenario`); headings (yaw) in radians counter-clockwise
 from +x.  Robot frame ``base_link`` (REP-103/105): x forward, y left; a bearing is
 counter-clockwise from forward (left positive, as
-:data:`repatt_ros.ros.wire.protocol.BUMPER_BEARING`).  Speeds m/s, rates rad/s, time s.
+:data:`repatt_ros.core.frames.BUMPER_BEARING`).  Speeds m/s, rates rad/s, time s.
 
 The world (what is a body, what is bookkeeping)
 ===============================================

@@ -1,4 +1,4 @@
-"""``python -m sim_world.experiments.cli``: refused with the module that replaced it.
+"""The old module path of ``repatt-experiments``, run with ``python -m``: refused, naming the new one.
 
 The committed ``run_meta.json`` files name ``repatt-experiments ...``, which is unchanged;
 this old module path prints one line naming the new one and exits with status 2.

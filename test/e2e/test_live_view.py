@@ -63,7 +63,7 @@ def decoders(channel):
 
 def test_live_view_serves_channels_and_markers():
     from repatt_ros.core.policy import STATE_NAMES
-    from repatt_ros.ros.wire import protocol as itf
+    from repatt_ros.ros.wire import topics
     from repatt_ros.ros.markers import apply_markers, arena_half_sizes
     proc = start_swarm("--live", "0")
     err = StderrLines(proc)
@@ -75,19 +75,19 @@ def test_live_view_serves_channels_and_markers():
                                open_timeout=TIMEOUT_S, max_size=None) as ws:
             assert ws.subprotocol == OLD_NAME          # only the old name offered: accepted
             channels = {}
-            expected = {itf.MARKERS_TOPIC, itf.ARENA_MARKERS_TOPIC, itf.DELIVERED_TOPIC,
+            expected = {topics.MARKERS_TOPIC, topics.ARENA_MARKERS_TOPIC, topics.DELIVERED_TOPIC,
                         "/robot_0/state", "/robot_1/state"}
             while not expected <= set(channels):
                 msg = json.loads(ws.recv(timeout=TIMEOUT_S))
                 if msg["op"] == "advertise":
                     channels.update({c["topic"]: c for c in msg["channels"]})
-            assert channels[itf.MARKERS_TOPIC]["schemaName"] == "visualization_msgs/msg/MarkerArray"
+            assert channels[topics.MARKERS_TOPIC]["schemaName"] == "visualization_msgs/msg/MarkerArray"
             assert channels["/robot_1/state"]["schemaName"] == "std_msgs/msg/String"
-            assert channels[itf.DELIVERED_TOPIC]["schemaName"] == "std_msgs/msg/Int32"
+            assert channels[topics.DELIVERED_TOPIC]["schemaName"] == "std_msgs/msg/Int32"
             assert {c["encoding"] for c in channels.values()} == {"cdr"}
             wanted = [c for c in channels.values()                 # every marker topic, plus these
                       if c["schemaName"].endswith("MarkerArray")
-                      or c["topic"] in ("/robot_0/state", itf.DELIVERED_TOPIC)]
+                      or c["topic"] in ("/robot_0/state", topics.DELIVERED_TOPIC)]
             ws.send(json.dumps({"op": "subscribe", "subscriptions": [
                 {"id": k, "channelId": c["id"]} for k, c in enumerate(wanted)]}))
             decode = [decoders(c) for c in wanted]
@@ -111,13 +111,13 @@ def test_live_view_serves_channels_and_markers():
         robots = {mid: m for (ns, mid), m in store.items() if ns == "robots"}
         assert sorted(robots) == [0, 1]
         for m in robots.values():
-            assert m.header.frame_id == itf.WORLD_FRAME
+            assert m.header.frame_id == topics.WORLD_FRAME
             assert abs(m.pose.position.x) < 5.0 and abs(m.pose.position.y) < 5.0
         latched = {}                      # published before the view subscribed: transient-local
-        apply_markers(latched, got[itf.ARENA_MARKERS_TOPIC])
+        apply_markers(latched, got[topics.ARENA_MARKERS_TOPIC])
         assert arena_half_sizes(latched) == pytest.approx((5.0, 5.0))
         assert got["/robot_0/state"].data in STATE_NAMES
-        assert 0 <= got[itf.DELIVERED_TOPIC].data <= 6
+        assert 0 <= got[topics.DELIVERED_TOPIC].data <= 6
     finally:
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)

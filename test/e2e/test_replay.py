@@ -357,7 +357,7 @@ def _real_robot_log(path, steps=4000):
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
     from std_msgs.msg import Float32, String, UInt8MultiArray
-    from repatt_ros.ros.wire import protocol as itf
+    from repatt_ros.core.frames import quaternion_from_yaw, yaw_from_quaternion
     entry = replay.controllers_from_params_file(ROOT / "config" / "turtlebot2_real.yaml", [0])
     ctrl, _ = replay.controller_for(entry, 0, seed=7)
     assert ctrl.virtual_walls is not None
@@ -370,11 +370,11 @@ def _real_robot_log(path, steps=4000):
             rec.write("/robot_0/mic/attraction", Float32(data=att), t)
             odom = Odometry()
             odom.pose.pose.position.x, odom.pose.pose.position.y = x, y
-            odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = itf.quaternion_from_yaw(th)
+            odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = quaternion_from_yaw(th)
             rec.write("/robot_0/odom", odom, t + 1)
             ctrl.set_mic(0.0, float(Float32(data=att).data))
             qz, qw = odom.pose.pose.orientation.z, odom.pose.pose.orientation.w
-            d = ctrl.step(x, y, itf.yaw_from_quaternion(qz, qw))   # the heading the node sees
+            d = ctrl.step(x, y, yaw_from_quaternion(qz, qw))   # the heading the node sees
             tw = Twist()
             tw.linear.x, tw.angular.z = d.linear, d.angular
             rec.write("/robot_0/cmd_vel", tw, t + 2)

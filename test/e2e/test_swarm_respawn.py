@@ -115,7 +115,7 @@ def _stop(proc, lines_text) -> int:
 def test_a_killed_controller_is_respawned_and_drives_on(ros, tmp_path):
     from nav_msgs.msg import Odometry
     from rclpy.executors import SingleThreadedExecutor
-    from repatt_ros.ros.wire import protocol as itf
+    from repatt_ros.ros.wire import topics
     log = tmp_path / "run.mcap"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     with open(tmp_path / "stdout.txt", "w") as out:      # a file: no pipe left unread
@@ -134,7 +134,7 @@ def test_a_killed_controller_is_respawned_and_drives_on(ros, tmp_path):
     node = rclpy.create_node("respawn_observer")
     track = Track()
     node.create_subscription(
-        Odometry, itf.robot_topic(0, itf.ODOM),
+        Odometry, topics.robot_topic(0, topics.ODOM),
         lambda m: track.poses.append((m.pose.pose.position.x, m.pose.pose.position.y)), 100)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
@@ -166,8 +166,9 @@ def test_a_killed_controller_is_respawned_and_drives_on(ros, tmp_path):
     from repatt_ros.tools.mcap.reading import McapLog
     cmd, odom = [], []
     with McapLog(log) as mlog:
-        for topic, t, data in mlog.messages([itf.robot_topic(0, itf.CMD_VEL), itf.robot_topic(0, itf.ODOM)]):
-            if topic.endswith(itf.CMD_VEL):
+        wanted = [topics.robot_topic(0, topics.CMD_VEL), topics.robot_topic(0, topics.ODOM)]
+        for topic, t, data in mlog.messages(wanted):
+            if topic.endswith(topics.CMD_VEL):
                 cmd.append(t)
             else:
                 odom.append((t, *odom_pose(data)[1][:2]))

@@ -17,7 +17,7 @@ from repatt_ros.core import mic_analysis as ma
 from repatt_ros.ros import kobuki_bridge as kb
 from repatt_ros.ros import mic_driver_node as mdn
 from repatt_ros.ros.diagnostics import dropped_of, values_of
-from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire import topics
 
 NAN = float("nan")
 
@@ -36,9 +36,9 @@ def test_kobuki_bridge_drops_bad_odometry_and_bumper_codes_and_reports_them(ros)
     bumper_pub = peer.create_publisher(UInt8MultiArray, "/events/bumper", 10)
     odom_pub = peer.create_publisher(Odometry, "/odom", 10)
     got_odom, got_bumper, statuses = [], [], []
-    peer.create_subscription(Odometry, itf.ODOM, lambda m: got_odom.append(m.pose.pose.position.x), 10)
-    peer.create_subscription(UInt8MultiArray, itf.BUMPER, lambda m: got_bumper.append(list(m.data)), 10)
-    peer.create_subscription(DiagnosticArray, itf.DIAGNOSTICS_TOPIC, lambda m: statuses.extend(
+    peer.create_subscription(Odometry, topics.ODOM, lambda m: got_odom.append(m.pose.pose.position.x), 10)
+    peer.create_subscription(UInt8MultiArray, topics.BUMPER, lambda m: got_bumper.append(list(m.data)), 10)
+    peer.create_subscription(DiagnosticArray, topics.DIAGNOSTICS_TOPIC, lambda m: statuses.extend(
         s for s in m.status if s.name == "/robot_2/kobuki_bridge"), 10)
     ex = SingleThreadedExecutor()
     ex.add_node(node)

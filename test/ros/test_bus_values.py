@@ -7,7 +7,7 @@ import pytest
 from repatt_ros.core.params import load_params
 from repatt_ros.core.policy import make_command
 from repatt_ros.core.robot_controller import Decision, RobotController
-from repatt_ros.ros.wire import bus_values as bv, cdr, protocol as itf
+from repatt_ros.ros.wire import bus_values as bv, cdr, protocol, topics
 
 
 def observation(rng, n=5):
@@ -25,16 +25,16 @@ def test_observation_values_are_the_decoded_cdr(lockstep):
         obs = observation(rng)
         for i in range(5):
             odom = cdr.OdometryTemplate(f"robot_{i}/odom", f"robot_{i}/base_link")
-            raws = itf.observation_cdr(obs, i, 123_456_789, (0.1, -0.2, 0.3), odom, lockstep)
+            raws = protocol.observation_cdr(obs, i, 123_456_789, (0.1, -0.2, 0.3), odom, lockstep)
             values = bv.observation_values(obs, i, 123_456_789, odom.frame_id, lockstep)
             assert [t for t, _ in values] == [t for t, _ in raws]
             for (topic, raw), (_, value) in zip(raws, values):
                 assert type(value) is not bytes
-                if topic == itf.ODOM:
-                    assert bv.odom_pose(value) == itf.decode_valid_pose_raw(raw)
+                if topic == topics.ODOM:
+                    assert bv.odom_pose(value) == protocol.decode_valid_pose_raw(raw)
                     assert bv.odom_stamp_ns(value) == cdr.read_stamp(raw) == 123_456_789
                 else:
-                    assert value == itf.RAW_DECODERS[topic](raw), topic
+                    assert value == protocol.RAW_DECODERS[topic](raw), topic
 
 
 def test_a_controller_fed_values_decides_as_one_fed_bytes():
@@ -43,7 +43,7 @@ def test_a_controller_fed_values_decides_as_one_fed_bytes():
     odom = cdr.OdometryTemplate("odom", "base_link")
     for k in range(300):
         obs = observation(rng, 1)
-        raws = itf.observation_cdr(obs, 0, k, (0.0, 0.0, 0.0), odom)
+        raws = protocol.observation_cdr(obs, 0, k, (0.0, 0.0, 0.0), odom)
         for (topic, raw), (_, value) in zip(raws[:-1], bv.observation_values(obs, 0, k, "odom")[:-1]):
             assert bv.feed_any(a, topic, raw) == bv.feed_any(b, topic, value)
         assert a.step(*bv.odom_pose(raws[-1][1])[1]) == b.step(*bv.odom_pose(
@@ -56,7 +56,7 @@ def test_a_controller_fed_values_decides_as_one_fed_bytes():
                                Decision(0.0, 0.0, (1, 1), "avoiding", (0, 1, 0))])
 def test_decision_values_write_the_command_the_bytes_write(d):
     by_bytes, by_values = make_command(2), make_command(2)
-    bv.decode_commands_any(by_bytes, 1, dict(itf.decision_cdr(d)))
+    bv.decode_commands_any(by_bytes, 1, dict(protocol.decision_cdr(d)))
     values = dict(bv.decision_bus_values(d))
     assert not any(type(v) is bytes for v in values.values())
     bv.decode_commands_any(by_values, 1, values)
@@ -68,7 +68,7 @@ def test_decision_values_write_the_command_the_bytes_write(d):
 def test_missing_outputs_mean_stand_still_searching_no_requests():
     cmd = make_command(1)
     cmd.linear[0], cmd.speaker[0] = 1.0, (True, False)
-    bv.decode_commands_any(cmd, 0, dict.fromkeys(itf.OUTPUTS))
+    bv.decode_commands_any(cmd, 0, dict.fromkeys(topics.OUTPUTS))
     assert (cmd.linear[0], cmd.angular[0], cmd.state[0]) == (0.0, 0.0, 0)
     assert cmd.speaker[0].tolist() == [True, False]          # a missing speaker: unchanged
     assert not (cmd.pickup[0] or cmd.finish_pickup[0] or cmd.deposit[0])
@@ -95,9 +95,9 @@ def _composed_run(tapped: bool, batch: bool, by_bus: bool = True, steps: int = 1
         "seed": 9, "max_steps": steps}.items()])
 
     def controller(i):
-        return ControllerNode(namespace=itf.robot_namespace(i), parameter_overrides=[
+        return ControllerNode(namespace=topics.robot_namespace(i), parameter_overrides=[
             Parameter(k, value=v) for k, v in {"robot_id": i, "seed": 9, "lockstep": True,
-                                               "frame_prefix": itf.robot_frame_prefix(i)}.items()])
+                                               "frame_prefix": topics.robot_frame_prefix(i)}.items()])
     ctrls = [controller(i) for i in range(3)]
     bus, seen = LocalBus(), []
     for i, c in enumerate(ctrls):

@@ -12,11 +12,12 @@ from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import Float32, String, UInt8MultiArray  # noqa: E402
 
 from helpers import wait_until  # noqa: E402
+from repatt_ros.core import frames  # noqa: E402
 from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.core.policy import (controller_step, make_command, make_controller_state,  # noqa: E402
                                     make_observation)
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
-from repatt_ros.ros.wire import protocol as itf  # noqa: E402
+from repatt_ros.ros.wire import topics  # noqa: E402
 
 
 class Harness:
@@ -28,18 +29,18 @@ class Harness:
             Parameter(k, value=v) for k, v in {"robot_id": 3, "seed": 11, **overrides}.items()])
         self.peer = rclpy.create_node("peer", namespace=ns)
         self.pubs = {
-            "rep": self.peer.create_publisher(Float32, itf.MIC_REPULSION, 10),
-            "att": self.peer.create_publisher(Float32, itf.MIC_ATTRACTION, 10),
-            "odom": self.peer.create_publisher(Odometry, itf.ODOM, 10),
-            "bumper": self.peer.create_publisher(UInt8MultiArray, itf.BUMPER, 10),
-            "targets": self.peer.create_publisher(PoseArray, itf.TARGETS, 10),
+            "rep": self.peer.create_publisher(Float32, topics.MIC_REPULSION, 10),
+            "att": self.peer.create_publisher(Float32, topics.MIC_ATTRACTION, 10),
+            "odom": self.peer.create_publisher(Odometry, topics.ODOM, 10),
+            "bumper": self.peer.create_publisher(UInt8MultiArray, topics.BUMPER, 10),
+            "targets": self.peer.create_publisher(PoseArray, topics.TARGETS, 10),
         }
         self.cmds, self.states, self.speakers, self.requests = [], [], [], []
-        self.peer.create_subscription(UInt8MultiArray, itf.REQUESTS,
+        self.peer.create_subscription(UInt8MultiArray, topics.REQUESTS,
                                       lambda m: self.requests.append(list(m.data)), 10)
-        self.peer.create_subscription(Twist, itf.CMD_VEL, self.cmds.append, 10)
-        self.peer.create_subscription(String, itf.STATE, lambda m: self.states.append(m.data), 10)
-        self.peer.create_subscription(UInt8MultiArray, itf.SPEAKER,
+        self.peer.create_subscription(Twist, topics.CMD_VEL, self.cmds.append, 10)
+        self.peer.create_subscription(String, topics.STATE, lambda m: self.states.append(m.data), 10)
+        self.peer.create_subscription(UInt8MultiArray, topics.SPEAKER,
                                       lambda m: self.speakers.append(list(m.data)), 10)
         self.ex = SingleThreadedExecutor()   # the multi-threaded one is several times slower here
         self.ex.add_node(self.node)
@@ -60,7 +61,7 @@ class Harness:
                   self.node.robot.att == np.float32(att))
         msg = Odometry()
         msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
-        msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = itf.quaternion_from_yaw(heading)
+        msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = frames.quaternion_from_yaw(heading)
         n_state, n_cmd = len(self.states), len(self.cmds)
         self.pubs["odom"].publish(msg)
         self.wait(lambda: len(self.states) > n_state and len(self.cmds) > n_cmd)
@@ -100,7 +101,7 @@ def test_bumper_starts_avoidance(ros):
     h = Harness({"watchdog_timeout": 30.0})
     try:
         h.step(2.0, 0.0, 0.0)
-        h.pubs["bumper"].publish(UInt8MultiArray(data=[itf.BUMPER_CENTER, itf.PRESSED]))
+        h.pubs["bumper"].publish(UInt8MultiArray(data=[frames.BUMPER_CENTER, frames.PRESSED]))
         h.wait(lambda: h.node.robot.bumper is not None)
         cmd = h.step(2.0, 0.0, 0.0)
         assert h.states[-1] == "avoiding" and cmd.linear.x == 0.0 and abs(cmd.angular.z) > 0
@@ -131,7 +132,7 @@ def test_visible_targets_are_acquired_as_the_core_predicts(ros):
             h.wait(lambda: len(h.requests) > n)
             o.x[0], o.y[0], o.heading[0] = x, y, th
             o.n_seen[0] = 2
-            o.target_x[0], o.target_y[0] = itf.to_odom(x, y, th, bx, by)
+            o.target_x[0], o.target_y[0] = frames.to_odom(x, y, th, bx, by)
             controller_step(s, o, c, p, rng)
             assert (got.linear.x, got.angular.z) == pytest.approx((c.linear[0], c.angular[0]))
             assert h.states[-1] == "acquiring"

@@ -20,7 +20,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 from helpers import wait_until  # noqa: E402
-from repatt_ros.ros.wire import protocol as itf  # noqa: E402
+from repatt_ros.ros.wire import topics  # noqa: E402
 from repatt_ros.ros.world_node import CmdVelWatchdog, WorldNode  # noqa: E402
 
 DT = 0.025                 # s, one step at robot.control_rate 40 Hz
@@ -57,7 +57,7 @@ class OdomLog:
 
     def __init__(self, node):
         self.rows = []
-        node.create_subscription(Odometry, itf.robot_topic(0, itf.ODOM), self._on, 100)
+        node.create_subscription(Odometry, topics.robot_topic(0, topics.ODOM), self._on, 100)
 
     def _on(self, m):
         t = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
@@ -96,7 +96,7 @@ def _distance(a, b) -> float:
 def _controller():
     return subprocess.Popen(
         [sys.executable, "-m", "repatt_ros.ros.controller_node", "--ros-args",
-         "-r", f"__ns:={itf.robot_namespace(0)}", "-p", "robot_id:=0", "-p", "use_sim_time:=true"],
+         "-r", f"__ns:={topics.robot_namespace(0)}", "-p", "robot_id:=0", "-p", "use_sim_time:=true"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 

@@ -18,11 +18,12 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import Bool, Float32, Int32, UInt8MultiArray
 
 from helpers import wait_until
+from repatt_ros.core import frames
 from repatt_ros.core.params import load_params
 from repatt_ros.core.robot_controller import RobotController
 from repatt_ros.ros.controller_node import ControllerNode
 from repatt_ros.ros.diagnostics import DiagnosticsCollector, dropped_of, values_of, WARN
-from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire import protocol, topics
 
 NAN, INF = float("nan"), float("inf")
 NS = "/robot_2"
@@ -31,15 +32,15 @@ STEPS = 81                         # odometry stamps 0 .. 2 s at 40 Hz: statuses
 BAD = {3: {"rep": NAN}, 5: {"att": -1.0}, 7: {"rep": INF}, 9: {"odom": NAN},
        11: {"bumper": [7, 1]}, 12: {"att": NAN}, 50: {"rep": -1.0}}
 #: dropped messages per topic in the first second (steps 0 .. 40) and in all
-FIRST = {itf.MIC_REPULSION: 2, itf.MIC_ATTRACTION: 2, itf.BUMPER: 1, itf.ODOM: 1}
-ALL = {**FIRST, itf.MIC_REPULSION: 3}
+FIRST = {topics.MIC_REPULSION: 2, topics.MIC_ATTRACTION: 2, topics.BUMPER: 1, topics.ODOM: 1}
+ALL = {**FIRST, topics.MIC_REPULSION: 3}
 
 
 def inputs(k, rng_rep, rng_att):
     """Step k's sensor values: valid ones, with the bad ones of BAD in their place."""
     values = {"rep": float(np.float32(rng_rep[k])), "att": float(np.float32(rng_att[k])),
-              "bumper": [itf.BUMPER_RIGHT, itf.PRESSED] if k in (20, 60) else
-              [itf.BUMPER_CENTER, itf.RELEASED],
+              "bumper": [frames.BUMPER_RIGHT, frames.PRESSED] if k in (20, 60) else
+              [frames.BUMPER_CENTER, frames.RELEASED],
               "odom": (2.0 + 0.01 * k, 1.0 - 0.005 * k, 0.05 * k)}
     for key, bad in BAD.get(k, {}).items():
         values[key] = bad if key != "odom" else (bad, 1.0, 0.0)
@@ -54,14 +55,15 @@ class LockstepHarness:
             Parameter(k, value=v) for k, v in {"robot_id": 2, "seed": 5, "lockstep": True,
                                                "frame_prefix": "robot_2/"}.items()])
         self.peer = rclpy.create_node("diag_peer", namespace=NS)
-        self.pubs = {t: self.peer.create_publisher(itf.TYPES[t], t, 10) for t in itf.INPUTS}
-        self.out = {t: [] for t in itf.OUTPUTS}
-        for t in itf.OUTPUTS:
-            self.peer.create_subscription(itf.TYPES[t], t, lambda m, t=t: self.out[t].append(
-                itf.output_value(t, m)), 10)
+        self.pubs = {t: self.peer.create_publisher(topics.TYPES[t], t, 10) for t in topics.INPUTS}
+        self.out = {t: [] for t in topics.OUTPUTS}
+        for t in topics.OUTPUTS:
+            self.peer.create_subscription(topics.TYPES[t], t, lambda m, t=t: self.out[t].append(
+                protocol.output_value(t, m)), 10)
         self.statuses = []
-        self.peer.create_subscription(DiagnosticArray, itf.DIAGNOSTICS_TOPIC, lambda m: self.statuses.extend(
-            s for s in m.status if s.name == f"{NS}/controller_node"), 10)
+        mine, diag = f"{NS}/controller_node", topics.DIAGNOSTICS_TOPIC
+        self.peer.create_subscription(DiagnosticArray, diag, lambda m: self.statuses.extend(
+            s for s in m.status if s.name == mine), 10)
         self.collector = DiagnosticsCollector(self.peer)
         self.ex = SingleThreadedExecutor()
         self.ex.add_node(self.node)
@@ -75,7 +77,7 @@ class LockstepHarness:
                        for s in n.subscriptions), 30.0, "discovery")
 
     def step(self, k, v):
-        n = len(self.out[itf.REQUESTS])
+        n = len(self.out[topics.REQUESTS])
         self._publish(k, v)
         try:      # (the first step may compile the core's numba kernels: a loaded machine is slow)
             wait_until(lambda: all(len(o) > n for o in self.out.values()), 120.0, f"step {k}")
@@ -85,19 +87,19 @@ class LockstepHarness:
 
     def _publish(self, k, v):
         p = self.pubs
-        p[itf.MIC_REPULSION].publish(Float32(data=v["rep"]))
-        p[itf.MIC_ATTRACTION].publish(Float32(data=v["att"]))
-        p[itf.BUMPER].publish(UInt8MultiArray(data=v["bumper"]))
-        p[itf.TARGETS].publish(PoseArray())
-        p[itf.CARRIED].publish(Int32(data=0))
-        p[itf.PROCESSING].publish(Bool(data=False))
+        p[topics.MIC_REPULSION].publish(Float32(data=v["rep"]))
+        p[topics.MIC_ATTRACTION].publish(Float32(data=v["att"]))
+        p[topics.BUMPER].publish(UInt8MultiArray(data=v["bumper"]))
+        p[topics.TARGETS].publish(PoseArray())
+        p[topics.CARRIED].publish(Int32(data=0))
+        p[topics.PROCESSING].publish(Bool(data=False))
         x, y, th = v["odom"]
         msg = Odometry()
         msg.header.frame_id = "robot_2/odom"
-        msg.header.stamp = itf.stamp_ns(k * 25_000_000)
+        msg.header.stamp = protocol.stamp_ns(k * 25_000_000)
         msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
-        msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = itf.quaternion_from_yaw(th)
-        p[itf.ODOM].publish(msg)
+        msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = frames.quaternion_from_yaw(th)
+        p[topics.ODOM].publish(msg)
 
     def close(self):
         self.ex.shutdown()
@@ -120,7 +122,7 @@ def reference_decisions(sequence):
         robot.set_targets([])
         if "odom" not in bad:
             pose = v["odom"]
-        out.append(itf.decision_values(robot.step(*pose)))
+        out.append(protocol.decision_values(robot.step(*pose)))
     return out
 
 
@@ -136,9 +138,9 @@ def test_bad_values_are_dropped_counted_and_the_core_keeps_the_last_valid(ros):
         wait_until(lambda: len(h.statuses) == 2, 30.0, "the statuses at 1 s and 2 s of sim time")
         assert h.node.steps == STEPS                      # the barrier counted every message
         # (b) the core saw the last valid values: the same decisions as without the bad ones
-        got = [{t: h.out[t][k] for t in itf.OUTPUTS} for k in range(STEPS)]
+        got = [{t: h.out[t][k] for t in topics.OUTPUTS} for k in range(STEPS)]
         assert got == want
-        assert any(d[itf.STATE] == "avoiding" for d in got)          # the valid bumps counted
+        assert any(d[topics.STATE] == "avoiding" for d in got)          # the valid bumps counted
         assert (h.node.robot.rep, h.node.robot.att) == (sequence[-1]["rep"], sequence[-1]["att"])
         # (a) the counts on /diagnostics, at 1 s (steps 0 .. 40) and 2 s (steps 41 .. 80)
         first, second = h.statuses
@@ -147,7 +149,7 @@ def test_bad_values_are_dropped_counted_and_the_core_keeps_the_last_valid(ros):
             values = values_of(status)
             assert values["steps"] == str(steps)
             assert values["dropped_total"] == str(sum(drops.values()))
-            assert dropped_of(status) == {t: drops.get(t, 0) for t in itf.INPUTS}
+            assert dropped_of(status) == {t: drops.get(t, 0) for t in topics.INPUTS}
         assert float(values_of(first)["step_rate_hz"]) == 41.0     # steps 0 .. 40 in 1 s of sim time
         assert float(values_of(second)["step_rate_hz"]) == 40.0
         assert "1 input message(s) dropped" in second.message

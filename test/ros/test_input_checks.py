@@ -4,10 +4,11 @@ from types import SimpleNamespace
 
 import pytest
 
+from repatt_ros.core import frames
 from repatt_ros.core.params import load_params
 from repatt_ros.core.robot_controller import RobotController
 from repatt_ros.ros.diagnostics import Every, status_values
-from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire import protocol, topics
 from repatt_ros.ros.wire.input_checks import bumper_ok, DropCounts, mic_ok, pose_ok
 
 NAN, INF = float("nan"), float("inf")
@@ -36,15 +37,15 @@ def test_bumper_codes_are_kobukis(bumper, state, ok):
 def test_feed_drops_bad_values_and_the_robot_keeps_the_last_valid_one():
     robot = RobotController(load_params())
     mic = lambda v: SimpleNamespace(data=v)   # noqa: E731 - a decoded Float32
-    assert itf.feed(robot, itf.MIC_REPULSION, mic(0.25)) is True
-    assert itf.feed(robot, itf.MIC_ATTRACTION, mic(0.5)) is True
+    assert protocol.feed(robot, topics.MIC_REPULSION, mic(0.25)) is True
+    assert protocol.feed(robot, topics.MIC_ATTRACTION, mic(0.5)) is True
     for bad in (NAN, -1.0, INF):
-        assert itf.feed(robot, itf.MIC_REPULSION, mic(bad)) is False
-        assert itf.feed(robot, itf.MIC_ATTRACTION, mic(bad)) is False
+        assert protocol.feed(robot, topics.MIC_REPULSION, mic(bad)) is False
+        assert protocol.feed(robot, topics.MIC_ATTRACTION, mic(bad)) is False
     assert (robot.rep, robot.att) == (0.25, 0.5)
-    assert itf.feed(robot, itf.BUMPER, SimpleNamespace(data=[7, 1])) is False
+    assert protocol.feed(robot, topics.BUMPER, SimpleNamespace(data=[7, 1])) is False
     assert robot.bumper is None
-    assert itf.feed(robot, itf.BUMPER, SimpleNamespace(data=[0, 1])) is True
+    assert protocol.feed(robot, topics.BUMPER, SimpleNamespace(data=[0, 1])) is True
     assert robot.bumper == 0
 
 
@@ -54,10 +55,10 @@ def odometry(x, y, qz, qw):
 
 
 def test_valid_pose_decodes_and_a_non_finite_one_is_none():
-    qz, qw = itf.quaternion_from_yaw(0.5)
-    assert itf.decode_valid_pose(odometry(1.0, 2.0, qz, qw)) == pytest.approx((1.0, 2.0, 0.5))
-    assert itf.decode_valid_pose(odometry(NAN, 2.0, qz, qw)) is None
-    assert itf.decode_valid_pose(odometry(1.0, 2.0, qz, INF)) is None
+    qz, qw = frames.quaternion_from_yaw(0.5)
+    assert protocol.decode_valid_pose(odometry(1.0, 2.0, qz, qw)) == pytest.approx((1.0, 2.0, 0.5))
+    assert protocol.decode_valid_pose(odometry(NAN, 2.0, qz, qw)) is None
+    assert protocol.decode_valid_pose(odometry(1.0, 2.0, qz, INF)) is None
 
 
 def test_drop_counts():
@@ -69,10 +70,10 @@ def test_drop_counts():
 
 
 def test_frame_ids_per_robot_and_for_a_single_robot():
-    assert itf.robot_frame_prefix(3) == "robot_3/"
-    assert itf.frame_ids(itf.robot_frame_prefix(3)) == ("robot_3/odom", "robot_3/base_link")
-    assert itf.frame_ids() == ("odom", "base_link")      # a real robot: the driver's names
-    assert itf.WORLD_FRAME == "world"
+    assert topics.robot_frame_prefix(3) == "robot_3/"
+    assert topics.frame_ids(topics.robot_frame_prefix(3)) == ("robot_3/odom", "robot_3/base_link")
+    assert topics.frame_ids() == ("odom", "base_link")      # a real robot: the driver's names
+    assert topics.WORLD_FRAME == "world"
 
 
 def test_every_is_due_once_per_whole_second_of_its_time_base():

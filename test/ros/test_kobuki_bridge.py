@@ -17,10 +17,11 @@ from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import UInt8MultiArray  # noqa: E402
 
 from helpers import wait_until, WallTicks  # noqa: E402
+from repatt_ros.core import frames  # noqa: E402
 from repatt_ros.core.params import config_dir, ParamError  # noqa: E402
 from repatt_ros.ros import kobuki_bridge as kb  # noqa: E402
 from repatt_ros.ros.node_params import check_values, node_defaults  # noqa: E402
-from repatt_ros.ros.wire import protocol as itf  # noqa: E402
+from repatt_ros.ros.wire import topics  # noqa: E402
 
 #: test-only stand-in for kobuki_ros_interfaces/msg/BumperEvent: data = [bumper, state]
 STANDIN = {"bumper_type": UInt8MultiArray, "bumper_fields": lambda m: (m.data[0], m.data[1])}
@@ -35,7 +36,8 @@ def test_bumper_event_maps_to_the_controller_encoding(bumper, state):
 
 def test_bumper_constants_are_kobukis():
     # kobuki_ros_interfaces/msg/BumperEvent: LEFT=0 CENTER=1 RIGHT=2, RELEASED=0 PRESSED=1
-    assert (itf.BUMPER_LEFT, itf.BUMPER_CENTER, itf.BUMPER_RIGHT, itf.RELEASED, itf.PRESSED) == \
+    f = frames
+    assert (f.BUMPER_LEFT, f.BUMPER_CENTER, f.BUMPER_RIGHT, f.RELEASED, f.PRESSED) == \
         (0, 1, 2, 0, 1)
     with pytest.raises(ValueError, match="bumper = 3 is not LEFT=0, CENTER=1 or RIGHT=2"):
         kb.bumper_data(3, 1)
@@ -106,14 +108,14 @@ class Harness:
             Parameter(k, value=v) for k, v in dict(overrides).items()], **STANDIN)
         self.kobuki = rclpy.create_node("kobuki_peer", namespace="/")
         self.ctrl = rclpy.create_node("controller_peer", namespace="/robot_2")
-        self.cmd_pub = self.ctrl.create_publisher(Twist, itf.CMD_VEL, 10)
+        self.cmd_pub = self.ctrl.create_publisher(Twist, topics.CMD_VEL, 10)
         self.bumper_pub = self.kobuki.create_publisher(UInt8MultiArray, "/events/bumper", 10)
         self.odom_pub = self.kobuki.create_publisher(Odometry, "/odom", 10)
         self.velocity, self.bumper, self.odom = [], [], []
         self.kobuki.create_subscription(Twist, "/commands/velocity", self.velocity.append, 10)
-        self.ctrl.create_subscription(UInt8MultiArray, itf.BUMPER,
+        self.ctrl.create_subscription(UInt8MultiArray, topics.BUMPER,
                                       lambda m: self.bumper.append(list(m.data)), 10)
-        self.ctrl.create_subscription(Odometry, itf.ODOM, self.odom.append, 10)
+        self.ctrl.create_subscription(Odometry, topics.ODOM, self.odom.append, 10)
         self.ex = SingleThreadedExecutor()
         for n in (self.node, self.kobuki, self.ctrl):
             self.ex.add_node(n)
@@ -139,7 +141,7 @@ def odom_msg(x, y, yaw):
     m = Odometry()
     m.header.frame_id, m.child_frame_id = "odom", "base_footprint"
     m.pose.pose.position.x, m.pose.pose.position.y = x, y
-    m.pose.pose.orientation.z, m.pose.pose.orientation.w = itf.quaternion_from_yaw(yaw)
+    m.pose.pose.orientation.z, m.pose.pose.orientation.w = frames.quaternion_from_yaw(yaw)
     m.twist.twist.linear.x = 0.1
     return m
 
@@ -165,10 +167,10 @@ def test_topics_are_bridged(ros):
         h.wait(lambda: len(h.velocity) == 4)
         assert (h.velocity[-1].linear.x, h.velocity[-1].angular.z) == (0.0, 0.0)
         # events/bumper -> bumper [bumper, state]; a bad one is dropped
-        for data in ([itf.BUMPER_LEFT, itf.PRESSED], [itf.BUMPER_LEFT, itf.RELEASED], [7, 1],
-                     [itf.BUMPER_RIGHT, itf.PRESSED]):
+        for data in ([frames.BUMPER_LEFT, frames.PRESSED], [frames.BUMPER_LEFT, frames.RELEASED], [7, 1],
+                     [frames.BUMPER_RIGHT, frames.PRESSED]):
             h.bumper_pub.publish(UInt8MultiArray(data=data))
-        h.wait(lambda: [itf.BUMPER_RIGHT, itf.PRESSED] in h.bumper)   # published after the bad one
+        h.wait(lambda: [frames.BUMPER_RIGHT, frames.PRESSED] in h.bumper)   # published after the bad one
         assert h.bumper == [[0, 1], [0, 0], [2, 1]]
         # odom passes through unchanged, every message
         for k in range(5):
@@ -177,7 +179,7 @@ def test_topics_are_bridged(ros):
         for k, m in enumerate(h.odom):
             p = m.pose.pose
             assert (p.position.x, p.position.y) == (0.5 * k, -0.25 * k)
-            assert itf.yaw_from_quaternion(p.orientation.z, p.orientation.w) == pytest.approx(0.1 * k)
+            assert frames.yaw_from_quaternion(p.orientation.z, p.orientation.w) == pytest.approx(0.1 * k)
             assert (m.header.frame_id, m.child_frame_id, m.twist.twist.linear.x) == \
                 ("odom", "base_footprint", 0.1)
         assert h.node.counts == {"cmd_vel": 4, "bumper": 3, "odom": 5}

@@ -15,40 +15,42 @@ pytest.importorskip("std_msgs")
 from std_msgs.msg import Int32  # noqa: E402
 
 from helpers import encode_decision, observation_messages  # noqa: E402
+from repatt_ros.core import frames  # noqa: E402
 from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.core.policy import make_command, STATE_NAMES  # noqa: E402
 from repatt_ros.core.robot_controller import Decision, RobotController  # noqa: E402
 from repatt_ros.ros import markers  # noqa: E402
 from repatt_ros.ros.wire import cdr, lockstep  # noqa: E402
-from repatt_ros.ros.wire import protocol as itf  # noqa: E402
+from repatt_ros.ros.wire import protocol, topics  # noqa: E402
 
 
 def test_topic_names_and_sets():
-    assert itf.INPUTS == ("mic/repulsion", "mic/attraction", "bumper", "targets", "carried",
-                          "processing", "odom")
-    assert itf.LOCKSTEP_INPUTS is itf.INPUTS and itf.INPUTS[-1] == itf.ODOM
-    assert itf.OUTPUTS == ("cmd_vel", "speaker", "state", "requests")
-    assert (itf.CLOCK_TOPIC, itf.DELIVERED_TOPIC, itf.MARKERS_TOPIC) == \
+    assert topics.INPUTS == ("mic/repulsion", "mic/attraction", "bumper", "targets", "carried",
+                             "processing", "odom")
+    assert topics.LOCKSTEP_INPUTS is topics.INPUTS and topics.INPUTS[-1] == topics.ODOM
+    assert topics.OUTPUTS == ("cmd_vel", "speaker", "state", "requests")
+    assert (topics.CLOCK_TOPIC, topics.DELIVERED_TOPIC, topics.MARKERS_TOPIC) == \
         ("/clock", "/world/delivered", "/world/markers")
-    assert itf.robot_topic(3, itf.ODOM) == itf.robot_namespace(3) + "/odom" == "/robot_3/odom"
-    assert itf.split_robot_topic("/robot_12/mic/repulsion") == (12, "mic/repulsion")
-    assert itf.split_robot_topic("/world/markers") is None
-    assert itf.split_robot_topic("/robot_x/odom") is None
+    assert topics.robot_topic(3, topics.ODOM) == topics.robot_namespace(3) + "/odom" == "/robot_3/odom"
+    assert topics.split_robot_topic("/robot_12/mic/repulsion") == (12, "mic/repulsion")
+    assert topics.split_robot_topic("/world/markers") is None
+    assert topics.split_robot_topic("/robot_x/odom") is None
 
 
 def test_message_types_match_their_names():
-    for topic, name in {**itf.TYPE_NAMES, **itf.WORLD_TYPE_NAMES}.items():
-        cls = itf.message_types()[topic]
+    for topic, name in {**topics.TYPE_NAMES, **topics.WORLD_TYPE_NAMES}.items():
+        cls = topics.message_types()[topic]
         pkg, _, cls_name = name.split("/")
         assert (cls.__module__.split(".")[0], cls.__name__) == (pkg, cls_name)
-    assert itf.INPUT_TYPES == tuple(itf.TYPES[t] for t in itf.INPUTS)
-    assert itf.OUTPUT_TYPES == tuple(itf.TYPES[t] for t in itf.OUTPUTS)
-    rec = itf.record_topics(2)
-    assert len(rec) == 3 + 2 * 11 + 2 and rec[0] == (itf.CLOCK_TOPIC, itf.WORLD_TYPES[itf.CLOCK_TOPIC])
-    assert ("/robot_1/cmd_vel", itf.TYPES[itf.CMD_VEL]) in rec
+    assert topics.INPUT_TYPES == tuple(topics.TYPES[t] for t in topics.INPUTS)
+    assert topics.OUTPUT_TYPES == tuple(topics.TYPES[t] for t in topics.OUTPUTS)
+    rec = topics.record_topics(2)
+    clock = topics.CLOCK_TOPIC
+    assert len(rec) == 3 + 2 * 11 + 2 and rec[0] == (clock, topics.WORLD_TYPES[clock])
+    assert ("/robot_1/cmd_vel", topics.TYPES[topics.CMD_VEL]) in rec
     names = [t for t, _ in rec]
-    assert names[-2:] == [itf.ARENA_MARKERS_TOPIC, itf.DIAGNOSTICS_TOPIC]
-    assert itf.LATCHED_TOPICS <= set(names)
+    assert names[-2:] == [topics.ARENA_MARKERS_TOPIC, topics.DIAGNOSTICS_TOPIC]
+    assert topics.LATCHED_TOPICS <= set(names)
 
 
 def test_importing_the_protocol_loads_no_ros_package():
@@ -60,91 +62,91 @@ def test_importing_the_protocol_loads_no_ros_package():
 
 
 def test_time_stamps():
-    t = itf.stamp(1.2345)
+    t = protocol.stamp(1.2345)
     assert (t.sec, t.nanosec) == (1, 234_500_000)
-    t = itf.stamp(200 * 0.025)            # 200 steps at 40 Hz
+    t = protocol.stamp(200 * 0.025)            # 200 steps at 40 Hz
     assert (t.sec, t.nanosec) == (5, 0)
-    assert itf.encode_clock(itf.stamp_ns(3_000_000_007)).clock.nanosec == 7
+    assert protocol.encode_clock(protocol.stamp_ns(3_000_000_007)).clock.nanosec == 7
 
 
 # ---------------------------------------------------------------------------- inputs
 def test_odometry_pose_round_trips_and_twist_is_in_base_link():
-    msg = itf.encode_odometry(2.0, 3.0, 0.3, (0.0, 1.0, 0.5), itf.stamp(0.0))
+    msg = protocol.encode_odometry(2.0, 3.0, 0.3, (0.0, 1.0, 0.5), protocol.stamp(0.0))
     q = msg.pose.pose.orientation
     assert (q.z, q.w) == pytest.approx((math.sin(0.15), math.cos(0.15)))
-    assert itf.decode_pose(msg) == pytest.approx((2.0, 3.0, 0.3))
+    assert protocol.decode_pose(msg) == pytest.approx((2.0, 3.0, 0.3))
     assert (msg.header.frame_id, msg.child_frame_id) == ("odom", "base_link")
     # heading pi/2 (facing +y), moving +y at 1 m/s: forward 1, left 0
-    msg = itf.encode_odometry(0.0, 0.0, math.pi / 2, (0.0, 1.0, 0.5), itf.stamp(0.0), msg)
+    msg = protocol.encode_odometry(0.0, 0.0, math.pi / 2, (0.0, 1.0, 0.5), protocol.stamp(0.0), msg)
     tw = msg.twist.twist
     assert (tw.linear.x, tw.linear.y, tw.angular.z) == pytest.approx((1.0, 0.0, 0.5))
     # moving -x while facing +y: the robot slides to its left
-    msg = itf.encode_odometry(0.0, 0.0, math.pi / 2, (-1.0, 0.0, 0.0), itf.stamp(0.0), msg)
+    msg = protocol.encode_odometry(0.0, 0.0, math.pi / 2, (-1.0, 0.0, 0.0), protocol.stamp(0.0), msg)
     assert (msg.twist.twist.linear.x, msg.twist.twist.linear.y) == pytest.approx((0.0, 1.0))
-    assert itf.decode_pose(msg)[2] == pytest.approx(math.pi / 2)
+    assert protocol.decode_pose(msg)[2] == pytest.approx(math.pi / 2)
 
 
 def test_targets_in_base_link_reach_the_controller_in_odom():
-    msg = itf.encode_targets([(1.0, 0.0), (3.0, -2.0)], itf.stamp(0.5))
+    msg = protocol.encode_targets([(1.0, 0.0), (3.0, -2.0)], protocol.stamp(0.5))
     assert msg.header.frame_id == "base_link" and msg.header.stamp.nanosec == 500_000_000
-    assert itf.decode_targets(msg) == [(1.0, 0.0), (3.0, -2.0)]
+    assert protocol.decode_targets(msg) == [(1.0, 0.0), (3.0, -2.0)]
     assert all(p.orientation.w == 1.0 for p in msg.poses)
     robot = RobotController(load_params())
-    itf.feed(robot, itf.TARGETS, msg)
+    protocol.feed(robot, topics.TARGETS, msg)
     robot.step(2.0, 3.0, math.pi / 2)        # nearest target (1, 0) ahead of a robot facing +y
     assert robot.obs.n_seen[0] == 2
     assert (robot.obs.target_x[0], robot.obs.target_y[0]) == pytest.approx((2.0, 4.0))
 
 
 def test_bumper_codec_and_the_lockstep_rule():
-    msg = itf.encode_bumper(itf.BUMPER_RIGHT, itf.PRESSED)
-    assert list(msg.data) == [2, 1] and itf.decode_bumper(msg) == (2, 1)
-    assert itf.decode_bumper(SimpleNamespace(data=b"\x01")) is None
-    assert itf.bumper_events((), lockstep=True) == [(itf.BUMPER_CENTER, itf.RELEASED)]
-    assert itf.bumper_events((0, 2), lockstep=True) == [(2, itf.PRESSED)]
-    assert itf.bumper_events((0, 2), lockstep=False) == [(0, 1), (2, 1)]
-    assert itf.bumper_events((), lockstep=False) == []
+    msg = protocol.encode_bumper(frames.BUMPER_RIGHT, frames.PRESSED)
+    assert list(msg.data) == [2, 1] and protocol.decode_bumper(msg) == (2, 1)
+    assert protocol.decode_bumper(SimpleNamespace(data=b"\x01")) is None
+    assert protocol.bumper_events((), lockstep=True) == [(frames.BUMPER_CENTER, frames.RELEASED)]
+    assert protocol.bumper_events((0, 2), lockstep=True) == [(2, frames.PRESSED)]
+    assert protocol.bumper_events((0, 2), lockstep=False) == [(0, 1), (2, 1)]
+    assert protocol.bumper_events((), lockstep=False) == []
     robot = RobotController(load_params())
-    itf.feed(robot, itf.BUMPER, msg)
-    assert robot.bumper == itf.BUMPER_RIGHT
+    protocol.feed(robot, topics.BUMPER, msg)
+    assert robot.bumper == frames.BUMPER_RIGHT
     # an unknown code is dropped (False), the robot keeps its last valid event
-    assert itf.feed(robot, itf.BUMPER, SimpleNamespace(data=[7, 1])) is False
-    assert itf.feed(robot, itf.BUMPER, SimpleNamespace(data=b"\x01")) is False
-    assert robot.bumper == itf.BUMPER_RIGHT
+    assert protocol.feed(robot, topics.BUMPER, SimpleNamespace(data=[7, 1])) is False
+    assert protocol.feed(robot, topics.BUMPER, SimpleNamespace(data=b"\x01")) is False
+    assert robot.bumper == frames.BUMPER_RIGHT
 
 
 def test_scalar_inputs_round_trip():
-    assert itf.decode_mic(itf.encode_mic(0.25)) == 0.25
-    assert itf.decode_mic(itf.encode_mic(np.float64(0.1))) == pytest.approx(0.1, rel=1e-7)
-    assert itf.decode_carried(itf.encode_carried(np.int64(3))) == 3
-    assert itf.decode_processing(itf.encode_processing(np.bool_(True))) is True
-    assert itf.decode_delivered(itf.encode_delivered(np.int64(17))) == 17
+    assert protocol.decode_mic(protocol.encode_mic(0.25)) == 0.25
+    assert protocol.decode_mic(protocol.encode_mic(np.float64(0.1))) == pytest.approx(0.1, rel=1e-7)
+    assert protocol.decode_carried(protocol.encode_carried(np.int64(3))) == 3
+    assert protocol.decode_processing(protocol.encode_processing(np.bool_(True))) is True
+    assert protocol.decode_delivered(protocol.encode_delivered(np.int64(17))) == 17
     robot = RobotController(load_params())
-    for topic, msg in ((itf.MIC_REPULSION, itf.encode_mic(0.5)),
-                       (itf.MIC_ATTRACTION, itf.encode_mic(0.75)),
-                       (itf.CARRIED, itf.encode_carried(2)),
-                       (itf.PROCESSING, itf.encode_processing(True))):
-        itf.feed(robot, topic, msg)
+    for topic, msg in ((topics.MIC_REPULSION, protocol.encode_mic(0.5)),
+                       (topics.MIC_ATTRACTION, protocol.encode_mic(0.75)),
+                       (topics.CARRIED, protocol.encode_carried(2)),
+                       (topics.PROCESSING, protocol.encode_processing(True))):
+        protocol.feed(robot, topic, msg)
     assert (robot.rep, robot.att, robot.carried, robot.processing) == (0.5, 0.75, 2, True)
 
 
 def test_delivered_from_cdr_bytes():
     from rclpy.serialization import serialize_message
     for n in (0, 7, -3, 123456):
-        assert itf.delivered_from_cdr(serialize_message(Int32(data=n))) == n
+        assert protocol.delivered_from_cdr(serialize_message(Int32(data=n))) == n
 
 
 def test_feed_takes_rclpy_free_decoded_messages():
     # repatt-replay decodes a log into plain objects with the fields (mcap-ros2-support)
     robot = RobotController(load_params())
-    itf.feed(robot, itf.MIC_REPULSION, SimpleNamespace(data=0.125))
-    itf.feed(robot, itf.TARGETS, SimpleNamespace(poses=[SimpleNamespace(
+    protocol.feed(robot, topics.MIC_REPULSION, SimpleNamespace(data=0.125))
+    protocol.feed(robot, topics.TARGETS, SimpleNamespace(poses=[SimpleNamespace(
         position=SimpleNamespace(x=0.5, y=0.25))]))
     assert robot.rep == 0.125 and robot.targets == [(0.5, 0.25)]
     odom = SimpleNamespace(pose=SimpleNamespace(pose=SimpleNamespace(
         position=SimpleNamespace(x=1.0, y=-1.0), orientation=SimpleNamespace(z=1.0, w=0.0))))
-    assert itf.decode_pose(odom) == pytest.approx((1.0, -1.0, math.pi))
-    assert set(itf.FEEDERS) == set(itf.INPUTS) - {itf.ODOM}
+    assert protocol.decode_pose(odom) == pytest.approx((1.0, -1.0, math.pi))
+    assert set(protocol.FEEDERS) == set(topics.INPUTS) - {topics.ODOM}
 
 
 def test_observation_messages_come_in_input_order():
@@ -152,50 +154,52 @@ def test_observation_messages_come_in_input_order():
                           intensity=np.array([[0.5, 0.25]]), bumpers=((0, 1),),
                           targets=(np.array([[1.0, -1.0]]),), carried=np.array([1]),
                           processing=np.array([False]))
-    msgs = observation_messages(obs, 0, itf.stamp(0.1), (0.0, 0.0, 0.0), lockstep=True)
-    assert [t for t, _ in msgs] == list(itf.INPUTS)
+    msgs = observation_messages(obs, 0, protocol.stamp(0.1), (0.0, 0.0, 0.0), lockstep=True)
+    assert [t for t, _ in msgs] == list(topics.INPUTS)
     by = dict(msgs)
-    assert (itf.decode_mic(by[itf.MIC_REPULSION]), itf.decode_mic(by[itf.MIC_ATTRACTION])) == \
+    mic = protocol.decode_mic
+    assert (mic(by[topics.MIC_REPULSION]), mic(by[topics.MIC_ATTRACTION])) == \
         (0.5, 0.25)
-    assert itf.decode_bumper(by[itf.BUMPER]) == (1, itf.PRESSED)
-    assert itf.decode_targets(by[itf.TARGETS]) == [(1.0, -1.0)]
-    assert itf.decode_pose(by[itf.ODOM]) == pytest.approx((1.0, 2.0, 0.3))
-    free = observation_messages(obs, 0, itf.stamp(0.1), (0.0, 0.0, 0.0), lockstep=False)
-    assert [t for t, _ in free].count(itf.BUMPER) == 2
+    assert protocol.decode_bumper(by[topics.BUMPER]) == (1, frames.PRESSED)
+    assert protocol.decode_targets(by[topics.TARGETS]) == [(1.0, -1.0)]
+    assert protocol.decode_pose(by[topics.ODOM]) == pytest.approx((1.0, 2.0, 0.3))
+    free = observation_messages(obs, 0, protocol.stamp(0.1), (0.0, 0.0, 0.0), lockstep=False)
+    assert [t for t, _ in free].count(topics.BUMPER) == 2
 
 
 # ---------------------------------------------------------------------------- outputs
 def test_command_codec_round_trips():
-    assert itf.decode_cmd_vel(itf.encode_cmd_vel(0.3, -0.5)) == (0.3, -0.5)
-    assert itf.decode_cmd_vel(None) == (0.0, 0.0)
-    assert itf.decode_speaker(itf.encode_flags((1, 0))) == (True, False)
-    assert itf.decode_speaker(itf.encode_flags((1,))) is None and itf.decode_speaker(None) is None
-    assert itf.decode_requests(itf.encode_flags((0, 1, 1))) == (False, True, True)
-    assert itf.decode_requests(itf.encode_flags((1,))) == (True, False, False)
-    assert itf.decode_requests(None) == (False, False, False)
+    assert protocol.decode_cmd_vel(protocol.encode_cmd_vel(0.3, -0.5)) == (0.3, -0.5)
+    assert protocol.decode_cmd_vel(None) == (0.0, 0.0)
+    assert protocol.decode_speaker(protocol.encode_flags((1, 0))) == (True, False)
+    assert protocol.decode_speaker(protocol.encode_flags((1,))) is None
+    assert protocol.decode_speaker(None) is None
+    assert protocol.decode_requests(protocol.encode_flags((0, 1, 1))) == (False, True, True)
+    assert protocol.decode_requests(protocol.encode_flags((1,))) == (True, False, False)
+    assert protocol.decode_requests(None) == (False, False, False)
     for k, name in enumerate(STATE_NAMES):
-        assert itf.decode_state(itf.encode_state(name)) == k
-        assert itf.decode_state_name(itf.encode_state(name)) == name
-    assert itf.decode_state(itf.encode_state("dancing")) == 0 and itf.decode_state(None) == 0
+        assert protocol.decode_state(protocol.encode_state(name)) == k
+        assert protocol.decode_state_name(protocol.encode_state(name)) == name
+    assert protocol.decode_state(protocol.encode_state("dancing")) == 0 and protocol.decode_state(None) == 0
 
 
 def test_a_decision_encodes_into_the_values_replay_compares():
     d = Decision(0.25, -0.75, (0, 1), "homing", (0, 0, 1))
     msgs = encode_decision(d)
-    assert list(msgs) == list(itf.OUTPUTS)
-    assert {t: itf.output_value(t, m) for t, m in msgs.items()} == itf.decision_values(d) == {
+    assert list(msgs) == list(topics.OUTPUTS)
+    assert {t: protocol.output_value(t, m) for t, m in msgs.items()} == protocol.decision_values(d) == {
         "cmd_vel": {"linear": [0.25, 0.0, 0.0], "angular": [0.0, 0.0, -0.75]},
         "speaker": [0, 1], "state": "homing", "requests": [0, 0, 1]}
     again = encode_decision(Decision(0.0, 0.0, (1, 1), "searching", (1, 0, 0)), msgs)
-    assert again is msgs and list(msgs[itf.SPEAKER].data) == [1, 1]
+    assert again is msgs and list(msgs[topics.SPEAKER].data) == [1, 1]
 
 
 def test_decode_commands_writes_one_row_of_the_world_command():
     cmd = make_command(2)
     cmd.speaker[1] = (True, True)
     d = Decision(0.2, 0.4, (1, 0), "avoiding", (1, 0, 1))
-    itf.decode_commands(cmd, 0, encode_decision(d))
-    itf.decode_commands(cmd, 1, dict.fromkeys(itf.OUTPUTS))      # nothing arrived
+    protocol.decode_commands(cmd, 0, encode_decision(d))
+    protocol.decode_commands(cmd, 1, dict.fromkeys(topics.OUTPUTS))      # nothing arrived
     assert (cmd.linear[0], cmd.angular[0]) == (0.2, 0.4)
     assert tuple(cmd.speaker[0]) == (True, False) and cmd.state[0] == STATE_NAMES.index("avoiding")
     assert (cmd.pickup[0], cmd.finish_pickup[0], cmd.deposit[0]) == (True, False, True)
@@ -234,7 +238,7 @@ def test_markers_read_back_what_they_drew():
                             on_ground=np.array([True, False]), p=SimpleNamespace(radius=0.2),
                             n_robots=1)
     colors = {name: (0.1 * k, 0.2, 0.3, 1.0) for k, name in enumerate(STATE_NAMES)}
-    msg = markers.world_markers(world, [1.5], [-0.5], [2], colors, itf.stamp(1.0))
+    msg = markers.world_markers(world, [1.5], [-0.5], [2], colors, protocol.stamp(1.0))
     by = {(m.ns, m.id): m for m in msg.markers}
     robot = by[("robots", 0)]
     assert (robot.pose.position.x, robot.pose.position.y, robot.scale.x) == \
@@ -263,24 +267,24 @@ def test_nodes_and_replay_use_the_protocol_lockstep_sets(ros):
     world = WorldNode(parameter_overrides=[Parameter("robots", value=2),
                                            Parameter("targets", value=0),
                                            Parameter("world_size", value=10.0)])
-    ctrl = ControllerNode(namespace=itf.robot_namespace(1))
+    ctrl = ControllerNode(namespace=topics.robot_namespace(1))
     try:
         # the world waits for the protocol's outputs of every robot, publishes its inputs
-        assert world.barrier.topics == itf.OUTPUTS
-        assert world.missing() == {0: list(itf.OUTPUTS), 1: list(itf.OUTPUTS)}
-        assert [tuple(s) for s in world.subs] == [itf.OUTPUTS] * 2
-        assert [tuple(p) for p in world.pubs] == [itf.INPUTS] * 2
-        assert world.pubs[1][itf.ODOM].topic_name == "/robot_1/odom"
+        assert world.barrier.topics == topics.OUTPUTS
+        assert world.missing() == {0: list(topics.OUTPUTS), 1: list(topics.OUTPUTS)}
+        assert [tuple(s) for s in world.subs] == [topics.OUTPUTS] * 2
+        assert [tuple(p) for p in world.pubs] == [topics.INPUTS] * 2
+        assert world.pubs[1][topics.ODOM].topic_name == "/robot_1/odom"
         # the controller counts the protocol's inputs and answers on its outputs
-        assert ctrl.counter.topics == itf.INPUTS
+        assert ctrl.counter.topics == topics.INPUTS
         assert [s.topic_name for s in ctrl.subscriptions] == \
-            [itf.robot_topic(1, t) for t in itf.INPUTS]
+            [topics.robot_topic(1, t) for t in topics.INPUTS]
         assert [p.topic_name for p in ctrl.pubs.values()] == \
-            [itf.robot_topic(1, t) for t in itf.OUTPUTS]
+            [topics.robot_topic(1, t) for t in topics.OUTPUTS]
         # replay pairs the same inputs into steps and compares the same outputs
         check = RobotCheck(1, RobotController(load_params()))
-        assert tuple(check.inputs) == itf.INPUTS and tuple(check.expected) == itf.OUTPUTS
-        assert check.topics() == [itf.robot_topic(1, t) for t in itf.INPUTS + itf.OUTPUTS]
+        assert tuple(check.inputs) == topics.INPUTS and tuple(check.expected) == topics.OUTPUTS
+        assert check.topics() == [topics.robot_topic(1, t) for t in topics.INPUTS + topics.OUTPUTS]
     finally:
         ctrl.destroy_node()
         world.destroy_node()
@@ -290,19 +294,20 @@ def test_node_callbacks_and_replay_decode_through_the_same_functions(ros, monkey
     from repatt_ros.ros.controller_node import ControllerNode
     from repatt_ros.tools.replay import RobotCheck
     calls = []
-    real_feed, real_pose, real_raw_pose = itf.feed, itf.decode_valid_pose, itf.decode_valid_pose_raw
-    monkeypatch.setattr(itf, "feed", lambda robot, topic, msg, **kw: (
+    real_feed, real_pose = protocol.feed, protocol.decode_valid_pose
+    real_raw_pose = protocol.decode_valid_pose_raw
+    monkeypatch.setattr(protocol, "feed", lambda robot, topic, msg, **kw: (
         calls.append(("feed", topic)), real_feed(robot, topic, msg, **kw))[1])
-    monkeypatch.setattr(itf, "decode_valid_pose", lambda msg: (calls.append(("pose", itf.ODOM)),
-                                                               real_pose(msg))[1])
-    monkeypatch.setattr(itf, "decode_valid_pose_raw", lambda raw: (
-        calls.append(("pose", itf.ODOM)), real_raw_pose(raw))[1])
+    monkeypatch.setattr(protocol, "decode_valid_pose", lambda msg: (calls.append(("pose", topics.ODOM)),
+                                                                    real_pose(msg))[1])
+    monkeypatch.setattr(protocol, "decode_valid_pose_raw", lambda raw: (
+        calls.append(("pose", topics.ODOM)), real_raw_pose(raw))[1])
     obs = SimpleNamespace(x=np.array([1.0]), y=np.array([2.0]), yaw=np.array([0.3]),
                           intensity=np.array([[0.5, 0.25]]), bumpers=((2,),),
                           targets=(np.array([[1.0, -1.0]]),), carried=np.array([0]),
                           processing=np.array([False]))
-    msgs = observation_messages(obs, 0, itf.stamp(0.0), (0.0, 0.0, 0.0))
-    raws = itf.observation_cdr(obs, 0, 0, (0.0, 0.0, 0.0), cdr.OdometryTemplate("odom", "base_link"))
+    msgs = observation_messages(obs, 0, protocol.stamp(0.0), (0.0, 0.0, 0.0))
+    raws = protocol.observation_cdr(obs, 0, 0, (0.0, 0.0, 0.0), cdr.OdometryTemplate("odom", "base_link"))
     assert [t for t, _ in raws] == [t for t, _ in msgs]
     node = ControllerNode()
     try:
@@ -315,6 +320,6 @@ def test_node_callbacks_and_replay_decode_through_the_same_functions(ros, monkey
     check = RobotCheck(0, RobotController(load_params()))
     for topic, msg in msgs:
         check.feed(topic, 0, msg)
-    assert by_node == calls == [("feed", t) for t in itf.INPUTS[:-1]] + [("pose", itf.ODOM)]
+    assert by_node == calls == [("feed", t) for t in topics.INPUTS[:-1]] + [("pose", topics.ODOM)]
     assert node.robot.decision() == check.ctrl.decision()
     assert node.steps == check.steps_run == 1

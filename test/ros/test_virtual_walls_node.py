@@ -20,7 +20,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
-from repatt_ros.ros.wire import protocol as itf  # noqa: E402
+from repatt_ros.ros.wire import topics  # noqa: E402
 
 
 def wait(cond, timeout=120.0, what=None):
@@ -47,9 +47,9 @@ def test_node_bumps_on_the_virtual_wall(ros):
         Parameter("virtual_walls", value=True), Parameter("virtual_walls_center_x", value=1.0),
         Parameter("watchdog_timeout", value=30.0), Parameter("controller.p_base", value=0.0)])
     peer = rclpy.create_node("wall_peer", namespace=ns)
-    odom = peer.create_publisher(Odometry, itf.ODOM, 10)
+    odom = peer.create_publisher(Odometry, topics.ODOM, 10)
     states = []
-    peer.create_subscription(String, itf.STATE, lambda m: states.append(m.data), 10)
+    peer.create_subscription(String, topics.STATE, lambda m: states.append(m.data), 10)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     ex.add_node(peer)

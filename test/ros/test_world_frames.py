@@ -15,8 +15,9 @@ from std_msgs.msg import String, UInt8MultiArray
 from visualization_msgs.msg import MarkerArray
 
 from helpers import wait_until
+from repatt_ros.core import frames
 from repatt_ros.ros.diagnostics import OK, values_of, WARN
-from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire import topics
 from repatt_ros.ros.world_node import WorldNode
 
 
@@ -33,26 +34,27 @@ class Peer:
 
     def __init__(self, n, answer):
         self.node = rclpy.create_node("frames_test_peer")
-        self.inputs = [{t: [] for t in itf.INPUTS} for _ in range(n)]
+        self.inputs = [{t: [] for t in topics.INPUTS} for _ in range(n)]
         self.markers, self.statuses = [], []
-        self.pubs = [{t: self.node.create_publisher(itf.TYPES[t], itf.robot_topic(i, t), 10)
-                      for t in itf.OUTPUTS} for i in range(n)]
+        self.pubs = [{t: self.node.create_publisher(topics.TYPES[t], topics.robot_topic(i, t), 10)
+                      for t in topics.OUTPUTS} for i in range(n)]
         for i in range(n):
-            for t in itf.INPUTS:
-                self.node.create_subscription(itf.TYPES[t], itf.robot_topic(i, t),
+            for t in topics.INPUTS:
+                self.node.create_subscription(topics.TYPES[t], topics.robot_topic(i, t),
                                               lambda m, i=i, t=t: self._on(i, t, m, i in answer), 10)
-        self.node.create_subscription(MarkerArray, itf.MARKERS_TOPIC, self.markers.append, 10)
-        self.node.create_subscription(DiagnosticArray, itf.DIAGNOSTICS_TOPIC, lambda m: self.statuses.extend(
+        self.node.create_subscription(MarkerArray, topics.MARKERS_TOPIC, self.markers.append, 10)
+        diag = topics.DIAGNOSTICS_TOPIC
+        self.node.create_subscription(DiagnosticArray, diag, lambda m: self.statuses.extend(
             s for s in m.status if s.name == "/world_node"), 10)
 
     def _on(self, i, topic, msg, answer):
         self.inputs[i][topic].append(msg)
-        if topic == itf.ODOM and answer:
+        if topic == topics.ODOM and answer:
             p = self.pubs[i]
-            p[itf.CMD_VEL].publish(Twist())
-            p[itf.SPEAKER].publish(UInt8MultiArray(data=[0, 0]))
-            p[itf.STATE].publish(String(data="searching"))
-            p[itf.REQUESTS].publish(UInt8MultiArray(data=[0, 0, 0]))
+            p[topics.CMD_VEL].publish(Twist())
+            p[topics.SPEAKER].publish(UInt8MultiArray(data=[0, 0]))
+            p[topics.STATE].publish(String(data="searching"))
+            p[topics.REQUESTS].publish(UInt8MultiArray(data=[0, 0, 0]))
 
 
 class Spinner:
@@ -83,12 +85,12 @@ def test_per_robot_frames_markers_in_world_and_a_late_viewer_gets_the_arena(ros)
     sp = Spinner(peer.node, world)
     try:
         wait_until(lambda: world.done and peer.markers and peer.markers[-1].markers[0].header.stamp.sec == 1
-                   and stepped(peer) and all(len(x[itf.ODOM]) == 41 for x in peer.inputs), 60.0,
+                   and stepped(peer) and all(len(x[topics.ODOM]) == 41 for x in peer.inputs), 60.0,
                    "40 steps, the markers of step 40 and the status at 1 s")
         for i in range(2):
-            odom = peer.inputs[i][itf.ODOM][-1]
+            odom = peer.inputs[i][topics.ODOM][-1]
             assert (odom.header.frame_id, odom.child_frame_id) == (f"robot_{i}/odom", f"robot_{i}/base_link")
-            assert peer.inputs[i][itf.TARGETS][-1].header.frame_id == f"robot_{i}/base_link"
+            assert peer.inputs[i][topics.TARGETS][-1].header.frame_id == f"robot_{i}/base_link"
         last = peer.markers[-1]
         assert {m.header.frame_id for m in last.markers} == {"world"}
         poses = world.world.poses()
@@ -96,7 +98,7 @@ def test_per_robot_frames_markers_in_world_and_a_late_viewer_gets_the_arena(ros)
             m = next(m for m in last.markers if (m.ns, m.id) == ("robots", i))
             q = m.pose.orientation
             assert (m.pose.position.x, m.pose.position.y) == pytest.approx(tuple(poses[i, :2]), abs=1e-6)
-            assert (q.z, q.w) == pytest.approx(itf.quaternion_from_yaw(poses[i, 2]), abs=1e-6)
+            assert (q.z, q.w) == pytest.approx(frames.quaternion_from_yaw(poses[i, 2]), abs=1e-6)
         # the world's status at 1 s of sim time: 40 steps, no laggards
         status = stepped(peer)[0]
         values = values_of(status)
@@ -107,7 +109,7 @@ def test_per_robot_frames_markers_in_world_and_a_late_viewer_gets_the_arena(ros)
         # a viewer that subscribes now, long after the one publication, still gets the arena
         late = rclpy.create_node("late_viewer")
         got = []
-        late.create_subscription(MarkerArray, itf.ARENA_MARKERS_TOPIC, got.append, itf.latched_qos())
+        late.create_subscription(MarkerArray, topics.ARENA_MARKERS_TOPIC, got.append, topics.latched_qos())
         sp.ex.add_node(late)
         sp.nodes.append(late)
         wait_until(lambda: got, 30.0, "the transient-local arena markers")

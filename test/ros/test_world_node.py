@@ -15,9 +15,10 @@ from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import String, UInt8MultiArray  # noqa: E402
 
 from helpers import wait_until  # noqa: E402
+from repatt_ros.core import frames  # noqa: E402
 from repatt_ros.core.params import ParamError  # noqa: E402
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
-from repatt_ros.ros.wire import protocol as itf  # noqa: E402
+from repatt_ros.ros.wire import topics  # noqa: E402
 from repatt_ros.ros.world_node import INPUTS, OUTPUT_TYPES, OUTPUTS, WorldNode  # noqa: E402
 
 
@@ -68,22 +69,22 @@ class Peer:
         self.pubs = []
         answer = range(n) if answer is None else answer
         for i in range(n):
-            ns = itf.robot_namespace(i)
+            ns = topics.robot_namespace(i)
             self.pubs.append({
-                itf.CMD_VEL: self.node.create_publisher(Twist, f"{ns}/{itf.CMD_VEL}", 10),
-                itf.SPEAKER: self.node.create_publisher(UInt8MultiArray, f"{ns}/{itf.SPEAKER}", 10),
-                itf.STATE: self.node.create_publisher(String, f"{ns}/{itf.STATE}", 10),
-                itf.REQUESTS: self.node.create_publisher(UInt8MultiArray, f"{ns}/{itf.REQUESTS}", 10),
+                topics.CMD_VEL: self.node.create_publisher(Twist, f"{ns}/{topics.CMD_VEL}", 10),
+                topics.SPEAKER: self.node.create_publisher(UInt8MultiArray, f"{ns}/{topics.SPEAKER}", 10),
+                topics.STATE: self.node.create_publisher(String, f"{ns}/{topics.STATE}", 10),
+                topics.REQUESTS: self.node.create_publisher(UInt8MultiArray, f"{ns}/{topics.REQUESTS}", 10),
             })
             for t, m in zip(OUTPUTS, OUTPUT_TYPES):   # hold every output topic
                 cb = (lambda msg: None)
-                if t == itf.MIC_REPULSION:
+                if t == topics.MIC_REPULSION:
                     cb = (lambda msg, i=i: self.rep[i].append(msg.data))
-                elif t == itf.MIC_ATTRACTION:
+                elif t == topics.MIC_ATTRACTION:
                     cb = (lambda msg, i=i: self.att[i].append(msg.data))
-                elif t == itf.BUMPER:
+                elif t == topics.BUMPER:
                     cb = (lambda msg, i=i: self.bumper[i].append(list(msg.data)))
-                elif t == itf.ODOM:
+                elif t == topics.ODOM:
                     cb = ((lambda msg, i=i: self._answer(i, msg, speaker[i])) if i in answer
                           else (lambda msg, i=i: self.odom[i].append(msg)))
                 self.node.create_subscription(m, f"{ns}/{t}", cb, 10)
@@ -93,10 +94,10 @@ class Peer:
         p = self.pubs[i]
         twist = Twist()
         twist.linear.x = self.linear
-        p[itf.CMD_VEL].publish(twist)
-        p[itf.SPEAKER].publish(UInt8MultiArray(data=list(speaker)))
-        p[itf.STATE].publish(String(data=self.state))
-        p[itf.REQUESTS].publish(UInt8MultiArray(data=[0, 0, 0]))
+        p[topics.CMD_VEL].publish(twist)
+        p[topics.SPEAKER].publish(UInt8MultiArray(data=list(speaker)))
+        p[topics.STATE].publish(String(data=self.state))
+        p[topics.REQUESTS].publish(UInt8MultiArray(data=[0, 0, 0]))
 
 
 def test_acoustics_by_pub_sub(ros):
@@ -122,12 +123,12 @@ def run_lockstep(seed, steps=200):
     """World (2 robots, 6 targets, 10 m) and two lockstep controllers: odom poses per step."""
     world = WorldNode(parameter_overrides=overrides(
         robots=2, targets=6, world_size=10.0, distribution="uniform", seed=seed, max_steps=steps))
-    ctrls = [ControllerNode(namespace=itf.robot_namespace(i), parameter_overrides=overrides(
+    ctrls = [ControllerNode(namespace=topics.robot_namespace(i), parameter_overrides=overrides(
         robot_id=i, seed=seed, lockstep=True)) for i in range(2)]
     rec = rclpy.create_node("world_test_recorder")
     poses = [[], []]
     subs = [rec.create_subscription(
-        Odometry, f"{itf.robot_namespace(i)}/{itf.ODOM}",
+        Odometry, f"{topics.robot_namespace(i)}/{topics.ODOM}",
         lambda m, i=i: poses[i].append((m.header.stamp.sec, m.header.stamp.nanosec,
                                         m.pose.pose.position.x, m.pose.pose.position.y,
                                         m.pose.pose.orientation.z, m.pose.pose.orientation.w)), 10)
@@ -136,7 +137,7 @@ def run_lockstep(seed, steps=200):
     try:
         # every peer matched before the world starts publishing step 0
         wait(lambda: all(s.get_publisher_count() >= 1 for s in subs) and not world.unconnected()
-             and all(p[itf.ODOM].get_subscription_count() >= 2 for p in world.pubs),
+             and all(p[topics.ODOM].get_subscription_count() >= 2 for p in world.pubs),
              what="discovery")
         sp.add(world)
         # the controllers' last step (on observation `steps`) may come after the recorder has
@@ -163,7 +164,7 @@ def test_lockstep_runs_are_deterministic(ros):
 def test_laggard_is_reported(ros):
     world = WorldNode(parameter_overrides=overrides(robots=2, targets=0, world_size=10.0,
                                                     step_timeout=0.5))
-    ctrl = ControllerNode(namespace=itf.robot_namespace(0), parameter_overrides=overrides(
+    ctrl = ControllerNode(namespace=topics.robot_namespace(0), parameter_overrides=overrides(
         robot_id=0, lockstep=True))
     peer = Peer(2, speaker=[(0, 0), (0, 0)], answer=())   # holds robot_1's topics, never answers
     sp = Spinner(ctrl, peer.node, world)
@@ -181,7 +182,7 @@ def test_laggard_is_reported(ros):
 def test_unconnected_robot_is_reported(ros):
     world = WorldNode(parameter_overrides=overrides(robots=2, targets=0, world_size=10.0,
                                                     step_timeout=0.3))
-    ctrl = ControllerNode(namespace=itf.robot_namespace(0), parameter_overrides=overrides(
+    ctrl = ControllerNode(namespace=topics.robot_namespace(0), parameter_overrides=overrides(
         robot_id=0, lockstep=True))
     sp = Spinner(ctrl, world)
     try:
@@ -220,7 +221,7 @@ def test_fail_on_timeout_raises(ros):
 def test_realtime_paces_steps_to_the_wall_clock(ros):
     world = WorldNode(parameter_overrides=overrides(robots=1, targets=0, world_size=10.0,
                                                     realtime=True, max_steps=20))
-    ctrl = ControllerNode(namespace=itf.robot_namespace(0), parameter_overrides=overrides(
+    ctrl = ControllerNode(namespace=topics.robot_namespace(0), parameter_overrides=overrides(
         robot_id=0, lockstep=True))
     sp = Spinner(ctrl, world)
     try:
@@ -245,11 +246,11 @@ def test_bumper_reports_the_side_by_pub_sub(ros):
     try:
         wait(lambda: world.done, timeout=120.0, what="80 steps")
         events = peer.bumper[0]
-        assert events[0] == [itf.BUMPER_CENTER, itf.RELEASED]
-        pressed = [e for e in events if e[1] == itf.PRESSED]
+        assert events[0] == [frames.BUMPER_CENTER, frames.RELEASED]
+        pressed = [e for e in events if e[1] == frames.PRESSED]
         # the press when it touches (pushing on for a second, the wall's friction turns the
         # robot towards it until the centre bumper takes over: test_bullet_world.py)
-        assert pressed and pressed[0] == [itf.BUMPER_RIGHT, itf.PRESSED]
+        assert pressed and pressed[0] == [frames.BUMPER_RIGHT, frames.PRESSED]
     finally:
         sp.close()
 
@@ -257,7 +258,7 @@ def test_bumper_reports_the_side_by_pub_sub(ros):
 def test_markers_show_arena_targets_and_robots_by_state(ros):
     from visualization_msgs.msg import Marker, MarkerArray
     from repatt_ros.core.params import state_colors
-    from repatt_ros.ros.wire.protocol import MARKERS_TOPIC
+    from repatt_ros.ros.wire.topics import MARKERS_TOPIC
     world = WorldNode(parameter_overrides=overrides(robots=2, targets=5, world_size=10.0,
                                                     distribution="uniform", max_steps=4,
                                                     markers_period=0.05))
@@ -344,7 +345,7 @@ def test_free_running_world_steps_on_its_clock_with_the_latest_command(ros):
         assert 0.8 <= time.time() - t0                      # 40 steps at 40 Hz: not faster than 1 s
         x = world.world.poses()[0, 0]
         assert 0.0 < x + 3.0 < 0.3              # driven by the last cmd_vel, at most 1 s at 0.3 m/s
-        assert not any(e[1] == itf.RELEASED for e in peer.bumper[0])  # only pressed events
+        assert not any(e[1] == frames.RELEASED for e in peer.bumper[0])  # only pressed events
     finally:
         sp.close()
 
@@ -381,21 +382,21 @@ def test_local_bus_robots_step_in_process_and_outside_subscribers_still_get_the_
     from repatt_ros.ros.wire.local_bus import LocalBus
     world = WorldNode(parameter_overrides=overrides(robots=1, targets=2, world_size=10.0,
                                                     distribution="uniform", max_steps=40))
-    ctrl = ControllerNode(namespace=itf.robot_namespace(0), parameter_overrides=overrides(
+    ctrl = ControllerNode(namespace=topics.robot_namespace(0), parameter_overrides=overrides(
         robot_id=0, lockstep=True, frame_prefix="robot_0/"))
     bus = LocalBus()
     world.attach_local(0, ctrl, bus)
     assert world.subs[0] == {} and not any(s.topic_name.endswith("/odom") for s in ctrl.subscriptions)
     echo = rclpy.create_node("bus_echo")
     got = []
-    echo.create_subscription(Odometry, itf.robot_topic(0, itf.ODOM), got.append, 100)
+    echo.create_subscription(Odometry, topics.robot_topic(0, topics.ODOM), got.append, 100)
     sp = Spinner(echo, ctrl)
     try:
-        wait(lambda: world.pubs[0][itf.ODOM].get_subscription_count() >= 1, what="the echo matched")
+        wait(lambda: world.pubs[0][topics.ODOM].get_subscription_count() >= 1, what="the echo matched")
         sp.add(world)
         wait(lambda: world.done and len(got) >= 41, timeout=60.0, what="40 steps echoed")
         assert ctrl.steps >= 40                           # it stepped on the bus's messages
-        assert bus.delivered >= 40 * (len(itf.INPUTS) + len(itf.OUTPUTS))
+        assert bus.delivered >= 40 * (len(topics.INPUTS) + len(topics.OUTPUTS))
         stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in got]
         assert stamps == [round(k * world.dt * 1e9) for k in range(len(got))]
     finally:

@@ -9,7 +9,7 @@ from rclpy.parameter import Parameter
 
 from repatt_ros.ros.controller_node import ControllerNode
 from repatt_ros.ros.node_params import TABLES
-from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire import topics
 
 WORLD = [sys.executable, "-m", "repatt_ros.ros.world_node"]
 
@@ -31,7 +31,7 @@ def test_help_prints_the_parameters_and_exits_0():
 
 def test_missing_controller_exits_1_naming_the_robot_that_never_came(ros):
     # 2 robots, 1 controller: once no new connection came for connect_timeout s, exit 1
-    ctrl = ControllerNode(namespace=itf.robot_namespace(0), parameter_overrides=[
+    ctrl = ControllerNode(namespace=topics.robot_namespace(0), parameter_overrides=[
         Parameter("robot_id", value=0), Parameter("lockstep", value=True)])
     ex = SingleThreadedExecutor()
     ex.add_node(ctrl)

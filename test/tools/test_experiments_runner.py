@@ -12,8 +12,9 @@ from helpers import wait_until
 
 from repatt_ros.core.params import ParamError
 from repatt_ros.tools.experiments.definitions import available, load_experiment, run_seed
+from repatt_ros.tools.experiments.platforms import run_engine
 from repatt_ros.tools.experiments.runner import (columns_for, KILL_AFTER_ROWS_ENV, ResultsTable,
-                                                 run_experiment, run_one)
+                                                 run_experiment)
 
 TINY = Path(__file__).parent / "data" / "tiny_experiment.yaml"
 
@@ -66,7 +67,7 @@ def test_run_resume_and_identical_rows(tmp_path):
     # a row recomputed alone equals the sweep's
     r = next(r for r in rows if r["algorithm"] == "rep_att" and r["q"] == "q5")
     cell = next(c for c in exp.cells() if c.key == r["cell"])
-    again = run_one(cell.overrides, int(r["seed"]))
+    again = run_engine(cell.overrides, int(r["seed"]))
     assert again["t90"] == r["t90"] and str(again["delivered"]) == r["delivered"]
     # the same definition elsewhere gives the same rows
     run_experiment(exp, tmp_path / "b", workers=1, progress=False)

@@ -10,8 +10,9 @@ from scipy import stats
 from repatt_ros.tools.experiments import cli
 from repatt_ros.tools.experiments.reproduction.checks import (
     Check, claim_verdict, evaluate, holm_outcomes, one_sided, part_verdict, value_outcome)
-from repatt_ros.tools.experiments.reproduction.report import (conditions, load_tables, README_BEGIN,
-                                                              readme_block, README_END, write_reproduction)
+from repatt_ros.tools.experiments.reproduction.conditions import conditions
+from repatt_ros.tools.experiments.reproduction.report import (load_tables, README_BEGIN, readme_block,
+                                                              README_END, write_reproduction)
 from repatt_ros.tools.experiments.stats.summary import (
     bootstrap_ratio_of_ratios, ratio_ci, ratio_of_ratios, restricted_mean, welch_test)
 

@@ -13,9 +13,10 @@ import sys
 import pytest
 
 from repatt_ros.tools.experiments.definitions import load_experiment
+from repatt_ros.tools.experiments.platforms import run_engine
 from repatt_ros.tools.experiments.reports.cells import write_report
 from repatt_ros.tools.experiments.reports.distributions import write_distribution_report
-from repatt_ros.tools.experiments.runner import _row, columns_for, current_rows, ResultsTable, run_one
+from repatt_ros.tools.experiments.runner import _row, columns_for, current_rows, ResultsTable
 from repatt_ros.tools.experiments.stats.summary import axis_columns, cell_levels, PooledCellError
 
 REPS = 2
@@ -46,7 +47,7 @@ def run_rows(exp, out_dir) -> list[dict]:
     """Run every run of ``exp`` in this process, written and read back as the runner does."""
     table = ResultsTable(out_dir / "results.csv", columns_for(exp))
     for cell, rep, seed in exp.runs():
-        table.append({**_row(exp, cell, rep, run_one(cell.overrides, seed)),
+        table.append({**_row(exp, cell, rep, run_engine(cell.overrides, seed)),
                       "commit": "test", "tree_clean": "True"})
     with open(out_dir / "results.csv", newline="") as f:
         rows, stale = current_rows(exp, list(csv.DictReader(f)))

@@ -6,11 +6,11 @@ import pytest
 
 pytest.importorskip("pybullet")
 
+from repatt_ros.core.frames import (bump_normal, BUMPER_BEARING, BUMPER_CENTER,  # noqa: E402
+                                    BUMPER_LEFT, BUMPER_RIGHT, to_odom)
 from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.core.policy import (controller_step, HOMING, make_command,  # noqa: E402
                                     make_controller_state, make_observation, SEARCHING)
-from repatt_ros.ros.wire.protocol import (bump_normal, BUMPER_BEARING, BUMPER_CENTER,  # noqa: E402
-                                          BUMPER_LEFT, BUMPER_RIGHT, to_odom)
 from sim_world.bullet.world import BulletWorld, bumper_for_bearing  # noqa: E402
 
 SMALL = {"world.robots": 2, "world.targets": 4, "world.size": 10.0}

@@ -20,7 +20,7 @@ import struct
 from typing import NamedTuple
 
 from repatt_ros.core.frames import quaternion_from_yaw
-from repatt_ros.ros.wire import cdr, protocol as itf
+from repatt_ros.ros.wire import cdr, protocol, topics
 
 _F32 = struct.Struct("<f")
 
@@ -49,22 +49,22 @@ def observation_values(obs, i: int, stamp_ns: int, odom_frame: str, lockstep: bo
     """
     x, y = float(obs.x[i]), float(obs.y[i])
     qz, qw = quaternion_from_yaw(float(obs.yaw[i]))
-    out = [(itf.MIC_REPULSION, as_float32(obs.intensity[i, 0])),
-           (itf.MIC_ATTRACTION, as_float32(obs.intensity[i, 1]))]
-    out += [(itf.BUMPER, (int(side), int(state)))
-            for side, state in itf.bumper_events(obs.bumpers[i], lockstep)]
-    out += [(itf.TARGETS, [(x_, y_) for x_, y_ in obs.targets[i].tolist()]),
-            (itf.CARRIED, int(obs.carried[i])),
-            (itf.PROCESSING, bool(obs.processing[i])),
-            (itf.ODOM, OdomValue(odom_frame, x, y, qz, qw, int(stamp_ns)))]
+    out = [(topics.MIC_REPULSION, as_float32(obs.intensity[i, 0])),
+           (topics.MIC_ATTRACTION, as_float32(obs.intensity[i, 1]))]
+    out += [(topics.BUMPER, (int(side), int(state)))
+            for side, state in protocol.bumper_events(obs.bumpers[i], lockstep)]
+    out += [(topics.TARGETS, [(x_, y_) for x_, y_ in obs.targets[i].tolist()]),
+            (topics.CARRIED, int(obs.carried[i])),
+            (topics.PROCESSING, bool(obs.processing[i])),
+            (topics.ODOM, OdomValue(odom_frame, x, y, qz, qw, int(stamp_ns)))]
     return out
 
 
 def odom_pose(msg) -> tuple[str, tuple[float, float, float] | None]:
     """(frame_id, checked pose or None) of an odom message: CDR bytes or an :class:`OdomValue`."""
     if type(msg) is bytes:
-        return itf.decode_valid_pose_raw(msg)
-    return msg.frame, itf.valid_pose(msg.x, msg.y, msg.qz, msg.qw)
+        return protocol.decode_valid_pose_raw(msg)
+    return msg.frame, protocol.valid_pose(msg.x, msg.y, msg.qz, msg.qw)
 
 
 def odom_stamp_ns(msg) -> int:
@@ -75,13 +75,13 @@ def odom_stamp_ns(msg) -> int:
 def feed_any(robot, topic: str, msg) -> bool:
     """:func:`repatt_ros.ros.wire.protocol.feed` of CDR bytes or of their decoded value."""
     if type(msg) is bytes:
-        return itf.feed(robot, topic, msg, raw=True)
-    return itf.FEEDERS[topic](robot, msg)
+        return protocol.feed(robot, topic, msg, raw=True)
+    return protocol.FEEDERS[topic](robot, msg)
 
 
 #: output topic -> its decoder of the message's CDR bytes (the value the world reads)
-OUTPUT_DECODERS = {itf.CMD_VEL: cdr.read_twist, itf.SPEAKER: cdr.read_uint8_array,
-                   itf.STATE: cdr.read_string, itf.REQUESTS: cdr.read_uint8_array}
+OUTPUT_DECODERS = {topics.CMD_VEL: cdr.read_twist, topics.SPEAKER: cdr.read_uint8_array,
+                   topics.STATE: cdr.read_string, topics.REQUESTS: cdr.read_uint8_array}
 
 
 def decision_bus_values(d) -> list:
@@ -89,16 +89,17 @@ def decision_bus_values(d) -> list:
 
     The flags as tuples of ints (a value is never ``bytes``, which a receiver would decode).
     """
-    return [(itf.CMD_VEL, (float(d.linear), 0.0, 0.0, 0.0, 0.0, float(d.angular))),
-            (itf.SPEAKER, tuple(d.speaker)), (itf.STATE, d.state), (itf.REQUESTS, tuple(d.requests))]
+    return [(topics.CMD_VEL, (float(d.linear), 0.0, 0.0, 0.0, 0.0, float(d.angular))),
+            (topics.SPEAKER, tuple(d.speaker)), (topics.STATE, d.state), (topics.REQUESTS, tuple(d.requests))]
 
 
 def decode_commands_any(cmd, i: int, msgs: dict) -> None:
     """Write robot ``i``'s outputs into row ``i`` of ``cmd`` (a ``policy.Command``).
 
-    ``msgs``: {topic: CDR bytes, decoded value or None} of :data:`repatt_ros.ros.wire.protocol.OUTPUTS`
+    ``msgs``: {topic: CDR bytes, decoded value or None} of :data:`repatt_ros.ros.wire.topics.OUTPUTS`
     (a missing cmd_vel: stand still; a missing speaker: unchanged; a missing state:
     searching; missing requests: none), as :func:`repatt_ros.ros.wire.protocol.decode_commands`.
     """
     v = {t: OUTPUT_DECODERS[t](m) if type(m) is bytes else m for t, m in msgs.items()}
-    itf.decode_command_values(cmd, i, v[itf.CMD_VEL], v[itf.SPEAKER], v[itf.STATE], v[itf.REQUESTS])
+    protocol.decode_command_values(cmd, i, v[topics.CMD_VEL], v[topics.SPEAKER], v[topics.STATE],
+                                   v[topics.REQUESTS])

@@ -2,9 +2,9 @@
 
 * :class:`CommandBarrier` -- the world's: per robot and topic a FIFO queue of messages;
   step k may run once every robot has one message queued on every topic (the four
-  :data:`repatt_ros.ros.wire.protocol.OUTPUTS` of a controller), whatever order they came in.
+  :data:`repatt_ros.ros.wire.topics.OUTPUTS` of a controller), whatever order they came in.
 * :class:`InputCounter` -- a controller's: counts messages per topic since its last step;
-  it steps once every topic (the seven :data:`repatt_ros.ros.wire.protocol.INPUTS`) has at
+  it steps once every topic (the seven :data:`repatt_ros.ros.wire.topics.INPUTS`) has at
   least one.
 * :class:`LockstepTimeout` and :func:`describe_laggards` -- reporting a barrier not met.
 """

@@ -25,28 +25,22 @@ The ROS message classes are imported on first use (:data:`classes`, :data:`TYPES
 needs none (it reads fields, so it works on the rclpy-free objects ``repatt-replay``
 decodes a log into), and importing this module loads no ROS package.
 
-The bumper codes and frame conversions of :mod:`repatt_ros.core.frames` travel in the
-messages and are re-exported here for the ROS layer (the core and the worlds import
-them from :mod:`repatt_ros.core.frames`).
+This module exports what it defines, the codec; the names it encodes under (topics, types,
+frames, QoS) are imported from :mod:`repatt_ros.ros.wire.topics`, the bumper codes and frame
+conversions from :mod:`repatt_ros.core.frames`.
 """
 from __future__ import annotations
 
 from typing import Iterable, TYPE_CHECKING
 
-from repatt_ros.core.frames import (  # noqa: F401 - the bumper codes travel in messages
-    base_twist, bump_normal, BUMPER_BEARING, BUMPER_CENTER, BUMPER_LEFT, BUMPER_RIGHT, PRESSED,
-    quaternion_from_yaw,
-    RELEASED, to_odom, yaw_from_quaternion)
+from repatt_ros.core.frames import (base_twist, BUMPER_CENTER, PRESSED, quaternion_from_yaw, RELEASED,
+                                    yaw_from_quaternion)
 from repatt_ros.core.policy import STATE_NAMES
 from repatt_ros.ros.wire import cdr
 from repatt_ros.ros.wire.input_checks import bumper_ok, mic_ok, pose_ok
-from repatt_ros.ros.wire.topics import (  # noqa: F401 - the names travel with the codec
-    ARENA_MARKERS_TOPIC, BASE_FRAME, BUMPER, CARRIED, classes, CLOCK_TOPIC,
-    CMD_VEL, DELIVERED_TOPIC, DIAGNOSTICS_TOPIC, frame_ids, INPUTS, LATCHED_DEPTH, latched_qos,
-    LATCHED_TOPICS, LOCKSTEP_INPUTS, MARKERS_TOPIC, message_types, MIC_ATTRACTION, MIC_REPULSION,
-    ODOM, ODOM_FRAME, OUTPUTS, PROCESSING, QOS_DEPTH, record_topics, REQUESTS, robot_frame_prefix,
-    robot_namespace, robot_topic, SPEAKER, split_robot_topic, STATE, TARGETS, TYPE_NAMES,
-    WORLD_FRAME, WORLD_TYPE_NAMES)
+from repatt_ros.ros.wire.topics import (BASE_FRAME, BUMPER, CARRIED, classes, CMD_VEL, frame_ids,
+                                        MIC_ATTRACTION, MIC_REPULSION, ODOM, PROCESSING, REQUESTS,
+                                        SPEAKER, STATE, TARGETS)
 
 if TYPE_CHECKING:   # the annotations only
     from builtin_interfaces.msg import Time  # noqa: I300 (the block stays by the names it annotates)
@@ -57,12 +51,6 @@ if TYPE_CHECKING:   # the annotations only
 
 
 _STATE_INDEX = {name: k for k, name in enumerate(STATE_NAMES)}
-
-
-def __getattr__(name: str):
-    """Return the lazy ``TYPES``, ``WORLD_TYPES``, ``INPUT_TYPES``, ``OUTPUT_TYPES`` of the topics module."""
-    from repatt_ros.ros.wire import topics
-    return getattr(topics, name)
 
 
 # ---------------------------------------------------------------------------- time

@@ -1,7 +1,7 @@
 """The ROS 2 names of a Rep-Att swarm, once: topics, message types, namespaces, frames, QoS.
 
-The codec of these messages is :mod:`repatt_ros.ros.wire.protocol` (which re-exports every name
-here, so ``protocol.ODOM`` and ``topics.ODOM`` are the same).
+The codec of these messages is :mod:`repatt_ros.ros.wire.protocol`; every module imports the
+names from here.
 
 Per-robot topics are relative to the robot's namespace ``/robot_<i>/``
 (:func:`robot_namespace`).  Frames follow REP-105: ``odom`` (:data:`ODOM_FRAME`:

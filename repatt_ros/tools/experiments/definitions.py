@@ -39,7 +39,7 @@ their levels run on common random numbers), so any single row is recomputed exac
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import hashlib
 import itertools
 import json
@@ -58,9 +58,19 @@ _TOP_KEYS = {"name", "description", "repetitions", "base_seed", "time_cap", "bas
 #: distance bands (also chosen by ``metrics: [bands]``), the distributions of T per level
 REPORTS = ("cells", "bands", "distributions")
 METRICS = ("bands",)   # extra measures a definition may ask for
+#: where a cell's runs run: the fast engine or the ROS 2 + pybullet stack
+#: (:mod:`repatt_ros.tools.experiments.platforms` runs them)
+PLATFORMS = ("engine", "ros")
 #: old experiment name -> the definition it now is (``repatt-experiments run exp6_choices``
 #: runs ``sens_choices`` into reports/sens_choices)
 ALIASES = {"exp6_choices": "sens_choices"}
+
+
+def check_platform(name: str, source: str = "--platform") -> str:
+    """Return ``name`` if it is one of :data:`PLATFORMS`; ValueError naming it otherwise."""
+    if name not in PLATFORMS:
+        raise ValueError(f"{source}: unknown platform {name!r}; allowed: {', '.join(PLATFORMS)}")
+    return name
 
 
 @dataclass(frozen=True)
@@ -103,8 +113,6 @@ class Experiment:
         With a platform axis, the cells of the other platforms are left out (their seeds
         stay as they are); without one, every cell runs on ``platform``.
         """
-        from dataclasses import replace
-        from repatt_ros.tools.experiments.platforms import check_platform
         check_platform(platform)
         if "platform" in self.axes:
             if platform not in self.axes["platform"]:
@@ -212,7 +220,6 @@ COLUMN_PARAMS = {"world_size": "world.size"}
 
 def _normalise_axis(name, spec, source):
     if name == "platform":                 # levels name where a cell runs; they set no parameter
-        from repatt_ros.tools.experiments.platforms import PLATFORMS
         levels = [str(v) for v in (spec if isinstance(spec, list) else [spec])]
         bad = [v for v in levels if v not in PLATFORMS]
         if bad or not levels:
@@ -291,7 +298,6 @@ def load_experiment(name_or_path: str) -> Experiment:
                      platform=str(data.get("platform", "engine")),
                      report=str(data.get("report", "bands" if "bands" in (data.get("metrics") or [])
                                          else "cells")))
-    from repatt_ros.tools.experiments.platforms import PLATFORMS
     if exp.platform not in PLATFORMS:
         raise ParamError(f"{path}: platform {exp.platform!r} is not one of {', '.join(PLATFORMS)}")
     if exp.report not in REPORTS:

@@ -28,21 +28,17 @@ import sys
 import tempfile
 import time
 
+from repatt_ros import __version__
+from repatt_ros.core.params import load_params
+from repatt_ros.tools.experiments.definitions import band_names, config_hash
+
 #: the platforms a run may run on
-PLATFORMS = ("engine", "ros")
 #: wall seconds a ROS run may take at least, and per simulated second of its time cap
 ROS_LIMIT_MIN_S, ROS_LIMIT_PER_SIM_S = 600.0, 2.0
 
 
 class RunFailed(RuntimeError):
     """A run that did not produce its row (a ROS run that failed or ran out of time)."""
-
-
-def check_platform(name: str, source: str = "--platform") -> str:
-    """Return ``name`` if it is one of :data:`PLATFORMS`; ValueError naming it otherwise."""
-    if name not in PLATFORMS:
-        raise ValueError(f"{source}: unknown platform {name!r}; allowed: {', '.join(PLATFORMS)}")
-    return name
 
 
 def ros_time_limit(time_cap: float) -> float:
@@ -129,9 +125,6 @@ def run_ros(overrides: dict, seed: int, time_limit: float | None = None) -> dict
     fails.  ``wall_time`` is the whole process's (start-up included); ``real_time_factor``
     is the summary's (the run loop's simulated / wall time).
     """
-    from repatt_ros import __version__
-    from repatt_ros.core.params import load_params
-    from repatt_ros.tools.experiments.definitions import band_names, config_hash
     params = load_params(overrides={**overrides, "run.seed": int(seed)})
     s, wall = swarm_summary(params, seed, time_limit)
     bands = {}
@@ -149,9 +142,25 @@ def run_ros(overrides: dict, seed: int, time_limit: float | None = None) -> dict
             "config_hash": config_hash(params), "version": __version__, "platform": "ros"}
 
 
+def run_engine(overrides: dict, seed: int) -> dict:
+    """One fast-engine run of the given parameter overrides; the fields of a row."""
+    from sim_world.engine.simulation import Simulation   # numba and the kernels: only where runs run
+    params = load_params(overrides=overrides)
+    res = Simulation(params, seed).run()
+    bands = dict(zip(band_names(res.band_edges), (repr(f) for f in res.band_fractions))) \
+        if res.band_fractions else {}
+    return {**bands, "seed": seed, "distribution": res.distribution, "variant": res.variant,
+            "comm": res.comm, "queue": res.queue, "world_size": res.world_size,
+            "robots": res.robots, "targets": res.total_targets,
+            "t90": "" if res.t90 is None else repr(res.t90), "censored": res.censored,
+            "delivered": res.delivered, "total_targets": res.total_targets,
+            "sim_time": repr(res.sim_time), "wall_time": f"{res.wall_time:.4f}",
+            "real_time_factor": f"{res.sim_time / res.wall_time:.1f}" if res.wall_time > 0 else "",
+            "config_hash": config_hash(params), "version": __version__, "platform": "engine"}
+
+
 def run_on(platform: str, overrides: dict, seed: int, time_limit: float | None = None) -> dict:
     """One run of ``overrides`` with ``seed`` on ``platform``; the fields of a results row."""
     if platform == "ros":
         return run_ros(overrides, seed, time_limit)
-    from repatt_ros.tools.experiments.runner import run_one
-    return run_one(overrides, seed)
+    return run_engine(overrides, seed)

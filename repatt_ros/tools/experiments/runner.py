@@ -11,7 +11,7 @@ Runs go to local worker processes (``concurrent.futures``, spawn) or, with
 ``dask_address``, to an existing Dask distributed cluster (refused when a worker's code is
 at another commit: :func:`check_workers`); both call
 :func:`repatt_ros.tools.experiments.platforms.run_on`, so the rows are the same.  A run runs on
-the fast engine (:func:`run_one`) or on the ROS 2 stack (one ``repatt-swarm``:
+the fast engine (:func:`platforms.run_engine`) or on the ROS 2 stack (one ``repatt-swarm``:
 :func:`repatt_ros.tools.experiments.platforms.run_ros`), as its cell's platform says; the row
 names it (``platform``) with the run's real-time factor.  A Dask worker killed during a
 run has that run redone by the scheduler elsewhere: the same seed, the same row.
@@ -36,8 +36,8 @@ import subprocess
 import sys
 import time
 
-from repatt_ros import __version__
 from repatt_ros.tools.experiments.definitions import config_hash, Experiment
+from repatt_ros.tools.experiments.platforms import run_on
 
 FIXED_COLUMNS = ["experiment", "cell", "rep", "seed", "distribution", "variant", "comm", "queue",
                  "world_size", "robots", "targets", "t90", "censored", "delivered",
@@ -80,25 +80,6 @@ def columns_for(exp: Experiment) -> list[str]:
     """Return the fixed columns with one column per axis (after ``cell``) unless it is one already."""
     return (FIXED_COLUMNS[:2] + [a for a in exp.axes if a not in FIXED_COLUMNS + PLATFORM_COLUMNS]
             + FIXED_COLUMNS[2:] + exp.band_columns() + OPTIONAL_COLUMNS)
-
-
-def run_one(overrides: dict, seed: int) -> dict:
-    """One fast-engine run of the given parameter overrides; the fields of a row."""
-    from repatt_ros.core.params import load_params
-    from sim_world.engine.simulation import Simulation
-    from repatt_ros.tools.experiments.definitions import band_names
-    params = load_params(overrides=overrides)
-    res = Simulation(params, seed).run()
-    bands = dict(zip(band_names(res.band_edges), (repr(f) for f in res.band_fractions))) \
-        if res.band_fractions else {}
-    return {**bands, "seed": seed, "distribution": res.distribution, "variant": res.variant,
-            "comm": res.comm, "queue": res.queue, "world_size": res.world_size,
-            "robots": res.robots, "targets": res.total_targets,
-            "t90": "" if res.t90 is None else repr(res.t90), "censored": res.censored,
-            "delivered": res.delivered, "total_targets": res.total_targets,
-            "sim_time": repr(res.sim_time), "wall_time": f"{res.wall_time:.4f}",
-            "real_time_factor": f"{res.sim_time / res.wall_time:.1f}" if res.wall_time > 0 else "",
-            "config_hash": config_hash(params), "version": __version__, "platform": "engine"}
 
 
 def _worker_init(where: str) -> None:
@@ -269,7 +250,6 @@ def _run_local(todo, workers, where, time_limit, record):
     Each worker dies with the sweep (:func:`_worker_init`).
     """
     from functools import partial
-    from repatt_ros.tools.experiments.platforms import run_on
     init = partial(_worker_init, where)
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=init) as pool:
         futs = {pool.submit(run_on, where, ov, seed, time_limit): (cell, rep)
@@ -306,7 +286,6 @@ def check_workers(client, expected: dict) -> None:
 def _run_dask(todo, client, dask_address, time_limit, record, state):
     from distributed import Client
     from distributed import as_completed as dask_completed
-    from repatt_ros.tools.experiments.platforms import run_on
     own = client is None
     client = client or Client(dask_address)
     try:

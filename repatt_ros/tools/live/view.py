@@ -72,7 +72,7 @@ class LiveView:
         import foxglove
         import rclpy
         from foxglove.websocket import Capability
-        from repatt_ros.ros.wire import protocol as itf
+        from repatt_ros.ros.wire import protocol, topics
         self.world_node = world_node
         from repatt_ros.tools.live.shim import HandshakeShim, ShimError
         self.context = foxglove.Context()
@@ -97,11 +97,11 @@ class LiveView:
                                           lambda raw, t=topic: self.latest.__setitem__(t, raw),
                                           pub.qos_profile, raw=True)
         n = world_node.world.n_robots
-        self.states = [_ros_channel(foxglove, self.context, itf.robot_topic(i, itf.STATE),
-                                    itf.TYPE_NAMES[itf.STATE]) for i in range(n)]
-        self.delivered = _ros_channel(foxglove, self.context, itf.DELIVERED_TOPIC,
-                                      itf.WORLD_TYPE_NAMES[itf.DELIVERED_TOPIC])
-        self._state_msg = itf.encode_state(STATE_NAMES[0])
+        self.states = [_ros_channel(foxglove, self.context, topics.robot_topic(i, topics.STATE),
+                                    topics.TYPE_NAMES[topics.STATE]) for i in range(n)]
+        self.delivered = _ros_channel(foxglove, self.context, topics.DELIVERED_TOPIC,
+                                      topics.WORLD_TYPE_NAMES[topics.DELIVERED_TOPIC])
+        self._state_msg = protocol.encode_state(STATE_NAMES[0])
         self.timer = self.node.create_timer(period, self.tick)
 
     @property
@@ -114,7 +114,7 @@ class LiveView:
         Each is stamped with the simulated time (ns), which the server also broadcasts.
         """
         from rclpy.serialization import serialize_message
-        from repatt_ros.ros.wire import protocol as itf
+        from repatt_ros.ros.wire import protocol
         wn = self.world_node
         t_ns = int(round(wn.world.time * 1e9))
         self.server.broadcast_time(t_ns)
@@ -124,7 +124,7 @@ class LiveView:
         for i, channel in enumerate(self.states):
             msg.data = STATE_NAMES[int(wn.cmd.state[i])]
             channel.log(serialize_message(msg), log_time=t_ns)
-        self.delivered.log(serialize_message(itf.encode_delivered(wn.world.delivered)), log_time=t_ns)
+        self.delivered.log(serialize_message(protocol.encode_delivered(wn.world.delivered)), log_time=t_ns)
 
     def close(self) -> None:
         """Stop the timer and the server (the node is destroyed with the swarm's nodes)."""

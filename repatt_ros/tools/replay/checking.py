@@ -7,7 +7,7 @@ core (:class:`repatt_ros.core.robot_controller.RobotController`, the code
 recorded ``cmd_vel`` / ``speaker`` / ``state`` / ``requests``, message by message.
 
 Pairing: a lockstep controller steps once it has one message on each of the seven
-per-step inputs (:data:`repatt_ros.ros.wire.protocol.INPUTS`), so step k uses the k-th message
+per-step inputs (:data:`repatt_ros.ros.wire.topics.INPUTS`), so step k uses the k-th message
 of each input topic (in the order the world publishes them: mic/repulsion,
 mic/attraction, bumper, targets, carried, processing, then odom) and its decisions are
 the k-th recorded message of each output topic; the recorded values are fed as they are
@@ -21,7 +21,7 @@ from collections import deque
 from pathlib import Path
 from typing import Iterable
 
-from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire import protocol, topics
 from repatt_ros.tools.mcap.reading import damage_warnings
 from repatt_ros.tools.replay.log import channels, open_log, open_reader, ReplayError, robots_in, run_metadata
 
@@ -41,7 +41,7 @@ def controller_for(meta: dict | None, robot: int, overrides=(), seed: int | None
 
     entry = None
     if meta and isinstance(meta.get("controllers"), list):
-        ns = itf.robot_namespace(robot)
+        ns = topics.robot_namespace(robot)
         entry = next((c for c in meta["controllers"] if isinstance(c, dict)
                       and c.get("namespace") == ns), None)
     if entry is None and not overrides and seed is None:
@@ -89,11 +89,11 @@ class RobotCheck:
 
     def __init__(self, robot: int, controller, lockstep: bool = True):
         self.robot, self.ctrl, self.lockstep = robot, controller, lockstep
-        self.ns = itf.robot_namespace(robot)
-        self.inputs = {t: deque() for t in itf.INPUTS}
-        self.expected = {t: deque() for t in itf.OUTPUTS}    # (step, time_s, value)
-        self.recorded = {t: deque() for t in itf.OUTPUTS}    # (log_time_s, value)
-        self.compared = dict.fromkeys(itf.OUTPUTS, 0)
+        self.ns = topics.robot_namespace(robot)
+        self.inputs = {t: deque() for t in topics.INPUTS}
+        self.expected = {t: deque() for t in topics.OUTPUTS}    # (step, time_s, value)
+        self.recorded = {t: deque() for t in topics.OUTPUTS}    # (log_time_s, value)
+        self.compared = dict.fromkeys(topics.OUTPUTS, 0)
         self.logged: set[str] = set()     # output topics the log holds (a real robot's may lack some)
         self.steps_run = 0
         self.first: dict | None = None
@@ -101,24 +101,24 @@ class RobotCheck:
         self.step_times: list[float] = []
 
     def topics(self) -> list[str]:
-        return [itf.robot_topic(self.robot, t) for t in itf.INPUTS + itf.OUTPUTS]
+        return [topics.robot_topic(self.robot, t) for t in topics.INPUTS + topics.OUTPUTS]
 
     # --- feeding -----------------------------------------------------------
     def feed(self, topic: str, log_time_ns: int, msg) -> None:
         """One message of this robot (``topic`` relative to its namespace)."""
         if topic in self.recorded:
             self.logged.add(topic)
-            self.recorded[topic].append((log_time_ns * 1e-9, itf.output_value(topic, msg)))
+            self.recorded[topic].append((log_time_ns * 1e-9, protocol.output_value(topic, msg)))
             self._compare(topic)
         elif topic in self.inputs:
             if self.lockstep:
                 self.inputs[topic].append((log_time_ns, msg))
                 while all(self.inputs.values()):
                     got = {t: q.popleft() for t, q in self.inputs.items()}
-                    for t in itf.INPUTS[:-1]:
+                    for t in topics.INPUTS[:-1]:
                         self._apply(t, got[t][1])
-                    self._step(*got[itf.ODOM])
-            elif topic == itf.ODOM:
+                    self._step(*got[topics.ODOM])
+            elif topic == topics.ODOM:
                 self._step(log_time_ns, msg)
             else:
                 self._apply(topic, msg)
@@ -129,12 +129,12 @@ class RobotCheck:
         :func:`repatt_ros.ros.wire.protocol.feed`; a bad bumper code is ignored, the node logs it.
         """
         try:
-            itf.feed(self.ctrl, topic, msg)
+            protocol.feed(self.ctrl, topic, msg)
         except ValueError:
             pass
 
     def _step(self, log_time_ns: int, odom) -> None:
-        pose = itf.decode_valid_pose(odom)    # a non-finite pose, as the node: dropped; in
+        pose = protocol.decode_valid_pose(odom)    # a non-finite pose, as the node: dropped; in
         if pose is None:                      # lockstep the step goes on with the last valid one
             if not self.lockstep:
                 return
@@ -144,7 +144,7 @@ class RobotCheck:
         k, t = self.steps_run, log_time_ns * 1e-9
         self.steps_run += 1
         self.step_times.append(t)
-        for topic, value in itf.decision_values(d).items():
+        for topic, value in protocol.decision_values(d).items():
             self.expected[topic].append((k, t, value))
             self._compare(topic)
 
@@ -152,9 +152,9 @@ class RobotCheck:
     def _diverge(self, step, time_s, topic, expected, recorded) -> None:
         self.divergent.add(step)
         cand = {"step": step, "time_s": round(time_s, 9) if time_s is not None else None,
-                "topic": itf.robot_topic(self.robot, topic), "expected": expected,
+                "topic": topics.robot_topic(self.robot, topic), "expected": expected,
                 "recorded": recorded}
-        key = (step, itf.OUTPUTS.index(topic))
+        key = (step, topics.OUTPUTS.index(topic))
         if self.first is None or key < self._first_key:
             self.first, self._first_key = cand, key
 
@@ -205,7 +205,7 @@ def controllers_from_params_file(params_file, robots: Iterable[int]) -> dict:
         raise ReplayError(f"--params-file {params_file}: {exc}") from None
     entries = []
     for r in robots:
-        ns = itf.robot_namespace(r)
+        ns = topics.robot_namespace(r)
         section = None
         for key in (f"{ns}/controller_node", "/**/controller_node", "controller_node"):
             if isinstance(data.get(key), dict):
@@ -253,8 +253,8 @@ def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | N
         checks[r] = RobotCheck(r, ctrl, ls)
     route = {}
     for r, c in checks.items():
-        for t in itf.INPUTS + itf.OUTPUTS:
-            route[itf.robot_topic(r, t)] = (c, t)
+        for t in topics.INPUTS + topics.OUTPUTS:
+            route[topics.robot_topic(r, t)] = (c, t)
     with open_reader(path) as log:
         for topic, t, msg in log.messages(list(route), decode=True, until_damage=True):
             c, rel = route[topic]

@@ -15,7 +15,7 @@ import json
 from pathlib import Path
 from typing import Iterable, Iterator
 
-from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire.topics import ODOM, split_robot_topic
 from repatt_ros.tools.mcap.log import RUN_METADATA  # noqa: F401 - the record repatt-swarm writes
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -163,8 +163,8 @@ def messages(path, topics=None, decode=True) -> Iterator[tuple[str, int, object]
 
 def robots_in(topics: Iterable[str]) -> list[int]:
     """Return the indices i of the robots with a ``/robot_<i>/odom`` topic, sorted."""
-    return sorted(i for i, rel in filter(None, map(itf.split_robot_topic, topics))
-                  if rel == itf.ODOM)
+    return sorted(i for i, rel in filter(None, map(split_robot_topic, topics))
+                  if rel == ODOM)
 
 
 def time_range(path) -> tuple[int, int] | None:

@@ -12,7 +12,8 @@ import re
 import time
 from typing import Callable, Iterable, Iterator
 
-from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire.protocol import encode_clock, stamp_ns
+from repatt_ros.ros.wire.topics import CLOCK_TOPIC, message_types
 from repatt_ros.tools.replay.log import channels, messages, open_log, ReplayError
 
 
@@ -101,8 +102,8 @@ def play(path, rate: float = 1.0, topics: Iterable[str] | None = None, clock: bo
         pubs = {t: node.create_publisher(types[t], t, qos_profile(info[t].qos_yaml, depth))
                 for t in topics}
         clock_pub = None
-        if clock and itf.CLOCK_TOPIC not in pubs:
-            clock_pub = node.create_publisher(itf.WORLD_TYPES[itf.CLOCK_TOPIC], itf.CLOCK_TOPIC,
+        if clock and CLOCK_TOPIC not in pubs:
+            clock_pub = node.create_publisher(message_types()[CLOCK_TOPIC], CLOCK_TOPIC,
                                               qos_profile("", depth))
         deadline = time.monotonic() + max(0.0, wait_for_subscribers)
         while time.monotonic() < deadline and \
@@ -111,7 +112,7 @@ def play(path, rate: float = 1.0, topics: Iterable[str] | None = None, clock: bo
         last_t = None
         for topic, t, data in paced(messages(path, topics=topics, decode=False), rate):
             if clock_pub is not None and t != last_t:
-                clock_pub.publish(itf.encode_clock(itf.stamp_ns(t)))
+                clock_pub.publish(encode_clock(stamp_ns(t)))
                 clocks += 1
             last_t = t
             pubs[topic].publish(bytes(data))

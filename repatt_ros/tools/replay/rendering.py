@@ -16,7 +16,7 @@ from typing import Iterator
 import numpy as np
 
 from repatt_ros.ros.markers import apply_markers, arena_half_sizes, ground_targets, nest_disc
-from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire import protocol, topics
 from repatt_ros.tools.replay.log import (channels, messages, open_log, ReplayError, robots_in, run_metadata,
                                          time_range)
 
@@ -107,8 +107,8 @@ def frames(path, every: float = 1.0, geo: Geometry | None = None) -> Iterator[Fr
     geo = geometry(path) if geo is None else geo
     info = channels(path)
     robots = robots_in(info)
-    wanted = [itf.robot_topic(i, t) for i in robots for t in (itf.ODOM, itf.STATE)]
-    wanted += [t for t in (itf.DELIVERED_TOPIC, itf.MARKERS_TOPIC) if t in info]
+    wanted = [topics.robot_topic(i, t) for i in robots for t in (topics.ODOM, topics.STATE)]
+    wanted += [t for t in (topics.DELIVERED_TOPIC, topics.MARKERS_TOPIC) if t in info]
     pose: dict[int, tuple[float, float]] = {}
     state: dict[int, str] = {}
     delivered = None
@@ -127,16 +127,16 @@ def frames(path, every: float = 1.0, geo: Geometry | None = None) -> Iterator[Fr
         while k < len(times) and times[k] < t:
             yield snapshot(times[k])
             k += 1
-        if topic == itf.DELIVERED_TOPIC:
-            delivered = itf.decode_delivered(msg)
-        elif topic == itf.MARKERS_TOPIC:
+        if topic == topics.DELIVERED_TOPIC:
+            delivered = protocol.decode_delivered(msg)
+        elif topic == topics.MARKERS_TOPIC:
             apply_markers(markers, msg)
         else:
-            i, rel = itf.split_robot_topic(topic)
-            if rel == itf.ODOM:
-                pose[i] = itf.decode_pose(msg)[:2]
+            i, rel = topics.split_robot_topic(topic)
+            if rel == topics.ODOM:
+                pose[i] = protocol.decode_pose(msg)[:2]
             else:
-                state[i] = itf.decode_state_name(msg)
+                state[i] = protocol.decode_state_name(msg)
     while k < len(times):
         yield snapshot(times[k])
         k += 1

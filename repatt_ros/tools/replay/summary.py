@@ -8,7 +8,7 @@ writer killed or out of disk space) the log is read through up to its last compl
 """
 from __future__ import annotations
 
-from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire import protocol, topics
 from repatt_ros.tools.mcap.reading import damage_warnings
 from repatt_ros.tools.replay.log import open_reader
 
@@ -27,9 +27,9 @@ def summarize(path, rows: int = 8) -> dict:
     series: list[tuple[int, int]] = []
     with open_reader(path) as log:
         if log.indexed:
-            for _, t, data in log.messages([itf.DELIVERED_TOPIC]):
+            for _, t, data in log.messages([topics.DELIVERED_TOPIC]):
                 if len(data) >= 8:
-                    series.append((t, itf.delivered_from_cdr(data)))
+                    series.append((t, protocol.delivered_from_cdr(data)))
             damaged = log.verify()
             counts = log.counts()
             t0, t1 = log.time_range() or (None, None)
@@ -39,8 +39,8 @@ def summarize(path, rows: int = 8) -> dict:
                 counts[topic] = counts.get(topic, 0) + 1
                 t0 = t if t0 is None else min(t0, t)
                 t1 = t if t1 is None else max(t1, t)
-                if topic == itf.DELIVERED_TOPIC and len(data) >= 8:
-                    series.append((t, itf.delivered_from_cdr(data)))
+                if topic == topics.DELIVERED_TOPIC and len(data) >= 8:
+                    series.append((t, protocol.delivered_from_cdr(data)))
             damaged = [log.damaged[k] for k in sorted(log.damaged)]
         types = {}
         for ch in log.channels.values():

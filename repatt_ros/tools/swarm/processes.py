@@ -210,12 +210,12 @@ def start_controllers(args, values: dict, children: Children, nodes: list) -> st
     K ``controller_group`` processes; otherwise nodes composed in this process, appended
     to ``nodes`` (both "composed").
     """
-    from repatt_ros.ros.wire import protocol as itf
+    from repatt_ros.ros.wire import topics
     if args.processes:
         for i in range(args.robots):
             argv = [sys.executable, "-m", "repatt_ros.ros.controller_node", "--ros-args",
-                    "-r", f"__ns:={itf.robot_namespace(i)}", "-p", f"robot_id:={i}",
-                    "-p", f"frame_prefix:={itf.robot_frame_prefix(i)}"]
+                    "-r", f"__ns:={topics.robot_namespace(i)}", "-p", f"robot_id:={i}",
+                    "-p", f"frame_prefix:={topics.robot_frame_prefix(i)}"]
             for k, v in values.items():
                 argv += ["-p", f"{k}:={ros_arg(v)}"]
             children.start(f"robot_{i}", argv)

@@ -256,7 +256,7 @@ class Recorder:
         self.timing = {"recording": 0.0}         # s of wall time handing messages over so far
         self.datatypes = {}
         self.tapped = frozenset(tapped)
-        from repatt_ros.ros.wire.protocol import LATCHED_TOPICS, latched_qos
+        from repatt_ros.ros.wire.topics import LATCHED_TOPICS, latched_qos
         for topic, msg_type in topics:
             datatype = f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
             self.datatypes[topic] = datatype
@@ -359,7 +359,7 @@ def controller_entry(i: int, values: dict) -> dict:
 
 
 def start_recorder(args, world, values: dict, composed_nodes=()):
-    """Start a recorder of every topic (``protocol.record_topics``) and its node.
+    """Start a recorder of every topic (``topics.record_topics``) and its node.
 
     It writes ``args.record`` with the run's metadata; returns (Recorder, its node).  Raises
     :class:`RecordingFailed` when the file cannot be written.  The world node's and the
@@ -370,7 +370,7 @@ def start_recorder(args, world, values: dict, composed_nodes=()):
     """
     import rclpy
     from rclpy.parameter import Parameter
-    from repatt_ros.ros.wire.protocol import record_topics
+    from repatt_ros.ros.wire.topics import record_topics
     rec_node = rclpy.create_node("repatt_recorder", parameter_overrides=[
         Parameter("use_sim_time", value=True)])
     w = world.world

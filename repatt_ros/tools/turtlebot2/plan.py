@@ -20,18 +20,18 @@ from pathlib import Path
 import shutil
 import sys
 
-from repatt_ros.ros.wire import protocol as itf
+from repatt_ros.ros.wire import topics
 from repatt_ros.tools.swarm.processes import ros_arg
 
 #: the robot of a Turtlebot2 run (its namespace /robot_0)
 ROBOT = 0
-NS = itf.robot_namespace(ROBOT)
+NS = topics.robot_namespace(ROBOT)
 #: the topics a real run records (README "Record"): ``ros2 bag record`` takes the names,
 #: the project's recorder their ``pkg/msg/Name`` types
-BAG_TOPICS = {**{itf.robot_topic(ROBOT, t): itf.TYPE_NAMES[t] for t in (
-    itf.ODOM, itf.BUMPER, itf.MIC_REPULSION, itf.MIC_ATTRACTION)},
+BAG_TOPICS = {**{topics.robot_topic(ROBOT, t): topics.TYPE_NAMES[t] for t in (
+    topics.ODOM, topics.BUMPER, topics.MIC_REPULSION, topics.MIC_ATTRACTION)},
     f"{NS}/mic/intensity": "std_msgs/msg/Float32", f"{NS}/mic/intensity_db": "std_msgs/msg/Float32",
-    **{itf.robot_topic(ROBOT, t): itf.TYPE_NAMES[t] for t in itf.OUTPUTS},
+    **{topics.robot_topic(ROBOT, t): topics.TYPE_NAMES[t] for t in topics.OUTPUTS},
     "/odom": "nav_msgs/msg/Odometry", "/events/bumper": "kobuki_ros_interfaces/msg/BumperEvent",
     "/commands/velocity": "geometry_msgs/msg/Twist", "/rosout": "rcl_interfaces/msg/Log",
     "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray"}
@@ -227,6 +227,6 @@ def sim_plan(params_file: Path, out: Path, controller: dict, world: dict,
                                        for a in ("-p", f"{k}:={ros_arg(v)}")]]))
     plan.steps.append(Step("controller", node_argv("controller_node", params_file,
                                                    {**controller, "use_sim_time": True,
-                                                    "frame_prefix": itf.robot_frame_prefix(ROBOT)}),
+                                                    "frame_prefix": topics.robot_frame_prefix(ROBOT)}),
                            stage=0))
     return plan

@@ -8,7 +8,7 @@ subscriptions exist, ``robot_0 running: ...`` at the first command that moves th
 (after an odometry message), and every ``--status-period`` s of wall time the robot's
 pose (m, odom), its state and the message counts.  With ``--record`` it writes MCAP with
 :class:`repatt_ros.tools.swarm.recording.Recorder` (the project's recorder): in ``sim``
-mode every topic of a one-robot swarm (``protocol.record_topics(1)``) with log time =
+mode every topic of a one-robot swarm (``topics.record_topics(1)``) with log time =
 the simulated time of ``/clock``, in ``robot`` mode the topics of
 :data:`repatt_ros.tools.turtlebot2.plan.BAG_TOPICS` (those whose message package is
 installed) with log time = the system clock; ``--metadata`` is written as the log's
@@ -36,9 +36,9 @@ RESET_TOPIC = "/commands/reset_odometry"
 
 def topics_of(mode: str) -> tuple[list[tuple[str, type]], list[str]]:
     """((topic, class) to record, topics left out because their message package is missing)."""
-    from repatt_ros.ros.wire import protocol as itf
+    from repatt_ros.ros.wire.topics import record_topics
     if mode == "sim":
-        return itf.record_topics(1), []
+        return record_topics(1), []
     from repatt_ros.tools.turtlebot2.plan import BAG_TOPICS
     out, missing = [], []
     for topic, datatype in BAG_TOPICS.items():
@@ -120,7 +120,7 @@ def build_node(args):
     import rclpy
     from rclpy.clock import Clock, ClockType
     from rclpy.parameter import Parameter
-    from repatt_ros.ros.wire import protocol as itf
+    from repatt_ros.ros.wire.topics import CMD_VEL, ODOM, QOS_DEPTH, robot_topic, STATE, TYPES
     from repatt_ros.tools.mcap.log import RUN_METADATA
     from repatt_ros.tools.swarm.recording import Recorder
     node = rclpy.create_node("turtlebot2_recorder", parameter_overrides=[
@@ -129,8 +129,8 @@ def build_node(args):
     node.failed = None
     node.recorder = None
     mon = Monitor(say)
-    for topic, cb in ((itf.ODOM, mon.on_odom), (itf.CMD_VEL, mon.on_cmd_vel), (itf.STATE, mon.on_state)):
-        node.create_subscription(itf.TYPES[topic], itf.robot_topic(0, topic), cb, itf.QOS_DEPTH)
+    for topic, cb in ((ODOM, mon.on_odom), (CMD_VEL, mon.on_cmd_vel), (STATE, mon.on_state)):
+        node.create_subscription(TYPES[topic], robot_topic(0, topic), cb, QOS_DEPTH)
     topics, missing = topics_of(args.mode)
     if args.record:
         def failed(msg):

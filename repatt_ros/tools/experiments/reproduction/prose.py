@@ -47,6 +47,7 @@ from __future__ import annotations
 
 from repatt_ros.tools.experiments.reproduction import claims as rc
 from repatt_ros.tools.experiments.reproduction.checks import ALPHA, evaluate
+from repatt_ros.tools.experiments.reproduction.conditions import reevaluate
 from repatt_ros.tools.experiments.stats.summary import number
 
 
@@ -172,7 +173,6 @@ def _filters_same(q: int) -> str | None:
 
 def _conditions(fact, result, extras):
     """{condition: Check of fact's check} under each condition of role ``fact['under']`` that has its runs."""
-    from repatt_ros.tools.experiments.reproduction.report import reevaluate
     found = (extras or {}).get(fact["under"])
     if not found:
         return None

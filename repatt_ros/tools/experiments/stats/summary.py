@@ -31,6 +31,8 @@ import re
 import numpy as np
 from scipy import stats as _st
 
+from repatt_ros.tools.experiments.stats import survival
+from repatt_ros.tools.experiments.stats.rows import number, reached_t90, same, t90_of, truthy
 from sim_world.layouts import DISTRIBUTIONS
 
 ALGORITHM_ORDER = ("random_walk", "repeller", "selective_repulsion", "selective_attraction",
@@ -44,42 +46,6 @@ STANDARD_COLUMNS = ("experiment", "cell", "rep", "seed", "distribution", "varian
                     "delivered", "total_targets", "sim_time", "wall_time", "config_hash",
                     "version", "commit", "tree_clean", "platform", "real_time_factor")
 _Q_LEVEL = re.compile(r"^q(\d+(?:\.\d+)?)$", re.IGNORECASE)
-
-
-# --------------------------------------------------------------------------- parsing
-def _truthy(value) -> bool:
-    if isinstance(value, str):
-        return value.strip().lower() in ("true", "1", "yes")
-    return bool(value)
-
-
-def t90_of(row):
-    """T90 of one row in seconds, or None when the run is censored (or t90 is empty)."""
-    if _truthy(row.get("censored", False)):
-        return None
-    value = row.get("t90", "")
-    if value is None or (isinstance(value, str) and value.strip() in ("", "None", "nan")):
-        return None
-    value = float(value)
-    return None if math.isnan(value) else value
-
-
-def reached_t90(rows) -> list[float]:
-    """T90 values (seconds) of the rows that reached 90 %, in row order."""
-    return [t for t in map(t90_of, rows) if t is not None]
-
-
-def number(value):
-    """``value`` as a float when it reads as one (``"50.0"`` -> 50.0), else unchanged."""
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        return value
-
-
-def same(a, b) -> bool:
-    """Level equality that treats ``"50"``, ``"50.0"`` and 50.0 as the same value."""
-    return a == b or (number(a) == number(b) and not isinstance(number(a), str))
 
 
 def q_value(level):
@@ -270,7 +236,6 @@ def compare(rows, a_level, b_level, level_key="algorithm",
     mean", :mod:`repatt_ros.tools.experiments.stats.survival`).  Combinations holding neither level are
     skipped.
     """
-    from repatt_ros.tools.experiments.stats import survival
     match = tuple(match)
     out = []
     for key, members in group_rows(rows, match):
@@ -305,7 +270,7 @@ def cap_of(rows, default=None):
     the cap is unknown from the rows and ``default`` (the definition's ``time_cap``) is used.
     """
     caps = [float(r["sim_time"]) for r in rows
-            if _truthy(r.get("censored", False)) and r.get("sim_time") not in (None, "")]
+            if truthy(r.get("censored", False)) and r.get("sim_time") not in (None, "")]
     return max(caps) if caps else (None if default is None else float(default))
 
 

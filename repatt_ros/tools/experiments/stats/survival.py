@@ -25,7 +25,7 @@ import math
 import numpy as np
 from scipy import stats as _st
 
-from repatt_ros.tools.experiments.stats.summary import _truthy, number, t90_of
+from repatt_ros.tools.experiments.stats.rows import number, t90_of, truthy
 
 
 def observations(rows) -> tuple[np.ndarray, np.ndarray]:
@@ -38,7 +38,7 @@ def observations(rows) -> tuple[np.ndarray, np.ndarray]:
         t = t90_of(r)
         if t is None:
             cap = number(r.get("sim_time"))
-            if cap is None or not _truthy(r.get("censored", True)):
+            if cap is None or not truthy(r.get("censored", True)):
                 raise ValueError(f"run {r.get('cell', '?')}/{r.get('rep', '?')}: no T90 and no sim_time")
             times.append(float(cap))
             reached.append(False)
