@@ -10,7 +10,10 @@ import time
 
 import numpy as np
 
+from repatt_ros.core.frames import base_twist, quaternion_from_yaw
 from repatt_ros.core.params import load_params
+from repatt_ros.ros.wire.protocol import new_odometry
+from repatt_ros.ros.wire.topics import BASE_FRAME, classes
 
 
 def small(**overrides):
@@ -134,15 +137,15 @@ def observation_messages(obs, i: int, time, velocity: tuple[float, float, float]
     from repatt_ros.ros.wire import protocol, topics
     if odom is None:
         odom = protocol.new_odometry(topics.robot_frame_prefix(i))
-    out = [(topics.MIC_REPULSION, protocol.encode_mic(obs.intensity[i, 0])),
-           (topics.MIC_ATTRACTION, protocol.encode_mic(obs.intensity[i, 1]))]
-    out += [(topics.BUMPER, protocol.encode_bumper(side, state))
+    out = [(topics.MIC_REPULSION, encode_mic(obs.intensity[i, 0])),
+           (topics.MIC_ATTRACTION, encode_mic(obs.intensity[i, 1]))]
+    out += [(topics.BUMPER, encode_bumper(side, state))
             for side, state in protocol.bumper_events(obs.bumpers[i], lockstep)]
-    out += [(topics.TARGETS, protocol.encode_targets(obs.targets[i], time, odom.child_frame_id)),
-            (topics.CARRIED, protocol.encode_carried(obs.carried[i])),
-            (topics.PROCESSING, protocol.encode_processing(obs.processing[i])),
-            (topics.ODOM, protocol.encode_odometry(float(obs.x[i]), float(obs.y[i]), float(obs.yaw[i]),
-                                                   velocity, time, odom))]
+    out += [(topics.TARGETS, encode_targets(obs.targets[i], time, odom.child_frame_id)),
+            (topics.CARRIED, encode_carried(obs.carried[i])),
+            (topics.PROCESSING, encode_processing(obs.processing[i])),
+            (topics.ODOM, encode_odometry(float(obs.x[i]), float(obs.y[i]), float(obs.yaw[i]),
+                                          velocity, time, odom))]
     return out
 
 
@@ -161,8 +164,79 @@ def encode_decision(d, msgs: dict | None = None) -> dict:
     """
     from repatt_ros.ros.wire import protocol, topics
     msgs = new_outputs() if msgs is None else msgs
-    protocol.encode_cmd_vel(d.linear, d.angular, msgs[topics.CMD_VEL])
-    protocol.encode_flags(d.speaker, msgs[topics.SPEAKER])
+    encode_cmd_vel(d.linear, d.angular, msgs[topics.CMD_VEL])
+    encode_flags(d.speaker, msgs[topics.SPEAKER])
     protocol.encode_state(d.state, msgs[topics.STATE])
-    protocol.encode_flags(d.requests, msgs[topics.REQUESTS])
+    encode_flags(d.requests, msgs[topics.REQUESTS])
     return msgs
+
+
+# ---------------------------------------------------------------------------- test-only codec
+# Message builders no node needs: the world and the controllers publish CDR bytes or fill
+# reused messages (repatt_ros.ros.wire.protocol, .cdr); the tests build rclpy messages with these.
+def encode_mic(intensity: float) -> object:
+    """One microphone reading (linear intensity units) of one signal type."""
+    return classes.Float32(data=float(intensity))
+
+
+def encode_bumper(bumper: int, state: int) -> object:
+    """Return a Kobuki BumperEvent as ``data = [bumper, state]``."""
+    return classes.UInt8MultiArray(data=[int(bumper), int(state)])
+
+
+def encode_targets(points, time, frame: str = BASE_FRAME) -> object:
+    """Encode the visible targets as poses with identity orientation, stamped ``time``.
+
+    ``points``: an iterable of (x, y) m in the robot's base frame ``frame``.
+    """
+    msg = classes.PoseArray()
+    msg.header.stamp, msg.header.frame_id = time, frame
+    for bx, by in points:
+        pose = classes.Pose()
+        pose.position.x, pose.position.y = float(bx), float(by)
+        pose.orientation.w = 1.0
+        msg.poses.append(pose)
+    return msg
+
+
+def encode_carried(carried: int) -> object:
+    return classes.Int32(data=int(carried))
+
+
+def encode_processing(processing: bool) -> object:
+    return classes.Bool(data=bool(processing))
+
+
+def encode_odometry(x: float, y: float, yaw: float, velocity: tuple[float, float, float],
+                    time, msg=None) -> object:
+    """Encode a pose and a velocity as an Odometry whose twist is in ``base_link`` (forward, left).
+
+    Pose: x, y m, yaw rad in ``odom``; ``velocity``: vx, vy m/s in ``odom``, yaw rate rad/s.
+    Fills ``msg`` (from :func:`new_odometry`; building one costs ~45 us in rclpy) or a new one.
+    """
+    msg = new_odometry() if msg is None else msg
+    msg.header.stamp = time
+    p = msg.pose.pose
+    p.position.x, p.position.y = float(x), float(y)
+    p.orientation.z, p.orientation.w = quaternion_from_yaw(yaw)
+    tw = msg.twist.twist                             # base_link: forward, left
+    tw.linear.x, tw.linear.y, tw.angular.z = base_twist(yaw, velocity)
+    return msg
+
+
+def encode_cmd_vel(linear: float, angular: float, msg=None) -> object:
+    """linear.x m/s, angular.z rad/s (fills ``msg`` or a new Twist)."""
+    msg = classes.Twist() if msg is None else msg
+    msg.linear.x = linear
+    msg.angular.z = angular
+    return msg
+
+
+def encode_flags(flags, msg=None) -> object:
+    """Encode ``speaker`` or ``requests`` flags as 0/1 values (fills ``msg`` or a new one).
+
+    ``speaker``: [repulsion on, attraction on]; ``requests``: [pickup, finish_pickup, deposit].
+    """
+    msg = classes.UInt8MultiArray() if msg is None else msg
+    msg.data = list(flags)
+    return msg

@@ -14,7 +14,9 @@ import pytest
 pytest.importorskip("std_msgs")
 from std_msgs.msg import Int32  # noqa: E402
 
-from helpers import encode_decision, observation_messages  # noqa: E402
+from helpers import (encode_bumper, encode_carried, encode_cmd_vel, encode_decision,  # noqa: E402
+                     encode_flags, encode_mic, encode_odometry, encode_processing, encode_targets,
+                     observation_messages)
 from repatt_ros.core import frames  # noqa: E402
 from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.core.policy import make_command, STATE_NAMES  # noqa: E402
@@ -71,23 +73,23 @@ def test_time_stamps():
 
 # ---------------------------------------------------------------------------- inputs
 def test_odometry_pose_round_trips_and_twist_is_in_base_link():
-    msg = protocol.encode_odometry(2.0, 3.0, 0.3, (0.0, 1.0, 0.5), protocol.stamp(0.0))
+    msg = encode_odometry(2.0, 3.0, 0.3, (0.0, 1.0, 0.5), protocol.stamp(0.0))
     q = msg.pose.pose.orientation
     assert (q.z, q.w) == pytest.approx((math.sin(0.15), math.cos(0.15)))
     assert protocol.decode_pose(msg) == pytest.approx((2.0, 3.0, 0.3))
     assert (msg.header.frame_id, msg.child_frame_id) == ("odom", "base_link")
     # heading pi/2 (facing +y), moving +y at 1 m/s: forward 1, left 0
-    msg = protocol.encode_odometry(0.0, 0.0, math.pi / 2, (0.0, 1.0, 0.5), protocol.stamp(0.0), msg)
+    msg = encode_odometry(0.0, 0.0, math.pi / 2, (0.0, 1.0, 0.5), protocol.stamp(0.0), msg)
     tw = msg.twist.twist
     assert (tw.linear.x, tw.linear.y, tw.angular.z) == pytest.approx((1.0, 0.0, 0.5))
     # moving -x while facing +y: the robot slides to its left
-    msg = protocol.encode_odometry(0.0, 0.0, math.pi / 2, (-1.0, 0.0, 0.0), protocol.stamp(0.0), msg)
+    msg = encode_odometry(0.0, 0.0, math.pi / 2, (-1.0, 0.0, 0.0), protocol.stamp(0.0), msg)
     assert (msg.twist.twist.linear.x, msg.twist.twist.linear.y) == pytest.approx((0.0, 1.0))
     assert protocol.decode_pose(msg)[2] == pytest.approx(math.pi / 2)
 
 
 def test_targets_in_base_link_reach_the_controller_in_odom():
-    msg = protocol.encode_targets([(1.0, 0.0), (3.0, -2.0)], protocol.stamp(0.5))
+    msg = encode_targets([(1.0, 0.0), (3.0, -2.0)], protocol.stamp(0.5))
     assert msg.header.frame_id == "base_link" and msg.header.stamp.nanosec == 500_000_000
     assert protocol.decode_targets(msg) == [(1.0, 0.0), (3.0, -2.0)]
     assert all(p.orientation.w == 1.0 for p in msg.poses)
@@ -99,7 +101,7 @@ def test_targets_in_base_link_reach_the_controller_in_odom():
 
 
 def test_bumper_codec_and_the_lockstep_rule():
-    msg = protocol.encode_bumper(frames.BUMPER_RIGHT, frames.PRESSED)
+    msg = encode_bumper(frames.BUMPER_RIGHT, frames.PRESSED)
     assert list(msg.data) == [2, 1] and protocol.decode_bumper(msg) == (2, 1)
     assert protocol.decode_bumper(SimpleNamespace(data=b"\x01")) is None
     assert protocol.bumper_events((), lockstep=True) == [(frames.BUMPER_CENTER, frames.RELEASED)]
@@ -116,16 +118,16 @@ def test_bumper_codec_and_the_lockstep_rule():
 
 
 def test_scalar_inputs_round_trip():
-    assert protocol.decode_mic(protocol.encode_mic(0.25)) == 0.25
-    assert protocol.decode_mic(protocol.encode_mic(np.float64(0.1))) == pytest.approx(0.1, rel=1e-7)
-    assert protocol.decode_carried(protocol.encode_carried(np.int64(3))) == 3
-    assert protocol.decode_processing(protocol.encode_processing(np.bool_(True))) is True
+    assert protocol.decode_mic(encode_mic(0.25)) == 0.25
+    assert protocol.decode_mic(encode_mic(np.float64(0.1))) == pytest.approx(0.1, rel=1e-7)
+    assert protocol.decode_carried(encode_carried(np.int64(3))) == 3
+    assert protocol.decode_processing(encode_processing(np.bool_(True))) is True
     assert protocol.decode_delivered(protocol.encode_delivered(np.int64(17))) == 17
     robot = RobotController(load_params())
-    for topic, msg in ((topics.MIC_REPULSION, protocol.encode_mic(0.5)),
-                       (topics.MIC_ATTRACTION, protocol.encode_mic(0.75)),
-                       (topics.CARRIED, protocol.encode_carried(2)),
-                       (topics.PROCESSING, protocol.encode_processing(True))):
+    for topic, msg in ((topics.MIC_REPULSION, encode_mic(0.5)),
+                       (topics.MIC_ATTRACTION, encode_mic(0.75)),
+                       (topics.CARRIED, encode_carried(2)),
+                       (topics.PROCESSING, encode_processing(True))):
         protocol.feed(robot, topic, msg)
     assert (robot.rep, robot.att, robot.carried, robot.processing) == (0.5, 0.75, 2, True)
 
@@ -169,13 +171,13 @@ def test_observation_messages_come_in_input_order():
 
 # ---------------------------------------------------------------------------- outputs
 def test_command_codec_round_trips():
-    assert protocol.decode_cmd_vel(protocol.encode_cmd_vel(0.3, -0.5)) == (0.3, -0.5)
+    assert protocol.decode_cmd_vel(encode_cmd_vel(0.3, -0.5)) == (0.3, -0.5)
     assert protocol.decode_cmd_vel(None) == (0.0, 0.0)
-    assert protocol.decode_speaker(protocol.encode_flags((1, 0))) == (True, False)
-    assert protocol.decode_speaker(protocol.encode_flags((1,))) is None
+    assert protocol.decode_speaker(encode_flags((1, 0))) == (True, False)
+    assert protocol.decode_speaker(encode_flags((1,))) is None
     assert protocol.decode_speaker(None) is None
-    assert protocol.decode_requests(protocol.encode_flags((0, 1, 1))) == (False, True, True)
-    assert protocol.decode_requests(protocol.encode_flags((1,))) == (True, False, False)
+    assert protocol.decode_requests(encode_flags((0, 1, 1))) == (False, True, True)
+    assert protocol.decode_requests(encode_flags((1,))) == (True, False, False)
     assert protocol.decode_requests(None) == (False, False, False)
     for k, name in enumerate(STATE_NAMES):
         assert protocol.decode_state(protocol.encode_state(name)) == k

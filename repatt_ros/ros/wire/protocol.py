@@ -15,8 +15,10 @@ with one message on each of the four :data:`OUTPUTS`; the world steps once it ha
 those four from every robot.  A lockstep world publishes exactly one ``bumper``
 message per robot and step (:func:`bumper_events`).
 
-The codec: ``encode_*`` build (or fill a reused) message from plain values,
-``decode_*`` give the plain values back; :func:`feed` hands a decoded input message to a
+The codec: ``encode_*`` build (or fill a reused) message of what a node publishes as a
+message (state, delivered, clock; the inputs and commands travel as CDR bytes:
+:func:`observation_cdr`, :func:`decision_cdr`; the tests' message builders are in
+``test/helpers.py``), ``decode_*`` give the plain values back; :func:`feed` hands a decoded input message to a
 :class:`repatt_ros.core.robot_controller.RobotController` (what the controller node and
 ``repatt-replay check`` both do), :func:`decode_commands` turns the four outputs of a
 robot into its row of the world's :class:`repatt_ros.core.policy.Command`.
@@ -31,15 +33,15 @@ conversions from :mod:`repatt_ros.core.frames`.
 """
 from __future__ import annotations
 
-from typing import Iterable, TYPE_CHECKING
+from typing import TYPE_CHECKING
 
 from repatt_ros.core.frames import (base_twist, BUMPER_CENTER, PRESSED, quaternion_from_yaw, RELEASED,
                                     yaw_from_quaternion)
 from repatt_ros.core.policy import STATE_NAMES
 from repatt_ros.ros.wire import cdr
 from repatt_ros.ros.wire.input_checks import bumper_ok, mic_ok, pose_ok
-from repatt_ros.ros.wire.topics import (BASE_FRAME, BUMPER, CARRIED, classes, CMD_VEL, frame_ids,
-                                        MIC_ATTRACTION, MIC_REPULSION, ODOM, PROCESSING, REQUESTS,
+from repatt_ros.ros.wire.topics import (BUMPER, CARRIED, classes, CMD_VEL, frame_ids, MIC_ATTRACTION,
+                                        MIC_REPULSION, ODOM, PROCESSING, REQUESTS,
                                         SPEAKER, STATE, TARGETS)
 
 if TYPE_CHECKING:   # the annotations only
@@ -69,11 +71,6 @@ def encode_clock(time: Time) -> Clock:  # noqa: D103
 
 
 # ---------------------------------------------------------------------------- inputs
-def encode_mic(intensity: float) -> Float32:
-    """One microphone reading (linear intensity units) of one signal type."""
-    return classes.Float32(data=float(intensity))
-
-
 def decode_mic(msg: Float32) -> float:
     return msg.data
 
@@ -90,29 +87,9 @@ def bumper_events(pressed: tuple, lockstep: bool) -> list[tuple[int, int]]:
     return [(b, PRESSED) for b in pressed]
 
 
-def encode_bumper(bumper: int, state: int) -> UInt8MultiArray:
-    """Return a Kobuki BumperEvent as ``data = [bumper, state]``."""
-    return classes.UInt8MultiArray(data=[int(bumper), int(state)])
-
-
 def decode_bumper(msg: UInt8MultiArray) -> tuple[int, int] | None:
     """(bumper, state), or None for a message of fewer than two values."""
     return _bumper_values(msg.data)
-
-
-def encode_targets(points, time: Time, frame: str = BASE_FRAME) -> PoseArray:
-    """Encode the visible targets as poses with identity orientation, stamped ``time``.
-
-    ``points``: an iterable of (x, y) m in the robot's base frame ``frame``.
-    """
-    msg = classes.PoseArray()
-    msg.header.stamp, msg.header.frame_id = time, frame
-    for bx, by in points:
-        pose = classes.Pose()
-        pose.position.x, pose.position.y = float(bx), float(by)
-        pose.orientation.w = 1.0
-        msg.poses.append(pose)
-    return msg
 
 
 def decode_targets(msg: PoseArray) -> list[tuple[float, float]]:
@@ -120,16 +97,8 @@ def decode_targets(msg: PoseArray) -> list[tuple[float, float]]:
     return [(p.position.x, p.position.y) for p in msg.poses]
 
 
-def encode_carried(carried: int) -> Int32:
-    return classes.Int32(data=int(carried))
-
-
 def decode_carried(msg: Int32) -> int:
     return msg.data
-
-
-def encode_processing(processing: bool) -> Bool:
-    return classes.Bool(data=bool(processing))
 
 
 def decode_processing(msg: Bool) -> bool:
@@ -143,23 +112,6 @@ def new_odometry(prefix: str = "") -> Odometry:
     """
     msg = classes.Odometry()
     msg.header.frame_id, msg.child_frame_id = frame_ids(prefix)
-    return msg
-
-
-def encode_odometry(x: float, y: float, yaw: float, velocity: tuple[float, float, float],
-                    time: Time, msg: Odometry | None = None) -> Odometry:
-    """Encode a pose and a velocity as an Odometry whose twist is in ``base_link`` (forward, left).
-
-    Pose: x, y m, yaw rad in ``odom``; ``velocity``: vx, vy m/s in ``odom``, yaw rate rad/s.
-    Fills ``msg`` (from :func:`new_odometry`; building one costs ~45 us in rclpy) or a new one.
-    """
-    msg = new_odometry() if msg is None else msg
-    msg.header.stamp = time
-    p = msg.pose.pose
-    p.position.x, p.position.y = float(x), float(y)
-    p.orientation.z, p.orientation.w = quaternion_from_yaw(yaw)
-    tw = msg.twist.twist                             # base_link: forward, left
-    tw.linear.x, tw.linear.y, tw.angular.z = base_twist(yaw, velocity)
     return msg
 
 
@@ -300,27 +252,9 @@ def valid_pose(x: float, y: float, qz: float, qw: float) -> tuple[float, float, 
 
 
 # ---------------------------------------------------------------------------- outputs
-def encode_cmd_vel(linear: float, angular: float, msg: Twist | None = None) -> Twist:
-    """linear.x m/s, angular.z rad/s (fills ``msg`` or a new Twist)."""
-    msg = classes.Twist() if msg is None else msg
-    msg.linear.x = linear
-    msg.angular.z = angular
-    return msg
-
-
 def decode_cmd_vel(msg: Twist | None) -> tuple[float, float]:
     """(linear m/s, angular rad/s); (0, 0) for no message (standing still)."""
     return (msg.linear.x, msg.angular.z) if msg is not None else (0.0, 0.0)
-
-
-def encode_flags(flags: Iterable, msg: UInt8MultiArray | None = None) -> UInt8MultiArray:
-    """Encode ``speaker`` or ``requests`` flags as 0/1 values (fills ``msg`` or a new one).
-
-    ``speaker``: [repulsion on, attraction on]; ``requests``: [pickup, finish_pickup, deposit].
-    """
-    msg = classes.UInt8MultiArray() if msg is None else msg
-    msg.data = list(flags)
-    return msg
 
 
 def _speaker_values(data) -> tuple[bool, bool] | None:
