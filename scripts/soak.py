@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 from pathlib import Path
 import random
@@ -87,7 +88,25 @@ def _args(argv):
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--reanalyse", action="store_true",
                     help="analyse the run kept in --workdir again (soak_seedS_run.json), not run")
-    return ap.parse_args(argv)
+    args = ap.parse_args(argv)
+    need = min_sim_minutes(args.kills)
+    if args.kills < 0 or args.robots < 1:
+        ap.error("--kills must be >= 0 and --robots >= 1")
+    if not args.reanalyse and args.sim_minutes < need:
+        ap.error(f"--sim-minutes {args.sim_minutes:g} leaves no room for {args.kills} kill(s) and the "
+                 f"writer stop: faults start at {FIRST_FAULT_S:g} s of simulated time, {FAULT_SPACING_S:g} s "
+                 f"apart, before 92 % of the run; use --sim-minutes >= {need:g}")
+    return args
+
+
+def min_sim_minutes(kills: int) -> float:
+    """Return the shortest ``--sim-minutes`` whose fault window holds ``kills`` kills and the writer stop.
+
+    The ``kills`` + 1 faults lie in [:data:`FIRST_FAULT_S`, 0.92 * run], :data:`FAULT_SPACING_S`
+    apart; rounded up to a tenth of a minute.
+    """
+    sim_s = (FIRST_FAULT_S + max(0, kills) * FAULT_SPACING_S + 1.0) / 0.92
+    return math.ceil(sim_s / 6.0) / 10.0
 
 
 def _commit() -> str:
@@ -167,12 +186,24 @@ class Processes:
 
 
 def _schedule(rng: random.Random, kills: int, sim_s: float) -> list[float]:
-    """Return ``kills`` + 1 fault times (s of simulated time), sorted, spaced."""
-    lo, hi = FIRST_FAULT_S, max(FIRST_FAULT_S + 1.0, sim_s * 0.92)
-    while True:
+    """Return ``kills`` + 1 fault times (s of simulated time), sorted, spaced.
+
+    Drawn uniformly in [:data:`FIRST_FAULT_S`, 0.92 * ``sim_s``] until they are
+    :data:`FAULT_SPACING_S` apart (the draws of the committed soak); a window too short for
+    them is a ValueError (``_args`` refuses such a run first), and after 10,000 draws of a
+    tight window the spacing is built in (gaps drawn over the slack) instead of waiting.
+    """
+    lo, hi = FIRST_FAULT_S, sim_s * 0.92
+    slack = hi - lo - kills * FAULT_SPACING_S
+    if slack < 0:
+        raise ValueError(f"{kills + 1} faults {FAULT_SPACING_S:g} s apart do not fit in "
+                         f"[{lo:g}, {hi:g}] s of simulated time")
+    for _ in range(10_000):
         times = sorted(rng.uniform(lo, hi) for _ in range(kills + 1))
         if all(b - a >= FAULT_SPACING_S for a, b in zip(times, times[1:])):
             return times
+    offsets = sorted(rng.uniform(0.0, slack) for _ in range(kills + 1))
+    return [lo + o + k * FAULT_SPACING_S for k, o in enumerate(offsets)]
 
 
 def _sim_time(stderr: Path) -> float:
@@ -381,6 +412,16 @@ def rss_growth(samples: list[dict]) -> dict:
     return out
 
 
+def writer_stop_outcome(stops: list, recording: dict) -> str:
+    """Say what the writer stop did: the run waited, the queue held it, or no stop happened."""
+    if not stops:
+        return "no writer stop happened (the run ended before its moment, or no writer was found)"
+    if recording.get("waits"):
+        return (f"the run waited: {recording.get('waits')} time(s), {recording.get('waited_s')} s in all, "
+                f"longest {recording.get('longest_wait_s')} s (the queue filled; nothing dropped)")
+    return "the queue held it (the run never waited)"
+
+
 def main(argv=None) -> int:
     args = _args(argv)
     work = Path(args.workdir)
@@ -418,10 +459,7 @@ def main(argv=None) -> int:
         "stderr_tail": run["stderr_tail"], "unused_fault_times": run["unused_fault_times"],
     }
     rec = summ.get("recording") or {}
-    result["writer_stop_outcome"] = (
-        f"the run waited: {rec.get('waits')} time(s), {rec.get('waited_s')} s in all, longest "
-        f"{rec.get('longest_wait_s')} s (the queue filled; nothing dropped)" if rec.get("waits")
-        else "the queue held it (the run never waited)")
+    result["writer_stop_outcome"] = writer_stop_outcome(result["writer_stop"], rec)
     result["total_wall_s"] = round(time.time() - t_begin, 1)
     result["commit_of_the_analysis"] = _commit()
     out = Path(args.out)
