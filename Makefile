@@ -52,10 +52,15 @@ bench: setup
 	$(BIN)/python bench/ros_swarm.py
 
 # Every experiment of SPEC section 6 at full size, results and reports under reports/NAME/,
-# then reports/REPRODUCTION.md from their tables.
+# then reports/REPRODUCTION.md from their tables.  It first says, per experiment, how many
+# runs are to do (`repatt-experiments plan`): with the committed tables complete it runs
+# nothing and only rewrites the reports; to rerun one from empty, remove its
+# reports/NAME/results.csv (or give `repatt-experiments run NAME --out DIR` a new folder).
 EXPERIMENTS := exp1_idealised exp2_noise_queue exp3_realistic_sound exp4_large_world \
 	exp5_source_localisation sens_choices exp7_robustness sens_q1 sens_gd precision
 experiments: setup
+	@echo "make experiments: the runs to do (complete tables: only the reports are rewritten)"
+	@for e in $(EXPERIMENTS); do $(BIN)/repatt-experiments plan $$e || exit 1; done
 	@for e in $(EXPERIMENTS); do \
 		$(BIN)/repatt-experiments run $$e && $(BIN)/repatt-experiments report $$e || exit 1; \
 	done

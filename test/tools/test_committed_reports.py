@@ -1,0 +1,47 @@
+"""Every committed experiment report is what ``repatt-experiments report`` writes from its table.
+
+For each folder of ``reports/`` with a ``results.csv``, the report is written again from the
+committed table into a copy of the folder, with the command that made it
+(:data:`COMMANDS`, else ``report NAME``), and its ``REPORT.md`` (the "report written" date
+aside) and ``cell_stats.csv`` must equal the committed ones.  A report older than its code
+fails here, naming the command that rewrites it.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+import shutil
+
+import pytest
+
+from repatt_ros.tools.experiments import cli
+
+ROOT = Path(__file__).resolve().parents[2]
+REPORTS = ROOT / "reports"
+#: folder -> the ``repatt-experiments report`` arguments that wrote it (``--out`` added here)
+#: (relative paths: the report names them, so the test runs from the repository's root)
+COMMANDS = {"exp5_ros": ["exp5_source_localisation", "--platform", "ros",
+                         "--beside", "reports/exp5_source_localisation"]}
+FOLDERS = sorted(p.parent.name for p in REPORTS.glob("*/results.csv"))
+
+
+def _dated(text: str) -> str:
+    return "\n".join(line for line in text.splitlines() if not line.startswith("- **report written**"))
+
+
+def test_the_committed_tables_are_found():
+    assert {"exp1_idealised", "exp2_noise_queue", "exp7_robustness", "c5_platforms", "exp5_ros",
+            "precision"} <= set(FOLDERS)
+
+
+@pytest.mark.parametrize("name", FOLDERS)
+def test_the_committed_report_is_what_the_code_writes(tmp_path, name, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    copy = tmp_path / name
+    shutil.copytree(REPORTS / name, copy)
+    args = COMMANDS.get(name, [name])
+    assert cli.main(["report", *args, "--out", str(copy)]) == 0, capsys.readouterr().err
+    how = f"rerun `repatt-experiments report {' '.join(args)}` (with --out reports/{name}) and commit"
+    committed = (REPORTS / name / "REPORT.md").read_text()
+    assert _dated((copy / "REPORT.md").read_text()) == _dated(committed), f"reports/{name}: stale; {how}"
+    if (REPORTS / name / "cell_stats.csv").exists():
+        assert (copy / "cell_stats.csv").read_text() == (REPORTS / name / "cell_stats.csv").read_text(), how
