@@ -2,12 +2,14 @@
 
     repatt-fit-sound runs.csv --plot fit.png --out sound.yaml
     repatt-fit-sound run1.mcap run2.mcap --source-x -1.5 --source-y 0 --json
+    repatt-fit-sound recordings/ --json
     repatt-fit-sound --synthesize fake.csv --runs 5 --seed 1 [--a0 .. --alpha .. --ae .. --noise ..]
 
 Inputs are CSV files (header ``run,time,distance,intensity``; ``run`` optional;
 s, m, microphone units) or MCAP logs (distance from ``<ns>/odom`` to the source at
 ``--source-x``, ``--source-y`` in the odometry frame, intensity from
-``<ns>/mic/intensity``); each file, and each ``run`` of a CSV, is one run.  Within
+``<ns>/mic/intensity``); a folder stands for every ``.csv`` and ``.mcap`` file under it
+(sorted by path); each file, and each ``run`` of a CSV, is one run.  Within
 a run the distance must be non-increasing in time (the robot approaches the
 source; ``--order-tolerance`` m allows for odometry jitter).  The noise ratio is
 SPEC section 6 item 6: per run, 1 m segments, a line fitted to each, the mean of
@@ -25,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 import shlex
 import sys
 import warnings
@@ -39,7 +42,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap = OneLineParser(prog=PROG, description="Fit A0, alpha, Ae of eq 4 and the noise of eq 5 "
                        "to logged (distance, intensity) samples.")
     ap.add_argument("inputs", nargs="*", metavar="FILE",
-                    help="CSV (run,time,distance,intensity) or MCAP log; one or more")
+                    help="CSV (run,time,distance,intensity) or MCAP log, or a folder of them; "
+                    "one or more")
     ap.add_argument("--source-x", type=float, help="source x in the odom frame, m (MCAP input)")
     ap.add_argument("--source-y", type=float, help="source y in the odom frame, m (MCAP input)")
     ap.add_argument("--robot-namespace", help="e.g. /robot_0 (MCAP input; default: the one "
@@ -89,12 +93,27 @@ def _synthesize(args) -> int:
     return 0
 
 
+def input_files(paths) -> list[str]:
+    """Return the input files: a file as given, a folder as every .csv and .mcap file under it."""
+    files = []
+    for path in paths:
+        if Path(path).is_dir():
+            found = sorted(str(f) for f in Path(path).rglob("*")
+                           if f.suffix in (".csv", ".mcap") and f.is_file())
+            if not found:
+                raise sf.SoundFitError(f"{path}: a folder with no .csv or .mcap file under it")
+            files.extend(found)
+        else:
+            files.append(path)
+    return files
+
+
 def load_inputs(args) -> sf.SoundLog:
     """All input files as one log (SoundFitError on bad input)."""
     if not args.inputs:
         raise sf.SoundFitError("no input files (give CSV or MCAP logs, or --synthesize OUT.csv)")
     logs = []
-    for path in args.inputs:
+    for path in input_files(args.inputs):
         if sf.is_mcap(path):
             if args.source_x is None or args.source_y is None:
                 raise sf.SoundFitError(f"{path} is an MCAP log: give the source position with "
