@@ -4,7 +4,7 @@
 # One file for every node of the run; pass it to each with
 #   --ros-args --params-file config/turtlebot2_real.yaml
 # The "/**/" keys match the node whatever its namespace (the Kobuki driver runs in /,
-# the other three in /robot_0).  See README "On a real Turtlebot2".
+# the other three in /robot_0).  See docs/real_robot.md, "On a real Turtlebot2".
 
 # The Kobuki driver (package kobuki_node, executable kobuki_ros_node, started with
 # -r __node:=kobuki so that this key matches).
