@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     try:
         params = params_from_args(args)
         times = _parse_times(args.snapshots) if args.snapshots else []
-        from sim_world.engine.simulation import Simulation
+        from sim_world.engine.simulation import Simulation  # lazy: start-up, --help skips the engine (0.2 s)
         sim = Simulation(params)
     except (ParamError, ValueError, OSError) as exc:
         sys.stderr.write(f"repatt-sim: error: {exc}\n")
@@ -82,7 +82,7 @@ def main(argv=None) -> int:
     written = []
     bar = None
     if not args.json:
-        from tqdm import tqdm
+        from tqdm import tqdm  # lazy: start-up, --help and --json skip tqdm (15 ms)
         bar = tqdm(total=params.run.time_cap, unit="sim s", desc="simulating", file=sys.stderr,
                    bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}{postfix}]")
 
@@ -92,7 +92,7 @@ def main(argv=None) -> int:
             bar.set_postfix_str(f"delivered {s.delivered}/{s.total}")
         for t in times:
             if abs(s.time - t) < 0.5 * s.core.dt:
-                from sim_world.snapshots import draw_snapshot
+                from sim_world.snapshots import draw_snapshot  # lazy: start-up (numba), --snapshots only
                 written.append(draw_snapshot(s, out_dir / f"snapshot_{t:g}s.png", args.signal_map))
 
     if 0.0 in times:

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sim_world.rules import goal_count
+
 
 def mean_nest_distance(targets, nest=(0.0, 0.0)):
     """D_TB: mean distance (m) of targets float [m, 2] from the nest."""
@@ -53,7 +55,6 @@ def idealized_for(params, targets, n_targets=None):
     ``n_targets`` defaults to the targets a run must deliver (goal_fraction of them),
     the same count T90 measures; D_TB and D_TN come from the whole layout.
     """
-    from sim_world.rules import goal_count
     c = params.controller
     n = goal_count(len(targets), params.run.goal_fraction) if n_targets is None else n_targets
     d_tb = mean_nest_distance(targets)

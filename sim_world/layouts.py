@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from repatt_ros.core.params import SCHEMA
+from repatt_ros.core.params import load_params, SCHEMA
 
 #: the target layouts (config/params.yaml world.distribution, the schema's one list)
 DISTRIBUTIONS = SCHEMA["world"]["distribution"].choices
@@ -145,7 +145,6 @@ def write_world_files(params):
 
 
 def main(argv=None):
-    from repatt_ros.core.params import load_params
     ap = argparse.ArgumentParser(description="Write the committed target layouts.")
     ap.add_argument("--write", action="store_true", help="regenerate sim_world/worlds/*.json")
     args = ap.parse_args(argv)

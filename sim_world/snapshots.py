@@ -57,7 +57,7 @@ def draw_arena(ax, half_x: float, half_y: float, nest_radius: float = 0.0, nest=
     default_radius, default_colors = _default_look()
     radius = default_radius if radius is None else radius
     colors = default_colors if colors is None else colors
-    from matplotlib.patches import Circle, Rectangle
+    from matplotlib.patches import Circle, Rectangle  # lazy: matplotlib, only when a figure is drawn (0.25 s)
 
     ax.add_patch(Rectangle((-half_x, -half_y), 2 * half_x, 2 * half_y, fill=False, lw=1.5,
                            ec="black"))
@@ -92,7 +92,7 @@ def draw_arena(ax, half_x: float, half_y: float, nest_radius: float = 0.0, nest=
 
 def save_figure(fig, path) -> Path:
     """Write ``fig`` to ``path`` (folders made) and close it."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib, only when a figure is drawn (0.25 s)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
     plt.close(fig)
@@ -102,9 +102,9 @@ def save_figure(fig, path) -> Path:
 def snapshot_png(path, half_x, half_y, nest_radius=0.0, targets=None, robots=(), radius=None,
                  title=None, colors=None) -> Path:
     """Return a PNG of one state given as plain arrays (see :func:`draw_arena` for the arguments)."""
-    import matplotlib
+    import matplotlib  # lazy: matplotlib, only when a figure is drawn (0.25 s)
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib, after the Agg backend is chosen
     fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
     draw_arena(ax, half_x, half_y, nest_radius, targets=targets, robots=robots, radius=radius,
                title=title, colors=colors)
@@ -114,9 +114,9 @@ def snapshot_png(path, half_x, half_y, nest_radius=0.0, targets=None, robots=(),
 
 def draw_snapshot(sim, path, signal_map=False, title=None):
     """Write a PNG of the current state of a :class:`sim_world.engine.simulation.Simulation`."""
-    import matplotlib
+    import matplotlib  # lazy: matplotlib, only when a figure is drawn (0.25 s)
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib, after the Agg backend is chosen
 
     w, r = sim.world, sim.core.radius
     fig, ax = plt.subplots(figsize=(6, 6), dpi=110)

@@ -21,23 +21,24 @@ import time
 
 import numpy as np
 
+from repatt_ros.core.jit import cache_dir, HAVE_NUMBA
+from repatt_ros.core.params import load_params
+from repatt_ros.core.policy import controller_step, make_command, make_controller_state, make_observation
+from repatt_ros.core.robot_controller import RobotController
+from repatt_ros.core.signals import sense_intensities
+from repatt_ros.core.streams import robot_streams
+from sim_world.engine.simulation import Simulation
+
 
 def _engine():
-    from repatt_ros.core.params import load_params
-    from sim_world.engine.simulation import Simulation
     Simulation(load_params(overrides=["world.robots=2", "world.targets=2"]), seed=0)
 
 
 def _controller_one():
-    from repatt_ros.core.params import load_params
-    from repatt_ros.core.robot_controller import RobotController
     RobotController(load_params()).step(0.0, 0.0, 0.0)
 
 
 def _controller_batch():
-    from repatt_ros.core.params import load_params
-    from repatt_ros.core.policy import controller_step, make_command, make_controller_state, make_observation
-    from repatt_ros.core.streams import robot_streams
     p = load_params()
     core = p.core()
     rngs = robot_streams([np.random.default_rng(i) for i in range(2)])
@@ -45,8 +46,6 @@ def _controller_batch():
 
 
 def _microphones():
-    from repatt_ros.core.params import load_params
-    from repatt_ros.core.signals import sense_intensities
     core = load_params().core()
     x = np.zeros(2)
     sense_intensities(x, x.copy(), np.zeros(2), np.zeros(2), np.zeros((2, 2), dtype=np.bool_), True, core,
@@ -67,7 +66,6 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sim_world.warm_kernels", description=__doc__.split("\n")[0])
     ap.add_argument("--json", action="store_true", help="print {kernel: seconds} as one JSON object")
     args = ap.parse_args(argv)
-    from repatt_ros.core.jit import cache_dir, HAVE_NUMBA
     if not HAVE_NUMBA:
         print("warm: numba is off (REPATT_NO_JIT or not installed): nothing to compile", file=sys.stderr)
         if args.json:

@@ -63,7 +63,7 @@ def _imports(body: list, inside: object | None, out: list) -> None:
     Only statements are visited (an import is a statement), which is much cheaper than
     :func:`ast.walk` over every expression.
     """
-    import ast
+    import ast  # lazy: start-up, only with numba (the cache key); REPATT_NO_JIT never loads it
     for node in body:
         if isinstance(node, (ast.Import, ast.ImportFrom)):
             out.append((node, inside))
@@ -88,7 +88,7 @@ def _scan(root: Path, rel: Path, data: bytes) -> tuple[bool, set[Path]]:
     module globals and closure cells), and following those would pull the log readers
     of ``repatt_ros/tools/sound_fit/fit.py``'s plain functions into the key.
     """
-    import ast   # here, not at the top: a process without numba never needs it (nor json, shutil)
+    import ast  # lazy: start-up, only with numba (the cache key); REPATT_NO_JIT never loads it
     here = _module_of(rel)
     package = here if rel.name == "__init__.py" else here[:-1]
     kernel = False
@@ -129,7 +129,7 @@ def _scan(root: Path, rel: Path, data: bytes) -> tuple[bool, set[Path]]:
 
 
 def _read_memo(memo: Path) -> dict:
-    import json
+    import json  # lazy: start-up, only with numba (the cache key's memo)
     try:
         trees = json.loads(memo.read_text())["trees"]
         return trees if isinstance(trees, dict) else {}
@@ -138,7 +138,7 @@ def _read_memo(memo: Path) -> dict:
 
 
 def _write_memo(memo: Path, key: str, files: list[str]) -> None:
-    import json
+    import json  # lazy: start-up, only with numba (the cache key's memo)
     trees = {k: v for k, v in _read_memo(memo).items() if k != key}
     trees[key] = files
     trees = dict(list(trees.items())[-_MEMO_TREES:])
@@ -252,7 +252,7 @@ def prune_cache(base: Path | str, current: Path | str, keep: int = CACHE_KEEP) -
     the same time, is passed over.  A process still running on a deleted folder's tree
     compiles again where it needs to (numba re-creates the folder).
     """
-    import shutil
+    import shutil  # lazy: start-up, only with numba (pruning the cache)
     base, current = Path(base), Path(current)
     try:
         os.utime(current)
@@ -316,7 +316,7 @@ def typed_list(items) -> list:
     items = list(items)
     if _numba_njit is None:
         return items
-    from numba.typed import List
+    from numba.typed import List  # lazy: optional dependency (numba)
     out = List()
     for x in items:
         out.append(x)

@@ -39,6 +39,7 @@ from dataclasses import asdict, dataclass, field
 import math
 import os
 from typing import Iterator, Sequence
+import warnings
 
 import numpy as np
 
@@ -62,7 +63,7 @@ class BandError(ValueError):
 
 def default_period() -> float:
     """Return the controller's control period, s: ``1 / robot.control_rate`` of config/params.yaml."""
-    from repatt_ros.core.params import load_params
+    from repatt_ros.core.params import load_params  # lazy: start-up (yaml: 17 ms), repatt-mic --help skips it
     return 1.0 / float(load_params().get("robot.control_rate"))
 
 
@@ -91,9 +92,7 @@ def read_wav(path: str | os.PathLike) -> tuple[np.ndarray, float]:
     give ``channels = 1``), ``sample_rate`` is in Hz.  Raises :class:`WavError` with
     one line for a missing, unreadable, empty or non-WAV file.
     """
-    import warnings
-
-    from scipy.io import wavfile
+    from scipy.io import wavfile  # lazy: optional dependency (scipy)
 
     path = os.fspath(path)
     if not os.path.exists(path):
@@ -129,7 +128,7 @@ def write_wav(path: str | os.PathLike, samples: np.ndarray, sample_rate: int,
     ``dtype`` ``int16`` / ``int32`` rounds to the nearest code (clipped to the
     format's range), ``float32`` writes IEEE floats.  For tests and recordings.
     """
-    from scipy.io import wavfile
+    from scipy.io import wavfile  # lazy: optional dependency (scipy)
 
     x = np.asarray(samples, dtype=np.float64)
     if dtype in ("int16", "int32"):

@@ -26,6 +26,7 @@ import math
 import os
 from pathlib import Path
 import re
+import sys
 from typing import Any, Iterable, Mapping, NamedTuple
 
 import yaml
@@ -331,11 +332,10 @@ def config_dir() -> Path:
     if len(here.parents) > 5:  # installed: PREFIX/lib/pythonX.Y/site-packages/repatt_ros/core
         candidates.append(here.parents[5] / "share" / "repatt_ros" / "config")
     try:  # colcon install: share/repatt_ros/config
-        from ament_index_python.packages import get_package_share_directory
+        from ament_index_python.packages import get_package_share_directory  # lazy: optional (ament, ROS)
         candidates.append(Path(get_package_share_directory("repatt_ros")) / "config")
     except Exception:  # noqa: BLE001 - not installed through ament: fine
         pass
-    import sys
     candidates.append(Path(sys.prefix) / "share" / "repatt_ros" / "config")
     for cand in candidates:
         if (cand / "params.yaml").is_file():

@@ -19,8 +19,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from repatt_ros.core.params import (apply_overrides, config_dir, load_params, ParamError, Params,
-                                    parse_override, resolve_key, SCHEMA)
+from repatt_ros.core.params import (_merge, _read_yaml, apply_overrides, config_dir, load_params, ParamError,
+                                    Params, parse_override, resolve_key, SCHEMA)
 
 #: command-line flag (argparse ``dest``) -> the key of config/params.yaml it sets
 FLAG_KEYS = {
@@ -78,7 +78,6 @@ def layered_params(files: Iterable[str | Path | None] = (),
 
     ParamError names a bad file, key or value.
     """
-    from repatt_ros.core.params import _merge, _read_yaml
     values = load_params().as_dict()
     for f in files:
         if f is not None:
