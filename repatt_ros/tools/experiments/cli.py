@@ -33,6 +33,7 @@ from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import ParamError
 from repatt_ros.tools.experiments.definitions import ALIASES, available, experiments_dir, load_experiment
 from repatt_ros.tools.experiments.platforms import RunFailed
+from sim_world.layouts import layout_for
 
 
 def build_parser():
@@ -98,8 +99,7 @@ def idealized_times(exp):
     Eq 6 in seconds: ``t_min`` / ``printed`` with N_T = the goal count (the targets T90
     measures, ``rules.goal_count``: 180 of 200), ``*_all`` with N_T = every target (200).
     """
-    from sim_world.idealized import idealized_for
-    from sim_world.layouts import layout_for
+    from sim_world.idealized import idealized_for  # lazy: start-up (numba via sim_world.rules: 0.13 s)
     out = {}
     for cell in exp.cells():
         params = exp.params(cell)
@@ -125,7 +125,7 @@ def _provenance(rows, sessions) -> str:
 
 def _current(exp, path: Path) -> list[dict]:
     """Return the rows of ``path`` that belong to ``exp`` as it is now; ParamError when there are none."""
-    from repatt_ros.tools.experiments.runner import current_rows
+    from repatt_ros.tools.experiments.runner import current_rows  # lazy: start-up (the runner: 20 ms)
     if not path.is_file():
         raise ParamError(f"no results at {path}; run `repatt-experiments run {exp.name}` first")
     with open(path, newline="") as f:
@@ -139,7 +139,7 @@ def _current(exp, path: Path) -> list[dict]:
 
 def _plan(args, exp, out: Path) -> int:
     """Run the ``plan`` verb: print (or ``--json``) the runs and the estimated wall time."""
-    from repatt_ros.tools.experiments.plan import describe, plan
+    from repatt_ros.tools.experiments.plan import describe, plan  # lazy: start-up (the engine, numba: 0.15 s)
     if args.reps is not None and args.reps < 1:
         raise ParamError("--reps must be >= 1")
     if args.workers is not None and args.workers < 1:
@@ -158,8 +158,8 @@ def _plan(args, exp, out: Path) -> int:
 
 def _reproduce(args) -> int:
     """Run the ``reproduce`` verb: write the report and its figures, update the README's block."""
-    from repatt_ros.tools.experiments.reproduction.report import (readme_block, update_readme,
-                                                                  write_reproduction)
+    from repatt_ros.tools.experiments.reproduction.report import (  # lazy: start-up (scipy, matplotlib)
+        readme_block, update_readme, write_reproduction)
     written, results = write_reproduction(args.reports, args.out)
     for p in written:
         print(p)
@@ -211,7 +211,7 @@ def main(argv=None) -> int:
                 raise ParamError("--workers must be >= 1")
             if args.run_timeout is not None and args.run_timeout <= 0:
                 raise ParamError("--run-timeout must be > 0")
-            from repatt_ros.tools.experiments.runner import run_experiment
+            from repatt_ros.tools.experiments.runner import run_experiment  # lazy: start-up (runner: 20 ms)
             summary = run_experiment(exp, out, reps=args.reps, workers=args.workers,
                                      dask_address=args.dask, progress=not args.json,
                                      time_limit=args.run_timeout,
@@ -230,7 +230,10 @@ def main(argv=None) -> int:
         if args.cmd == "plan":
             return _plan(args, exp, out)
         if args.cmd == "report":
+            from repatt_ros.tools.experiments.reports.bands import (  # lazy: start-up (scipy, matplotlib)
+                write_platform_band_report)
             from repatt_ros.tools.experiments.reports.cells import write_report
+            from repatt_ros.tools.experiments.reports.distributions import write_distribution_report
             rows = _current(exp, out / "results.csv")
             if args.beside:
                 other = load_experiment(args.name)
@@ -248,10 +251,8 @@ def main(argv=None) -> int:
             if args.beside:
                 info["rows beside"] = f"{args.beside}/results.csv"
             if exp.report == "bands":
-                from repatt_ros.tools.experiments.reports.bands import write_platform_band_report
                 written = write_platform_band_report(exp.name, rows, out, definition=exp, meta=info)
             elif exp.report == "distributions":
-                from repatt_ros.tools.experiments.reports.distributions import write_distribution_report
                 goal = exp.params(exp.cells()[0]).run.goal_fraction
                 written = write_distribution_report(exp.name, rows, out, definition=exp, meta=info,
                                                     goal_fraction=goal)

@@ -23,6 +23,11 @@ from collections import defaultdict
 import os
 import time
 
+from repatt_ros.core.params import load_params
+from repatt_ros.tools.experiments import platforms
+from repatt_ros.tools.experiments.runner import default_workers, row_key, run_keys
+from sim_world.engine.simulation import Simulation
+
 #: simulated seconds of one ROS calibration run
 ROS_CALIBRATION_S = 15.0
 
@@ -32,10 +37,6 @@ def plan(exp, table_rows, reps=None, workers=None, progress=None) -> dict:
 
     ``progress``: a callable taking one line of text (what is being calibrated), or None.
     """
-    from repatt_ros.core.params import load_params
-    from sim_world.engine.simulation import Simulation
-    from repatt_ros.tools.experiments.platforms import swarm_summary
-    from repatt_ros.tools.experiments.runner import default_workers, row_key, run_keys
     say = progress or (lambda line: None)
     keys = run_keys(exp, reps)
     done = {row_key(r) for r in table_rows}
@@ -71,7 +72,7 @@ def plan(exp, table_rows, reps=None, workers=None, progress=None) -> dict:
         say(f"ROS calibration run ({ROS_CALIBRATION_S:g} s simulated): {ck}")
         short = load_params(overrides={**cell.overrides, "run.time_cap": ROS_CALIBRATION_S,
                                        "run.seed": exp.seed(cell, 0)})
-        s, wall = swarm_summary(short, exp.seed(cell, 0))
+        s, wall = platforms.swarm_summary(short, exp.seed(cell, 0))
         rtf = float(s.get("real_time_factor") or 0.0)
         calib[group] = {"robots": group[0], "variant": group[1], "comm": group[2],
                         "real_time_factor": rtf, "startup_s": float(s.get("startup_s") or 0.0),

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from concurrent.futures import as_completed, ProcessPoolExecutor
 import csv
+from functools import partial
 import io
 import json
 from multiprocessing import get_context
@@ -36,6 +37,10 @@ import subprocess
 import sys
 import time
 
+from tqdm import tqdm
+
+from repatt_ros.common.processes import die_with_parent
+from repatt_ros.core.params import load_params
 from repatt_ros.tools.experiments.definitions import config_hash, Experiment
 from repatt_ros.tools.experiments.platforms import run_on
 
@@ -88,7 +93,6 @@ def _worker_init(where: str) -> None:
     Engine workers load the compiled engine first (:func:`_warm_up`); ROS workers do not
     (their runs are ``repatt-swarm`` processes).
     """
-    from repatt_ros.common.processes import die_with_parent
     die_with_parent()
     if where == "engine":
         _warm_up()
@@ -96,8 +100,7 @@ def _worker_init(where: str) -> None:
 
 def _warm_up():
     """Load the compiled engine once (a worker's first step)."""
-    from repatt_ros.core.params import load_params
-    from sim_world.engine.simulation import Simulation
+    from sim_world.engine.simulation import Simulation  # lazy: numba engine (0.15 s), engine workers only
     Simulation(load_params(overrides={"world.robots": 2, "world.targets": 5, "world.size": 10.0}))
 
 
@@ -249,7 +252,6 @@ def _run_local(todo, workers, where, time_limit, record):
 
     Each worker dies with the sweep (:func:`_worker_init`).
     """
-    from functools import partial
     init = partial(_worker_init, where)
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=init) as pool:
         futs = {pool.submit(run_on, where, ov, seed, time_limit): (cell, rep)
@@ -284,7 +286,7 @@ def check_workers(client, expected: dict) -> None:
 
 
 def _run_dask(todo, client, dask_address, time_limit, record, state):
-    from distributed import Client
+    from distributed import Client  # lazy: optional dependency (dask distributed)
     from distributed import as_completed as dask_completed
     own = client is None
     client = client or Client(dask_address)
@@ -319,7 +321,6 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
     t0 = time.perf_counter()
     bar = None
     if progress and todo:
-        from tqdm import tqdm
         bar = tqdm(total=len(todo), unit="run", desc=exp.name, file=sys.stderr, smoothing=0.05)
     finished = 0
     censored = 0

@@ -12,6 +12,7 @@ import json
 import math
 from pathlib import Path
 
+from matplotlib.figure import Figure
 import numpy as np
 from scipy import stats as sps
 
@@ -72,7 +73,6 @@ def within_test(rows, a, b, limit=1.0, level_key="algorithm"):
 
 def band_figure(name, rows, st, levels, cols, level_key="algorithm"):
     """Stacked mean fractions per level (left) and per-band means with 95 % CI (right)."""
-    from matplotlib.figure import Figure
     fig = Figure(figsize=(5.0 + 1.6 * len(levels), 4.6), layout="constrained")
     ax, ax2 = fig.subplots(1, 2, width_ratios=[1.0, 1.6])
     bottom = np.zeros(len(levels))

@@ -29,7 +29,10 @@ from pathlib import Path
 
 import matplotlib
 from matplotlib.figure import Figure
+from scipy.stats import fisher_exact
 
+from repatt_ros.tools.experiments.reports.platform_section import platform_section
+from repatt_ros.tools.experiments.stats.multiple import holm
 from repatt_ros.tools.experiments.stats.summary import (
     axis_columns, cell_stats, check_one_cell, compare, group_rows, is_q_level, normalise, number,
     ordered_levels, q_value, restricted_mean, same, summarise)
@@ -258,8 +261,6 @@ def choice_effects(rows, level_key="algorithm", baseline="default") -> list[str]
     cannot reject) is below 0.05.  A choice with no runs for a level (left out by the
     definition's ``exclude``) has no row there.
     """
-    from scipy.stats import fisher_exact
-    from repatt_ros.tools.experiments.stats.multiple import holm
     choices = [c for c in ordered_levels([r.get("choice") for r in rows]) if c != baseline]
     match = ("distribution", "world_size", level_key)
     tests = []
@@ -589,7 +590,6 @@ def write_report(name, rows, out_dir, definition=None, idealized=None, meta=None
         lines += _idealized_section(cells, idealized)
     lines += _ttest_section(cells, definition)
     if "platform" in cells.other_axes:
-        from repatt_ros.tools.experiments.reports.platform_section import platform_section
         pairs = [tuple(p) for p in (_get(definition, "compare") or DEFAULT_PAIRS)]
         lines += platform_section(cells.rows, cells.level_key,
                                   [p for p in pairs if p[0] in cells.levels and p[1] in cells.levels])

@@ -15,6 +15,7 @@ from itertools import combinations
 import json
 from pathlib import Path
 
+from matplotlib.figure import Figure
 import numpy as np
 from scipy import stats as sps
 
@@ -44,7 +45,6 @@ def pair_tests(a: np.ndarray, b: np.ndarray) -> dict:
 
 
 def _figure(name, label, key, levels, data):
-    from matplotlib.figure import Figure
     fig = Figure(figsize=(9, 3.8), layout="constrained")
     a1, a2 = fig.subplots(1, 2)
     rng = np.random.default_rng(0)          # jitter only: the same figure every time

@@ -45,9 +45,14 @@ outcome: O``                        :data:`reproduction_claims.ALGORITHMS`) in e
 """
 from __future__ import annotations
 
+import numpy as np
+
+from repatt_ros.core.gradient_filter import filter_update, make_filter_state
+from repatt_ros.core.options import FILTER_CODES
 from repatt_ros.tools.experiments.reproduction import claims as rc
 from repatt_ros.tools.experiments.reproduction.checks import ALPHA, evaluate
 from repatt_ros.tools.experiments.reproduction.conditions import reevaluate
+from repatt_ros.tools.experiments.reproduction.figures import filter_costs
 from repatt_ros.tools.experiments.stats.summary import number
 
 
@@ -123,7 +128,6 @@ def _sensitivity_queues(extras) -> list | None:
 
 
 def _costs(extras):
-    from repatt_ros.tools.experiments.reproduction.figures import filter_costs
     costs = filter_costs(extras)
     if not costs:
         return None, "the sensitivity study has no filter cells"
@@ -158,9 +162,6 @@ def _noise_not_shown(extras) -> str | None:
 
 
 def _filters_same(q: int) -> str | None:
-    import numpy as np
-    from repatt_ros.core.gradient_filter import filter_update, make_filter_state
-    from repatt_ros.core.options import FILTER_CODES
     readings = np.random.default_rng(0).normal(50.0, 3.0, 12 * q + 8)
     out = {}
     for name, code in FILTER_CODES.items():

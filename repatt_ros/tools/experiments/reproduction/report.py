@@ -25,6 +25,7 @@ from repatt_ros.tools.experiments.reproduction import claims as rc
 from repatt_ros.tools.experiments.reproduction.checks import (
     claim_verdict, evaluate, fmt_p, holm_outcomes, md_table, part_verdict, untested_parts)
 from repatt_ros.tools.experiments.reproduction.conditions import reevaluate
+from repatt_ros.tools.experiments.reproduction.figures import draw_figures, extra_sections
 from repatt_ros.tools.experiments.reproduction.precision import attach_precision, PRECISION, precision_section
 from repatt_ros.tools.experiments.reproduction.prose import problems
 
@@ -327,7 +328,6 @@ def write_reproduction(reports_dir="reports", out=None, claims_path=None, figure
 
     Returns (the written paths, the report first; the evaluated claims).
     """
-    from repatt_ros.tools.experiments.reproduction.figures import draw_figures, extra_sections
     reports_dir = Path(reports_dir)
     out = Path(out) if out else reports_dir / "REPRODUCTION.md"
     out.parent.mkdir(parents=True, exist_ok=True)
