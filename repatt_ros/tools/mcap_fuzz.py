@@ -21,11 +21,18 @@ from __future__ import annotations
 from collections import Counter
 import contextlib
 import io
+import json
 from pathlib import Path
 import random
+import re
 import struct
 import traceback
 import warnings
+
+from repatt_ros.tools.mcap import records as rec
+from repatt_ros.tools.mcap.reading import McapLog
+from repatt_ros.tools.replay.cli import main as replay_main
+from repatt_ros.tools.sound_fit.cli import main as fit_main
 
 #: the damage kinds: anywhere in the file, then aimed at one kind of record
 KINDS = ("flip", "overwrite", "zero", "truncate", "chunk_header", "chunk_data", "message_index",
@@ -54,7 +61,6 @@ class Layout:
 
 def layout(path) -> Layout:
     """Return the :class:`Layout` of the undamaged MCAP file ``path``."""
-    from repatt_ros.tools.mcap import records as rec
     buf = Path(path).read_bytes()
     lay = Layout()
     lay.size = len(buf)
@@ -119,7 +125,6 @@ def damaged_copy(src, dst, kind: str, rng: random.Random, lay: Layout) -> str:
 
 def messages_of(path) -> Counter:
     """Return the Counter of (topic, log_time_ns, CDR bytes) of every message of an undamaged log."""
-    from repatt_ros.tools.mcap.reading import McapLog
     with McapLog(path) as log:
         return Counter((topic, t, bytes(data)) for topic, t, data in log.messages())
 
@@ -130,12 +135,10 @@ def _verb(argv: list[str]) -> tuple[int | None, str, str, str | None]:
     ``ARGV[0]`` "fit-sound": ``repatt-fit-sound ARGV[1:]`` instead.
     """
     if argv[0] == "fit-sound":
-        from repatt_ros.tools.sound_fit.cli import main as fit_main
-
         def main(a):
             return fit_main(a[1:])
     else:
-        from repatt_ros.tools.replay.cli import main
+        main = replay_main
     out, err = io.StringIO(), io.StringIO()
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
@@ -154,9 +157,6 @@ def run_case(path, good: Counter, verbs=("summary", "check"), workdir=None) -> d
     warnings: n}``; ``problems`` names each traceback, bad exit status, warning named twice
     or --json output that does not parse.
     """
-    import json
-    import re
-    from repatt_ros.tools.mcap.reading import McapLog
     problems, tracebacks, got = [], 0, Counter()
     try:
         with warnings.catch_warnings():

@@ -13,9 +13,11 @@ not a WAV, bad band spec) is one line on stderr and exit status 2.
 """
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 import math
+import os
 import sys
 
 from repatt_ros.common.cli import OneLineParser
@@ -23,7 +25,6 @@ from repatt_ros.core import mic_analysis as ma
 
 
 def _positive(text: str) -> float:
-    import argparse
     try:
         value = float(text)
     except ValueError:
@@ -34,7 +35,6 @@ def _positive(text: str) -> float:
 
 
 def _nonnegative(text: str) -> float:
-    import argparse
     try:
         value = float(text)
     except ValueError:
@@ -45,7 +45,6 @@ def _nonnegative(text: str) -> float:
 
 
 def _bands(text: str):
-    import argparse
     try:
         return ma.parse_bands(text)
     except ma.BandError as exc:
@@ -122,7 +121,6 @@ def main(argv=None) -> int:
     try:
         return analyse(args)   # the only subcommand (argparse requires one)
     except BrokenPipeError:    # e.g. piped into head: stop quietly
-        import os
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
 

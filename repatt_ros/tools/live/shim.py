@@ -58,7 +58,7 @@ class HandshakeShim:
             self._loop.close()
 
     async def _serve(self, host: str, port: int) -> None:
-        from websockets.asyncio.server import serve
+        from websockets.asyncio.server import serve  # lazy: optional dependency (websockets)
         self._stop = asyncio.Event()
         async with serve(self._relay, host, port, subprotocols=list(SUBPROTOCOLS),
                          max_size=None, compression=None) as server:
@@ -68,7 +68,7 @@ class HandshakeShim:
 
     async def _relay(self, client) -> None:
         """Relay one client to its own connection to the SDK server, both ways, until either closes."""
-        from websockets.asyncio.client import connect
+        from websockets.asyncio.client import connect  # lazy: optional dependency (websockets)
         from websockets.exceptions import ConnectionClosed
         try:
             async with connect(self.upstream, subprotocols=[UPSTREAM_SUBPROTOCOL], max_size=None,

@@ -30,7 +30,10 @@ second whatever the run's speed (bench/ros_swarm.py ``--live`` measures it).
 """
 from __future__ import annotations
 
+import sys
+
 from repatt_ros.core.policy import STATE_NAMES
+from repatt_ros.ros.wire import protocol, topics
 
 #: the only address the server listens on (local viewers only)
 LIVE_HOST = "127.0.0.1"
@@ -48,7 +51,7 @@ class LiveViewError(RuntimeError):
 
 def _ros_channel(foxglove, context, topic: str, datatype: str):
     """Return a foxglove Channel on ``topic`` for CDR bytes of ``datatype`` (``pkg/msg/Name``)."""
-    from repatt_ros.tools.mcap.log import message_definition
+    from repatt_ros.tools.mcap.log import message_definition  # lazy: optional dependency (mcap)
     schema = foxglove.Schema(name=datatype, encoding="ros2msg",
                              data=message_definition(datatype).encode())
     return foxglove.Channel(topic, schema=schema, message_encoding="cdr", context=context)
@@ -56,7 +59,7 @@ def _ros_channel(foxglove, context, topic: str, datatype: str):
 
 def marker_publishers(world_node) -> list:
     """Return the world node's publishers of visualization_msgs/MarkerArray (any number)."""
-    from visualization_msgs.msg import MarkerArray
+    from visualization_msgs.msg import MarkerArray  # lazy: ROS message package, only in a ROS run
     return [p for p in world_node.publishers if p.msg_type is MarkerArray]
 
 
@@ -69,12 +72,12 @@ class LiveView:
     """
 
     def __init__(self, world_node, port: int = LIVE_PORT, period: float = LIVE_PERIOD_S):
-        import foxglove
+        import foxglove  # lazy: only with --live: optional foxglove-sdk and rclpy, asyncio (25 ms)
         import rclpy
         from foxglove.websocket import Capability
-        from repatt_ros.ros.wire import protocol, topics
-        self.world_node = world_node
+
         from repatt_ros.tools.live.shim import HandshakeShim, ShimError
+        self.world_node = world_node
         self.context = foxglove.Context()
         try:
             self.server = foxglove.start_server(name="repatt-swarm", host=LIVE_HOST, port=0,
@@ -113,8 +116,7 @@ class LiveView:
 
         Each is stamped with the simulated time (ns), which the server also broadcasts.
         """
-        from rclpy.serialization import serialize_message
-        from repatt_ros.ros.wire import protocol
+        from rclpy.serialization import serialize_message  # lazy: rclpy, only in a ROS run
         wn = self.world_node
         t_ns = int(round(wn.world.time * 1e9))
         self.server.broadcast_time(t_ns)
@@ -138,7 +140,6 @@ def start_live_view(world_node, port: int) -> LiveView:
 
     Raises :class:`LiveViewError` naming the port when the server cannot listen there.
     """
-    import sys
     view = LiveView(world_node, port)
     sys.stderr.write(f"repatt-swarm: live view on {view.url} (Foxglove: Open connection -> "
                      "Foxglove WebSocket)\n")

@@ -19,6 +19,7 @@ stay readable, and the recorder writes nothing more.
 from __future__ import annotations
 
 import errno
+import json
 import os
 from pathlib import Path
 import re
@@ -26,10 +27,13 @@ import struct
 import sys
 import zlib
 
+from mcap.data_stream import RecordBuilder
+from mcap.records import Channel, ChunkIndex, DataEnd, Footer, MetadataIndex, Schema, Statistics
 from mcap.writer import CompressionType, Writer
 
 from repatt_ros.tools.mcap.reading import damage_warnings, DamagedLog, McapLog, TruncatedLog  # noqa: F401
 from repatt_ros.tools.mcap.reading import MAGIC as MCAP_MAGIC
+from repatt_ros.tools.mcap.records import metadata_crc
 
 #: name of the metadata record in which ``repatt-swarm --record`` describes the run (the
 #: command, the world's and every controller's parameters), read back by ``repatt-replay``
@@ -157,8 +161,6 @@ class _TrackedFile:
         The summary indexes its complete chunks and metadata records (``records``: the Schema
         and Channel records registered).
         """
-        from mcap.data_stream import RecordBuilder
-        from mcap.records import DataEnd, Footer, Statistics
         chunks, metas, counts = _index_records(self._raw.fileno(), self.end)
         builder = RecordBuilder()
         DataEnd(data_section_crc=0).write(builder)
@@ -194,7 +196,6 @@ def _index_records(fd: int, end: int):
     Returns (ChunkIndex list, MetadataIndex list, {channel id: messages}) of the complete
     chunks (with their message indexes) and metadata records, as a writer's summary holds them.
     """
-    from mcap.records import ChunkIndex, MetadataIndex
     chunks, metas, counts = [], [], {}
     pos, cur = len(MCAP_MAGIC), None
     while pos + 9 <= end:
@@ -280,7 +281,6 @@ class McapRecorder:
 
     def channel(self, topic: str, datatype: str, qos_yaml: str = DEFAULT_QOS_YAML) -> int:
         """Channel id of ``topic`` (registered with its schema on first use)."""
-        from mcap.records import Channel, Schema
         if topic not in self._channels:
             if datatype not in self._schemas:
                 definition = message_definition(datatype).encode()
@@ -298,7 +298,7 @@ class McapRecorder:
 
     def write(self, topic: str, msg, log_time_ns: int, publish_time_ns: int | None = None) -> None:
         """Record an rclpy message object at ``log_time_ns`` (ns, usually the sim clock)."""
-        from rclpy.serialization import serialize_message
+        from rclpy.serialization import serialize_message  # lazy: rclpy, only in a ROS run
         self.write_raw(topic, datatype_of(msg), serialize_message(msg), log_time_ns, publish_time_ns)
 
     def write_raw(self, topic, datatype, cdr: bytes, log_time_ns, publish_time_ns=None):
@@ -317,8 +317,6 @@ class McapRecorder:
         With a ``crc32`` key (:func:`repatt_ros.tools.mcap.records.metadata_crc`): no CRC of
         MCAP covers a metadata record, so the reader can tell a damaged one.
         """
-        import json
-        from repatt_ros.tools.mcap.records import metadata_crc
         record = {str(k): v if isinstance(v, str) else json.dumps(v) for k, v in values.items()
                   if k != "crc32"}
         record["crc32"] = metadata_crc(record)

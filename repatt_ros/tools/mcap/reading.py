@@ -137,7 +137,7 @@ class McapLog:
             self.summary_problem = f"summary section at byte {start} damaged (CRC mismatch)"
             return None
         try:
-            from mcap.reader import SeekingReader
+            from mcap.reader import SeekingReader  # lazy: optional dependency (mcap)
             self._f.seek(0)
             summary = SeekingReader(self._f).get_summary()
         except Exception as exc:  # noqa: BLE001 - any damage: no usable summary
@@ -253,7 +253,7 @@ class McapLog:
     def _decoded(self, cid: int, data: bytes):
         dec = self._decoders.get(cid)
         if dec is None:
-            from mcap_ros2.decoder import DecoderFactory
+            from mcap_ros2.decoder import DecoderFactory  # lazy: optional dependency (mcap_ros2)
             ch = self.channels[cid]
             dec = self._decoders[cid] = DecoderFactory().decoder_for(
                 ch.message_encoding, self.schemas.get(ch.schema_id))
@@ -393,7 +393,7 @@ class McapLog:
             off, reason = self._pending
             self._pending = None
             self._damage(off, prev_end if prev_end is not None else 0, ch.start, reason)
-        from mcap.records import Schema
+        from mcap.records import Schema  # lazy: optional dependency (mcap)
         for d in defs:
             self._define(rec.OP_SCHEMA if isinstance(d, Schema) else rec.OP_CHANNEL, d, in_chunk=True)
         for t, _, cid, payload in msgs:

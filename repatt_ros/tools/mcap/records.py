@@ -102,7 +102,7 @@ def decompress(compression: str, data: bytes, size: int) -> bytes:
         if compression == "":
             out = bytes(data)
         elif compression == "zstd":
-            import zstandard
+            import zstandard  # lazy: optional dependency (zstandard, with mcap)
             parts, got = [], 0
             with zstandard.ZstdDecompressor().stream_reader(io.BytesIO(data)) as reader:
                 while got <= size:
@@ -113,7 +113,7 @@ def decompress(compression: str, data: bytes, size: int) -> bytes:
                     got += len(piece)
             out = b"".join(parts)
         elif compression == "lz4":
-            import lz4.frame
+            import lz4.frame  # lazy: optional dependency (lz4, with mcap)
             dec = lz4.frame.LZ4FrameDecompressor()
             parts, got, feed = [], 0, data
             while got <= size:
@@ -170,7 +170,7 @@ def scan_records(data: bytes, ids=None, defs: list | None = None) -> list[tuple[
 
 def read_definition(op: int, body: bytes):
     """Return the Schema / Channel record of ``body`` (mcap's records); raises :class:`Bad`."""
-    from mcap.data_stream import ReadDataStream
+    from mcap.data_stream import ReadDataStream  # lazy: optional dependency (mcap)
     from mcap.records import Channel, Schema
     kind = Schema if op == OP_SCHEMA else Channel
     stream = ReadDataStream(io.BytesIO(body))

@@ -21,6 +21,11 @@ from collections import deque
 from pathlib import Path
 from typing import Iterable
 
+import yaml
+
+from repatt_ros.core.params import apply_overrides, load_params
+from repatt_ros.core.robot_controller import RobotController
+from repatt_ros.core.virtual_walls import PARAMETERS, walls_from_settings
 from repatt_ros.ros.wire import protocol, topics
 from repatt_ros.tools.mcap.reading import damage_warnings
 from repatt_ros.tools.replay.log import channels, open_log, open_reader, ReplayError, robots_in, run_metadata
@@ -36,9 +41,6 @@ def controller_for(meta: dict | None, robot: int, overrides=(), seed: int | None
     defaults of config/params.yaml are used, but only when the caller gives overrides
     or a seed; otherwise :class:`ReplayError`.
     """
-    from repatt_ros.core.params import apply_overrides, load_params
-    from repatt_ros.core.robot_controller import RobotController
-
     entry = None
     if meta and isinstance(meta.get("controllers"), list):
         ns = topics.robot_namespace(robot)
@@ -72,10 +74,6 @@ def _virtual_walls(entry: dict, radius: float):
     Walls when its metadata entry holds the controller_node ``virtual_walls*`` parameters
     (:mod:`repatt_ros.core.virtual_walls`).
     """
-    try:
-        from repatt_ros.core.virtual_walls import PARAMETERS, walls_from_settings
-    except ImportError:
-        return None
     if not all(k in entry for k in PARAMETERS):
         return None
     try:
@@ -197,8 +195,7 @@ def controllers_from_params_file(params_file, robots: Iterable[int]) -> dict:
     ``section.key`` entries are core parameters, the others node parameters (seed,
     virtual_walls ...).  For logs of a real robot, which carry no metadata.
     """
-    import yaml
-    from repatt_ros.ros.node_params import CONTROLLER_KEYS, node_defaults
+    from repatt_ros.ros.node_params import CONTROLLER_KEYS, node_defaults  # lazy: rclpy (--params-file only)
     try:
         data = yaml.safe_load(Path(params_file).read_text()) or {}
     except (OSError, yaml.YAMLError) as exc:

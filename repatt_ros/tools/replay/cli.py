@@ -27,6 +27,11 @@ import sys
 import warnings
 
 from repatt_ros.common.cli import OneLineParser
+from repatt_ros.core.params import ParamError, parse_override
+from repatt_ros.tools.mcap.log import DamagedLog, TruncatedLog
+from repatt_ros.tools.mcap.reading import damage_warnings
+from repatt_ros.tools.replay import check, open_reader, play, render, ReplayError, summarize
+from repatt_ros.tools.replay.log import DamagedMetadata
 
 PROG = "repatt-replay"
 
@@ -91,7 +96,6 @@ def _one_line_warnings():
 
 
 def _summary(args) -> int:
-    from repatt_ros.tools.replay import summarize
     s = summarize(args.log, rows=args.rows)
     if args.json:
         print(json.dumps(s))
@@ -113,8 +117,6 @@ def _summary(args) -> int:
 
 
 def _check(args) -> int:
-    from repatt_ros.core.params import parse_override
-    from repatt_ros.tools.replay import check
     overrides = dict(parse_override(s) for s in args.set)
     r = check(args.log, robots=args.robot, overrides=overrides, seed=args.seed,
               lockstep=args.lockstep, params_file=args.params_file)
@@ -150,7 +152,6 @@ def _check(args) -> int:
 
 
 def _render(args) -> int:
-    from repatt_ros.tools.replay import render
     r = render(args.log, args.out, fps=args.fps, every=args.every, dpi=args.dpi, progress=True)
     if args.json:
         print(json.dumps({k: v for k, v in r.items() if k != "files"}))
@@ -160,7 +161,6 @@ def _render(args) -> int:
 
 
 def _play(args) -> int:
-    from repatt_ros.tools.replay import play
     r = play(args.log, rate=args.rate, topics=args.topics, clock=not args.no_clock,
              wait_for_subscribers=args.wait_for_subscribers, depth=args.queue,
              domain_id=args.domain_id)
@@ -178,8 +178,6 @@ class _Bad(Exception):
 
 def _name_damage(path) -> None:
     """Warn once per damaged region of the log (all of it validated): a verb stopped early names them too."""
-    from repatt_ros.tools.mcap.reading import damage_warnings
-    from repatt_ros.tools.replay import open_reader
     with open_reader(path) as log:
         damage_warnings(log, stacklevel=2)
 
@@ -189,10 +187,6 @@ def main(argv=None) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     if getattr(args, "domain_id", None) is not None:
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
-    from repatt_ros.tools.mcap.log import DamagedLog, TruncatedLog
-    from repatt_ros.core.params import ParamError
-    from repatt_ros.tools.replay import ReplayError
-    from repatt_ros.tools.replay.log import DamagedMetadata
     run = {"summary": _summary, "check": _check, "render": _render, "play": _play}[args.command]
     with warnings.catch_warnings():
         warnings.simplefilter("always", TruncatedLog)

@@ -15,8 +15,15 @@ import json
 from pathlib import Path
 from typing import Iterable, Iterator
 
+from mcap.reader import make_reader
+from mcap.records import Metadata
+from mcap.stream_reader import StreamReader
+
 from repatt_ros.ros.wire.topics import ODOM, split_robot_topic
+from repatt_ros.tools.mcap.log import read_messages
 from repatt_ros.tools.mcap.log import RUN_METADATA  # noqa: F401 - the record repatt-swarm writes
+from repatt_ros.tools.mcap.reading import McapLog
+from repatt_ros.tools.mcap.records import Bad, checked_metadata
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
@@ -51,7 +58,6 @@ def open_reader(path):
 
     Indexed, chunk CRCs validated, damage named; a context manager.
     """
-    from repatt_ros.tools.mcap.reading import McapLog
     p = open_log(path)
     try:
         return McapLog(p)
@@ -73,7 +79,6 @@ def _stream_records(path):
 
     Chunks are not opened; any damage ends the stream.
     """
-    from mcap.stream_reader import StreamReader
     with open(path, "rb") as f:
         try:
             yield from StreamReader(f, skip_magic=False, emit_chunks=True).records
@@ -111,9 +116,6 @@ def metadata(path) -> dict[str, dict[str, str]]:
     Through the summary's index, else streamed: a truncated log keeps the records written
     before its last complete one.
     """
-    from mcap.reader import make_reader
-    from mcap.records import Metadata
-    from repatt_ros.tools.mcap.records import Bad, checked_metadata
     path = open_log(path)
     out = {}
     summ = summary_section(path)
@@ -156,7 +158,6 @@ def messages(path, topics=None, decode=True) -> Iterator[tuple[str, int, object]
     See mcap_log.read_messages (chunks validated, damage warned); decoded messages are
     rclpy-free objects with the fields of the recorded type.
     """
-    from repatt_ros.tools.mcap.log import read_messages
     yield from read_messages(str(open_log(path)), topics=list(topics) if topics else None,
                              decode=decode)
 

@@ -12,6 +12,7 @@ import re
 import time
 from typing import Callable, Iterable, Iterator
 
+from repatt_ros.common.messages import message_class as by_name
 from repatt_ros.ros.wire.protocol import encode_clock, stamp_ns
 from repatt_ros.ros.wire.topics import CLOCK_TOPIC, message_types
 from repatt_ros.tools.replay.log import channels, messages, open_log, ReplayError
@@ -19,7 +20,6 @@ from repatt_ros.tools.replay.log import channels, messages, open_log, ReplayErro
 
 def message_class(datatype: str):
     """Return the rclpy message class of ``pkg/msg/Name`` (or ``pkg/Name``), imported with importlib."""
-    from repatt_ros.common.messages import message_class as by_name
     try:
         return by_name(datatype)
     except ValueError:
@@ -31,7 +31,7 @@ def message_class(datatype: str):
 
 def qos_profile(qos_yaml: str = "", depth: int = 1000):
     """Reliable keep-last ``depth`` QoS, transient-local when the recording offered it."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # lazy: rclpy
     durability = DurabilityPolicy.VOLATILE
     m = re.search(r"durability:\s*(\d+)", qos_yaml or "")
     if m and int(m.group(1)) == 1:
@@ -90,7 +90,7 @@ def play(path, rate: float = 1.0, topics: Iterable[str] | None = None, clock: bo
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     if domain_id is not None:
         os.environ["ROS_DOMAIN_ID"] = str(int(domain_id))
-    import rclpy
+    import rclpy  # lazy: rclpy (play only), after the ROS_* variables are set
 
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -117,7 +117,7 @@ def play(path, rate: float = 1.0, topics: Iterable[str] | None = None, clock: bo
             last_t = t
             pubs[topic].publish(bytes(data))
             sent += 1
-        from rclpy.duration import Duration
+        from rclpy.duration import Duration  # lazy: rclpy (play only)
         for p in list(pubs.values()) + ([clock_pub] if clock_pub is not None else []):
             if p.get_subscription_count() > 0:
                 p.wait_for_all_acked(Duration(seconds=ack_timeout))

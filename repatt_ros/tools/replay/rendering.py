@@ -15,10 +15,12 @@ from typing import Iterator
 
 import numpy as np
 
+from repatt_ros.core.params import load_params
 from repatt_ros.ros.markers import apply_markers, arena_half_sizes, ground_targets, nest_disc
 from repatt_ros.ros.wire import protocol, topics
 from repatt_ros.tools.replay.log import (channels, messages, open_log, ReplayError, robots_in, run_metadata,
                                          time_range)
+from sim_world.snapshots import draw_arena
 
 
 @dataclass
@@ -33,7 +35,6 @@ class Frame:
 
 
 def _robot_radius() -> float:
-    from repatt_ros.core.params import load_params
     return load_params().robot.radius
 
 
@@ -60,7 +61,6 @@ def geometry(path, meta: dict | None = None) -> Geometry:
     config/params.yaml; a ``/world/markers`` arena / nest marker, when present, is preferred
     by :func:`frames`.
     """
-    from repatt_ros.core.params import load_params
     meta = run_metadata(path) if meta is None else meta
     p = load_params()
     size = p.world.size
@@ -168,12 +168,10 @@ def render(path, out, fps: float = 10.0, every: float = 1.0, dpi: int = 110,
 
     Returns ``{"out", "kind", "frames", "files"}`` (files: the PNGs of a folder).
     """
-    import matplotlib
+    import matplotlib  # lazy: start-up, matplotlib only for the render verb (0.25 s)
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: start-up, matplotlib and tqdm only for the render verb
     from tqdm import tqdm
-
-    from sim_world.snapshots import draw_arena
 
     path = open_log(path)
     if not fps > 0 or math.isinf(fps):
@@ -210,11 +208,11 @@ def render(path, out, fps: float = 10.0, every: float = 1.0, dpi: int = 110,
                 h, w = rgb.shape[:2]
                 rgb = rgb[: h - h % 2, : w - w % 2]          # yuv420p wants even sizes
                 if kind == "gif":
-                    from PIL import Image
+                    from PIL import Image  # lazy: optional dependency (pillow)
                     images.append(Image.fromarray(rgb))
                 else:
                     if writer is None:
-                        import imageio_ffmpeg
+                        import imageio_ffmpeg  # lazy: optional dependency (imageio-ffmpeg)
                         size = (rgb.shape[1], rgb.shape[0])
                         writer = imageio_ffmpeg.write_frames(str(out), size, fps=fps,
                                                              macro_block_size=1,

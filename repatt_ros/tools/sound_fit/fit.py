@@ -42,6 +42,7 @@ from typing import Iterable, Sequence
 import warnings
 
 import numpy as np
+import yaml
 
 from repatt_ros.core.jit import njit
 from repatt_ros.core.signals import noisy_amplitude, sound_amplitude
@@ -275,11 +276,11 @@ def _ns(namespace: str) -> str:
 
 def mcap_topics(path) -> list[str]:
     """Topic names of an MCAP log (from its summary, else by reading it through)."""
-    from repatt_ros.tools.mcap.reading import McapLog
+    from repatt_ros.tools.mcap.reading import McapLog  # lazy: kept out of the kernels' numba cache key
     with McapLog(path) as log:          # the project's one reader: summary CRC checked
         if log.indexed:
             return sorted({ch.topic for ch in log.channels.values()})
-    from repatt_ros.tools.mcap.log import read_messages
+    from repatt_ros.tools.mcap.log import read_messages  # lazy: optional (mcap); out of the numba cache key
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return sorted({topic for topic, _, _ in read_messages(path, decode=False)})
@@ -297,7 +298,7 @@ def load_mcap(path, source_x: float, source_y: float, robot_namespace: str | Non
     with the latest odom message logged at or before it (log time); samples before
     the first odom are dropped.  Times are log times in s.
     """
-    from repatt_ros.tools.mcap.log import read_messages
+    from repatt_ros.tools.mcap.log import read_messages  # lazy: optional (mcap); out of the numba cache key
     path = Path(path)
     rel_i = intensity_topic.strip("/")
     rel_o = odom_topic.strip("/")
@@ -436,7 +437,7 @@ def fit(log: SoundLog, errors: str = "robust") -> FitResult:
     * ``errors="ols"``: curve_fit's own ``(J^T J)^-1 s^2``, ``s^2`` the residual
       variance with ``n - 3`` degrees of freedom (right for constant noise only).
     """
-    from scipy.optimize import OptimizeWarning, curve_fit
+    from scipy.optimize import OptimizeWarning, curve_fit  # lazy: optional dependency (scipy)
 
     d, a = log.distance, log.intensity
     if np.unique(d).size < 3:
@@ -524,7 +525,7 @@ def summary(result: FitResult, noise: NoiseResult) -> dict:
 
 def plot(log: SoundLog, result: FitResult, noise: NoiseResult, path) -> None:
     """PNG: top, the samples (intensity against distance) and the fitted eq 4; bottom, per-segment ratios."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy: matplotlib, only for --plot (0.25 s)
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8, 7), dpi=100)
@@ -560,9 +561,7 @@ def write_yaml(path, result: FitResult, noise: NoiseResult, command: str = "",
     :class:`SoundFitError` when, e.g., a fitted value is negative), so the file
     always loads with ``load_params(path)``.
     """
-    import yaml
-
-    from repatt_ros.core.params import SCHEMA, ParamError
+    from repatt_ros.core.params import SCHEMA, ParamError  # lazy: kept out of the kernels' numba cache key
 
     values = {"a0": result.a0, "alpha": result.alpha, "ambient": result.ae,
               "noise_std": noise.ratio}
