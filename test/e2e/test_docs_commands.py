@@ -42,12 +42,13 @@ matches a command of its page.  The prose's inline mentions (```repatt-replay re
 --out run.mp4```) name verbs and flags the programs have.  README's option lists are the
 schema's.
 
-**Time.**  104 s for the file on the project's 2-core machine (2026-12-24, other work
-beside it; most of it the ROS runs: ``repatt-swarm`` five times, the exp 5 sweep's two
-ROS runs, the plan's two calibration runs, the Turtlebot2 rehearsal twice), so it runs in
-the plain suite (``make test`` = ``pytest -q test``, marker ``e2e`` of its folder) and
-needs no marker of its own: a doc that stops running is caught by the runs nobody skips.
-Nothing here depends on timing: the timeouts are only guards.
+**Time.**  104 s for the file on the project's 2-core machine (2026-12-24; 214-251 s with
+other work beside it, load average 4-7), most of it the ROS runs (``repatt-swarm`` five
+times, the exp 5 sweep's two ROS runs, the plan's two calibration runs, the Turtlebot2
+rehearsal twice).  So it runs in the plain suite (``make test`` = ``pytest -q test``,
+marker ``e2e`` of its folder) and needs no marker of its own: a doc that stops running is
+caught by the runs nobody skips.  Nothing here depends on timing: the timeouts are only
+guards.
 """
 from __future__ import annotations
 
