@@ -1,8 +1,9 @@
 # Defaults of the world node's own parameters (ROS 2 parameter file layout).
-# The world's shape (robots, targets, world_size, distribution, variant, comm, queue,
-# seed) is declared by the node with the defaults of config/params.yaml (world.robots,
+# The world runs on config/params.yaml, then params_file (below); its shape (robots,
+# targets, world_size, distribution, variant, comm, queue, seed: world.robots,
 # world.targets, world.size, world.distribution, controller.variant, signal.comm,
-# signal.queue, run.seed); override them here or with --ros-args -p robots:=8.
+# signal.queue, run.seed, named as repatt-swarm's flags) is declared by the node with
+# those values; override them here or with --ros-args -p robots:=8.
 # The comment after a key is its ROS parameter description (ros2 param describe); the
 # allowed values are the node's table in repatt_ros/ros/node_params.py.
 world_node:
@@ -18,7 +19,6 @@ world_node:
     max_steps: 0             # stop after this many steps; 0: no limit
     markers_period: 0.25     # s of sim time between /world/markers (MarkerArray for Foxglove; built only
                              # while something subscribes); 0: none
-    config_file: ""          # a partial params file (config/params.yaml layout) applied over the defaults,
+    params_file: ""          # a params file (config/params.yaml layout, every key or some) over
+                             # config/params.yaml: the run's (repatt-swarm, repatt-turtlebot2) or
                              # e.g. the sound model written by repatt-fit-sound
-    overrides: ""            # "section.key=value ..." (spaces or semicolons), e.g.
-                             # "world.source_signal=attraction world.start_mode=pose"

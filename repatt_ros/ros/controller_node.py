@@ -25,11 +25,16 @@ are dropped and counted like a bad value.
 
 Parameters: the node's own (config/controller_node.yaml) and every Rep-Att key of
 the sections robot, controller and signal plus world.nest_radius, named
-``section.key`` with the defaults of config/params.yaml, declared and checked through
-:mod:`repatt_ros.ros.node_params` (``ros2 param describe`` shows each one's unit and
-range); a bad value is refused with a message naming it.  robot_id, seed, nest_x,
-nest_y and lockstep are read-only; a change of a Rep-Att key restarts the controller
-on the new values, a change of the walls or the watchdog applies at once.
+``section.key``, declared and checked through :mod:`repatt_ros.ros.node_params`
+(``ros2 param describe`` shows each one's unit and range).  The Rep-Att keys hold the
+values of the run's Params: ``ControllerNode(params=...)`` in a process that composes
+nodes (repatt-swarm, controller_group: validated once there), else the file of
+``params_file`` (config/params.yaml layout, as repatt-swarm ``--processes`` writes it),
+else config/params.yaml; a ``-p section.key:=value`` (a real robot's parameter file) is
+checked and goes over them.  A bad value is refused with a message naming it.  robot_id,
+seed, nest_x, nest_y, lockstep and params_file are read-only; a change of a Rep-Att key
+restarts the controller on the new values, a change of the walls or the watchdog
+applies at once.
 
 Input checks (:mod:`repatt_ros.ros.wire.input_checks`, through :func:`repatt_ros.ros.wire.protocol.feed`):
 a non-finite or negative microphone intensity, a non-finite odometry pose and an unknown
@@ -57,7 +62,7 @@ from __future__ import annotations
 import struct
 import time
 
-from repatt_ros.core.params import apply_overrides, load_params, ParamError
+from repatt_ros.core.params import ParamError, Params
 from repatt_ros.core.robot_controller import RobotController
 from repatt_ros.core.virtual_walls import PARAMETERS as WALL_PARAMETERS, walls_from_settings
 from repatt_ros.ros.diagnostics import Every, NodeDiagnostics
@@ -75,10 +80,12 @@ WATCHDOG_PERIOD_S = 0.1
 
 
 class ControllerNode(SchemaNode):
-    def __init__(self, name: str = "controller_node", **kwargs):
+    """One robot's controller; ``params``: the run's Params (None: ``params_file``'s, see the module doc)."""
+
+    def __init__(self, name: str = "controller_node", params: Params | None = None, **kwargs):
         super().__init__(name, **kwargs)
-        values, (self.params, self.walls) = self.declare_schema("controller_node", self._derive,
-                                                                self._apply)
+        values, self.walls = self.declare_schema("controller_node", self._derive, self._apply,
+                                                 params=params)
         self._reset_core()
         self.lockstep = values["lockstep"]
         self.counter = InputCounter(LOCKSTEP_INPUTS)   # lockstep: messages since the last step
@@ -125,18 +132,15 @@ class ControllerNode(SchemaNode):
 
     # --- parameters --------------------------------------------------------
     def _derive(self, values: dict):
-        """(Params of the core keys, the virtual walls or None).
+        """Return the virtual walls or None.
 
         ValueError names a wall size not above 2 * robot.radius.  Run on every change
-        (repatt_ros.ros.node_params).
+        (repatt_ros.ros.node_params, which keeps :attr:`params` up to date).
         """
-        params = apply_overrides(getattr(self, "params", None) or load_params(),
-                                 {k: values[k] for k in CONTROLLER_KEYS})
-        walls = walls_from_settings({k: values[k] for k in WALL_PARAMETERS}, params.robot.radius)
-        return params, walls
+        return walls_from_settings({k: values[k] for k in WALL_PARAMETERS}, values["robot.radius"])
 
     def _apply(self, values: dict, derived, changed: set) -> None:
-        self.params, self.walls = derived
+        self.walls = derived
         if changed.intersection(CONTROLLER_KEYS):
             self._reset_core()                       # a fresh controller on the new parameters
         else:

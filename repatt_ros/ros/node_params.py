@@ -6,7 +6,14 @@ runs), one default in ``config/`` and one description: the comment after its key
 The node's own parameters take their defaults from ``config/<node>.yaml``
 (``<node>: ros__parameters:``); the parameters that set a key of the Rep-Att schema
 (the controller's ``section.key`` ones, the world node's ``robots`` = ``world.robots``
-...) take it, its ``Spec`` and its comment from ``config/params.yaml``.
+...: :data:`WORLD_FLAGS`, named as repatt-swarm's flags) take their ``Spec`` and their
+comment from ``config/params.yaml``.
+
+A node with schema keys runs on one :class:`repatt_ros.core.params.Params` (``params``):
+the run's, handed over whole by the process that builds the node (checked there), else
+config/params.yaml then the node's ``params_file`` (that layout: how a run's Params reach
+another process); its schema keys are declared with those values, and only one given as
+a node parameter (``-p signal.queue:=40``, a ROS parameter file) is checked and goes over.
 
 A node built on :class:`SchemaNode` calls :meth:`SchemaNode.declare_schema` once; each
 parameter is then declared with a ``rcl_interfaces/ParameterDescriptor``:
@@ -23,15 +30,16 @@ parameter is then declared with a ``rcl_interfaces/ParameterDescriptor``:
 * ``read_only``: the node reads the value once at start-up (robot_id, lockstep, the
   world's shape, the microphone's source, the bridge's topics ...).
 
-Every value, the start-up ones (defaults and ``--ros-args -p`` overrides) and every
-later change (``ros2 param set``, the ``set_parameters`` services, ``Node.set_parameters``),
-goes through ``Spec.check``; a refusal names the parameter (``signal.queue: 0 is out
+Every value given to the node, at start-up (``--ros-args -p`` overrides) and every later
+change (``ros2 param set``, the ``set_parameters`` services, ``Node.set_parameters``),
+goes through ``Spec.check`` once; a refusal names the parameter (``signal.queue: 0 is out
 of range; expected int in [1, 100000] readings``), a change of a read-only one says
 ``<name>: fixed at start-up (restart the node)``, and the value is left unchanged.
 Rules that tie several parameters (virtual walls larger than the robot, both
 microphone bands or neither, an input topic that is not its own output) are the node's
 ``derive`` hook, run after the per-key checks; at start-up a refusal raises
-:class:`ParamError` (``main`` prints that one line and exits 2).
+:class:`ParamError` (``main`` prints that one line and exits 2), as does a parameter the
+node no longer has (:data:`RETIRED`).
 """
 from __future__ import annotations
 
@@ -48,9 +56,10 @@ from rclpy.node import Node
 import yaml
 
 from repatt_ros.core.mic_analysis import BAND_NAMES
-from repatt_ros.core.params import config_dir, load_params, ParamError, resolve_key, SCHEMA, Spec
+from repatt_ros.core.params import (config_dir, load_params, ParamError, Params, resolve_key, SCHEMA,
+                                    Spec)
 #: the Rep-Att keys a controller_node declares under their own names (config/params.yaml)
-from repatt_ros.core.run_params import CONTROLLER_KEYS  # noqa: F401 - the nodes' table uses it
+from repatt_ros.core.run_params import CONTROLLER_KEYS, FLAG_KEYS
 
 
 @dataclass(frozen=True)
@@ -103,10 +112,13 @@ _FOREVER = {"hi": math.inf, "hi_open": True}         # finite: a number, not .in
 _FRAME_PREFIX = Spec(str, pattern=r"([A-Za-z_][A-Za-z0-9_]*/)*",
                      pattern_text='"" or a frame prefix ending in "/", e.g. robot_3/')
 
-#: world_node parameter name -> the Rep-Att key (config/params.yaml) it sets
-WORLD_KEYS = {"robots": "world.robots", "targets": "world.targets", "world_size": "world.size",
-              "distribution": "world.distribution", "variant": "controller.variant",
-              "comm": "signal.comm", "queue": "signal.queue", "seed": "run.seed"}
+#: the world_node parameters that set a Rep-Att key, named as repatt-swarm's flag of that key
+#: (:data:`repatt_ros.core.run_params.FLAG_KEYS`: ``robots`` sets world.robots ...)
+WORLD_FLAGS = ("robots", "targets", "world_size", "distribution", "variant", "comm", "queue", "seed")
+#: node -> parameters it no longer has -> what to use instead (a value given for one is refused)
+RETIRED = {"world_node": {
+    "config_file": "params_file (the same partial params file)",
+    "overrides": "a params_file (config/params.yaml layout) or -p of a parameter"}}
 #: band parameters of the microphone: (centre, width), Hz, per band of mic_analysis.BAND_NAMES
 MIC_BANDS = {name: (f"{name}_hz", f"{name}_width_hz") for name in BAND_NAMES}
 #: parameters rclpy declares itself, accepted by :func:`check_values`
@@ -123,6 +135,7 @@ TABLES: dict[str, NodeTable] = {
         "nest_y": NodeParam(Spec(float, "m"), read_only=True),
         "lockstep": NodeParam(Spec(bool), read_only=True),
         "frame_prefix": NodeParam(_FRAME_PREFIX, read_only=True),
+        "params_file": NodeParam(Spec(str, **_TEXT), read_only=True),
         "virtual_walls": NodeParam(Spec(bool)),
         "virtual_walls_center_x": NodeParam(Spec(float, "m")),
         "virtual_walls_center_y": NodeParam(Spec(float, "m")),
@@ -144,9 +157,8 @@ TABLES: dict[str, NodeTable] = {
         "max_steps": NodeParam(Spec(int, "steps", lo=0), read_only=True, note="0: no limit"),
         "markers_period": NodeParam(Spec(float, "s", lo=0.0, **_FOREVER), read_only=True,
                                     note="0: no markers"),
-        "config_file": NodeParam(Spec(str, **_TEXT), read_only=True),
-        "overrides": NodeParam(Spec(str, **_TEXT), read_only=True),
-        **{name: NodeParam(key=key, read_only=True) for name, key in WORLD_KEYS.items()},
+        "params_file": NodeParam(Spec(str, **_TEXT), read_only=True),
+        **{name: NodeParam(key=FLAG_KEYS[name], read_only=True) for name in WORLD_FLAGS},
     }, dynamic_typing=True, prefix="parameter "),
     "mic_driver_node": NodeTable({
         "source": NodeParam(Spec(str, choices=("device", "file")), read_only=True),
@@ -191,8 +203,9 @@ def schema_keys(node: str) -> dict[str, str]:
 
 
 def declared_defaults(node: str) -> dict[str, Any]:
-    """Every parameter the node declares with its default (its own, then the schema keys)."""
-    return dict(_config(node, str(config_dir()))[1])
+    """Every parameter the node declares with its default (own, then schema keys of params.yaml)."""
+    params = load_params()
+    return {**node_defaults(node), **{name: params.get(key) for name, key in schema_keys(node).items()}}
 
 
 def descriptor(node: str, name: str, folder: str | None = None) -> ParameterDescriptor:
@@ -203,7 +216,7 @@ def descriptor(node: str, name: str, folder: str | None = None) -> ParameterDesc
     table = TABLES[node]
     entry = table.params[name]
     spec = entry.schema()
-    text = _config(node, folder or str(config_dir()))[2][name]
+    text = _config(node, folder or str(config_dir()))[1][name]
     d = ParameterDescriptor(name=name, description=text,
                             additional_constraints=entry.describe(), read_only=entry.read_only,
                             dynamic_typing=table.dynamic_typing)
@@ -229,8 +242,8 @@ def _int_end(bound: float, open_: bool, inward: int) -> int:
 
 
 @functools.lru_cache(maxsize=None)
-def _config(node: str, folder: str) -> tuple[dict, dict, dict]:
-    """(own defaults, every default, name -> description) of ``node`` from ``folder``.
+def _config(node: str, folder: str) -> tuple[dict, dict]:
+    """(own defaults, name -> description) of ``node`` from ``folder``.
 
     The node's YAML must list exactly the table's own parameters.
     """
@@ -244,15 +257,13 @@ def _config(node: str, folder: str) -> tuple[dict, dict, dict]:
     if sorted(own) != sorted(expected):
         raise ParamError(f"{path}: keys {sorted(own)} differ from the node's parameters "
                          f"{sorted(expected)} (repatt_ros/ros/node_params.py)")
-    params = load_params()
-    every = {**own, **{name: params.get(p.key) for name, p in table.items() if p.key}}
     node_text = yaml_comments(path)
     core_text = yaml_comments(Path(folder) / "params.yaml")
     texts = {}
     for name, p in table.items():
         text = core_text.get(p.key, "") if p.key else node_text.get(f"{node}.ros__parameters.{name}", "")
         texts[name] = with_unit(text or (p.key or name), p.schema().unit)
-    return own, every, texts
+    return own, texts
 
 
 def with_unit(text: str, unit: str) -> str:
@@ -304,8 +315,8 @@ def help_text(node: str, usage: str = "") -> str:
     Per parameter its name, default, allowed values (with the unit) and description, from
     :data:`TABLES` and config/ (no node built).
     """
-    folder = str(config_dir())
-    _, every, texts = _config(node, folder)
+    texts = _config(node, str(config_dir()))[1]
+    every = declared_defaults(node)
     lines = [usage or f"usage: {node} [--ros-args -p NAME:=VALUE ...]", "",
              f"{node} parameters (defaults from config/{node}.yaml and config/params.yaml; "
              "set with --ros-args -p NAME:=VALUE):", ""]
@@ -368,52 +379,91 @@ Derive = Callable[[dict], Any]
 Apply = Callable[[dict, Any, set], None]
 
 
+def with_values(params: Params, values: Mapping[str, Any]) -> Params:
+    """Return ``params`` with ``values`` ({section.key: value}, each checked already) in place, unchecked."""
+    if not values:
+        return params
+    out = params.as_dict()
+    for key, value in values.items():
+        sec, name = key.split(".", 1)
+        out[sec][name] = value
+    return Params(out)
+
+
 class SchemaNode(Node):
     """An rclpy Node whose parameters come from one table of :data:`TABLES`.
 
-    :meth:`declare_schema` declares them; afterwards every change is checked (read-only,
+    :meth:`declare_schema` declares them; afterwards every change is checked once (read-only,
     Spec, the node's ``derive`` hook) before ROS applies the descriptor, so a refusal
-    gives the schema's reason, and applied through the node's ``apply`` hook.
+    gives the schema's reason, and applied through the node's ``apply`` hook.  A node with
+    schema keys runs on :attr:`params` (a Params), kept up to date with every change.
     """
 
-    def declare_schema(self, node: str, derive: Derive | None = None,
-                       apply: Apply | None = None) -> tuple[dict, Any]:
+    def declare_schema(self, node: str, derive: Derive | None = None, apply: Apply | None = None,
+                       params: Params | None = None) -> tuple[dict, Any]:
         """Declare every parameter of ``node`` with its descriptor.
 
         Return the checked values (name -> value) and what ``derive(values)`` made of them.
 
+        ``params``: the Params under the schema keys (None: config/params.yaml, then the file of
+        ``params_file``), set as :attr:`params` with the node parameters given over them.
         ``derive(values)`` ties parameters together (raises ValueError, whose message starts
         with the parameter's name, to refuse); ``apply(values, derived, changed)`` takes a
-        change that passed every check (``changed``: the names set).  A bad start-up value
-        raises :class:`ParamError` naming it.
+        change that passed every check (``changed``: the names set).  A bad start-up value,
+        or one for a parameter of :data:`RETIRED`, raises :class:`ParamError` naming it.
         """
         table, folder = TABLES[node], str(config_dir())
-        defaults = dict(_config(node, folder)[1])
-        for name, value in defaults.items():
-            full = descriptor(node, name, folder)
-            loose = ParameterDescriptor(name=name, description=full.description,
-                                        additional_constraints=full.additional_constraints,
-                                        dynamic_typing=full.dynamic_typing)
-            self.declare_parameter(name, value, loose)    # the range and read_only come below
-        values = {n: check_one(node, n, self.get_parameter(n).value) for n in defaults}
+        given = getattr(self, "_parameter_overrides", {})      # rclpy's: -p, --params-file, overrides
+        for name, instead in RETIRED.get(node, {}).items():
+            if name in given:
+                raise ParamError(f"{table.prefix}{name}: no longer a {node} parameter; use {instead}")
+        own = node_defaults(node)
+        for name, value in own.items():
+            self._declare(node, name, value, folder)
+        values = {n: check_one(node, n, self.get_parameter(n).value) for n in own}
+        keys = schema_keys(node)
+        if keys:
+            try:
+                base = params if params is not None else load_params(values["params_file"] or None)
+            except ParamError as exc:
+                raise ParamError(f"{table.prefix}params_file: {exc}") from None
+            changed = {}
+            for name, key in keys.items():
+                default = base.get(key)
+                default = list(default) if isinstance(default, tuple) else default
+                self._declare(node, name, default, folder)
+                value = self.get_parameter(name).value
+                if type(value) is type(default) and value == default:     # not given: the Params
+                    values[name] = base.get(key)
+                else:                          # given as a node parameter: checked here, once
+                    values[name] = changed[key] = check_one(node, name, value)
+            self.params = with_values(base, changed)
         derived = _derive(table, derive, values)
-        for name in defaults:
+        for name in values:
             full = descriptor(node, name, folder)
             full.type = self.describe_parameter(name).type
             self.set_descriptor(name, full)
         self._schema = (node, derive, apply)
+        self._reviewed = None
         self.param_values = values
         self.add_on_set_parameters_callback(self._on_schema_set)
         return values, derived
 
-    def _review(self, changes: Iterable) -> tuple[dict, Any, set]:
-        """Return the values after ``changes`` (rclpy Parameters), what derive makes of them, names changed.
+    def _declare(self, node: str, name: str, value: Any, folder: str) -> None:
+        full = descriptor(node, name, folder)
+        loose = ParameterDescriptor(name=name, description=full.description,
+                                    additional_constraints=full.additional_constraints,
+                                    dynamic_typing=full.dynamic_typing)
+        self.declare_parameter(name, value, loose)    # the range and read_only come once declared
 
-        ParamError when one is refused.
+    def _review(self, changes: Iterable) -> tuple[dict, Params | None, Any, set]:
+        """Return (values, Params, what derive makes of them, names changed) after ``changes``.
+
+        ``changes``: rclpy Parameters, each checked once; ParamError when one is refused.
         """
         node, derive, _ = self._schema
         table = TABLES[node]
-        values, changed = dict(self.param_values), set()
+        values, changed, keys = dict(self.param_values), set(), {}
         for change in changes:
             entry = table.params.get(change.name)
             if entry is None:
@@ -422,33 +472,50 @@ class SchemaNode(Node):
                 raise ParamError(f"{table.prefix}{change.name}: fixed at start-up (restart the node)")
             values[change.name] = check_one(node, change.name, change.value)
             changed.add(change.name)
-        return values, (_derive(table, derive, values) if changed else None), changed
+            if entry.key:
+                keys[entry.key] = values[change.name]
+        params = getattr(self, "params", None)
+        if keys:
+            params = with_values(params, keys)
+        return values, params, (_derive(table, derive, values) if changed else None), changed
 
-    def _refusal(self, changes) -> SetParametersResult | None:
+    def _checked(self, changes, set_):
+        """Review ``changes``, then ``set_`` them; the parameter callback takes this review (no second check).
+
+        The review comes before ROS applies the descriptors, so a refusal gives the schema's reason.
+        """
         if not hasattr(self, "_schema"):
-            return None
+            return set_(changes)
         try:
-            self._review(changes)
+            self._reviewed = self._review(changes)
         except ParamError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        return None
+        try:
+            return set_(changes)
+        finally:
+            self._reviewed = None
 
     def set_parameters(self, parameter_list):
         """As rclpy's, each change checked by the schema first (the refusal names the key)."""
-        return [self._refusal([p]) or super(SchemaNode, self).set_parameters([p])[0]
+        return [self._checked([p], lambda ps: super(SchemaNode, self).set_parameters(ps)[0])
                 for p in parameter_list]
 
     def set_parameters_atomically(self, parameter_list):
         """As rclpy's (the SetParameters services call it), checked by the schema first."""
-        return self._refusal(parameter_list) or super().set_parameters_atomically(parameter_list)
+        return self._checked(parameter_list, super().set_parameters_atomically)
 
     def _on_schema_set(self, changes) -> SetParametersResult:
-        try:
-            values, derived, changed = self._review(changes)
-        except ParamError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
+        reviewed, self._reviewed = self._reviewed, None
+        if reviewed is None:               # a change that came another way: checked here
+            try:
+                reviewed = self._review(changes)
+            except ParamError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        values, params, derived, changed = reviewed
         if changed:
             self.param_values = values
+            if params is not None:
+                self.params = params
             apply = self._schema[2]
             if apply is not None:
                 apply(values, derived, changed)

@@ -69,13 +69,17 @@ summary's ``dropped_inputs``).
 
 Parameters: the node's own (config/world_node.yaml) and the world's shape
 ``robots``, ``targets``, ``world_size``, ``distribution``, ``variant``, ``comm``,
-``queue``, ``seed`` (:data:`WORLD_KEYS`; defaults from config/params.yaml),
-applied over config/params.yaml, the partial params file ``config_file`` and the
-``overrides`` ("section.key=value ..."), which reach every key (a static sound source,
-the start pose, a fitted sound model).  All are declared and checked through
-:mod:`repatt_ros.ros.node_params` (``ros2 param describe`` shows each one's unit and
-range) and read-only once the node runs.  A bad value is refused with a message naming
-it (``parameter robots: world.robots: 0 is out of range ...``).
+``queue``, ``seed`` (:data:`repatt_ros.ros.node_params.WORLD_FLAGS`, named as
+repatt-swarm's flags of world.robots ...).  The world runs on one Params: the run's,
+handed over whole by the process that starts the node (``WorldNode(params=...)``,
+repatt-swarm: validated once there), else config/params.yaml then the file of
+``params_file`` (config/params.yaml layout, complete or partial: a run's params file, a
+fitted sound model), which reaches every key (a static sound source, the start pose);
+the world's shape parameters hold its values, and a ``-p robots:=8`` goes over them.
+All are declared and checked through :mod:`repatt_ros.ros.node_params` (``ros2 param
+describe`` shows each one's unit and range) and read-only once the node runs.  A bad
+value is refused with a message naming it (``parameter robots: world.robots: 0 is out of
+range ...``).
 """
 from __future__ import annotations
 
@@ -85,12 +89,12 @@ from builtin_interfaces.msg import Time
 import numpy as np
 from visualization_msgs.msg import MarkerArray
 
-from repatt_ros.core.params import apply_overrides, load_params, ParamError, parse_override, state_colors
+from repatt_ros.core.params import ParamError, Params, state_colors
 from repatt_ros.core.policy import make_command
 from repatt_ros.ros.cmd_vel_watchdog import CmdVelWatchdog  # noqa: F401 - part of the node's API
 from repatt_ros.ros.diagnostics import DiagnosticsCollector, Every, NodeDiagnostics
 from repatt_ros.ros.markers import static_markers, world_markers
-from repatt_ros.ros.node_params import SchemaNode, WORLD_KEYS
+from repatt_ros.ros.node_params import SchemaNode
 from repatt_ros.ros.wire import bus_values, cdr, protocol, topics
 from repatt_ros.ros.wire.local_bus import OutsideListeners
 from repatt_ros.ros.wire.lockstep import CommandBarrier, describe_laggards, LockstepTimeout
@@ -114,30 +118,12 @@ class ConnectTimeout(LockstepTimeout):
     """No new controller connected for ``connect_timeout`` s while some robots are missing."""
 
 
-def world_params(values: dict):
-    """Params of the world from the node's (each already checked) parameter values.
-
-    config/params.yaml, then ``config_file`` (a partial params file, e.g. a fitted sound model), then
-    ``overrides`` ("section.key=value" separated by spaces or semicolons), then the :data:`WORLD_KEYS`
-    parameters; ParamError names config_file or overrides (the node's derive hook,
-    :mod:`repatt_ros.ros.node_params`).
-    """
-    try:
-        params = load_params(values["config_file"] or None)
-    except (ParamError, OSError) as exc:
-        raise ParamError(f"config_file: {exc}") from None
-    pairs = [t for t in values["overrides"].replace(";", " ").split() if t]
-    try:
-        params = apply_overrides(params, dict(parse_override(t) for t in pairs))
-    except ParamError as exc:
-        raise ParamError(f"overrides: {exc}") from None
-    return apply_overrides(params, {key: values[name] for name, key in WORLD_KEYS.items()})
-
-
 class WorldNode(SchemaNode):
-    def __init__(self, name: str = "world_node", **kwargs):
+    """The world; ``params``: the run's Params (None: ``params_file``'s, see the module doc)."""
+
+    def __init__(self, name: str = "world_node", params: Params | None = None, **kwargs):
         super().__init__(name, **kwargs)
-        own, self.params = self.declare_schema("world_node", world_params)   # all read-only
+        own, _ = self.declare_schema("world_node", params=params)   # all read-only; self.params
         self.step_timeout = float(own["step_timeout"])
         self.realtime = own["realtime"]
         self.lockstep = own["lockstep"]

@@ -20,6 +20,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 from helpers import wait_until  # noqa: E402
+from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.ros.wire import topics  # noqa: E402
 from repatt_ros.ros.world_node import CmdVelWatchdog, WorldNode  # noqa: E402
 
@@ -101,9 +102,9 @@ def _controller():
 
 
 def test_a_killed_controller_stops_its_robot_and_a_new_one_drives_it_on(ros):
-    world = WorldNode(parameter_overrides=[Parameter(k, value=v) for k, v in {
-        "robots": 1, "targets": 0, "world_size": 10.0, "lockstep": False,
-        "overrides": "world.start_mode=pose world.start_x=2.0"}.items()])
+    world = WorldNode(params=load_params(overrides={"world.start_mode": "pose", "world.start_x": 2.0}),
+                      parameter_overrides=[Parameter(k, value=v) for k, v in {
+                          "robots": 1, "targets": 0, "world_size": 10.0, "lockstep": False}.items()])
     assert world.watchdog.timeout_steps == TIMEOUT_STEPS       # config/world_node.yaml: 0.5 s
     observer = rclpy.create_node("restart_test_observer")
     odom = OdomLog(observer)

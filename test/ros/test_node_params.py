@@ -15,7 +15,8 @@ from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 
 from helpers import wait_until  # noqa: E402
-from repatt_ros.core.params import config_dir, ParamError, SCHEMA  # noqa: E402
+from repatt_ros.core.params import config_dir, load_params, ParamError, SCHEMA, Spec  # noqa: E402
+from repatt_ros.core.run_params import FLAG_KEYS, write_params_file  # noqa: E402
 from repatt_ros.ros import node_params as np_  # noqa: E402
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
 
@@ -140,6 +141,84 @@ def test_good_changes_are_applied(remote):
     assert node.get_parameter("watchdog_timeout").value == 2.0
 
 
+class CheckSpy:
+    """Counts Spec.check calls per key (monkeypatched onto the class)."""
+
+    def __init__(self, monkeypatch):
+        self.keys = []
+        check = Spec.check
+
+        def spy(spec, key, value):
+            self.keys.append(key)
+            return check(spec, key, value)
+        monkeypatch.setattr(Spec, "check", spy)
+
+    def schema(self) -> list[str]:
+        """Return the checks of Rep-Att keys (``section.key``) so far."""
+        return [k for k in self.keys if k.partition(".")[0] in SCHEMA]
+
+
+def test_a_change_at_run_time_is_checked_once_and_a_bad_one_refused_with_the_reason(remote, monkeypatch):
+    spy = CheckSpy(monkeypatch)
+    res, = remote.set(signal__queue=7)                  # ros2 param set, by the service
+    assert res.successful and remote.node.params.signal.queue == 7 == remote.node.core.queue
+    assert spy.keys == ["signal.queue"]                 # once: not again in the callback
+    res = remote.set_atomically(signal__queue=0)
+    assert not res.successful
+    assert res.reason == "signal.queue: 0 is out of range; expected int in [1, 100000] readings"
+    assert spy.keys == ["signal.queue"] * 2 and remote.get("signal.queue") == 7
+    spy.keys.clear()
+    assert remote.node.set_parameters([Parameter("robot.speed", value=0.5)])[0].successful
+    assert spy.keys == ["robot.speed"] and remote.node.params.robot.speed == 0.5
+
+
+def test_given_params_are_taken_whole_and_unchecked(ros, monkeypatch):
+    params = load_params(overrides={"controller.gain_attract": 5.0, "signal.queue": 9})
+    spy = CheckSpy(monkeypatch)
+    node = ControllerNode(namespace="/robot_7", params=params, parameter_overrides=[
+        Parameter("robot_id", value=7)])
+    try:
+        assert spy.schema() == []                       # validated by whoever built them
+        assert node.params is params and node.core.queue == 9
+        assert node.get_parameter("controller.gain_attract").value == 5.0   # ros2 param get shows them
+        # a node parameter goes over them, checked once
+        other = ControllerNode(namespace="/robot_8", params=params, parameter_overrides=[
+            Parameter("signal.queue", value=4)])
+        try:
+            assert spy.schema() == ["signal.queue"]
+            assert other.params.signal.queue == 4 and other.params.controller.gain_attract == 5.0
+            assert params.signal.queue == 9             # the run's Params stay as they were
+        finally:
+            other.destroy_node()
+    finally:
+        node.destroy_node()
+
+
+def test_a_standalone_node_runs_on_its_params_file_and_node_parameters(ros, tmp_path):
+    # a real robot: node parameters alone, or a params file (partial or whole) under them
+    alone = ControllerNode(namespace="/robot_9", parameter_overrides=[
+        Parameter("signal.queue", value=12)])
+    part = tmp_path / "part.yaml"
+    part.write_text("controller:\n  gain_attract: 3.5\nsignal:\n  queue: 20\n")
+    whole = write_params_file(load_params(overrides={"robot.speed": 0.25}), tmp_path / "whole.yaml")
+    nodes = [alone]
+    try:
+        assert alone.params == load_params(overrides={"signal.queue": 12})
+        nodes.append(ControllerNode(namespace="/robot_10", parameter_overrides=[
+            Parameter("params_file", value=str(part)), Parameter("signal.queue", value=30)]))
+        assert nodes[-1].params == load_params(part, overrides={"signal.queue": 30})
+        assert nodes[-1].get_parameter("controller.gain_attract").value == 3.5
+        nodes.append(ControllerNode(namespace="/robot_11", parameter_overrides=[
+            Parameter("params_file", value=str(whole))]))
+        assert nodes[-1].params == load_params(whole) and nodes[-1].core.speed == 0.25
+        with pytest.raises(ParamError, match=r"^params_file: cannot read config file /nowhere.yaml"):
+            ControllerNode(namespace="/robot_12", parameter_overrides=[
+                Parameter("params_file", value="/nowhere.yaml")])
+    finally:
+        for n in nodes:
+            n.destroy_node()
+
+
 def test_start_up_values_are_checked_too(ros):
     for overrides, message in [
             ({"robot.speed": 0.0}, "robot.speed: 0.0 is out of range"),
@@ -217,8 +296,16 @@ def test_schema_keys_are_the_schemas():
     assert np_.schema_keys("controller_node") == {k: k for k in np_.CONTROLLER_KEYS}
     assert set(np_.CONTROLLER_KEYS) == {f"{s}.{k}" for s in ("robot", "controller", "signal")
                                         for k in SCHEMA[s]} | {"world.nest_radius"}
-    assert np_.schema_keys("world_node") == np_.WORLD_KEYS
+    # the world's shape under repatt-swarm's flag names (the one flag -> key table)
+    assert np_.schema_keys("world_node") == {name: FLAG_KEYS[name] for name in np_.WORLD_FLAGS}
     assert np_.declared_defaults("world_node")["world_size"] == 50.0      # config/params.yaml
+    assert not hasattr(np_, "WORLD_KEYS")        # one name, one meaning: run_params.WORLD_KEYS
+    # the free-text overrides and config_file are gone (params_file in their place)
+    assert "overrides" not in np_.TABLES["world_node"].params
+    assert "config_file" not in np_.TABLES["world_node"].params
+    assert set(np_.RETIRED["world_node"]) == {"overrides", "config_file"}
+    for node in ("world_node", "controller_node"):
+        assert np_.node_defaults(node)["params_file"] == ""
 
 
 def test_check_values_types_and_refuses_by_name():

@@ -1,5 +1,6 @@
 """world_node by real publish / subscribe on loopback (own ROS_DOMAIN_ID, see conftest)."""
 import math
+import re
 import threading
 import time
 
@@ -304,11 +305,12 @@ def test_markers_are_built_only_while_someone_subscribes(ros):
         sp.close()
 
 
-def test_overrides_reach_every_key_static_source(ros):
+def test_a_params_file_reaches_every_key_static_source(ros, tmp_path):
     # one robot at (0, 0) facing +x, an attraction speaker at (-1.5, 0): eq 1 reads (15 - 1.5) / 15
+    path = tmp_path / "world.yaml"         # a partial params file over config/params.yaml
+    path.write_text("world:\n  start_mode: pose\n  source_signal: attraction\n  arena_height: 6\n")
     world = WorldNode(parameter_overrides=overrides(
-        robots=1, targets=0, world_size=10.0, max_steps=2, comm="ideal",
-        overrides="world.start_mode=pose; world.source_signal=attraction world.arena_height=6"))
+        robots=1, targets=0, world_size=10.0, max_steps=2, comm="ideal", params_file=str(path)))
     peer = Peer(1, speaker=[(0, 0)])
     sp = Spinner(peer.node, world)
     try:
@@ -322,13 +324,26 @@ def test_overrides_reach_every_key_static_source(ros):
 
 
 @pytest.mark.parametrize("params, text", [
-    ({"overrides": "world.source_signal=loud"}, "parameter overrides: world.source_signal"),
-    ({"config_file": "/nonexistent.yaml"}, "parameter config_file"),
+    ({"params_file": "/nowhere.yaml"}, "parameter params_file: cannot read config file /nowhere.yaml"),
     ({"markers_period": -1.0}, "parameter markers_period"),
+    ({"queue": 0}, "parameter queue: signal.queue: 0 is out of range"),
+    # the parameters it no longer has: refused by name (rclpy would ignore them without a word)
+    ({"overrides": "world.start_mode=pose"}, "parameter overrides: no longer a world_node parameter; "
+                                             "use a params_file"),
+    ({"config_file": "sound.yaml"}, "parameter config_file: no longer a world_node parameter; "
+                                    "use params_file"),
 ])
 def test_bad_overrides_are_refused_with_their_name(ros, params, text):
-    with pytest.raises(ParamError, match=text):
+    with pytest.raises(ParamError, match=re.escape(text)):
         WorldNode(parameter_overrides=overrides(**params))
+
+
+def test_a_bad_params_file_value_is_refused_naming_the_file_and_key(ros, tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("world:\n  source_signal: loud\n")
+    with pytest.raises(ParamError, match=r"^parameter params_file: world.source_signal: 'loud' is not "
+                                         r"allowed"):
+        WorldNode(parameter_overrides=overrides(params_file=str(path)))
 
 
 def test_free_running_world_steps_on_its_clock_with_the_latest_command(ros):
@@ -363,10 +378,10 @@ def test_world_loads_a_fitted_sound_model_file(ros, tmp_path):
     subprocess.run([*common, str(csv_path), "--out", str(yaml_path)], check=True,
                    capture_output=True)
     fitted = load_params(yaml_path).signal
+    with open(yaml_path, "a") as f:        # the pose and the speaker in the same partial file
+        f.write("world:\n  start_mode: pose\n  start_x: 1.5\n  source_signal: attraction\n")
     world = WorldNode(parameter_overrides=overrides(
-        robots=1, targets=0, world_size=10.0, max_steps=1, comm="sound",
-        config_file=str(yaml_path),
-        overrides="world.start_mode=pose world.start_x=1.5 world.source_signal=attraction"))
+        robots=1, targets=0, world_size=10.0, max_steps=1, comm="sound", params_file=str(yaml_path)))
     peer = Peer(1, speaker=[(0, 0)])
     sp = Spinner(peer.node, world)
     try:

@@ -51,3 +51,14 @@ def test_missing_controller_exits_1_naming_the_robot_that_never_came(ros):
     assert "no new controller connected for 3 s (connect_timeout)" in line[0]
     assert "1 of 2 robots never came: robot_1" in line[0]
     assert ctrl.steps == 0                         # the world never started
+
+
+def test_a_retired_parameter_is_refused_in_one_line_not_ignored():
+    # rclpy ignores a -p of a parameter the node does not declare; overrides and config_file
+    # were the world's, so a command line of the old code stops here, naming the new way
+    res = subprocess.run([*WORLD, "--ros-args", "-p", "overrides:=world.start_mode=pose"],
+                         capture_output=True, text=True, timeout=300, env=dict(os.environ))
+    assert res.returncode == 2, res.stderr
+    assert [x for x in res.stderr.splitlines() if x.startswith("world_node: ")] == [
+        "world_node: error: parameter overrides: no longer a world_node parameter; use a params_file "
+        "(config/params.yaml layout) or -p of a parameter"]
