@@ -8,6 +8,13 @@ named flags (:data:`FLAG_KEYS`, the one flag -> key table), then ``--set KEY=VAL
 (:func:`repatt_ros.core.params.parse_override`, the one KEY=VALUE parser).  A key given
 by a flag and by ``--set`` with different values is refused.
 
+This is the run's edge: the values are checked here, once.  The Params then go whole to
+every part of the run in the process (the world node, every controller node), and to a
+part in another process as one params file (:func:`write_params_file`; the child reads it
+with :func:`repatt_ros.core.params.load_params`, a node by its ``params_file`` parameter).
+The command reads the run's settings (robots, seed, cap ...) from the Params too, never
+from its argparse flags.
+
 Each part of a run reads a known set of keys (:data:`READERS`); a command refuses a
 ``--set`` key that no part of its run reads (:func:`check_read`), naming it, so a value
 never silently reaches only some parts.  The argparse defaults, choices and help texts
@@ -18,6 +25,8 @@ from __future__ import annotations
 
 from pathlib import Path
 from typing import Any, Iterable, Mapping
+
+import yaml
 
 from repatt_ros.core.params import (_merge, _read_yaml, apply_overrides, config_dir, load_params, ParamError,
                                     Params, parse_override, resolve_key, SCHEMA)
@@ -132,11 +141,15 @@ def run_params(args, sets: Mapping[str, Any], files: Iterable[str | Path | None]
     return layered_params(files, overrides)
 
 
-def write_back(args, params: Params) -> None:
-    """Set every :data:`FLAG_KEYS` attribute of ``args`` that it has to the run's value."""
-    for dest, key in FLAG_KEYS.items():
-        if hasattr(args, dest):
-            setattr(args, dest, params.get(key))
+def write_params_file(params: Params, path: str | Path) -> Path:
+    """Write every key of ``params`` to ``path`` (config/params.yaml layout); return the path.
+
+    The one form in which a run's Params cross a process boundary: the child reads them with
+    :func:`repatt_ros.core.params.load_params` (YAML keeps every value: floats as repr, inf as .inf).
+    """
+    path = Path(path)
+    path.write_text(yaml.safe_dump(params.as_dict(), sort_keys=False))
+    return path
 
 
 def add_flags(ap, dests: Iterable[str], defaults: Params | None = None, source: str = "") -> None:

@@ -76,9 +76,14 @@ def _settings(argv):
 
 
 def test_set_is_one_value_for_every_part(capsys):
-    args, (params, values) = _settings(["--robots", "3", "--set", "signal.c_max=0.05"])
-    assert params.signal.c_max == 0.05 and values["signal.c_max"] == 0.05
-    assert (args.robots, args.seed, args.time_cap) == (3, 1, 3000.0)   # the scenario's seed and cap
+    args, (params, values) = _settings(["--robots", "3", "--set", "signal.c_max=0.05",
+                                        "--set", "watchdog_timeout=2"])
+    assert params.signal.c_max == 0.05
+    assert (params.world.robots, params.run.seed, params.run.time_cap) == (3, 1, 3000.0)  # scenario's
+    # the controllers' own node parameters; the Rep-Att keys stay in the Params, and the
+    # command line is not written back to (the run reads the Params)
+    assert values == {"seed": 1, "lockstep": True, "use_sim_time": True, "watchdog_timeout": 2.0}
+    assert (args.robots, args.seed, args.time_cap) == (3, None, None)
     _, (again, _) = _settings(["--robots", "3", "--world-set", "signal.c_max=0.05"])
     assert again == params
     assert capsys.readouterr().err.count("--world-set is deprecated") == 1
@@ -89,6 +94,7 @@ def test_set_is_one_value_for_every_part(capsys):
     (["--set", "swarm.seed=3"], "unknown section 'swarm'"),
     (["--robots", "3", "--set", "world.robots=4"], "world.robots given twice"),
     (["--set", "signal.c_max=-1"], "signal.c_max: -1.0 is out of range"),
+    (["--set", "params_file=x.yaml"], "params_file: unknown parameter"),     # the run's own
 ])
 def test_bad_sets_are_refused_by_name(argv, words):
     with pytest.raises(ParamError, match=re.escape(words)):
@@ -100,14 +106,15 @@ def test_world_and_controllers_use_the_value_of_set(tmp_path):
     """Composed as repatt-swarm does: the world's acoustics and every controller read signal.c_max = 0.05."""
     import rclpy
     from repatt_ros.ros.controller_group import compose
-    from repatt_ros.tools.swarm.cli import _world_node, write_params
+    from repatt_ros.tools.swarm.cli import _world_node
     args, (params, values) = _settings(["--robots", "2", "--targets", "0", "--world-size", "10",
                                         "--set", "signal.c_max=0.05", "--set", "world.nest_radius=0.8"])
     rclpy.init()
     try:
-        world = _world_node(args, write_params(params, tmp_path))
-        nodes = compose(range(2), values)
+        world = _world_node(args, params)
+        nodes = compose(range(2), params, values)
         try:
+            assert world.params is params and all(n.params is params for n in nodes)   # handed whole
             assert world.world.p.c_max == 0.05 and world.params.signal.c_max == 0.05
             assert world.world.scenario.nest_radius == 0.8
             for node in nodes:

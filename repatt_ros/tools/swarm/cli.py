@@ -47,10 +47,10 @@ import time
 from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import ParamError
 from repatt_ros.core.run_params import (add_flags, check_read, layered_params, READERS, run_params,
-                                        scenario_file, split_sets, write_back)
+                                        scenario_file, split_sets)
 from repatt_ros.tools.live.view import LIVE_PORT, LiveViewError, start_live_view
 from repatt_ros.tools.swarm.loop import ControllerDied, flush, Progress, run_loop
-from repatt_ros.tools.swarm.processes import (Children, claim_loopback_domain, controller_values,
+from repatt_ros.tools.swarm.processes import (Children, claim_loopback_domain, node_values,
                                               start_controllers, StopFlag)
 from repatt_ros.tools.swarm.recording import RecordingFailed, start_recorder
 from repatt_ros.tools.swarm.summary import report, summarise, WallTimes
@@ -62,7 +62,7 @@ DEFAULT_SCENARIO = "paper"
 FLAGS = ("robots", "distribution", "variant", "comm", "queue", "world_size", "targets", "seed",
          "until_fraction", "time_cap")
 #: controller_node parameters that --set may not give (each robot's own, or a run key's)
-NOT_SETTABLE = ("robot_id", "seed", "lockstep", "frame_prefix")
+NOT_SETTABLE = ("robot_id", "seed", "lockstep", "frame_prefix", "params_file")
 
 
 def build_parser():
@@ -134,11 +134,12 @@ def _check_args(args) -> str | None:
 
 
 def _settings(args):
-    """Return (the run's one Params, the controllers' parameters) from the command line.
+    """Return (the run's one Params, the controllers' own node parameters) from the command line.
 
     config/params.yaml, ``--scenario``, ``--config``, the flags, ``--set`` (and its deprecated
-    alias ``--world-set``); the flags' attributes of ``args`` are set to the run's values.  A
-    bad value, or a key that no part of the run reads, raises ParamError naming it.
+    alias ``--world-set``), each value checked here once; the run reads its settings (robots,
+    seed, cap, goal) from the Params, not from ``args``.  A bad value, or a key that no part of
+    the run reads, raises ParamError naming it.
     """
     from repatt_ros.ros.node_params import TABLES
     if args.world_set:
@@ -148,28 +149,15 @@ def _settings(args):
     sets, node_extra = split_sets(args.set + args.world_set, own)
     check_read(sets, READERS, "repatt-swarm")
     params = run_params(args, sets, [scenario_file(args.scenario), args.config])
-    write_back(args, params)
-    return params, controller_values(params, node_extra, lockstep=not args.free_running)
+    return params, node_values(params, node_extra, lockstep=not args.free_running)
 
 
-def _world_node(args, params_file: Path):
-    """Return the world node: ``config_file`` the run's params file, the world_node keys from it too."""
+def _world_node(args, params):
+    """Return the world node of this process on the run's Params (handed over whole)."""
     from rclpy.parameter import Parameter
     from repatt_ros.ros.world_node import WorldNode
-    return WorldNode(parameter_overrides=[Parameter(k, value=v) for k, v in {
-        "robots": args.robots, "targets": args.targets, "world_size": args.world_size,
-        "distribution": args.distribution, "variant": args.variant, "comm": args.comm,
-        "queue": args.queue, "seed": args.seed, "realtime": args.realtime,
-        "lockstep": not args.free_running,
-        "config_file": str(params_file), "overrides": ""}.items()])
-
-
-def write_params(params, folder: Path) -> Path:
-    """Write the run's Params (every key) to ``folder``/params.yaml, the world's ``config_file``."""
-    import yaml
-    path = Path(folder) / "params.yaml"
-    path.write_text(yaml.safe_dump(params.as_dict(), sort_keys=False))
-    return path
+    return WorldNode(params=params, parameter_overrides=[
+        Parameter("realtime", value=args.realtime), Parameter("lockstep", value=not args.free_running)])
 
 
 def _executor():
@@ -201,27 +189,27 @@ class _Run:
 def _swarm(args, params, values: dict, run: _Run) -> int:
     """Build the world, start the controllers (and the recorder), run to the goal or the cap and report.
 
-    The exit status.
+    ``values``: the controllers' own node parameters.  The exit status.
     """
     from sim_world.rules import run_goal
     t_begin = time.perf_counter()
     try:
-        world = _world_node(args, write_params(params, run.children.logdir))
+        world = _world_node(args, params)
     except (ParamError, ValueError) as exc:
         return _fail(str(exc))
     run.nodes.append(world)
     ex = _executor()
-    mode = start_controllers(args, values, run.children, run.nodes)
+    mode = start_controllers(args, params, values, run.children, run.nodes)
     if len(run.nodes) > 1 and not args.no_local_bus:   # composed here: messages by the LocalBus
         from repatt_ros.ros.wire.local_bus import LocalBus
         bus = LocalBus()
         for node in run.nodes[1:]:
             world.attach_local(int(node.get_parameter("robot_id").value), node, bus)
     total = world.world.n_targets
-    goal = run_goal(total, args.until_fraction)          # None without targets: to the cap
+    goal = run_goal(total, params.run.goal_fraction)     # None without targets: to the cap
     if args.record:
         try:
-            run.recorder, rec_node = start_recorder(args, world, values, run.nodes[1:])
+            run.recorder, rec_node = start_recorder(args, params, world, values, run.nodes[1:])
         except RecordingFailed as exc:
             return _fail(str(exc), 1)
         run.nodes.append(rec_node)
@@ -236,7 +224,7 @@ def _swarm(args, params, values: dict, run: _Run) -> int:
     progress = Progress(not args.json and not args.no_progress, goal,
                         "starting the controllers" if run.children.procs else "starting")
     try:
-        t90, t_start = run_loop(ex, world, run.children, goal, args.time_cap, progress)
+        t90, t_start = run_loop(ex, world, run.children, goal, params.run.time_cap, progress)
         flush(ex, world, run.recorder is not None)
         if run.recorder is not None:
             run.recorder.finish()           # the summary section: a full disk shows here too
@@ -250,11 +238,12 @@ def _swarm(args, params, values: dict, run: _Run) -> int:
     timings = [world.world.timing, world.timing] + [n.timing for n in run.nodes[1:] if hasattr(n, "timing")]
     if run.recorder is not None:       # the taps ran inside the publishers' messages_out
         timings += [run.recorder.timing, {"messages_out": -run.recorder.tap_seconds}]
-    summary = summarise(args, world, t90, goal, mode, 1 + len(run.children.procs), times, timings)
+    summary = summarise(args, params, world, t90, goal, mode, 1 + len(run.children.procs), times,
+                        timings)
     summary["respawns"] = run.children.respawns
     if run.recorder is not None:
         summary["recording"] = run.recorder.stats()
-    report(args, world, summary, times)
+    report(args, params, world, summary, times)
     return 0
 
 

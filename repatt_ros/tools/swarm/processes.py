@@ -2,9 +2,9 @@
 
 * :func:`claim_loopback_domain`: DDS on loopback and a ``ROS_DOMAIN_ID`` that no other
   ``repatt-swarm`` on this machine holds (:func:`fresh_domain_id`);
-* :func:`controller_values` and :func:`start_controllers`: the controllers in one of the
-  three modes (composed with the world, ``--workers K`` group processes, ``--processes``
-  one per robot);
+* :func:`node_values` and :func:`start_controllers`: the controllers in one of the
+  three modes (composed with the world on the run's Params, ``--workers K`` group
+  processes, ``--processes`` one per robot: those two read the run's one params file);
 * :class:`Children`: the controller processes (own process group, logs, clean stop) and
   the report of the first one that died;
 * :class:`StopFlag`: SIGINT / SIGTERM as a flag the run loop reads.
@@ -22,6 +22,7 @@ import tempfile
 import time
 
 from repatt_ros.common.processes import die_with_parent
+from repatt_ros.core.run_params import write_params_file
 
 #: s a stopped controller process gets to exit after SIGINT before it is killed
 STOP_TIMEOUT_S = 5.0
@@ -190,48 +191,52 @@ class StopFlag:
             signal.signal(sig, cls.handler)
 
 
-def controller_values(params, extra: dict, lockstep: bool = True) -> dict:
-    """Return the controller parameters every robot gets (besides robot_id), validated and typed.
+def node_values(params, extra: dict, lockstep: bool = True) -> dict:
+    """Return the controllers' own node parameters (besides robot_id, frame_prefix), checked and typed.
 
-    Every key a controller reads from the run's Params ``params`` (and its seed), plus the
-    controller_node parameters ``extra``; ``lockstep`` False for a free-running swarm.
+    The seed of the run's Params ``params``, ``lockstep`` (False for a free-running swarm),
+    sim time, and the controller_node parameters ``extra`` (``--set watchdog_timeout=2``);
+    the Rep-Att keys stay in ``params``, which every controller gets whole (checked already).
     """
-    from repatt_ros.core.run_params import CONTROLLER_KEYS
     from repatt_ros.ros.node_params import check_values
-    return check_values("controller_node", {
-        "seed": params.run.seed, "lockstep": lockstep, "use_sim_time": True,
-        **{key: params.get(key) for key in CONTROLLER_KEYS}, **extra})
+    return check_values("controller_node", {"seed": params.run.seed, "lockstep": lockstep,
+                                            "use_sim_time": True, **extra})
 
 
-def start_controllers(args, values: dict, children: Children, nodes: list) -> str:
-    """Start one controller per robot with the parameters ``values``; returns the mode.
+def start_controllers(args, params, values: dict, children: Children, nodes: list) -> str:
+    """Start one controller per robot on the run's Params ``params`` and own node parameters ``values``.
 
-    ``--processes``: one ``controller_node`` process each ("processes"); ``--workers K``:
-    K ``controller_group`` processes; otherwise nodes composed in this process, appended
-    to ``nodes`` (both "composed").
+    Returns the mode.  ``--processes``: one ``controller_node`` process each ("processes");
+    ``--workers K``: K ``controller_group`` processes (both read the run's one params file,
+    written here once: :func:`repatt_ros.core.run_params.write_params_file`); otherwise nodes
+    composed in this process on ``params`` itself, appended to ``nodes`` (both "composed").
     """
     from repatt_ros.ros.wire import topics
+    robots = params.world.robots
+    if args.processes or args.workers > 0:
+        params_file = write_params_file(params, children.logdir / "params.yaml")
     if args.processes:
-        for i in range(args.robots):
+        for i in range(robots):
             argv = [sys.executable, "-m", "repatt_ros.ros.controller_node", "--ros-args",
                     "-r", f"__ns:={topics.robot_namespace(i)}", "-p", f"robot_id:={i}",
-                    "-p", f"frame_prefix:={topics.robot_frame_prefix(i)}"]
+                    "-p", f"frame_prefix:={topics.robot_frame_prefix(i)}",
+                    "-p", f"params_file:={params_file}"]
             for k, v in values.items():
                 argv += ["-p", f"{k}:={ros_arg(v)}"]
             children.start(f"robot_{i}", argv)
         return "processes"
     if args.workers > 0:
-        from repatt_ros.ros.controller_group import write_group_params
-        params_file = write_group_params(values, children.logdir / "controllers.json")
-        for g, robots in enumerate(groups(args.robots, args.workers)):
+        own = [f"{k}={ros_arg(v)}" for k, v in values.items() if k not in ("seed", "lockstep")]
+        for g, group in enumerate(groups(robots, args.workers)):
             argv = [sys.executable, "-m", "repatt_ros.ros.controller_group",
-                    "--robots", ",".join(map(str, robots)), "--params", str(params_file),
-                    "--seed", str(args.seed)]
+                    "--robots", ",".join(map(str, group)), "--params", str(params_file),
+                    "--seed", str(values["seed"])]
+            argv += [a for item in own for a in ("--set", item)]
             argv += ["--no-batch"] if getattr(args, "no_batch", False) else []
             children.start(f"group_{g}", argv)
         return "composed"
     from repatt_ros.ros.controller_group import compose
     # free-running controllers step on their own (a lockstep batch waits for every node's step)
-    nodes += compose(range(args.robots), values, batch=not getattr(args, "no_batch", False)
+    nodes += compose(range(robots), params, values, batch=not getattr(args, "no_batch", False)
                      and not getattr(args, "free_running", False))
     return "composed"

@@ -332,11 +332,11 @@ class Recorder:
                 sys.stderr.write(f"repatt-swarm: error: {exc}\n")
 
 
-def run_metadata(args, world, controllers: list[dict]) -> dict:
+def run_metadata(params, world, controllers: list[dict]) -> dict:
     """Return what a log needs to be re-run: the command, the world's and every controller's parameters.
 
-    ``params``: the run's one parameter set, every key of config/params.yaml (the world's
-    ``config_file`` is a temporary copy of it); logs written before it was added lack it.
+    ``params``: the run's one parameter set (a Params), every key of config/params.yaml,
+    recorded under ``params``; logs written before it was added lack it.
 
     ``controllers``: a list of {namespace, every parameter of config/controller_node.yaml
     (robot_id, seed, nest_x, nest_y, lockstep, virtual_walls ...), params: {section.key:
@@ -344,24 +344,26 @@ def run_metadata(args, world, controllers: list[dict]) -> dict:
     """
     from repatt_ros.ros.node_params import declared_defaults
     world_params = {name: world.get_parameter(name).value for name in declared_defaults("world_node")}
-    return {"command": " ".join(["repatt-swarm"] + list(sys.argv[1:])), "seed": args.seed,
+    return {"command": " ".join(["repatt-swarm"] + list(sys.argv[1:])), "seed": params.run.seed,
             "world": world_params, "controllers": controllers, "params": world.params.as_dict()}
 
 
-def controller_entry(i: int, values: dict) -> dict:
-    """Return the metadata entry of robot i: node parameters at top level, core keys under params."""
-    from repatt_ros.ros.node_params import CONTROLLER_KEYS, declared_defaults, node_defaults
-    defaults = declared_defaults("controller_node")
-    own = {k: v for k, v in values.items() if k not in CONTROLLER_KEYS and k != "use_sim_time"}
+def controller_entry(i: int, params, values: dict) -> dict:
+    """Return the metadata entry of robot i: node parameters at top level, core keys under params.
+
+    ``params``: the run's Params; ``values``: the controllers' own node parameters.
+    """
+    from repatt_ros.ros.node_params import CONTROLLER_KEYS, node_defaults
+    own = {k: v for k, v in values.items() if k != "use_sim_time"}
     node = {**node_defaults("controller_node"), **own, "robot_id": i}
-    core = {k: values.get(k, defaults[k]) for k in CONTROLLER_KEYS}
-    return {"namespace": f"/robot_{i}", **node, "params": core}
+    return {"namespace": f"/robot_{i}", **node, "params": {k: params.get(k) for k in CONTROLLER_KEYS}}
 
 
-def start_recorder(args, world, values: dict, composed_nodes=()):
+def start_recorder(args, params, world, values: dict, composed_nodes=()):
     """Start a recorder of every topic (``topics.record_topics``) and its node.
 
-    It writes ``args.record`` with the run's metadata; returns (Recorder, its node).  Raises
+    It writes ``args.record`` with the run's metadata (``params``: the run's Params, ``values``:
+    the controllers' own node parameters); returns (Recorder, its node).  Raises
     :class:`RecordingFailed` when the file cannot be written.  The world node's and the
     ``composed_nodes``' (controller nodes in this process) per-step messages reach it through
     their ``tap``; it subscribes to the rest, and the world waits for those subscriptions
@@ -381,10 +383,11 @@ def start_recorder(args, world, values: dict, composed_nodes=()):
     composed = [n for n in composed_nodes if hasattr(n, "tap")]
     tapped = set(world.tapped_topics()) | {t for n in composed for t in n.tapped_topics()}
     try:
-        recorder = Recorder(rec_node, args.record, record_topics(args.robots), lambda: w.time,
+        robots = params.world.robots
+        recorder = Recorder(rec_node, args.record, record_topics(robots), lambda: w.time,
                             on_failure=stop_the_world, tapped=tapped)
         recorder.metadata(RUN_METADATA, run_metadata(
-            args, world, [controller_entry(i, values) for i in range(args.robots)]))
+            params, world, [controller_entry(i, params, values) for i in range(robots)]))
     except RecordingFailed:
         rec_node.destroy_node()
         raise

@@ -62,9 +62,9 @@ def step_budget(timings, steps: int, run_wall: float) -> dict:
     return out
 
 
-def summarise(args, world_node, t90, goal, mode: str, processes: int, times: WallTimes,
+def summarise(args, params, world_node, t90, goal, mode: str, processes: int, times: WallTimes,
               timings=()) -> dict:
-    """Return the summary of a run (the ``--json`` object).
+    """Return the summary of a run (the ``--json`` object); ``params``: the run's Params.
 
     T90 (None when censored), delivered counts and series [(sim time s, delivered)], speed (real-time factor,
     messages per s, ``step_budget_ms``: :func:`step_budget` of ``timings``), the band edges (m) and time
@@ -83,9 +83,10 @@ def summarise(args, world_node, t90, goal, mode: str, processes: int, times: Wal
             "delivered_series": [list(x) for x in world_node.delivered_series],
             "band_edges": [float(e) for e in w.band_edges] if w.band_fractions() else [],
             "band_fractions": w.band_fractions(),
-            "seed": args.seed, "robots": args.robots, "variant": args.variant,
-            "distribution": args.distribution, "comm": args.comm, "queue": args.queue,
-            "world_size": args.world_size, "mode": mode, "processes": processes,
+            "seed": params.run.seed, "robots": params.world.robots, "variant": params.controller.variant,
+            "distribution": params.world.distribution, "comm": params.signal.comm,
+            "queue": params.signal.queue, "world_size": params.world.size, "mode": mode,
+            "processes": processes,
             "dropped_inputs": dropped_inputs(world_node),
             "published": dict(sorted(world_node.published.items())),
             "free_running": bool(getattr(args, "free_running", False)),
@@ -115,18 +116,18 @@ def draw_final_snapshot(world_node, path, title: str) -> None:
                  targets=w.target_xy[w.on_ground], robots=robots, radius=w.p.radius, title=title)
 
 
-def report(args, world_node, summary: dict, times: WallTimes) -> None:
+def report(args, params, world_node, summary: dict, times: WallTimes) -> None:
     """Write ``--snapshot`` and ``--summary`` where asked, then print the summary.
 
     ``--json`` one object, else one line (T90, delivered, wall time, real-time factor) and the files written.
     """
     w = world_node.world
     t90, total, mode = summary["t90"], summary["total_targets"], summary["mode"]
-    tag = f"T{round(100 * args.until_fraction)}"
+    tag = f"T{round(100 * params.run.goal_fraction)}"
     if args.snapshot:
         t = f"{tag} {t90:.1f} s" if t90 is not None else f"censored at {w.time:.0f} s"
         draw_final_snapshot(world_node, args.snapshot,
-                            f"{args.variant} (ROS 2): t = {w.time:.0f} s, "
+                            f"{params.controller.variant} (ROS 2): t = {w.time:.0f} s, "
                             f"{w.delivered}/{total} home, {t}")
     if args.summary:
         Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
@@ -136,8 +137,8 @@ def report(args, world_node, summary: dict, times: WallTimes) -> None:
         return
     t = f"{t90:.1f} s" if t90 is not None else f"censored at {w.time:.1f} s"
     rtf = summary["real_time_factor"] or 0.0
-    print(f"{args.variant} / {args.distribution}, {args.robots} robots (ROS 2 + pybullet, "
-          f"{mode}): {tag} {t}; delivered {w.delivered}/{total}; wall {times.run:.1f} s "
+    print(f"{params.controller.variant} / {params.world.distribution}, {params.world.robots} robots "
+          f"(ROS 2 + pybullet, {mode}): {tag} {t}; delivered {w.delivered}/{total}; wall {times.run:.1f} s "
           f"+ {summary['startup_s'] or 0:.1f} s start-up ({rtf:.2f}x real time)")
     for what in ("record", "summary", "snapshot"):
         if getattr(args, what):
