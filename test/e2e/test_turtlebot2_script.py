@@ -15,11 +15,13 @@ import sys
 import threading
 
 import pytest
+import yaml
 
 pytest.importorskip("rclpy")
 pytest.importorskip("pybullet")
 pytest.importorskip("mcap")
 from helpers import wait_until  # noqa: E402
+from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.tools.mcap.log import read_messages  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -78,9 +80,15 @@ def test_a_sim_run_of_given_duration_leaves_log_and_params_side_by_side(tmp_path
     assert summary["stopped"] == "--duration 3 s" and summary["params_file"] == PARAMS.name
     skipped = {s["what"] for s in summary["skipped"]}
     assert skipped == {"kobuki", "kobuki_bridge", "mic_driver_node", "ros2 bag record"}
-    # the world of the virtual walls (5 m x 3 m) plus 1 m on each side
-    world = (out / "sim_world.yaml").read_text()
-    assert "world_size: 7.0" in world and "world.arena_height=5.0" in world
+    # the world of the virtual walls (5 m x 3 m) plus 1 m on each side: its one params file
+    # (config/params.yaml layout), the only one its world_node reads (-p params_file:=)
+    world = load_params(out / "sim_world.yaml")
+    assert world.as_dict() == yaml.safe_load((out / "sim_world.yaml").read_text())   # every key
+    assert (world.world.size, world.world.arena_height, world.world.robots) == (7.0, 5.0, 1)
+    assert world.robot.speed == 0.1 and world.world.source_signal == "attraction"
+    start = [line for line in lines if line.startswith("[turtlebot2] starting world: ")]
+    assert len(start) == 1 and start[0].endswith(
+        f"-p params_file:={out / 'sim_world.yaml'} -p lockstep:=false")
     log = _read(out / "run.mcap")
     cmd = log["/robot_0/cmd_vel"]
     assert len(cmd) > 0 and len(log["/robot_0/mic/attraction"]) > 0

@@ -19,9 +19,10 @@ and goes to ``OUT/logs/<name>.log``.  The run ends on Ctrl-C (SIGINT) or SIGTERM
 ``--duration`` s of wall time counted from the robot's first command, or when a process
 exits; then every process is stopped (controller first, recorders last; SIGINT, SIGTERM
 after 5 s, SIGKILL), and ``OUT`` (default runs/turtlebot2-<UTC time>) holds the log
-(run.mcap or bag/), the parameter file, sim_world.yaml (``--sim``), summary.json and
-logs/.  Exit status: 0 after Ctrl-C, SIGTERM or ``--duration``; 1 when a process
-exited by itself (it is named); 2 for a bad command line or parameter file.
+(run.mcap or bag/), the parameter file, sim_world.yaml (``--sim``: the world's params,
+config/params.yaml layout, the one file its world_node reads), summary.json and logs/.
+Exit status: 0 after Ctrl-C, SIGTERM or ``--duration``; 1 when a process exited by
+itself (it is named); 2 for a bad command line or parameter file.
 
 DDS: ``--sim`` sets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a ``ROS_DOMAIN_ID``
 no other run here holds (``--domain-id`` picks one).  On the robot the environment
@@ -43,7 +44,7 @@ from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import config_dir, ParamError
 from repatt_ros.tools.swarm.processes import claim_loopback_domain, StopFlag
 from repatt_ros.tools.turtlebot2.plan import (controller_entry, robot_plan, SIM_MARGIN_M, sim_plan,
-                                              sim_world_values)
+                                              sim_world_params)
 from repatt_ros.tools.turtlebot2.processes import PrefixedChildren
 
 NAME = "turtlebot2"
@@ -53,6 +54,8 @@ READY_TIMEOUT_S = 120.0
 POLL_S = 0.1
 #: the line of the recorder / monitor that says the robot runs (turtlebot2_recorder)
 RUNNING = "robot_0 running"
+#: ``--sim``: the world's params file in the output folder (config/params.yaml layout)
+SIM_WORLD = "sim_world.yaml"
 
 
 def build_parser():
@@ -87,12 +90,14 @@ def _fail(msg: str, code: int = 2) -> int:
     return code
 
 
-def _controller(args, params_file: Path) -> tuple[dict, dict, dict]:
-    """Return the controller's extra -p parameters, its metadata entry and the world's parameters.
+def _controller(args, params_file: Path) -> tuple[dict, dict, object]:
+    """Return the controller's extra -p parameters, its metadata entry and (``--sim``) the world's Params.
 
     From the parameter file, ``--seed`` and ``--set`` (``--sim-set``: its deprecated alias):
     a key of config/params.yaml goes to every part that reads it (the controller, with
-    ``--sim`` the world), a key no part reads is refused; ParamError names a bad one.
+    ``--sim`` the world), a key no part reads is refused; ParamError names a bad one.  The
+    world's Params (None without ``--sim``) are checked here, once, and go to the world node
+    as one params file.
     """
     from repatt_ros.core.run_params import check_read, CONTROLLER_KEYS, split_sets
     from repatt_ros.ros.node_params import check_values, TABLES
@@ -112,7 +117,8 @@ def _controller(args, params_file: Path) -> tuple[dict, dict, dict]:
         else:
             entry[key] = value
     world = {k: v for k, v in keys.items() if k not in CONTROLLER_KEYS}
-    return extra, entry, sim_world_values(entry, entry["seed"], args.sim_margin, world)
+    return extra, entry, (sim_world_params(entry, entry["seed"], args.sim_margin, world)
+                          if args.sim else None)
 
 
 def _environment(args) -> str:
@@ -148,13 +154,14 @@ def _prepare(args):
     meta_value = {"command": " ".join(["repatt-turtlebot2", *sys.argv[1:]]), "seed": entry["seed"],
                   "controllers": [entry]}
     copy = out / params_file.name
-    if args.sim:
-        plan = sim_plan(copy, out, extra, world, meta)
-        meta_value["world"] = world
+    if args.sim:               # the world node on one params file: the world's Params
+        from repatt_ros.core.run_params import FLAG_KEYS, write_params_file
+        from repatt_ros.ros.node_params import WORLD_FLAGS
+        node = {"params_file": str(out / SIM_WORLD), "lockstep": False}
+        plan = sim_plan(copy, out, extra, node, meta)
+        meta_value["world"] = {**{name: world.get(FLAG_KEYS[name]) for name in WORLD_FLAGS}, **node}
         if not args.dry_run:
-            import yaml
-            (out / "sim_world.yaml").write_text(yaml.safe_dump(
-                {"world_node": {"ros__parameters": world}}, sort_keys=False))
+            write_params_file(world, out / SIM_WORLD)
     else:
         plan = robot_plan(copy, out, extra, not args.no_record, not args.no_kobuki, meta)
     if not args.dry_run:
@@ -242,7 +249,7 @@ def _summary(args, plan, out: Path, copy: Path, env: str, why: str, code: int,
                        for s in plan.steps if s.name in children.argv],
          "skipped": [{"what": w, "why": y} for w, y in plan.skipped]}
     if args.sim:
-        s["world"] = "sim_world.yaml"
+        s["world"] = SIM_WORLD
     if log is not None and log.suffix == ".mcap" and log.exists():
         s["messages"] = _log_counts(log)
     (out / "summary.json").write_text(json.dumps(s, indent=1) + "\n")

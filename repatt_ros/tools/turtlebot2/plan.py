@@ -6,9 +6,10 @@ On the robot (:func:`robot_plan`): the Kobuki driver (``kobuki_node``'s
 rosbag2's MCAP storage are installed; else the project's recorder writes them to
 run.mcap), the monitor and ``controller_node``, every node with the one parameter file.
 In simulation (:func:`sim_plan`): the project's recorder, ``world_node`` free-running
-in place of the robot, the bridge and the microphone (:func:`sim_world_values`: the
-arena of the controller's virtual walls plus a margin, the speaker of SPEC experiment 5,
-the controller's robot and signal parameters) and the same ``controller_node``.
+in place of the robot, the bridge and the microphone (on one params file of
+:func:`sim_world_params`: the arena of the controller's virtual walls plus a margin, the
+speaker of SPEC experiment 5, the controller's robot and signal parameters) and the same
+``controller_node``.
 
 Nothing here imports rclpy: the plan is made before any ROS process starts.
 """
@@ -177,42 +178,39 @@ def controller_entry(params_file: Path) -> dict:
     return {"namespace": NS, **node, "robot_id": ROBOT, "params": core}
 
 
-def sim_world_values(entry: dict, seed: int, margin: float = SIM_MARGIN_M,
-                     extra: dict | None = None) -> dict:
-    """Return the world node's parameters for a rehearsal of the controller ``entry``.
+def sim_world_params(entry: dict, seed: int, margin: float = SIM_MARGIN_M, extra: dict | None = None):
+    """Return the world's Params (validated here, once) for a rehearsal of the controller ``entry``.
 
     ``entry``: a :func:`controller_entry` (node parameters plus ``params``, core keys).
 
-    One robot, no targets, free-running; the arena (centred on odom's origin, where the
-    robot starts facing +x, as the driver does) covers the virtual walls' rectangle plus
+    One robot, no targets, the run seed ``seed``; the arena (centred on odom's origin, where
+    the robot starts facing +x, as the driver does) covers the virtual walls' rectangle plus
     ``margin`` m on each side, so the virtual walls, not the world's, keep the robot in;
     the static attraction speaker of config/params.yaml (world.source_x, source_y: (-1.5,
     0) m); every key of the controller's that the world reads too (robot.*, signal.*,
     controller.variant, view_range, pickup_margin, world.nest_radius:
     :data:`repatt_ros.core.run_params.WORLD_KEYS`), so that the world moves, hears and
-    grants pick-ups as the controller expects; ``extra``: world keys on top.
+    grants pick-ups as the controller expects; ``extra``: world keys on top (under the
+    robots, targets, size and seed above).  The world node reads them from one params file
+    (:func:`repatt_ros.core.run_params.write_params_file`, its ``params_file``).
     """
+    from repatt_ros.core.params import load_params
+    from repatt_ros.core.run_params import WORLD_KEYS
     core = dict(entry.get("params", {}))
     half_x = abs(entry["virtual_walls_center_x"]) + entry["virtual_walls_size_x"] / 2 + margin
     half_y = abs(entry["virtual_walls_center_y"]) + entry["virtual_walls_size_y"] / 2 + margin
-    from repatt_ros.core.run_params import WORLD_KEYS
     keys = {k: v for k, v in core.items() if k in WORLD_KEYS}      # what the world reads of them
     keys.update({"world.arena_height": 2 * half_y, "world.start_mode": "pose", "world.start_x": 0.0,
                  "world.start_y": 0.0, "world.start_heading_deg": 0.0,
                  "world.source_signal": "attraction"})
     keys.update(extra or {})
-    values = {"robots": 1, "targets": 0, "world_size": 2 * half_x, "seed": int(seed),
-              "lockstep": False, "overrides": " ".join(f"{k}={ros_arg(v)}" for k, v in keys.items())}
-    for name, key in (("variant", "controller.variant"), ("comm", "signal.comm"),
-                      ("queue", "signal.queue")):
-        if key in core:
-            values[name] = core[key]
-    return values
+    keys.update({"world.robots": 1, "world.targets": 0, "world.size": 2 * half_x, "run.seed": int(seed)})
+    return load_params(overrides=keys)
 
 
 def sim_plan(params_file: Path, out: Path, controller: dict, world: dict,
              metadata: Path | None) -> Plan:
-    """Return the processes of a rehearsal: recorder, world_node (``world``), controller_node.
+    """Return the processes of a rehearsal: recorder, world_node (``world``: its parameters), controller_node.
 
     The controller gets the parameter file as on the robot, plus ``use_sim_time`` (the
     world's ``/clock``) and the world's frame prefix ``robot_0/``.
