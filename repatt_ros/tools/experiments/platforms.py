@@ -12,10 +12,11 @@ controller node composed in it, lockstep, DDS on loopback
 (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) and a ``ROS_DOMAIN_ID`` that it claims on its
 machine (:func:`repatt_ros.tools.swarm.processes.fresh_domain_id`), ``--json``.  The run's
 parameters go over as one params file (every key of config/params.yaml with the cell's
-overrides: :func:`write_run_params`), not as a flag list.  The process runs in its own
-process group, dies with the process that started it (``PR_SET_PDEATHSIG``: a killed
-worker leaves no swarm holding a domain id) and is killed after a time limit
-(:func:`ros_time_limit`).
+overrides: :func:`write_run_params`, :func:`repatt_ros.core.run_params.write_params_file`),
+not as a flag list; repatt-swarm, the run's edge, reads and checks it (``--config``).  The
+process runs in its own process group, dies with the process that started it
+(``PR_SET_PDEATHSIG``: a killed worker leaves no swarm holding a domain id) and is killed
+after a time limit (:func:`ros_time_limit`).
 """
 from __future__ import annotations
 
@@ -30,6 +31,7 @@ import time
 
 from repatt_ros import __version__
 from repatt_ros.core.params import load_params
+from repatt_ros.core.run_params import write_params_file
 from repatt_ros.tools.experiments.definitions import band_names, config_hash
 
 #: the platforms a run may run on
@@ -48,10 +50,7 @@ def ros_time_limit(time_cap: float) -> float:
 
 def write_run_params(params, folder: Path) -> Path:
     """Write every key of ``params`` (a Params) to ``folder``/params.yaml; return the path."""
-    import yaml
-    path = Path(folder) / "params.yaml"
-    path.write_text(yaml.safe_dump(params.as_dict(), sort_keys=False))
-    return path
+    return write_params_file(params, Path(folder) / "params.yaml")
 
 
 def swarm_command(params_file: Path, seed: int) -> list[str]:
