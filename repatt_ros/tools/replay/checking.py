@@ -97,6 +97,8 @@ class RobotCheck:
         self.first: dict | None = None
         self.divergent: set[int] = set()
         self.step_times: list[float] = []
+        self.unrecorded_steps = 0    # the controller's steps before the log's first input (diagnostics)
+        self._diagnosed = False
 
     def topics(self) -> list[str]:
         return [topics.robot_topic(self.robot, t) for t in topics.INPUTS + topics.OUTPUTS]
@@ -120,6 +122,27 @@ class RobotCheck:
                 self._step(log_time_ns, msg)
             else:
                 self._apply(topic, msg)
+
+    def diagnostics(self, msg) -> None:
+        """Read the controller's step count from a ``/diagnostics`` message (DiagnosticArray).
+
+        The first status of this robot's ``controller_node`` tells how many steps the
+        controller had made by then; more than the log's odometry messages so far (beyond
+        one in flight) means it stepped on inputs the log does not hold: the recorder joined
+        late, and the steps before its first message cannot be re-run.
+        """
+        if self._diagnosed:
+            return
+        for status in getattr(msg, "status", ()):
+            if status.name != f"{self.ns}/controller_node":
+                continue
+            steps = next((kv.value for kv in status.values if kv.key == "steps"), None)
+            if steps is None or not str(steps).isdigit():
+                continue
+            self._diagnosed = True
+            missing = int(steps) - self.steps_run
+            self.unrecorded_steps = missing if missing > 1 else 0
+            return
 
     def _apply(self, topic: str, msg) -> None:
         """Hand a message of input ``topic`` to the controller as controller_node does.
@@ -174,7 +197,8 @@ class RobotCheck:
         steps = min((self.compared[t] for t in self.logged), default=0)
         return {"namespace": self.ns, "steps": steps, "match": self.first is None,
                 "first_divergence": self.first, "divergent_steps": len(self.divergent),
-                "unverified_steps": self.steps_run - steps, "lockstep": self.lockstep}
+                "unverified_steps": self.steps_run - steps, "lockstep": self.lockstep,
+                "unrecorded_steps": self.unrecorded_steps}
 
 
 def _flatten(d: dict, prefix: str = "") -> dict:
@@ -226,10 +250,13 @@ def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | N
     instead of the log's metadata (:func:`controllers_from_params_file`).
 
     Only the checked robots' input and output topics are read.  Returns ``{"robots": {"<i>":
-    {steps, match, first_divergence, ...}}, "match": bool, "truncated": bool, "damaged":
+    {steps, match, first_divergence, unrecorded_steps, ...}}, "match": bool, "truncated": bool, "damaged":
     [{start_s, end_s, offset, reason}], "checked_until_s": None or s}``; ``first_divergence``
     is None or ``{step, time_s, topic, expected, recorded}`` (``expected`` None: a recorded
-    decision of a step whose inputs are not in the log).  A damaged chunk (CRC, decompression)
+    decision of a step whose inputs are not in the log).  ``unrecorded_steps``: for a
+    free-running controller, the steps it made before the log's first input, from its
+    ``/diagnostics`` step count (0 when the log holds them all): the recorder joined late
+    and no check from the start can match.  A damaged chunk (CRC, decompression)
     ends the check at its start (``checked_until_s``): what follows a gap cannot be paired with
     what precedes it, so it is never compared as data.
     """
@@ -252,8 +279,14 @@ def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | N
     for r, c in checks.items():
         for t in topics.INPUTS + topics.OUTPUTS:
             route[topics.robot_topic(r, t)] = (c, t)
+    free = [c for c in checks.values() if not c.lockstep]
     with open_reader(path) as log:
-        for topic, t, msg in log.messages(list(route), decode=True, until_damage=True):
+        wanted_topics = list(route) + ([topics.DIAGNOSTICS_TOPIC] if free else [])
+        for topic, t, msg in log.messages(wanted_topics, decode=True, until_damage=True):
+            if topic == topics.DIAGNOSTICS_TOPIC:
+                for c in free:
+                    c.diagnostics(msg)
+                continue
             c, rel = route[topic]
             c.feed(rel, t, msg)
         cut = log.damage_cut()

@@ -138,6 +138,10 @@ def _check(args) -> int:
                 print(f"{ns}: diverges at step {d['step']} ({when}) on {d['topic']}: expected "
                       f"{json.dumps(d['expected'])}, recorded {json.dumps(d['recorded'])}; "
                       f"{res['divergent_steps']} of {res['steps']} steps differ{extra}")
+                if res.get("unrecorded_steps"):
+                    print(f"{ns}: the log lacks the controller's first {res['unrecorded_steps']} "
+                          "steps (its /diagnostics step count is ahead of the log's odometry): the "
+                          "recorder joined late, so the run cannot be re-executed from its start")
         if r["truncated"]:
             print("(truncated log: only the recovered part was checked)")
         for d in r["damaged"]:
