@@ -17,7 +17,7 @@ import json
 from pathlib import Path
 import sys
 
-from repatt_ros.common.cli import OneLineParser
+from repatt_ros.common.cli import OneLineParser, quiet_closed_stdout
 from repatt_ros.core.params import ParamError
 from repatt_ros.core.run_params import add_flags, run_params, split_sets
 
@@ -68,6 +68,7 @@ def summary_text(res) -> str:
     ])
 
 
+@quiet_closed_stdout
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:

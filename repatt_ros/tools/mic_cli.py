@@ -17,10 +17,9 @@ import argparse
 import csv
 import json
 import math
-import os
 import sys
 
-from repatt_ros.common.cli import OneLineParser
+from repatt_ros.common.cli import OneLineParser, quiet_closed_stdout
 from repatt_ros.core import mic_analysis as ma
 
 
@@ -116,13 +115,10 @@ def analyse(args, out=None) -> int:
     return 0
 
 
+@quiet_closed_stdout
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    try:
-        return analyse(args)   # the only subcommand (argparse requires one)
-    except BrokenPipeError:    # e.g. piped into head: stop quietly
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+    return analyse(args)   # the only subcommand (argparse requires one)
 
 
 if __name__ == "__main__":

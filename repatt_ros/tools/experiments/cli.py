@@ -29,7 +29,7 @@ import shlex
 import sys
 import time
 
-from repatt_ros.common.cli import OneLineParser
+from repatt_ros.common.cli import OneLineParser, quiet_closed_stdout, stdout_closed
 from repatt_ros.core.params import ParamError
 from repatt_ros.tools.experiments.definitions import ALIASES, available, experiments_dir, load_experiment
 from repatt_ros.tools.experiments.platforms import RunFailed
@@ -175,6 +175,7 @@ def _reproduce(args) -> int:
     return 0
 
 
+@quiet_closed_stdout
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -263,6 +264,8 @@ def main(argv=None) -> int:
                 print(p)
             return 0
     except (ParamError, ValueError, OSError) as exc:
+        if stdout_closed(exc):
+            raise                       # `| head`: quiet_closed_stdout ends the command
         sys.stderr.write(f"repatt-experiments: error: {exc}\n")
         return 2
     except RunFailed as exc:

@@ -26,7 +26,7 @@ import os
 import sys
 import warnings
 
-from repatt_ros.common.cli import OneLineParser
+from repatt_ros.common.cli import OneLineParser, quiet_closed_stdout, stdout_closed
 from repatt_ros.core.params import ParamError, parse_override
 from repatt_ros.tools.mcap.log import DamagedLog, TruncatedLog
 from repatt_ros.tools.mcap.reading import damage_warnings
@@ -186,6 +186,7 @@ def _name_damage(path) -> None:
         damage_warnings(log, stacklevel=2)
 
 
+@quiet_closed_stdout
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -206,6 +207,8 @@ def main(argv=None) -> int:
             sys.stderr.write(f"{PROG}: error: {exc}\n")
             return 2
         except OSError as exc:
+            if stdout_closed(exc):
+                raise                   # `| head`: quiet_closed_stdout ends the command
             sys.stderr.write(f"{PROG}: error: {exc.strerror or exc}"
                              f"{': ' + str(exc.filename) if exc.filename else ''}\n")
             return 2

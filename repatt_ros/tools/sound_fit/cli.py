@@ -32,7 +32,7 @@ import shlex
 import sys
 import warnings
 
-from repatt_ros.common.cli import OneLineParser
+from repatt_ros.common.cli import OneLineParser, quiet_closed_stdout, stdout_closed
 from repatt_ros.core.params import load_params, ParamError
 from repatt_ros.tools.sound_fit import fit as sf
 PROG = "repatt-fit-sound"
@@ -143,6 +143,7 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
     sys.stderr.write(f"{PROG}: warning: {' '.join(str(message).split())}\n")
 
 
+@quiet_closed_stdout
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
@@ -171,6 +172,8 @@ def _main(args, argv) -> int:
         sys.stderr.write(f"{PROG}: error: {exc}\n")
         return 2
     except OSError as exc:
+        if stdout_closed(exc):
+            raise                       # `| head`: quiet_closed_stdout ends the command
         sys.stderr.write(f"{PROG}: error: {exc.filename or ''}: {exc.strerror or exc}\n")
         return 2
     return 0
