@@ -3,6 +3,7 @@ import csv
 import os
 from pathlib import Path
 import signal
+import socket
 import subprocess
 import sys
 
@@ -11,10 +12,11 @@ import pytest
 from helpers import wait_until
 
 from repatt_ros.core.params import ParamError
+from repatt_ros.tools.experiments import cli as experiments_cli
 from repatt_ros.tools.experiments.definitions import available, load_experiment, run_seed
 from repatt_ros.tools.experiments.platforms import run_engine
-from repatt_ros.tools.experiments.runner import (columns_for, KILL_AFTER_ROWS_ENV, ResultsTable,
-                                                 run_experiment)
+from repatt_ros.tools.experiments.runner import (columns_for, DASK_CONNECT_TIMEOUT, KILL_AFTER_ROWS_ENV,
+                                                 ResultsTable, run_experiment)
 
 TINY = Path(__file__).parent / "data" / "tiny_experiment.yaml"
 
@@ -145,6 +147,54 @@ def test_dask_path_gives_the_same_rows(tmp_path):
     assert s["runs_done_now"] == 4
     srt = lambda rs: sorted((key(x) for x in rs), key=lambda x: x["cell"])  # noqa: E731
     assert srt(read(tmp_path / "dask" / "results.csv")) == srt(read(tmp_path / "local" / "results.csv"))
+
+
+def free_port() -> int:
+    """Return a loopback TCP port where nothing listens (bound once, closed)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def client_timeouts(monkeypatch):
+    """Record the ``timeout`` of every ``distributed.Client(...)`` of the test (the real one is made)."""
+    distributed = pytest.importorskip("distributed")
+    real, seen = distributed.Client, []
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs.get("timeout"))
+        return real(*args, **kwargs)
+    monkeypatch.setattr(distributed, "Client", spy)
+    return seen
+
+
+def test_an_unreachable_dask_scheduler_is_one_line_after_a_short_timeout(tmp_path, capsys, client_timeouts):
+    address = f"tcp://127.0.0.1:{free_port()}"
+    rc = experiments_cli.main(["run", str(TINY), "--reps", "1", "--out", str(tmp_path / "out"),
+                               "--dask", address, "--dask-timeout", "0.5"])
+    err = capsys.readouterr().err
+    assert rc == 2 and client_timeouts == [0.5]
+    assert err == (f"repatt-experiments: error: no Dask scheduler answered at {address} within 0.5 s; "
+                   "is it running? (--dask-timeout S waits longer)\n")
+    assert not (tmp_path / "out" / "run_meta.json").exists()     # no session of a run that never ran
+
+
+def test_the_default_dask_timeout_is_short(tmp_path, capsys, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    seen = []
+
+    def refused(address, timeout=None, **kwargs):     # as distributed's Client does, without the wait
+        seen.append(timeout)
+        raise OSError(f"Timed out trying to connect to {address} after {timeout} s")
+    monkeypatch.setattr(distributed, "Client", refused)
+    address = f"tcp://127.0.0.1:{free_port()}"
+    rc = experiments_cli.main(["run", str(TINY), "--reps", "1", "--out", str(tmp_path / "out"),
+                               "--dask", address])
+    assert rc == 2 and seen == [DASK_CONNECT_TIMEOUT] and DASK_CONNECT_TIMEOUT == 5.0   # not 30 s
+    assert f"at {address} within 5 s;" in capsys.readouterr().err
+    run = experiments_cli.build_parser()._subparsers._group_actions[0].choices["run"]
+    assert "(default 5)" in " ".join(run.format_help().split())                      # the help says so
 
 
 def test_common_seeds_make_inert_choices_identical(tmp_path):

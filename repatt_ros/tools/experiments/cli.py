@@ -47,6 +47,8 @@ def build_parser():
     run.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
     run.add_argument("--out", help="results folder (default reports/NAME)")
     run.add_argument("--dask", metavar="ADDRESS", help="scheduler of an existing Dask cluster")
+    run.add_argument("--dask-timeout", type=float, metavar="S",
+                     help="s the Dask scheduler has to answer the connection (default 5)")
     run.add_argument("--run-timeout", type=float, metavar="S",
                      help="wall seconds a ROS run may take before it is killed "
                           "(default max(600, 2 x the time cap))")
@@ -212,10 +214,12 @@ def main(argv=None) -> int:
                 raise ParamError("--workers must be >= 1")
             if args.run_timeout is not None and args.run_timeout <= 0:
                 raise ParamError("--run-timeout must be > 0")
+            if args.dask_timeout is not None and not args.dask_timeout > 0:
+                raise ParamError("--dask-timeout must be > 0")
             from repatt_ros.tools.experiments.runner import run_experiment  # lazy: start-up (runner: 20 ms)
             summary = run_experiment(exp, out, reps=args.reps, workers=args.workers,
                                      dask_address=args.dask, progress=not args.json,
-                                     time_limit=args.run_timeout,
+                                     time_limit=args.run_timeout, dask_timeout=args.dask_timeout,
                                      command=None if argv is None
                                      else " ".join(["repatt-experiments", *argv]))
             if args.json:

@@ -9,7 +9,9 @@ of every session of the sweep.
 
 Runs go to local worker processes (``concurrent.futures``, spawn) or, with
 ``dask_address``, to an existing Dask distributed cluster (refused when a worker's code is
-at another commit: :func:`check_workers`); both call
+at another commit: :func:`check_workers`; a scheduler that does not answer within
+``dask_timeout``, :data:`DASK_CONNECT_TIMEOUT` s by default, is one clear error and no
+session is recorded: :func:`connect_dask`); both call
 :func:`repatt_ros.tools.experiments.platforms.run_on`, so the rows are the same.  A run runs on
 the fast engine (:func:`platforms.run_engine`) or on the ROS 2 stack (one ``repatt-swarm``:
 :func:`repatt_ros.tools.experiments.platforms.run_ros`), as its cell's platform says; the row
@@ -57,6 +59,8 @@ _ROOT = Path(__file__).resolve().parents[3]   # repatt_ros/tools/experiments/run
 #: (SIGKILL, as a crash or an out-of-memory kill would) right after its N-th row of
 #: the session is on disk, so a test of resumption does not race a fast sweep.
 KILL_AFTER_ROWS_ENV = "REPATT_FAULT_KILL_AFTER_ROWS"
+#: s a Dask scheduler has to answer the client's connection (distributed's own default is 30 s)
+DASK_CONNECT_TIMEOUT = 5.0
 
 
 def git_state(root=None) -> dict:
@@ -285,32 +289,42 @@ def check_workers(client, expected: dict) -> None:
                          f"{where}; start them from the same commit")
 
 
-def _run_dask(todo, client, dask_address, time_limit, record, state):
+def connect_dask(address: str, timeout: float = DASK_CONNECT_TIMEOUT):
+    """Return a Dask client of the scheduler at ``address``; OSError naming it after ``timeout`` s.
+
+    Nothing listening, a host that does not answer and a name that does not resolve are
+    the same one-line error (distributed's own waits 30 s and names no remedy).
+    """
     from distributed import Client  # lazy: optional dependency (dask distributed)
-    from distributed import as_completed as dask_completed
-    own = client is None
-    client = client or Client(dask_address)
     try:
-        check_workers(client, state)
-        futs = {client.submit(run_on, where, ov, seed, time_limit, pure=False): (cell, rep)
-                for cell, rep, seed, ov, where in todo}
-        for fut in dask_completed(list(futs)):
-            cell, rep = futs[fut]
-            record(cell, rep, fut.result())
-    finally:
-        if own:
-            client.close()
+        return Client(address, timeout=timeout)
+    except (OSError, TimeoutError):
+        raise OSError(f"no Dask scheduler answered at {address} within {timeout:g} s; is it running? "
+                      "(--dask-timeout S waits longer)") from None
+
+
+def _run_dask(todo, client, time_limit, record, state):
+    from distributed import as_completed as dask_completed  # lazy: optional dependency (dask distributed)
+    check_workers(client, state)
+    futs = {client.submit(run_on, where, ov, seed, time_limit, pure=False): (cell, rep)
+            for cell, rep, seed, ov, where in todo}
+    for fut in dask_completed(list(futs)):
+        cell, rep = futs[fut]
+        record(cell, rep, fut.result())
 
 
 def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, workers: int | None = None,
                    dask_address: str | None = None, progress: bool = True, client=None,
-                   time_limit: float | None = None, command: str | None = None) -> dict:
+                   time_limit: float | None = None, command: str | None = None,
+                   dask_timeout: float | None = None) -> dict:
     """Run every pending run of ``exp``; returns a summary dict.
 
     ``workers``: local processes (default :func:`default_workers`); ``dask_address`` or
-    ``client``: a Dask cluster instead; ``time_limit``: wall seconds a ROS run may take
-    (default :func:`repatt_ros.tools.experiments.platforms.ros_time_limit`); ``command``: the
-    command line recorded in the session (default ``repatt-experiments`` and ``sys.argv``).
+    ``client``: a Dask cluster instead (``dask_timeout``: s the scheduler at ``dask_address``
+    has to answer, default :data:`DASK_CONNECT_TIMEOUT`: :func:`connect_dask`);
+    ``time_limit``: wall seconds a ROS run may take (default
+    :func:`repatt_ros.tools.experiments.platforms.ros_time_limit`); ``command``: the command line
+    recorded in the session (default ``repatt-experiments`` and ``sys.argv``).
     The session records the commit and tree state taken at its start, as its rows do.
     """
     out_dir = Path(out_dir)
@@ -319,6 +333,9 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
     todo = pending_runs(exp, table, reps)
     total = len(todo) + len(table.rows)
     t0 = time.perf_counter()
+    own_client = None
+    if todo and dask_address and client is None:    # before the session: a failed connection runs nothing
+        client = own_client = connect_dask(dask_address, dask_timeout or DASK_CONNECT_TIMEOUT)
     bar = None
     if progress and todo:
         bar = tqdm(total=len(todo), unit="run", desc=exp.name, file=sys.stderr, smoothing=0.05)
@@ -341,8 +358,8 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
     try:
         if not todo:
             pass
-        elif dask_address or client is not None:
-            _run_dask(todo, client, dask_address, time_limit, record, state)
+        elif client is not None:
+            _run_dask(todo, client, time_limit, record, state)
         else:
             for where in platforms:             # the engine's (fast) runs first
                 _run_local([t for t in todo if t[4] == where], workers or default_workers(where), where,
@@ -351,6 +368,8 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
     finally:
         if bar is not None:
             bar.close()
+        if own_client is not None:
+            own_client.close()
         wall = time.perf_counter() - t0
         _update_meta(out_dir, exp, wall, finished, workers, dask_address, platforms, state, command)
     return {"experiment": exp.name, "runs_total": total, "runs_done_now": finished,
