@@ -11,8 +11,8 @@ from repatt_ros.tools.experiments import cli
 from repatt_ros.tools.experiments.reproduction.checks import (
     Check, claim_verdict, evaluate, holm_outcomes, one_sided, part_verdict, value_outcome)
 from repatt_ros.tools.experiments.reproduction.conditions import conditions
-from repatt_ros.tools.experiments.reproduction.report import (load_tables, README_BEGIN, readme_block,
-                                                              README_END, write_reproduction)
+from repatt_ros.tools.experiments.reproduction.report import (load_claims, load_tables, README_BEGIN,
+                                                              readme_block, README_END, write_reproduction)
 from repatt_ros.tools.experiments.stats.summary import (
     bootstrap_ratio_of_ratios, ratio_ci, ratio_of_ratios, restricted_mean, welch_test)
 
@@ -278,3 +278,31 @@ def test_cli_reproduce_writes_report_and_readme(tmp_path):
     text = readme.read_text()
     assert text.startswith("intro\n") and text.endswith("\n\nrest\n") and "STALE BLOCK" not in text
     assert "- **C1** (exp 1)" in text
+
+
+def test_cli_reproduce_says_what_it_is_doing_on_stderr_unless_quiet(tmp_path, capsys):
+    write_table(tmp_path / "reports" / "exp1_idealised",
+                rows_of({("uniform", v): [100.0, 102.0, 98.0] for v in ("rep_att", "random_walk")}))
+    out = tmp_path / "out" / "REPRODUCTION.md"
+    args = ["reproduce", "--reports", str(tmp_path / "reports"), "--out", str(out), "--readme", ""]
+    assert cli.main(args) == 0
+    cap = capsys.readouterr()
+    steps = [line.strip() for line in cap.err.splitlines() if line.startswith("  ")]
+    claims = list(load_claims())
+    assert steps == [
+        "loading the statistics and the plots (scipy, matplotlib)",
+        f"reading the tables under {tmp_path / 'reports'}/",
+        f"evaluating the claims ({', '.join(claims)})",
+        "checking the evidence (the facts of config/claims.yaml) against the numbers",
+        f"drawing the figures into {out.parent / 'reproduction'}/",
+        *[f"re-evaluating {c} under the robustness and sensitivity conditions ({k}/{len(claims)})"
+          for k, c in enumerate(claims, 1)],
+        f"writing {out}"]
+    written = cap.out.splitlines()                       # stdout: only the files written
+    assert written[0] == str(out) and all(Path(p).is_file() for p in written)
+
+    assert cli.main(args + ["--quiet"]) == 0
+    cap = capsys.readouterr()
+    assert cap.out.splitlines() == written
+    assert all(line.startswith("repatt-experiments reproduce: evidence contradicted: ")
+               for line in cap.err.splitlines())         # the findings stay, the progress goes

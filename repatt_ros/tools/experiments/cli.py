@@ -8,7 +8,7 @@
     repatt-experiments report exp5_source_localisation --platform ros --out reports/exp5_ros \
         --beside reports/exp5_source_localisation
     repatt-experiments command exp1_idealised --cell 'distribution=uniform|algorithm=rep_att' --rep 3
-    repatt-experiments reproduce [--reports DIR] [--out FILE] [--readme README.md]
+    repatt-experiments reproduce [--reports DIR] [--out FILE] [--readme README.md] [--quiet]
 
 ``run`` appends to DIR/results.csv (default reports/NAME; reports/NAME_ros for
 ``--platform ros`` on a definition that runs on the engine) and resumes where an earlier
@@ -17,7 +17,9 @@ platform axis), or on ``--platform``'s; ``plan`` prints the runs, the expected s
 time and a wall-time estimate for this machine from short calibration runs; ``command``
 prints the ``repatt-sim`` line that recomputes one
 row exactly; ``reproduce`` writes reports/REPRODUCTION.md (the paper's claims C1 ... C8,
-verdicts and evidence, from the committed tables) and the README's generated verdicts.
+verdicts and evidence, from the committed tables) and the README's generated verdicts,
+saying on stderr what it is doing while it works (not with ``--quiet``).  Every verb that
+writes files prints their paths on stdout.
 """
 from __future__ import annotations
 
@@ -73,6 +75,8 @@ def build_parser():
     repro.add_argument("--readme", default="README.md",
                        help="README whose generated verdicts block is updated "
                             "(default README.md; '' for none)")
+    repro.add_argument("--quiet", action="store_true",
+                       help="no progress lines on stderr (what it is doing, while it works)")
     cmd = sub.add_parser("command", help="the repatt-sim (or, for a ROS run, repatt-swarm) command "
                                          "recomputing one row")
     cmd.add_argument("name")
@@ -159,10 +163,17 @@ def _plan(args, exp, out: Path) -> int:
 
 
 def _reproduce(args) -> int:
-    """Run the ``reproduce`` verb: write the report and its figures, update the README's block."""
+    """Run the ``reproduce`` verb: write the report and its figures, update the README's block.
+
+    Progress (a line on stderr as each step of about 2 s at most starts) unless ``--quiet``;
+    stdout names the files written.
+    """
+    say = None if args.quiet else (lambda line: print(f"  {line}", file=sys.stderr, flush=True))
+    if say:
+        say("loading the statistics and the plots (scipy, matplotlib)")
     from repatt_ros.tools.experiments.reproduction.report import (  # lazy: start-up (scipy, matplotlib)
         readme_block, update_readme, write_reproduction)
-    written, results = write_reproduction(args.reports, args.out)
+    written, results = write_reproduction(args.reports, args.out, progress=say)
     for p in written:
         print(p)
     for r in results:
