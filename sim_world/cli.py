@@ -55,6 +55,12 @@ def _parse_times(text):
     return times
 
 
+def progress_percent(sim_time: float, time_cap: float, delivered: int, goal: int) -> float:
+    """Return how far a run is (%): the nearer of its two ends, the time cap and the goal count (T90)."""
+    fractions = [sim_time / time_cap if time_cap > 0 else 0.0, delivered / goal if goal > 0 else 0.0]
+    return 100.0 * min(1.0, max(fractions))
+
+
 def summary_text(res) -> str:
     t90 = f"{res.t90:.1f} s" if res.t90 is not None else f"censored at {res.sim_time:.0f} s"
     rtf = res.sim_time / res.wall_time if res.wall_time > 0 else float("inf")
@@ -84,13 +90,15 @@ def main(argv=None) -> int:
     bar = None
     if not args.json:
         from tqdm import tqdm  # lazy: start-up, --help and --json skip tqdm (15 ms)
-        bar = tqdm(total=params.run.time_cap, unit="sim s", desc="simulating", file=sys.stderr,
-                   bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}{postfix}]")
+        bar = tqdm(total=100.0, desc="simulating", file=sys.stderr,
+                   bar_format="{l_bar}{bar}| [{elapsed}<{remaining}{postfix}]")
 
     def progress(s):
         if bar is not None:
-            bar.update(s.time - bar.n)
-            bar.set_postfix_str(f"delivered {s.delivered}/{s.total}")
+            bar.update(progress_percent(s.time, params.run.time_cap, s.delivered, s.goal) - bar.n)
+            goal = f" (goal {s.goal})" if s.goal <= s.total else ""
+            bar.set_postfix_str(f"{s.time:.0f}/{params.run.time_cap:.0f} sim s, "
+                                f"delivered {s.delivered}/{s.total}{goal}", refresh=False)
         for t in times:
             if abs(s.time - t) < 0.5 * s.core.dt:
                 from sim_world.snapshots import draw_snapshot  # lazy: start-up (numba), --snapshots only
@@ -106,6 +114,7 @@ def main(argv=None) -> int:
         sys.stderr.write(f"repatt-sim: interrupted at {sim.time:.1f} s simulated\n")
         return 130
     if bar is not None:
+        bar.update(100.0 - bar.n)       # the run is over: at the cap or at the goal (T90)
         bar.close()
     if args.json:
         print(json.dumps(res.to_json()))

@@ -48,6 +48,25 @@ def test_readable_summary_and_snapshots(tmp_path, capsys):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_the_progress_bar_ends_at_100_percent_when_the_goal_ends_the_run_early(capsys):
+    assert cli.main(["--robots", "6", "--targets", "30", "--world-size", "20", "--seed", "1",
+                     "--time-cap", "3000"]) == 0
+    cap = capsys.readouterr()
+    simulated = float(cap.out.split(" s simulated")[0].rsplit(" in ", 1)[1])
+    assert "censored" not in cap.out and simulated < 0.5 * 3000      # the goal ended it, long before the cap
+    states = [part.strip() for part in cap.err.replace("\n", "\r").split("\r") if part.strip()]
+    assert states[-1].startswith("simulating: 100%|")
+    assert f"{simulated:.0f}/3000 sim s, delivered 27/30 (goal 27)" in states[-1]
+
+
+def test_progress_is_the_nearer_of_the_time_cap_and_the_goal():
+    assert cli.progress_percent(10.0, 100.0, 0, 27) == pytest.approx(10.0)
+    assert cli.progress_percent(10.0, 1000.0, 9, 27) == pytest.approx(100.0 / 3)      # a third delivered
+    assert cli.progress_percent(100.0, 100.0, 3, 27) == 100.0                         # at the cap
+    assert cli.progress_percent(50.0, 3000.0, 28, 27) == 100.0                        # past the goal
+    assert cli.progress_percent(50.0, 100.0, 0, 0) == 50.0                            # no goal
+
+
 def test_set_and_flag_conflict_is_refused(capsys):
     assert cli.main(["--queue", "5", "--set", "signal.queue=6", "--json"]) == 2
     assert "given twice" in capsys.readouterr().err
