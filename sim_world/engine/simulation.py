@@ -167,8 +167,3 @@ class Simulation:
         robot_time = self.steps * self.core.dt * len(w.px)
         return {"band_edges": [float(e) for e in w.band_edges],
                 "band_fractions": band_fractions(w.band_time, robot_time)}
-
-
-def run_simulation(params: Params, seed: int | None = None) -> RunResult:
-    """One run, no progress output."""
-    return Simulation(params, seed).run()
