@@ -3,8 +3,9 @@
 For each folder of ``reports/`` with a ``results.csv``, the report is written again from the
 committed table into a copy of the folder, with the command that made it
 (:data:`COMMANDS`, else ``report NAME``), and its ``REPORT.md`` (the "report written" date
-aside) and ``cell_stats.csv`` must equal the committed ones.  A report older than its code
-fails here, naming the command that rewrites it.
+aside) and ``cell_stats.csv`` must equal the committed ones, and stdout names the files it
+wrote, nothing else.  A report older than its code fails here, naming the command that
+rewrites it.
 """
 from __future__ import annotations
 
@@ -39,7 +40,11 @@ def test_the_committed_report_is_what_the_code_writes(tmp_path, name, capsys, mo
     copy = tmp_path / name
     shutil.copytree(REPORTS / name, copy)
     args = COMMANDS.get(name, [name])
-    assert cli.main(["report", *args, "--out", str(copy)]) == 0, capsys.readouterr().err
+    code = cli.main(["report", *args, "--out", str(copy)])
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    written = cap.out.splitlines()                      # stdout names every file written, nothing else
+    assert str(copy / "REPORT.md") in written and all(Path(p).is_file() for p in written), cap.out
     how = f"rerun `repatt-experiments report {' '.join(args)}` (with --out reports/{name}) and commit"
     committed = (REPORTS / name / "REPORT.md").read_text()
     assert _dated((copy / "REPORT.md").read_text()) == _dated(committed), f"reports/{name}: stale; {how}"

@@ -87,6 +87,7 @@ def test_cli_recovers_synthesized_parameters(truth, seed, tmp_path, capsys):
     assert {"a0", "alpha", "ae", "a0_se", "alpha_se", "ae_se", "noise_ratio", "n_points",
             "n_runs", "segments"} <= set(res)
     assert res["n_points"] == 30005 and res["n_runs"] == 5 and res["segments"] == 75
+    assert res["written"] == [str(yml), str(png)]                # what it wrote, named
     _check_recovered(res, truth)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20000
 
@@ -112,6 +113,10 @@ def test_text_summary_and_error_modes(tmp_path, capsys):
     sf.write_csv(sf.synthesize(**PAPER, runs=2, seed=3), data)
     rc, out, _ = _run([data], capsys)
     assert rc == 0 and out.startswith("A0    = 1") and "alpha = 0.11" in out and "noise ratio" in out
+    assert "wrote" not in out
+    yml = tmp_path / "sound.yaml"
+    rc, out, _ = _run([data, "--out", yml], capsys)
+    assert rc == 0 and out.endswith(f"\nwrote {yml} (the fitted model, a partial params file)\n")
     rc, out, _ = _run([data, "--json", "--errors", "ols"], capsys)
     ols = json.loads(out)
     robust = sf.summary(sf.fit(sf.load_csv(data)), sf.noise_ratio(sf.load_csv(data)))

@@ -137,7 +137,8 @@ def _current(exp, path: Path) -> list[dict]:
     with open(path, newline="") as f:
         rows, stale = current_rows(exp, list(csv.DictReader(f)))
     if stale:
-        print(f"  {path}: {stale} rows of another version of the definition or platform are ignored")
+        print(f"  {path}: {stale} rows of another version of the definition or platform are ignored",
+              file=sys.stderr)                  # stdout names the files written, nothing else
     if not rows:
         raise ParamError(f"no results of the current definition in {path}")
     return rows

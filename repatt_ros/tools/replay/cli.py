@@ -158,10 +158,22 @@ def _check(args) -> int:
 def _render(args) -> int:
     r = render(args.log, args.out, fps=args.fps, every=args.every, dpi=args.dpi, progress=True)
     if args.json:
-        print(json.dumps({k: v for k, v in r.items() if k != "files"}))
+        print(json.dumps(r))
     else:
-        print(f"{r['out']}: {r['frames']} frames ({r['kind']})")
+        print(written_text(r))
     return 0
+
+
+def written_text(r: dict) -> str:
+    """Return the line naming what ``render`` wrote: the video, or the folder and its first and last PNG."""
+    files = r["files"]
+    if not files:
+        return f"{r['out']}: no frame drawn, nothing written"
+    if r["kind"] != "dir":
+        return f"wrote {files[0]} ({r['frames']} frames, {r['kind']})"
+    names = [os.path.basename(f) for f in (files[0], files[-1])]
+    span = names[0] if len(files) == 1 else f"{names[0]} ... {names[1]}"
+    return f"wrote {len(files)} PNG frames into {os.path.join(r['out'], '')}: {span}"
 
 
 def _play(args) -> int:

@@ -166,7 +166,8 @@ def render(path, out, fps: float = 10.0, every: float = 1.0, dpi: int = 110,
            progress: bool = True) -> dict:
     """Draw the run frame by frame into ``out`` (a .mp4, a .gif or a folder of PNGs).
 
-    Returns ``{"out", "kind", "frames", "files"}`` (files: the PNGs of a folder).
+    Returns ``{"out", "kind", "frames", "files"}`` (files: every file written, the PNGs of a
+    folder or the video; none when no frame was drawn).
     """
     import matplotlib  # lazy: start-up, matplotlib only for the render verb (0.25 s)
     matplotlib.use("Agg")
@@ -229,4 +230,6 @@ def render(path, out, fps: float = 10.0, every: float = 1.0, dpi: int = 110,
     if kind == "gif" and images:
         images[0].save(out, save_all=True, append_images=images[1:],
                        duration=max(1, int(round(1000.0 / fps))), loop=0)
+    if kind != "dir" and n:
+        files = [str(out)]
     return {"out": str(out), "kind": kind, "frames": n, "files": files}

@@ -167,7 +167,12 @@ def _main(args, argv) -> int:
         if args.plot:
             sf.plot(log, result, noise, args.plot)
         out = sf.summary(result, noise)
-        print(json.dumps(out) if args.json else _text(out))
+        written = {str(f): what for f, what in ((args.out, "the fitted model, a partial params file"),
+                                                (args.plot, "the plot")) if f}
+        if args.json:
+            print(json.dumps({**out, "written": list(written)}))
+        else:
+            print("\n".join([_text(out)] + [f"wrote {f} ({what})" for f, what in written.items()]))
     except (sf.SoundFitError, ParamError) as exc:
         sys.stderr.write(f"{PROG}: error: {exc}\n")
         return 2
