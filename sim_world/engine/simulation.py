@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from repatt_ros.core import compile_notice
 from repatt_ros.core.params import Params
 from repatt_ros.core.policy import make_command, make_controller_state, make_observation
 from sim_world.engine import kernels as engine
@@ -82,6 +83,8 @@ class Simulation:
         self.goal = goal if goal is not None else self.total + 1
         self.cap_steps = int(round(params.run.time_cap / self.core.dt))
         self.wall_time = 0.0
+        compile_notice.announce("engine", "the engine's kernels", "20 s here, a minute or more on a "
+                                "loaded machine")
         t0 = time.perf_counter()  # compile (or load from cache) before any step is timed
         engine.advance(self.world, self.state, self.obs, self.cmd, self.core, self.rng, 0, self.goal)
         self.compile_time = time.perf_counter() - t0
