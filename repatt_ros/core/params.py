@@ -357,6 +357,18 @@ def _parse_yaml(text: str):
     return copy.deepcopy(_parsed_yaml(text))
 
 
+def yaml_error_line(exc: yaml.YAMLError) -> str:
+    """Return a YAML error as one line: where (1-based line, column), what, and the construct it is in."""
+    def at(mark):
+        return f"line {mark.line + 1}, column {mark.column + 1}"
+    mark, problem = getattr(exc, "problem_mark", None), getattr(exc, "problem", None)
+    if mark is None or not problem:
+        return " ".join(str(exc).split())
+    context, cmark = getattr(exc, "context", None), getattr(exc, "context_mark", None)
+    inside = f" ({context} at {at(cmark)})" if context and cmark is not None else ""
+    return " ".join(f"{at(mark)}: {problem}{inside}".split())
+
+
 def _read_yaml(path: Path) -> dict:
     try:
         text = Path(path).read_text()
@@ -365,7 +377,7 @@ def _read_yaml(path: Path) -> dict:
     try:
         data = _parse_yaml(text)
     except yaml.YAMLError as exc:
-        raise ParamError(f"config file {path} is not valid YAML: {exc}") from None
+        raise ParamError(f"config file {path} is not valid YAML: {yaml_error_line(exc)}") from None
     if data is None:
         return {}
     if not isinstance(data, dict):

@@ -2,8 +2,10 @@
 import math
 
 import pytest
+import yaml
 
-from repatt_ros.core.params import load_params, ParamError, parse_override, SCHEMA, state_colors
+from repatt_ros.core.params import (load_params, ParamError, parse_override, SCHEMA, state_colors,
+                                    yaml_error_line)
 from repatt_ros.core.policy import STATE_NAMES
 
 
@@ -118,3 +120,20 @@ def test_state_colors_are_rgba_from_the_display_section():
     assert colors["avoiding"] == (0.0, 0.0, 0.0, 1.0)
     assert colors["searching"] == (1.0, 1.0, 1.0, 1.0)       # the default white
     assert colors["acquiring"] == (0x1f / 255, 0x77 / 255, 0xb4 / 255, 1.0)
+
+
+@pytest.mark.parametrize("text, line", [
+    ("a: b: c\n", "line 1, column 5: mapping values are not allowed here"),
+    ('a: "open\n', "line 2, column 1: found unexpected end of stream "
+                   "(while scanning a quoted scalar at line 1, column 4)"),
+    ("\tx: 1\n", "line 1, column 1: found character '\\t' that cannot start any token"),
+    ("run:\n  seed: 1\n world: 2\n", "line 3, column 2: expected <block end>, but found '<block mapping "
+                                     "start>' (while parsing a block mapping at line 1, column 1)"),
+])
+def test_a_yaml_error_is_one_line_with_its_line_and_column(tmp_path, text, line):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ParamError) as info:
+        load_params(path)
+    assert str(info.value) == f"config file {path} is not valid YAML: {line}"
+    assert yaml_error_line(yaml.YAMLError("plain\nerror")) == "plain error"      # no mark: one line still

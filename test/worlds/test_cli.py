@@ -67,6 +67,17 @@ def test_progress_is_the_nearer_of_the_time_cap_and_the_goal():
     assert cli.progress_percent(50.0, 100.0, 0, 0) == 50.0                            # no goal
 
 
+def test_invalid_yaml_config_is_one_line_naming_the_file_line_and_column(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("run:\n  seed: [1, 2\nworld:\n  robots: 3\n")       # an unclosed flow sequence
+    proc = subprocess.run([sys.executable, "-m", "sim_world.cli", "--config", str(bad), "--json"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr == (f"repatt-sim: error: config file {bad} is not valid YAML: line 3, column 6: "
+                           "expected ',' or ']', but got ':' (while parsing a flow sequence at line 2, "
+                           "column 9)\n")
+
+
 def test_set_and_flag_conflict_is_refused(capsys):
     assert cli.main(["--queue", "5", "--set", "signal.queue=6", "--json"]) == 2
     assert "given twice" in capsys.readouterr().err

@@ -49,7 +49,7 @@ import zlib
 import numpy as np
 import yaml
 
-from repatt_ros.core.params import config_dir, load_params, ParamError, Params
+from repatt_ros.core.params import config_dir, load_params, ParamError, Params, yaml_error_line
 
 _TOP_KEYS = {"name", "description", "repetitions", "base_seed", "time_cap", "base", "axes",
              "reference", "idealized", "figure", "compare", "metrics", "common_seeds_over", "exclude",
@@ -278,7 +278,7 @@ def load_experiment(name_or_path: str) -> Experiment:
     try:
         data = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as exc:
-        raise ParamError(f"{path}: not valid YAML: {exc}") from None
+        raise ParamError(f"{path}: not valid YAML: {yaml_error_line(exc)}") from None
     unknown = set(data) - _TOP_KEYS
     if unknown:
         raise ParamError(f"{path}: unknown keys {', '.join(sorted(unknown))}; "
