@@ -30,6 +30,9 @@ def run_node(name: str, make_node: Callable, args=None, errors: dict | None = No
     ``errors`` maps exception types to exit codes: such an exception (a bad parameter,
     no audio device ...) prints one line ``<name>: error: <message>``, not a traceback.
     ``spin(node)`` replaces ``rclpy.spin(node)`` (e.g. spin until a future completes).
+    Any other exception raised once the context is shut down (a signal that came while a
+    callback published: RCLError "publisher's context is invalid") is the shutdown: no
+    traceback, exit 0.
     """
     if print_help(name, args):
         return 0
@@ -50,6 +53,11 @@ def run_node(name: str, make_node: Callable, args=None, errors: dict | None = No
             sys.stderr.write(f"{name}: error: {msg}\n")
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():
+            raise
+        # the context was shut down (SIGINT, SIGTERM) while a callback ran: its RCLError
+        # ("publisher's context is invalid", a timer's ...) is the shutdown, not an error
     finally:
         if node is not None:
             node.destroy_node()
