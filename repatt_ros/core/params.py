@@ -41,6 +41,17 @@ class ParamError(ValueError):
     """A parameter file or override is invalid; the message names the key."""
 
 
+class _Unset:
+    """The value of a :class:`Spec` field that is not given (``neutral``, ``default``)."""
+
+    def __repr__(self) -> str:
+        return "UNSET"
+
+
+#: a :class:`Spec`'s ``neutral`` or ``default`` that is not given
+UNSET = _Unset()
+
+
 @dataclass(frozen=True)
 class Spec:
     """Schema entry of one parameter.
@@ -49,6 +60,14 @@ class Spec:
     ``[lo, hi]`` (``lo_open`` / ``hi_open`` make an end exclusive); strings must be
     one of ``choices``, or, where ``pattern`` (a regular expression) is given, match it
     whole (``pattern_text`` says in words what it allows).
+
+    ``neutral``: for a key added after experiment results were committed, the value that is
+    the behaviour from before the key existed; at that value the key stays out of an
+    experiment's config hash (``repatt_ros.tools.experiments.definitions.config_hash``), so
+    the committed rows keep their hashes and a resumed sweep does not redo them.  Every key
+    that changes a run and is added later must declare it (``test/tools/test_config_hash.py``
+    fails otherwise, naming this file).  ``default``: the value when ``config/params.yaml``
+    has no line for the key (a key without one must have its line there).
     """
 
     kind: type
@@ -60,6 +79,8 @@ class Spec:
     choices: tuple[str, ...] = ()
     pattern: str = ""
     pattern_text: str = ""
+    neutral: Any = UNSET
+    default: Any = UNSET
 
     def describe(self) -> str:
         if self.kind is str and self.pattern:
@@ -185,7 +206,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "source_x": Spec(float, "m"),
         "source_y": Spec(float, "m"),
         "source_radius": Spec(float, "m", lo=0.0, hi=100.0),
-        "target_claims": Spec(bool),
+        "target_claims": Spec(bool, neutral=False),
     },
     "run": {
         "seed": Spec(int, "", lo=0, hi=2**63 - 1),
@@ -211,11 +232,13 @@ SCHEMA: dict[str, dict[str, Spec]] = {
 #: Sections whose keys must be written with their section (the tools' own defaults).
 QUALIFIED_ONLY_SECTIONS = frozenset({"display"})
 
-_SECTION_TYPES = {
-    name: make_dataclass(name.capitalize() + "Params", [(k, s.kind) for k, s in spec.items()],
-                         frozen=True)
-    for name, spec in SCHEMA.items()
-}
+
+def section_type(name: str, spec: Mapping[str, Spec]) -> type:
+    """Return the frozen dataclass of section ``name`` (``params.world``): one field per key of ``spec``."""
+    return make_dataclass(name.capitalize() + "Params", [(k, s.kind) for k, s in spec.items()], frozen=True)
+
+
+_SECTION_TYPES = {name: section_type(name, spec) for name, spec in SCHEMA.items()}
 
 
 class CoreParams(NamedTuple):
@@ -416,9 +439,14 @@ def _merge(base: dict, layer: Mapping, source: str, require_all: bool = False) -
             base.setdefault(sec, {})[name] = SCHEMA[sec][name].check(f"{sec}.{name}", value)
     if require_all:
         for sec, spec in SCHEMA.items():
+            for k, entry in spec.items():
+                if k not in base.get(sec, {}) and entry.default is not UNSET:
+                    base.setdefault(sec, {})[k] = entry.check(f"{sec}.{k}", entry.default)
             missing = [k for k in spec if k not in base.get(sec, {})]
             if missing:
-                raise ParamError(f"{source}: missing keys " + ", ".join(f"{sec}.{k}" for k in missing))
+                raise ParamError(f"{source}: missing keys " + ", ".join(f"{sec}.{k}" for k in missing)
+                                 + f"; give each a line under {sec}: there, or a default in its schema "
+                                 "entry (repatt_ros/core/params.py, Spec(..., default=...))")
 
 
 def parse_override(text: str) -> tuple[str, Any]:

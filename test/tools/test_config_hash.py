@@ -48,4 +48,34 @@ def test_every_cell_hash_is_in_the_committed_results(name):
         committed = {row["config_hash"] for row in csv.DictReader(fh)}
     exp = load_experiment(name)
     missing = [c.key for c in exp.cells() if config_hash(exp.params(c)) not in committed]
-    assert not missing
+    assert not missing, (f"{name}: cells {missing} hash to no committed row: a key added to the schema "
+                         "without its neutral value changes every hash; declare it in "
+                         "repatt_ros/core/params.py (Spec(..., neutral=<the behaviour before the key>))")
+
+
+def test_a_new_key_needs_no_bookkeeping_beyond_its_schema_entry(monkeypatch):
+    """A key declared with ``neutral`` and ``default`` in its schema entry alone works.
+
+    No line in config/params.yaml; the committed hashes unchanged at the neutral value,
+    changed at any other.
+    """
+    from repatt_ros.core import params as params_mod
+    world = dict(params_mod.SCHEMA["world"])
+    world["test_only_key"] = params_mod.Spec(bool, neutral=False, default=False)
+    monkeypatch.setitem(params_mod.SCHEMA, "world", world)
+    monkeypatch.setitem(params_mod._SECTION_TYPES, "world", params_mod.section_type("world", world))
+    p = load_params()
+    assert p.as_dict()["world"]["test_only_key"] is False
+    assert config_hash(p) == HASH_OF_DEFAULTS
+    assert config_hash(load_params(overrides=["world.test_only_key=true"])) != HASH_OF_DEFAULTS
+
+
+def test_a_new_key_without_a_default_names_where_to_give_one(monkeypatch):
+    from repatt_ros.core import params as params_mod
+    world = dict(params_mod.SCHEMA["world"])
+    world["test_only_key"] = params_mod.Spec(bool, neutral=False)
+    monkeypatch.setitem(params_mod.SCHEMA, "world", world)
+    with pytest.raises(params_mod.ParamError) as err:
+        load_params()
+    text = str(err.value)
+    assert "world.test_only_key" in text and "params.yaml" in text and "Spec(..., default=...)" in text

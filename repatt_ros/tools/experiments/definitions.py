@@ -49,7 +49,7 @@ import zlib
 import numpy as np
 import yaml
 
-from repatt_ros.core.params import config_dir, load_params, ParamError, Params, yaml_error_line
+from repatt_ros.core.params import config_dir, load_params, ParamError, Params, SCHEMA, UNSET, yaml_error_line
 
 _TOP_KEYS = {"name", "description", "repetitions", "base_seed", "time_cap", "base", "axes",
              "reference", "idealized", "figure", "compare", "metrics", "common_seeds_over", "exclude",
@@ -183,24 +183,21 @@ def band_names(edges) -> list[str]:
 #: Sections left out of :func:`config_hash`: the pybullet world's own (the fast engine never
 #: reads it) and the tools' defaults (colours, repatt-swarm), which change no run.
 UNHASHED_SECTIONS = frozenset({"bullet", "display"})
-#: Options added after results were committed, with the value that is the behaviour from
-#: before them: at that value a key stays out of :func:`config_hash`, so the committed rows
-#: keep their hashes (a resumed sweep does not redo them); any other value enters it.
-NEUTRAL_DEFAULTS = {"world.target_claims": False}
 
 
 def config_hash(params: Params) -> str:
     """Return a short hash of every parameter of a run.
 
-    Left out: the seed, :data:`UNHASHED_SECTIONS` and the :data:`NEUTRAL_DEFAULTS` at their
-    neutral value.
+    Left out: the seed, :data:`UNHASHED_SECTIONS` and every key at the neutral value its
+    schema entry declares (``Spec(neutral=...)``: a key added after results were committed,
+    at the behaviour from before it; any other value enters the hash).
     """
     d = {sec: v for sec, v in params.as_dict().items() if sec not in UNHASHED_SECTIONS}
     d["run"] = {k: v for k, v in d["run"].items() if k != "seed"}
-    for key, neutral in NEUTRAL_DEFAULTS.items():
-        sec, name = key.split(".")
-        if d.get(sec, {}).get(name, neutral) == neutral:
-            d[sec].pop(name, None)
+    for sec, spec in SCHEMA.items():
+        for name, entry in spec.items():
+            if entry.neutral is not UNSET and sec in d and d[sec].get(name, entry.neutral) == entry.neutral:
+                d[sec].pop(name, None)
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
 
 
