@@ -26,6 +26,8 @@ import sys
 from repatt_ros.common.cli import OneLineParser
 from repatt_ros.common.processes import die_with_parent
 from repatt_ros.core.params import load_params, ParamError, Params
+from repatt_ros.core.run_params import split_sets
+from repatt_ros.ros.wire import topics
 
 
 def parse_robots(text: str) -> list[int]:
@@ -51,8 +53,8 @@ def compose(robots, params: Params, values: dict, batch: bool = True) -> list:
     (name -> value: seed, lockstep ...).  ``batch``: their cores step in one call
     (:class:`repatt_ros.ros.controller_batch.LockstepBatch`).
     """
-    from rclpy.parameter import Parameter
-    from repatt_ros.ros.wire import topics
+    from rclpy.parameter import Parameter  # lazy: rclpy, numba: repatt-swarm imports this module ROS-free
+    from repatt_ros.ros.controller_batch import LockstepBatch
     from repatt_ros.ros.controller_node import ControllerNode
     nodes = []
     for i in robots:
@@ -60,7 +62,6 @@ def compose(robots, params: Params, values: dict, batch: bool = True) -> list:
         nodes.append(ControllerNode(params=params, namespace=topics.robot_namespace(i), parameter_overrides=[
             Parameter(k, value=v) for k, v in own.items()]))
     if batch:
-        from repatt_ros.ros.controller_batch import LockstepBatch
         LockstepBatch(nodes)                 # their cores step in one call
     return nodes
 
@@ -88,8 +89,7 @@ def group_params(args) -> tuple[Params, dict]:
     Params: config/params.yaml, ``--params``, the schema keys of ``--set``; own: seed (``--seed``,
     default 0), ``lockstep`` true and the node parameters of ``--set``.  ParamError names a bad one.
     """
-    from repatt_ros.core.run_params import split_sets
-    from repatt_ros.ros.node_params import check_values, TABLES
+    from repatt_ros.ros.node_params import check_values, TABLES  # lazy: rclpy (node_params), not for --help
     own = [n for n, p in TABLES["controller_node"].params.items() if not p.key] + ["use_sim_time"]
     keys, names = split_sets(args.set, own)
     params = load_params(args.params, overrides=keys)
@@ -107,10 +107,9 @@ def main(argv=None) -> int:
     except ValueError as exc:          # ParamError is one
         sys.stderr.write(f"controller_group: error: {exc}\n")
         return 2
-    import rclpy
+    import rclpy  # lazy: rclpy, not for --help nor a bad --robots
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.experimental import EventsExecutor
-
     from rclpy.signals import SignalHandlerOptions
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):   # a flag, not an exception inside a callback

@@ -66,6 +66,7 @@ from repatt_ros.core.params import ParamError, Params
 from repatt_ros.core.robot_controller import RobotController
 from repatt_ros.core.virtual_walls import PARAMETERS as WALL_PARAMETERS, walls_from_settings
 from repatt_ros.ros.diagnostics import Every, NodeDiagnostics
+from repatt_ros.ros.node_main import run_node
 from repatt_ros.ros.node_params import CONTROLLER_KEYS, SchemaNode
 from repatt_ros.ros.wire import bus_values, cdr, protocol, topics
 from repatt_ros.ros.wire.cdr import CdrError
@@ -284,7 +285,6 @@ class ControllerNode(SchemaNode):
 
 
 def main(args=None) -> int:
-    from repatt_ros.ros.node_main import run_node
     return run_node("controller_node", ControllerNode, args, {ParamError: 2})
 
 

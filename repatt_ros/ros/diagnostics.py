@@ -85,7 +85,7 @@ class NodeDiagnostics:
 
     def __init__(self, node, hardware_id: str = "", laggards: bool = False,
                  t0_s: float | None = None):
-        from diagnostic_msgs.msg import DiagnosticArray
+        from diagnostic_msgs.msg import DiagnosticArray  # lazy: ROS message package; status_values: ROS-free
         self.node = node
         self.name = node.get_fully_qualified_name()
         self.hardware_id = hardware_id
@@ -100,7 +100,7 @@ class NodeDiagnostics:
 
         ``stamp``: its builtin_interfaces/Time (default: the node's clock now).
         """
-        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue  # lazy: ROS messages
         wall = time.monotonic()
         total = int(sum(dropped.values()))
         t0, w0, s0, d0 = self._last
@@ -131,7 +131,7 @@ class DiagnosticsCollector:
     """
 
     def __init__(self, node):
-        from diagnostic_msgs.msg import DiagnosticArray
+        from diagnostic_msgs.msg import DiagnosticArray  # lazy: ROS message package
         self.latest: dict = {}
         self.sub = node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on,
                                             QOS_DEPTH)

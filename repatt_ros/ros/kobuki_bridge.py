@@ -50,6 +50,7 @@ from repatt_ros.common.messages import message_class
 from repatt_ros.core import frames
 from repatt_ros.core.params import ParamError
 from repatt_ros.ros.diagnostics import NodeDiagnostics
+from repatt_ros.ros.node_main import print_help, run_node
 from repatt_ros.ros.node_params import SchemaNode
 from repatt_ros.ros.wire.input_checks import bumper_ok, DropCounts, pose_ok
 
@@ -207,7 +208,6 @@ class KobukiBridge(SchemaNode):
 
 
 def main(args=None) -> int:
-    from repatt_ros.ros.node_main import print_help, run_node
     if print_help(NODE_NAME, args):
         return 0
     try:

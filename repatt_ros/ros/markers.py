@@ -50,7 +50,7 @@ def marker(out: MarkerArray, time: Time, ns: str, mid: int, kind: int, rgba,
            x: float = 0.0, y: float = 0.0, z: float = 0.0,
            sx: float = 1.0, sy: float = 1.0, sz: float = 1.0) -> Marker:
     """Append an ADD marker at (x, y, z) m in ``world`` with scale (sx, sy, sz) m to ``out``."""
-    from std_msgs.msg import ColorRGBA
+    from std_msgs.msg import ColorRGBA  # lazy: ROS message packages: repatt-replay reads markers ROS-free
     from visualization_msgs.msg import Marker
     m = Marker()
     m.header.stamp, m.header.frame_id = time, WORLD_FRAME
@@ -69,7 +69,7 @@ def static_markers(world, time: Time, out: MarkerArray | None = None) -> MarkerA
     Of ``world`` (a :class:`sim_world.bullet.world.BulletWorld`), stamped ``time``, appended
     to ``out`` (default: a new MarkerArray).
     """
-    from geometry_msgs.msg import Point
+    from geometry_msgs.msg import Point  # lazy: ROS message packages (as marker)
     from visualization_msgs.msg import Marker, MarkerArray
     scn = world.scenario
     out = MarkerArray() if out is None else out
@@ -94,7 +94,7 @@ def world_markers(world, x, y, states, colors: dict, time: Time, yaw=None) -> Ma
     [n], rad; None: 0) in ``states`` (int [n], indices of STATE_NAMES) coloured by
     ``colors`` ({state name: (r, g, b, a)}).
     """
-    from geometry_msgs.msg import Point
+    from geometry_msgs.msg import Point  # lazy: ROS message packages (as marker)
     from visualization_msgs.msg import Marker
     out = static_markers(world, time)
     targets = marker(out, time, "targets", 0, Marker.SPHERE_LIST, TARGET_RGBA,

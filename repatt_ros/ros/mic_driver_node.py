@@ -53,6 +53,7 @@ from std_msgs.msg import Float32
 from repatt_ros.core import mic_analysis as ma
 from repatt_ros.core.params import ParamError
 from repatt_ros.ros.diagnostics import NodeDiagnostics
+from repatt_ros.ros.node_main import run_node
 from repatt_ros.ros.node_params import MIC_BANDS as BAND_PARAMS, SchemaNode
 from repatt_ros.ros.wire import topics
 from repatt_ros.ros.wire.input_checks import DropCounts, mic_ok
@@ -123,7 +124,7 @@ def open_input_stream(values: dict, callback):
     """
     hint = "or use source: file"
     try:
-        import sounddevice as sd
+        import sounddevice as sd  # lazy: optional dependency (sounddevice, PortAudio), source: device only
     except OSError as exc:   # the module is there, the PortAudio shared library is not
         raise DeviceError(f"no audio device: {exc} (install PortAudio, e.g. apt install "
                           f"libportaudio2, {hint})") from None
@@ -297,7 +298,6 @@ class MicDriverNode(SchemaNode):
 
 
 def main(args=None) -> int:
-    from repatt_ros.ros.node_main import run_node
     return run_node("mic_driver_node", MicDriverNode, args, {ParamError: 2, DeviceError: 1},
                     spin=lambda node: rclpy.spin_until_future_complete(node, node.done))
 

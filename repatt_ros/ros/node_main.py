@@ -14,7 +14,7 @@ def print_help(name: str, args=None) -> bool:
     own = argv[:argv.index("--ros-args")] if "--ros-args" in argv else argv
     if "--help" not in own and "-h" not in own:
         return False
-    from repatt_ros.ros.node_params import help_text
+    from repatt_ros.ros.node_params import help_text  # lazy: rclpy (node_params): this module loads no ROS
     print(help_text(name, f"usage: {name} [--help] [--ros-args -p NAME:=VALUE ...]"))
     return True
 
@@ -36,7 +36,7 @@ def run_node(name: str, make_node: Callable, args=None, errors: dict | None = No
     """
     if print_help(name, args):
         return 0
-    import rclpy
+    import rclpy  # lazy: rclpy, not for --help (turtlebot2's recorder imports this module ROS-free)
     from rclpy.executors import ExternalShutdownException
 
     errors = errors or {}

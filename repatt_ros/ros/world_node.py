@@ -87,6 +87,8 @@ import time
 
 from builtin_interfaces.msg import Time
 import numpy as np
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from visualization_msgs.msg import MarkerArray
 
 from repatt_ros.core.params import ParamError, Params, state_colors
@@ -94,6 +96,7 @@ from repatt_ros.core.policy import make_command
 from repatt_ros.ros.cmd_vel_watchdog import CmdVelWatchdog  # noqa: F401 - part of the node's API
 from repatt_ros.ros.diagnostics import DiagnosticsCollector, Every, NodeDiagnostics
 from repatt_ros.ros.markers import static_markers, world_markers
+from repatt_ros.ros.node_main import run_node
 from repatt_ros.ros.node_params import SchemaNode
 from repatt_ros.ros.wire import bus_values, cdr, protocol, topics
 from repatt_ros.ros.wire.local_bus import OutsideListeners
@@ -493,8 +496,6 @@ class WorldNode(SchemaNode):
 
 def spin_until_failed(node: WorldNode) -> None:
     """Spin ``node`` until shutdown; raise :class:`ConnectTimeout` once it failed to connect."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     executor = SingleThreadedExecutor()     # what rclpy.spin uses, kept across calls
     executor.add_node(node)
     while rclpy.ok() and not node.failed:
@@ -504,7 +505,6 @@ def spin_until_failed(node: WorldNode) -> None:
 
 
 def main(args=None) -> int:
-    from repatt_ros.ros.node_main import run_node
     # LockstepTimeout: the node has already logged the laggards or the robots that never came
     return run_node("world_node", WorldNode, args, {ParamError: 2, LockstepTimeout: 1},
                     spin=spin_until_failed)

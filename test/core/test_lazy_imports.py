@@ -31,17 +31,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("repatt_ros", "sim_world")
 
-#: TEMPORARY: files being rewritten by another change right now (the ROS nodes, repatt-swarm,
-#: repatt-turtlebot2, the platforms of the experiments), skipped until it lands; remove each
-#: entry once its imports carry their reasons.  test_every_pending_entry_still_exists keeps
-#: the list from silently covering nothing.
-PENDING = (
-    "repatt_ros/ros/",
-    "repatt_ros/tools/swarm/",
-    "repatt_ros/tools/turtlebot2/",
-    "repatt_ros/tools/experiments/platforms.py",
-)
-
 #: the one form of a reason: ``# lazy: `` then at least one character that is not a space
 REASON = re.compile(r"# lazy: \S")
 #: what looks like an attempt at the form (to name a malformed or empty one)
@@ -104,12 +93,11 @@ def scan(source: str, filename: str = "<source>") -> tuple[list[tuple[int, str]]
 
 
 def project_files() -> list[Path]:
-    """Every ``.py`` of the project's packages, outside :data:`PENDING`, sorted."""
+    """Every ``.py`` of the project's packages, sorted."""
     out = []
     for pkg in PACKAGES:
         for path in sorted((ROOT / pkg).rglob("*.py")):
-            rel = path.relative_to(ROOT).as_posix()
-            if "__pycache__" not in path.parts and not rel.startswith(PENDING):
+            if "__pycache__" not in path.parts:
                 out.append(path)
     return out
 
@@ -131,21 +119,6 @@ def test_no_reason_outside_a_function_level_import():
         _, stray = scan(path.read_text(), rel)
         problems += [f"{rel}:{line}: `# lazy:` on no import inside a function" for line in stray]
     assert not problems, "\n".join(problems)
-
-
-def test_every_pending_entry_still_exists():
-    for entry in PENDING:
-        path = ROOT / entry
-        if entry.endswith("/"):
-            assert path.is_dir(), f"PENDING names {entry}, which is no folder now: remove it from PENDING"
-            assert any(path.rglob("*.py")), f"PENDING names {entry}, which holds no .py file now"
-        else:
-            assert path.is_file(), f"PENDING names {entry}, which is no file now: remove it from PENDING"
-        assert entry.startswith(tuple(p + "/" for p in PACKAGES)), entry
-    skipped = {p.relative_to(ROOT).as_posix() for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py")}
-    skipped -= {p.relative_to(ROOT).as_posix() for p in project_files()}
-    assert all(any(s.startswith(e) for e in PENDING) for s in skipped)
-    assert "repatt_ros/core/params.py" not in skipped and "sim_world/cli.py" not in skipped
 
 
 SAMPLE = """\
@@ -214,7 +187,7 @@ def test_the_check_reports_what_it_must():
 
 
 def test_the_tree_check_fails_on_an_unreasoned_import(tmp_path, monkeypatch):
-    """On a tree of three files: one unreasoned import (reported), one group (not), one PENDING file."""
+    """On a tree of three files: two unreasoned imports (reported, in either package), one group (not)."""
     (tmp_path / "sim_world").mkdir()
     (tmp_path / "repatt_ros" / "ros").mkdir(parents=True)
     (tmp_path / "sim_world" / "bad.py").write_text("def f():\n    import json\n    return json\n")
@@ -225,6 +198,8 @@ def test_the_tree_check_fails_on_an_unreasoned_import(tmp_path, monkeypatch):
     with pytest.raises(AssertionError) as failed:
         test_every_function_level_import_has_a_reason()
     assert "sim_world/bad.py:2: import json" in str(failed.value)
-    assert "good.py" not in str(failed.value) and "node.py" not in str(failed.value)
-    (tmp_path / "sim_world" / "bad.py").write_text("def f():\n    import json  # lazy: x\n    return json\n")
+    assert "repatt_ros/ros/node.py:2: import json" in str(failed.value)
+    assert "good.py" not in str(failed.value)
+    for name in ("sim_world/bad.py", "repatt_ros/ros/node.py"):
+        (tmp_path / name).write_text("def f():\n    import json  # lazy: x\n    return json\n")
     test_every_function_level_import_has_a_reason()

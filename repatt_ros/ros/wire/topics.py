@@ -50,6 +50,8 @@ from __future__ import annotations
 
 import re
 
+from repatt_ros.common.messages import message_class
+
 # ---------------------------------------------------------------------------- names
 MIC_REPULSION = "mic/repulsion"
 MIC_ATTRACTION = "mic/attraction"
@@ -106,7 +108,6 @@ class _Messages:
     """The message classes used here, as attributes (``classes.Float32`` ...), imported on first use."""
 
     def __getattr__(self, name: str):
-        from repatt_ros.common.messages import message_class
         for full in _MESSAGE_NAMES:
             setattr(self, full.split("/")[-1], message_class(full))
         return object.__getattribute__(self, name)
@@ -174,7 +175,7 @@ def latched_qos():
     Reliable, transient-local, depth :data:`LATCHED_DEPTH`: a late subscriber asking for
     transient-local gets the last one.
     """
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # lazy: rclpy (see the module doc)
     return QoSProfile(depth=LATCHED_DEPTH, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                       reliability=ReliabilityPolicy.RELIABLE)
 
@@ -190,7 +191,7 @@ def record_topics(n_robots: int) -> list[tuple[str, type]]:
     out = [(t, every[t]) for t in WORLD_TYPE_NAMES]
     for i in range(n_robots):
         out += [(robot_topic(i, t), every[t]) for t in INPUTS + OUTPUTS]
-    from diagnostic_msgs.msg import DiagnosticArray
+    from diagnostic_msgs.msg import DiagnosticArray  # lazy: ROS message package (see the module doc)
     out += [(ARENA_MARKERS_TOPIC, every[MARKERS_TOPIC]), (DIAGNOSTICS_TOPIC, DiagnosticArray)]
     return out
 

@@ -20,6 +20,7 @@ after a time limit (:func:`ros_time_limit`).
 """
 from __future__ import annotations
 
+import ctypes
 import json
 import os
 from pathlib import Path
@@ -29,6 +30,7 @@ import sys
 import tempfile
 import time
 
+import repatt_ros
 from repatt_ros import __version__
 from repatt_ros.core.params import load_params
 from repatt_ros.core.run_params import write_params_file
@@ -67,7 +69,6 @@ def same_code(cmd: list[str], env: dict) -> tuple[list[str], dict]:
     working directory off, and ``PYTHONPATH`` starts with the folder holding this
     process's ``repatt_ros`` (a checkout, or site-packages of an install).
     """
-    import repatt_ros
     root = str(Path(repatt_ros.__file__).resolve().parents[1])
     path = env.get("PYTHONPATH")
     return [cmd[0], "-P", *cmd[1:]], {**env, "PYTHONPATH": root + (os.pathsep + path if path else "")}
@@ -77,7 +78,6 @@ def _child_setup() -> None:
     """In the child: its own process group, and SIGKILL when the parent dies (Linux)."""
     os.setsid()
     try:
-        import ctypes
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
     except OSError:
         pass
@@ -143,7 +143,7 @@ def run_ros(overrides: dict, seed: int, time_limit: float | None = None) -> dict
 
 def run_engine(overrides: dict, seed: int) -> dict:
     """One fast-engine run of the given parameter overrides; the fields of a row."""
-    from sim_world.engine.simulation import Simulation   # numba and the kernels: only where runs run
+    from sim_world.engine.simulation import Simulation  # lazy: start-up, the numba engine (0.17 s)
     params = load_params(overrides=overrides)
     res = Simulation(params, seed).run()
     bands = dict(zip(band_names(res.band_edges), (repr(f) for f in res.band_fractions))) \

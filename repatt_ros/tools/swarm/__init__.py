@@ -5,11 +5,11 @@ signals, :mod:`.loop` the run loop, :mod:`.recording` the MCAP recording and run
 metadata, :mod:`.summary` T90, the summary and the final snapshot.
 ``python -m repatt_ros.tools.swarm`` runs the command.
 """
+import importlib
 
 
 def __getattr__(name):
     """Return ``main`` or ``build_parser`` of :mod:`.cli` (the console script's entry point)."""
     if name in ("main", "build_parser"):
-        import importlib
         return getattr(importlib.import_module(__name__ + ".cli"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

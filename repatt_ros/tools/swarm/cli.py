@@ -40,6 +40,7 @@ the markers, each robot's state and the delivered count (:mod:`repatt_ros.tools.
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
 import sys
 import time
@@ -48,12 +49,14 @@ from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import ParamError
 from repatt_ros.core.run_params import (add_flags, check_read, layered_params, READERS, run_params,
                                         scenario_file, split_sets)
+from repatt_ros.ros.wire.local_bus import LocalBus
 from repatt_ros.tools.live.view import LIVE_PORT, LiveViewError, start_live_view
 from repatt_ros.tools.swarm.loop import ControllerDied, flush, Progress, run_loop
 from repatt_ros.tools.swarm.processes import (Children, claim_loopback_domain, node_values,
                                               start_controllers, StopFlag)
 from repatt_ros.tools.swarm.recording import RecordingFailed, start_recorder
 from repatt_ros.tools.swarm.summary import report, summarise, WallTimes
+from sim_world.rules import run_goal
 
 
 #: the scenario a run starts from unless ``--scenario`` names another (config/scenarios/)
@@ -141,7 +144,7 @@ def _settings(args):
     seed, cap, goal) from the Params, not from ``args``.  A bad value, or a key that no part of
     the run reads, raises ParamError naming it.
     """
-    from repatt_ros.ros.node_params import TABLES
+    from repatt_ros.ros.node_params import TABLES  # lazy: rclpy (node_params: 50 ms), not for --help
     if args.world_set:
         sys.stderr.write("repatt-swarm: warning: --world-set is deprecated; it is --set now "
                          "(the world and every controller get the same value)\n")
@@ -154,7 +157,7 @@ def _settings(args):
 
 def _world_node(args, params):
     """Return the world node of this process on the run's Params (handed over whole)."""
-    from rclpy.parameter import Parameter
+    from rclpy.parameter import Parameter  # lazy: rclpy, pybullet (the world node), not for --help
     from repatt_ros.ros.world_node import WorldNode
     return WorldNode(params=params, parameter_overrides=[
         Parameter("realtime", value=args.realtime), Parameter("lockstep", value=not args.free_running)])
@@ -162,8 +165,7 @@ def _world_node(args, params):
 
 def _executor():
     """Return rclpy's C++ EventsExecutor (``REPATT_EXECUTOR=events``, default) or SingleThreadedExecutor."""
-    import os
-    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor  # lazy: rclpy, not for --help
     from rclpy.experimental import EventsExecutor
     return EventsExecutor() if os.environ.get("REPATT_EXECUTOR", "events") == "events" \
         else SingleThreadedExecutor()
@@ -191,7 +193,6 @@ def _swarm(args, params, values: dict, run: _Run) -> int:
 
     ``values``: the controllers' own node parameters.  The exit status.
     """
-    from sim_world.rules import run_goal
     t_begin = time.perf_counter()
     try:
         world = _world_node(args, params)
@@ -201,7 +202,6 @@ def _swarm(args, params, values: dict, run: _Run) -> int:
     ex = _executor()
     mode = start_controllers(args, params, values, run.children, run.nodes)
     if len(run.nodes) > 1 and not args.no_local_bus:   # composed here: messages by the LocalBus
-        from repatt_ros.ros.wire.local_bus import LocalBus
         bus = LocalBus()
         for node in run.nodes[1:]:
             world.attach_local(int(node.get_parameter("robot_id").value), node, bus)
@@ -253,7 +253,7 @@ def main(argv=None) -> int:
     if problem:
         return _fail(problem)
     claim_loopback_domain(args.domain_id)
-    import rclpy
+    import rclpy  # lazy: rclpy, not for --help nor a bad command line
     from rclpy.signals import SignalHandlerOptions
     try:
         params, values = _settings(args)

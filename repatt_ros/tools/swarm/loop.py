@@ -10,6 +10,8 @@ from __future__ import annotations
 import sys
 import time
 
+from tqdm import tqdm
+
 from repatt_ros.tools.swarm.processes import StopFlag
 from repatt_ros.tools.swarm.summary import TIME_DIGITS
 
@@ -40,7 +42,6 @@ class Progress:
     def __init__(self, enabled: bool, goal: int | None, starting: str):
         self.bar = None
         if enabled:
-            from tqdm import tqdm
             self.bar = tqdm(total=goal or 0, desc="delivered", unit="target", file=sys.stderr)
             self.bar.set_postfix_str(starting)
 

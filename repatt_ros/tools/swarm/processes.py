@@ -13,6 +13,7 @@ Nothing here imports rclpy at module level: the domain is claimed before rclpy s
 """
 from __future__ import annotations
 
+import fcntl
 import os
 from pathlib import Path
 import signal
@@ -23,6 +24,8 @@ import time
 
 from repatt_ros.common.processes import die_with_parent
 from repatt_ros.core.run_params import write_params_file
+from repatt_ros.ros.controller_group import compose
+from repatt_ros.ros.wire import topics
 
 #: s a stopped controller process gets to exit after SIGINT before it is killed
 STOP_TIMEOUT_S = 5.0
@@ -41,7 +44,6 @@ def fresh_domain_id(low: int = DOMAIN_IDS[0], high: int = DOMAIN_IDS[1]) -> int:
     kept until this process exits, so parallel runs never share a domain (they would
     cross-talk: the same topic names).  The search starts at an offset from the pid.
     """
-    import fcntl
     global _DOMAIN_LOCK
     span = high - low + 1
     start = os.getpid() % span
@@ -198,7 +200,7 @@ def node_values(params, extra: dict, lockstep: bool = True) -> dict:
     sim time, and the controller_node parameters ``extra`` (``--set watchdog_timeout=2``);
     the Rep-Att keys stay in ``params``, which every controller gets whole (checked already).
     """
-    from repatt_ros.ros.node_params import check_values
+    from repatt_ros.ros.node_params import check_values  # lazy: rclpy (node_params): see the module doc
     return check_values("controller_node", {"seed": params.run.seed, "lockstep": lockstep,
                                             "use_sim_time": True, **extra})
 
@@ -211,7 +213,6 @@ def start_controllers(args, params, values: dict, children: Children, nodes: lis
     written here once: :func:`repatt_ros.core.run_params.write_params_file`); otherwise nodes
     composed in this process on ``params`` itself, appended to ``nodes`` (both "composed").
     """
-    from repatt_ros.ros.wire import topics
     robots = params.world.robots
     if args.processes or args.workers > 0:
         params_file = write_params_file(params, children.logdir / "params.yaml")
@@ -235,7 +236,6 @@ def start_controllers(args, params, values: dict, children: Children, nodes: lis
             argv += ["--no-batch"] if getattr(args, "no_batch", False) else []
             children.start(f"group_{g}", argv)
         return "composed"
-    from repatt_ros.ros.controller_group import compose
     # free-running controllers step on their own (a lockstep batch waits for every node's step)
     nodes += compose(range(robots), params, values, batch=not getattr(args, "no_batch", False)
                      and not getattr(args, "free_running", False))

@@ -16,9 +16,16 @@ each robot's controller (:func:`run_metadata`).
 """
 from __future__ import annotations
 
+import collections
+import multiprocessing
+import os
+import select
+import signal
 import sys
+import threading
 import time
 
+from repatt_ros.ros.wire.topics import latched_qos, LATCHED_TOPICS, record_topics
 from repatt_ros.tools.mcap.log import McapRecorder, RecordingFailed, RUN_METADATA
 
 #: messages each recorder subscription may queue (history depth)
@@ -42,8 +49,6 @@ def _serve(conn, status, path: str, time_label: str, parent_ends=()) -> None:
     killed, say) or input it cannot read.  In a process group of its own, so that a signal
     to the run's group (SIGKILL after a stop timed out) leaves it to finish the file.
     """
-    import os
-    import signal
     for end in parent_ends:                 # the run's ends of the pipes: EOF once the run is gone
         end.close()
     for sig in (signal.SIGINT, signal.SIGTERM):      # the run's process decides when to stop
@@ -108,10 +113,6 @@ class WriterProcess:
     """
 
     def __init__(self, path, time_label: str = "sim time"):
-        import collections
-        import multiprocessing
-        import os
-        import threading
         ctx = multiprocessing.get_context("fork")
         self.conn, child = ctx.Pipe()
         self.status, status_child = ctx.Pipe(duplex=False)
@@ -145,7 +146,6 @@ class WriterProcess:
             return ("gone",)
 
     def _poke(self) -> None:
-        import os
         if self._wake_w is None:
             return
         try:
@@ -171,8 +171,6 @@ class WriterProcess:
 
     def _pump(self) -> None:
         """Run the sender thread: batches to the writer, "close" when asked, the writer's reports."""
-        import os
-        import select
         q, alive, idle = self.queue, True, False
         while True:
             closing = self._closing
@@ -215,7 +213,6 @@ class WriterProcess:
         """
         self._closing = True
         self._poke()
-        import os
         while not self._done:
             time.sleep(0.005)
         self.proc.join(timeout=timeout)
@@ -256,7 +253,6 @@ class Recorder:
         self.timing = {"recording": 0.0}         # s of wall time handing messages over so far
         self.datatypes = {}
         self.tapped = frozenset(tapped)
-        from repatt_ros.ros.wire.topics import LATCHED_TOPICS, latched_qos
         for topic, msg_type in topics:
             datatype = f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
             self.datatypes[topic] = datatype
@@ -342,7 +338,7 @@ def run_metadata(params, world, controllers: list[dict]) -> dict:
     (robot_id, seed, nest_x, nest_y, lockstep, virtual_walls ...), params: {section.key:
     value}} (the core keys of config/params.yaml).
     """
-    from repatt_ros.ros.node_params import declared_defaults
+    from repatt_ros.ros.node_params import declared_defaults  # lazy: rclpy (node_params), not for --help
     world_params = {name: world.get_parameter(name).value for name in declared_defaults("world_node")}
     return {"command": " ".join(["repatt-swarm"] + list(sys.argv[1:])), "seed": params.run.seed,
             "world": world_params, "controllers": controllers, "params": world.params.as_dict()}
@@ -353,7 +349,7 @@ def controller_entry(i: int, params, values: dict) -> dict:
 
     ``params``: the run's Params; ``values``: the controllers' own node parameters.
     """
-    from repatt_ros.ros.node_params import CONTROLLER_KEYS, node_defaults
+    from repatt_ros.ros.node_params import CONTROLLER_KEYS, node_defaults  # lazy: rclpy (node_params)
     own = {k: v for k, v in values.items() if k != "use_sim_time"}
     node = {**node_defaults("controller_node"), **own, "robot_id": i}
     return {"namespace": f"/robot_{i}", **node, "params": {k: params.get(k) for k in CONTROLLER_KEYS}}
@@ -370,9 +366,8 @@ def start_recorder(args, params, world, values: dict, composed_nodes=()):
     (its markers, and every robot output not tapped) before its first step, so that the log
     starts at step 0.
     """
-    import rclpy
+    import rclpy  # lazy: rclpy, not for --help
     from rclpy.parameter import Parameter
-    from repatt_ros.ros.wire.topics import record_topics
     rec_node = rclpy.create_node("repatt_recorder", parameter_overrides=[
         Parameter("use_sim_time", value=True)])
     w = world.world

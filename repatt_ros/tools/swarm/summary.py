@@ -12,6 +12,9 @@ import json
 import os
 from pathlib import Path
 
+from repatt_ros.core.policy import STATE_NAMES
+from sim_world.snapshots import snapshot_png
+
 #: decimals of the simulated times reported (s): the world's step times are exact to this
 TIME_DIGITS = 9
 
@@ -106,8 +109,6 @@ def dropped_inputs(world_node) -> dict:
 
 def draw_final_snapshot(world_node, path, title: str) -> None:
     """Draw a PNG of the world's final state: ground targets and robots coloured by state."""
-    from repatt_ros.core.policy import STATE_NAMES
-    from sim_world.snapshots import snapshot_png
     w = world_node.world
     poses = w.poses()
     robots = [(float(x), float(y), STATE_NAMES[int(s)])

@@ -5,11 +5,11 @@ and stopping them, :mod:`.recorder` the run's MCAP recorder
 (``python -m repatt_ros.tools.turtlebot2.recorder``).
 ``python -m repatt_ros.tools.turtlebot2`` runs the command.
 """
+import importlib
 
 
 def __getattr__(name):
     """Return ``main`` or ``build_parser`` of :mod:`.cli` (the console script's entry point)."""
     if name in ("main", "build_parser"):
-        import importlib
         return getattr(importlib.import_module(__name__ + ".cli"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -37,11 +37,13 @@ import json
 import os
 from pathlib import Path
 import shutil
+import signal
 import sys
 import time
 
 from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import config_dir, ParamError
+from repatt_ros.core.run_params import check_read, CONTROLLER_KEYS, FLAG_KEYS, split_sets, write_params_file
 from repatt_ros.tools.swarm.processes import claim_loopback_domain, StopFlag
 from repatt_ros.tools.turtlebot2.plan import (controller_entry, robot_plan, SIM_MARGIN_M, sim_plan,
                                               sim_world_params)
@@ -99,8 +101,7 @@ def _controller(args, params_file: Path) -> tuple[dict, dict, object]:
     world's Params (None without ``--sim``) are checked here, once, and go to the world node
     as one params file.
     """
-    from repatt_ros.core.run_params import check_read, CONTROLLER_KEYS, split_sets
-    from repatt_ros.ros.node_params import check_values, TABLES
+    from repatt_ros.ros.node_params import check_values, TABLES  # lazy: rclpy (node_params), not for --help
     if args.sim_set:
         sys.stderr.write("repatt-turtlebot2: warning: --sim-set is deprecated; it is --set now\n")
     own = [n for n, p in TABLES["controller_node"].params.items() if not p.key and n != "seed"]
@@ -155,8 +156,7 @@ def _prepare(args):
                   "controllers": [entry]}
     copy = out / params_file.name
     if args.sim:               # the world node on one params file: the world's Params
-        from repatt_ros.core.run_params import FLAG_KEYS, write_params_file
-        from repatt_ros.ros.node_params import WORLD_FLAGS
+        from repatt_ros.ros.node_params import WORLD_FLAGS  # lazy: rclpy (node_params), not for --help
         node = {"params_file": str(out / SIM_WORLD), "lockstep": False}
         plan = sim_plan(copy, out, extra, node, meta)
         meta_value["world"] = {**{name: world.get(FLAG_KEYS[name]) for name in WORLD_FLAGS}, **node}
@@ -196,7 +196,6 @@ def _run(args, plan, children: PrefixedChildren) -> tuple[str, int]:
     t_running = None
     while True:
         if StopFlag.signal is not None:
-            import signal
             return signal.Signals(StopFlag.signal).name, 0
         died = children.dead()
         if died:
@@ -227,7 +226,7 @@ def _stop(plan, children: PrefixedChildren) -> None:
 def _log_counts(path: Path) -> dict | None:
     """{topic: messages} from the MCAP summary of the project's recorder's log, or None."""
     try:
-        from mcap.reader import make_reader
+        from mcap.reader import make_reader  # lazy: optional dependency (mcap)
         with open(path, "rb") as f:
             summary = make_reader(f).get_summary()
         if summary is None or summary.statistics is None:

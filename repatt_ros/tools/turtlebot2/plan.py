@@ -21,6 +21,10 @@ from pathlib import Path
 import shutil
 import sys
 
+import yaml
+
+from repatt_ros.core.params import load_params, ParamError
+from repatt_ros.core.run_params import WORLD_KEYS
 from repatt_ros.ros.wire import topics
 from repatt_ros.tools.swarm.processes import ros_arg
 
@@ -153,9 +157,7 @@ def controller_entry(params_file: Path) -> dict:
     imports (mcap, the controller core), which a robot without the analysis tools lacks.
     ParamError says what is wrong with the file.
     """
-    import yaml
-    from repatt_ros.core.params import ParamError
-    from repatt_ros.ros.node_params import CONTROLLER_KEYS, node_defaults
+    from repatt_ros.ros.node_params import CONTROLLER_KEYS, node_defaults  # lazy: rclpy (node_params)
     try:
         data = yaml.safe_load(Path(params_file).read_text()) or {}
     except (OSError, yaml.YAMLError) as exc:
@@ -194,8 +196,6 @@ def sim_world_params(entry: dict, seed: int, margin: float = SIM_MARGIN_M, extra
     robots, targets, size and seed above).  The world node reads them from one params file
     (:func:`repatt_ros.core.run_params.write_params_file`, its ``params_file``).
     """
-    from repatt_ros.core.params import load_params
-    from repatt_ros.core.run_params import WORLD_KEYS
     core = dict(entry.get("params", {}))
     half_x = abs(entry["virtual_walls_center_x"]) + entry["virtual_walls_size_x"] / 2 + margin
     half_y = abs(entry["virtual_walls_center_y"]) + entry["virtual_walls_size_y"] / 2 + margin

@@ -25,6 +25,8 @@ import math
 import sys
 
 from repatt_ros.common.messages import message_class
+from repatt_ros.ros.node_main import run_node
+from repatt_ros.ros.wire.topics import CMD_VEL, ODOM, QOS_DEPTH, record_topics, robot_topic, STATE
 
 #: s of wall time between status lines (0: none)
 STATUS_PERIOD_S = 10.0
@@ -36,10 +38,9 @@ RESET_TOPIC = "/commands/reset_odometry"
 
 def topics_of(mode: str) -> tuple[list[tuple[str, type]], list[str]]:
     """((topic, class) to record, topics left out because their message package is missing)."""
-    from repatt_ros.ros.wire.topics import record_topics
     if mode == "sim":
         return record_topics(1), []
-    from repatt_ros.tools.turtlebot2.plan import BAG_TOPICS
+    from repatt_ros.tools.turtlebot2.plan import BAG_TOPICS  # lazy: start-up, robot mode only (yaml: 40 ms)
     out, missing = [], []
     for topic, datatype in BAG_TOPICS.items():
         try:
@@ -95,7 +96,7 @@ class OdometryReset:
     """
 
     def __init__(self, node, say, then):
-        from nav_msgs.msg import Odometry
+        from nav_msgs.msg import Odometry  # lazy: ROS message packages, rclpy: not for --help
         from rclpy.clock import Clock, ClockType
         from std_msgs.msg import Empty
         self.say, self.then, self.empty = say, then, Empty
@@ -117,11 +118,11 @@ class OdometryReset:
 
 def build_node(args):
     """Return the node: monitor subscriptions, the recorder (with ``--record``) and the status timer."""
-    import rclpy
+    import rclpy  # lazy: rclpy and the ROS message classes (TYPES), not for --help
     from rclpy.clock import Clock, ClockType
     from rclpy.parameter import Parameter
-    from repatt_ros.ros.wire.topics import CMD_VEL, ODOM, QOS_DEPTH, robot_topic, STATE, TYPES
-    from repatt_ros.tools.mcap.log import RUN_METADATA
+    from repatt_ros.ros.wire.topics import TYPES
+    from repatt_ros.tools.mcap.log import RUN_METADATA  # lazy: optional dependency (mcap)
     from repatt_ros.tools.swarm.recording import Recorder
     node = rclpy.create_node("turtlebot2_recorder", parameter_overrides=[
         Parameter("use_sim_time", value=args.mode == "sim")])
@@ -157,7 +158,7 @@ def build_node(args):
 
 def spin(node) -> None:
     """Spin until shutdown (SIGINT) or a failed write (RecordingFailed, exit 1)."""
-    import rclpy
+    import rclpy  # lazy: rclpy, mcap (optional), not for --help
     from rclpy.executors import SingleThreadedExecutor
     from repatt_ros.tools.mcap.log import RecordingFailed
     ex = SingleThreadedExecutor()
@@ -177,8 +178,7 @@ def main(argv=None) -> int:
     ap.add_argument("--reset-odometry", action="store_true",
                     help="robot: reset the driver's odometry before saying it listens")
     args = ap.parse_args(argv)
-    from repatt_ros.ros.node_main import run_node
-    from repatt_ros.tools.mcap.log import RecordingFailed
+    from repatt_ros.tools.mcap.log import RecordingFailed  # lazy: optional dependency (mcap), not for --help
 
     def make():
         node = build_node(args)
