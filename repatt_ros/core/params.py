@@ -20,7 +20,7 @@ allowed; command-line tools print that one line and exit non-zero.
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, make_dataclass
+from dataclasses import dataclass, make_dataclass, replace as dc_replace
 import functools
 import math
 import os
@@ -34,7 +34,8 @@ import yaml
 from repatt_ros.core.options import (AVOID_CODES, COMBINE_CODES, FILTER_CODES, HOMING_CODES, NOISE_CODES,
                                      RESTART_CODES, SIGNAL_MODEL_CODES, SIGNAL_TYPE_CODES,
                                      SOUND_MODEL_CODES, STATE_NAMES)
-from repatt_ros.core.variants import COMM_MODELS, variant_flags, VARIANTS
+from repatt_ros.core.variants import (COMM_MODELS, on_registry_change, variant_flags, variant_overrides,
+                                      VARIANTS)
 
 
 class ParamError(ValueError):
@@ -241,6 +242,14 @@ def section_type(name: str, spec: Mapping[str, Spec]) -> type:
 _SECTION_TYPES = {name: section_type(name, spec) for name, spec in SCHEMA.items()}
 
 
+def _refresh_variant_choices() -> None:
+    """Make ``controller.variant``'s choices the registry's names (repatt_ros.core.variants)."""
+    SCHEMA["controller"]["variant"] = dc_replace(SCHEMA["controller"]["variant"], choices=tuple(VARIANTS))
+
+
+on_registry_change(_refresh_variant_choices)
+
+
 class CoreParams(NamedTuple):
     """Flat, numeric view of the parameters for the jitted policy and signal code.
 
@@ -312,8 +321,9 @@ class Params:
         """Return the numeric view the policy, signal and engine code run on."""
         r, c, s, w = self.robot, self.controller, self.signal, self.world
         flags = variant_flags(c.variant)
+        c = dc_replace(c, **variant_overrides(c.variant))     # e.g. the Global Detector's view
         model, noisy = COMM_MODELS[s.comm]
-        view = math.inf if c.variant == "global_detector" else c.view_range
+        view = c.view_range
         dt = 1.0 / r.control_rate
         return CoreParams(
             dt=dt, radius=r.radius, speed=r.speed, turn_rate=r.turn_rate,

@@ -30,6 +30,7 @@ import yaml
 
 from repatt_ros.core.params import (_merge, _read_yaml, apply_overrides, config_dir, load_params, ParamError,
                                     Params, parse_override, resolve_key, SCHEMA)
+from repatt_ros.core.variants import VARIANTS
 
 #: command-line flag (argparse ``dest``) -> the key of config/params.yaml it sets
 FLAG_KEYS = {
@@ -168,6 +169,8 @@ def add_flags(ap, dests: Iterable[str], defaults: Params | None = None, source: 
         shown = f"{default:g}" if isinstance(default, float) else str(default)
         allowed = "" if spec.kind is str else f", {spec.describe()}"
         text = f"{FLAG_WORDS[dest]} ({key}{allowed}; default {shown}{' from ' + source if source else ''})"
+        if key == "controller.variant":              # what each algorithm of the registry is
+            text += ": " + "; ".join(f"{n} = {v.description}" for n, v in VARIANTS.items())
         kwargs = {"choices": spec.choices} if spec.kind is str else {"type": spec.kind}
         ap.add_argument("--" + dest.replace("_", "-"), default=None, help=text.replace("%", "%%"),
                         **kwargs)

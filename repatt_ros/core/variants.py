@@ -1,6 +1,11 @@
 """The algorithm variants (flags of the paper's Algorithm 1) and the communication models.
 
-SPEC section 3:
+SPEC section 3.  :data:`VARIANTS` is the one registry of the algorithms: a name maps to a
+:class:`Variant` (the behaviour flags, the controller options the variant forces, a one-line
+description).  The schema's ``controller.variant`` choices, the command lines' ``--variant``
+choices, README's ``--variant`` row and the reports' algorithm order all read it, in its
+order.  A variant made of existing behaviours is one new entry (:func:`register_variant`
+at run time):
 
 ======================  =====  =======  ========
 variant                 repel  attract  repeller
@@ -15,7 +20,9 @@ global_detector         no     no       no      (Random Walk with V_r = infinity
 """
 from __future__ import annotations
 
-from typing import NamedTuple
+from dataclasses import dataclass
+import math
+from typing import Any, Callable, NamedTuple
 
 
 class VariantFlags(NamedTuple):
@@ -24,13 +31,33 @@ class VariantFlags(NamedTuple):
     repeller: bool   # every robot broadcasts repulsion in every state
 
 
-VARIANTS: dict[str, VariantFlags] = {
-    "random_walk": VariantFlags(False, False, False),
-    "repeller": VariantFlags(True, False, True),
-    "selective_repulsion": VariantFlags(True, False, False),
-    "selective_attraction": VariantFlags(False, True, False),
-    "rep_att": VariantFlags(True, True, False),
-    "global_detector": VariantFlags(False, False, False),
+@dataclass(frozen=True)
+class Variant:
+    """One algorithm: its behaviour flags, the controller options it forces, what it is.
+
+    ``overrides`` are ``(controller parameter, value)`` pairs that replace the run's value
+    of that ``controller.*`` parameter whenever this variant runs (e.g. the Global
+    Detector's infinite view range).
+    """
+
+    flags: VariantFlags
+    description: str
+    overrides: tuple[tuple[str, Any], ...] = ()
+
+
+#: The registry: variant name -> behaviour, in the order the reports list the algorithms.
+VARIANTS: dict[str, Variant] = {
+    "random_walk": Variant(VariantFlags(False, False, False), "random walk, no signals"),
+    "repeller": Variant(VariantFlags(True, False, True),
+                        "every robot broadcasts repulsion in every state, searchers avoid it"),
+    "selective_repulsion": Variant(VariantFlags(True, False, False),
+                                   "searching robots broadcast and avoid repulsion"),
+    "selective_attraction": Variant(VariantFlags(False, True, False),
+                                    "robots seeing over c_m targets call searching robots"),
+    "rep_att": Variant(VariantFlags(True, True, False), "selective repulsion and selective attraction"),
+    "global_detector": Variant(VariantFlags(False, False, False),
+                               "random walk with an infinite view range",
+                               overrides=(("view_range", math.inf),)),
 }
 
 #: comm name -> (amplitude model, multiplicative noise of eq 5 on?)
@@ -40,10 +67,50 @@ COMM_MODELS: dict[str, tuple[str, bool]] = {
     "noisy_sound": ("sound", True),    # eq 4 with eq 5
 }
 
+#: called with no argument after the registry changed (the schema refreshes its choices)
+_LISTENERS: list[Callable[[], None]] = []
 
-def variant_flags(name: str) -> VariantFlags:
-    """Return the flags of a variant; KeyError names the allowed variants."""
+
+def on_registry_change(listener: Callable[[], None]) -> None:
+    """Call ``listener()`` whenever :func:`register_variant` or :func:`unregister_variant` ran."""
+    _LISTENERS.append(listener)
+
+
+def register_variant(name: str, variant: Variant) -> None:
+    """Add (or replace) the variant ``name``: the schema, parsers and reports accept it from now on."""
+    if not isinstance(variant, Variant):
+        raise TypeError(f"variant {name!r}: expected a Variant, got {type(variant).__name__}")
+    VARIANTS[name] = variant
+    for listener in _LISTENERS:
+        listener()
+
+
+def unregister_variant(name: str) -> None:
+    """Remove the variant ``name`` (a test's temporary entry); KeyError when there is none."""
+    get_variant(name)
+    del VARIANTS[name]
+    for listener in _LISTENERS:
+        listener()
+
+
+def get_variant(name: str) -> Variant:
+    """Return the registry entry of a variant; KeyError names the allowed variants."""
     try:
         return VARIANTS[name]
     except KeyError:
         raise KeyError(f"unknown variant {name!r}; expected one of {', '.join(VARIANTS)}") from None
+
+
+def variant_flags(name: str) -> VariantFlags:
+    """Return the flags of a variant; KeyError names the allowed variants."""
+    return get_variant(name).flags
+
+
+def variant_overrides(name: str) -> dict[str, Any]:
+    """Return the controller parameters the variant forces (name -> value)."""
+    return dict(get_variant(name).overrides)
+
+
+def variants_readme_row() -> str:
+    """Return README's ``--variant`` table row, generated from the registry."""
+    return "| `--variant` | " + ", ".join(f"`{n}`" for n in VARIANTS) + " |"

@@ -31,12 +31,11 @@ import re
 import numpy as np
 from scipy import stats as _st
 
+from repatt_ros.core.variants import VARIANTS
 from repatt_ros.tools.experiments.stats import survival
 from repatt_ros.tools.experiments.stats.rows import number, reached_t90, same, t90_of, truthy
 from sim_world.layouts import DISTRIBUTIONS
 
-ALGORITHM_ORDER = ("random_walk", "repeller", "selective_repulsion", "selective_attraction",
-                   "rep_att", "global_detector")
 STAT_KEYS = ("n", "n_reached", "n_censored", "mean_t90", "std_t90", "ci_t90",
              "norm_mean", "norm_ci", "ref_mean_t90", "ref_censored", "rmean_t90", "rmean_ci", "cap",
              "norm_rmean")
@@ -128,6 +127,11 @@ def check_one_cell(members, label: str) -> None:
     raise PooledCellError(f"cell {label}: its rows are of {what}; refusing to pool them")
 
 
+def algorithm_order() -> tuple[str, ...]:
+    """Return the algorithms in report order: the variant registry's (repatt_ros.core.variants)."""
+    return tuple(VARIANTS)
+
+
 def ordered_levels(values) -> list:
     """Return the distinct values in a stable order.
 
@@ -138,7 +142,7 @@ def ordered_levels(values) -> list:
     for v in values:
         if not any(v == d for d in distinct):
             distinct.append(v)
-    known = ALGORITHM_ORDER + DISTRIBUTIONS          # disjoint name sets
+    known = algorithm_order() + DISTRIBUTIONS        # disjoint name sets
 
     def rank(item):
         i, v = item
