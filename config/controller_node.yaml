@@ -14,6 +14,8 @@ controller_node:
     nest_y: 0.0              # m, the nest in the odom frame (y)
     lockstep: false          # true: step once per full set of inputs (mic/*, bumper, targets, carried,
                              # processing, odom: one each), the world node's lockstep; false: per odom
+    wait_for_subscribers: 0  # free-running: subscribe to the inputs only once every output (cmd_vel ...)
+                             # has this many subscribers (a rehearsal: 2, the world and the recorder)
     frame_prefix: ""         # frames of this robot: "" keeps the driver's odom / base_link (one real
                              # robot); repatt-swarm sets robot_<i>/ (robot_<i>/odom, robot_<i>/base_link)
     params_file: ""          # a params file (config/params.yaml layout, every key or some) over

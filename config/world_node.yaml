@@ -17,6 +17,9 @@ world_node:
     cmd_vel_timeout: 0.5     # s of sim time a free-running world drives a robot on its last cmd_vel before
                              # stopping its wheels (a dead controller); 0: no watchdog
     max_steps: 0             # stop after this many steps; 0: no limit
+    wait_for_subscribers: 0  # subscribers every robot output topic (odom ...) needs before step 0, the
+                             # world topics one fewer (free-running: the clock stays at 0 meanwhile);
+                             # 0: one (two with a recorder of repatt-swarm)
     markers_period: 0.25     # s of sim time between /world/markers (MarkerArray for Foxglove; built only
                              # while something subscribes); 0: none
     params_file: ""          # a params file (config/params.yaml layout, every key or some) over

@@ -23,6 +23,13 @@ check`` decodes a log with), as CDR bytes (:mod:`repatt_ros.ros.wire.cdr`: subsc
 fraction of the cost of rclpy message objects).  Bytes that are not the topic's type
 are dropped and counted like a bad value.
 
+Free-running with ``wait_for_subscribers`` N (default 0: at once) the node subscribes to its
+inputs only once each of its outputs has N subscribers (``repatt-turtlebot2 --sim``: 2, the
+world and the recorder): a world that waits for its subscribers then starts its clock only
+once the controller's every decision is heard, so the log holds them all from step 0.
+Free-running, the node steps a throwaway core once before it subscribes: the first step
+loads the compiled code (~0.3 s), which would otherwise overflow the input queues.
+
 Parameters: the node's own (config/controller_node.yaml) and every Rep-Att key of
 the sections robot, controller and signal plus world.nest_radius, named
 ``section.key``, declared and checked through :mod:`repatt_ros.ros.node_params`
@@ -62,6 +69,8 @@ from __future__ import annotations
 import struct
 import time
 
+from rclpy.clock import Clock, ClockType
+
 from repatt_ros.core.params import ParamError, Params
 from repatt_ros.core.robot_controller import RobotController
 from repatt_ros.core.virtual_walls import PARAMETERS as WALL_PARAMETERS, walls_from_settings
@@ -78,6 +87,8 @@ from repatt_ros.ros.wire.lockstep import InputCounter
 LOCKSTEP_INPUTS = topics.LOCKSTEP_INPUTS
 #: period of the watchdog's check for silent odometry, s (wall or sim time, as the node's clock)
 WATCHDOG_PERIOD_S = 0.1
+#: s of wall time between the looks for subscribers of a node that waits for them
+SUBSCRIBE_POLL_S = 0.02
 
 
 class ControllerNode(SchemaNode):
@@ -101,14 +112,19 @@ class ControllerNode(SchemaNode):
         self.diagnostics = NodeDiagnostics(self, f"robot_{values['robot_id']}",
                                            t0_s=0.0 if self.lockstep else None)
         self._diag_due = Every()
+        if not self.lockstep:
+            self._warm_up()
         qos = topics.QOS_DEPTH
-        self._input_subs = {}
-        for topic in LOCKSTEP_INPUTS:                  # in the world's order: odom, the trigger, last
-            callback = self._on_odom if topic == topics.ODOM else \
-                (lambda m, t=topic: self._on_input(t, m))
-            self._input_subs[topic] = self.create_subscription(
-                topics.TYPES[topic], topic, callback, qos, raw=True)              # CDR bytes
         self.pubs = {t: self.create_publisher(topics.TYPES[t], t, qos) for t in topics.OUTPUTS}
+        self._input_subs = {}
+        #: free-running: subscribers each output needs before the node subscribes to its inputs
+        self.wait_for_subscribers = 0 if self.lockstep else int(values["wait_for_subscribers"])
+        self._subscribe_timer = None
+        if self.wait_for_subscribers:           # steady: a sim clock stands still until the world starts
+            self._subscribe_timer = self.create_timer(
+                SUBSCRIBE_POLL_S, self._subscribe_once_heard, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        else:
+            self._subscribe()
         self.cmd_pub = self.pubs[topics.CMD_VEL]
         self._names = {t: p.topic_name for t, p in self.pubs.items()}   # absolute topic names
         #: with a bus: which outputs a subscriber outside the process listens to (refreshed)
@@ -124,12 +140,43 @@ class ControllerNode(SchemaNode):
         if not self.lockstep:      # a robot or its rehearsal: one line saying it is up
             self.get_logger().info(
                 f"robot_{values['robot_id']}: {self.params.controller.variant}, free-running (a step "
-                f"per odom), virtual walls {'off' if self.walls is None else 'on'}; waiting for odom")
+                f"per odom), virtual walls {'off' if self.walls is None else 'on'}; waiting for "
+                + (f"{self.wait_for_subscribers} subscribers on each output, then " if
+                   self.wait_for_subscribers else "") + "odom")
 
     @property
     def steps(self) -> int:
         """Control steps run so far."""
         return self.robot.steps
+
+    def _subscribe(self) -> None:
+        """Subscribe to the inputs (CDR bytes), in the world's order: odom, the trigger, last."""
+        qos = topics.QOS_DEPTH
+        for topic in LOCKSTEP_INPUTS:
+            callback = self._on_odom if topic == topics.ODOM else \
+                (lambda m, t=topic: self._on_input(t, m))
+            self._input_subs[topic] = self.create_subscription(
+                topics.TYPES[topic], topic, callback, qos, raw=True)
+
+    def _subscribe_once_heard(self) -> None:
+        """Subscribe once every output has :attr:`wait_for_subscribers` subscribers (polled).
+
+        A world that waits for its subscribers (``wait_for_subscribers``) then starts only
+        once this controller's every decision is heard (by the world and a recorder).
+        """
+        if all(p.get_subscription_count() >= self.wait_for_subscribers for p in self.pubs.values()):
+            self.destroy_timer(self._subscribe_timer)
+            self._subscribe_timer = None
+            self._subscribe()
+
+    def _warm_up(self) -> None:
+        """Step a throwaway core once, before subscribing: the first step loads the compiled code.
+
+        That takes ~0.3 s; free-running, the odometry meanwhile would overflow the input
+        queues (depth :data:`repatt_ros.ros.wire.topics.QOS_DEPTH`) and the controller would
+        start by dropping steps.  The node's own core and random stream are untouched.
+        """
+        RobotController(self.params).step(0.0, 0.0, 0.0)
 
     # --- parameters --------------------------------------------------------
     def _derive(self, values: dict):

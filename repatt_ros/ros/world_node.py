@@ -53,7 +53,12 @@ stamps every message with it, while its own timer (start-up, pacing, timeouts) r
 the wall clock, so it must not itself run with ``use_sim_time``; every other node of a
 swarm does (``repatt-swarm`` sets it).
 
-Start-up: the world waits until every robot is connected.  In lockstep, when no new
+Start-up: the world waits until every robot is connected (free-running too: its clock stays
+at 0 meanwhile); with ``wait_for_subscribers`` N (default 0: one subscriber each, two with a
+recorder of repatt-swarm) until every robot output topic (``odom`` ...) has N subscribers and
+``/clock``, ``/world/delivered`` and ``/world/markers`` N - 1 (a rehearsal of
+``repatt-turtlebot2 --sim``: 2, the controller and the recorder, so that the log starts at
+step 0 and ``repatt-replay check`` re-runs the controller from its start).  In lockstep, when no new
 connection (a peer matched on one more robot topic) came for ``connect_timeout`` s of wall
 time (default 60, counted from the last new one, so a slow start of many processes is not
 cut off) while some are still missing, the node logs the robots that never came and
@@ -132,6 +137,8 @@ class WorldNode(SchemaNode):
         self.lockstep = own["lockstep"]
         self.fail_on_timeout = own["fail_on_timeout"]
         self.max_steps = int(own["max_steps"])
+        #: subscribers every robot output needs before step 0, at least (0: as expected_subscribers)
+        self.wait_for_subscribers = int(own["wait_for_subscribers"])
         self.world = BulletWorld(self.params, seed=self.params.run.seed)
         self.dt = self.world.p.dt
         self.watchdog = CmdVelWatchdog(self.world.n_robots, own["cmd_vel_timeout"], self.dt)
@@ -218,7 +225,7 @@ class WorldNode(SchemaNode):
     def unconnected(self) -> dict[int, list[str]]:
         """Robot -> topics without a peer yet (outputs without subscriber, inputs without publisher)."""
         out = {}
-        k = self.expected_subscribers
+        k = max(self.expected_subscribers, self.wait_for_subscribers)
         tapped = self.tap is not None      # a recorder in this process takes them at publish
         if k > 1:    # a recorder: the world topics it subscribes to need it too
             world_pubs = (self.markers_pub,) if tapped else (self.clock_pub, self.delivered_pub,
@@ -288,6 +295,9 @@ class WorldNode(SchemaNode):
                     self._check_connect_timeout(waiting, now)
                 return False
             self.started = True
+            if self.wait_for_subscribers:          # a rehearsal: say when its clock starts
+                self.get_logger().info(f"every robot topic has {self.wait_for_subscribers} "
+                                       "subscribers: the clock starts (step 0)")
             self._publish_observation()
             self._restart_wait(now)
             return True

@@ -351,7 +351,11 @@ def _copy(rel, files=("results.csv",)):
 
 
 def _rehearsal_log(out, log_name):
-    """Make a real run's log and parameter file by a 3 s rehearsal (the log named as ros2 bag names it)."""
+    """Make a real run's log and parameter file by a 3 s rehearsal (the log named as ros2 bag names it).
+
+    A rehearsal's log holds the controller's every step, so the page's ``repatt-replay
+    check`` of it must say "identical" (:data:`EXPECT`), though a real robot's may differ.
+    """
     def make(cwd):
         proc = subprocess.run([str(BIN / "repatt-turtlebot2"), "--sim", "--duration", "3", "--seed", "1",
                                "--out", out], cwd=cwd, env=environment(), capture_output=True,
@@ -504,6 +508,10 @@ EXPECT = [
     ("docs/experiments.md", r"compare_reruns.py reports/agreement/",
      committed_table("reports/agreement/compare_old_new.md")),
     ("docs/real_robot.md", r"^repatt-replay summary", prints("messages on")),
+    # the page allows exit 1 for a real robot's log; its fixture is a rehearsal's, which the
+    # page says re-runs identically from its first step (issue 33): exit 0 and "identical"
+    ("docs/real_robot.md", r"^repatt-replay check \$LOG --robot 0 --no-lockstep",
+     prints("decisions identical to the recording")),
     ("docs/real_robot.md", r"^repatt-replay render", files("runs/real/exp5_rep_att_s1/run.mp4")),
     ("docs/real_robot.md", r"^repatt-fit-sound runs/real/approach", files("fit.png", "sound.yaml")),
     ("docs/ros.md", r"--out runs/swarm$",

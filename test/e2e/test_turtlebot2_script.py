@@ -88,7 +88,7 @@ def test_a_sim_run_of_given_duration_leaves_log_and_params_side_by_side(tmp_path
     assert world.robot.speed == 0.1 and world.world.source_signal == "attraction"
     start = [line for line in lines if line.startswith("[turtlebot2] starting world: ")]
     assert len(start) == 1 and start[0].endswith(
-        f"-p params_file:={out / 'sim_world.yaml'} -p lockstep:=false")
+        f"-p params_file:={out / 'sim_world.yaml'} -p lockstep:=false -p wait_for_subscribers:=2")
     log = _read(out / "run.mcap")
     cmd = log["/robot_0/cmd_vel"]
     assert len(cmd) > 0 and len(log["/robot_0/mic/attraction"]) > 0
@@ -96,6 +96,30 @@ def test_a_sim_run_of_given_duration_leaves_log_and_params_side_by_side(tmp_path
     # the file's robot.speed (0.1 m/s) drives the robot: every command is 0 or 0.1 m/s forward
     assert max(m.linear.x for m in cmd) == pytest.approx(0.1)
     assert all(m.linear.x == pytest.approx(0.0) or m.linear.x == pytest.approx(0.1) for m in cmd)
+
+
+def test_a_rehearsal_is_re_executed_by_repatt_replay_check_from_its_first_step(tmp_path):
+    # docs/real_robot.md: `repatt-replay check OUT/run.mcap --robot 0 --no-lockstep` re-runs a
+    # rehearsal.  The world's clock starts once the controller and the recorder listen, and
+    # the controller listens once the world and the recorder hear it (wait_for_subscribers
+    # 2 each), so the log holds every step from step 0 (issue 33: it lacked the first ~2 s)
+    out = tmp_path / "run"
+    bin_dir = Path(sys.executable).parent
+    proc = subprocess.run([str(bin_dir / "repatt-turtlebot2"), "--sim", "--duration", "3", "--out", str(out)],
+                          capture_output=True, text=True, timeout=RUN_S, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    start = [x for x in proc.stdout.splitlines() if x.startswith("[turtlebot2] starting controller: ")]
+    assert len(start) == 1 and "-p wait_for_subscribers:=2" in start[0]
+    check = [str(bin_dir / "repatt-replay"), "check", str(out / "run.mcap"), "--robot", "0", "--no-lockstep"]
+    res = subprocess.run(check, capture_output=True, text=True, timeout=RUN_S)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "decisions identical to the recording" in res.stdout
+    res = subprocess.run([*check, "--json"], capture_output=True, text=True, timeout=RUN_S)
+    assert res.returncode == 0, res.stdout + res.stderr
+    robot = json.loads(res.stdout)["robots"]["0"]
+    assert robot["match"] and robot["unrecorded_steps"] == 0 and robot["steps"] > 40
+    odom = _read(out / "run.mcap")["/robot_0/odom"]
+    assert (odom[0].header.stamp.sec, odom[0].header.stamp.nanosec) == (0, 0)     # step 0 is in the log
 
 
 def test_ctrl_c_stops_every_process_and_leaves_a_readable_log(tmp_path):

@@ -165,3 +165,44 @@ def test_bad_parameter_is_refused_with_its_name(ros):
         assert res.successful and h.node.core.repel is False
     finally:
         h.close()
+
+
+def test_wait_for_subscribers_subscribes_to_the_inputs_once_every_output_has_them(ros):
+    """Free-running with ``wait_for_subscribers`` 2: no input subscription while one node listens.
+
+    A rehearsal's world starts its clock only once the controller listens; the controller
+    listens only once the world and the recorder hear each of its outputs, so the log has
+    every decision.  A namespace of its own: no listener of another test is left there.
+    "Not yet" is checked after ticks of the node's own executor (:class:`helpers.WallTicks`),
+    not after a sleep.
+    """
+    from helpers import WallTicks
+    node = ControllerNode(namespace="/robot_7", parameter_overrides=[
+        Parameter("robot_id", value=7), Parameter("wait_for_subscribers", value=2)])
+    first, second = rclpy.create_node("first_listener"), rclpy.create_node("second_listener")
+    odom = first.create_publisher(Odometry, "/robot_7/odom", 10)
+
+    def listen(listener):
+        for t in topics.OUTPUTS:
+            listener.create_subscription(topics.TYPES[t], f"/robot_7/{t}", lambda m: None, 10)
+    listen(first)
+    ticks = WallTicks(node, 0.05)
+    ex = SingleThreadedExecutor()
+    for n in (node, first):
+        ex.add_node(n)
+    thread = threading.Thread(target=ex.spin, daemon=True)
+    thread.start()
+    try:
+        wait_until(lambda: all(p.get_subscription_count() >= 1 for p in node.pubs.values()), 60.0,
+                   "the first listener matched")
+        ticks.wait(20)                      # 1 s of the node's steady timer with one listener each
+        assert node._input_subs == {} and odom.get_subscription_count() == 0
+        listen(second)                      # DDS matches it, spun or not
+        wait_until(lambda: odom.get_subscription_count() == 1, 60.0, "the controller's odom subscription")
+        assert set(node._input_subs) == set(topics.LOCKSTEP_INPUTS)
+    finally:
+        ticks.close()
+        ex.shutdown()
+        thread.join(timeout=120.0)
+        for n in (node, first, second):
+            n.destroy_node()

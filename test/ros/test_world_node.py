@@ -417,3 +417,38 @@ def test_local_bus_robots_step_in_process_and_outside_subscribers_still_get_the_
     finally:
         sp.close()
         echo.destroy_node()
+
+
+def test_wait_for_subscribers_holds_the_free_running_clock_until_every_output_has_them(ros):
+    """``wait_for_subscribers`` 2 (a rehearsal: controller and recorder): no step, no /clock before.
+
+    The world's clock stays at 0 while every robot output has one subscriber (the peer);
+    a second one on each of them (and one on /clock, /world/delivered, /world/markers)
+    starts it.  "Not started" is checked after ticks of the world's own executor
+    (:class:`helpers.WallTicks`), not after a sleep.
+    """
+    from helpers import WallTicks
+    world = WorldNode(parameter_overrides=overrides(robots=1, targets=0, world_size=10.0,
+                                                    lockstep=False, wait_for_subscribers=2))
+    peer = Peer(1, speaker=[(0, 0)])
+    ticks = WallTicks(world, 0.05)
+    sp = Spinner(peer.node, world)
+    second = rclpy.create_node("world_test_second_listener")
+    try:
+        wait(lambda: all(p.get_subscription_count() >= 1 for p in world.pubs[0].values())
+             and all(s.get_publisher_count() >= 1 for s in world.subs[0].values()), what="the peer matched")
+        ticks.wait(20)                            # 1 s of the world's timer with one subscriber each
+        assert not world.started and world.world.steps == 0 and not peer.odom[0]
+        assert world.unconnected() == {-1: [topics.CLOCK_TOPIC, topics.DELIVERED_TOPIC, topics.MARKERS_TOPIC],
+                                       0: list(OUTPUTS)}
+        for t, m in zip(OUTPUTS, OUTPUT_TYPES):
+            second.create_subscription(m, topics.robot_topic(0, t), lambda msg: None, 10)
+        for name, m in topics.WORLD_TYPES.items():
+            second.create_subscription(m, name, lambda msg: None, 10)
+        sp.add(second)
+        wait(lambda: world.world.steps >= 5 and len(peer.odom[0]) >= 5, timeout=60.0, what="the world runs")
+        stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in peer.odom[0]]
+        assert stamps[0] == 0                      # the peer got step 0: nothing was lost
+    finally:
+        ticks.close()
+        sp.close()

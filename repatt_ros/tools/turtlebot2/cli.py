@@ -159,7 +159,8 @@ def _prepare(args):
         from repatt_ros.ros.node_params import WORLD_FLAGS  # lazy: rclpy (node_params), not for --help
         node = {"params_file": str(out / SIM_WORLD), "lockstep": False}
         plan = sim_plan(copy, out, extra, node, meta)
-        meta_value["world"] = {**{name: world.get(FLAG_KEYS[name]) for name in WORLD_FLAGS}, **node}
+        meta_value["world"] = {**{name: world.get(FLAG_KEYS[name]) for name in WORLD_FLAGS},
+                               **plan.world}
         if not args.dry_run:
             write_params_file(world, out / SIM_WORLD)
     else:

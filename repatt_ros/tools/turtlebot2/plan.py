@@ -45,6 +45,11 @@ BAG_TOPICS = {**{topics.robot_topic(ROBOT, t): topics.TYPE_NAMES[t] for t in (
 SIM_MARGIN_M = 1.0
 #: the Kobuki driver: (package, executable, node name the parameter file's key matches)
 KOBUKI = ("kobuki_node", "kobuki_ros_node", "kobuki")
+#: subscribers a rehearsal's world_node and controller_node wait for on each of their output
+#: topics (``wait_for_subscribers``): the world's clock starts once the controller and the
+#: recorder listen, the controller listens once the world and the recorder hear it, so that the
+#: log holds the controller's every step and ``repatt-replay check --no-lockstep`` re-runs it
+SIM_SUBSCRIBERS = 2
 
 
 @dataclass
@@ -212,9 +217,15 @@ def sim_plan(params_file: Path, out: Path, controller: dict, world: dict,
              metadata: Path | None) -> Plan:
     """Return the processes of a rehearsal: recorder, world_node (``world``: its parameters), controller_node.
 
-    The controller gets the parameter file as on the robot, plus ``use_sim_time`` (the
-    world's ``/clock``) and the world's frame prefix ``robot_0/``.
+    The world gets ``wait_for_subscribers`` :data:`SIM_SUBSCRIBERS` on top of ``world``
+    (``plan.world`` has it).  The controller gets the parameter file as on the robot, plus
+    ``use_sim_time`` (the world's ``/clock``), the world's frame prefix ``robot_0/`` and
+    ``wait_for_subscribers`` :data:`SIM_SUBSCRIBERS` too: it subscribes to its inputs once
+    the world and the recorder listen to each of its outputs, and the world starts its
+    clock once the controller and the recorder listen to each of its, so the log holds
+    every step of the controller from step 0.
     """
+    world = {**world, "wait_for_subscribers": SIM_SUBSCRIBERS}
     plan = Plan(log="run.mcap", world=world)
     plan.skipped += [(name, "--sim: world_node in its place") for name in (
         "kobuki", "kobuki_bridge", "mic_driver_node", "ros2 bag record")]
@@ -225,6 +236,7 @@ def sim_plan(params_file: Path, out: Path, controller: dict, world: dict,
                                        for a in ("-p", f"{k}:={ros_arg(v)}")]]))
     plan.steps.append(Step("controller", node_argv("controller_node", params_file,
                                                    {**controller, "use_sim_time": True,
-                                                    "frame_prefix": topics.robot_frame_prefix(ROBOT)}),
+                                                    "frame_prefix": topics.robot_frame_prefix(ROBOT),
+                                                    "wait_for_subscribers": SIM_SUBSCRIBERS}),
                            stage=0))
     return plan
