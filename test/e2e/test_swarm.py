@@ -210,18 +210,28 @@ def test_a_dying_controller_process_stops_the_swarm_and_is_named(tmp_path):
     assert "Traceback" not in err
 
 
-def test_ctrl_c_shuts_every_process_down_and_closes_the_log(tmp_path):
+def test_ctrl_c_shuts_every_process_down_closes_the_log_and_writes_the_run_so_far(tmp_path):
+    # issue 33: Ctrl-C left a complete log but no summary.json or snapshot and said nothing;
+    # now they hold the run so far, the summary marked interrupted, named in one stderr line
     import signal
     import warnings
     from repatt_ros.tools.mcap.log import TruncatedLog, read_messages
-    log = tmp_path / "run.mcap"
-    proc, kids, stderr = _start_long_swarm(tmp_path, 98762, ["--record", str(log)])
+    out = tmp_path / "run"
+    log, summary, snapshot = out / "run.mcap", out / "summary.json", out / "snapshot.png"
+    proc, kids, stderr = _start_long_swarm(tmp_path, 98762, ["--out", str(out)])
     proc.send_signal(signal.SIGINT)
-    proc.wait(timeout=60)
+    proc.wait(timeout=120)
     err = stderr.close()
-    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
+    assert proc.returncode == 130 and "Traceback" not in err
     assert not _children_of(98762)                            # no orphan left behind
     with warnings.catch_warnings():
         warnings.simplefilter("error", TruncatedLog)          # a finished, indexed file
         n = sum(1 for _ in read_messages(log, topics=["/clock"]))
     assert n > 20      # RUNNING_S * 40 steps were taken before SIGINT (the last few may be unread)
+    s = json.loads(summary.read_text())
+    assert s["interrupted"] is True and s["t90"] is None and s["censored"] is True
+    assert RUNNING_S <= s["sim_time"] < 3000 and s["steps"] >= 40 and s["record"] == str(log)
+    assert snapshot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    lines = [x for x in err.replace("\r", "\n").splitlines() if x.startswith("repatt-swarm: interrupted")]
+    assert len(lines) == 1, err[-2000:]
+    assert all(str(p) in lines[0] for p in (log, summary, snapshot)) and '"interrupted": true' in lines[0]

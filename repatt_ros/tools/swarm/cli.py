@@ -28,7 +28,9 @@ started again with the same command line, one line on stderr, and listed in the 
 ``respawns``; without it a dead controller stops the swarm (exit 1).
 
 It shows progress (delivered / goal, sim time, real-time factor), stops at the goal or
-the time cap, shuts every process down cleanly (also on Ctrl-C / SIGTERM, exit 130;
+the time cap, shuts every process down cleanly (also on Ctrl-C / SIGTERM, exit 130, after
+writing the run so far to the ``--record`` / ``--summary`` / ``--snapshot`` files, the summary
+marked ``"interrupted": true``, and naming them in one line on stderr;
 when a child dies it says which, with the tail of its log, and exits 1), and prints a
 summary with T90 (``--json``: one object).  ``--record FILE`` writes every topic to
 MCAP (:mod:`repatt_ros.tools.mcap.log`, log time = simulated time, metadata ``repatt_run``
@@ -51,11 +53,11 @@ from repatt_ros.core.run_params import (add_flags, check_read, layered_params, R
                                         scenario_file, split_sets)
 from repatt_ros.ros.wire.local_bus import LocalBus
 from repatt_ros.tools.live.view import LIVE_PORT, LiveViewError, start_live_view
-from repatt_ros.tools.swarm.loop import ControllerDied, flush, Progress, run_loop
+from repatt_ros.tools.swarm.loop import ControllerDied, flush, Interrupted, Progress, run_loop
 from repatt_ros.tools.swarm.processes import (Children, claim_loopback_domain, node_values,
                                               start_controllers, StopFlag)
 from repatt_ros.tools.swarm.recording import RecordingFailed, start_recorder
-from repatt_ros.tools.swarm.summary import report, summarise, WallTimes
+from repatt_ros.tools.swarm.summary import report, summarise, WallTimes, write_files
 from sim_world.rules import run_goal
 
 
@@ -228,6 +230,10 @@ def _swarm(args, params, values: dict, run: _Run) -> int:
         flush(ex, world, run.recorder is not None)
         if run.recorder is not None:
             run.recorder.finish()           # the summary section: a full disk shows here too
+    except Interrupted as stop:
+        progress.close(world.world.delivered)
+        return _interrupted(args, params, world, run, ex, mode, goal,
+                            WallTimes(t_begin, stop.t_start, time.perf_counter()))
     except (ControllerDied, RecordingFailed) as exc:
         progress.close()
         return _fail(str(exc), 1)
@@ -235,16 +241,48 @@ def _swarm(args, params, values: dict, run: _Run) -> int:
     if run.live is not None:
         run.live.tick()                                   # the final state, to the viewers
     progress.close(world.world.delivered)
+    summary = _summary(args, params, world, run, t90, goal, mode, times)
+    report(args, params, world, summary, times)
+    return 0
+
+
+def _summary(args, params, world, run: _Run, t90, goal, mode: str, times: WallTimes,
+             interrupted: bool = False) -> dict:
+    """Return the run's summary (:func:`repatt_ros.tools.swarm.summary.summarise`), respawns and recording."""
     timings = [world.world.timing, world.timing] + [n.timing for n in run.nodes[1:] if hasattr(n, "timing")]
     if run.recorder is not None:       # the taps ran inside the publishers' messages_out
         timings += [run.recorder.timing, {"messages_out": -run.recorder.tap_seconds}]
     summary = summarise(args, params, world, t90, goal, mode, 1 + len(run.children.procs), times,
-                        timings)
+                        timings, interrupted=interrupted)
     summary["respawns"] = run.children.respawns
     if run.recorder is not None:
         summary["recording"] = run.recorder.stats()
-    report(args, params, world, summary, times)
-    return 0
+    return summary
+
+
+def _interrupted(args, params, world, run: _Run, ex, mode: str, goal, times: WallTimes) -> int:
+    """SIGINT / SIGTERM: the run so far to ``--record`` / ``--summary`` / ``--snapshot``; exit 130.
+
+    The log gets the last messages and its summary section; the summary (``"interrupted":
+    true``, no T90) and the snapshot show the world when the signal came; one line on
+    stderr names the files (stdout stays empty).  The processes are stopped afterwards (``main``).
+    """
+    w = world.world
+    at = f"sim time {w.time:.1f} s, {w.delivered}/{w.n_targets} delivered"
+    written = []
+    try:
+        flush(ex, world, run.recorder is not None)
+        if run.recorder is not None:
+            run.recorder.finish()
+            written.append(args.record)
+    except RecordingFailed as exc:
+        sys.stderr.write(f"repatt-swarm: error: {exc}\n")
+    summary = _summary(args, params, world, run, None, goal, mode, times, interrupted=True)
+    written += write_files(args, params, world, summary)
+    sys.stderr.write(f"\nrepatt-swarm: interrupted at {at}; " + (
+        f"the run so far (\"interrupted\": true) in {', '.join(written)}; " if written else "")
+        + "stopping every process\n")
+    return 130
 
 
 def main(argv=None) -> int:
@@ -264,7 +302,7 @@ def main(argv=None) -> int:
     run = _Run(args.respawn)
     try:
         return _swarm(args, params, values, run)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:             # before the run loop (the loop's: _interrupted)
         sys.stderr.write("\nrepatt-swarm: interrupted; stopping every process\n")
         return 130
     finally:

@@ -33,6 +33,17 @@ class ControllerDied(RuntimeError):
     """A controller process exited during the run; the message names it."""
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGINT / SIGTERM during the run (:class:`StopFlag`).
+
+    ``t_start``: ``perf_counter`` at the world's first step, 0.0 if it never started.
+    """
+
+    def __init__(self, t_start: float):
+        super().__init__()
+        self.t_start = t_start
+
+
 class Progress:
     """The progress bar on stderr (delivered / goal, sim time, real-time factor).
 
@@ -76,7 +87,7 @@ def run_loop(executor, world_node, children, goal: int | None, time_cap: float,
 
     Returns (T90 in simulated s or None, ``perf_counter`` at the world's first step or 0.0).
 
-    Raises KeyboardInterrupt on SIGINT / SIGTERM (:class:`StopFlag`) and
+    Raises :class:`Interrupted` (a KeyboardInterrupt) on SIGINT / SIGTERM (:class:`StopFlag`) and
     :class:`ControllerDied` (after closing the progress bar) when a controller process exits
     (with ``children.respawn``: started again instead, one line on stderr).
     """
@@ -86,7 +97,7 @@ def run_loop(executor, world_node, children, goal: int | None, time_cap: float,
     while True:
         executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
         if StopFlag.signal is not None:
-            raise KeyboardInterrupt
+            raise Interrupted(t_start)
         now = time.perf_counter()
         if world_node.started and not t_start:
             t_start = now

@@ -66,17 +66,19 @@ def step_budget(timings, steps: int, run_wall: float) -> dict:
 
 
 def summarise(args, params, world_node, t90, goal, mode: str, processes: int, times: WallTimes,
-              timings=()) -> dict:
+              timings=(), interrupted: bool = False) -> dict:
     """Return the summary of a run (the ``--json`` object); ``params``: the run's Params.
 
     T90 (None when censored), delivered counts and series [(sim time s, delivered)], speed (real-time factor,
     messages per s, ``step_budget_ms``: :func:`step_budget` of ``timings``), the band edges (m) and time
-    fractions, the input messages the controllers dropped (``dropped_inputs``) and the run's settings.
+    fractions, the input messages the controllers dropped (``dropped_inputs``) and the run's settings;
+    ``interrupted``: the run was stopped by SIGINT / SIGTERM before its goal or cap (the run so far).
     """
     w = world_node.world
     run_wall = times.run
     messages = world_node.sent + world_node.received
-    return {"t90": t90, "censored": t90 is None, "delivered": int(w.delivered),
+    return {"t90": t90, "censored": t90 is None, "interrupted": bool(interrupted),
+            "delivered": int(w.delivered),
             "total_targets": w.n_targets, "goal": goal, "sim_time": round(w.time, TIME_DIGITS),
             "wall_time": times.end - times.begin, "startup_s": times.startup,
             "real_time_factor": (w.time / run_wall) if run_wall > 0 else None,
@@ -117,22 +119,38 @@ def draw_final_snapshot(world_node, path, title: str) -> None:
                  targets=w.target_xy[w.on_ground], robots=robots, radius=w.p.radius, title=title)
 
 
+def write_files(args, params, world_node, summary: dict) -> list[str]:
+    """Write ``--snapshot`` and ``--summary`` where asked; return the paths written.
+
+    The snapshot's title says T90, or censored, or (``summary["interrupted"]``) interrupted.
+    """
+    w = world_node.world
+    t90, total = summary["t90"], summary["total_targets"]
+    tag = f"T{round(100 * params.run.goal_fraction)}"
+    written = []
+    if args.snapshot:
+        t = f"{tag} {t90:.1f} s" if t90 is not None else \
+            f"{'interrupted' if summary.get('interrupted') else 'censored'} at {w.time:.0f} s"
+        draw_final_snapshot(world_node, args.snapshot,
+                            f"{params.controller.variant} (ROS 2): t = {w.time:.0f} s, "
+                            f"{w.delivered}/{total} home, {t}")
+        written.append(args.snapshot)
+    if args.summary:
+        Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.summary).write_text(json.dumps(summary, indent=1) + "\n")
+        written.append(args.summary)
+    return written
+
+
 def report(args, params, world_node, summary: dict, times: WallTimes) -> None:
-    """Write ``--snapshot`` and ``--summary`` where asked, then print the summary.
+    """Write ``--snapshot`` and ``--summary`` where asked (:func:`write_files`), then print the summary.
 
     ``--json`` one object, else one line (T90, delivered, wall time, real-time factor) and the files written.
     """
     w = world_node.world
     t90, total, mode = summary["t90"], summary["total_targets"], summary["mode"]
     tag = f"T{round(100 * params.run.goal_fraction)}"
-    if args.snapshot:
-        t = f"{tag} {t90:.1f} s" if t90 is not None else f"censored at {w.time:.0f} s"
-        draw_final_snapshot(world_node, args.snapshot,
-                            f"{params.controller.variant} (ROS 2): t = {w.time:.0f} s, "
-                            f"{w.delivered}/{total} home, {t}")
-    if args.summary:
-        Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.summary).write_text(json.dumps(summary, indent=1) + "\n")
+    write_files(args, params, world_node, summary)
     if args.json:
         print(json.dumps(summary))
         return
