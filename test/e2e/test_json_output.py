@@ -7,6 +7,7 @@ pybullet's ``argv[0]=``, a progress line, a second object).
 import json
 import os
 from pathlib import Path
+import re
 import subprocess
 import sys
 
@@ -42,6 +43,23 @@ def test_repatt_swarm_json_is_one_document(tmp_path):
     s = run_json(["-m", "repatt_ros.tools.swarm", "--robots", "1", "--world-size", "10",
                   "--targets", "2", "--time-cap", "0.5", "--json", "--processes", *dom()])
     assert s["mode"] == "processes" and s["steps"] == 20
+
+
+def test_repatt_swarm_json_shows_its_progress_on_stderr_and_quiet_nothing():
+    # issue 33: a --json run was silent on stderr for its whole run (22 s for 8 processes)
+    argv = [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", "1", "--world-size", "10",
+            "--targets", "2", "--time-cap", "0.5", "--json", *dom()]
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    for quiet in (False, True):
+        proc = subprocess.run(argv + (["--quiet"] if quiet else []), capture_output=True, text=True,
+                              timeout=600, env=env, cwd=ROOT)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        assert json.loads(proc.stdout)["steps"] == 20          # stdout: the one object
+        if quiet:
+            assert proc.stderr == ""
+        else:          # the bar, its last state the run's end: sim time and real-time factor
+            bar = proc.stderr.replace("\r", "\n").splitlines()
+            assert any(re.search(r"^delivered: .*\bsim 0\.5 s, [\d.]+x real time", x) for x in bar), bar
 
 
 def test_repatt_sim_and_experiments_json(tmp_path):

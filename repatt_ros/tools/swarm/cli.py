@@ -27,7 +27,9 @@ that got no ``cmd_vel`` for ``cmd_vel_timeout`` s stands still (the world's watc
 started again with the same command line, one line on stderr, and listed in the summary's
 ``respawns``; without it a dead controller stops the swarm (exit 1).
 
-It shows progress (delivered / goal, sim time, real-time factor), stops at the goal or
+It shows progress on stderr (delivered / goal, sim time, real-time factor; also with
+``--json``, whose stdout is the one summary object; none with ``--no-progress`` or
+``--quiet``, which prints nothing on stderr but warnings and errors), stops at the goal or
 the time cap, shuts every process down cleanly (also on Ctrl-C / SIGTERM, exit 130, after
 writing the run so far to the ``--record`` / ``--summary`` / ``--snapshot`` files, the summary
 marked ``"interrupted": true``, and naming them in one line on stderr;
@@ -110,8 +112,11 @@ def build_parser():
     ap.add_argument("--live", type=int, nargs="?", const=LIVE_PORT, metavar="PORT",
                     help=f"serve the run to Foxglove on ws://localhost:PORT (default {LIVE_PORT}; "
                          "0: a free port)")
-    ap.add_argument("--no-progress", action="store_true")
-    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar (on stderr)")
+    ap.add_argument("--quiet", action="store_true",
+                    help="nothing on stderr but warnings and errors (no progress bar)")
+    ap.add_argument("--json", action="store_true",
+                    help="the summary as one JSON object on stdout (the progress stays on stderr)")
     return ap
 
 
@@ -223,7 +228,7 @@ def _swarm(args, params, values: dict, run: _Run) -> int:
         run.nodes.append(run.live.node)
     for n in run.nodes:
         ex.add_node(n)
-    progress = Progress(not args.json and not args.no_progress, goal,
+    progress = Progress(not (args.no_progress or args.quiet), goal,
                         "starting the controllers" if run.children.procs else "starting")
     try:
         t90, t_start = run_loop(ex, world, run.children, goal, params.run.time_cap, progress)
@@ -231,16 +236,16 @@ def _swarm(args, params, values: dict, run: _Run) -> int:
         if run.recorder is not None:
             run.recorder.finish()           # the summary section: a full disk shows here too
     except Interrupted as stop:
-        progress.close(world.world.delivered)
-        return _interrupted(args, params, world, run, ex, mode, goal,
-                            WallTimes(t_begin, stop.t_start, time.perf_counter()))
+        times = WallTimes(t_begin, stop.t_start, time.perf_counter())
+        progress.close(world.world.delivered, world.world.time, times.run)
+        return _interrupted(args, params, world, run, ex, mode, goal, times)
     except (ControllerDied, RecordingFailed) as exc:
         progress.close()
         return _fail(str(exc), 1)
     times = WallTimes(t_begin, t_start, time.perf_counter())
     if run.live is not None:
         run.live.tick()                                   # the final state, to the viewers
-    progress.close(world.world.delivered)
+    progress.close(world.world.delivered, world.world.time, times.run)
     summary = _summary(args, params, world, run, t90, goal, mode, times)
     report(args, params, world, summary, times)
     return 0

@@ -62,9 +62,12 @@ class Progress:
             return
         self.bar.n = delivered
         if run_wall is not None:
-            self.bar.set_postfix_str(f"sim {sim_time:.1f} s, "
-                                     f"{sim_time / max(run_wall, MIN_WALL_S):.2f}x real time")
+            self._postfix(sim_time, run_wall)
         self.bar.refresh()
+
+    def _postfix(self, sim_time: float, run_wall: float) -> None:
+        self.bar.set_postfix_str(f"sim {sim_time:.1f} s, "
+                                 f"{sim_time / max(run_wall, MIN_WALL_S):.2f}x real time", refresh=False)
 
     def write(self, line: str) -> None:
         """Print ``line`` on stderr (above the progress bar when there is one)."""
@@ -73,11 +76,15 @@ class Progress:
         else:
             sys.stderr.write(line + "\n")
 
-    def close(self, delivered: int | None = None) -> None:
+    def close(self, delivered: int | None = None, sim_time: float | None = None,
+              run_wall: float | None = None) -> None:
+        """Close the bar at ``delivered``; with ``sim_time`` and ``run_wall`` (> 0) its postfix says them."""
         if self.bar is None:
             return
         if delivered is not None:
             self.bar.n = delivered
+        if sim_time is not None and run_wall:
+            self._postfix(sim_time, run_wall)
         self.bar.close()
 
 
