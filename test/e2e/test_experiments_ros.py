@@ -129,3 +129,31 @@ def test_the_printed_command_recomputes_a_ros_row(local):
     assert ("" if s["t90"] is None else repr(float(s["t90"]))) == row["t90"]
     assert str(s["delivered"]) == row["delivered"] and str(s["censored"]) == row["censored"]
     assert repr(float(s["sim_time"])) == row["sim_time"]
+
+
+def test_the_sweep_s_bar_shows_the_sim_time_of_a_ros_run_before_it_ends(tmp_path):
+    # issue 33: the bar of a ROS sweep moved only when a run ended (72 s to its first update);
+    # its postfix now shows each running run's simulated time (the swarm's --progress-file).
+    # tiny_ros's first cell with no targets and a 600 s cap: a run of several seconds
+    import re
+    import subprocess
+    import sys
+    import yaml
+    d = yaml.safe_load(TINY_ROS.read_text())
+    d.update(name="tiny_ros_long", repetitions=1, time_cap=600)
+    d["base"]["world.targets"] = 0
+    d["axes"] = {"algorithm": {"random_walk": d["axes"]["algorithm"]["random_walk"]}}
+    d.pop("compare")
+    definition = tmp_path / "tiny_ros_long.yaml"
+    definition.write_text(yaml.safe_dump(d))
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    proc = subprocess.run([sys.executable, "-m", "repatt_ros.tools.experiments.cli", "run", str(definition),
+                           "--out", str(tmp_path / "out"), "--workers", "1"],
+                          capture_output=True, text=True, timeout=600, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    states = re.split(r"[\r\n]", proc.stderr)
+    # "0/1" in the same state of the bar: shown before the run ended
+    before = [float(m.group(1)) for s in states
+              if (m := re.search(r"\b0/1 \[.*running: sim (\d+\.\d) s\]", s))]
+    assert before and max(before) > 0.0, proc.stderr[-2000:]
+    assert len(_rows(tmp_path / "out")) == 1

@@ -55,10 +55,14 @@ def write_run_params(params, folder: Path) -> Path:
     return write_params_file(params, Path(folder) / "params.yaml")
 
 
-def swarm_command(params_file: Path, seed: int) -> list[str]:
-    """Return the ``repatt-swarm`` command line of one run: its params file, its seed, composed, JSON."""
+def swarm_command(params_file: Path, seed: int, progress_file=None) -> list[str]:
+    """Return the ``repatt-swarm`` command line of one run: its params file, its seed, composed, JSON.
+
+    ``progress_file``: where the swarm keeps its progress (``--progress-file``: sim time ...).
+    """
     return [sys.executable, "-m", "repatt_ros.tools.swarm", "--config", str(params_file),
-            "--seed", str(seed), "--workers", "0", "--json", "--no-progress"]
+            "--seed", str(seed), "--workers", "0", "--json", "--no-progress",
+            *(["--progress-file", str(progress_file)] if progress_file else [])]
 
 
 def same_code(cmd: list[str], env: dict) -> tuple[list[str], dict]:
@@ -83,17 +87,19 @@ def _child_setup() -> None:
         pass
 
 
-def swarm_summary(params, seed: int, time_limit: float | None = None) -> tuple[dict, float]:
+def swarm_summary(params, seed: int, time_limit: float | None = None,
+                  progress_file=None) -> tuple[dict, float]:
     """Run ``repatt-swarm`` on ``params`` (a Params) with ``seed``: (its ``--json`` summary, wall s).
 
     Raises :class:`RunFailed` with the swarm's last line of stderr when it exits non-zero
     or runs longer than ``time_limit`` wall seconds (default :func:`ros_time_limit`).
+    ``progress_file``: the swarm's ``--progress-file`` (its sim time while it runs).
     """
     limit = time_limit or ros_time_limit(params.run.time_cap)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     env.pop("ROS_DOMAIN_ID", None)          # repatt-swarm claims a free one on this machine
     with tempfile.TemporaryDirectory(prefix="repatt-ros-run-") as tmp:
-        cmd, env = same_code(swarm_command(write_run_params(params, Path(tmp)), seed), env)
+        cmd, env = same_code(swarm_command(write_run_params(params, Path(tmp)), seed, progress_file), env)
         t0 = time.perf_counter()
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
                                 preexec_fn=_child_setup)
@@ -115,17 +121,18 @@ def swarm_summary(params, seed: int, time_limit: float | None = None) -> tuple[d
     return json.loads(out), wall              # one JSON document: nothing else on stdout
 
 
-def run_ros(overrides: dict, seed: int, time_limit: float | None = None) -> dict:
+def run_ros(overrides: dict, seed: int, time_limit: float | None = None, progress_file=None) -> dict:
     """One run on the ROS 2 + pybullet stack (``repatt-swarm``); the fields of a results row.
 
     ``overrides``: {section.key: value} over config/params.yaml; ``seed``: the run seed;
     ``time_limit``: wall seconds before the swarm is killed (default
-    :func:`ros_time_limit` of the run's time cap).  Raises :class:`RunFailed` when the swarm
+    :func:`ros_time_limit` of the run's time cap); ``progress_file``: where the swarm keeps
+    its progress while it runs (:func:`swarm_command`).  Raises :class:`RunFailed` when the swarm
     fails.  ``wall_time`` is the whole process's (start-up included); ``real_time_factor``
     is the summary's (the run loop's simulated / wall time).
     """
     params = load_params(overrides={**overrides, "run.seed": int(seed)})
-    s, wall = swarm_summary(params, seed, time_limit)
+    s, wall = swarm_summary(params, seed, time_limit, progress_file)
     bands = {}
     if s.get("band_fractions"):
         bands = dict(zip(band_names(s["band_edges"]), (repr(float(f)) for f in s["band_fractions"])))
@@ -158,8 +165,12 @@ def run_engine(overrides: dict, seed: int) -> dict:
             "config_hash": config_hash(params), "version": __version__, "platform": "engine"}
 
 
-def run_on(platform: str, overrides: dict, seed: int, time_limit: float | None = None) -> dict:
-    """One run of ``overrides`` with ``seed`` on ``platform``; the fields of a results row."""
+def run_on(platform: str, overrides: dict, seed: int, time_limit: float | None = None,
+           progress_file=None) -> dict:
+    """One run of ``overrides`` with ``seed`` on ``platform``; the fields of a results row.
+
+    ``progress_file``: a ROS run keeps its progress there while it runs (the engine's: unused).
+    """
     if platform == "ros":
-        return run_ros(overrides, seed, time_limit)
+        return run_ros(overrides, seed, time_limit, progress_file)
     return run_engine(overrides, seed)

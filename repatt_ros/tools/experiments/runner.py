@@ -18,6 +18,10 @@ the fast engine (:func:`platforms.run_engine`) or on the ROS 2 stack (one ``repa
 names it (``platform``) with the run's real-time factor.  A Dask worker killed during a
 run has that run redone by the scheduler elsewhere: the same seed, the same row.
 
+The progress bar counts the runs done; on local workers its postfix also shows, every
+:data:`PROGRESS_POLL_S` s, the simulated time of each ROS run in progress (read from its
+swarm's ``--progress-file``), so a sweep of long runs moves before its first run ends.
+
 Every row and every session of ``run_meta.json`` records the commit of the code that
 produced it and whether the tree was clean (:func:`git_state`; ``unknown`` without git).
 A results.csv written before those columns existed still loads: it is rewritten with
@@ -25,7 +29,7 @@ them (empty for the old rows) when a run appends to it.
 """
 from __future__ import annotations
 
-from concurrent.futures import as_completed, ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 import csv
 from functools import partial
 import io
@@ -37,6 +41,7 @@ import platform
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 from tqdm import tqdm
@@ -61,6 +66,8 @@ _ROOT = Path(__file__).resolve().parents[3]   # repatt_ros/tools/experiments/run
 KILL_AFTER_ROWS_ENV = "REPATT_FAULT_KILL_AFTER_ROWS"
 #: s a Dask scheduler has to answer the client's connection (distributed's own default is 30 s)
 DASK_CONNECT_TIMEOUT = 5.0
+#: s of wall time between the looks at the running ROS runs' progress (the bar's postfix)
+PROGRESS_POLL_S = 1.0
 
 
 def git_state(root=None) -> dict:
@@ -251,19 +258,46 @@ def default_workers(where: str) -> int:
     return os.cpu_count() or 1
 
 
-def _run_local(todo, workers, where, time_limit, record):
+def running_sim_time(path) -> float | None:
+    """Return the simulated time (s) a ROS run's progress file says, None before its first step.
+
+    The file of ``repatt-swarm --progress-file`` (replaced whole); None too while it is not there.
+    """
+    try:
+        status = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+    return float(status["sim_time"]) if status.get("started") else None
+
+
+def _run_local(todo, workers, where, time_limit, record, running=None):
     """Run ``todo`` (all on platform ``where``) in ``workers`` spawned processes; ``record`` each row.
 
-    Each worker dies with the sweep (:func:`_worker_init`).
+    Each worker dies with the sweep (:func:`_worker_init`).  ``running(sim_times)``: with ROS
+    runs, called every :data:`PROGRESS_POLL_S` s of wall time with the simulated time (s)
+    of each run in progress, read from its swarm's progress file (in a temporary folder).
     """
     init = partial(_worker_init, where)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=init) as pool:
-        futs = {pool.submit(run_on, where, ov, seed, time_limit): (cell, rep)
-                for cell, rep, seed, ov, _ in todo}
+    watch = running is not None and where == "ros"
+    spawn = get_context("spawn")
+    with tempfile.TemporaryDirectory(prefix="repatt-sweep-") as tmp, \
+            ProcessPoolExecutor(max_workers=workers, mp_context=spawn, initializer=init) as pool:
+        futs, files = {}, {}
+        for k, (cell, rep, seed, ov, _) in enumerate(todo):
+            status = str(Path(tmp) / f"run_{k}.json") if watch else None
+            fut = pool.submit(run_on, where, ov, seed, time_limit, status)
+            futs[fut], files[fut] = (k, cell, rep), status
         try:
-            for fut in as_completed(futs):
-                cell, rep = futs[fut]
-                record(cell, rep, fut.result())
+            pending = set(futs)
+            while pending:
+                done, pending = wait(pending, timeout=PROGRESS_POLL_S if watch else None,
+                                     return_when=FIRST_COMPLETED)
+                for fut in sorted(done, key=lambda f: futs[f][0]):
+                    _, cell, rep = futs[fut]
+                    record(cell, rep, fut.result())
+                if watch:
+                    times = [running_sim_time(files[f]) for f in sorted(pending, key=lambda f: futs[f][0])]
+                    running([t for t in times if t is not None])
         except BaseException:
             for f in futs:
                 f.cancel()
@@ -343,6 +377,13 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
     censored = 0
     kill_after = int(os.environ.get(KILL_AFTER_ROWS_ENV, "0") or 0)
     platforms = sorted({t[4] for t in todo})
+    sim_times: list[float] = []          # of the ROS runs in progress (their progress files)
+
+    def postfix(refresh=True):
+        parts = [f"censored {censored}"] if finished else []
+        if sim_times:
+            parts.append("running: sim " + ", ".join(f"{t:.1f}" for t in sim_times) + " s")
+        bar.set_postfix_str("; ".join(parts), refresh=refresh)
 
     def record(cell, rep, fields):
         nonlocal finished, censored
@@ -352,8 +393,14 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
             os.kill(os.getpid(), signal.SIGKILL)
         censored += bool(fields["censored"])
         if bar is not None:
+            sim_times.clear()                    # until the next look: which run ended is not known
+            postfix(refresh=False)
             bar.update(1)
-            bar.set_postfix_str(f"censored {censored}")
+
+    def running(times):
+        sim_times[:] = times
+        if bar is not None:
+            postfix()
 
     try:
         if not todo:
@@ -363,7 +410,7 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
         else:
             for where in platforms:             # the engine's (fast) runs first
                 _run_local([t for t in todo if t[4] == where], workers or default_workers(where), where,
-                           time_limit, record)
+                           time_limit, record, running if bar is not None else None)
             workers = workers or (default_workers(platforms[0]) if platforms else None)
     finally:
         if bar is not None:

@@ -29,7 +29,8 @@ started again with the same command line, one line on stderr, and listed in the 
 
 It shows progress on stderr (delivered / goal, sim time, real-time factor; also with
 ``--json``, whose stdout is the one summary object; none with ``--no-progress`` or
-``--quiet``, which prints nothing on stderr but warnings and errors), stops at the goal or
+``--quiet``, which prints nothing on stderr but warnings and errors; ``--progress-file FILE``:
+the same as one JSON object in FILE, replaced every 0.5 s), stops at the goal or
 the time cap, shuts every process down cleanly (also on Ctrl-C / SIGTERM, exit 130, after
 writing the run so far to the ``--record`` / ``--summary`` / ``--snapshot`` files, the summary
 marked ``"interrupted": true``, and naming them in one line on stderr;
@@ -113,6 +114,9 @@ def build_parser():
                     help=f"serve the run to Foxglove on ws://localhost:PORT (default {LIVE_PORT}; "
                          "0: a free port)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar (on stderr)")
+    ap.add_argument("--progress-file", metavar="FILE",
+                    help="replace FILE every 0.5 s of wall time with the run's progress, one JSON "
+                         "object: started, sim_time, delivered, goal, time_cap, wall_s")
     ap.add_argument("--quiet", action="store_true",
                     help="nothing on stderr but warnings and errors (no progress bar)")
     ap.add_argument("--json", action="store_true",
@@ -229,7 +233,8 @@ def _swarm(args, params, values: dict, run: _Run) -> int:
     for n in run.nodes:
         ex.add_node(n)
     progress = Progress(not (args.no_progress or args.quiet), goal,
-                        "starting the controllers" if run.children.procs else "starting")
+                        "starting the controllers" if run.children.procs else "starting",
+                        status_file=args.progress_file, time_cap=params.run.time_cap)
     try:
         t90, t_start = run_loop(ex, world, run.children, goal, params.run.time_cap, progress)
         flush(ex, world, run.recorder is not None)

@@ -7,6 +7,9 @@ messages reach the recorder (:func:`flush`).
 """
 from __future__ import annotations
 
+import json
+import os
+from pathlib import Path
 import sys
 import time
 
@@ -47,17 +50,32 @@ class Interrupted(KeyboardInterrupt):
 class Progress:
     """The progress bar on stderr (delivered / goal, sim time, real-time factor).
 
-    Or nothing when ``enabled`` is false.
+    Or nothing when ``enabled`` is false.  With ``status_file`` every :meth:`update` also
+    replaces that file with one JSON object (:meth:`status`; a sweep's progress bar reads it
+    while the run runs: :mod:`repatt_ros.tools.experiments.runner`).
     """
 
-    def __init__(self, enabled: bool, goal: int | None, starting: str):
+    def __init__(self, enabled: bool, goal: int | None, starting: str, status_file=None,
+                 time_cap: float | None = None):
         self.bar = None
+        self.goal, self.time_cap = goal, time_cap
+        self.status_file = None if status_file is None else Path(status_file)
         if enabled:
             self.bar = tqdm(total=goal or 0, desc="delivered", unit="target", file=sys.stderr)
             self.bar.set_postfix_str(starting)
 
+    def status(self, delivered: int, sim_time: float, run_wall: float | None) -> dict:
+        """Return ``{started, sim_time, delivered, goal, time_cap, wall_s}`` (s: simulated, wall)."""
+        return {"started": run_wall is not None, "sim_time": round(float(sim_time), 6),
+                "delivered": int(delivered), "goal": self.goal, "time_cap": self.time_cap,
+                "wall_s": None if run_wall is None else round(run_wall, 3)}
+
     def update(self, delivered: int, sim_time: float, run_wall: float | None) -> None:
         """``sim_time`` s simulated in ``run_wall`` s of wall time (None: not started)."""
+        if self.status_file is not None:     # whole or not at all: a temporary file, renamed
+            tmp = self.status_file.with_name(self.status_file.name + ".tmp")
+            tmp.write_text(json.dumps(self.status(delivered, sim_time, run_wall)))
+            os.replace(tmp, self.status_file)
         if self.bar is None:
             return
         self.bar.n = delivered
