@@ -188,6 +188,17 @@ def band_fractions(band_time, robot_time):
     return [float(t / robot_time) for t in band_time] if robot_time > 0 else []
 
 
+def band_labels(edges) -> list[str]:
+    """Names of the bands of ``edges`` (m): ``[0.5, 1, 2]`` -> ``< 0.5 m, 0.5–1 m, 1–2 m, > 2 m``."""
+    e = [f"{float(x):g}" for x in edges]
+    return [f"< {e[0]} m"] + [f"{a}–{b} m" for a, b in zip(e, e[1:])] + [f"> {e[-1]} m"]
+
+
+def band_text(edges, fractions, digits: int = 3) -> str:
+    """One line of time fractions per band: ``< 0.5 m 0.047, 0.5–1 m 0.163, ...`` (``digits`` decimals)."""
+    return ", ".join(f"{label} {float(f):.{digits}f}" for label, f in zip(band_labels(edges), fractions))
+
+
 def emitter_table(n_robots: int, sources):
     """Return the speakers of a world: robots first (0 .. n-1), then the static sources.
 

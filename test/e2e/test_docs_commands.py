@@ -517,6 +517,9 @@ EXPECT = [
     ("docs/ros.md", r"--out runs/swarm$",
      files("runs/swarm/run.mcap", "runs/swarm/summary.json", "runs/swarm/snapshot.png")),
     ("docs/ros.md", r"--processes --json$", json_keys("t90", "robots")),
+    # experiment 5 (no targets): its line speaks of bands, not of T90 or censoring (issue 33)
+    ("docs/ros.md", r"--variant selective_attraction .*--time-cap 1000$",
+     prints("s simulated, time per distance band from the source: < 0.5 m ")),
 ]
 
 

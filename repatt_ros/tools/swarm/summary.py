@@ -13,6 +13,7 @@ import os
 from pathlib import Path
 
 from repatt_ros.core.policy import STATE_NAMES
+from sim_world.rules import band_text
 from sim_world.snapshots import snapshot_png
 
 #: decimals of the simulated times reported (s): the world's step times are exact to this
@@ -119,21 +120,42 @@ def draw_final_snapshot(world_node, path, title: str) -> None:
                  targets=w.target_xy[w.on_ground], robots=robots, radius=w.p.radius, title=title)
 
 
+def outcome(summary: dict, params) -> str:
+    """Return what the run measured, in words: T90 and the delivered count, or the time per band.
+
+    A run without targets (SPEC experiment 5: one robot and a static source) has no T90 to
+    censor: it says its simulated time and the time fractions per band from the source.
+    """
+    if summary["total_targets"]:
+        t90 = summary["t90"]
+        t = f"{t90:.1f} s" if t90 is not None else f"censored at {summary['sim_time']:.1f} s"
+        return (f"T{round(100 * params.run.goal_fraction)} {t}; "
+                f"delivered {summary['delivered']}/{summary['total_targets']}")
+    if summary["band_fractions"]:
+        return (f"{summary['sim_time']:.1f} s simulated, time per distance band from the source: "
+                f"{band_text(summary['band_edges'], summary['band_fractions'])}")
+    return f"{summary['sim_time']:.1f} s simulated, no targets"
+
+
 def write_files(args, params, world_node, summary: dict) -> list[str]:
     """Write ``--snapshot`` and ``--summary`` where asked; return the paths written.
 
-    The snapshot's title says T90, or censored, or (``summary["interrupted"]``) interrupted.
+    The snapshot's title says T90, or censored, or (``summary["interrupted"]``) interrupted;
+    without targets the time per band.
     """
-    w = world_node.world
     t90, total = summary["t90"], summary["total_targets"]
     tag = f"T{round(100 * params.run.goal_fraction)}"
     written = []
     if args.snapshot:
+        w = world_node.world
         t = f"{tag} {t90:.1f} s" if t90 is not None else \
             f"{'interrupted' if summary.get('interrupted') else 'censored'} at {w.time:.0f} s"
+        what = f", {w.delivered}/{total} home, {t}" if total else \
+            (", interrupted" if summary.get("interrupted") else "") + "\n" + (   # the bands below
+                band_text(summary["band_edges"], summary["band_fractions"], 2) if summary["band_fractions"]
+                else "no targets")
         draw_final_snapshot(world_node, args.snapshot,
-                            f"{params.controller.variant} (ROS 2): t = {w.time:.0f} s, "
-                            f"{w.delivered}/{total} home, {t}")
+                            f"{params.controller.variant} (ROS 2): t = {w.time:.0f} s{what}")
         written.append(args.snapshot)
     if args.summary:
         Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
@@ -145,19 +167,18 @@ def write_files(args, params, world_node, summary: dict) -> list[str]:
 def report(args, params, world_node, summary: dict, times: WallTimes) -> None:
     """Write ``--snapshot`` and ``--summary`` where asked (:func:`write_files`), then print the summary.
 
-    ``--json`` one object, else one line (T90, delivered, wall time, real-time factor) and the files written.
+    ``--json`` one object, else one line (:func:`outcome`: T90 and delivered, or the time per
+    band; wall time, real-time factor) and the files written.
     """
-    w = world_node.world
-    t90, total, mode = summary["t90"], summary["total_targets"], summary["mode"]
-    tag = f"T{round(100 * params.run.goal_fraction)}"
     write_files(args, params, world_node, summary)
     if args.json:
         print(json.dumps(summary))
         return
-    t = f"{t90:.1f} s" if t90 is not None else f"censored at {w.time:.1f} s"
     rtf = summary["real_time_factor"] or 0.0
-    print(f"{params.controller.variant} / {params.world.distribution}, {params.world.robots} robots "
-          f"(ROS 2 + pybullet, {mode}): {tag} {t}; delivered {w.delivered}/{total}; wall {times.run:.1f} s "
+    robots = params.world.robots
+    where = f" / {params.world.distribution}" if summary["total_targets"] else ""   # no targets: no layout
+    print(f"{params.controller.variant}{where}, {robots} robot{'s' if robots != 1 else ''} "
+          f"(ROS 2 + pybullet, {summary['mode']}): {outcome(summary, params)}; wall {times.run:.1f} s "
           f"+ {summary['startup_s'] or 0:.1f} s start-up ({rtf:.2f}x real time)")
     for what in ("record", "summary", "snapshot"):
         if getattr(args, what):
