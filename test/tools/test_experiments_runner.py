@@ -237,3 +237,41 @@ def test_session_records_the_commit_its_rows_ran_at_and_the_command(tmp_path, mo
     session = json.loads((tmp_path / "run_meta.json").read_text())["sessions"][-1]
     assert (session["commit"], session["tree_clean"]) == ("a" * 40, "True")
     assert session["command"] == "repatt-experiments run tiny"
+
+
+def _small_exp5(tmp_path):
+    """Experiment 5 (one robot, a static source, metric bands, no targets) with one 60 s run per cell."""
+    import yaml
+    d = yaml.safe_load((Path(experiments_cli.__file__).resolve().parents[3] / "config" / "experiments"
+                        / "exp5_source_localisation.yaml").read_text())
+    d.update(name="small_exp5", repetitions=1, time_cap=60)
+    path = tmp_path / "small_exp5.yaml"
+    path.write_text(yaml.safe_dump(d))
+    return path
+
+
+def test_a_band_experiment_s_sweep_speaks_of_bands_not_censoring(tmp_path, capsys):
+    # issue 33: experiment 5 has no targets, so every run is "censored"; its sweep's bar and
+    # summary line said so ("2 censored") instead of what it measures, the time per band
+    code = experiments_cli.main(["run", str(_small_exp5(tmp_path)), "--out", str(tmp_path / "out"),
+                                 "--workers", "1"])
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    line = cap.out.strip().splitlines()[-1]
+    assert line.startswith("small_exp5: 2 runs done now, 0 already in ")
+    assert "mean time per distance band < 0.5 m " in line and "> 2 m " in line and "censored" not in line
+    bar = cap.err.replace("\r", "\n")
+    assert "2/2" in bar and "mean time per distance band < 0.5 m 0." in bar and "censored" not in bar
+    s = run_experiment(load_experiment(str(_small_exp5(tmp_path))), tmp_path / "out", progress=False)
+    assert s["runs_done_now"] == 0 and s["band_fractions_now"] is None
+
+
+def test_a_band_experiment_s_summary_holds_the_mean_band_fractions(tmp_path):
+    s = run_experiment(load_experiment(str(_small_exp5(tmp_path))), tmp_path / "out", workers=1,
+                       progress=False)
+    rows = read(tmp_path / "out" / "results.csv")
+    bands = ["time_lt_0.5", "time_0.5_1", "time_1_2", "time_gt_2"]
+    assert list(s["band_fractions_now"]) == bands
+    for c in bands:
+        assert s["band_fractions_now"][c] == pytest.approx(sum(float(r[c]) for r in rows) / len(rows))
+    assert s["outcome"].startswith("mean time per distance band < 0.5 m ")

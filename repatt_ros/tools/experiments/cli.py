@@ -239,7 +239,7 @@ def main(argv=None) -> int:
             else:
                 print(f"{exp.name}: {summary['runs_done_now']} runs done now, "
                       f"{summary['runs_skipped']} already in {summary['results']}, "
-                      f"{summary['censored_now']} censored; wall {summary['wall_time']:.1f} s "
+                      f"{summary['outcome']}; wall {summary['wall_time']:.1f} s "
                       f"on {os.cpu_count()} cores")
                 if summary["repaired_partial_row"]:
                     print("  a partial last row (interrupted writer) was discarded and redone")

@@ -125,7 +125,11 @@ class Experiment:
         """Columns of the time fractions per distance band (metric ``bands``), e.g. ``time_lt_0.5``."""
         if "bands" not in self.metrics:
             return []
-        return band_names(self.params(self.cells()[0]).run.band_edges)
+        return band_names(self.band_edges())
+
+    def band_edges(self) -> list[float]:
+        """Return the distance bands' edges (m, ``run.band_edges`` of the first cell)."""
+        return list(self.params(self.cells()[0]).run.band_edges)
 
     def cells(self) -> list[Cell]:
         names = list(self.axes)

@@ -50,6 +50,7 @@ from repatt_ros.common.processes import die_with_parent
 from repatt_ros.core.params import load_params
 from repatt_ros.tools.experiments.definitions import config_hash, Experiment
 from repatt_ros.tools.experiments.platforms import run_on
+from sim_world.rules import band_text
 
 FIXED_COLUMNS = ["experiment", "cell", "rep", "seed", "distribution", "variant", "comm", "queue",
                  "world_size", "robots", "targets", "t90", "censored", "delivered",
@@ -378,9 +379,11 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
     kill_after = int(os.environ.get(KILL_AFTER_ROWS_ENV, "0") or 0)
     platforms = sorted({t[4] for t in todo})
     sim_times: list[float] = []          # of the ROS runs in progress (their progress files)
+    bands = exp.band_columns()           # metric bands (experiment 5): time per band, no T90
+    band_sums = dict.fromkeys(bands, 0.0)
 
     def postfix(refresh=True):
-        parts = [f"censored {censored}"] if finished else []
+        parts = [outcome(2)] if finished else []
         if sim_times:
             parts.append("running: sim " + ", ".join(f"{t:.1f}" for t in sim_times) + " s")
         bar.set_postfix_str("; ".join(parts), refresh=refresh)
@@ -392,10 +395,20 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
         if kill_after and finished >= kill_after:
             os.kill(os.getpid(), signal.SIGKILL)
         censored += bool(fields["censored"])
+        for c in bands:
+            band_sums[c] += float(fields[c])
         if bar is not None:
             sim_times.clear()                    # until the next look: which run ended is not known
             postfix(refresh=False)
             bar.update(1)
+
+    def outcome(digits: int = 3) -> str:
+        """Return the runs done now in words: censored, or (metric bands) the mean time per band."""
+        if not bands:
+            return f"{censored} censored"
+        means = [band_sums[c] / finished for c in bands] if finished else []
+        return ("mean time per distance band " + band_text(exp.band_edges(), means, digits)
+                if means else "no band fractions now")
 
     def running(times):
         sim_times[:] = times
@@ -420,7 +433,9 @@ def run_experiment(exp: Experiment, out_dir: Path, reps: int | None = None, work
         wall = time.perf_counter() - t0
         _update_meta(out_dir, exp, wall, finished, workers, dask_address, platforms, state, command)
     return {"experiment": exp.name, "runs_total": total, "runs_done_now": finished,
-            "runs_skipped": total - len(todo), "censored_now": censored,
+            "runs_skipped": total - len(todo), "censored_now": censored, "outcome": outcome(),
+            "band_fractions_now": ({c: band_sums[c] / finished for c in bands} if bands and finished
+                                   else None),
             "repaired_partial_row": bool(table.repaired), "wall_time": wall,
             "platforms": platforms, "results": str(table.path)}
 
