@@ -1,6 +1,6 @@
 name: exp5_source_localisation
 description: >
-  SPEC 6.5, fast-engine version. One robot in a 5 m x 3 m arena with a white-noise
+  SPEC 6.5. One robot in a 5 m x 3 m arena with a white-noise
   source at (-1.5, 0) m, starting at (0, 0) facing +x, 0.1 m/s, noisy sound,
   Q = 40, only the attraction behaviour (the source is the only emitter), 1000 s;
   Random Walk vs Rep-Att; proportion of time within distance bands of the source.

@@ -54,3 +54,25 @@ def test_band_statistics_and_within_one_metre_test(tmp_path):
     assert "< 0.5 m" in text and "> 2 m" in text and "A more within 1 m" in text
     for p in paths[1:]:
         assert p.exists() and p.name in text
+
+
+def test_a_ros_band_report_says_where_its_rows_ran_not_fast_engine(tmp_path):
+    # issue 33: reports/exp5_ros (ROS rows beside the engine's) called itself the "fast-engine
+    # version": the definition's description named a platform; the report now says where its
+    # rows ran, from their platform column, and the description names none
+    from repatt_ros.tools.experiments.definitions import load_experiment
+    from repatt_ros.tools.experiments.reports.bands import write_platform_band_report
+    exp = load_experiment("exp5_source_localisation")
+    assert "engine" not in exp.description and "ROS" not in exp.description
+    rng = np.random.default_rng(1)
+    fractions = [(0.1, 0.2, 0.3 + 0.01 * z, 0.4 - 0.01 * z) for z in rng.standard_normal(6)]
+    rows = [{**r, "platform": p} for p in ("ros", "engine")
+            for r in _band_rows("rep_att", fractions[:3]) + _band_rows("random_walk", fractions[3:])]
+    ros = write_platform_band_report(exp.name, [r for r in rows if r["platform"] == "ros"], tmp_path / "ros",
+                                     definition={"description": exp.description})[0].read_text()
+    both = write_platform_band_report(exp.name, rows, tmp_path / "both",
+                                      definition={"description": exp.description})[0].read_text()
+    assert "fast-engine" not in ros and "fast engine" not in ros
+    assert "Runs on the ROS 2 + pybullet stack (platform ros)." in ros
+    assert ("Runs on the ROS 2 + pybullet stack (platform ros) and on the fast engine (platform engine)."
+            in both)

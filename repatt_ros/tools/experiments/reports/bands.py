@@ -109,6 +109,16 @@ def band_figure(name, rows, st, levels, cols, level_key="algorithm"):
     return fig
 
 
+#: what each platform of a row (its ``platform`` column; empty: the engine) is called in a report
+PLATFORM_NAMES = {"engine": "the fast engine", "ros": "the ROS 2 + pybullet stack"}
+
+
+def platforms_line(rows) -> str:
+    """Return the sentence naming where the rows ran: ``Runs on the fast engine (platform engine).``."""
+    names = ordered_levels([r.get("platform") or "engine" for r in rows])
+    return "Runs on " + " and on ".join(f"{PLATFORM_NAMES.get(p, p)} (platform {p})" for p in names) + "."
+
+
 def write_band_report(name, rows, out_dir, definition=None, meta=None, level_key="algorithm"):
     """REPORT.md and ``<name>_bands.png/.svg`` for a bands experiment; returns the paths."""
     out_dir = Path(out_dir)
@@ -122,6 +132,7 @@ def write_band_report(name, rows, out_dir, definition=None, meta=None, level_key
     desc = _get(definition, "description")
     if desc:
         lines += [str(desc).strip(), ""]
+    lines += [platforms_line(rows), ""]
     for k, v in (meta or {}).items():
         lines.append(f"- **{k}**: {v if isinstance(v, (str, int, float)) or v is None else json.dumps(v)}")
     lines += ["", f"{len(rows)} runs. Fraction of simulated time spent in each distance band "
