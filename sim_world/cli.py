@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 import sys
 
@@ -28,13 +29,17 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--config", help="YAML file overriding config/params.yaml")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override one parameter, e.g. --set controller.homing_rule=full")
-    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--json", action="store_true",
+                    help="print one JSON object (progress stays on stderr, shown after 2 s)")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     ap.add_argument("--snapshots", help="comma-separated times (s) of PNG snapshots, e.g. 10,90,390")
     ap.add_argument("--out", help="folder for the snapshots (default runs/snapshots)")
     ap.add_argument("--signal-map", action="store_true", help="shade the signal fields in snapshots")
     return ap
 
 
+#: seconds a ``--json`` run steps before its bar appears on stderr (default 2; tests set 0)
+PROGRESS_DELAY_ENV = "REPATT_PROGRESS_DELAY_S"
 #: the flags of config/params.yaml keys (repatt_ros.core.run_params.FLAG_KEYS), in --help's order
 FLAGS = ("distribution", "variant", "comm", "queue", "world_size", "robots", "targets", "seed",
          "time_cap")
@@ -88,9 +93,10 @@ def main(argv=None) -> int:
     out_dir = Path(args.out or "runs/snapshots")
     written = []
     bar = None
-    if not args.json:
-        from tqdm import tqdm  # lazy: start-up, --help and --json skip tqdm (15 ms)
-        bar = tqdm(total=100.0, desc="simulating", file=sys.stderr,
+    if not args.quiet:      # under --json too (stderr), once a run has taken 2 s
+        from tqdm import tqdm  # lazy: start-up, --help and --quiet skip tqdm (15 ms)
+        delay = float(os.environ.get(PROGRESS_DELAY_ENV) or 2.0) if args.json else 0.0
+        bar = tqdm(total=100.0, desc="simulating", file=sys.stderr, delay=delay,
                    bar_format="{l_bar}{bar}| [{elapsed}<{remaining}{postfix}]")
 
     def progress(s):

@@ -54,7 +54,9 @@ def build_parser():
     run.add_argument("--run-timeout", type=float, metavar="S",
                      help="wall seconds a ROS run may take before it is killed "
                           "(default max(600, 2 x the time cap))")
-    run.add_argument("--json", action="store_true", help="print the summary as JSON")
+    run.add_argument("--json", action="store_true",
+                     help="print the summary as JSON (the progress bar stays on stderr)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     plan = sub.add_parser("plan", help="runs, simulated time and a wall-time estimate, before running")
     plan.add_argument("name")
     plan.add_argument("--reps", type=int, help="repetitions per cell (default: the definition's)")
@@ -230,7 +232,7 @@ def main(argv=None) -> int:
                 raise ParamError("--dask-timeout must be > 0")
             from repatt_ros.tools.experiments.runner import run_experiment  # lazy: start-up (runner: 20 ms)
             summary = run_experiment(exp, out, reps=args.reps, workers=args.workers,
-                                     dask_address=args.dask, progress=not args.json,
+                                     dask_address=args.dask, progress=not args.quiet,
                                      time_limit=args.run_timeout, dask_timeout=args.dask_timeout,
                                      command=None if argv is None
                                      else " ".join(["repatt-experiments", *argv]))

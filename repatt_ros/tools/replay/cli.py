@@ -74,7 +74,8 @@ def build_parser() -> OneLineParser:
     p.add_argument("--fps", type=float, default=10.0, help="frames per second of the video")
     p.add_argument("--every", type=float, default=1.0, help="s of sim time between frames")
     p.add_argument("--dpi", type=int, default=110)
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="one JSON object (the progress stays on stderr)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
 
     p = sub.add_parser("summary", help="topics, counts, duration, delivered over time")
     p.add_argument("log", metavar="LOG.mcap")
@@ -156,7 +157,7 @@ def _check(args) -> int:
 
 
 def _render(args) -> int:
-    r = render(args.log, args.out, fps=args.fps, every=args.every, dpi=args.dpi, progress=True)
+    r = render(args.log, args.out, fps=args.fps, every=args.every, dpi=args.dpi, progress=not args.quiet)
     if args.json:
         print(json.dumps(r))
     else:
