@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from repatt_ros.core.frames import base_twist, quaternion_from_yaw
-from repatt_ros.core.params import load_params
+from repatt_ros.core.params import load_params, SCHEMA, Spec
 from repatt_ros.ros.wire.protocol import new_odometry
 from repatt_ros.ros.wire.topics import BASE_FRAME, classes
 
@@ -240,3 +240,20 @@ def encode_flags(flags, msg=None) -> object:
     msg = classes.UInt8MultiArray() if msg is None else msg
     msg.data = list(flags)
     return msg
+
+
+class CheckSpy:
+    """Test-only: records the key of every ``Spec.check`` call (monkeypatched onto the class)."""
+
+    def __init__(self, monkeypatch):
+        self.keys: list[str] = []
+        check = Spec.check
+
+        def spy(spec, key, value):
+            self.keys.append(key)
+            return check(spec, key, value)
+        monkeypatch.setattr(Spec, "check", spy)
+
+    def schema(self) -> list[str]:
+        """Return the checks of Rep-Att keys (``section.key``) so far."""
+        return [k for k in self.keys if k.partition(".")[0] in SCHEMA]

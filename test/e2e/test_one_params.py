@@ -15,8 +15,8 @@ import sys
 
 import pytest
 
-from helpers import wait_until
-from repatt_ros.core.params import load_params, SCHEMA, Spec
+from helpers import CheckSpy, wait_until
+from repatt_ros.core.params import load_params
 from repatt_ros.core.run_params import CONTROLLER_KEYS
 
 pytest.importorskip("rclpy")
@@ -24,23 +24,6 @@ pytest.importorskip("pybullet")
 
 RUN = ["--targets", "4", "--world-size", "10", "--set", "controller.gain_attract=5",
        "--set", "signal.c_max=2.5", "--set", "watchdog_timeout=2"]
-
-
-class CheckSpy:
-    """Records the key of every Spec.check call (monkeypatched onto the class)."""
-
-    def __init__(self, monkeypatch):
-        self.keys: list[str] = []
-        check = Spec.check
-
-        def spy(spec, key, value):
-            self.keys.append(key)
-            return check(spec, key, value)
-        monkeypatch.setattr(Spec, "check", spy)
-
-    def schema(self) -> list[str]:
-        """Return the checks of Rep-Att keys (``section.key``) so far."""
-        return [k for k in self.keys if k.partition(".")[0] in SCHEMA]
 
 
 class FakeChildren:

@@ -14,8 +14,8 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 
-from helpers import wait_until  # noqa: E402
-from repatt_ros.core.params import config_dir, load_params, ParamError, SCHEMA, Spec  # noqa: E402
+from helpers import CheckSpy, wait_until  # noqa: E402
+from repatt_ros.core.params import config_dir, load_params, ParamError, SCHEMA  # noqa: E402
 from repatt_ros.core.run_params import FLAG_KEYS, write_params_file  # noqa: E402
 from repatt_ros.ros import node_params as np_  # noqa: E402
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
@@ -139,23 +139,6 @@ def test_good_changes_are_applied(remote):
     res = remote.set_atomically(virtual_walls_size_x=4.0, watchdog_timeout=2.0)
     assert res.successful and node.robot.virtual_walls.size_x == 4.0
     assert node.get_parameter("watchdog_timeout").value == 2.0
-
-
-class CheckSpy:
-    """Counts Spec.check calls per key (monkeypatched onto the class)."""
-
-    def __init__(self, monkeypatch):
-        self.keys = []
-        check = Spec.check
-
-        def spy(spec, key, value):
-            self.keys.append(key)
-            return check(spec, key, value)
-        monkeypatch.setattr(Spec, "check", spy)
-
-    def schema(self) -> list[str]:
-        """Return the checks of Rep-Att keys (``section.key``) so far."""
-        return [k for k in self.keys if k.partition(".")[0] in SCHEMA]
 
 
 def test_a_change_at_run_time_is_checked_once_and_a_bad_one_refused_with_the_reason(remote, monkeypatch):
