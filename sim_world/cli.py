@@ -20,7 +20,7 @@ import sys
 
 from repatt_ros.common.cli import OneLineParser, quiet_closed_stdout
 from repatt_ros.core.params import ParamError
-from repatt_ros.core.run_params import add_flags, run_params, split_sets
+from repatt_ros.core.run_params import add_flags, preload_plugins, run_params, split_sets
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -81,6 +81,7 @@ def summary_text(res) -> str:
 
 @quiet_closed_stdout
 def main(argv=None) -> int:
+    preload_plugins(argv, "repatt-sim")
     args = build_parser().parse_args(argv)
     try:
         params = params_from_args(args)

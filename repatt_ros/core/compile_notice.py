@@ -50,3 +50,19 @@ def announce(prefix: str, what: str, about: str, folder: Path | str | None = Non
               f"(cache: {folder or jit.cache_dir()})\n")
     out.flush()
     return True
+
+
+def announce_uncached(what: str, about: str, stream=None) -> bool:
+    """Write "compiling WHAT (a plugin's: in each process, not cached): about ABOUT", once per ``what``.
+
+    A plugin variant's kernels are compiled apart from the cache
+    (:func:`repatt_ros.core.policy.step_function`), so every process that runs one pays it.
+    Only with numba.  Return whether the line was written.
+    """
+    if not jit.HAVE_NUMBA or what in _SAID:
+        return False
+    _SAID.add(what)
+    out = stream or sys.stderr
+    out.write(f"compiling {what} (a plugin's: in each process, not cached): about {about}\n")
+    out.flush()
+    return True

@@ -20,7 +20,7 @@ allowed; command-line tools print that one line and exit non-zero.
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, make_dataclass, replace as dc_replace
+from dataclasses import make_dataclass, replace as dc_replace
 import functools
 import math
 import os
@@ -31,111 +31,13 @@ from typing import Any, Iterable, Mapping, NamedTuple
 
 import yaml
 
+from repatt_ros.core import plugins
 from repatt_ros.core.options import (AVOID_CODES, COMBINE_CODES, FILTER_CODES, HOMING_CODES, NOISE_CODES,
                                      RESTART_CODES, SIGNAL_MODEL_CODES, SIGNAL_TYPE_CODES,
                                      SOUND_MODEL_CODES, STATE_NAMES)
+from repatt_ros.core.spec import ParamError, Spec, UNSET  # noqa: F401 - the schema's types, re-exported
 from repatt_ros.core.variants import (COMM_MODELS, on_registry_change, variant_flags, variant_overrides,
                                       VARIANTS)
-
-
-class ParamError(ValueError):
-    """A parameter file or override is invalid; the message names the key."""
-
-
-class _Unset:
-    """The value of a :class:`Spec` field that is not given (``neutral``, ``default``)."""
-
-    def __repr__(self) -> str:
-        return "UNSET"
-
-
-#: a :class:`Spec`'s ``neutral`` or ``default`` that is not given
-UNSET = _Unset()
-
-
-@dataclass(frozen=True)
-class Spec:
-    """Schema entry of one parameter.
-
-    ``kind`` is ``float``, ``int``, ``bool``, ``str`` or ``list``; numbers must lie in
-    ``[lo, hi]`` (``lo_open`` / ``hi_open`` make an end exclusive); strings must be
-    one of ``choices``, or, where ``pattern`` (a regular expression) is given, match it
-    whole (``pattern_text`` says in words what it allows).
-
-    ``neutral``: for a key added after experiment results were committed, the value that is
-    the behaviour from before the key existed; at that value the key stays out of an
-    experiment's config hash (``repatt_ros.tools.experiments.definitions.config_hash``), so
-    the committed rows keep their hashes and a resumed sweep does not redo them.  Every key
-    that changes a run and is added later must declare it (``test/tools/test_config_hash.py``
-    fails otherwise, naming this file).  ``default``: the value when ``config/params.yaml``
-    has no line for the key (a key without one must have its line there).
-    """
-
-    kind: type
-    unit: str = ""
-    lo: float = -math.inf
-    hi: float = math.inf
-    lo_open: bool = False
-    hi_open: bool = False
-    choices: tuple[str, ...] = ()
-    pattern: str = ""
-    pattern_text: str = ""
-    neutral: Any = UNSET
-    default: Any = UNSET
-
-    def describe(self) -> str:
-        if self.kind is str and self.pattern:
-            return self.pattern_text or f"a string matching {self.pattern}"
-        if self.kind is str:
-            return "one of " + ", ".join(self.choices)
-        if self.kind is bool:
-            return "true or false"
-        if self.kind is list:
-            return f"an increasing list of numbers > {self.lo:g}{' ' + self.unit if self.unit else ''}"
-        lo = "(" if self.lo_open else "["
-        hi = ")" if self.hi_open else "]"
-        unit = f" {self.unit}" if self.unit else ""
-        return f"{self.kind.__name__} in {lo}{self.lo:g}, {self.hi:g}{hi}{unit}"
-
-    def check(self, key: str, value: Any) -> Any:
-        """Return ``value`` converted to the schema type or raise ParamError naming ``key``."""
-        allowed = self.describe()
-        if self.kind is bool:
-            if not isinstance(value, bool):
-                raise ParamError(f"{key}: {value!r} is not allowed; expected {allowed}")
-            return value
-        if self.kind is str and self.pattern:
-            if not isinstance(value, str) or re.fullmatch(self.pattern, value) is None:
-                raise ParamError(f"{key}: {value!r} is not allowed; expected {allowed}")
-            return value
-        if self.kind is str:
-            if not isinstance(value, str) or value not in self.choices:
-                raise ParamError(f"{key}: {value!r} is not allowed; expected {allowed}")
-            return value
-        if self.kind is list:
-            if isinstance(value, (int, float)) and not isinstance(value, bool):
-                value = [value]
-            ok = isinstance(value, (list, tuple)) and all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) and v > self.lo for v in value)
-            if not ok or any(b <= a for a, b in zip(value, value[1:])):
-                raise ParamError(f"{key}: {value!r} is not allowed; expected {allowed}")
-            return tuple(float(v) for v in value)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ParamError(f"{key}: {value!r} is not a number; expected {allowed}")
-        if self.kind is int:
-            if isinstance(value, float):
-                if not value.is_integer():
-                    raise ParamError(f"{key}: {value!r} is not an integer; expected {allowed}")
-                value = int(value)
-        else:
-            value = float(value)
-        if math.isnan(value):
-            raise ParamError(f"{key}: NaN is not allowed; expected {allowed}")
-        too_low = value <= self.lo if self.lo_open else value < self.lo
-        too_high = value >= self.hi if self.hi_open else value > self.hi
-        if too_low or too_high:
-            raise ParamError(f"{key}: {value!r} is out of range; expected {allowed}")
-        return value
 
 
 _POS = {"lo": 0.0, "lo_open": True}
@@ -240,6 +142,61 @@ def section_type(name: str, spec: Mapping[str, Spec]) -> type:
 
 
 _SECTION_TYPES = {name: section_type(name, spec) for name, spec in SCHEMA.items()}
+#: the sections of the schema itself; the others are plugins' (:func:`register_section`)
+BUILTIN_SECTIONS = frozenset(SCHEMA)
+
+
+def register_section(name: str, spec: Mapping[str, Spec]) -> None:
+    """Add the params section ``name`` (a plugin's options): ``name.key`` is then a parameter.
+
+    Every key needs ``Spec(..., default=...)`` (``config/params.yaml`` has no line for it);
+    its ``neutral`` is its default unless given, so a run at the defaults keeps the config
+    hash it had without the plugin.  Registering the same section again replaces it (a
+    plugin loaded twice); a built-in section's name is refused.  ParamError names the
+    problem.
+    """
+    if name in BUILTIN_SECTIONS:
+        raise ParamError(f"section {name!r} is built in; a plugin's section needs a name of its own")
+    if not re.fullmatch(r"[a-z][a-z0-9_]*", name or ""):
+        raise ParamError(f"section {name!r}: expected a lower-case name (letters, digits, _)")
+    checked = {}
+    for key, entry in spec.items():
+        if not isinstance(entry, Spec):
+            raise ParamError(f"{name}.{key}: expected a Spec, got {type(entry).__name__}")
+        if entry.default is UNSET:
+            raise ParamError(f"{name}.{key}: a plugin's key needs a default (Spec(..., default=...))")
+        entry.check(f"{name}.{key}", entry.default)
+        checked[key] = entry if entry.neutral is not UNSET else dc_replace(entry, neutral=entry.default)
+    SCHEMA[name] = checked
+    _SECTION_TYPES[name] = section_type(name, checked)
+
+
+def _sync_plugin_sections() -> None:
+    """Add the params sections of the plugins loaded so far (:data:`repatt_ros.core.plugins.SECTIONS`)."""
+    for name, (keys, source) in plugins.SECTIONS.items():
+        if SCHEMA.get(name) is not keys and _REGISTERED.get(name) is not keys:
+            try:
+                register_section(name, keys)
+            except ParamError as exc:
+                raise plugins.PluginError(f"plugin {source}: {exc}") from None
+            _REGISTERED[name] = keys
+
+
+_REGISTERED: dict[str, Mapping[str, Spec]] = {}
+
+
+def _drop_section(kind: str, name: str) -> None:
+    """Forget an unloaded plugin's section (:func:`repatt_ros.core.plugins.unload`)."""
+    if kind == "section" and name not in BUILTIN_SECTIONS:
+        for table in (SCHEMA, _SECTION_TYPES, _REGISTERED):
+            table.pop(name, None)
+
+
+plugins.on_unload(_drop_section)
+
+
+def _section_defaults(sec: str) -> dict:
+    return {k: e.check(f"{sec}.{k}", e.default) for k, e in SCHEMA[sec].items()}
 
 
 def _refresh_variant_choices() -> None:
@@ -301,6 +258,10 @@ class Params:
 
     def __init__(self, values: Mapping[str, Mapping[str, Any]]):
         self._values = {sec: dict(v) for sec, v in values.items()}
+        _sync_plugin_sections()
+        for sec in _SECTION_TYPES:
+            if sec not in BUILTIN_SECTIONS:   # a plugin's section registered after these values were read
+                self._values[sec] = {**_section_defaults(sec), **self._values.get(sec, {})}
         for sec, cls in _SECTION_TYPES.items():
             setattr(self, sec, cls(**self._values[sec]))
 
@@ -419,6 +380,7 @@ def _read_yaml(path: Path) -> dict:
 
 
 def resolve_key(key: str) -> tuple[str, str]:
+    _sync_plugin_sections()
     if "." in key:
         sec, name = key.split(".", 1)
         if sec not in SCHEMA:
@@ -437,9 +399,11 @@ def resolve_key(key: str) -> tuple[str, str]:
 
 
 def _merge(base: dict, layer: Mapping, source: str, require_all: bool = False) -> None:
+    _sync_plugin_sections()
     for sec, entries in layer.items():
         if sec not in SCHEMA:
-            raise ParamError(f"{source}: unknown section {sec!r}; sections are {', '.join(SCHEMA)}")
+            raise ParamError(f"{source}: unknown section {sec!r}; sections are {', '.join(SCHEMA)} "
+                             "(a plugin's section? load its plugin with --plugin PATH)")
         if not isinstance(entries, Mapping):
             raise ParamError(f"{source}: section {sec!r} must be a mapping of keys")
         for name, value in entries.items():
@@ -490,6 +454,8 @@ def apply_overrides(params: Params, overrides: Mapping[str, Any] | Iterable[str]
 def load_params(config_file: str | os.PathLike | None = None,
                 overrides: Mapping[str, Any] | Iterable[str] = ()) -> Params:
     """Defaults from ``config/params.yaml``, then ``config_file``, then ``overrides``."""
+    plugins.ensure_loaded()
+    _sync_plugin_sections()
     defaults_path = config_dir() / "params.yaml"
     values: dict = {}
     _merge(values, _read_yaml(defaults_path), str(defaults_path), require_all=True)

@@ -46,9 +46,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from repatt_ros.core.extension import after_hook, ExtState, is_builtin, NO_EXTENSION, search_hook
 from repatt_ros.core.gradient_filter import (block_step, filter_reset, filter_update,  # noqa: F401
                                              FilterState, make_filter_state)
-from repatt_ros.core.jit import njit
+from repatt_ros.core.jit import HAVE_NUMBA, njit
 from repatt_ros.core.options import (ACQUIRING, AVOID_NORMAL, AVOIDING, COMBINE_OVERRIDE,  # noqa: F401
                                      FILTER_BLOCK,
                                      HOMING, HOMING_FULL_OR_EMPTY_VIEW, HOMING_FULL_OR_TIMEOUT,
@@ -99,6 +100,7 @@ class ControllerState(NamedTuple):
     just_picked: np.ndarray   # bool [n], a pick-up finished on the previous step
     search_time: np.ndarray   # float [n], s with a partial load and no target in view
     filt: FilterState
+    ext: ExtState             # a variant's own state and hooks (repatt_ros.core.extension)
 
 
 def make_observation(n: int) -> Observation:
@@ -121,14 +123,18 @@ def make_command(n: int) -> Command:
     )
 
 
-def make_controller_state(n: int, queue: int) -> ControllerState:
-    """Every robot searching, not rotating, with fresh filters of queue size ``queue``."""
+def make_controller_state(n: int, queue: int, ext: ExtState = NO_EXTENSION) -> ControllerState:
+    """Every robot searching, not rotating, with fresh filters of queue size ``queue``.
+
+    ``ext``: a plugin variant's state (:func:`repatt_ros.core.extension.make_ext_state`); a
+    built-in variant's is :data:`NO_EXTENSION`.
+    """
     return ControllerState(
         mode=np.full(n, SEARCHING, dtype=np.int8), rotating=np.zeros(n, dtype=np.bool_),
         goal_heading=np.zeros(n), avoid_x=np.zeros(n), avoid_y=np.zeros(n),
         avoid_length=np.zeros(n), avoid_driving=np.zeros(n, dtype=np.bool_),
         process_steps=np.zeros(n, dtype=np.int64), just_picked=np.zeros(n, dtype=np.bool_),
-        search_time=np.zeros(n), filt=make_filter_state(n, queue),
+        search_time=np.zeros(n), filt=make_filter_state(n, queue), ext=ext,
     )
 
 
@@ -211,7 +217,7 @@ def should_home(carried, search_time, just_finished_pickup, n_seen, p):
 
 
 @njit(inline="always")
-def _rotate_towards(goal, heading, p):
+def rotate_towards(goal, heading, p):
     """Rotation rate (rad/s) that turns ``heading`` to ``goal`` the shorter way, at most ``turn_rate``."""
     err = wrap_angle(goal - heading)
     rate = err / p.dt
@@ -263,7 +269,7 @@ def _avoiding(x, y, heading, carried, n_seen, search_time, rotating, driving, go
     """
     if rotating:
         if abs(wrap_angle(goal - heading)) > p.heading_tolerance:
-            return _STAY, 0.0, _rotate_towards(goal, heading, p), rotating, driving, avoid_x, avoid_y
+            return _STAY, 0.0, rotate_towards(goal, heading, p), rotating, driving, avoid_x, avoid_y
         rotating = False
         driving = True
         avoid_x = x
@@ -287,7 +293,7 @@ def _homing(x, y, heading, carried, p):
         return _STAY, 0.0, 0.0, True
     bearing = math.atan2(-y, -x)
     if abs(wrap_angle(bearing - heading)) > p.heading_tolerance:
-        return _STAY, 0.0, _rotate_towards(bearing, heading, p), False
+        return _STAY, 0.0, rotate_towards(bearing, heading, p), False
     return _STAY, p.speed, 0.0, False
 
 
@@ -315,7 +321,7 @@ def _acquiring(x, y, heading, carried, n_seen, search_time, processing, target_x
         return _STAY, 0.0, 0.0, 0, False, True, False
     bearing = math.atan2(dy, dx)
     if abs(wrap_angle(bearing - heading)) > p.heading_tolerance:
-        return _STAY, 0.0, _rotate_towards(bearing, heading, p), process_steps, False, False, False
+        return _STAY, 0.0, rotate_towards(bearing, heading, p), process_steps, False, False, False
     return _STAY, p.speed, 0.0, process_steps, False, False, False
 
 
@@ -349,9 +355,49 @@ def _searching(heading, rotating, goal, grad_rep, grad_att, p, rng):
             rotating = True
     if rotating:
         if abs(wrap_angle(goal - heading)) > p.heading_tolerance:
-            return 0.0, _rotate_towards(goal, heading, p), rotating, goal, pt, False
+            return 0.0, rotate_towards(goal, heading, p), rotating, goal, pt, False
         return p.speed, 0.0, False, goal, pt, True
     return p.speed, 0.0, rotating, goal, pt, False
+
+
+@njit(inline="always")
+def _count_search_time(search_time, mode, carried, n_seen, p):
+    """Phase 1, bookkeeping: s with a partial load and nothing in view (``full_or_timeout``)."""
+    if carried >= 1 and n_seen == 0 and (mode == SEARCHING or mode == AVOIDING):
+        return search_time + p.dt
+    if n_seen > 0 or carried == 0:
+        return 0.0
+    return search_time
+
+
+@njit(inline="always")
+def _escape(heading, normal, p, r):
+    """Phase 2, a bump: the escape heading (rad) and the straight's length (m); draws 2 numbers.
+
+    ``avoid_turn: normal``: the outward ``normal`` plus U(-spread, spread) (one U(0,1));
+    ``random_turn``: the heading plus N(turn_mean, turn_std) (one N(0,1)); then U(0,1) for
+    the length, ``U(0, avoid_distance_max)``.
+    """
+    if p.avoid_turn == AVOID_NORMAL:
+        goal = normal + p.avoid_spread * (2.0 * r.random() - 1.0)
+    else:
+        goal = wrap_angle(heading + p.turn_mean + p.turn_std * r.standard_normal())
+    return goal, p.avoid_distance_max * r.random()
+
+
+@njit(inline="always")
+def _search_gradients(f_sum, f_fill, f_primed, f_prev, f_grad, filt, i, reading_rep, reading_att, q, p):
+    """Phase 3 in SEARCHING: the readings enter the filter; return the two gradients (0 without signals)."""
+    if p.filter_mode == FILTER_BLOCK and (p.repel or p.attract):
+        (f_sum[i, 0], f_fill[i, 0], f_primed[i, 0], f_prev[i, 0], f_grad[i, 0]) = block_step(
+            f_sum[i, 0], f_fill[i, 0], f_primed[i, 0], f_prev[i, 0], f_grad[i, 0], reading_rep, q)
+        (f_sum[i, 1], f_fill[i, 1], f_primed[i, 1], f_prev[i, 1], f_grad[i, 1]) = block_step(
+            f_sum[i, 1], f_fill[i, 1], f_primed[i, 1], f_prev[i, 1], f_grad[i, 1], reading_att, q)
+        return f_grad[i, 0], f_grad[i, 1]
+    if p.repel or p.attract:   # Random Walk and the Global Detector use no gradient
+        return (filter_update(filt, i, 0, reading_rep, p.filter_mode),
+                filter_update(filt, i, 1, reading_att, p.filter_mode))
+    return 0.0, 0.0
 
 
 @njit
@@ -360,19 +406,35 @@ def controller_step(s, obs, cmd, p, rng):
 
     ``s``: ControllerState (updated in place); ``obs``: Observation; ``cmd``: Command
     (written); ``p``: CoreParams; ``rng``: numpy Generator, or one per robot
-    (:func:`repatt_ros.core.streams.robot_streams`: robot i draws from the i-th).  Random
-    draws, in robot order: on a bump U(0,1) for the escape angle then U(0,1) for the straight's
-    length (``avoid_turn: random_turn``: N(0,1) for the turn angle instead of the first
-    U(0,1)); while searching and not rotating U(0,1) for the turn decision, then
-    N(0,1) for the turn angle when a turn starts.  With ``filter_restart:
-    search_and_turn`` the filter's queues restart at the step a random turn ends.
-    Each robot runs the function of its state (``_avoiding``, ``_homing``, ``_acquiring``,
-    ``_leaves_search`` then ``_searching``) and its results are written back here; a state change is entered
-    at once and the step goes on in the new state (at most 4 times).
+    (:func:`repatt_ros.core.streams.robot_streams`: robot i draws from the i-th).
+
+    Each robot's step runs these phases, in this order (the order is part of the interface:
+    a plugin's hooks have their places in it, and the draws are made in it):
+
+    1. **bookkeeping** (:func:`_count_search_time`): time searching with a partial load;
+    2. **bump** (:func:`_escape`): a bump while not processing enters AVOIDING; draws U(0,1)
+       for the escape angle (``avoid_turn: random_turn``: N(0,1)), then U(0,1) for the
+       straight's length;
+    3. **state**: the function of the robot's state (``_avoiding``, ``_homing``,
+       ``_acquiring``, ``_leaves_search``); a state change is entered at once and the step
+       goes on in the new state (at most 4 times).  Staying in SEARCHING: the readings
+       enter the filter (:func:`_search_gradients`), then the plugin's **search hook**
+       (:func:`repatt_ros.core.extension.search_hook`; it may drive the robot instead of
+       the random walk), then the random walk (``_searching``): when not rotating, U(0,1)
+       for the turn decision, then N(0,1) for the turn angle when a turn starts.  With
+       ``filter_restart: search_and_turn`` the filter's queues restart at the step a
+       random turn ends;
+    4. **after**: the plugin's **after hook** (:func:`repatt_ros.core.extension.after_hook`)
+       sees the step's decisions;
+    5. **broadcast** (:func:`broadcasts`): the speakers of the next step's readings.
+
+    All of the controller's draws come from ``rng_at(rng, i)``; a plugin draws from its own
+    stream (``s.ext.rng``), so a built-in run's numbers never move.
     """
     # Arrays taken out of the tuples once: an attribute look-up on a tuple of arrays
     # per robot costs an atomic reference-count pair, more than the robot's step.
     filt = s.filt
+    ext = s.ext
     f_sum, f_fill, f_primed, f_prev, f_grad = (filt.block_sum, filt.fill, filt.primed, filt.prev_mean,
                                                filt.gradient)
     q = filt.ring.shape[2] // 2
@@ -397,22 +459,14 @@ def controller_step(s, obs, cmd, p, rng):
         c_deposit[i] = False
         c_pt[i] = np.nan
         r = rng_at(rng, i)
-
-        # time with a partial load and nothing in view (full_or_timeout)
-        if carried >= 1 and n_seen == 0 and (s_mode[i] == SEARCHING or s_mode[i] == AVOIDING):
-            s_search[i] += p.dt
-        elif n_seen > 0 or carried == 0:
-            s_search[i] = 0.0
-
+        # 1. bookkeeping
+        s_search[i] = _count_search_time(s_search[i], s_mode[i], carried, n_seen, p)
+        # 2. bump
         if o_bumped[i] and not o_processing[i]:
             _enter(s, filt, i, AVOIDING)
-            if p.avoid_turn == AVOID_NORMAL:
-                s_goal[i] = o_normal[i] + p.avoid_spread * (2.0 * r.random() - 1.0)
-            else:
-                s_goal[i] = wrap_angle(heading + p.turn_mean + p.turn_std * r.standard_normal())
-            s_avoid_length[i] = p.avoid_distance_max * r.random()
+            s_goal[i], s_avoid_length[i] = _escape(heading, o_normal[i], p, r)
             s_rotating[i] = True
-
+        # 3. state
         v = 0.0
         w = 0.0
         for _ in range(4):  # a state change is entered at once and the step goes on in it
@@ -442,27 +496,16 @@ def controller_step(s, obs, cmd, p, rng):
             else:
                 nxt = _leaves_search(carried, n_seen, s_search[i], p)
                 if nxt == _STAY:  # the readings enter the filter only while searching
-                    g_rep = 0.0
-                    g_att = 0.0
-                    if p.filter_mode == FILTER_BLOCK and (p.repel or p.attract):
-                        (f_sum[i, 0], f_fill[i, 0], f_primed[i, 0], f_prev[i, 0], f_grad[i, 0]) = block_step(
-                            f_sum[i, 0], f_fill[i, 0], f_primed[i, 0], f_prev[i, 0], f_grad[i, 0],
-                            o_intensity[i, 0], q)
-                        (f_sum[i, 1], f_fill[i, 1], f_primed[i, 1], f_prev[i, 1], f_grad[i, 1]) = block_step(
-                            f_sum[i, 1], f_fill[i, 1], f_primed[i, 1], f_prev[i, 1], f_grad[i, 1],
-                            o_intensity[i, 1], q)
-                        g_rep = f_grad[i, 0]
-                        g_att = f_grad[i, 1]
-                    elif p.repel or p.attract:   # Random Walk and the Global Detector use no gradient
-                        g_rep = filter_update(filt, i, 0, o_intensity[i, 0], p.filter_mode)
-                        g_att = filter_update(filt, i, 1, o_intensity[i, 1], p.filter_mode)
-                    v, w, rot, goal, pt, turned = _searching(heading, s_rotating[i], s_goal[i], g_rep,
-                                                             g_att, p, r)
+                    g_rep, g_att = _search_gradients(f_sum, f_fill, f_primed, f_prev, f_grad, filt, i,
+                                                     o_intensity[i, 0], o_intensity[i, 1], q, p)
+                    handled, v, w, rot, goal = search_hook(ext, i, x, y, heading, s_rotating[i], s_goal[i], p)
+                    if not handled:
+                        v, w, rot, goal, pt, turned = _searching(heading, rot, goal, g_rep, g_att, p, r)
+                        c_pt[i] = pt
+                        if turned and p.filter_restart == RESTART_TURN:
+                            filter_reset(filt, i)
                     s_rotating[i] = rot
                     s_goal[i] = goal
-                    c_pt[i] = pt
-                    if turned and p.filter_restart == RESTART_TURN:
-                        filter_reset(filt, i)
             if nxt == _STAY:
                 break
             _enter(s, filt, i, nxt)
@@ -470,6 +513,26 @@ def controller_step(s, obs, cmd, p, rng):
         c_linear[i] = v
         c_angular[i] = w
         c_state[i] = s_mode[i]
+        # 4. after
+        after_hook(ext, i, x, y, heading, s_mode[i], carried, n_seen, c_pickup[i], c_finish[i],
+                   c_deposit[i], p)
+        # 5. broadcast
         rep, att = broadcasts(s_mode[i], n_seen, p)
         c_speaker[i, 0] = rep
         c_speaker[i, 1] = att
+
+
+#: controller_step compiled apart, uncached, for plugin variants (see :func:`step_function`)
+_controller_step_uncached = njit(cache=False)(getattr(controller_step, "py_func", controller_step)) \
+    if HAVE_NUMBA else controller_step
+
+
+def step_function(ext: ExtState):
+    """Return the compiled :func:`controller_step` for a state whose ``ext`` is ``ext``.
+
+    A built-in run (:data:`NO_EXTENSION`) gets the cached kernel; a plugin variant's run a
+    copy compiled in this process and never written to the kernel cache: the cache's
+    index is one file per kernel, and a signature naming a plugin's classes, read back by
+    a process without that plugin, would break it for every run.
+    """
+    return controller_step if is_builtin(ext) else _controller_step_uncached

@@ -26,9 +26,12 @@ from typing import NamedTuple
 import numpy as np
 
 from repatt_ros.core import frames
-from repatt_ros.core.policy import (controller_step, make_command, make_controller_state, make_observation,
-                                    STATE_NAMES)
+from repatt_ros.core.extension import ExtState
+from repatt_ros.core.plugins import compile_errors_named
+from repatt_ros.core.policy import (make_command, make_controller_state, make_observation, STATE_NAMES,
+                                    step_function)
 from repatt_ros.core.streams import robot_streams
+from repatt_ros.core.variants import ext_state_for
 
 
 class Decision(NamedTuple):
@@ -59,7 +62,9 @@ class RobotController:
     def reset(self) -> None:
         """Fresh state and random stream (as at start-up)."""
         self.core = self.params.core()
-        self.state = make_controller_state(1, self.core.queue)
+        self.state = make_controller_state(1, self.core.queue,
+                                           ext_state_for(self.params, 1, [self.seed, self.robot_id]))
+        self.controller_step = step_function(self.state.ext)
         self.obs = make_observation(1)
         self.cmd = make_command(1)
         self.rng = np.random.default_rng([self.seed, self.robot_id])
@@ -100,7 +105,11 @@ class RobotController:
     def step(self, x: float, y: float, heading: float) -> Decision:
         """One control step at the odom pose (x, y in m, heading in rad)."""
         self.prepare(x, y, heading)
-        controller_step(self.state, self.obs, self.cmd, self.core, self.rng)
+        if self.steps == 0:   # the first step compiles (a plugin's hooks: errors name its file)
+            with compile_errors_named(self.state.ext):
+                self.controller_step(self.state, self.obs, self.cmd, self.core, self.rng)
+        else:
+            self.controller_step(self.state, self.obs, self.cmd, self.core, self.rng)
         return self.finish()
 
     def prepare(self, x: float, y: float, heading: float) -> None:
@@ -144,17 +153,31 @@ class RobotController:
 
 
 def _rows(arrays, i: int):
-    """Return the same (nested) NamedTuple of arrays with every array cut to row ``i`` (views)."""
+    """Return the same (nested) NamedTuple of arrays with every array cut to row ``i`` (views).
+
+    A plugin's :class:`ExtState`: its memory cut to row ``i``, its options as they are,
+    robot ``i``'s own stream.
+    """
     if isinstance(arrays, np.ndarray):
         return arrays[i:i + 1]
+    if isinstance(arrays, ExtState):
+        rng = arrays.rng[i] if hasattr(arrays.rng, "__getitem__") else arrays.rng
+        return ExtState(_rows(arrays.memory, i), arrays.options, rng)
     return type(arrays)(*(_rows(a, i) for a in arrays))
 
 
 def _stack(parts):
-    """Return one (nested) NamedTuple of arrays from N of one row each (copies, rows in order)."""
+    """Return one (nested) NamedTuple of arrays from N of one row each (copies, rows in order).
+
+    :class:`ExtState` parts: memories stacked, the first's options (the controllers share
+    one core), the robots' own streams as one :func:`robot_streams` list (none: 0).
+    """
     first = parts[0]
     if isinstance(first, np.ndarray):
         return np.ascontiguousarray(np.concatenate(parts))
+    if isinstance(first, ExtState):
+        rng = robot_streams([p.rng for p in parts]) if not isinstance(first.rng, int) else 0
+        return ExtState(_stack([p.memory for p in parts]), first.options, rng)
     return type(first)(*(_stack([p[k] for p in parts]) for k in range(len(first))))
 
 
@@ -178,7 +201,7 @@ class ControllerBatch:
             raise ValueError("ControllerBatch: no controller given")
         core = self.controllers[0].core
         for c in self.controllers[1:]:
-            if c.core != core:
+            if c.core != core or type(c.state.ext.memory) is not type(self.controllers[0].state.ext.memory):
                 raise ValueError(f"ControllerBatch: robot {c.robot_id}'s core parameters differ "
                                  f"from robot {self.controllers[0].robot_id}'s")
         self.core = core
@@ -186,6 +209,7 @@ class ControllerBatch:
         self.obs = _stack([c.obs for c in self.controllers])
         self.cmd = _stack([c.cmd for c in self.controllers])
         self.rngs = robot_streams(c.rng for c in self.controllers)
+        self.controller_step = step_function(self.state.ext)
         for k, c in enumerate(self.controllers):
             c.state, c.obs, c.cmd = _rows(self.state, k), _rows(self.obs, k), _rows(self.cmd, k)
 
@@ -199,6 +223,7 @@ class ControllerBatch:
 
         None for a controller no longer held (:meth:`holds`): its row was stepped, not it.
         """
-        controller_step(self.state, self.obs, self.cmd, self.core, self.rngs)
+        with compile_errors_named(self.state.ext):
+            self.controller_step(self.state, self.obs, self.cmd, self.core, self.rngs)
         mode = self.state.mode
         return [c.finish() if c.state.mode.base is mode else None for c in self.controllers]

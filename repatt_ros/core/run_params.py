@@ -24,10 +24,12 @@ written once.
 from __future__ import annotations
 
 from pathlib import Path
+import sys
 from typing import Any, Iterable, Mapping
 
 import yaml
 
+from repatt_ros.core import plugins
 from repatt_ros.core.params import (_merge, _read_yaml, apply_overrides, config_dir, load_params, ParamError,
                                     Params, parse_override, resolve_key, SCHEMA)
 from repatt_ros.core.variants import VARIANTS
@@ -121,6 +123,7 @@ def split_sets(items: Iterable[str], own: Iterable[str] = ()) -> tuple[dict[str,
 def check_read(keys: Iterable[str], parts: Iterable[str], command: str) -> None:
     """Raise ParamError naming the first key that none of ``parts`` (of :data:`READERS`) reads."""
     read = {k for p in parts for k in READERS[p]}
+    read |= {f"{sec}.{k}" for sec, (keys, _) in plugins.SECTIONS.items() for k in keys}   # read where needed
     for key in keys:
         if key not in read:
             raise ParamError(f"--set {key}: no part of a {command} run reads it "
@@ -174,3 +177,35 @@ def add_flags(ap, dests: Iterable[str], defaults: Params | None = None, source: 
         kwargs = {"choices": spec.choices} if spec.kind is str else {"type": spec.kind}
         ap.add_argument("--" + dest.replace("_", "-"), default=None, help=text.replace("%", "%%"),
                         **kwargs)
+    ap.add_argument("--plugin", action="append", default=[], metavar="PATH",
+                    help="a plugin file adding variants, layouts and keys of its own (docs/extending.md); "
+                    "repeatable; also from $REPATT_PLUGINS and installed packages (entry points "
+                    f"{plugins.ENTRY_POINT_GROUP})")
+
+
+def plugin_paths(argv: Iterable[str]) -> list[str]:
+    """Return the values of ``--plugin PATH`` / ``--plugin=PATH`` in ``argv`` (up to a ``--``)."""
+    out, items = [], list(argv)
+    for k, item in enumerate(items):
+        if item == "--":
+            break
+        if item == "--plugin" and k + 1 < len(items):
+            out.append(items[k + 1])
+        elif item.startswith("--plugin="):
+            out.append(item.split("=", 1)[1])
+    return out
+
+
+def preload_plugins(argv: Iterable[str] | None, prog: str) -> None:
+    """Load the ``--plugin`` files of ``argv``, $REPATT_PLUGINS and the entry points, before parsing.
+
+    Loaded before the parser is built, their variants and layouts are choices of
+    ``--variant`` and ``--distribution``.  A bad plugin: ``PROG: error: plugin PATH: ...``
+    on stderr, exit status 2.
+    """
+    try:
+        plugins.use_plugins(plugin_paths(sys.argv[1:] if argv is None else argv))
+        plugins.ensure_loaded()
+    except ParamError as exc:
+        sys.stderr.write(f"{prog}: error: {exc}\n")
+        sys.exit(2)

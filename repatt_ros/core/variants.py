@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import math
 from typing import Any, Callable, NamedTuple
 
+from repatt_ros.core.extension import Extension, ExtState, make_ext_state, register_extension
+
 
 class VariantFlags(NamedTuple):
     repel: bool      # searching robots listen to repulsion (and broadcast it while searching)
@@ -37,12 +39,16 @@ class Variant:
 
     ``overrides`` are ``(controller parameter, value)`` pairs that replace the run's value
     of that ``controller.*`` parameter whenever this variant runs (e.g. the Global
-    Detector's infinite view range).
+    Detector's infinite view range).  ``extension``: behaviour of its own (a state and
+    decision hooks, :class:`repatt_ros.core.extension.Extension`), whose options are the
+    params section ``section``; None for a variant made of the flags alone.
     """
 
     flags: VariantFlags
     description: str
     overrides: tuple[tuple[str, Any], ...] = ()
+    extension: Extension | None = None
+    section: str | None = None
 
 
 #: The registry: variant name -> behaviour, in the order the reports list the algorithms.
@@ -80,6 +86,8 @@ def register_variant(name: str, variant: Variant) -> None:
     """Add (or replace) the variant ``name``: the schema, parsers and reports accept it from now on."""
     if not isinstance(variant, Variant):
         raise TypeError(f"variant {name!r}: expected a Variant, got {type(variant).__name__}")
+    if variant.extension is not None:
+        register_extension(variant.extension)
     VARIANTS[name] = variant
     for listener in _LISTENERS:
         listener()
@@ -109,6 +117,18 @@ def variant_flags(name: str) -> VariantFlags:
 def variant_overrides(name: str) -> dict[str, Any]:
     """Return the controller parameters the variant forces (name -> value)."""
     return dict(get_variant(name).overrides)
+
+
+def ext_state_for(params, n: int, seed) -> ExtState:
+    """Return the ``ext`` of ``n`` robots of ``params``' variant (NO_EXTENSION for a built-in).
+
+    ``params``: :class:`repatt_ros.core.params.Params`; ``seed``: the run's seed, or a robot's
+    ``[seed, robot_id]`` (each robot its own plugin stream, as its controller stream).
+    """
+    name = params.controller.variant
+    v = get_variant(name)
+    options = params.as_dict().get(v.section, {}) if v.section else {}
+    return make_ext_state(v.extension, name, n, options, seed)
 
 
 def variants_readme_row() -> str:

@@ -37,7 +37,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from repatt_ros.core.jit import njit
+from repatt_ros.core.extension import is_builtin
+from repatt_ros.core.jit import HAVE_NUMBA, njit
 from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
 from sim_world.engine.targets import bucket, nearest_fine, nearest_target
@@ -496,3 +497,16 @@ def advance(w, s, obs, cmd, p, rng, stop_step, goal_count):
             if counters[C_GOAL_STEP] < 0:
                 counters[C_GOAL_STEP] = counters[C_STEP]
             break
+
+
+#: ``advance`` compiled apart, uncached, for plugin variants (see :func:`advance_function`)
+_advance_uncached = njit(cache=False, **ADVANCE_OPTIONS)(advance.py_func) if HAVE_NUMBA else advance
+
+
+def advance_function(ext):
+    """Return the compiled :func:`advance` for a controller state whose ``ext`` is ``ext``.
+
+    A built-in variant gets the cached kernel; a plugin variant a copy compiled in this
+    process, never cached (:func:`repatt_ros.core.policy.step_function` says why).
+    """
+    return advance if is_builtin(ext) else _advance_uncached

@@ -15,9 +15,10 @@ import math
 
 import numpy as np
 
-from repatt_ros.core.policy import controller_step, make_command, make_controller_state, \
-    make_observation, wrap_angle
+from repatt_ros.core.policy import make_command, make_controller_state, make_observation, step_function, \
+    wrap_angle
 from repatt_ros.core.signals import sense_intensities
+from repatt_ros.core.variants import ext_state_for
 from sim_world.rules import (claims_target, CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed,
                              nearest_within, nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach,
                              run_goal, seen_count)
@@ -52,7 +53,8 @@ class ReferenceWorld:
         self.steps = 0
         self.goal = run_goal(len(self.tx), params.run.goal_fraction)   # None: no targets, no goal
         self.goal_step = None
-        self.state = make_controller_state(n, self.p.queue)
+        self.state = make_controller_state(n, self.p.queue, ext_state_for(params, n, self.seed))
+        self.controller_step = step_function(self.state.ext)
         self.obs = make_observation(n)
         self.cmd = make_command(n)
 
@@ -137,7 +139,7 @@ class ReferenceWorld:
     def step(self):
         """One control step; returns the poses after it, float [n, 3] (x, y, heading)."""
         self._observe()
-        controller_step(self.state, self.obs, self.cmd, self.p, self.rng)
+        self.controller_step(self.state, self.obs, self.cmd, self.p, self.rng)
         self._requests()
         self._move()
         self.steps += 1

@@ -19,8 +19,11 @@ import time
 import numpy as np
 
 from repatt_ros.core import compile_notice
+from repatt_ros.core.extension import is_builtin
 from repatt_ros.core.params import Params
+from repatt_ros.core.plugins import compile_errors_named
 from repatt_ros.core.policy import make_command, make_controller_state, make_observation
+from repatt_ros.core.variants import ext_state_for
 from sim_world.engine import kernels as engine
 from sim_world.rules import band_fractions, run_goal
 from sim_world.scenario import build_scenario
@@ -73,7 +76,8 @@ class Simulation:
         self.scenario = build_scenario(params, self.rng, self.seed)
         self.world = engine.make_world(self.scenario, self.core)
         n = self.scenario.n_robots
-        self.state = make_controller_state(n, self.core.queue)
+        self.state = make_controller_state(n, self.core.queue, ext_state_for(params, n, self.seed))
+        self.advance = engine.advance_function(self.state.ext)
         self.obs = make_observation(n)
         self.cmd = make_command(n)
         self.total = len(self.scenario.targets)
@@ -83,10 +87,15 @@ class Simulation:
         self.goal = goal if goal is not None else self.total + 1
         self.cap_steps = int(round(params.run.time_cap / self.core.dt))
         self.wall_time = 0.0
-        compile_notice.announce("engine", "the engine's kernels", "20 s here, a minute or more on a "
-                                "loaded machine")
+        about = "20 s here, a minute or more on a loaded machine"
+        if is_builtin(self.state.ext):
+            compile_notice.announce("engine", "the engine's kernels", about)
+        else:
+            compile_notice.announce_uncached(f"the engine's kernels for variant {params.controller.variant}",
+                                             about)
         t0 = time.perf_counter()  # compile (or load from cache) before any step is timed
-        engine.advance(self.world, self.state, self.obs, self.cmd, self.core, self.rng, 0, self.goal)
+        with compile_errors_named(self.state.ext):
+            self.advance(self.world, self.state, self.obs, self.cmd, self.core, self.rng, 0, self.goal)
         self.compile_time = time.perf_counter() - t0
 
     # --- state views ---------------------------------------------------------
@@ -121,8 +130,7 @@ class Simulation:
         """Advance until simulated time ``t_stop`` (s), the goal or the time cap."""
         stop = min(self.cap_steps, int(round(t_stop / self.core.dt)))
         t0 = time.perf_counter()
-        engine.advance(self.world, self.state, self.obs, self.cmd, self.core, self.rng,
-                       stop, self.goal)
+        self.advance(self.world, self.state, self.obs, self.cmd, self.core, self.rng, stop, self.goal)
         self.wall_time += time.perf_counter() - t0
         self.check_conservation()
 

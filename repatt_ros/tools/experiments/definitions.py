@@ -49,9 +49,11 @@ import zlib
 import numpy as np
 import yaml
 
-from repatt_ros.core.params import config_dir, load_params, ParamError, Params, SCHEMA, UNSET, yaml_error_line
+from repatt_ros.core.params import (BUILTIN_SECTIONS, config_dir, load_params, ParamError, Params, SCHEMA, UNSET,
+                                    yaml_error_line)
+from repatt_ros.core.plugins import use_plugins
 
-_TOP_KEYS = {"name", "description", "repetitions", "base_seed", "time_cap", "base", "axes",
+_TOP_KEYS = {"plugins", "name", "description", "repetitions", "base_seed", "time_cap", "base", "axes",
              "reference", "idealized", "figure", "compare", "metrics", "common_seeds_over", "exclude",
              "platform", "report"}
 #: report kinds a definition may ask for (``report:``): the T90 tables and bars (default), the
@@ -102,6 +104,11 @@ class Experiment:
     platform: str = "engine"      # where a cell without a platform axis runs
     report: str = "cells"         # the report kind (REPORTS)
     only_platform: str | None = None   # --platform on a definition with a platform axis
+    plugins: list = field(default_factory=list)   # [(path as written, sha256)], loaded with the definition
+
+    def plugins_text(self) -> str:
+        """Return the ``plugins`` column of a row: ``path@sha256`` of each plugin file, ``;`` between."""
+        return ";".join(f"{path}@{sha}" for path, sha in self.plugins)
 
     def platform_of(self, cell: "Cell") -> str:
         """Return where ``cell`` runs: its ``platform`` level, else the definition's platform."""
@@ -202,6 +209,7 @@ def config_hash(params: Params) -> str:
         for name, entry in spec.items():
             if entry.neutral is not UNSET and sec in d and d[sec].get(name, entry.neutral) == entry.neutral:
                 d[sec].pop(name, None)
+    d = {sec: v for sec, v in d.items() if v or sec in BUILTIN_SECTIONS}   # a plugin's, all at its defaults
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
 
 
@@ -264,6 +272,28 @@ def _normalise_exclude(spec, axes, source):
     return out
 
 
+def _load_plugins(spec, path: Path) -> list[tuple[str, str]]:
+    """Load a definition's ``plugins: [file, ...]`` (paths relative to the definition); their records.
+
+    The workers and ROS runs it starts load them too (``$REPATT_PLUGINS``).
+    """
+    if spec is None:
+        return []
+    items = spec if isinstance(spec, list) else [spec]
+    if not all(isinstance(p, str) and p for p in items):
+        raise ParamError(f"{path}: plugins must be a list of plugin files (paths), got {spec!r}")
+    out = []
+    for item in items:
+        file = Path(item).expanduser()
+        file = file if file.is_absolute() else path.parent / file
+        try:
+            loaded = use_plugins([file])[0]
+        except ParamError as exc:
+            raise ParamError(f"{path}: {exc}") from None
+        out.append((item, loaded.sha256))
+    return out
+
+
 def load_experiment(name_or_path: str) -> Experiment:
     """Load and validate an experiment by name, an old name (:data:`ALIASES`) or path.
 
@@ -287,6 +317,7 @@ def load_experiment(name_or_path: str) -> Experiment:
     for key in ("name", "repetitions", "base_seed", "time_cap", "axes"):
         if key not in data:
             raise ParamError(f"{path}: missing key {key!r}")
+    used = _load_plugins(data.get("plugins"), path)
     axes = {a: _normalise_axis(a, s, path) for a, s in data["axes"].items()}
     exp = Experiment(name=str(data["name"]), description=str(data.get("description", "")),
                      repetitions=int(data["repetitions"]), base_seed=int(data["base_seed"]),
@@ -298,7 +329,7 @@ def load_experiment(name_or_path: str) -> Experiment:
                      exclude=_normalise_exclude(data.get("exclude") or [], axes, path), path=path,
                      platform=str(data.get("platform", "engine")),
                      report=str(data.get("report", "bands" if "bands" in (data.get("metrics") or [])
-                                         else "cells")))
+                                         else "cells")), plugins=used)
     if exp.platform not in PLATFORMS:
         raise ParamError(f"{path}: platform {exp.platform!r} is not one of {', '.join(PLATFORMS)}")
     if exp.report not in REPORTS:

@@ -96,7 +96,8 @@ def git_state(root=None) -> dict:
 def columns_for(exp: Experiment) -> list[str]:
     """Return the fixed columns with one column per axis (after ``cell``) unless it is one already."""
     return (FIXED_COLUMNS[:2] + [a for a in exp.axes if a not in FIXED_COLUMNS + PLATFORM_COLUMNS]
-            + FIXED_COLUMNS[2:] + exp.band_columns() + OPTIONAL_COLUMNS)
+            + FIXED_COLUMNS[2:] + exp.band_columns() + OPTIONAL_COLUMNS
+            + (["plugins"] if exp.plugins else []))
 
 
 def _worker_init(where: str) -> None:
@@ -251,7 +252,8 @@ def pending_runs(exp: Experiment, table: ResultsTable, reps: int | None = None):
 
 
 def _row(exp, cell, rep, fields):
-    return {"experiment": exp.name, "cell": cell.key, "rep": rep, **cell.levels, **fields}
+    plugins = {"plugins": exp.plugins_text()} if exp.plugins else {}
+    return {"experiment": exp.name, "cell": cell.key, "rep": rep, **cell.levels, **fields, **plugins}
 
 
 def default_workers(where: str) -> int:

@@ -52,8 +52,8 @@ import time
 
 from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import ParamError
-from repatt_ros.core.run_params import (add_flags, check_read, layered_params, READERS, run_params,
-                                        scenario_file, split_sets)
+from repatt_ros.core.run_params import (add_flags, check_read, layered_params, preload_plugins, READERS,
+                                        run_params, scenario_file, split_sets)
 from repatt_ros.ros.wire.local_bus import LocalBus
 from repatt_ros.tools.live.view import LIVE_PORT, LiveViewError, start_live_view
 from repatt_ros.tools.swarm.loop import ControllerDied, flush, Interrupted, Progress, run_loop
@@ -296,6 +296,7 @@ def _interrupted(args, params, world, run: _Run, ex, mode: str, goal, times: Wal
 
 
 def main(argv=None) -> int:
+    preload_plugins(argv, "repatt-swarm")
     args = build_parser().parse_args(argv)
     problem = _check_args(args)
     if problem:

@@ -43,7 +43,8 @@ import time
 
 from repatt_ros.common.cli import OneLineParser
 from repatt_ros.core.params import config_dir, ParamError
-from repatt_ros.core.run_params import check_read, CONTROLLER_KEYS, FLAG_KEYS, split_sets, write_params_file
+from repatt_ros.core.run_params import (check_read, CONTROLLER_KEYS, FLAG_KEYS, preload_plugins, split_sets,
+                                        write_params_file)
 from repatt_ros.tools.swarm.processes import claim_loopback_domain, StopFlag
 from repatt_ros.tools.turtlebot2.plan import (controller_entry, robot_plan, SIM_MARGIN_M, sim_plan,
                                               sim_world_params)
@@ -84,6 +85,9 @@ def build_parser():
                     help="robot: ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET (watch from a laptop)")
     ap.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID")
     ap.add_argument("--dry-run", action="store_true", help="print the plan and exit")
+    ap.add_argument("--plugin", action="append", default=[], metavar="PATH",
+                    help="a plugin file (variants, layouts, keys of its own: docs/extending.md); "
+                    "repeatable; every node of the run loads it")
     return ap
 
 
@@ -257,6 +261,7 @@ def _summary(args, plan, out: Path, copy: Path, env: str, why: str, code: int,
 
 
 def main(argv=None) -> int:
+    preload_plugins(argv, "repatt-turtlebot2")
     args = build_parser().parse_args(argv)
     if args.duration is not None and not args.duration > 0:
         return _fail("--duration must be > 0 s")
