@@ -70,6 +70,11 @@ RUNNER_KEYS = ("run.time_cap", "run.goal_fraction")
 READERS = {"controllers": CONTROLLER_KEYS, "world": WORLD_KEYS, "runner": RUNNER_KEYS}
 
 
+def controller_keys() -> tuple[str, ...]:
+    """Return :data:`CONTROLLER_KEYS` and the keys of the plugins' sections loaded now (their options)."""
+    return CONTROLLER_KEYS + tuple(f"{sec}.{k}" for sec, (keys, _) in plugins.SECTIONS.items() for k in keys)
+
+
 def scenario_file(name: str) -> Path:
     """Return the file of scenario ``name`` (``config/scenarios/<name>.yaml``) or ``name`` as a path.
 

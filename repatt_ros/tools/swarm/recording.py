@@ -25,6 +25,8 @@ import sys
 import threading
 import time
 
+from repatt_ros.core import plugins
+from repatt_ros.core.run_params import controller_keys
 from repatt_ros.ros.wire.topics import latched_qos, LATCHED_TOPICS, record_topics
 from repatt_ros.tools.mcap.log import McapRecorder, RecordingFailed, RUN_METADATA
 
@@ -341,7 +343,8 @@ def run_metadata(params, world, controllers: list[dict]) -> dict:
     from repatt_ros.ros.node_params import declared_defaults  # lazy: rclpy (node_params), not for --help
     world_params = {name: world.get_parameter(name).value for name in declared_defaults("world_node")}
     return {"command": " ".join(["repatt-swarm"] + list(sys.argv[1:])), "seed": params.run.seed,
-            "world": world_params, "controllers": controllers, "params": world.params.as_dict()}
+            "world": world_params, "controllers": controllers, "params": world.params.as_dict(),
+            "plugins": plugins.records()}
 
 
 def controller_entry(i: int, params, values: dict) -> dict:
@@ -349,10 +352,10 @@ def controller_entry(i: int, params, values: dict) -> dict:
 
     ``params``: the run's Params; ``values``: the controllers' own node parameters.
     """
-    from repatt_ros.ros.node_params import CONTROLLER_KEYS, node_defaults  # lazy: rclpy (node_params)
+    from repatt_ros.ros.node_params import node_defaults  # lazy: rclpy (node_params)
     own = {k: v for k, v in values.items() if k != "use_sim_time"}
     node = {**node_defaults("controller_node"), **own, "robot_id": i}
-    return {"namespace": f"/robot_{i}", **node, "params": {k: params.get(k) for k in CONTROLLER_KEYS}}
+    return {"namespace": f"/robot_{i}", **node, "params": {k: params.get(k) for k in controller_keys()}}
 
 
 def start_recorder(args, params, world, values: dict, composed_nodes=()):

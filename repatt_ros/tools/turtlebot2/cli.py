@@ -42,6 +42,7 @@ import sys
 import time
 
 from repatt_ros.common.cli import OneLineParser
+from repatt_ros.core import plugins
 from repatt_ros.core.params import config_dir, ParamError
 from repatt_ros.core.run_params import (check_read, CONTROLLER_KEYS, FLAG_KEYS, preload_plugins, split_sets,
                                         write_params_file)
@@ -111,6 +112,11 @@ def _controller(args, params_file: Path) -> tuple[dict, dict, object]:
     own = [n for n, p in TABLES["controller_node"].params.items() if not p.key and n != "seed"]
     keys, extra = split_sets([*args.set, *args.sim_set], own)
     check_read(keys, ("controllers", "world") if args.sim else ("controllers",), "repatt-turtlebot2")
+    for key in keys:
+        if key.split(".")[0] in plugins.SECTIONS:
+            raise ParamError(f"--set {key}: a plugin's key cannot reach the robot's controller node "
+                             "(ROS parameters are its config/params.yaml keys); change its default in "
+                             "the plugin file, or run it with repatt-swarm")
     extra.update({k: v for k, v in keys.items() if k in CONTROLLER_KEYS})
     if args.seed is not None:
         extra["seed"] = args.seed
