@@ -13,6 +13,13 @@ in this process, and :func:`fuzz` runs many cases.  A case counts:
 * ``tracebacks``: exceptions out of the reader or a verb (must be 0); a verb's exit status
   must be one it documents (:data:`EXIT_CODES`).
 
+Each case also runs ``summary --verify`` (every chunk checked whole: all the damage there
+is).  A verb reads the chunks it needs and checks all of them once it meets damage, so the
+damaged regions a verb names are either none or exactly those ``summary --verify`` names;
+and ``check``, which reads every chunk holding its robots' topics, must name damage whenever
+``--verify`` finds a lost chunk or region (damage outside the summary section is found by
+the verb that reads it).
+
 Offsets are bytes from the start of the file.  Used by scripts/fuzz_logs.py and
 test/e2e/test_fuzz_logs.py.
 """
@@ -38,8 +45,8 @@ from repatt_ros.tools.sound_fit.cli import main as fit_main
 KINDS = ("flip", "overwrite", "zero", "truncate", "chunk_header", "chunk_data", "message_index",
          "summary", "footer")
 #: exit statuses each verb documents (repatt_ros/tools/replay/cli.py, docs/logs.md)
-EXIT_CODES = {"summary": {0, 2, 3}, "check": {0, 1, 2, 3}, "render": {0, 2, 3}, "play": {0, 2, 3},
-              "fit-sound": {0, 2}}
+EXIT_CODES = {"summary": {0, 2, 3}, "verify": {0, 2, 3}, "check": {0, 1, 2, 3}, "render": {0, 2, 3},
+              "play": {0, 2, 3}, "fit-sound": {0, 2}}
 #: ``repatt-fit-sound`` on a swarm log: robot 0's attraction microphone against a source at (0, 0)
 FIT_SOUND_ARGS = ["--robot-namespace", "/robot_0", "--intensity-topic", "mic/attraction",
                   "--source-x", "0", "--source-y", "0", "--order-tolerance", "100", "--json"]
@@ -151,11 +158,12 @@ def _verb(argv: list[str]) -> tuple[int | None, str, str, str | None]:
 
 
 def run_case(path, good: Counter, verbs=("summary", "check"), workdir=None) -> dict:
-    """Read the damaged log ``path`` and run ``verbs`` on it; return the case's counts.
+    """Read the damaged log ``path`` and run ``verbs`` (and ``summary --verify``) on it; the case's counts.
 
     ``{recovered, misreads, lost, tracebacks, problems: [...], codes: {verb: status},
-    warnings: n}``; ``problems`` names each traceback, bad exit status, warning named twice
-    or --json output that does not parse.
+    warnings: n}``; ``problems`` names each traceback, bad exit status, warning named twice,
+    --json output that does not parse, a verb naming other damage than ``--verify`` (some,
+    not all of it) and a ``check`` silent about a lost chunk.
     """
     problems, tracebacks, got = [], 0, Counter()
     try:
@@ -170,9 +178,9 @@ def run_case(path, good: Counter, verbs=("summary", "check"), workdir=None) -> d
         problems.append("reader: " + traceback.format_exc().strip().splitlines()[-1])
     misreads = sum((got - good).values())
     recovered = sum(got.values()) - misreads
-    codes, named = {}, {}
-    for verb in verbs:
-        argv = [verb, str(path)]
+    codes, named, lost_named = {}, {}, False
+    for verb in ["verify"] + [v for v in verbs if v != "verify"]:
+        argv = [verb, str(path)] if verb != "verify" else ["summary", str(path), "--verify"]
         if verb == "render":
             argv += ["--out", str(Path(workdir or Path(path).parent) / f"{Path(path).stem}_frames"),
                      "--every", "1.0", "--dpi", "20"]
@@ -195,6 +203,8 @@ def run_case(path, good: Counter, verbs=("summary", "check"), workdir=None) -> d
             problems.append(f"{verb}: a warning named twice")
         if code in (0, 1, 3) and verb != "fit-sound":
             named[verb] = sorted(set(re.findall(r"at byte (\d+)", "\n".join(lines))))
+            if verb == "verify":
+                lost_named = any("left out" in ln for ln in lines)
         if "Traceback" in err:
             tracebacks += 1
             problems.append(f"{verb}: traceback on stderr")
@@ -203,8 +213,13 @@ def run_case(path, good: Counter, verbs=("summary", "check"), workdir=None) -> d
                 json.loads(out)
             except ValueError:
                 problems.append(f"{verb}: --json output is not one JSON document")
-    if len({tuple(v) for v in named.values()}) > 1:
-        problems.append(f"the verbs name different damage: {named}")
+    full = named.get("verify")
+    if full is not None:
+        partial = {v: n for v, n in named.items() if n and n != full}
+        if partial:
+            problems.append(f"the verbs name different damage: {named}")
+        if lost_named and named.get("check") == []:
+            problems.append("check names no damage, summary --verify a lost chunk")
     return {"recovered": recovered, "misreads": misreads, "lost": sum(good.values()) - recovered,
             "tracebacks": tracebacks, "problems": problems, "codes": codes}
 

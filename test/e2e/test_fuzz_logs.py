@@ -68,10 +68,17 @@ def test_every_verb_names_a_damaged_chunk_once(base, tmp_path):
     good = mcap_damage.messages_of(base)
     r = mcap_damage.run_case(bad, good, ("summary", "check", "render"), tmp_path)
     assert r["problems"] == [] and r["misreads"] == 0 and 0 < r["lost"] < sum(good.values()) // 4
-    assert r["codes"] == {"summary": 0, "check": 3, "render": 0}
+    assert r["codes"] == {"verify": 0, "summary": 0, "check": 3, "render": 0}
+    where = f"(chunk at byte {lay.chunk_headers[len(lay.chunk_data) // 2][0]})"
+    # the verbs that read the chunk name it, on one line; summary --verify reads every chunk
+    for argv in (["check", str(bad)], ["render", str(bad), "--out", str(tmp_path / "f"), "--quiet"],
+                 ["summary", str(bad), "--verify"]):
+        code, out, err, tb = mcap_damage._verb(argv)
+        assert tb is None and code in (0, 3)
+        assert err.count("\n") == 1 and where in err and "damaged chunk left out" in err, argv
+    # summary trusts the summary section: it names the chunk only when it reads it (a sampled count)
     code, out, err, tb = mcap_damage._verb(["summary", str(bad)])
-    assert tb is None and code == 0
-    assert err.count("\n") == 1 and f"(chunk at byte {lay.chunk_headers[len(lay.chunk_data) // 2][0]})" in err
+    assert tb is None and code == 0 and (err == "" or (err.count("\n") == 1 and where in err))
 
 
 def test_damaged_metadata_exits_3_and_still_names_every_damaged_chunk(base, tmp_path):
@@ -85,7 +92,7 @@ def test_damaged_metadata_exits_3_and_still_names_every_damaged_chunk(base, tmp_
     bad.write_bytes(bytes(data))
     r = mcap_damage.run_case(bad, mcap_damage.messages_of(base), ("summary", "check", "render"), tmp_path)
     assert r["problems"] == [] and r["misreads"] == 0
-    assert r["codes"] == {"summary": 0, "check": 3, "render": 3}
+    assert r["codes"] == {"verify": 0, "summary": 0, "check": 3, "render": 3}
     code, _, err, tb = mcap_damage._verb(["check", str(bad)])
     assert tb is None and code == 3 and "metadata record damaged" in err
     assert f"(chunk at byte {lay.chunk_headers[-3][0]})" in err

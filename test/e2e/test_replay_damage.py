@@ -100,7 +100,13 @@ def test_summary_names_the_damaged_chunk_and_counts_the_rest(recorded, small_chu
         assert summary.chunk_indexes and all(c.message_index_offsets for c in summary.chunk_indexes)
     assert len(chunk_indexes(small_chunks)) >= 5
     lost = chunk_topics(small_chunks, ci)
+    # the summary section is whole: summary trusts it (the damaged chunk is not one it reads)
     code, out, err = run_cli(capsys, "summary", bad, "--json")
+    s = json.loads(out)
+    assert code == 0 and err == "" and s["damaged"] == [] and s["verified"] is False
+    assert s["messages"] == sum(full.values()) and s["chunks_read"] < len(chunk_indexes(bad))
+    # --verify checks every chunk: the damaged one is named and left out of the counts
+    code, out, err = run_cli(capsys, "summary", bad, "--json", "--verify")
     assert code == 0
     assert err.count("\n") == 1 and err.startswith("repatt-replay: warning: ")
     assert "damaged chunk left out" in err and span(ci) in err and "Traceback" not in err
@@ -112,7 +118,8 @@ def test_summary_names_the_damaged_chunk_and_counts_the_rest(recorded, small_chu
     assert {k: v["count"] for k, v in s["topics"].items()} == dict(full - lost) | \
         {k: 0 for k in full if full[k] == lost[k]}
     assert s["truncated"] is False and s["messages"] == sum(full.values()) - sum(lost.values())
-    code, out, err = run_cli(capsys, "summary", bad)
+    assert s["verified"] is True and s["chunks_read"] == len(chunk_indexes(bad))
+    code, out, err = run_cli(capsys, "summary", bad, "--verify")
     assert code == 0 and "1 damaged chunk(s) left out" in out
 
 

@@ -339,16 +339,18 @@ class McapRecorder:
         self.close()
 
 
-def read_messages(path, topics=None, decode=True):
+def read_messages(path, topics=None, decode=True, verify: bool = False):
     """Messages of an MCAP log as (topic, log_time_ns, message) in log-time order.
 
     ``decode``: rclpy-free decoding by mcap-ros2-support (objects with the fields as
     attributes); ``False`` gives the CDR bytes.  Read by
-    :class:`repatt_ros.tools.mcap.reading.McapLog`: chunks validated, a damaged one left out
-    with a :class:`DamagedLog` warning naming its log-time range; a file without a usable
-    summary is read as a stream up to its last complete record, with a
+    :class:`repatt_ros.tools.mcap.reading.McapLog`: the chunks read validated, a damaged one
+    left out with a :class:`DamagedLog` warning naming its log-time range (once one is met,
+    or with ``verify``, every chunk of the log is checked and its damage named); a file
+    without a usable summary is read as a stream up to its last complete record, with a
     :class:`TruncatedLog` warning.
     """
     with McapLog(path) as log:
+        log.whole_reads = verify
         yield from log.messages(list(topics) if topics else None, decode=decode)
-        damage_warnings(log, stacklevel=3)
+        damage_warnings(log, stacklevel=3, verify=verify)

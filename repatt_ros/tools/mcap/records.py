@@ -13,7 +13,15 @@ is used before it is checked against what the file holds:
 * :func:`find_chunk`: the next position at or after an offset where a Chunk record that
   validates starts (the resynchronisation after damage that broke the record framing);
 * :func:`checked_metadata`: the ``crc32`` key the project's recorder adds to each
-  metadata record (a record without one is taken as it is).
+  metadata record (a record without one is taken as it is);
+* the vectorised checks (numpy, imported on first use; no Python loop per record), for a
+  chunk read whole: :func:`index_entries` (the
+  entries of many MessageIndex records at once, each record's header checked),
+  :func:`check_entries` (each entry a Message record of its channel and log time at its
+  position, framed within the chunk) and :func:`tile` (the entries of every message index
+  of a chunk frame the whole chunk: every record starts where the one before it ends, the
+  records between messages are schemas and channels; the framing of :func:`scan_records`
+  and the check of every message index against it, at numpy speed).
 
 Every function raises :class:`Bad` (its message: why) or returns checked values; offsets
 and sizes are bytes, times ns.
@@ -34,12 +42,17 @@ KNOWN_OPS = frozenset(range(0x01, 0x11))
 MAX_CHUNK_BYTES = 1 << 30
 #: bytes decompressed per piece (zstd and lz4 streams)
 PIECE = 1 << 20
+#: a zstd chunk claiming at most this many bytes is decompressed in one call (the output
+#: bounded by the claim and by the frame's own content size), a larger one as a stream
+ONE_SHOT_MAX = 64 << 20
 COMPRESSIONS = ("", "zstd", "lz4")
 
 _HEAD = struct.Struct("<BQ")                # opcode, record length
 _MESSAGE = struct.Struct("<BQHIQQ")         # opcode, length, channel_id, sequence, log_time, publish_time
 _CHUNK = struct.Struct("<BQQQQI")           # opcode, length, start, end, uncompressed_size, crc
 _U32, _U64 = struct.Struct("<I"), struct.Struct("<Q")
+#: bytes of a Message record before its data
+MESSAGE_HEAD = _MESSAGE.size
 
 
 class Bad(Exception):
@@ -101,6 +114,12 @@ def decompress(compression: str, data: bytes, size: int) -> bytes:
     try:
         if compression == "":
             out = bytes(data)
+        elif compression == "zstd" and size <= ONE_SHOT_MAX:
+            import zstandard  # lazy: optional dependency (zstandard, with mcap)
+            claimed = zstandard.frame_content_size(data)
+            if claimed not in (-1, size):
+                raise Bad(f"uncompressed size {claimed} instead of {size} bytes")
+            out = _zstd(zstandard).decompress(data, max_output_size=size)
         elif compression == "zstd":
             import zstandard  # lazy: optional dependency (zstandard, with mcap)
             parts, got = [], 0
@@ -136,6 +155,16 @@ def decompress(compression: str, data: bytes, size: int) -> bytes:
     if len(out) != size:
         raise Bad(f"uncompressed size {len(out)}{'+' if len(out) > size else ''} instead of {size} bytes")
     return out
+
+
+_ZSTD: list = []
+
+
+def _zstd(zstandard):
+    """Return the process's one ZstdDecompressor (made on first use)."""
+    if not _ZSTD:
+        _ZSTD.append(zstandard.ZstdDecompressor())
+    return _ZSTD[0]
 
 
 def scan_records(data: bytes, ids=None, defs: list | None = None) -> list[tuple[int, int, int, bytes]]:
@@ -266,3 +295,120 @@ def checked_metadata(values: dict) -> dict:
     if metadata_crc(values) != crc:
         raise Bad("metadata record damaged (crc32 mismatch)")
     return {k: v for k, v in values.items() if k != "crc32"}
+
+
+# --- vectorised checks (numpy) ---------------------------------------------------------
+def views(buf) -> tuple:
+    """Return (u8, u16, u32, u64) read-only views of ``buf``: element k reads the bytes from offset k.
+
+    Little-endian, unaligned (a stride of one byte); gathering from them (``u64[idx]``) copies,
+    so that only these views hold the buffer.
+    """
+    import numpy as np  # lazy: start-up, numpy only for the chunks checked whole
+    n = len(buf)
+
+    def view(dtype, size):
+        if n < size:
+            return np.zeros(0, dtype)
+        return np.ndarray((n - size + 1,), dtype=dtype, buffer=buf, offset=0, strides=(1,))
+    return view(np.uint8, 1), view("<u2", 2), view("<u4", 4), view("<u8", 8)
+
+
+def index_entries(fv: tuple, offsets, cids, limit: int) -> tuple:
+    """Return (log_time, position, channel_id) arrays of the entries of MessageIndex records.
+
+    ``fv``: :func:`views` of the file; ``offsets`` / ``cids``: each record's offset and the
+    channel the chunk index gives it; every record must lie before ``limit`` with opcode
+    0x07, that channel, and a length that frames its entries.  Raises :class:`Bad`.
+    """
+    import numpy as np  # lazy: start-up, numpy only for the chunks checked whole
+    u8, u16, u32, u64 = fv
+    offs = np.asarray(offsets, dtype=np.int64)
+    cids = np.asarray(cids, dtype=np.int64)
+    if not len(offs):
+        empty = np.zeros(0, np.int64)
+        return empty, empty, empty
+    if offs.min() < 0 or offs.max() + 15 > limit:
+        raise Bad("message index cut short")
+    if (u8[offs] != OP_MESSAGE_INDEX).any() or (u16[offs + 9] != cids).any():
+        raise Bad("not the channel's message index")
+    n = u32[offs + 11].astype(np.int64)
+    if (n % 16).any() or (u64[offs + 1] != (n + 6).astype(np.uint64)).any() \
+            or (offs + 15 + n).max() > limit:
+        raise Bad("message index length damaged")
+    m = n // 16
+    total = int(m.sum())
+    first = np.cumsum(m) - m                            # the index of each record's first entry
+    at = np.repeat(offs + 15 - 16 * first, m) + 16 * np.arange(total, dtype=np.int64)
+    return (u64[at].astype(np.int64, copy=False), u64[at + 8].astype(np.int64, copy=False),
+            np.repeat(cids, m))
+
+
+def check_entries(dv: tuple, size: int, t, pos, cid, start: int, end: int):
+    """Return the end offsets of the Message records the entries (``t``, ``pos``, ``cid``) point to.
+
+    ``dv``: :func:`views` of the uncompressed chunk (``size`` bytes); each entry must point
+    to a Message record of its channel and log time, framed within the chunk, its log time in
+    [``start``, ``end``].  Raises :class:`Bad`.
+    """
+    import numpy as np  # lazy: start-up, numpy only for the chunks checked whole
+    if not len(pos):
+        return np.zeros(0, np.int64)
+    u8, u16, _, u64 = dv
+    if pos.min() < 0 or pos.max() + _MESSAGE.size > size:
+        raise Bad("message index entry outside the chunk")
+    length = u64[pos + 1]
+    if (u8[pos] != OP_MESSAGE).any() or (u16[pos + 9] != cid).any() or (u64[pos + 15] != t).any() \
+            or (length < _MESSAGE.size - 9).any() or (length > size).any():
+        raise Bad("message index entry does not match the chunk")
+    stop = pos + 9 + length.astype(np.int64)
+    if stop.max() > size:
+        raise Bad("message index entry does not match the chunk")
+    if t.min() < start or t.max() > end:
+        raise Bad("message time outside the chunk's range")
+    return stop
+
+
+def tile(data: bytes, dv: tuple, t, pos, cid, start: int, end: int, defs: list | None = None) -> tuple:
+    """Check that the entries of every message index of a chunk frame the whole chunk.
+
+    ``t``, ``pos``, ``cid``: the entries (:func:`index_entries`) of all the chunk's message
+    indexes; each must match its record (:func:`check_entries`), no two the same record, and
+    the records must follow one another from the chunk's first byte to its last, where a run
+    between two messages holds Schema and Channel records only (walked record by record;
+    ``defs`` gets them, mcap's records).  Equivalent to :func:`scan_records` plus the check
+    that every message index lists exactly its channel's messages.  Returns (t, pos, cid,
+    stop) in record order.  Raises :class:`Bad`.
+    """
+    import numpy as np  # lazy: start-up, numpy only for the chunks checked whole
+    order = np.argsort(pos, kind="stable")
+    t, pos, cid = t[order], pos[order], cid[order]
+    size = len(data)
+    stop = check_entries(dv, size, t, pos, cid, start, end)
+    if len(pos) > 1 and (pos[1:] < stop[:-1]).any():
+        raise Bad("message index entries overlap")
+    begins = np.concatenate(([0], stop)) if len(pos) else np.zeros(1, np.int64)
+    ends = np.concatenate((pos, [size]))
+    for k in np.flatnonzero(begins != ends).tolist():
+        _walk_definitions(data, int(begins[k]), int(ends[k]), defs)
+    return t, pos, cid, stop
+
+
+def _walk_definitions(data: bytes, pos: int, end: int, defs: list | None) -> None:
+    """Check that bytes ``pos`` .. ``end`` of a chunk are Schema / Channel records, framed exactly."""
+    if end < pos:
+        raise Bad("record framing")
+    while pos < end:
+        if pos + 9 > end:
+            raise Bad("record framing")
+        op, length = _HEAD.unpack_from(data, pos)
+        stop = pos + 9 + length
+        if length > end or stop > end:
+            raise Bad("record framing")
+        if op == OP_MESSAGE:
+            raise Bad("message index does not list the chunk's messages")
+        if op not in (OP_SCHEMA, OP_CHANNEL):
+            raise Bad(f"record 0x{op:02x} inside a chunk")
+        if defs is not None:
+            defs.append(read_definition(op, data[pos + 9:stop]))
+        pos = stop

@@ -24,15 +24,23 @@ is left out and named by its log-time range
 (:class:`repatt_ros.tools.mcap.reading.DamagedLog`), never read as data; ``check`` stops at
 it.  Bad input raises :class:`ReplayError` (one clear line).  Only
 ``play`` needs rclpy; the others decode the log without it.
+
+The names are loaded on first use (PEP 562): ``repatt-replay summary`` imports neither the
+controller core (numba) nor matplotlib.
 """
-from repatt_ros.tools.replay.checking import check, controller_for, controllers_from_params_file, RobotCheck
-from repatt_ros.tools.replay.log import (ChannelInfo, channels, MCAP_MAGIC, messages, metadata, open_log,
-                                         open_reader, ReplayError, robots_in, RUN_METADATA, run_metadata,
-                                         summary_section, time_range)
-from repatt_ros.tools.replay.playback import message_class, paced, play, qos_profile
-from repatt_ros.tools.replay.rendering import (Frame, frame_times, frames, Geometry, geometry, output_kind,
-                                               render)
-from repatt_ros.tools.replay.summary import summarize
+import importlib
+
+#: public name -> the module of this package that defines it
+_WHERE = {
+    **dict.fromkeys(("check", "controller_for", "controllers_from_params_file", "RobotCheck"), "checking"),
+    **dict.fromkeys(("ChannelInfo", "channels", "MCAP_MAGIC", "messages", "metadata", "open_log",
+                     "open_reader", "ReplayError", "robots_in", "RUN_METADATA", "run_metadata",
+                     "summary_section", "time_range"), "log"),
+    **dict.fromkeys(("message_class", "paced", "play", "qos_profile"), "playback"),
+    **dict.fromkeys(("Frame", "frame_times", "frames", "Geometry", "geometry", "output_kind", "render"),
+                    "rendering"),
+    "summarize": "summary",
+}
 
 __all__ = [
     "MCAP_MAGIC", "RUN_METADATA", "ChannelInfo", "ReplayError", "channels", "messages",
@@ -42,3 +50,17 @@ __all__ = [
     "Frame", "Geometry", "frame_times", "frames", "geometry", "output_kind", "render",
     "message_class", "paced", "play", "qos_profile",
 ]
+
+
+def __getattr__(name: str):
+    """Return the public ``name``, importing the module that defines it (first use only)."""
+    where = _WHERE.get(name)
+    if where is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{where}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

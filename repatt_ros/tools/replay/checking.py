@@ -23,7 +23,7 @@ from typing import Iterable
 
 import yaml
 
-from repatt_ros.core.params import apply_overrides, load_params
+from repatt_ros.core.params import apply_overrides, load_params, ParamError
 from repatt_ros.core.robot_controller import RobotController
 from repatt_ros.core.virtual_walls import PARAMETERS, walls_from_settings
 from repatt_ros.ros.wire import protocol, topics
@@ -54,7 +54,14 @@ def controller_for(meta: dict | None, robot: int, overrides=(), seed: int | None
     entry = entry or {}
     params = load_params()
     if entry.get("params"):
-        params = apply_overrides(params, entry["params"])
+        try:
+            params = apply_overrides(params, entry["params"])
+        except ParamError as exc:
+            used = [p.get("path") for p in meta.get("plugins") or [] if isinstance(p, dict)]
+            if not used:
+                raise
+            raise ParamError(f"{exc} (the run used plugin {', '.join(map(str, used))}: give it with "
+                             "--plugin PATH)") from None
     if overrides:
         params = apply_overrides(params, overrides)
     kwargs = {}
@@ -243,11 +250,13 @@ def controllers_from_params_file(params_file, robots: Iterable[int]) -> dict:
 
 
 def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | None = None,
-          lockstep: bool | None = None, params_file=None) -> dict:
+          lockstep: bool | None = None, params_file=None, verify: bool = False) -> dict:
     """Re-execute and compare every robot in ``robots`` (default: all robots of the log).
 
     ``params_file``: take the controllers' parameters from this ROS 2 parameter file
-    instead of the log's metadata (:func:`controllers_from_params_file`).
+    instead of the log's metadata (:func:`controllers_from_params_file`).  ``verify``: every
+    chunk of the log checked whole too (else those read, and all of them once one is
+    damaged).
 
     Only the checked robots' input and output topics are read.  Returns ``{"robots": {"<i>":
     {steps, match, first_divergence, unrecorded_steps, ...}}, "match": bool, "truncated": bool, "damaged":
@@ -256,9 +265,9 @@ def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | N
     decision of a step whose inputs are not in the log).  ``unrecorded_steps``: for a
     free-running controller, the steps it made before the log's first input, from its
     ``/diagnostics`` step count (0 when the log holds them all): the recorder joined late
-    and no check from the start can match.  A damaged chunk (CRC, decompression)
-    ends the check at its start (``checked_until_s``): what follows a gap cannot be paired with
-    what precedes it, so it is never compared as data.
+    and no check from the start can match.  ``verified``: every chunk was checked whole.  A
+    damaged chunk (CRC, decompression) ends the check at its start (``checked_until_s``):
+    what follows a gap cannot be paired with what precedes it, so it is never compared as data.
     """
     path = open_log(path)
     present = robots_in(channels(path))
@@ -281,6 +290,7 @@ def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | N
             route[topics.robot_topic(r, t)] = (c, t)
     free = [c for c in checks.values() if not c.lockstep]
     with open_reader(path) as log:
+        log.whole_reads = verify
         wanted_topics = list(route) + ([topics.DIAGNOSTICS_TOPIC] if free else [])
         for topic, t, msg in log.messages(wanted_topics, decode=True, until_damage=True):
             if topic == topics.DIAGNOSTICS_TOPIC:
@@ -290,12 +300,13 @@ def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | N
             c, rel = route[topic]
             c.feed(rel, t, msg)
         cut = log.damage_cut()
-        damaged = log.verify()
+        damage_warnings(log, stacklevel=2, verify=verify)
+        damaged = [log.damaged[k] for k in sorted(log.damaged)]
         repaired = [log.repaired[k].as_dict() for k in sorted(log.repaired)]
-        damage_warnings(log, stacklevel=2)
         truncated = not log.indexed
+        verified = log.verified or truncated
     results = {str(r): c.result() for r, c in checks.items()}
     return {"robots": results, "match": all(v["match"] for v in results.values()),
             "truncated": truncated, "damaged": [d.as_dict() for d in damaged],
-            "repaired": repaired,
+            "repaired": repaired, "verified": verified,
             "checked_until_s": None if cut is None else round(cut * 1e-9, 9)}

@@ -1,7 +1,7 @@
 """``repatt-replay``: play, check, render and summarise an MCAP log of ``repatt-swarm --record``.
 
-    repatt-replay summary run.mcap [--json]
-    repatt-replay check run.mcap [--robot K] [--set KEY=VALUE] [--seed N] [--json]
+    repatt-replay summary run.mcap [--json] [--verify]
+    repatt-replay check run.mcap [--robot K] [--set KEY=VALUE] [--seed N] [--json] [--verify]
     repatt-replay render run.mcap --out run.mp4|run.gif|DIR [--fps 10] [--every 1.0]
     repatt-replay play run.mcap [--rate 1] [--topics T ...] [--domain-id N]
 
@@ -15,7 +15,10 @@ warning line on stderr with its log-time range and byte offset, by every verb;
 readable).  A damaged message index loses nothing (its chunk is read whole): one warning
 line, no other effect.  A truncated log is read up to its last complete record, with one
 warning line on stderr.  A damaged metadata record (its ``crc32`` does not hold): one line,
-exit 3.  Bad input: one line on stderr, exit status 2.  See docs/logs.md.
+exit 3.  Bad input: one line on stderr, exit status 2.  A verb reads and validates the
+chunks it needs and trusts the summary section for the rest (``summary`` reads only a few
+chunks); once it meets damage, or with ``--verify``, every chunk is checked whole and all
+the damage named.  See docs/logs.md.
 The logic is in :mod:`repatt_ros.tools.replay`.
 """
 from __future__ import annotations
@@ -27,11 +30,8 @@ import sys
 import warnings
 
 from repatt_ros.common.cli import OneLineParser, quiet_closed_stdout, stdout_closed
-from repatt_ros.core.params import ParamError, parse_override
-from repatt_ros.tools.mcap.log import DamagedLog, TruncatedLog
-from repatt_ros.tools.mcap.reading import damage_warnings
-from repatt_ros.tools.replay import check, open_reader, play, render, ReplayError, summarize
-from repatt_ros.tools.replay.log import DamagedMetadata
+from repatt_ros.tools.mcap.reading import damage_warnings, DamagedLog, TruncatedLog
+from repatt_ros.tools.replay.log import DamagedMetadata, open_reader, ReplayError
 
 PROG = "repatt-replay"
 
@@ -53,6 +53,7 @@ def build_parser() -> OneLineParser:
                    help="wait up to S s for every topic to have a subscriber (default 1)")
     p.add_argument("--queue", type=int, default=1000, help="publisher queue depth (default 1000)")
     p.add_argument("--json", action="store_true")
+    _verify_option(p)
 
     p = sub.add_parser("check", help="re-execute the controller on the recorded sensor streams")
     p.add_argument("log", metavar="LOG.mcap")
@@ -66,7 +67,10 @@ def build_parser() -> OneLineParser:
                         "has no metadata), e.g. config/turtlebot2_real.yaml")
     p.add_argument("--lockstep", action=argparse.BooleanOptionalAction, default=None,
                    help="pairing of inputs and steps (default: as recorded, else lockstep)")
+    p.add_argument("--plugin", action="append", default=[], metavar="PATH",
+                   help="a plugin file the run used (its variant, keys: docs/extending.md); repeatable")
     p.add_argument("--json", action="store_true")
+    _verify_option(p)
 
     p = sub.add_parser("render", help="draw the run frame by frame (mp4, gif or PNGs)")
     p.add_argument("log", metavar="LOG.mcap")
@@ -76,12 +80,20 @@ def build_parser() -> OneLineParser:
     p.add_argument("--dpi", type=int, default=110)
     p.add_argument("--json", action="store_true", help="one JSON object (the progress stays on stderr)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    _verify_option(p)
 
     p = sub.add_parser("summary", help="topics, counts, duration, delivered over time")
     p.add_argument("log", metavar="LOG.mcap")
     p.add_argument("--rows", type=int, default=8, help="rows of delivered over time (default 8)")
     p.add_argument("--json", action="store_true")
+    _verify_option(p)
     return ap
+
+
+def _verify_option(p) -> None:
+    p.add_argument("--verify", action="store_true",
+                   help="check every chunk of the log whole (CRC, framing, message indexes) and name "
+                        "all its damage; default: the chunks read, the summary section trusted")
 
 
 def _one_line_warnings():
@@ -97,7 +109,8 @@ def _one_line_warnings():
 
 
 def _summary(args) -> int:
-    s = summarize(args.log, rows=args.rows)
+    from repatt_ros.tools.replay.summary import summarize  # lazy: start-up, each verb imports its own
+    s = summarize(args.log, rows=args.rows, verify=args.verify)
     if args.json:
         print(json.dumps(s))
         return 0
@@ -118,9 +131,11 @@ def _summary(args) -> int:
 
 
 def _check(args) -> int:
+    from repatt_ros.core.params import parse_override  # lazy: start-up, the core (numba) for check only
+    from repatt_ros.tools.replay.checking import check
     overrides = dict(parse_override(s) for s in args.set)
     r = check(args.log, robots=args.robot, overrides=overrides, seed=args.seed,
-              lockstep=args.lockstep, params_file=args.params_file)
+              lockstep=args.lockstep, params_file=args.params_file, verify=args.verify)
     for key, res in r["robots"].items():
         if res["steps"] == 0 and res["match"]:
             raise _Bad(f"{args.log}: no complete control step of robot {key} in the log")
@@ -157,7 +172,9 @@ def _check(args) -> int:
 
 
 def _render(args) -> int:
-    r = render(args.log, args.out, fps=args.fps, every=args.every, dpi=args.dpi, progress=not args.quiet)
+    from repatt_ros.tools.replay.rendering import render  # lazy: start-up, each verb imports its own
+    r = render(args.log, args.out, fps=args.fps, every=args.every, dpi=args.dpi, progress=not args.quiet,
+               verify=args.verify)
     if args.json:
         print(json.dumps(r))
     else:
@@ -178,9 +195,10 @@ def written_text(r: dict) -> str:
 
 
 def _play(args) -> int:
+    from repatt_ros.tools.replay.playback import play  # lazy: start-up, each verb imports its own
     r = play(args.log, rate=args.rate, topics=args.topics, clock=not args.no_clock,
              wait_for_subscribers=args.wait_for_subscribers, depth=args.queue,
-             domain_id=args.domain_id)
+             domain_id=args.domain_id, verify=args.verify)
     if args.json:
         print(json.dumps(r))
     else:
@@ -196,7 +214,7 @@ class _Bad(Exception):
 def _name_damage(path) -> None:
     """Warn once per damaged region of the log (all of it validated): a verb stopped early names them too."""
     with open_reader(path) as log:
-        damage_warnings(log, stacklevel=2)
+        damage_warnings(log, stacklevel=2, verify=True)
 
 
 @quiet_closed_stdout
@@ -205,6 +223,9 @@ def main(argv=None) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     if getattr(args, "domain_id", None) is not None:
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
+    if args.command == "check":          # the recorded variant may be a plugin's
+        from repatt_ros.core.run_params import preload_plugins  # lazy: start-up, only check reads params
+        preload_plugins(argv, PROG)
     run = {"summary": _summary, "check": _check, "render": _render, "play": _play}[args.command]
     with warnings.catch_warnings():
         warnings.simplefilter("always", TruncatedLog)
@@ -216,7 +237,7 @@ def main(argv=None) -> int:
             _name_damage(args.log)          # every damaged region, as the other verbs name them
             sys.stderr.write(f"{PROG}: error: {exc}\n")
             return 3
-        except (ReplayError, ParamError, _Bad) as exc:
+        except (ReplayError, _Bad) as exc:
             sys.stderr.write(f"{PROG}: error: {exc}\n")
             return 2
         except OSError as exc:
@@ -228,6 +249,17 @@ def main(argv=None) -> int:
         except KeyboardInterrupt:
             sys.stderr.write(f"{PROG}: interrupted\n")
             return 130
+        except Exception as exc:
+            if not _param_error(exc):
+                raise
+            sys.stderr.write(f"{PROG}: error: {exc}\n")
+            return 2
+
+
+def _param_error(exc: Exception) -> bool:
+    """Return True for the core's ParamError (a bad --set; raised only once check imported the core)."""
+    params = sys.modules.get("repatt_ros.core.params")
+    return params is not None and isinstance(exc, params.ParamError)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,6 @@ import json
 from pathlib import Path
 from typing import Iterable, Iterator
 
-from mcap.reader import make_reader
 from mcap.records import Metadata
 from mcap.stream_reader import StreamReader
 
@@ -118,14 +117,13 @@ def metadata(path) -> dict[str, dict[str, str]]:
     """
     path = open_log(path)
     out = {}
-    summ = summary_section(path)
     records = None
-    if summ is not None and summ.metadata_indexes is not None:
-        try:
-            with open(path, "rb") as f:
-                records = [(r.name, dict(r.metadata)) for r in make_reader(f).iter_metadata()]
-        except Exception:  # noqa: BLE001 - a damaged index or record: stream instead
-            records = None
+    with open_reader(path) as log:
+        if log.indexed:
+            try:
+                records = log.metadata_records()
+            except Bad:                  # a damaged index or record: stream instead
+                records = None
     if records is None:
         records = [(r.name, dict(r.metadata)) for r in _stream_records(path)
                    if isinstance(r, Metadata)]
@@ -152,14 +150,15 @@ def run_metadata(path) -> dict | None:
     return out
 
 
-def messages(path, topics=None, decode=True) -> Iterator[tuple[str, int, object]]:
+def messages(path, topics=None, decode=True, verify: bool = False) -> Iterator[tuple[str, int, object]]:
     """Yield (topic, log_time_ns, message or CDR bytes) in log-time order.
 
-    See mcap_log.read_messages (chunks validated, damage warned); decoded messages are
-    rclpy-free objects with the fields of the recorded type.
+    See mcap_log.read_messages (chunks validated, damage warned; ``verify``: every chunk
+    checked whole at the end); decoded messages are rclpy-free objects with the fields of
+    the recorded type.
     """
     yield from read_messages(str(open_log(path)), topics=list(topics) if topics else None,
-                             decode=decode)
+                             decode=decode, verify=verify)
 
 
 def robots_in(topics: Iterable[str]) -> list[int]:

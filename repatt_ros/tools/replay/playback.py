@@ -64,7 +64,7 @@ def paced(items: Iterable[tuple[str, int, bytes]], rate: float,
 
 def play(path, rate: float = 1.0, topics: Iterable[str] | None = None, clock: bool = True,
          wait_for_subscribers: float = 1.0, depth: int = 1000, domain_id: int | None = None,
-         ack_timeout: float = 5.0) -> dict:
+         ack_timeout: float = 5.0, verify: bool = False) -> dict:
     """Republish the log onto ROS topics (raw CDR through publishers of the recorded types).
 
     ``topics``: only these (default all); ``/clock`` is republished from the log when
@@ -72,7 +72,8 @@ def play(path, rate: float = 1.0, topics: Iterable[str] | None = None, clock: bo
     time.  Before the first message it waits up to ``wait_for_subscribers`` s for every
     publisher to have a subscriber, and at the end up to ``ack_timeout`` s for the
     reliable deliveries.  DDS stays on loopback unless ``ROS_AUTOMATIC_DISCOVERY_RANGE``
-    is set.  Returns ``{"messages", "clock", "topics", "duration_s"}``.
+    is set.  ``verify``: every chunk of the log checked whole at the end (its damage named).
+    Returns ``{"messages", "clock", "topics", "duration_s"}``.
     """
     path = open_log(path)
     info = channels(path)
@@ -110,7 +111,7 @@ def play(path, rate: float = 1.0, topics: Iterable[str] | None = None, clock: bo
                 any(p.get_subscription_count() < 1 for p in pubs.values()):
             time.sleep(0.02)
         last_t = None
-        for topic, t, data in paced(messages(path, topics=topics, decode=False), rate):
+        for topic, t, data in paced(messages(path, topics=topics, decode=False, verify=verify), rate):
             if clock_pub is not None and t != last_t:
                 clock_pub.publish(encode_clock(stamp_ns(t)))
                 clocks += 1

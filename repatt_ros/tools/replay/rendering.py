@@ -18,8 +18,9 @@ import numpy as np
 from repatt_ros.core.params import load_params
 from repatt_ros.ros.markers import apply_markers, arena_half_sizes, ground_targets, nest_disc
 from repatt_ros.ros.wire import protocol, topics
-from repatt_ros.tools.replay.log import (channels, messages, open_log, ReplayError, robots_in, run_metadata,
-                                         time_range)
+from repatt_ros.tools.mcap.reading import damage_warnings
+from repatt_ros.tools.replay.log import (channels, open_log, open_reader, ReplayError, robots_in,
+                                         run_metadata, time_range)
 from sim_world.snapshots import draw_arena
 
 
@@ -93,14 +94,16 @@ def frame_times(path, every: float) -> list[int]:
     return [t0 + int(round(k * step)) for k in range(n)]
 
 
-def frames(path, every: float = 1.0, geo: Geometry | None = None) -> Iterator[Frame]:
+def frames(path, every: float = 1.0, geo: Geometry | None = None, verify: bool = False) -> Iterator[Frame]:
     """Yield the run at each of :func:`frame_times`.
 
     Robots from ``odom``, colours from ``state``,
     delivered from ``/world/delivered``, ground targets from the latest ``/world/markers``
     "targets" marker (none drawn when the log has no markers); ``geo`` (a
     :class:`Geometry`, default :func:`geometry` of the log) is updated from the "arena" /
-    "nest" markers when present.
+    "nest" markers when present.  The log is read up to the last frame's time (the damage
+    met named: :func:`repatt_ros.tools.mcap.reading.damage_warnings`; ``verify``: every chunk
+    checked whole).
     """
     path = open_log(path)
     times = frame_times(path, every)
@@ -123,23 +126,34 @@ def frames(path, every: float = 1.0, geo: Geometry | None = None) -> Iterator[Fr
     k = 0
     if not times:
         return
-    for topic, t, msg in (messages(path, topics=wanted) if wanted else ()):   # []: none, not all
-        while k < len(times) and times[k] < t:
-            yield snapshot(times[k])
-            k += 1
-        if topic == topics.DELIVERED_TOPIC:
-            delivered = protocol.decode_delivered(msg)
-        elif topic == topics.MARKERS_TOPIC:
-            apply_markers(markers, msg)
-        else:
-            i, rel = topics.split_robot_topic(topic)
-            if rel == topics.ODOM:
-                pose[i] = protocol.decode_pose(msg)[:2]
+    with open_reader(path) as log:
+        log.whole_reads = verify
+        for topic, t, msg in (log.messages(wanted, decode=True) if wanted else ()):   # []: none, not all
+            while k < len(times) and times[k] < t:
+                yield snapshot(times[k])
+                k += 1
+            if k == len(times):
+                break                          # past the last frame: nothing after it is drawn
+            if topic == topics.DELIVERED_TOPIC:
+                delivered = protocol.decode_delivered(msg)
             else:
-                state[i] = protocol.decode_state_name(msg)
+                _take(topic, msg, pose, state, markers)
+        damage_warnings(log, stacklevel=2, verify=verify)
     while k < len(times):
         yield snapshot(times[k])
         k += 1
+
+
+def _take(topic: str, msg, pose: dict, state: dict, markers: dict) -> None:
+    """Apply one message to the frame being built: a marker array, a robot's pose or state."""
+    if topic == topics.MARKERS_TOPIC:
+        apply_markers(markers, msg)
+        return
+    i, rel = topics.split_robot_topic(topic)
+    if rel == topics.ODOM:
+        pose[i] = protocol.decode_pose(msg)[:2]
+    else:
+        state[i] = protocol.decode_state_name(msg)
 
 
 def _geometry_from_markers(geo: Geometry, markers: dict) -> None:
@@ -163,8 +177,10 @@ def output_kind(out) -> str:
 
 
 def render(path, out, fps: float = 10.0, every: float = 1.0, dpi: int = 110,
-           progress: bool = True) -> dict:
+           progress: bool = True, verify: bool = False) -> dict:
     """Draw the run frame by frame into ``out`` (a .mp4, a .gif or a folder of PNGs).
+
+    ``verify``: every chunk of the log checked whole too (:func:`frames`).
 
     Returns ``{"out", "kind", "frames", "files"}`` (files: every file written, the PNGs of a
     folder or the video; none when no frame was drawn).
@@ -191,7 +207,7 @@ def render(path, out, fps: float = 10.0, every: float = 1.0, dpi: int = 110,
     bar = tqdm(total=len(times), desc="render", unit="frame", disable=not progress)
     n = 0
     try:
-        for frame in frames(path, every, geo):
+        for frame in frames(path, every, geo, verify=verify):
             ax.clear()
             total = f"/{frame.total}" if frame.total is not None else ""
             done = f", delivered {frame.delivered}{total}" if frame.delivered is not None else ""
