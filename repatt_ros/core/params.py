@@ -392,7 +392,11 @@ def resolve_key(key: str) -> tuple[str, str]:
     owners = [sec for sec, spec in SCHEMA.items()
               if key in spec and sec not in QUALIFIED_ONLY_SECTIONS]
     if not owners:
-        raise ParamError(f"{key}: unknown parameter")
+        import difflib  # lazy: only for an unknown key's message
+        names = sorted({k for sec, spec in SCHEMA.items() if sec not in QUALIFIED_ONLY_SECTIONS
+                        for k in spec})
+        near = difflib.get_close_matches(key, names, n=1)
+        raise ParamError(f"{key}: unknown parameter" + (f" (did you mean {near[0]}?)" if near else ""))
     if len(owners) > 1:
         raise ParamError(f"{key}: ambiguous, write one of " + ", ".join(f"{s}.{key}" for s in owners))
     return owners[0], key

@@ -95,6 +95,9 @@ def sim_command(exp, cell, rep):
     seed = exp.seed(cell, rep)
     ros = exp.platform_of(cell) == "ros"
     parts = ["repatt-swarm" if ros else "repatt-sim", "--seed", str(seed)]
+    for path, _ in exp.plugins:          # as the definition names them, relative to it
+        parts += ["--plugin", path if Path(path).is_absolute() or exp.path is None
+                  else os.path.relpath(exp.path.parent / path)]
     for key, value in cell.overrides.items():
         v = {True: "true", False: "false"}.get(value, value) if isinstance(value, bool) else value
         parts += ["--set", f"{key}={v}"]

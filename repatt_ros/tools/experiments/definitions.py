@@ -49,8 +49,8 @@ import zlib
 import numpy as np
 import yaml
 
-from repatt_ros.core.params import (BUILTIN_SECTIONS, config_dir, load_params, ParamError, Params, SCHEMA, UNSET,
-                                    yaml_error_line)
+from repatt_ros.core.params import (BUILTIN_SECTIONS, config_dir, load_params, ParamError, Params,
+                                    resolve_key, SCHEMA, UNSET, yaml_error_line)
 from repatt_ros.core.plugins import use_plugins
 
 _TOP_KEYS = {"plugins", "name", "description", "repetitions", "base_seed", "time_cap", "base", "axes",
@@ -237,6 +237,10 @@ def _normalise_axis(name, spec, source):
         return {v: {} for v in levels}
     if isinstance(spec, list):
         key = COLUMN_PARAMS.get(name, name)
+        try:
+            resolve_key(key)
+        except ParamError as exc:
+            raise ParamError(f"{source}: axis {name!r} is not a parameter: {exc}") from None
         return {str(v): {key: v} for v in spec}
     if isinstance(spec, dict):
         out = {}
