@@ -49,17 +49,37 @@ import time
 ROOT = Path(__file__).resolve().parent.parent
 
 
+#: the swarms bench/ab.py runs side by side (its ``ros_*`` cases): keyword arguments of :func:`swarm_args`
+AB_SWARMS = {
+    "ros_36": {"robots": 36, "world_size": 50.0, "targets": 200},
+    "ros_36_record": {"robots": 36, "world_size": 50.0, "targets": 200, "record": True},
+    "ros_100": {"robots": 100, "world_size": 100.0, "targets": 556},
+}
+
+
+def swarm_args(robots: int, sim_time: float, workers: int = 0, world_size: float = 50.0,
+               targets: int = 200, record=None, local_bus: bool = True) -> list[str]:
+    """Return the ``repatt-swarm`` arguments of one bench run (seed 1, Rep-Att, two clusters, ``--json``).
+
+    ``record``: the MCAP file to record every topic into (None: no recording).  Options every
+    revision since the swarm's ``--workers`` has (bench/ab.py runs them in old trees too).
+    """
+    argv = ["--robots", str(robots), "--world-size", str(world_size), "--targets", str(targets),
+            "--time-cap", str(sim_time), "--workers", str(workers), "--seed", "1", "--json"]
+    argv += ["--record", str(record)] if record else []
+    argv += [] if local_bus else ["--no-local-bus"]
+    return argv
+
+
 def swarm(robots: int, sim_time: float, workers: int, world_size: float = 50.0, targets: int = 200,
           record: bool = False, local_bus: bool = True) -> dict:
     """One ``repatt-swarm`` run (seed 1, Rep-Att, two clusters); its speed and step budget (ms)."""
     import tempfile
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     with tempfile.TemporaryDirectory() as tmp:
-        argv = [sys.executable, "-m", "repatt_ros.tools.swarm", "--robots", str(robots),
-                "--world-size", str(world_size), "--targets", str(targets),
-                "--time-cap", str(sim_time), "--workers", str(workers), "--seed", "1", "--json"]
-        argv += ["--record", str(Path(tmp) / "run.mcap")] if record else []
-        argv += [] if local_bus else ["--no-local-bus"]
+        argv = [sys.executable, "-m", "repatt_ros.tools.swarm"] + swarm_args(
+            robots, sim_time, workers, world_size, targets, Path(tmp) / "run.mcap" if record else None,
+            local_bus)
         proc = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=3600)
         log_bytes = (Path(tmp) / "run.mcap").stat().st_size if record else None
     if proc.returncode != 0:

@@ -100,3 +100,68 @@ def test_the_order_rotates_so_no_revision_keeps_a_slot():
     for slot in range(3):                       # over three turns each revision has each slot once
         assert sorted(o[slot] for o in orders) == revs
     assert ab.rotated(revs, 4) == ["B", "C", "A"] and ab.rotated([], 2) == []
+
+
+def _ab_module():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("ab", AB)
+    ab = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ab)
+    return ab
+
+
+def test_each_tree_runs_the_module_it_has_and_a_tree_without_one_is_skipped_naming_the_paths(tmp_path):
+    ab = _ab_module()
+    new, old, none = (tmp_path / n for n in ("new", "old", "none"))
+    for tree, files in ((new, ["repatt_ros/tools/replay/cli.py", "repatt_ros/tools/mcap/log.py",
+                               "repatt_ros/tools/swarm/__main__.py"]),
+                        (old, ["repatt_ros/tools/replay_cli.py", "repatt_ros/tools/mcap_log.py",
+                               "repatt_ros/tools/swarm.py"]),
+                        (none, [])):
+        for f in files:
+            (tree / f).parent.mkdir(parents=True, exist_ok=True)
+            (tree / f).write_text("")
+        tree.mkdir(exist_ok=True)
+    revs = {n: ab.Revision(n, "0" * 40, t, tmp_path / f"{n}-cache", None, True)
+            for n, t in (("new", new), ("old", old), ("none", none))}
+    assert revs["new"].module("replay") == "repatt_ros.tools.replay.cli"
+    assert revs["old"].module("replay") == "repatt_ros.tools.replay_cli"
+    assert revs["new"].module("mcap") == "repatt_ros.tools.mcap.log"
+    assert revs["old"].module("mcap") == "repatt_ros.tools.mcap_log"
+    assert revs["old"].module("swarm") == revs["new"].module("swarm") == "repatt_ros.tools.swarm"
+    for case in ("replay_summary", "replay_check", "replay_render", "mcap_topic", "ros_36", "ros_100"):
+        assert revs["new"].has(case) and revs["old"].has(case)
+        why = revs["none"].missing(case)
+        assert why.startswith("the revision has no repatt_ros/tools/") and " nor " in why
+    assert "repatt_ros/tools/replay/cli.py nor repatt_ros/tools/replay_cli.py" in revs["none"].missing(
+        "replay_summary")
+
+
+def test_the_case_groups_expand_and_every_case_has_a_unit():
+    ab = _ab_module()
+    assert ab.GROUPS["reader"] == ("replay_summary", "replay_check", "replay_render", "mcap_topic")
+    assert ab.GROUPS["ros"] == ("ros_36", "ros_36_record", "ros_100")
+    for case in ab.GROUPS["reader"] + ab.GROUPS["ros"]:
+        assert ab.CASES[case][1] == ("s" if case in ab.READER else "rtf")
+    assert ab.ros_swarm.AB_SWARMS["ros_36_record"]["record"] is True
+    args = ab.ros_swarm.swarm_args(36, 60.0, record="x.mcap")
+    assert args[args.index("--robots") + 1] == "36" and args[args.index("--record") + 1] == "x.mcap"
+    assert args[args.index("--time-cap") + 1] == "60.0" and "--json" in args
+
+
+@needs_git
+def test_the_reader_cases_read_one_log_through_each_trees_own_modules(recorded_run, tmp_path):
+    log = recorded_run[0]
+    proc = _ab("WORKTREE", "WORKTREE", "--cases", "replay_summary,mcap_topic", "--rounds", "2",
+               "--clock", "cpu", "--log", str(log), "--keep", str(tmp_path / "trees"), "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["log"] == {"path": str(log), "bytes": log.stat().st_size, "recorded_by": None}
+    for case, module in (("replay_summary", "repatt_ros.tools.replay.cli"),
+                         ("mcap_topic", "repatt_ros.tools.mcap.log")):
+        row = out["cases"][case]
+        assert row["unit"] == "s" and row["higher_is_better"] is False
+        for name, v in row["per_revision"].items():
+            assert v["module"] == module and len(v["samples"]) == 2 and v["median"] > 0
+            mods = out["modules"][name]
+            assert mods[module] == module.replace(".", "/") + ".py"      # from its own tree
