@@ -10,7 +10,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: every Python source of the project (build/, install/, log/, runs/ and .venv are not)
-PATHS = ["repatt_ros", "sim_world", "scripts", "bench", "test", "setup.py"]
+PATHS = ["repatt_ros", "sim_world", "scripts", "bench", "test", "examples", "setup.py"]
 
 
 @pytest.mark.flake8

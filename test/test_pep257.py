@@ -9,7 +9,7 @@ from ament_pep257.main import main
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PATHS = ["repatt_ros", "sim_world", "scripts", "bench", "test", "setup.py"]
+PATHS = ["repatt_ros", "sim_world", "scripts", "bench", "test", "examples", "setup.py"]
 
 
 @pytest.mark.linter

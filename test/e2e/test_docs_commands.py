@@ -23,7 +23,7 @@ is a synopsis's optional part and is left out.
 **How they run.**  The commands of one page run in order in one temporary working
 directory (so ``--record run.mcap`` then ``repatt-replay check run.mcap`` works), through
 ``bash -c``, with the venv's ``bin`` first on ``PATH``, DDS on loopback and this test's
-``ROS_DOMAIN_ID``; a relative ``scripts/`` or ``bench/`` is the repository's (symlinked),
+``ROS_DOMAIN_ID``; a relative ``scripts/``, ``bench/`` or ``examples/`` is the repository's (symlinked),
 ``make`` runs in the repository but only as ``make -n``, and every output lands in the
 temporary directory: nothing is written into the repository.  An assignment line
 (``LOG=...``) holds for the later commands of its block.  ``repatt-experiments plan
@@ -259,7 +259,7 @@ _DONE: dict[str, subprocess.CompletedProcess] = {}
 
 def run_page(page: str, cwd: Path) -> list[str]:
     """Run the page's commands in order in ``cwd``; return the failures, one text each."""
-    for link in ("scripts", "bench"):
+    for link in ("scripts", "bench", "examples"):
         (cwd / link).symlink_to(ROOT / link)
     for path, make in FIXTURES.get(page, {}).items():
         make(cwd)

@@ -73,7 +73,8 @@ def test_a_turtlebot2_rehearsal_runs_the_plugin_variant_and_replays_identical(tm
     res = subprocess.run([str(bin_dir / "repatt-replay"), "check", str(out / "run.mcap"), "--robot", "0",
                           "--no-lockstep", "--plugin", MEMORY], capture_output=True, text=True, timeout=600,
                          env=env)
-    assert res.returncode == 0 and "decisions identical to the recording" in res.stdout, res.stdout + res.stderr
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "decisions identical to the recording" in res.stdout
     bad = subprocess.run([str(bin_dir / "repatt-turtlebot2"), "--sim", "--plugin", MEMORY, "--set",
                           "memory.arrive_radius=2", "--dry-run"], capture_output=True, text=True, timeout=120,
                          cwd=tmp_path, env=env)

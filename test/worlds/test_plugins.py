@@ -26,7 +26,7 @@ MEMORY = ROOT / "examples" / "plugins" / "memory.py"
 
 @pytest.fixture
 def memory():
-    """The memory plugin, loaded for one test and unloaded after it."""
+    """Load the memory plugin for one test; unload it after."""
     loaded = plugins.use_plugins([MEMORY])[0]
     yield loaded
     plugins.unload(loaded.source)
@@ -73,7 +73,8 @@ def test_memory_decisions_on_a_crafted_sequence(memory):
     for _ in range(core.processing_steps):
         step(s, obs, cmd, core, rng)
     assert cmd.finish_pickup[0]
-    assert (s.ext.memory.site_x[0], s.ext.memory.site_y[0], bool(s.ext.memory.has_site[0])) == (5.0, 0.0, True)
+    m = s.ext.memory
+    assert (m.site_x[0], m.site_y[0], bool(m.has_site[0])) == (5.0, 0.0, True)
     obs.processing[0], obs.carried[0] = False, 1
     obs.x[0], obs.y[0] = 0.0, 0.0                     # at the nest: deposit
     s.mode[0] = HOMING
@@ -92,7 +93,7 @@ def test_memory_decisions_on_a_crafted_sequence(memory):
     assert not s.ext.memory.returning[0] and not math.isnan(cmd.turn_probability[0])
 
 
-DRAWING = '''
+DRAWING = """
 from typing import NamedTuple
 import numpy as np
 from repatt_ros.core.extension import Extension
@@ -115,7 +116,7 @@ def search(ext, i, x, y, heading, rotating, goal, p):
 PLUGIN = Plugin(variants={"drawing_rep_att": Variant(
     VariantFlags(True, True, False), "Rep-Att plus draws of its own",
     extension=Extension(Draws, lambda n: Draws(np.zeros(n)), search=search, draws=True))})
-'''
+"""
 
 
 def test_a_plugin_that_draws_has_a_stream_of_its_own(tmp_path):
@@ -197,11 +198,11 @@ def test_repatt_sim_runs_the_plugin_variant_and_its_children_inherit_it():
     assert "a plugin's: in each process, not cached" in proc.stderr
 
 
-ENTRY_POINT_PLUGIN = '''
+ENTRY_POINT_PLUGIN = """
 from repatt_ros.core.plugins import Plugin
 from repatt_ros.core.variants import Variant, VariantFlags
-PLUGIN = Plugin(variants={"installed_walk": Variant(VariantFlags(False, False, False), "an installed variant")})
-'''
+PLUGIN = Plugin(variants={"installed_walk": Variant(VariantFlags(False, False, False), "installed")})
+"""
 
 
 def test_an_installed_package_adds_a_variant_by_its_entry_point(tmp_path):
