@@ -132,6 +132,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
     },
 }
 
+plugins.BUILTIN_LAYOUTS.update(SCHEMA["world"]["distribution"].choices)
+
 #: Sections whose keys must be written with their section (the tools' own defaults).
 QUALIFIED_ONLY_SECTIONS = frozenset({"display"})
 

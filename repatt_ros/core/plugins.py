@@ -47,6 +47,10 @@ ENV = "REPATT_PLUGINS"
 ENTRY_POINT_GROUP = "repatt_ros.plugins"
 #: the built-in variants' names (a plugin may not take one)
 BUILTIN_VARIANTS = frozenset(VARIANTS)
+#: the built-in layouts' names (a plugin may not take one): the schema's own choices of
+#: ``world.distribution``, filled by :mod:`repatt_ros.core.params` when it loads (this module
+#: is below it and cannot read them)
+BUILTIN_LAYOUTS: set[str] = set()
 
 
 class PluginError(ParamError):
@@ -133,7 +137,7 @@ def _install(plugin: Any, source: str, sha: str) -> Loaded:
             raise PluginError(f"plugin {source}: variant {name!r} names section {variant.section!r}, "
                               "which PLUGIN.sections does not define")
     for name in plugin.layouts:
-        _claim("layout", name, source, (name in LAYOUTS and LAYOUTS[name][1] == "built in"))
+        _claim("layout", name, source, name in BUILTIN_LAYOUTS)
     for name, keys in plugin.sections.items():
         _claim("section", name, source, False)
         if not isinstance(keys, Mapping):
@@ -150,7 +154,10 @@ def _install(plugin: Any, source: str, sha: str) -> Loaded:
         _OWNER[("layout", name)] = source
         LAYOUTS[name] = (layout, source)
         for listener in _LAYOUT_LISTENERS:
-            listener(name, layout)
+            try:
+                listener(name, layout)
+            except (TypeError, ValueError) as exc:     # the layouts' registry refuses it
+                raise PluginError(f"plugin {source}: {exc}") from None
     loaded = Loaded(source, sha, plugin)
     LOADED[source] = loaded
     return loaded
