@@ -215,3 +215,20 @@ def test_an_installed_package_adds_a_variant_by_its_entry_point(tmp_path):
                 "--time-cap", "5", "--json", env={"PYTHONPATH": f"{tmp_path}{os.pathsep}{ROOT}"})
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["variant"] == "installed_walk"
+
+
+def test_a_variant_of_flags_only_is_one_entry_in_one_file():
+    from repatt_ros.core.params import SCHEMA
+    from repatt_ros.core.variants import VARIANTS
+    from sim_world.engine.simulation import Simulation
+    loaded = plugins.use_plugins([ROOT / "examples" / "plugins" / "loud_rep_att.py"])[0]
+    try:
+        p = small(controller__variant="loud_rep_att")
+        core = p.core()
+        assert (core.repel, core.attract, core.repeller) == (True, True, True)
+        sim = Simulation(p, seed=1)
+        sim.advance_to(30.0)
+        assert sim.cmd.speaker[:, 0].all()           # every robot broadcasts repulsion, in every state
+    finally:
+        plugins.unload(loaded.source)
+    assert "loud_rep_att" not in VARIANTS and "loud_rep_att" not in SCHEMA["controller"]["variant"].choices
