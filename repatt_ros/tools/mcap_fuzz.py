@@ -17,8 +17,8 @@ Each case also runs ``summary --verify`` (every chunk checked whole: all the dam
 is).  A verb reads the chunks it needs and checks all of them once it meets damage, so the
 damaged regions a verb names are either none or exactly those ``summary --verify`` names;
 and ``check``, which reads every chunk holding its robots' topics, must name damage whenever
-``--verify`` finds a lost chunk or region (damage outside the summary section is found by
-the verb that reads it).
+``--verify`` finds a lost region, or a lost chunk that holds a robot topic (damage outside
+the summary section is found by the verb that reads it).
 
 Offsets are bytes from the start of the file.  Used by scripts/fuzz_logs.py and
 test/e2e/test_fuzz_logs.py.
@@ -163,13 +163,18 @@ def run_case(path, good: Counter, verbs=("summary", "check"), workdir=None) -> d
     ``{recovered, misreads, lost, tracebacks, problems: [...], codes: {verb: status},
     warnings: n}``; ``problems`` names each traceback, bad exit status, warning named twice,
     --json output that does not parse, a verb naming other damage than ``--verify`` (some,
-    not all of it) and a ``check`` silent about a lost chunk.
+    not all of it) and a ``check`` silent about a lost chunk holding a robot topic.
     """
     problems, tracebacks, got = [], 0, Counter()
+    robot_chunks = None                   # offsets of the chunks holding robot topics (None: no summary)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             with McapLog(path) as log:
+                if log.indexed:
+                    robot_chunks = {ci.chunk_start_offset for ci in log.summary.chunk_indexes
+                                    if any(c in log.channels and log.channels[c].topic.startswith("/robot_")
+                                           for c in ci.message_index_offsets)}
                 for topic, t, data in log.messages():
                     got[(topic, t, bytes(data))] += 1
                 log.verify()
@@ -204,7 +209,8 @@ def run_case(path, good: Counter, verbs=("summary", "check"), workdir=None) -> d
         if code in (0, 1, 3) and verb != "fit-sound":
             named[verb] = sorted(set(re.findall(r"at byte (\d+)", "\n".join(lines))))
             if verb == "verify":
-                lost_named = any("left out" in ln for ln in lines)
+                lost = {int(m) for ln in lines if "left out" in ln for m in re.findall(r"at byte (\d+)", ln)}
+                lost_named = bool(lost if robot_chunks is None else lost & robot_chunks)
         if "Traceback" in err:
             tracebacks += 1
             problems.append(f"{verb}: traceback on stderr")
@@ -219,7 +225,7 @@ def run_case(path, good: Counter, verbs=("summary", "check"), workdir=None) -> d
         if partial:
             problems.append(f"the verbs name different damage: {named}")
         if lost_named and named.get("check") == []:
-            problems.append("check names no damage, summary --verify a lost chunk")
+            problems.append("check names no damage, summary --verify a lost chunk of a robot topic")
     return {"recovered": recovered, "misreads": misreads, "lost": sum(good.values()) - recovered,
             "tracebacks": tracebacks, "problems": problems, "codes": codes}
 

@@ -427,8 +427,9 @@ class McapLog:
     def _whole(self, off: int, cid) -> None:
         """Note chunk ``off`` checked whole: its messages per channel (``cid``: theirs, an array)."""
         import numpy as np  # lazy: start-up, numpy only for the chunks checked whole
-        ids, n = np.unique(cid, return_counts=True)
-        self._checked[off] = dict(zip(ids.tolist(), n.tolist()))
+        n = np.bincount(cid) if len(cid) else np.zeros(0, np.int64)
+        ids = np.flatnonzero(n)
+        self._checked[off] = dict(zip(ids.tolist(), n[ids].tolist()))
         self._indexes_checked.add(off)
 
     def _scan(self, ci, ch, data: bytes) -> list | None:
