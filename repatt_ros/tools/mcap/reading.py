@@ -179,6 +179,7 @@ class McapLog:
         self.notes: list[str] = []
         self._checked: dict[int, dict[int, int]] = {}    # chunk offset -> {channel: messages}: checked whole
         self._decoders: dict = {}
+        self._by_topic: dict | None = None              # topic -> channel id, for decoded()
         self._streamed_all = False
         self._indexes_checked: set[int] = set()          # chunks checked whole (framing, every index)
         self.chunks_read = 0
@@ -549,13 +550,27 @@ class McapLog:
             if until_damage and self.damaged and t >= self.damage_cut():
                 return
             if decode:
-                try:
-                    data = self._decoded(cid, data)
-                except Exception as exc:  # noqa: BLE001 - a schema that does not fit: named
-                    self._damage(-1 - cid, t, t, f"a message on {self.channels[cid].topic} does not "
-                                 f"decode with its schema ({type(exc).__name__})")
+                data = self._decoded_or_named(cid, t, data)
+                if data is None:
                     continue
             yield self.channels[cid].topic, t, data
+
+    def decoded(self, topic: str, log_time_ns: int, data: bytes):
+        """Return a message of ``topic`` (its CDR bytes, as :meth:`messages` yields them) decoded.
+
+        None when its schema cannot decode it (named, as :meth:`messages` names it).
+        """
+        if self._by_topic is None or len(self._by_topic) != len(self.channels):
+            self._by_topic = {ch.topic: c for c, ch in self.channels.items()}
+        return self._decoded_or_named(self._by_topic[topic], log_time_ns, data)
+
+    def _decoded_or_named(self, cid: int, t: int, data: bytes):
+        try:
+            return self._decoded(cid, data)
+        except Exception as exc:  # noqa: BLE001 - a schema that does not fit: named
+            self._damage(-1 - cid, t, t, f"a message on {self.channels[cid].topic} does not "
+                         f"decode with its schema ({type(exc).__name__})")
+            return None
 
     def damage_cut(self) -> int | None:
         """Log time (ns) of the start of the earliest lost-data damage found, or None."""

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections import deque
 from pathlib import Path
+import struct
 from typing import Iterable
 
 import yaml
@@ -26,7 +27,7 @@ import yaml
 from repatt_ros.core.params import apply_overrides, load_params, ParamError
 from repatt_ros.core.robot_controller import RobotController
 from repatt_ros.core.virtual_walls import PARAMETERS, walls_from_settings
-from repatt_ros.ros.wire import protocol, topics
+from repatt_ros.ros.wire import cdr, protocol, topics
 from repatt_ros.tools.mcap.reading import damage_warnings
 from repatt_ros.tools.replay.log import channels, open_log, open_reader, ReplayError, robots_in, run_metadata
 
@@ -111,24 +112,33 @@ class RobotCheck:
         return [topics.robot_topic(self.robot, t) for t in topics.INPUTS + topics.OUTPUTS]
 
     # --- feeding -----------------------------------------------------------
-    def feed(self, topic: str, log_time_ns: int, msg) -> None:
-        """One message of this robot (``topic`` relative to its namespace)."""
+    def feed(self, topic: str, log_time_ns: int, msg, raw: bool = False) -> None:
+        """One message of this robot (``topic`` relative to its namespace).
+
+        ``msg``: the decoded message object, or with ``raw`` its CDR bytes, read as the
+        lockstep nodes read them (:func:`repatt_ros.ros.wire.protocol.feed` with ``raw``,
+        :func:`repatt_ros.ros.wire.protocol.decode_valid_pose_raw`: bytes that are not the
+        type's drop the value, as the node drops them).  A recorded output's raw bytes that do
+        not read raise :class:`repatt_ros.ros.wire.cdr.CdrError` or :class:`struct.error`
+        (feed the decoded message then).
+        """
         if topic in self.recorded:
+            value = _raw_output_value(topic, msg) if raw else protocol.output_value(topic, msg)
             self.logged.add(topic)
-            self.recorded[topic].append((log_time_ns * 1e-9, protocol.output_value(topic, msg)))
+            self.recorded[topic].append((log_time_ns * 1e-9, value))
             self._compare(topic)
         elif topic in self.inputs:
             if self.lockstep:
-                self.inputs[topic].append((log_time_ns, msg))
+                self.inputs[topic].append((log_time_ns, msg, raw))
                 while all(self.inputs.values()):
                     got = {t: q.popleft() for t, q in self.inputs.items()}
                     for t in topics.INPUTS[:-1]:
-                        self._apply(t, got[t][1])
+                        self._apply(t, got[t][1], got[t][2])
                     self._step(*got[topics.ODOM])
             elif topic == topics.ODOM:
-                self._step(log_time_ns, msg)
+                self._step(log_time_ns, msg, raw)
             else:
-                self._apply(topic, msg)
+                self._apply(topic, msg, raw)
 
     def diagnostics(self, msg) -> None:
         """Read the controller's step count from a ``/diagnostics`` message (DiagnosticArray).
@@ -151,18 +161,25 @@ class RobotCheck:
             self.unrecorded_steps = missing if missing > 1 else 0
             return
 
-    def _apply(self, topic: str, msg) -> None:
+    def _apply(self, topic: str, msg, raw: bool = False) -> None:
         """Hand a message of input ``topic`` to the controller as controller_node does.
 
-        :func:`repatt_ros.ros.wire.protocol.feed`; a bad bumper code is ignored, the node logs it.
+        :func:`repatt_ros.ros.wire.protocol.feed`; a bad bumper code (or bytes that are not the
+        type's) is ignored, the node logs it.
         """
         try:
-            protocol.feed(self.ctrl, topic, msg)
-        except ValueError:
+            protocol.feed(self.ctrl, topic, msg, raw=raw)
+        except (ValueError, struct.error):
             pass
 
-    def _step(self, log_time_ns: int, odom) -> None:
-        pose = protocol.decode_valid_pose(odom)    # a non-finite pose, as the node: dropped; in
+    def _step(self, log_time_ns: int, odom, raw: bool = False) -> None:
+        if raw:
+            try:
+                pose = protocol.decode_valid_pose_raw(odom)[1]
+            except (cdr.CdrError, struct.error):       # not an Odometry's bytes: as the node, no pose
+                pose = None
+        else:
+            pose = protocol.decode_valid_pose(odom)    # a non-finite pose, as the node: dropped; in
         if pose is None:                      # lockstep the step goes on with the last valid one
             if not self.lockstep:
                 return
@@ -206,6 +223,20 @@ class RobotCheck:
                 "first_divergence": self.first, "divergent_steps": len(self.divergent),
                 "unverified_steps": self.steps_run - steps, "lockstep": self.lockstep,
                 "unrecorded_steps": self.unrecorded_steps}
+
+
+def _raw_output_value(topic: str, raw: bytes):
+    """Return :func:`repatt_ros.ros.wire.protocol.output_value` of an output message's CDR bytes.
+
+    Raises :class:`repatt_ros.ros.wire.cdr.CdrError` or :class:`struct.error` (and
+    UnicodeDecodeError for a state) for bytes that are not the type's.
+    """
+    if topic == topics.CMD_VEL:
+        lx, ly, lz, ax, ay, az = cdr.read_twist(raw)
+        return {"linear": [lx, ly, lz], "angular": [ax, ay, az]}
+    if topic == topics.STATE:
+        return cdr.read_string(raw)
+    return list(cdr.read_uint8_array(raw))
 
 
 def _flatten(d: dict, prefix: str = "") -> dict:
@@ -292,13 +323,19 @@ def check(path, robots: Iterable[int] | None = None, overrides=(), seed: int | N
     with open_reader(path) as log:
         log.whole_reads = verify
         wanted_topics = list(route) + ([topics.DIAGNOSTICS_TOPIC] if free else [])
-        for topic, t, msg in log.messages(wanted_topics, decode=True, until_damage=True):
+        for topic, t, data in log.messages(wanted_topics, decode=False, until_damage=True):
             if topic == topics.DIAGNOSTICS_TOPIC:
-                for c in free:
+                msg = log.decoded(topic, t, data)
+                for c in free if msg is not None else ():
                     c.diagnostics(msg)
                 continue
             c, rel = route[topic]
-            c.feed(rel, t, msg)
+            try:
+                c.feed(rel, t, data, raw=True)                 # as the lockstep nodes read them
+            except (cdr.CdrError, struct.error, UnicodeDecodeError):
+                msg = log.decoded(topic, t, data)             # an output the fast readers do not take
+                if msg is not None:
+                    c.feed(rel, t, msg)
         cut = log.damage_cut()
         damage_warnings(log, stacklevel=2, verify=verify)
         damaged = [log.damaged[k] for k in sorted(log.damaged)]
