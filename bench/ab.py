@@ -477,8 +477,9 @@ def _other_sample(r: "Revision", case: str, ctx: dict) -> float:
     finally:
         shutil.rmtree(out, ignore_errors=True)
     r.modules_run[case] = r.module("swarm")
+    at = 0 if stdout.startswith("{") else stdout.find("\n{") + 1   # (an old rclpy printed a line first)
     try:
-        res = json.loads(stdout)
+        res = json.loads(stdout[at:])
     except json.JSONDecodeError:
         raise ABError(f"{r.name}: repatt-swarm --json printed no single JSON document: "
                       f"{stdout[:200]!r}") from None
