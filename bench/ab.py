@@ -522,6 +522,8 @@ def table(result: dict) -> str:
              f"({result['cores']} cores, children pinned to cpu {result['pinned_cpu']}), "
              f"{result['rounds']} rounds, seeds {result['seeds']}, {result['clock']} clock",
              "ratio: this revision's median against the first's that has the case (> 1: faster)"]
+    if any(c in ROS for c in result["cases"]):
+        lines.append("the ROS cases' children are not pinned (DDS and the executor run threads)")
     if result.get("log"):
         log = result["log"]
         by = f"recorded by {log['recorded_by']}" if log["recorded_by"] else "given with --log"
