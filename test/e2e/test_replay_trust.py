@@ -167,3 +167,30 @@ def test_summary_imports_neither_the_core_nor_numpy(chunked):
     assert proc.returncode == 0, proc.stderr
     *_, last = proc.stdout.strip().splitlines()
     assert last == "0 []"
+
+
+def test_a_message_index_turned_into_a_message_record_is_not_read_as_one(chunked, tmp_path):
+    """Check a flipped opcode: a message index read as a Message record (the fuzz found one).
+
+    One case in 1000 (seed 1, 7cfea7d): a bit flip made a message index's opcode 0x05 (a
+    Message record: the same channel field, its first entry's log time) while another damaged
+    the summary, so the log was streamed; no CRC covers a record outside the chunks.
+    """
+    with McapLog(chunked) as log:
+        ci = log.summary.chunk_indexes[3]
+        at = min(ci.message_index_offsets.values())
+        summary_at = log.data_end
+    data = bytearray(chunked.read_bytes())
+    assert data[at] == rec.OP_MESSAGE_INDEX
+    data[at] ^= 0x02                                   # 0x07 -> 0x05
+    data[summary_at + 40] ^= 0x01                      # the summary's CRC no longer holds: a stream
+    bad = tmp_path / "flipped.mcap"
+    bad.write_bytes(bytes(data))
+    good = Counter((topic, t, bytes(d)) for topic, t, d in read_messages(chunked, decode=False))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        got = Counter((topic, t, bytes(d)) for topic, t, d in read_messages(bad, decode=False))
+    assert not got - good                             # nothing that the log does not hold
+    assert sum(got.values()) == sum(good.values())    # and nothing lost: only indexes were skipped
+    named = [str(w.message) for w in caught if issubclass(w.category, DamagedLog)]
+    assert len(named) == 1 and f"at byte {at})" in named[0] and "outside the chunks" in named[0]

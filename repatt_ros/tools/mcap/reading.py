@@ -26,10 +26,12 @@ validate:
   damage there is, also in the chunks no read needed;
 * without a usable summary (a writer killed, the summary or footer damaged, a summary
   without a CRC) the file is read as a stream of records: chunks validated and scanned
-  record by record; where the record framing is broken the reader resynchronises at the
-  next chunk that validates, naming the bytes skipped (log time between the chunks around
-  them); a file that ends mid-record is read up to its last complete record, and
-  :attr:`McapLog.notes` says how much was left unread.
+  record by record (once a chunk was met, a Message record outside the chunks, which no
+  CRC covers, is damage: a flipped opcode can make one of a message index); where the
+  record framing is broken the reader resynchronises at the next chunk that validates,
+  naming the bytes skipped (log time between the chunks around them); a file that ends
+  mid-record is read up to its last complete record, and :attr:`McapLog.notes` says how
+  much was left unread.
 
 :func:`damage_warnings` turns what a read found into :class:`DamagedLog` /
 :class:`TruncatedLog` warnings, one per damaged region; once a read met damage, every
@@ -181,6 +183,7 @@ class McapLog:
         self._decoders: dict = {}
         self._by_topic: dict | None = None              # topic -> channel id, for decoded()
         self._streamed_all = False
+        self._stream_chunked = False
         self._indexes_checked: set[int] = set()          # chunks checked whole (framing, every index)
         self.chunks_read = 0
         self.verified = False
@@ -616,6 +619,7 @@ class McapLog:
         buf, size = self.buf, self.size
         self._stream_defs: set[tuple[int, int]] = set()     # (opcode, id) defined inside a chunk
         self.require_crc = False
+        self._stream_chunked = False          # a chunk met: messages outside chunks are not taken
         self.notes = []
         if buf[:len(MAGIC)] != MAGIC:
             self.notes.append("not an MCAP file (no magic)")
@@ -666,6 +670,14 @@ class McapLog:
                     continue
                 self._define(op, d, in_chunk=False)
             elif op == rec.OP_MESSAGE and length >= 22:
+                if self._stream_chunked:     # a chunked writer puts every message in a chunk: no
+                    found = self._resync(pos, "message record outside the chunks (no CRC covers it)",
+                                         wanted, prev_end)       # CRC covers this one (a flipped opcode?)
+                    if found is None:
+                        break
+                    pos, prev_end = found[0], found[1]
+                    yield from found[2]
+                    continue
                 _, _, cid, _, t, _ = struct.unpack_from("<BQHIQQ", buf, pos)
                 if self._wants(cid, wanted):
                     yield cid, t, bytes(buf[pos + 31:stop])
@@ -683,6 +695,7 @@ class McapLog:
 
     def _took_chunk(self, ch, defs, msgs, wanted, prev_end):
         """Register a validated streamed chunk: its definitions, the pending damage; yield its messages."""
+        self._stream_chunked = True
         if ch.crc:
             self.require_crc = True       # a writer gives every chunk a CRC or none
         if self._pending is not None:
