@@ -31,6 +31,18 @@ Requests (a robot's, in this order within one step, robots in index order):
 The nest is an obstacle for every robot but a homing one (:func:`nest_is_obstacle`):
 a homing robot may touch it to deposit.  Distance bands (:func:`band_index`,
 :func:`add_band_time`) measure the time robots spend near the first static source.
+
+Obstacles (``world.obstacles`` and a static source's disc) are rows of
+:func:`repatt_ros.core.shapes.obstacle_rows`: a core (a point, a segment or a box) and an
+inflation.  A robot's move from (x, y) to (nx, ny) is refused by one
+(:func:`obstacle_contact`) when the new centre is closer than ``inflation + radius`` to
+the core *and* closer to it than before; the bump's outward normal points from the
+core's point nearest the old centre to the old centre (a disc: from its centre, as
+before the shapes; a box's face: straight out of it), and the front bumpers' side
+follows from it as for a disc.  Whether an obstacle hides a target
+(``world.obstacles_block_sight``) or a sound (``world.obstacles_block_sound``) is
+:func:`path_blocked`: the straight line between the two points passes through the
+shape.
 """
 from __future__ import annotations
 
@@ -40,6 +52,7 @@ import numpy as np
 
 from repatt_ros.core.jit import njit
 from repatt_ros.core.options import HOMING
+from repatt_ros.core.shapes import SHAPE_BOX, SHAPE_DISC
 
 #: m, slack of the touching tests of the kinematic worlds (pick-up, deposit)
 CONTACT_EPS = 1e-9
@@ -215,3 +228,119 @@ def emitter_table(n_robots: int, sources):
         ex[n_robots + q], ey[n_robots + q] = sources[q, 0], sources[q, 1]
         e_on[n_robots + q, int(sources[q, 2])] = True
     return ex, ey, e_on
+
+
+@njit(inline="always")
+def closest_point(code, x0, y0, x1, y1, x, y):
+    """Return the point (m) of an obstacle row's core nearest (x, y).
+
+    ``code``: the row's shape code; a disc's core is its centre (x0, y0), a segment's the
+    segment (x0, y0)-(x1, y1), a box's the box [x0, x1] x [y0, y1] (a point inside is its own).
+    """
+    if code == SHAPE_DISC:
+        return x0, y0
+    if code == SHAPE_BOX:
+        return min(max(x, x0), x1), min(max(y, y0), y1)
+    ux = x1 - x0
+    uy = y1 - y0
+    t = ((x - x0) * ux + (y - y0) * uy) / (ux * ux + uy * uy)
+    t = min(max(t, 0.0), 1.0)
+    return x0 + t * ux, y0 + t * uy
+
+
+@njit(inline="always")
+def obstacle_contact(code, x0, y0, x1, y1, inflation, radius, x, y, nx, ny):
+    """Return ``(blocked, normal)`` of a robot of ``radius`` m moving from (x, y) to (nx, ny).
+
+    Blocked: the new centre lies within ``inflation + radius`` of the row's core and closer
+    to it than the old one (moving away or along it is free); ``normal`` (rad) points from
+    the core's point nearest the old centre to the old centre (0 when not blocked).  A disc
+    row computes exactly what the engine computed for a disc before the shapes.
+    """
+    qx, qy = closest_point(code, x0, y0, x1, y1, nx, ny)
+    reach = inflation + radius
+    d2_new = (nx - qx) * (nx - qx) + (ny - qy) * (ny - qy)
+    if d2_new < reach * reach:
+        ox, oy = closest_point(code, x0, y0, x1, y1, x, y)
+        if d2_new < (x - ox) * (x - ox) + (y - oy) * (y - oy):
+            return True, math.atan2(y - oy, x - ox)
+    return False, 0.0
+
+
+@njit(inline="always")
+def clearance(code, x0, y0, x1, y1, inflation, x, y):
+    """Return the distance (m) from (x, y) to an obstacle row's shape (negative inside it)."""
+    qx, qy = closest_point(code, x0, y0, x1, y1, x, y)
+    d = math.sqrt((x - qx) * (x - qx) + (y - qy) * (y - qy))
+    if code == SHAPE_BOX and d == 0.0:
+        return -min(x - x0, x1 - x, y - y0, y1 - y)
+    return d - inflation
+
+
+@njit(inline="always")
+def _segment_distance2(ax, ay, bx, by, cx, cy, dx, dy):
+    """Squared distance between the segments a-b and c-d (0 when they cross)."""
+    ux, uy, vx, vy = bx - ax, by - ay, dx - cx, dy - cy
+    den = ux * vy - uy * vx
+    if den != 0.0:
+        s = ((cx - ax) * vy - (cy - ay) * vx) / den
+        t = ((cx - ax) * uy - (cy - ay) * ux) / den
+        if 0.0 <= s <= 1.0 and 0.0 <= t <= 1.0:
+            return 0.0
+    best = math.inf
+    ends = ((ax, ay, cx, cy, dx, dy), (bx, by, cx, cy, dx, dy), (cx, cy, ax, ay, bx, by),
+            (dx, dy, ax, ay, bx, by))
+    for px, py, qx0, qy0, qx1, qy1 in ends:
+        wx, wy = qx1 - qx0, qy1 - qy0
+        ww = wx * wx + wy * wy
+        t = ((px - qx0) * wx + (py - qy0) * wy) / ww if ww > 0.0 else 0.0
+        t = min(max(t, 0.0), 1.0)
+        ex, ey = px - qx0 - t * wx, py - qy0 - t * wy
+        best = min(best, ex * ex + ey * ey)
+    return best
+
+
+@njit(inline="always")
+def path_blocked(code, x0, y0, x1, y1, inflation, ax, ay, bx, by):
+    """Return True when the straight line from (ax, ay) to (bx, by) passes through an obstacle row's shape.
+
+    A disc or a segment: the line comes closer than ``inflation`` to the core; a box: the
+    line meets the box's interior (slab test; touching an edge or a corner does not block).
+    """
+    if code != SHAPE_BOX:
+        return _segment_distance2(ax, ay, bx, by, x0, y0, x1, y1) < inflation * inflation
+    lo = 0.0
+    hi = 1.0
+    for a, d, mn, mx in ((ax, bx - ax, x0, x1), (ay, by - ay, y0, y1)):
+        if d == 0.0:
+            if a <= mn or a >= mx:
+                return False
+        else:
+            t0 = (mn - a) / d
+            t1 = (mx - a) / d
+            if t0 > t1:
+                t0, t1 = t1, t0
+            lo = max(lo, t0)
+            hi = min(hi, t1)
+    return lo < hi
+
+
+@njit(inline="always")
+def any_blocked(rows, ax, ay, bx, by):
+    """Return True when one of the obstacle ``rows`` (float [o, 6]) blocks the line (ax, ay)-(bx, by)."""
+    for o in range(rows.shape[0]):
+        if path_blocked(rows[o, 0], rows[o, 1], rows[o, 2], rows[o, 3], rows[o, 4], rows[o, 5],
+                        ax, ay, bx, by):
+            return True
+    return False
+
+
+def scenario_rows(scn):
+    """Return a scenario's obstacle rows, float [o, 6] (its discs as rows without ``obstacles``)."""
+    rows = getattr(scn, "obstacles", None)
+    if rows is None:
+        xyr = np.asarray(scn.obstacle_xyr, dtype=float).reshape(-1, 3)
+        rows = np.zeros((len(xyr), 6))
+        rows[:, 0] = SHAPE_DISC
+        rows[:, 1:] = xyr[:, [0, 1, 0, 1, 2]]
+    return np.ascontiguousarray(np.asarray(rows, dtype=float).reshape(-1, 6))

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 import re
-from typing import Any
+from typing import Any, Callable
 
 
 class ParamError(ValueError):
@@ -34,7 +34,13 @@ class Spec:
     ``kind`` is ``float``, ``int``, ``bool``, ``str`` or ``list``; numbers must lie in
     ``[lo, hi]`` (``lo_open`` / ``hi_open`` make an end exclusive); strings must be
     one of ``choices``, or, where ``pattern`` (a regular expression) is given, match it
-    whole (``pattern_text`` says in words what it allows).
+    whole (``pattern_text`` says in words what it allows).  A ``list`` is an increasing
+    list of numbers > ``lo``, or, where ``item`` is given, a list of items each checked by
+    ``item(value)`` (it returns the item's canonical form or raises ValueError saying what
+    is wrong; ``item_text`` says in words what an item may be): a list with bad items is
+    refused with one line per bad item, naming the key, its index and ``item_text``;
+    ``None`` (a YAML key with no value) is the empty list.  Its value is a tuple of the
+    canonical items.
 
     ``neutral``: for a key added after experiment results were committed, the value that is
     the behaviour from before the key existed; at that value the key stays out of an
@@ -56,6 +62,8 @@ class Spec:
     pattern_text: str = ""
     neutral: Any = UNSET
     default: Any = UNSET
+    item: Callable[[Any], Any] | None = None
+    item_text: str = ""
 
     def describe(self) -> str:
         if self.kind is str and self.pattern:
@@ -64,6 +72,8 @@ class Spec:
             return "one of " + ", ".join(self.choices)
         if self.kind is bool:
             return "true or false"
+        if self.kind is list and self.item is not None:
+            return f"a list of items, each {self.item_text}"
         if self.kind is list:
             return f"an increasing list of numbers > {self.lo:g}{' ' + self.unit if self.unit else ''}"
         lo = "(" if self.lo_open else "["
@@ -86,6 +96,8 @@ class Spec:
             if not isinstance(value, str) or value not in self.choices:
                 raise ParamError(f"{key}: {value!r} is not allowed; expected {allowed}")
             return value
+        if self.kind is list and self.item is not None:
+            return self._check_items(key, value)
         if self.kind is list:
             if isinstance(value, (int, float)) and not isinstance(value, bool):
                 value = [value]
@@ -110,3 +122,19 @@ class Spec:
         if too_low or too_high:
             raise ParamError(f"{key}: {value!r} is out of range; expected {allowed}")
         return value
+
+    def _check_items(self, key: str, value: Any) -> tuple:
+        """Return a list of ``item`` values checked, as a tuple; ParamError with one line per bad item."""
+        if value is None:
+            return ()
+        if not isinstance(value, (list, tuple)):
+            raise ParamError(f"{key}: {value!r} is not a list; expected {self.describe()}")
+        out, bad = [], []
+        for i, entry in enumerate(value):
+            try:
+                out.append(self.item(entry))
+            except ValueError as exc:
+                bad.append(f"{key}[{i}] {exc}; {self.item_text}")
+        if bad:
+            raise ParamError("\n".join(bad))
+        return tuple(out)

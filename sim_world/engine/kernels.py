@@ -16,9 +16,10 @@ Each control step (``p.dt`` = 0.025 s at 40 Hz), in this order:
    deposits (at the nest: the load is delivered);
 4. **move** (:func:`move`): robots in index order rotate by ``angular * dt`` and
    then advance ``linear * dt`` along the new heading; a move that would press into
-   a wall, the nest (unless homing), an obstacle disc or a robot already placed this
-   step (closer than the contact distance *and* closer than before) is refused and
-   the robot reports a bump with the obstacle's outward normal.
+   a wall, the nest (unless homing), an obstacle (:func:`sim_world.rules.obstacle_contact`:
+   a box, a thick segment, a disc) or a robot already placed this step (closer than the
+   contact distance *and* closer than before) is refused and the robot reports a bump
+   with the obstacle's outward normal.
 
 The world is differential-drive kinematics with no slip; robots are discs of
 radius ``p.radius``; targets are points.  Randomness: one ``numpy.random.Generator``
@@ -43,8 +44,8 @@ from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
 from sim_world.engine.targets import bucket, nearest_fine, nearest_target
 from sim_world.rules import (add_band_time, claims_target, CONTACT_EPS, deposit_allowed, emitter_table,
-                             finish_allowed, nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach,
-                             seen_count)
+                             finish_allowed, nest_is_obstacle, nest_reach, obstacle_contact, pickup_allowed,
+                             pickup_reach, scenario_rows, seen_count)
 
 # indices of World.counters
 C_STEP = 0        # control steps done
@@ -98,7 +99,7 @@ class World(NamedTuple):
     rg_next: np.ndarray      # int [n], next robot in the same cell (-1: none)
     rg_prev: np.ndarray      # int [n], previous robot in the same cell (-1: it is the head)
     rg_cell: np.ndarray      # int [n], cell of each robot
-    obstacles: np.ndarray    # float [o, 3], discs x, y, radius (nest excluded)
+    obstacles: np.ndarray    # float [o, 6], obstacle rows (core.shapes.obstacle_rows; nest excluded)
     ex: np.ndarray           # float [n + s], emitter positions (robots, then static sources)
     ey: np.ndarray           # float [n + s]
     e_on: np.ndarray         # bool [n + s, 2]
@@ -206,7 +207,7 @@ def make_world(scn, p):
         cos_h=np.cos(heading), sin_h=np.sin(heading), trig_stale=np.zeros(n, dtype=np.bool_),
         rg_size=float(rg_size), rg_ncx=rg_ncx,
         rg_ncy=rg_ncy, rg_head=rg_head, rg_next=rg_next, rg_prev=rg_prev, rg_cell=rg_cell,
-        obstacles=np.asarray(scn.obstacle_xyr, dtype=float).reshape(-1, 3),
+        obstacles=scenario_rows(scn),
         ex=ex, ey=ey, e_on=e_on, counters=counters,
         ev_time=np.zeros(m + 1), ev_delivered=np.zeros(m + 1, dtype=np.int64),
         band_source=(np.asarray(scn.sources[0, :2], dtype=float).copy() if s
@@ -423,12 +424,10 @@ def move(w, cmd, p):
                 blocked, normal = True, math.atan2(y, x)
         if not blocked:
             for o in range(n_obst):
-                ox = obstacles[o, 0]
-                oy = obstacles[o, 1]
-                reach = obstacles[o, 2] + r
-                d2_new = (nx - ox) * (nx - ox) + (ny - oy) * (ny - oy)
-                if d2_new < reach * reach and d2_new < (x - ox) * (x - ox) + (y - oy) * (y - oy):
-                    blocked, normal = True, math.atan2(y - oy, x - ox)
+                blocked, normal = obstacle_contact(obstacles[o, 0], obstacles[o, 1], obstacles[o, 2],
+                                                   obstacles[o, 3], obstacles[o, 4], obstacles[o, 5],
+                                                   r, x, y, nx, ny)
+                if blocked:
                     break
         if not blocked:
             first = n

@@ -17,11 +17,12 @@ import numpy as np
 
 from repatt_ros.core.policy import make_command, make_controller_state, make_observation, step_function, \
     wrap_angle
+from repatt_ros.core.shapes import SHAPE_DISC
 from repatt_ros.core.signals import sense_intensities
 from repatt_ros.core.variants import ext_state_for
 from sim_world.rules import (claims_target, CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed,
-                             nearest_within, nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach,
-                             run_goal, seen_count)
+                             nearest_within, nest_is_obstacle, nest_reach, obstacle_contact, pickup_allowed,
+                             pickup_reach, run_goal, scenario_rows, seen_count)
 from sim_world.scenario import build_scenario
 
 
@@ -46,7 +47,7 @@ class ReferenceWorld:
         self.tx = np.asarray(scn.targets, dtype=float).reshape(-1, 2)[:, 0].copy()  # m
         self.ty = np.asarray(scn.targets, dtype=float).reshape(-1, 2)[:, 1].copy()  # m
         self.on_ground = np.ones(len(self.tx), dtype=np.bool_)
-        self.obstacles = [tuple(map(float, o)) for o in scn.obstacle_xyr]
+        self.obstacles = [tuple(map(float, o)) for o in scenario_rows(scn)]   # rows: code, x0, y0, x1, y1, e
         self.sources = scn.sources                                     # float [s, 3]: x, y, type k
         self.ex, self.ey, self.e_on = emitter_table(n, scn.sources)   # robots' rows set each step
         self.delivered = 0
@@ -107,11 +108,16 @@ class ReferenceWorld:
             return True, -0.5 * math.pi
         if ny < -self.half_y + r and ny < y:
             return True, 0.5 * math.pi
-        discs = []
         if self.nest_radius > 0.0 and nest_is_obstacle(int(self.cmd.state[i])):
-            discs.append((0.0, 0.0, self.nest_radius + r))
-        discs += [(ox, oy, orad + r) for ox, oy, orad in self.obstacles]
-        discs += [(self.x[j], self.y[j], 2.0 * r) for j in range(len(self.x)) if j != i]
+            blocked, normal = obstacle_contact(SHAPE_DISC, 0.0, 0.0, 0.0, 0.0, self.nest_radius, r,
+                                               x, y, nx, ny)
+            if blocked:
+                return True, normal
+        for row in self.obstacles:
+            blocked, normal = obstacle_contact(*row, r, x, y, nx, ny)
+            if blocked:
+                return True, normal
+        discs = [(self.x[j], self.y[j], 2.0 * r) for j in range(len(self.x)) if j != i]
         for ox, oy, reach in discs:
             d2_new = (nx - ox) * (nx - ox) + (ny - oy) * (ny - oy)
             d2_old = (x - ox) * (x - ox) + (y - oy) * (y - oy)
