@@ -1,4 +1,8 @@
-"""world_node as a process: ``--help`` and the lockstep connect_timeout (own ROS_DOMAIN_ID, see conftest)."""
+"""world_node as a process: ``--help`` and the lockstep connect_timeout (own ROS_DOMAIN_ID, see conftest).
+
+The connect_timeout tests cannot race the clock: a robot that must never come has no
+controller at all, and the one that must come is connected before the world's clock starts.
+"""
 import os
 import subprocess
 import sys
@@ -7,9 +11,11 @@ import threading
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
+from helpers import wait_until
 from repatt_ros.ros.controller_node import ControllerNode
 from repatt_ros.ros.node_params import TABLES
 from repatt_ros.ros.wire import topics
+from repatt_ros.ros.world_node import INPUTS, OUTPUTS, WorldNode
 
 WORLD = [sys.executable, "-m", "repatt_ros.ros.world_node"]
 
@@ -29,28 +35,48 @@ def test_help_prints_the_parameters_and_exits_0():
     assert "step 0" not in res.stderr and "not connected" not in res.stderr   # no world ran
 
 
-def test_missing_controller_exits_1_naming_the_robot_that_never_came(ros):
-    # 2 robots, 1 controller: once no new connection came for connect_timeout s, exit 1
-    ctrl = ControllerNode(namespace=topics.robot_namespace(0), parameter_overrides=[
-        Parameter("robot_id", value=0), Parameter("lockstep", value=True)])
-    ex = SingleThreadedExecutor()
-    ex.add_node(ctrl)
-    thread = threading.Thread(target=ex.spin, daemon=True)
-    thread.start()
-    try:
-        res = subprocess.run([*WORLD, "--ros-args", "-p", "robots:=2", "-p", "targets:=0",
-                              "-p", "world_size:=10.0", "-p", "connect_timeout:=3.0"],
-                             capture_output=True, text=True, timeout=300, env=dict(os.environ))
-    finally:
-        ex.shutdown()
-        thread.join(timeout=120.0)   # returns once spin ends; a loaded machine is slow
-        ctrl.destroy_node()
+def test_missing_controllers_exit_1_naming_every_robot_that_never_came():
+    # 2 robots and no controller process at all: nothing can connect, so however slow the
+    # machine, once connect_timeout s passed without a new connection the process exits 1
+    res = subprocess.run([*WORLD, "--ros-args", "-p", "robots:=2", "-p", "targets:=0",
+                          "-p", "world_size:=10.0", "-p", "connect_timeout:=3.0"],
+                         capture_output=True, text=True, timeout=300, env=dict(os.environ))
     assert res.returncode == 1, res.stderr
     line = [x for x in res.stderr.splitlines() if x.startswith("world_node: error: ")]
     assert len(line) == 1, res.stderr
     assert "no new controller connected for 3 s (connect_timeout)" in line[0]
-    assert "1 of 2 robots never came: robot_1" in line[0]
-    assert ctrl.steps == 0                         # the world never started
+    assert "2 of 2 robots never came: robot_0, robot_1" in line[0]
+    assert "partly connected" not in line[0] and "step 0" not in res.stderr
+
+
+def test_the_connect_timeout_names_the_robot_that_never_came_not_the_one_that_did(ros):
+    # 2 robots, robot_0's controller connected to every topic before the world's clock starts
+    # (matching needs no spinning; the world is spun only then), robot_1's never exists: the
+    # world gives up after connect_timeout s naming robot_1 alone, and nothing stepped
+    world = WorldNode(parameter_overrides=[Parameter(k, value=v) for k, v in {
+        "robots": 2, "targets": 0, "world_size": 10.0, "connect_timeout": 3.0}.items()])
+    ctrl = ControllerNode(namespace=topics.robot_namespace(0), parameter_overrides=[
+        Parameter("robot_id", value=0), Parameter("lockstep", value=True)])
+    per_robot = sorted(OUTPUTS + INPUTS)
+    ex = SingleThreadedExecutor()
+    thread = None
+    try:
+        wait_until(lambda: {i: sorted(ts) for i, ts in world.unconnected().items()} == {1: per_robot},
+                   what="robot_0's controller connected on every topic")
+        ex.add_node(ctrl)
+        ex.add_node(world)
+        thread = threading.Thread(target=ex.spin, daemon=True)
+        thread.start()
+        wait_until(lambda: world.failed, what="the connect timeout")
+        assert world.failed == ("no new controller connected for 3 s (connect_timeout); "
+                                "1 of 2 robots never came: robot_1")
+        assert not world.started and world.world.steps == 0 and ctrl.steps == 0
+    finally:
+        ex.shutdown()
+        if thread is not None:
+            thread.join(timeout=120.0)   # returns once spin ends; a loaded machine is slow
+        ctrl.destroy_node()
+        world.destroy_node()
 
 
 def test_a_retired_parameter_is_refused_in_one_line_not_ignored():
