@@ -82,11 +82,16 @@ def test_per_robot_frames_markers_in_world_and_a_late_viewer_gets_the_arena(ros)
                        markers_period=0.5)
     world.world.place_robot(1, 2.0, -1.0, 0.7)
     peer = Peer(2, answer=(0, 1))
+    # the world waits for the robot topics only: the markers' and the statuses' listener
+    # matched before it runs (the one status after steps comes at 1 s of sim time; the
+    # world's own collector is the other subscriber of /diagnostics)
+    wait_until(lambda: world.markers_pub.get_subscription_count() >= 1
+               and world.diagnostics.pub.get_subscription_count() >= 2, what="the peer's world topics")
     sp = Spinner(peer.node, world)
     try:
         wait_until(lambda: world.done and peer.markers and peer.markers[-1].markers[0].header.stamp.sec == 1
-                   and stepped(peer) and all(len(x[topics.ODOM]) == 41 for x in peer.inputs), 60.0,
-                   "40 steps, the markers of step 40 and the status at 1 s")
+                   and stepped(peer) and all(len(x[topics.ODOM]) == 41 for x in peer.inputs),
+                   what="40 steps, the markers of step 40 and the status at 1 s")
         for i in range(2):
             odom = peer.inputs[i][topics.ODOM][-1]
             assert (odom.header.frame_id, odom.child_frame_id) == (f"robot_{i}/odom", f"robot_{i}/base_link")
@@ -112,7 +117,7 @@ def test_per_robot_frames_markers_in_world_and_a_late_viewer_gets_the_arena(ros)
         late.create_subscription(MarkerArray, topics.ARENA_MARKERS_TOPIC, got.append, topics.latched_qos())
         sp.ex.add_node(late)
         sp.nodes.append(late)
-        wait_until(lambda: got, 30.0, "the transient-local arena markers")
+        wait_until(lambda: got, what="the transient-local arena markers")
         by = {(m.ns, m.id): m for m in got[0].markers}
         assert set(by) == {("arena", 0), ("nest", 0)}                 # no sources in this world
         assert [(p.x, p.y) for p in by[("arena", 0)].points] == \
@@ -130,8 +135,8 @@ def test_waiting_world_names_its_laggards_on_diagnostics(ros):
     sp = Spinner(peer.node, world)
     try:
         lag = "robot_1: cmd_vel, speaker, state, requests"     # step 0's barrier, not start-up's
-        wait_until(lambda: any(values_of(s)["laggards"] == lag for s in peer.statuses), 60.0,
-                   "a status of the world waiting at step 0")
+        wait_until(lambda: any(values_of(s)["laggards"] == lag for s in peer.statuses),
+                   what="a status of the world waiting at step 0")
         status = next(s for s in peer.statuses if values_of(s)["laggards"] == lag)
         values = values_of(status)
         assert world.started and world.world.steps == 0

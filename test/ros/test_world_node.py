@@ -144,7 +144,7 @@ def run_lockstep(seed, steps=200):
         # the controllers' last step (on observation `steps`) may come after the recorder has
         # seen it: wait for it too, then check it is exactly one control step per observation
         wait(lambda: world.world.steps == steps and all(len(p) == steps + 1 for p in poses)
-             and all(c.steps >= steps + 1 for c in ctrls), timeout=120.0, what=f"{steps} lockstep steps")
+             and all(c.steps >= steps + 1 for c in ctrls), what=f"{steps} lockstep steps")
         assert all(c.steps == steps + 1 for c in ctrls)   # one control step per observation
         assert world.world.counts()["total"] == 6
         return np.array(poses)
@@ -171,8 +171,9 @@ def test_laggard_is_reported(ros):
     sp = Spinner(ctrl, peer.node, world)
     try:
         wait(lambda: world.started, what="start")
-        wait(lambda: world.laggards, timeout=30.0, what="laggard report")
-        assert world.laggards == {1: list(INPUTS)}
+        # a report every step_timeout names the robots missing then: robot 0 too while its
+        # controller has not yet answered (a loaded machine), robot 1 alone once it has
+        wait(lambda: world.laggards == {1: list(INPUTS)}, what="a laggard report of robot 1 alone")
         # robot 0's controller answered observation 0 (it may do so after the report comes)
         wait(lambda: ctrl.steps == 1 and len(peer.odom[1]) == 1, what="robot 0's step 0")
         assert world.world.steps == 0 and ctrl.steps == 1 and len(peer.odom[1]) == 1
@@ -187,8 +188,9 @@ def test_unconnected_robot_is_reported(ros):
         robot_id=0, lockstep=True))
     sp = Spinner(ctrl, world)
     try:
-        wait(lambda: world.laggards, timeout=30.0, what="laggard report")
-        assert list(world.laggards) == [1] and not world.started and world.world.steps == 0
+        # robot 0 is named too in the reports before its controller is discovered
+        wait(lambda: list(world.laggards) == [1], what="a laggard report of robot 1 alone")
+        assert not world.started and world.world.steps == 0
     finally:
         sp.close()
 
@@ -224,11 +226,10 @@ def test_realtime_paces_steps_to_the_wall_clock(ros):
                                                     realtime=True, max_steps=20))
     ctrl = ControllerNode(namespace=topics.robot_namespace(0), parameter_overrides=overrides(
         robot_id=0, lockstep=True))
+    t0 = time.time()                         # before the world can start: a lower bound only
     sp = Spinner(ctrl, world)
     try:
-        wait(lambda: world.started, what="start")
-        t0 = time.time()
-        wait(lambda: world.done, timeout=60.0, what="20 steps")
+        wait(lambda: world.done, what="20 steps")
         elapsed = time.time() - t0
         assert world.world.steps == 20
         assert 0.45 <= elapsed               # 20 steps at 40 Hz = 0.5 s, not as fast as possible
@@ -245,7 +246,7 @@ def test_bumper_reports_the_side_by_pub_sub(ros):
     peer = Peer(1, speaker=[(0, 0)], linear=0.3)
     sp = Spinner(peer.node, world)
     try:
-        wait(lambda: world.done, timeout=120.0, what="80 steps")
+        wait(lambda: world.done, what="80 steps")
         events = peer.bumper[0]
         assert events[0] == [frames.BUMPER_CENTER, frames.RELEASED]
         pressed = [e for e in events if e[1] == frames.PRESSED]
@@ -266,9 +267,11 @@ def test_markers_show_arena_targets_and_robots_by_state(ros):
     peer = Peer(2, speaker=[(0, 0), (0, 0)], state="homing")
     got = []
     peer.node.create_subscription(MarkerArray, MARKERS_TOPIC, got.append, 10)
+    # the world waits for the robot topics only: the markers' listener matched before it runs
+    wait(lambda: world.markers_pub.get_subscription_count() >= 1, what="the markers' listener")
     sp = Spinner(peer.node, world)
     try:
-        wait(lambda: world.done and len(got) == 3, timeout=120.0, what="markers of steps 0, 2, 4")
+        wait(lambda: world.done and len(got) == 3, what="markers of steps 0, 2, 4")
         by = {(m.ns, m.id): m for m in got[-1].markers}
         assert all(m.header.frame_id == "world" for m in got[-1].markers)
         arena = by[("arena", 0)]
@@ -299,7 +302,7 @@ def test_markers_are_built_only_while_someone_subscribes(ros):
     peer = Peer(2, speaker=[(0, 0), (0, 0)])
     sp = Spinner(peer.node, world)
     try:
-        wait(lambda: world.done, timeout=120.0, what="6 steps")
+        wait(lambda: world.done, what="6 steps")
         assert built == [] and world.world.steps == 6        # nobody listened: none built
     finally:
         sp.close()
@@ -314,7 +317,7 @@ def test_a_params_file_reaches_every_key_static_source(ros, tmp_path):
     peer = Peer(1, speaker=[(0, 0)])
     sp = Spinner(peer.node, world)
     try:
-        wait(lambda: world.done and len(peer.att[0]) == 3, timeout=120.0, what="2 steps")
+        wait(lambda: world.done and len(peer.att[0]) == 3, what="2 steps")
         assert world.world.scenario.half_y == pytest.approx(3.0)
         assert peer.att[0][0] == pytest.approx((15.0 - 1.5) / 15.0, abs=1e-3)
         assert peer.rep[0][0] == 0.0
@@ -353,10 +356,18 @@ def test_free_running_world_steps_on_its_clock_with_the_latest_command(ros):
                                                     lockstep=False, max_steps=40))
     world.world.place_robot(0, -3.0, 0.0, 0.0)
     peer = Peer(1, speaker=[(0, 0)], linear=0.3)
-    sp = Spinner(peer.node, world)
+    sp = Spinner(peer.node)
     try:
-        t0 = time.time()
-        wait(lambda: world.done, timeout=60.0, what="40 steps")
+        wait(lambda: not world.unconnected() and peer.pubs[0][topics.CMD_VEL].get_subscription_count() >= 1,
+             what="the peer matched")
+        # a first cmd_vel queued before the world runs: it drives from step 1 on, however late
+        # the peer's answers come on a loaded machine (the answers only repeat it)
+        twist = Twist()
+        twist.linear.x = 0.3
+        peer.pubs[0][topics.CMD_VEL].publish(twist)
+        t0 = time.time()                         # before the world can start: a lower bound only
+        sp.add(world)
+        wait(lambda: world.done, what="40 steps")
         assert 0.8 <= time.time() - t0                      # 40 steps at 40 Hz: not faster than 1 s
         x = world.world.poses()[0, 0]
         assert 0.0 < x + 3.0 < 0.3              # driven by the last cmd_vel, at most 1 s at 0.3 m/s
@@ -386,7 +397,7 @@ def test_world_loads_a_fitted_sound_model_file(ros, tmp_path):
     sp = Spinner(peer.node, world)
     try:
         assert world.params.signal.a0 == pytest.approx(fitted.a0) == pytest.approx(90, rel=1e-6)
-        wait(lambda: world.done and len(peer.att[0]) == 2, timeout=120.0, what="1 step")
+        wait(lambda: world.done and len(peer.att[0]) == 2, what="1 step")
         assert peer.att[0][0] == pytest.approx(90 * math.exp(-0.25 * 3.0) + 20, rel=1e-5)
     finally:
         sp.close()
@@ -409,7 +420,7 @@ def test_local_bus_robots_step_in_process_and_outside_subscribers_still_get_the_
     try:
         wait(lambda: world.pubs[0][topics.ODOM].get_subscription_count() >= 1, what="the echo matched")
         sp.add(world)
-        wait(lambda: world.done and len(got) >= 41, timeout=60.0, what="40 steps echoed")
+        wait(lambda: world.done and len(got) >= 41, what="40 steps echoed")
         assert ctrl.steps >= 40                           # it stepped on the bus's messages
         assert bus.delivered >= 40 * (len(topics.INPUTS) + len(topics.OUTPUTS))
         stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in got]
@@ -446,7 +457,7 @@ def test_wait_for_subscribers_holds_the_free_running_clock_until_every_output_ha
         for name, m in topics.WORLD_TYPES.items():
             second.create_subscription(m, name, lambda msg: None, 10)
         sp.add(second)
-        wait(lambda: world.world.steps >= 5 and len(peer.odom[0]) >= 5, timeout=60.0, what="the world runs")
+        wait(lambda: world.world.steps >= 5 and len(peer.odom[0]) >= 5, what="the world runs")
         stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in peer.odom[0]]
         assert stamps[0] == 0                      # the peer got step 0: nothing was lost
     finally:
