@@ -19,6 +19,10 @@ from repatt_ros.core.policy import (controller_step, make_command, make_controll
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
 from repatt_ros.ros.wire import topics  # noqa: E402
 
+#: s, a watchdog_timeout no test reaches: a zero cmd_vel of the watchdog cannot be taken for
+#: the node's answer to a step, however slow the machine
+NEVER_S = 3600.0
+
 
 class Harness:
     """The node under test plus a peer node that publishes sensors and records outputs."""
@@ -49,7 +53,7 @@ class Harness:
         self.thread.start()
         # both directions matched before any step: the peer's sensors and the node's outputs
         self.wait(lambda: all(p.get_subscription_count() > 0 for p in self.pubs.values()) and
-                  all(p.get_subscription_count() > 0 for p in self.node.pubs.values()), 30.0)
+                  all(p.get_subscription_count() > 0 for p in self.node.pubs.values()))
 
     def wait(self, cond, timeout=120.0):
         return wait_until(cond, timeout)
@@ -75,7 +79,7 @@ class Harness:
 
 
 def test_node_decides_as_the_core_predicts(ros):
-    h = Harness({"controller.p_base": 0.3, "signal.queue": 1, "watchdog_timeout": 30.0})
+    h = Harness({"controller.p_base": 0.3, "signal.queue": 1, "watchdog_timeout": NEVER_S})
     try:
         p = load_params(overrides={"controller.p_base": 0.3}).core()
         s, o, c = make_controller_state(1, 1), make_observation(1), make_command(1)
@@ -98,7 +102,7 @@ def test_node_decides_as_the_core_predicts(ros):
 
 
 def test_bumper_starts_avoidance(ros):
-    h = Harness({"watchdog_timeout": 30.0})
+    h = Harness({"watchdog_timeout": NEVER_S})
     try:
         h.step(2.0, 0.0, 0.0)
         h.pubs["bumper"].publish(UInt8MultiArray(data=[frames.BUMPER_CENTER, frames.PRESSED]))
@@ -113,7 +117,7 @@ def test_bumper_starts_avoidance(ros):
 def test_visible_targets_are_acquired_as_the_core_predicts(ros):
     # a target 45 degrees to the left (base_link), then straight ahead, then under the robot:
     # rotate towards it, drive to it, request the pick-up, each as the core decides
-    h = Harness({"watchdog_timeout": 30.0})
+    h = Harness({"watchdog_timeout": NEVER_S})
     try:
         p = load_params().core()
         s, o, c = make_controller_state(1, p.queue), make_observation(1), make_command(1)
@@ -145,12 +149,15 @@ def test_visible_targets_are_acquired_as_the_core_predicts(ros):
 
 
 def test_watchdog_stops_the_robot_when_odometry_goes_silent(ros):
-    h = Harness({"watchdog_timeout": 0.3})
+    # the short timeout set after the step: the step's answer is the node's decision, not a
+    # stop of the watchdog that fired while discovery took long
+    h = Harness({"watchdog_timeout": NEVER_S})
     try:
         cmd = h.step(2.0, 0.0, 0.0)
         assert cmd.linear.x > 0
         n = len(h.cmds)
-        h.wait(lambda: len(h.cmds) > n, timeout=30.0)
+        assert h.node.set_parameters([Parameter("watchdog_timeout", value=0.3)])[0].successful
+        h.wait(lambda: len(h.cmds) > n)
         assert h.cmds[-1].linear.x == 0.0 and h.cmds[-1].angular.z == 0.0 and h.node.stopped
     finally:
         h.close()
@@ -193,13 +200,16 @@ def test_wait_for_subscribers_subscribes_to_the_inputs_once_every_output_has_the
     thread = threading.Thread(target=ex.spin, daemon=True)
     thread.start()
     try:
-        wait_until(lambda: all(p.get_subscription_count() >= 1 for p in node.pubs.values()), 60.0,
-                   "the first listener matched")
+        wait_until(lambda: all(p.get_subscription_count() >= 1 for p in node.pubs.values()),
+                   what="the first listener matched")
         ticks.wait(20)                      # 1 s of the node's steady timer with one listener each
         assert node._input_subs == {} and odom.get_subscription_count() == 0
         listen(second)                      # DDS matches it, spun or not
-        wait_until(lambda: odom.get_subscription_count() == 1, 60.0, "the controller's odom subscription")
-        assert set(node._input_subs) == set(topics.LOCKSTEP_INPUTS)
+        # the odom subscription (the last) matches as it is made, before the node's executor
+        # thread has stored it: wait for both
+        wait_until(lambda: odom.get_subscription_count() == 1
+                   and set(node._input_subs) == set(topics.LOCKSTEP_INPUTS),
+                   what="the controller's input subscriptions, odom matched")
     finally:
         ticks.close()
         ex.shutdown()

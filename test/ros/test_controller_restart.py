@@ -119,11 +119,14 @@ def test_a_killed_controller_stops_its_robot_and_a_new_one_drives_it_on(ros):
                    "the first controller to drive the robot")
         procs[0].send_signal(signal.SIGKILL)
         procs[0].wait()
-        wait_until(lambda: world.watchdog.stops, 60.0, "the world's watchdog to stop the robot")
-        robot, stop_step, last_cmd_step = world.watchdog.stops[0]
+        # the stop after the dead controller's last cmd_vel: the one the robot is in (a
+        # controller slowed by a loaded machine may have had the robot stopped and resumed
+        # before, so it need not be the first)
+        wait_until(lambda: 0 in world.watchdog.stopped, what="the world's watchdog to stop the robot")
+        robot, stop_step, last_cmd_step = world.watchdog.stops[-1]
         assert robot == 0 and stop_step - last_cmd_step == TIMEOUT_STEPS
-        wait_until(lambda: odom.still_run(stop_step) is not None, 60.0,
-                   f"{STILL_STEPS} steps without motion after step {stop_step}")
+        wait_until(lambda: odom.still_run(stop_step) is not None,
+                   what=f"{STILL_STEPS} steps without motion after step {stop_step}")
         still = odom.still_run(stop_step)
         assert still[0] - stop_step < 40             # decelerated within 1 s of sim time
         launch_step = odom.rows[-1][0]              # the world's step as the new one starts
@@ -136,9 +139,11 @@ def test_a_killed_controller_stops_its_robot_and_a_new_one_drives_it_on(ros):
         assert first_move[0] > launch_step
         standing = [r for r in odom.since(still[0] + 1) if r[0] <= launch_step]
         assert max(max(r[4], r[5]) for r in standing) < SPEED_STILL, standing[:3]
-        assert world.watchdog.resumes and world.watchdog.resumes[-1][0] == 0
-        assert world.watchdog.resumes[-1][1] <= first_move[0]
-        assert 0 not in world.watchdog.stopped
+        # the new controller's first cmd_vel resumed it (it may be stopped again later, when
+        # a loaded machine slows the new one down)
+        resumed = [r for r in world.watchdog.resumes if r[1] > stop_step]
+        assert resumed and resumed[0][0] == 0 and resumed[0][2] == last_cmd_step
+        assert resumed[0][1] <= first_move[0]
     finally:
         for p in procs:
             if p.poll() is None:

@@ -45,7 +45,7 @@ def test_node_bumps_on_the_virtual_wall(ros):
     ns = "/robot_9"
     node = ControllerNode(namespace=ns, parameter_overrides=[
         Parameter("virtual_walls", value=True), Parameter("virtual_walls_center_x", value=1.0),
-        Parameter("watchdog_timeout", value=30.0), Parameter("controller.p_base", value=0.0)])
+        Parameter("watchdog_timeout", value=3600.0), Parameter("controller.p_base", value=0.0)])
     peer = rclpy.create_node("wall_peer", namespace=ns)
     odom = peer.create_publisher(Odometry, topics.ODOM, 10)
     states = []
@@ -57,7 +57,9 @@ def test_node_bumps_on_the_virtual_wall(ros):
     thread.start()
     try:
         assert node.robot.virtual_walls == VirtualWalls(1.0, 0.0, 5.0, 3.0, R)
-        wait(lambda: odom.get_subscription_count() > 0)
+        # both directions: a state published before the peer's subscription matched is lost
+        wait(lambda: odom.get_subscription_count() > 0
+             and node.pubs[topics.STATE].get_subscription_count() > 0, what="discovery")
         for x in (3.0, 3.2, 3.4):     # east touch line at 1 + 2.5 - 0.177 = 3.323
             msg = Odometry()
             msg.pose.pose.position.x = x
