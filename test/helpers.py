@@ -38,6 +38,29 @@ def wait_until(cond, timeout=120.0, what=None):
         f"timed out waiting for {what or 'the condition on line %d' % cond.__code__.co_firstlineno}")
 
 
+def service_answer(send, timeout=120.0, resend=10.0, what="a service answer", spin=None):
+    """Return the result of the future ``send()`` gives (a service call), asking again every ``resend`` s.
+
+    A service found by discovery may not yet have matched both of its DDS endpoints with
+    the client's: a request can go unanswered, and rmw_fastrtps drops a response whose
+    reader has not matched within 100 ms (a loaded machine).  So the call is sent again
+    until one answer comes (only for idempotent requests: get, describe, set to the same
+    values); AssertionError after ``timeout`` s.  ``spin()``: called while waiting (None:
+    the client's node is spun by another thread).
+    """
+    end = time.time() + timeout
+    while time.time() < end:
+        future = send()
+        again = min(end, time.time() + resend)
+        while time.time() < again:
+            if spin is not None:
+                spin()
+            if future.done():
+                return future.result()
+            time.sleep(0.005)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
 class WallTicks:
     """A steady-clock timer on ``node`` that counts its calls: proof that an executor ran.
 
@@ -57,7 +80,7 @@ class WallTicks:
     def _tick(self):
         self.count += 1
 
-    def wait(self, k: int, timeout: float = 30.0) -> None:
+    def wait(self, k: int, timeout: float = 120.0) -> None:
         """Return after k more calls (AssertionError after ``timeout`` s of wall time)."""
         target = self.count + k
         wait_until(lambda: self.count >= target, timeout, f"{k} ticks of {self.period:g} s")

@@ -15,7 +15,7 @@ import sys
 
 import pytest
 
-from helpers import CheckSpy, wait_until
+from helpers import CheckSpy, service_answer, wait_until
 from repatt_ros.core.params import load_params
 from repatt_ros.core.run_params import CONTROLLER_KEYS
 
@@ -119,16 +119,21 @@ def test_a_processes_child_has_the_composed_values(ros, tmp_path):
     node = rclpy.create_node("one_params_probe")
     try:
         client = AsyncParameterClient(node, "/robot_0/controller_node")
-        wait_until(lambda: client.services_are_ready() or child.poll() is not None, 120,
+        wait_until(lambda: client.services_are_ready() or child.poll() is not None, 300,
                    "the child's parameter services")
         assert child.poll() is None, child.stderr.read()
-        future = client.get_parameters(names)
-        wait_until(lambda: rclpy.spin_once(node, timeout_sec=0.1) or future.done(), 60, "the answer")
-        got = dict(zip(names, map(parameter_value_to_python, future.result().values)))
+        # asked again while no answer comes: a service just discovered can lose a call
+        answer = service_answer(lambda: client.get_parameters(names), what="the child's parameters",
+                                spin=lambda: rclpy.spin_once(node, timeout_sec=0.05))
+        got = dict(zip(names, map(parameter_value_to_python, answer.values)))
     finally:
         node.destroy_node()
         child.terminate()
-        child.wait(timeout=60)
+        try:
+            child.wait(timeout=120)
+        except subprocess.TimeoutExpired:
+            child.kill()
+            child.wait()
     assert got.pop("params_file") == str(tmp_path / "params.yaml")
     want.pop("params_file")
     assert got == want and got["controller.gain_attract"] == 5.0 and got["signal.c_max"] == 2.5

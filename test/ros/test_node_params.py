@@ -14,7 +14,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 
-from helpers import CheckSpy, wait_until  # noqa: E402
+from helpers import CheckSpy, service_answer, wait_until  # noqa: E402
 from repatt_ros.core.params import config_dir, load_params, ParamError, SCHEMA  # noqa: E402
 from repatt_ros.core.run_params import FLAG_KEYS, write_params_file  # noqa: E402
 from repatt_ros.ros import node_params as np_  # noqa: E402
@@ -39,9 +39,16 @@ class Remote:
         self.ex.add_node(self.cli_node)
         self.thread = threading.Thread(target=self.ex.spin, daemon=True)
         self.thread.start()
-        assert self.client.wait_for_services(timeout_sec=20.0), "parameter services not found"
+        assert self.client.wait_for_services(timeout_sec=120.0), "parameter services not found"
+        # one answer from each service the tests call, asked again until it comes (a service
+        # just discovered can lose a call: helpers.service_answer); after it the endpoints
+        # of both directions have matched, so each call of a test is sent once (a set sent
+        # twice would be checked twice)
+        for send in (self.client.describe_parameters, self.client.get_parameters,
+                     self.client.set_parameters, self.client.set_parameters_atomically):
+            service_answer(lambda send=send: send([]), what=f"a first answer of {send.__name__}")
 
-    def call(self, future, timeout=20.0):
+    def call(self, future, timeout=120.0):
         wait_until(future.done, timeout, "a parameter service answer")
         return future.result()
 
