@@ -47,15 +47,18 @@ def test_kobuki_bridge_drops_bad_odometry_and_bumper_codes_and_reports_them(ros)
     thread.start()
     try:
         wait_until(lambda: bumper_pub.get_subscription_count() > 0 and odom_pub.get_subscription_count() > 0
-                   and all(s.get_publisher_count() > 0 for s in peer.subscriptions), 30.0, "discovery")
+                   and all(s.get_publisher_count() > 0 for s in peer.subscriptions)
+                   and node.odom_pub.get_subscription_count() > 0
+                   and node.bumper_pub.get_subscription_count() > 0,
+                   what="discovery (both directions)")
         for x in (1.0, NAN, 2.0):
             odom_pub.publish(odom(x))
         for data in ([0, 1], [7, 1], [2, 0]):
             bumper_pub.publish(UInt8MultiArray(data=data))
-        wait_until(lambda: got_odom == [1.0, 2.0] and got_bumper == [[0, 1], [2, 0]], 30.0, "forwarding")
+        wait_until(lambda: got_odom == [1.0, 2.0] and got_bumper == [[0, 1], [2, 0]], what="forwarding")
         assert node.drops.as_dict() == {"kobuki_bumper": 1, "kobuki_odom": 1}
-        wait_until(lambda: statuses and values_of(statuses[-1])["dropped_total"] == "2", 30.0,
-                   "a status with both drops")
+        wait_until(lambda: statuses and values_of(statuses[-1])["dropped_total"] == "2",
+                   what="a status with both drops")
         assert statuses[-1].hardware_id == "robot_2"
         assert dropped_of(statuses[-1]) == {"kobuki_bumper": 1, "kobuki_odom": 1}
     finally:

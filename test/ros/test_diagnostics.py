@@ -74,7 +74,7 @@ class LockstepHarness:
                    all(p.get_subscription_count() > 0 for p in self.node.pubs.values()) and
                    self.node.diagnostics.pub.get_subscription_count() >= 2 and
                    all(s.get_publisher_count() > 0 for n in (self.node, self.peer)
-                       for s in n.subscriptions), 30.0, "discovery")
+                       for s in n.subscriptions), what="discovery")
 
     def step(self, k, v):
         n = len(self.out[topics.REQUESTS])
@@ -135,7 +135,7 @@ def test_bad_values_are_dropped_counted_and_the_core_keeps_the_last_valid(ros):
     try:
         for k, v in enumerate(sequence):
             h.step(k, v)
-        wait_until(lambda: len(h.statuses) == 2, 30.0, "the statuses at 1 s and 2 s of sim time")
+        wait_until(lambda: len(h.statuses) == 2, what="the statuses at 1 s and 2 s of sim time")
         assert h.node.steps == STEPS                      # the barrier counted every message
         # (b) the core saw the last valid values: the same decisions as without the bad ones
         got = [{t: h.out[t][k] for t in topics.OUTPUTS} for k in range(STEPS)]
@@ -153,7 +153,7 @@ def test_bad_values_are_dropped_counted_and_the_core_keeps_the_last_valid(ros):
         assert float(values_of(first)["step_rate_hz"]) == 41.0     # steps 0 .. 40 in 1 s of sim time
         assert float(values_of(second)["step_rate_hz"]) == 40.0
         assert "1 input message(s) dropped" in second.message
-        wait_until(lambda: h.collector.dropped_by_robot() == {"robot_2": sum(ALL.values())}, 30.0,
-                   "the collector")
+        wait_until(lambda: h.collector.dropped_by_robot() == {"robot_2": sum(ALL.values())},
+                   what="the collector")
     finally:
         h.close()

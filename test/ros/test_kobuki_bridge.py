@@ -128,7 +128,7 @@ class Harness:
             (self.node, "/robot_2/odom"))))
 
     @staticmethod
-    def wait(cond, timeout=30.0):
+    def wait(cond, timeout=120.0):
         return wait_until(cond, timeout)
 
     def close(self):
@@ -192,15 +192,23 @@ def test_topics_are_bridged(ros):
 def test_odom_rate_forwards_the_latest_new_message(ros):
     h = Harness({"odom_rate": 5.0})
     try:
-        for k in range(5):     # a burst well within one 0.2 s period
+        # the bridge's 0.2 s timer is held while a burst of 5 comes in, so the burst lands
+        # within one period however slowly a loaded machine delivers it
+        timer = next(t for t in h.node.timers if t.timer_period_ns == 200_000_000)
+        forward, held = timer.callback, threading.Event()
+        held.set()
+        timer.callback = lambda: None if held.is_set() else forward()
+        for k in range(5):
             h.odom_pub.publish(odom_msg(float(k), 0.0, 0.0))
-        h.wait(lambda: h.odom and h.odom[-1].pose.pose.position.x == 4.0, timeout=30.0)
+        h.wait(lambda: getattr(h.node._latest_odom, "pose", None) is not None
+               and h.node._latest_odom.pose.pose.position.x == 4.0)
+        held.clear()
+        h.wait(lambda: h.odom and h.odom[-1].pose.pose.position.x == 4.0)
         ticks = WallTicks(h.kobuki, 0.2)   # spun with the bridge, so its 0.2 s timer is served too
         ticks.wait(3)           # two more periods without new odometry: nothing more is sent ...
         h.odom_pub.publish(odom_msg(5.0, 0.0, 0.0))   # ... before this one, the next new message
-        h.wait(lambda: h.odom[-1].pose.pose.position.x == 5.0, timeout=30.0)
-        xs = [m.pose.pose.position.x for m in h.odom]
-        assert xs[-2:] == [4.0, 5.0] and len(xs) <= 3 and xs == sorted(set(xs))
+        h.wait(lambda: h.odom[-1].pose.pose.position.x == 5.0)
+        assert [m.pose.pose.position.x for m in h.odom] == [4.0, 5.0]   # the burst's latest only
     finally:
         h.close()
 

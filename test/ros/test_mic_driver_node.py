@@ -54,7 +54,7 @@ class Harness:
         for topic in TOPICS:
             self.peer.create_subscription(Float32, topic, self._recorder(topic), 1000)
             if topic in pubs:
-                self.wait(lambda p=pubs[topic]: p.get_subscription_count() > 0, 10.0)
+                self.wait(lambda p=pubs[topic]: p.get_subscription_count() > 0)
 
     def _recorder(self, topic):
         def record(msg):
@@ -74,7 +74,7 @@ class Harness:
 
     def close(self):
         self.stop.set()
-        self.thread.join(10.0)
+        self.thread.join(120.0)   # before the shutdown: a loaded machine is slow
         self.ex.shutdown()
         self.node.destroy_node()
         self.peer.destroy_node()
@@ -87,7 +87,7 @@ def f32(values):
 def test_node_replays_a_file_in_real_time_with_the_expected_readings(ros, two_tone_wav):
     h = Harness({"source": "file", "file": str(two_tone_wav), "rate": 1.0, "gain": 2.0})
     try:
-        h.wait(lambda: h.node.done.done() and all(len(v) == 30 for v in h.got.values()), 10.0)
+        h.wait(lambda: h.node.done.done() and all(len(v) == 30 for v in h.got.values()))
         expected = list(ma.iter_readings(ma.read_wav(two_tone_wav)[0],
                                          ma.MicConfig(RATE, 0.025, 2.0, ma.parse_bands(BANDS))))
         assert h.got["mic/intensity"] == f32(r.intensity for r in expected)
@@ -113,7 +113,7 @@ def test_node_as_fast_as_possible_loops_counts_clipping_and_silence(ros, tmp_pat
     h = Harness({"source": "file", "file": str(tmp_path / "mixed.wav"), "rate": 0.0, "loop": True,
                  "repulsion_hz": 0.0, "attraction_hz": 0.0})
     try:
-        h.wait(lambda: len(h.got["mic/intensity"]) >= 24, 10.0)
+        h.wait(lambda: len(h.got["mic/intensity"]) >= 24)
         full = math.sqrt(((32767 / 32768) ** 2 + 1.0) / 2)    # +1 -> 32767, -1 -> -32768
         one_pass = [0.5] * 4 + [full] * 2 + [0.0] * 2
         assert h.got["mic/intensity"][:24] == f32(one_pass * 3)
@@ -169,7 +169,7 @@ def test_node_replays_on_the_node_clock_with_use_sim_time(ros, two_tone_wav):
     h = Harness({"source": "file", "file": str(two_tone_wav), "use_sim_time": True})
     try:
         clock = h.peer.create_publisher(Clock, "/clock", 10)
-        h.wait(lambda: clock.get_subscription_count() > 0, 10.0)
+        h.wait(lambda: clock.get_subscription_count() > 0)
         ticks = WallTicks(h.peer, 0.025)                 # spun by the node's executor
         ticks.wait(12)                                   # 12 real-time periods served: nothing
         assert h.got["mic/intensity"] == []
@@ -200,7 +200,7 @@ class FakeStream:
 
     def start(self):
         def run():
-            FakeStream.GO.wait(10.0)
+            FakeStream.GO.wait(300.0)     # the test sets it (or fails) well before
             x = FakeStream.SIGNAL.astype(np.float32).reshape(-1, self.channels)
             for k, lo in enumerate(range(0, x.shape[0], self.blocksize)):
                 status = types.SimpleNamespace(input_overflow=True) if k == 3 else None
@@ -230,9 +230,9 @@ def test_node_captures_from_a_device_block_by_block(ros, monkeypatch):
     h = Harness({"source": "device", "device": "fake", "sample_rate": RATE, "block_size": 256,
                  "channels": 2, "gain": 4.0})
     try:
-        h.wait(lambda: h.node.intensity_pub.get_subscription_count() > 0, 10.0)
+        h.wait(lambda: h.node.intensity_pub.get_subscription_count() > 0)
         FakeStream.GO.set()
-        h.wait(lambda: all(len(v) == 10 for v in h.got.values()), 10.0)
+        h.wait(lambda: all(len(v) == 10 for v in h.got.values()))
         assert h.got["mic/intensity"] == f32([4 * 0.25] * 5 + [4 * 0.3 / S2] * 5)
         assert h.got["mic/repulsion"] == pytest.approx([0.0] * 5 + [4 * 0.3 / S2] * 5, abs=1e-6)
         assert h.got["mic/attraction"] == pytest.approx([0.0] * 10, abs=1e-6)
