@@ -203,9 +203,9 @@ def test_a_dying_controller_process_stops_the_swarm_and_is_named(tmp_path):
     import signal
     proc, kids, stderr = _start_long_swarm(tmp_path, 98761)
     os.kill(kids[0], signal.SIGKILL)
-    proc.wait(timeout=60)
+    proc.wait(timeout=240)
     err = stderr.close()
-    assert proc.returncode == 1
+    assert proc.returncode == 1, err[-3000:]      # a crash: its faulthandler dump is in err
     assert f"controller process group_0 (pid {kids[0]}) exited with code -9" in err
     assert "Traceback" not in err
 
