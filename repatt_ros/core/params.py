@@ -90,6 +90,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "nest_radius": Spec(float, "m", **_NONNEG, hi=100.0),
         "robots": Spec(int, "robots", lo=1, hi=10000),
         "targets": Spec(int, "targets", lo=0, hi=1000000),
+        # the built-in layouts; the registry sim_world.layouts.LAYOUTS sets them (set_distribution_choices)
         "distribution": Spec(str, choices=("one_cluster", "two_clusters", "four_clusters",
                                            "uniform", "half_cluster")),
         "redraw_layout": Spec(bool),
@@ -207,6 +208,18 @@ def _refresh_variant_choices() -> None:
 
 
 on_registry_change(_refresh_variant_choices)
+
+
+def set_distribution_choices(names: Iterable[str]) -> None:
+    """Make ``world.distribution``'s choices ``names`` (in order, once each): the layouts' names.
+
+    The layouts are ``sim_world.layouts.LAYOUTS``, which this module may not import (core
+    imports nothing of sim_world): that registry calls this when it loads and after every
+    change.  Until then the Spec's own tuple, the built-in five, holds: a layout of one's
+    own is a ``sim_world.layouts.Layout``, so a process that has one has loaded the registry.
+    """
+    SCHEMA["world"]["distribution"] = dc_replace(SCHEMA["world"]["distribution"],
+                                                 choices=tuple(dict.fromkeys(names)))
 
 
 class CoreParams(NamedTuple):
