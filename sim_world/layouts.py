@@ -1,6 +1,13 @@
-"""Target layouts (SPEC section 4) and the committed world files.
+"""Target layouts (SPEC section 4): a registry of named generators, and the world files.
 
-Five distributions of point targets around a nest at the origin (world frame, m):
+A layout is a :class:`Layout`: a generator of point targets around a nest at the origin
+(world frame, m), a one-line description and, for a plugin's layout, the params section
+holding its own parameters.  :data:`LAYOUTS` maps a name to one, in the paper's order;
+``world.distribution`` names one.  :func:`register_layout` adds one (a plugin's layouts
+come through :func:`repatt_ros.core.plugins.on_layout`); the schema's choices follow the
+registry: ``repatt_ros.core`` may not import sim_world, so the registry tells it
+(:func:`repatt_ros.core.params.set_distribution_choices`), whose Spec starts with the
+built-in five.  The built-in five:
 
 ============== ==============================================================
 one_cluster    one disc of radius ``cluster_radius`` whose centre lies
@@ -22,23 +29,66 @@ cluster distance and radius scaled with the world when it is under 50 m), and
 ``world.redraw_layout`` draws a fresh layout per run from the run's seed (its own
 stream, ``SeedSequence([layout_seed, run seed])``, apart from the run's generator), and
 another ``world.layout_seed`` gives another fixed layout (generated, the same recipe).
+
+A layout without a committed world file (a registered one) is treated as if it had one:
+with 200 targets in a world of 50 m or more it gets the positions of the 50 m reference
+world, generated on first use and cached as a world file under :func:`world_cache_dir`
+(``$REPATT_WORLD_CACHE``, else ``$XDG_CACHE_HOME/repatt_ros/worlds``, else
+``~/.cache/repatt_ros/worlds``), named by a hash of the layout's name, the world's
+recipe, the seed, its options, the target count and its generator's source file.  The
+positions are rounded to the 6 digits a world file stores whether or not the cache can be
+written (a read-only home only costs the regeneration), so a first and a later run agree.
+
+:data:`PAPER_DISTRIBUTIONS` are the paper's five, the distributions its claims speak of
+(``repatt-experiments reproduce``); a registered layout is no part of them.
 """
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, replace as dc_replace
+import hashlib
+import inspect
 import json
 import math
+import os
 from pathlib import Path
+import re
+import tempfile
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from repatt_ros.core.params import load_params, SCHEMA
+from repatt_ros.core import plugins
+from repatt_ros.core.params import load_params, set_distribution_choices
 
-#: the target layouts (config/params.yaml world.distribution, the schema's one list)
-DISTRIBUTIONS = SCHEMA["world"]["distribution"].choices
+#: the paper's five distributions, in its order: what the claims and their tables compare
+PAPER_DISTRIBUTIONS = ("one_cluster", "two_clusters", "four_clusters", "uniform", "half_cluster")
+#: the paper's five (an older name); the registry's names are ``tuple(LAYOUTS)``
+DISTRIBUTIONS = PAPER_DISTRIBUTIONS
 WORLD_DIR = Path(__file__).resolve().parent / "worlds"
 REFERENCE_SIZE = 50.0      # m, world the committed files were generated for
 REFERENCE_TARGETS = 200
+#: the environment variable naming the folder of the generated world files
+CACHE_ENV = "REPATT_WORLD_CACHE"
+#: world keys that shape no layout (left out of a cached world file's key; any other key is in it)
+_NOT_LAYOUT_KEYS = ("size", "targets", "robots", "distribution", "redraw_layout", "target_claims")
+_NOT_LAYOUT_PREFIXES = ("start_", "source_")
+
+
+@dataclass(frozen=True)
+class Layout:
+    """One target layout.
+
+    ``generate(rng, n_targets, world, options)`` returns float ``[n_targets, 2]`` target
+    positions in metres, nest at the origin: ``rng`` a ``numpy.random.Generator`` (all of
+    the layout's randomness), ``world`` the ``params.world`` section (size, nest_radius,
+    cluster_radius, cluster_distance, uniform_margin, ...), ``options`` the values of the
+    params section ``section`` (a plugin's own parameters; ``{}`` when it has none).
+    """
+
+    generate: Callable[[np.random.Generator, int, Any, Mapping[str, Any]], np.ndarray]
+    description: str
+    section: str | None = None
 
 
 def _cluster_points(rng, n, centre, radius):
@@ -61,6 +111,9 @@ def _uniform(rng, n, size, margin, nest_radius):
     half = size / 2.0 - margin
     if half <= 0:
         raise ValueError(f"world of {size} m leaves no room for a {margin} m margin")
+    if n > 0 and half * math.sqrt(2.0) <= nest_radius + margin:     # (drawing would never end)
+        raise ValueError(f"world of {size} m leaves no room for targets {margin} m clear of the walls "
+                         f"and of the {nest_radius} m nest")
     out = np.zeros((n, 2))
     got = 0
     while got < n:
@@ -72,76 +125,296 @@ def _uniform(rng, n, size, margin, nest_radius):
     return out
 
 
+def _scaled(world):
+    """(cluster distance, cluster radius) of ``world``: shrunk in proportion under 50 m."""
+    scale = min(1.0, world.size / REFERENCE_SIZE)
+    return world.cluster_distance * scale, world.cluster_radius * scale
+
+
+def _cluster_layout(n_clusters):
+    def generate(rng, n, world, options):
+        return _clusters(rng, n, n_clusters, *_scaled(world))
+    generate.__name__ = generate.__qualname__ = f"clusters_{n_clusters}"
+    return generate
+
+
+def _uniform_layout(rng, n, world, options):
+    return _uniform(rng, n, world.size, world.uniform_margin, world.nest_radius)
+
+
+def _half_cluster_layout(rng, n, world, options):
+    n_uni = n // 2
+    return np.concatenate([_uniform(rng, n_uni, world.size, world.uniform_margin, world.nest_radius),
+                           _clusters(rng, n - n_uni, 1, *_scaled(world))])
+
+
+#: The registry: layout name -> generator, the built-in five first, in the paper's order.
+LAYOUTS: dict[str, Layout] = {
+    "one_cluster": Layout(_cluster_layout(1), "one disc of cluster_radius, cluster_distance from the nest"),
+    "two_clusters": Layout(_cluster_layout(2), "two such discs at bearings 0 and 180 deg"),
+    "four_clusters": Layout(_cluster_layout(4), "four such discs at 0, 90, 180, 270 deg"),
+    "uniform": Layout(_uniform_layout, "uniform over the arena, uniform_margin clear of walls and nest"),
+    "half_cluster": Layout(_half_cluster_layout, "half uniform (first), half in one cluster"),
+}
+#: the built-in layouts' names (a registered layout may not take one unless it says replace=True)
+BUILTIN_LAYOUTS = tuple(LAYOUTS)
+
+#: called with no argument after the registry changed (the schema's choices follow it first)
+_LISTENERS: list[Callable[[], None]] = [lambda: set_distribution_choices(LAYOUTS)]
+
+
+def on_registry_change(listener: Callable[[], None]) -> None:
+    """Call ``listener()`` whenever :func:`register_layout` or :func:`unregister_layout` ran."""
+    _LISTENERS.append(listener)
+
+
+def _changed() -> None:
+    for listener in _LISTENERS:
+        listener()
+
+
+def register_layout(name: str, layout: Layout, replace: bool = False) -> None:
+    """Add the layout ``name``: ``world.distribution`` accepts it from now on.
+
+    ``name`` is a lower-case name (letters, digits, ``_``: it names a world file).  A
+    built-in's name is refused (ValueError naming the clash) unless ``replace``; a
+    registered name is replaced (a plugin loaded twice).  TypeError when ``layout`` is no
+    :class:`Layout`.
+    """
+    if not isinstance(layout, Layout):
+        raise TypeError(f"layout {name!r}: expected a sim_world.layouts.Layout, got {type(layout).__name__}")
+    if not callable(layout.generate):
+        raise TypeError(f"layout {name!r}: generate must be callable, got {type(layout.generate).__name__}")
+    if not isinstance(name, str) or not re.fullmatch(r"[a-z][a-z0-9_]*", name):
+        raise ValueError(f"layout name {name!r}: expected a lower-case name (letters, digits, _)")
+    if name in BUILTIN_LAYOUTS and not replace:
+        raise ValueError(f"layout {name!r} clashes with a built-in layout ({', '.join(BUILTIN_LAYOUTS)}); "
+                         "give it a name of its own (or register_layout(..., replace=True))")
+    LAYOUTS[name] = layout
+    _changed()
+
+
+def unregister_layout(name: str) -> None:
+    """Remove the layout ``name`` (a test's or an unloaded plugin's); KeyError when there is none."""
+    get_layout(name)
+    del LAYOUTS[name]
+    _changed()
+
+
+def _unknown(name) -> ValueError:
+    return ValueError(f"unknown distribution {name!r}; expected one of {', '.join(LAYOUTS)}")
+
+
+def get_layout(name: str) -> Layout:
+    """Return the registry entry of a layout; KeyError names the allowed layouts."""
+    try:
+        return LAYOUTS[name]
+    except KeyError:
+        raise KeyError(f"unknown distribution {name!r}; expected one of {', '.join(LAYOUTS)}") from None
+
+
+def layout_options(params, name: str | None = None) -> dict:
+    """Return the options of layout ``name`` (default ``params.world.distribution``): its section's values."""
+    name = name or params.world.distribution
+    if name not in LAYOUTS:
+        raise _unknown(name)
+    section = LAYOUTS[name].section
+    return dict(params.as_dict().get(section, {})) if section else {}
+
+
+def draw_layout(name, n_targets, world, seed, options=None):
+    """Target positions, float [n_targets, 2] in metres, of layout ``name`` in ``world``.
+
+    ``seed``: an int or a list of ints (``numpy.random.default_rng``); ``options``: the
+    layout's own parameters (:func:`layout_options`).  ValueError names an unknown layout
+    and the allowed ones, or a generator's output of the wrong shape.
+    """
+    if name not in LAYOUTS:
+        raise _unknown(name)
+    rng = np.random.default_rng(seed)
+    pts = np.asarray(LAYOUTS[name].generate(rng, n_targets, world, dict(options or {})), dtype=float)
+    if pts.shape != (n_targets, 2) or not np.isfinite(pts).all():
+        raise ValueError(f"layout {name!r} gave targets of shape {pts.shape} (or not finite); "
+                         f"expected {n_targets} finite (x, y) rows")
+    return pts
+
+
 def generate_layout(distribution, n_targets, size, seed, cluster_radius=3.0,
-                    cluster_distance=17.0, uniform_margin=2.0, nest_radius=0.5):
+                    cluster_distance=17.0, uniform_margin=2.0, nest_radius=0.5, options=None):
     """Target positions, float [n_targets, 2] in metres, for one distribution.
 
+    The world is config/params.yaml's with this size and recipe (:func:`draw_layout`).
     ``seed``: an int or a list of ints (``numpy.random.default_rng``).  In worlds smaller
     than 50 m the cluster distance and radius shrink in proportion.
     """
-    if distribution not in DISTRIBUTIONS:
-        raise ValueError(f"unknown distribution {distribution!r}; expected one of {', '.join(DISTRIBUTIONS)}")
-    rng = np.random.default_rng(seed)
-    scale = min(1.0, size / REFERENCE_SIZE)
-    distance = cluster_distance * scale
-    cluster_radius = cluster_radius * scale
-    if distribution == "uniform":
-        return _uniform(rng, n_targets, size, uniform_margin, nest_radius)
-    if distribution == "half_cluster":
-        n_uni = n_targets // 2
-        return np.concatenate([_uniform(rng, n_uni, size, uniform_margin, nest_radius),
-                               _clusters(rng, n_targets - n_uni, 1, distance, cluster_radius)])
-    n_clusters = {"one_cluster": 1, "two_clusters": 2, "four_clusters": 4}[distribution]
-    return _clusters(rng, n_targets, n_clusters, distance, cluster_radius)
+    if distribution not in LAYOUTS:
+        raise _unknown(distribution)
+    world = dc_replace(load_params().world, size=float(size), cluster_radius=cluster_radius,
+                       cluster_distance=cluster_distance, uniform_margin=uniform_margin,
+                       nest_radius=nest_radius)
+    return draw_layout(distribution, n_targets, world, seed, options)
+
+
+def _recipe(world) -> dict:
+    return {"cluster_radius": world.cluster_radius, "cluster_distance": world.cluster_distance,
+            "uniform_margin": world.uniform_margin, "nest_radius": world.nest_radius}
+
+
+def _rounded(pts) -> list:
+    """Return the positions as a world file stores them (6 digits)."""
+    return [[round(float(x), 6), round(float(y), 6)] for x, y in pts]
 
 
 def world_file(distribution):
     return WORLD_DIR / f"{distribution}.json"
 
 
-def load_world_file(distribution):
-    """Return the committed layout: dict with ``targets`` (float [200, 2], m) and its recipe."""
-    path = world_file(distribution)
-    data = json.loads(path.read_text())
+def load_world_file(distribution, path=None):
+    """Return a world file (default the committed one): ``targets`` (float [200, 2], m), its recipe, ..."""
+    data = json.loads(Path(path or world_file(distribution)).read_text())
     data["targets"] = np.asarray(data["targets"], dtype=float).reshape(-1, 2)
     return data
 
 
-def layout_for(world, seed=None):
+def world_file_data(distribution, world, seed, options=None) -> dict:
+    """Return the world file of a layout: its 50 m, 200-target reference positions (6 digits) and recipe."""
+    ref = dc_replace(world, size=REFERENCE_SIZE, targets=REFERENCE_TARGETS)
+    pts = draw_layout(distribution, REFERENCE_TARGETS, ref, seed, options)
+    return {"distribution": distribution, "world_size": REFERENCE_SIZE, "seed": seed,
+            "recipe": _recipe(world), "targets": _rounded(pts)}
+
+
+def world_cache_dir() -> Path | None:
+    """Return the folder of the generated world files (None when there is no home to put it in)."""
+    if os.environ.get(CACHE_ENV):
+        return Path(os.environ[CACHE_ENV]).expanduser()
+    if os.environ.get("XDG_CACHE_HOME"):
+        return Path(os.environ["XDG_CACHE_HOME"]).expanduser() / "repatt_ros" / "worlds"
+    try:
+        return Path.home() / ".cache" / "repatt_ros" / "worlds"
+    except (RuntimeError, KeyError):     # no HOME and no passwd entry
+        return None
+
+
+def _generator_digest(generate) -> str:
+    """sha256 of the generator's source file (its code object, or its name, when it has none)."""
+    try:
+        return hashlib.sha256(Path(inspect.getsourcefile(generate)).read_bytes()).hexdigest()
+    except (TypeError, OSError):
+        code = getattr(generate, "__code__", None)
+        text = code.co_code.hex() + repr(code.co_consts) if code is not None else repr(generate)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+def cache_key(name, world, seed, options) -> dict:
+    """Return what a cached world file depends on (as JSON holds it).
+
+    The layout's name, the recipe (every world key but those shaping no layout), the seed,
+    the options, the target count and the generator's source file.
+    """
+    recipe = {k: v for k, v in vars(world).items()
+              if k not in _NOT_LAYOUT_KEYS and not k.startswith(_NOT_LAYOUT_PREFIXES)}
+    key = {"name": name, "recipe": recipe, "seed": seed, "options": dict(options or {}),
+           "n_targets": REFERENCE_TARGETS, "world_size": REFERENCE_SIZE,
+           "generator": _generator_digest(LAYOUTS[name].generate)}
+    return json.loads(json.dumps(key, sort_keys=True, default=repr))    # as a file holds it
+
+
+def _cached_reference(name, world, options):
+    """(targets, source) of a layout without a committed world file: its cached reference world."""
+    key = cache_key(name, world, world.layout_seed, options)
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+    folder = world_cache_dir()
+    source = f"50 m reference layout, world cache {name}-{digest}.json"
+    path = folder / f"{name}-{digest}.json" if folder is not None else None
+    if path is not None and path.is_file():
+        try:
+            data = load_world_file(name, path)
+            if data.get("key") == key and data["targets"].shape == (REFERENCE_TARGETS, 2):
+                return data["targets"], source
+        except (OSError, ValueError, KeyError):
+            pass                                          # unreadable or torn: written again below
+    try:
+        data = dict(world_file_data(name, world, world.layout_seed, options), options=key["options"], key=key)
+    except ValueError as exc:
+        raise ValueError(f"layout {name!r}: {REFERENCE_TARGETS} targets in a world of {world.size:g} m take "
+                         f"the {REFERENCE_SIZE:g} m reference world's positions, as the committed world "
+                         f"files do: {exc}") from None
+    targets = np.asarray(data["targets"], dtype=float).reshape(-1, 2)
+    if path is not None:
+        _write_atomic(path, json.dumps(data, indent=1) + "\n")
+    return targets, source
+
+
+def _write_atomic(path: Path, text: str) -> bool:
+    """Write ``text`` to ``path`` through a temporary file and os.replace; False when it cannot be written."""
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+        return True
+    except OSError:
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+        return False
+
+
+def layout_for(world, seed=None, options=None):
     """Return the targets for a ``repatt_ros.core.params`` world section.
 
     ``seed`` (the run's) is used when redrawing: the layout is drawn from
-    ``[world.layout_seed, seed]``.  Returns ``(targets [n, 2], source)`` where source says where they
-    came from.
+    ``[world.layout_seed, seed]``.  ``options``: the layout's own parameters
+    (:func:`layout_options`).  Returns ``(targets [n, 2], source)`` where source says where
+    they came from: a committed world file, a cached reference world (a layout without a
+    committed file, 200 targets, 50 m or more), redrawn or generated.
     """
-    recipe = {"cluster_radius": world.cluster_radius, "cluster_distance": world.cluster_distance,
-              "uniform_margin": world.uniform_margin, "nest_radius": world.nest_radius}
+    name = world.distribution
+    if name not in LAYOUTS:
+        raise _unknown(name)
     if world.redraw_layout:
         if seed is None:
             raise ValueError("redraw_layout needs a seed")
-        return (generate_layout(world.distribution, world.targets, world.size,
-                                [world.layout_seed, int(seed)], **recipe), "redrawn")
+        return draw_layout(name, world.targets, world, [world.layout_seed, int(seed)], options), "redrawn"
     if world.targets == REFERENCE_TARGETS and world.size >= REFERENCE_SIZE:
-        data = load_world_file(world.distribution)
-        same_recipe = all(abs(data["recipe"][k] - v) < 1e-12 for k, v in recipe.items())
+        if not world_file(name).is_file():
+            return _cached_reference(name, world, options)
+        data = load_world_file(name)
+        same_recipe = all(abs(data["recipe"][k] - v) < 1e-12 for k, v in _recipe(world).items())
         if same_recipe and data["seed"] == world.layout_seed:
-            return data["targets"], f"world file {world_file(world.distribution).name}"
-    return (generate_layout(world.distribution, world.targets, world.size, world.layout_seed, **recipe),
-            "generated")
+            return data["targets"], f"world file {world_file(name).name}"
+    return draw_layout(name, world.targets, world, world.layout_seed, options), "generated"
 
 
 def write_world_files(params):
     """Regenerate the committed world files from ``params.world`` (50 m, 200 targets)."""
-    w = params.world
-    recipe = {"cluster_radius": w.cluster_radius, "cluster_distance": w.cluster_distance,
-              "uniform_margin": w.uniform_margin, "nest_radius": w.nest_radius}
     WORLD_DIR.mkdir(parents=True, exist_ok=True)
-    for k, dist in enumerate(DISTRIBUTIONS):
-        seed = w.layout_seed
-        pts = generate_layout(dist, REFERENCE_TARGETS, REFERENCE_SIZE, seed, **recipe)
-        data = {"distribution": dist, "world_size": REFERENCE_SIZE, "seed": seed, "recipe": recipe,
-                "targets": [[round(float(x), 6), round(float(y), 6)] for x, y in pts]}
+    for dist in PAPER_DISTRIBUTIONS:
+        data = world_file_data(dist, params.world, params.world.layout_seed)
         world_file(dist).write_text(json.dumps(data, indent=1) + "\n")
+
+
+def _plugin_layout(name: str, layout: Layout) -> None:
+    """Register a loaded plugin's layout (:func:`repatt_ros.core.plugins.on_layout`)."""
+    register_layout(name, layout)
+
+
+def _plugin_unloaded(kind: str, name: str) -> None:
+    """Forget an unloaded plugin's layout (:func:`repatt_ros.core.plugins.on_unload`)."""
+    if kind == "layout":
+        if name in LAYOUTS and name not in BUILTIN_LAYOUTS:
+            del LAYOUTS[name]
+        _changed()          # after the schema's own listener: the registry's names, built-ins kept
+
+
+plugins.on_layout(_plugin_layout)
+plugins.on_unload(_plugin_unloaded)
+_changed()
 
 
 def main(argv=None):
@@ -150,7 +423,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.write:
         write_world_files(load_params())
-        print(f"wrote {len(DISTRIBUTIONS)} world files to {WORLD_DIR}")
+        print(f"wrote {len(PAPER_DISTRIBUTIONS)} world files to {WORLD_DIR}")
 
 
 if __name__ == "__main__":

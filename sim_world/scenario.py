@@ -31,7 +31,7 @@ import math
 import numpy as np
 
 from repatt_ros.core.options import SIGNAL_TYPE_CODES
-from sim_world.layouts import layout_for
+from sim_world.layouts import layout_for, layout_options
 
 
 @dataclass
@@ -127,7 +127,8 @@ def build_scenario(params, rng, seed=None):
     w, r = params.world, params.robot
     half_x = w.size / 2.0
     half_y = (w.arena_height or w.size) / 2.0
-    targets, source = layout_for(w, seed=params.run.seed if seed is None else seed)
+    targets, source = layout_for(w, seed=params.run.seed if seed is None else seed,
+                                 options=layout_options(params))
     obstacles = np.zeros((0, 3))
     sources = np.zeros((0, 3))
     if w.source_signal != "none":

@@ -35,7 +35,7 @@ from repatt_ros.common.cli import OneLineParser, quiet_closed_stdout, stdout_clo
 from repatt_ros.core.params import ParamError
 from repatt_ros.tools.experiments.definitions import ALIASES, available, experiments_dir, load_experiment
 from repatt_ros.tools.experiments.platforms import RunFailed
-from sim_world.layouts import layout_for
+from sim_world.layouts import layout_for, layout_options
 
 
 def build_parser():
@@ -116,7 +116,7 @@ def idealized_times(exp):
         params = exp.params(cell)
         key = (params.world.distribution, params.world.size)
         if key not in out:
-            targets, _ = layout_for(params.world, seed=params.run.seed)
+            targets, _ = layout_for(params.world, seed=params.run.seed, options=layout_options(params))
             ideal = idealized_for(params, targets)
             every = idealized_for(params, targets, n_targets=len(targets))
             out[key] = {"t_min": ideal["t_min"], "printed": ideal["t_min_printed"],
