@@ -6,11 +6,13 @@ a value check without one uses :data:`reproduction_checks.TOLERANCE`) and return
 claim's parts, ``[(part name, [check spec, ...])]``.  The algorithms are picked by
 selectors on the standard columns (see :data:`ALGORITHMS`), the experiments by the names
 of their committed tables (``reports/NAME/results.csv``).  Times are T90 in seconds; the
-worlds are 50 m and 100 m squares.
+worlds are 50 m and 100 m squares, the distributions the paper's five
+(:data:`sim_world.layouts.PAPER_DISTRIBUTIONS`, not the layout registry: a registered
+layout is no part of the paper's claims).
 """
 from __future__ import annotations
 
-from sim_world.layouts import DISTRIBUTIONS
+from sim_world.layouts import PAPER_DISTRIBUTIONS
 
 EXP1, EXP2, EXP3, EXP4 = "exp1_idealised", "exp2_noise_queue", "exp3_realistic_sound", "exp4_large_world"
 EXP5, EXP5_ROS = "exp5_source_localisation", "exp5_ros"
@@ -64,7 +66,7 @@ def faster(table, dist, a, b, world=50, label=None) -> dict:
 
 def c1(paper, tol=None) -> list:
     """Rep-Att vs Random Walk and vs Repeller on every distribution (exp 1)."""
-    return [(f"vs {NAMES[b]}", [faster(EXP1, d, "rep_att", b) for d in DISTRIBUTIONS])
+    return [(f"vs {NAMES[b]}", [faster(EXP1, d, "rep_att", b) for d in PAPER_DISTRIBUTIONS])
             for b in ("random_walk", "repeller")]
 
 
@@ -122,11 +124,11 @@ def c5(paper, tol=None) -> list:
     bound = paper["worse_than_noiseless_max"]
     worse = [pair("ratio_bound", EXP3, d, "rep_att_noisy_q40", "rep_att_noiseless", show="percent",
                   paper=1 + bound / 100.0, paper_text=f"at most +{bound:.2f} %",
-                  label=f"{DIST_NAMES[d]}: noisy Q40 over noiseless Q1") for d in DISTRIBUTIONS]
+                  label=f"{DIST_NAMES[d]}: noisy Q40 over noiseless Q1") for d in PAPER_DISTRIBUTIONS]
     worse.append(pair("ratio_value", EXP3, "one_cluster", "rep_att_noisy_q40", "rep_att_noiseless",
                       show="percent", paper=1 + bound / 100.0, paper_text=f"+{bound:.2f} %",
                       label="one cluster: the paper's maximum", **_tol(tol, "worse_than_noiseless_max")))
-    beats = [faster(EXP3, d, "rep_att_noisy_q40", "random_walk_sound") for d in DISTRIBUTIONS]
+    beats = [faster(EXP3, d, "rep_att_noisy_q40", "random_walk_sound") for d in PAPER_DISTRIBUTIONS]
     for d, key in (("uniform", "beats_rw_uniform"), ("one_cluster", "beats_rw_one_cluster")):
         beats.append(pair("ratio_value", EXP3, d, "rep_att_noisy_q40", "random_walk_sound", show="reduction",
                           paper=1 - paper[key] / 100.0, paper_text=f"{paper[key]:.2f} % less time",
@@ -144,7 +146,7 @@ def c6(paper, tol=None) -> list:
     """Check the advantage Random Walk / Rep-Att at 100 m against 50 m; noisy vs noiseless at 100 m."""
     grows = []
     for alg in ("rep_att_noiseless", "rep_att_noisy_q40"):
-        for d in DISTRIBUTIONS:
+        for d in PAPER_DISTRIBUTIONS:
             if d == "uniform":
                 continue
             grows.append({"kind": "grows", "first": _advantage(EXP3, d, 50, alg),

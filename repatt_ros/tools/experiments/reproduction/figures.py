@@ -65,7 +65,7 @@ def c2_lines(tables) -> list[str]:
     if rows is None:
         return ["exp1_idealised not yet run.", ""]
     body = []
-    for d in rc.DISTRIBUTIONS:
+    for d in rc.PAPER_DISTRIBUTIONS:
         t = {n: _t90(rows, d, n) for n in ("random_walk", "selective_repulsion", "selective_attraction",
                                            "rep_att")}
         body.append([rc.DIST_NAMES[d], _ratio_cell(t["selective_attraction"], t["rep_att"]),
@@ -115,7 +115,7 @@ def c6_lines(tables) -> list[str]:
     if e3 is None or e4 is None:
         return ["exp3 or exp4 not yet run.", ""]
     body = []
-    for d in rc.DISTRIBUTIONS:
+    for d in rc.PAPER_DISTRIBUTIONS:
         row = [rc.DIST_NAMES[d]]
         for alg in ("rep_att_noiseless", "rep_att_noisy_q40"):
             for rows, world in ((e3, 50), (e4, 100)):
@@ -146,7 +146,7 @@ def filter_costs(extras) -> dict:
         return {}
     rows = found[1]
     out = {}
-    for d in rc.DISTRIBUTIONS:
+    for d in rc.PAPER_DISTRIBUTIONS:
         side = {k: select(rows, {"distribution": d}, v) for k, v in FILTER_CELLS.items()}
         if len(side["free40"]) < 2 or len(side["free1"]) < 2:
             continue
@@ -192,7 +192,7 @@ def other_reading_lines(result, tables) -> list[str]:
     """
     bound = result["paper"]["worse_than_noiseless_max"] / 100.0
     body = []
-    for d in rc.DISTRIBUTIONS:
+    for d in rc.PAPER_DISTRIBUTIONS:
         spec = rc.pair("ratio_bound", rc.EXP3, d, "rep_att_noisy_q40", "rep_att_noiseless", paper=1 + bound)
         first = evaluate(spec, tables)
         if first.outcome == "untested":
@@ -287,7 +287,7 @@ def censored_cells(rows) -> list[tuple[str, str, list[str]]]:
     for r in rows:
         if str(r.get("censored", "")).strip().lower() == "true":
             found.setdefault((r["distribution"], r["algorithm"]), set()).add(r.get("choice", "default"))
-    order = {d: i for i, d in enumerate(rc.DISTRIBUTIONS)}
+    order = {d: i for i, d in enumerate(rc.PAPER_DISTRIBUTIONS)}
     keys = sorted(found, key=lambda k: (order.get(k[0], 99), k[1]))
     return [(d, a, sorted(found[(d, a)])) for d, a in keys]
 

@@ -34,7 +34,7 @@ from scipy import stats as _st
 from repatt_ros.core.variants import VARIANTS
 from repatt_ros.tools.experiments.stats import survival
 from repatt_ros.tools.experiments.stats.rows import number, reached_t90, same, t90_of, truthy
-from sim_world.layouts import DISTRIBUTIONS
+from sim_world.layouts import LAYOUTS
 
 STAT_KEYS = ("n", "n_reached", "n_censored", "mean_t90", "std_t90", "ci_t90",
              "norm_mean", "norm_ci", "ref_mean_t90", "ref_censored", "rmean_t90", "rmean_ci", "cap",
@@ -135,14 +135,14 @@ def algorithm_order() -> tuple[str, ...]:
 def ordered_levels(values) -> list:
     """Return the distinct values in a stable order.
 
-    Known names first (algorithms, distributions), numbers ascending, then others by
+    Known names first (algorithms, then layouts: the registries' orders), numbers ascending, then others by
     first appearance.
     """
     distinct: list = []
     for v in values:
         if not any(v == d for d in distinct):
             distinct.append(v)
-    known = algorithm_order() + DISTRIBUTIONS        # disjoint name sets
+    known = algorithm_order() + tuple(LAYOUTS)        # disjoint name sets; registered ones too
 
     def rank(item):
         i, v = item
