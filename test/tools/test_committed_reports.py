@@ -14,6 +14,7 @@ import shutil
 
 import pytest
 
+from repatt_ros.core import plugins
 from repatt_ros.tools.experiments import cli
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -21,7 +22,8 @@ REPORTS = ROOT / "reports"
 #: folder -> the ``repatt-experiments report`` arguments that wrote it (``--out`` added here)
 #: (relative paths: the report names them, so the test runs from the repository's root)
 COMMANDS = {"exp5_ros": ["exp5_source_localisation", "--platform", "ros",
-                         "--beside", "reports/exp5_source_localisation"]}
+                         "--beside", "reports/exp5_source_localisation"],
+            "ext_ring_layout": ["examples/experiments/ring_layout.yaml"]}
 FOLDERS = sorted(p.parent.name for p in REPORTS.glob("*/results.csv"))
 
 
@@ -34,8 +36,18 @@ def test_the_committed_tables_are_found():
             "precision"} <= set(FOLDERS)
 
 
+@pytest.fixture
+def no_new_plugins(monkeypatch):
+    """Unload, after the test, the plugins a definition loaded (``plugins: [...]``)."""
+    before = set(plugins.LOADED)
+    monkeypatch.setenv(plugins.ENV, "")
+    yield
+    for source in set(plugins.LOADED) - before:
+        plugins.unload(source)
+
+
 @pytest.mark.parametrize("name", FOLDERS)
-def test_the_committed_report_is_what_the_code_writes(tmp_path, name, capsys, monkeypatch):
+def test_the_committed_report_is_what_the_code_writes(tmp_path, name, capsys, monkeypatch, no_new_plugins):
     monkeypatch.chdir(ROOT)
     copy = tmp_path / name
     shutil.copytree(REPORTS / name, copy)

@@ -265,11 +265,14 @@ def main(argv=None) -> int:
             meta_path = out / "run_meta.json"
             meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
             sessions = meta.get("sessions", [])
-            info = {"command": f"repatt-experiments run {exp.name}", "base seed": exp.base_seed,
+            ref = exp.name if exp.path is None or exp.path.parent == experiments_dir() else args.name
+            info = {"command": f"repatt-experiments run {ref}", "base seed": exp.base_seed,
                     "wall time (s, all sessions)": meta.get("wall_time_total_s"),
                     "cores": sessions[-1]["cores"] if sessions else os.cpu_count(),
                     "runs": len(rows), "report written": time.strftime("%Y-%m-%d %H:%M")}
             info["commit (tree clean)"] = _provenance(rows, sessions)
+            if exp.plugins:
+                info["plugins"] = ", ".join(f"{path} (sha256 {sha[:16]})" for path, sha in exp.plugins)
             if args.beside:
                 info["rows beside"] = f"{args.beside}/results.csv"
             if exp.report == "bands":

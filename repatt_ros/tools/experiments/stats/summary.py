@@ -43,7 +43,7 @@ STAT_KEYS = ("n", "n_reached", "n_censored", "mean_t90", "std_t90", "ci_t90",
 STANDARD_COLUMNS = ("experiment", "cell", "rep", "seed", "distribution", "variant", "comm",
                     "queue", "world_size", "robots", "targets", "t90", "censored",
                     "delivered", "total_targets", "sim_time", "wall_time", "config_hash",
-                    "version", "commit", "tree_clean", "platform", "real_time_factor")
+                    "version", "commit", "tree_clean", "platform", "real_time_factor", "plugins")
 _Q_LEVEL = re.compile(r"^q(\d+(?:\.\d+)?)$", re.IGNORECASE)
 
 
