@@ -61,6 +61,35 @@ def service_answer(send, timeout=120.0, resend=10.0, what="a service answer", sp
     raise AssertionError(f"timed out waiting for {what}")
 
 
+class SpinThread:
+    """Spin ``executor`` (with ``nodes`` added) in a daemon thread until :meth:`close`.
+
+    ``Executor.shutdown()`` from another thread while ``spin()`` runs races with it: a guard
+    condition destroyed under the waiting thread raises there (seen on a loaded machine).
+    So the thread spins ``spin_once`` until told to stop, and :meth:`close` shuts the
+    executor down only once the thread has ended.  ``ex`` and ``thread`` are public.
+    """
+
+    def __init__(self, executor, nodes=()):
+        import threading
+        self.ex = executor
+        for n in nodes:
+            executor.add_node(n)
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self):
+        while not self._stop.is_set():
+            self.ex.spin_once(timeout_sec=0.05)
+
+    def close(self, timeout: float = 120.0) -> None:
+        """Stop spinning (the thread ends after the callback it runs; a loaded machine is slow), shut down."""
+        self._stop.set()
+        self.thread.join(timeout)
+        self.ex.shutdown()
+
+
 class WallTicks:
     """A steady-clock timer on ``node`` that counts its calls: proof that an executor ran.
 

@@ -17,7 +17,7 @@ import threading
 
 import pytest
 
-from helpers import wait_until
+from helpers import SpinThread, wait_until
 
 rclpy = pytest.importorskip("rclpy")
 psutil = pytest.importorskip("psutil")
@@ -136,10 +136,7 @@ def test_a_killed_controller_is_respawned_and_drives_on(ros, tmp_path):
     node.create_subscription(
         Odometry, topics.robot_topic(0, topics.ODOM),
         lambda m: track.poses.append((m.pose.pose.position.x, m.pose.pose.position.y)), 100)
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    spin = threading.Thread(target=ex.spin, daemon=True)
-    spin.start()
+    spin = SpinThread(SingleThreadedExecutor(), (node,))
 
     def until(cond, what):
         wait_until(lambda: cond() or proc.poll() is not None, TIMEOUT_S,
@@ -157,7 +154,7 @@ def test_a_killed_controller_is_respawned_and_drives_on(ros, tmp_path):
         assert re.search(rf"robot_0 \(pid {first[0].pid}\) exited with code -9 .*started again", line)
         until(track.check, "the robot to stand (the watchdog) and the new controller to drive it on")
     finally:
-        ex.shutdown()
+        spin.close()                      # the spin thread done before its node is destroyed
         node.destroy_node()
         code = _stop(proc, said)
         reader.join(timeout=STOP_S)

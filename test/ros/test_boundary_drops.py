@@ -2,7 +2,6 @@
 
 Real publish / subscribe on loopback (own ROS_DOMAIN_ID, see conftest).
 """
-import threading
 
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
@@ -12,7 +11,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from std_msgs.msg import UInt8MultiArray
 
-from helpers import N, RATE, tone, wait_until
+from helpers import N, RATE, SpinThread, tone, wait_until
 from repatt_ros.core import mic_analysis as ma
 from repatt_ros.ros import kobuki_bridge as kb
 from repatt_ros.ros import mic_driver_node as mdn
@@ -40,11 +39,7 @@ def test_kobuki_bridge_drops_bad_odometry_and_bumper_codes_and_reports_them(ros)
     peer.create_subscription(UInt8MultiArray, topics.BUMPER, lambda m: got_bumper.append(list(m.data)), 10)
     peer.create_subscription(DiagnosticArray, topics.DIAGNOSTICS_TOPIC, lambda m: statuses.extend(
         s for s in m.status if s.name == "/robot_2/kobuki_bridge"), 10)
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    ex.add_node(peer)
-    thread = threading.Thread(target=ex.spin, daemon=True)
-    thread.start()
+    spin = SpinThread(SingleThreadedExecutor(), (node, peer))
     try:
         wait_until(lambda: bumper_pub.get_subscription_count() > 0 and odom_pub.get_subscription_count() > 0
                    and all(s.get_publisher_count() > 0 for s in peer.subscriptions)
@@ -62,8 +57,7 @@ def test_kobuki_bridge_drops_bad_odometry_and_bumper_codes_and_reports_them(ros)
         assert statuses[-1].hardware_id == "robot_2"
         assert dropped_of(statuses[-1]) == {"kobuki_bumper": 1, "kobuki_odom": 1}
     finally:
-        ex.shutdown()
-        thread.join(timeout=120.0)   # returns once spin ends; a loaded machine is slow
+        spin.close()
         node.destroy_node()
         peer.destroy_node()
 

@@ -1,5 +1,4 @@
 """controller_node by real publish / subscribe on loopback (own ROS_DOMAIN_ID, see conftest)."""
-import threading
 
 import numpy as np
 import pytest
@@ -11,7 +10,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import Float32, String, UInt8MultiArray  # noqa: E402
 
-from helpers import wait_until  # noqa: E402
+from helpers import SpinThread, wait_until  # noqa: E402
 from repatt_ros.core import frames  # noqa: E402
 from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.core.policy import (controller_step, make_command, make_controller_state,  # noqa: E402
@@ -46,11 +45,8 @@ class Harness:
         self.peer.create_subscription(String, topics.STATE, lambda m: self.states.append(m.data), 10)
         self.peer.create_subscription(UInt8MultiArray, topics.SPEAKER,
                                       lambda m: self.speakers.append(list(m.data)), 10)
-        self.ex = SingleThreadedExecutor()   # the multi-threaded one is several times slower here
-        self.ex.add_node(self.node)
-        self.ex.add_node(self.peer)
-        self.thread = threading.Thread(target=self.ex.spin, daemon=True)
-        self.thread.start()
+        # the multi-threaded executor is several times slower here
+        self.spin = SpinThread(SingleThreadedExecutor(), (self.node, self.peer))
         # both directions matched before any step: the peer's sensors and the node's outputs
         self.wait(lambda: all(p.get_subscription_count() > 0 for p in self.pubs.values()) and
                   all(p.get_subscription_count() > 0 for p in self.node.pubs.values()))
@@ -72,8 +68,7 @@ class Harness:
         return self.cmds[-1]
 
     def close(self):
-        self.ex.shutdown()
-        self.thread.join(timeout=120.0)   # the spin thread done before its nodes are destroyed
+        self.spin.close()                 # the spin thread done before its nodes are destroyed
         self.node.destroy_node()
         self.peer.destroy_node()
 
@@ -194,11 +189,7 @@ def test_wait_for_subscribers_subscribes_to_the_inputs_once_every_output_has_the
             listener.create_subscription(topics.TYPES[t], f"/robot_7/{t}", lambda m: None, 10)
     listen(first)
     ticks = WallTicks(node, 0.05)
-    ex = SingleThreadedExecutor()
-    for n in (node, first):
-        ex.add_node(n)
-    thread = threading.Thread(target=ex.spin, daemon=True)
-    thread.start()
+    spin = SpinThread(SingleThreadedExecutor(), (node, first))
     try:
         wait_until(lambda: all(p.get_subscription_count() >= 1 for p in node.pubs.values()),
                    what="the first listener matched")
@@ -212,7 +203,6 @@ def test_wait_for_subscribers_subscribes_to_the_inputs_once_every_output_has_the
                    what="the controller's input subscriptions, odom matched")
     finally:
         ticks.close()
-        ex.shutdown()
-        thread.join(timeout=120.0)
+        spin.close()
         for n in (node, first, second):
             n.destroy_node()

@@ -9,7 +9,6 @@ import math
 import signal
 import subprocess
 import sys
-import threading
 
 import pytest
 
@@ -19,7 +18,7 @@ from nav_msgs.msg import Odometry  # noqa: E402, I100
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
-from helpers import wait_until  # noqa: E402
+from helpers import SpinThread, wait_until  # noqa: E402
 from repatt_ros.core.params import load_params  # noqa: E402
 from repatt_ros.ros.wire import topics  # noqa: E402
 from repatt_ros.ros.world_node import CmdVelWatchdog, WorldNode  # noqa: E402
@@ -108,11 +107,7 @@ def test_a_killed_controller_stops_its_robot_and_a_new_one_drives_it_on(ros):
     assert world.watchdog.timeout_steps == TIMEOUT_STEPS       # config/world_node.yaml: 0.5 s
     observer = rclpy.create_node("restart_test_observer")
     odom = OdomLog(observer)
-    ex = SingleThreadedExecutor()
-    ex.add_node(world)
-    ex.add_node(observer)
-    thread = threading.Thread(target=ex.spin, daemon=True)
-    thread.start()
+    spin = SpinThread(SingleThreadedExecutor(), (world, observer))
     procs = [_controller()]
     try:
         wait_until(lambda: odom.rows and odom.moved_from(odom.rows[0], 0), START_S,
@@ -153,7 +148,6 @@ def test_a_killed_controller_stops_its_robot_and_a_new_one_drives_it_on(ros):
                 except subprocess.TimeoutExpired:
                     p.kill()
                     p.wait()
-        ex.shutdown()
-        thread.join(timeout=120)          # a loaded machine: the spin ends after its callback
+        spin.close()                      # the spin thread done before its nodes are destroyed
         observer.destroy_node()
         world.destroy_node()

@@ -6,7 +6,6 @@ valid messages; its decisions are those of a RobotController fed the valid messa
 (the last valid value kept; on the bad odometry the last valid pose), and its statuses on
 /diagnostics, published at whole seconds of sim time (the odometry stamps), count the drops.
 """
-import threading
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
@@ -17,7 +16,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from std_msgs.msg import Bool, Float32, Int32, UInt8MultiArray
 
-from helpers import wait_until
+from helpers import SpinThread, wait_until
 from repatt_ros.core import frames
 from repatt_ros.core.params import load_params
 from repatt_ros.core.robot_controller import RobotController
@@ -65,11 +64,7 @@ class LockstepHarness:
         self.peer.create_subscription(DiagnosticArray, diag, lambda m: self.statuses.extend(
             s for s in m.status if s.name == mine), 10)
         self.collector = DiagnosticsCollector(self.peer)
-        self.ex = SingleThreadedExecutor()
-        self.ex.add_node(self.node)
-        self.ex.add_node(self.peer)
-        self.thread = threading.Thread(target=self.ex.spin, daemon=True)
-        self.thread.start()
+        self.spin = SpinThread(SingleThreadedExecutor(), (self.node, self.peer))
         wait_until(lambda: all(p.get_subscription_count() > 0 for p in self.pubs.values()) and
                    all(p.get_subscription_count() > 0 for p in self.node.pubs.values()) and
                    self.node.diagnostics.pub.get_subscription_count() >= 2 and
@@ -83,7 +78,7 @@ class LockstepHarness:
             wait_until(lambda: all(len(o) > n for o in self.out.values()), 120.0, f"step {k}")
         except AssertionError as exc:      # say what the node had received
             raise AssertionError(f"{exc}: inputs since the last step {self.node.counter.pending}, "
-                                 f"steps {self.node.steps}, spinning {self.thread.is_alive()}") from None
+                                 f"steps {self.node.steps}, spinning {self.spin.thread.is_alive()}") from None
 
     def _publish(self, k, v):
         p = self.pubs
@@ -102,7 +97,7 @@ class LockstepHarness:
         p[topics.ODOM].publish(msg)
 
     def close(self):
-        self.ex.shutdown()
+        self.spin.close()                 # the spin thread done before its nodes are destroyed
         self.node.destroy_node()
         self.peer.destroy_node()
 

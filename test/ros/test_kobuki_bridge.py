@@ -16,7 +16,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import UInt8MultiArray  # noqa: E402
 
-from helpers import wait_until, WallTicks  # noqa: E402
+from helpers import SpinThread, wait_until, WallTicks  # noqa: E402
 from repatt_ros.core import frames  # noqa: E402
 from repatt_ros.core.params import config_dir, ParamError  # noqa: E402
 from repatt_ros.ros import kobuki_bridge as kb  # noqa: E402
@@ -116,11 +116,7 @@ class Harness:
         self.ctrl.create_subscription(UInt8MultiArray, topics.BUMPER,
                                       lambda m: self.bumper.append(list(m.data)), 10)
         self.ctrl.create_subscription(Odometry, topics.ODOM, self.odom.append, 10)
-        self.ex = SingleThreadedExecutor()
-        for n in (self.node, self.kobuki, self.ctrl):
-            self.ex.add_node(n)
-        self.thread = threading.Thread(target=self.ex.spin, daemon=True)
-        self.thread.start()
+        self.spin = SpinThread(SingleThreadedExecutor(), (self.node, self.kobuki, self.ctrl))
         pubs = (self.cmd_pub, self.bumper_pub, self.odom_pub)
         self.wait(lambda: all(p.get_subscription_count() > 0 for p in pubs))
         self.wait(lambda: all(n.count_subscribers(t) > 0 for n, t in (
@@ -132,7 +128,7 @@ class Harness:
         return wait_until(cond, timeout)
 
     def close(self):
-        self.ex.shutdown()
+        self.spin.close()                 # the spin thread done before its nodes are destroyed
         for n in (self.node, self.kobuki, self.ctrl):
             n.destroy_node()
 

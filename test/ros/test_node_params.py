@@ -4,7 +4,6 @@ Descriptors and checks, by real parameter-service calls from another node on loo
 them.
 """
 import math
-import threading
 
 import pytest
 
@@ -14,7 +13,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 
-from helpers import CheckSpy, service_answer, wait_until  # noqa: E402
+from helpers import CheckSpy, service_answer, SpinThread, wait_until  # noqa: E402
 from repatt_ros.core.params import config_dir, load_params, ParamError, SCHEMA  # noqa: E402
 from repatt_ros.core.run_params import FLAG_KEYS, write_params_file  # noqa: E402
 from repatt_ros.ros import node_params as np_  # noqa: E402
@@ -34,11 +33,7 @@ class Remote:
         self.node = node
         self.cli_node = rclpy.create_node("param_cli")
         self.client = AsyncParameterClient(self.cli_node, remote_name)
-        self.ex = SingleThreadedExecutor()
-        self.ex.add_node(node)
-        self.ex.add_node(self.cli_node)
-        self.thread = threading.Thread(target=self.ex.spin, daemon=True)
-        self.thread.start()
+        self.spin = SpinThread(SingleThreadedExecutor(), (node, self.cli_node))
         assert self.client.wait_for_services(timeout_sec=120.0), "parameter services not found"
         # one answer from each service the tests call, asked again until it comes (a service
         # just discovered can lose a call: helpers.service_answer); after it the endpoints
@@ -67,8 +62,7 @@ class Remote:
         return self.call(self.client.set_parameters_atomically(params)).result
 
     def close(self):
-        self.ex.shutdown()
-        self.thread.join(timeout=120.0)   # returns once spin ends; a loaded machine is slow
+        self.spin.close()                 # the spin thread done before its nodes are destroyed
         self.cli_node.destroy_node()
         self.node.destroy_node()
 

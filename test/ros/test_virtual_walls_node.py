@@ -1,10 +1,9 @@
 """controller_node with virtual walls, by real publish / subscribe on loopback."""
 import math
-import threading
 
 import pytest
 
-from helpers import wait_until  # noqa: E402
+from helpers import SpinThread, wait_until  # noqa: E402
 from repatt_ros.core.virtual_walls import VirtualWalls
 
 PI = math.pi
@@ -50,11 +49,7 @@ def test_node_bumps_on_the_virtual_wall(ros):
     odom = peer.create_publisher(Odometry, topics.ODOM, 10)
     states = []
     peer.create_subscription(String, topics.STATE, lambda m: states.append(m.data), 10)
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    ex.add_node(peer)
-    thread = threading.Thread(target=ex.spin, daemon=True)
-    thread.start()
+    spin = SpinThread(SingleThreadedExecutor(), (node, peer))
     try:
         assert node.robot.virtual_walls == VirtualWalls(1.0, 0.0, 5.0, 3.0, R)
         # both directions: a state published before the peer's subscription matched is lost
@@ -69,6 +64,6 @@ def test_node_bumps_on_the_virtual_wall(ros):
             wait(lambda: len(states) > n)
         assert states == ["searching", "searching", "avoiding"] and node.robot.wall_bumps == 1
     finally:
-        ex.shutdown()
+        spin.close()                      # the spin thread done before its nodes are destroyed
         node.destroy_node()
         peer.destroy_node()

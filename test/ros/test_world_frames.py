@@ -2,7 +2,6 @@
 
 Real publish / subscribe on loopback (own ROS_DOMAIN_ID, see conftest).
 """
-import threading
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
@@ -14,7 +13,7 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import String, UInt8MultiArray
 from visualization_msgs.msg import MarkerArray
 
-from helpers import wait_until
+from helpers import SpinThread, wait_until
 from repatt_ros.core import frames
 from repatt_ros.ros.diagnostics import OK, values_of, WARN
 from repatt_ros.ros.wire import topics
@@ -57,17 +56,15 @@ class Peer:
             p[topics.REQUESTS].publish(UInt8MultiArray(data=[0, 0, 0]))
 
 
-class Spinner:
+class Spinner(SpinThread):
+    """Nodes spun by one executor in a thread (:class:`helpers.SpinThread`), destroyed by :meth:`close`."""
+
     def __init__(self, *nodes):
-        self.nodes, self.ex = list(nodes), SingleThreadedExecutor()
-        for n in nodes:
-            self.ex.add_node(n)
-        self.thread = threading.Thread(target=self.ex.spin, daemon=True)
-        self.thread.start()
+        self.nodes = list(nodes)
+        super().__init__(SingleThreadedExecutor(), nodes)
 
     def close(self):
-        self.ex.shutdown()
-        self.thread.join(timeout=120.0)   # returns once spin ends; a loaded machine is slow
+        super().close()
         for n in self.nodes:
             n.destroy_node()
 

@@ -1,7 +1,6 @@
 """world_node by real publish / subscribe on loopback (own ROS_DOMAIN_ID, see conftest)."""
 import math
 import re
-import threading
 import time
 
 import numpy as np
@@ -15,7 +14,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import String, UInt8MultiArray  # noqa: E402
 
-from helpers import wait_until  # noqa: E402
+from helpers import SpinThread, wait_until  # noqa: E402
 from repatt_ros.core import frames  # noqa: E402
 from repatt_ros.core.params import ParamError  # noqa: E402
 from repatt_ros.ros.controller_node import ControllerNode  # noqa: E402
@@ -31,8 +30,8 @@ def wait(cond, timeout=120.0, what=None):
     return wait_until(cond, timeout, what)
 
 
-class Spinner:
-    """Nodes spun by one executor in a thread.
+class Spinner(SpinThread):
+    """Nodes spun by one executor in a thread (:class:`helpers.SpinThread`), destroyed by :meth:`close`.
 
     No callback blocks, so one thread serves all: rclpy's MultiThreadedExecutor is several
     times slower here.
@@ -40,19 +39,14 @@ class Spinner:
 
     def __init__(self, *nodes):
         self.nodes = list(nodes)
-        self.ex = SingleThreadedExecutor()
-        for n in nodes:
-            self.ex.add_node(n)
-        self.thread = threading.Thread(target=self.ex.spin, daemon=True)
-        self.thread.start()
+        super().__init__(SingleThreadedExecutor(), nodes)
 
     def add(self, node):
         self.nodes.append(node)
         self.ex.add_node(node)
 
     def close(self):
-        self.ex.shutdown()
-        self.thread.join(timeout=120.0)   # returns once spin ends; a loaded machine is slow
+        super().close()
         for n in self.nodes:
             n.destroy_node()
 

@@ -6,12 +6,11 @@ controller at all, and the one that must come is connected before the world's cl
 import os
 import subprocess
 import sys
-import threading
 
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-from helpers import wait_until
+from helpers import SpinThread, wait_until
 from repatt_ros.ros.controller_node import ControllerNode
 from repatt_ros.ros.node_params import TABLES
 from repatt_ros.ros.wire import topics
@@ -58,23 +57,18 @@ def test_the_connect_timeout_names_the_robot_that_never_came_not_the_one_that_di
     ctrl = ControllerNode(namespace=topics.robot_namespace(0), parameter_overrides=[
         Parameter("robot_id", value=0), Parameter("lockstep", value=True)])
     per_robot = sorted(OUTPUTS + INPUTS)
-    ex = SingleThreadedExecutor()
-    thread = None
+    spin = None
     try:
         wait_until(lambda: {i: sorted(ts) for i, ts in world.unconnected().items()} == {1: per_robot},
                    what="robot_0's controller connected on every topic")
-        ex.add_node(ctrl)
-        ex.add_node(world)
-        thread = threading.Thread(target=ex.spin, daemon=True)
-        thread.start()
+        spin = SpinThread(SingleThreadedExecutor(), (ctrl, world))
         wait_until(lambda: world.failed, what="the connect timeout")
         assert world.failed == ("no new controller connected for 3 s (connect_timeout); "
                                 "1 of 2 robots never came: robot_1")
         assert not world.started and world.world.steps == 0 and ctrl.steps == 0
     finally:
-        ex.shutdown()
-        if thread is not None:
-            thread.join(timeout=120.0)   # returns once spin ends; a loaded machine is slow
+        if spin is not None:
+            spin.close()
         ctrl.destroy_node()
         world.destroy_node()
 
