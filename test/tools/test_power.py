@@ -45,18 +45,23 @@ def test_check_power_reads_the_paper_s_effect_for_a_value():
 
 
 def test_the_precision_run_covers_every_check_not_shown():
-    """The definition's repetitions and cells must still cover the committed tables' not-shown checks."""
+    """Every not-shown check is planned at its observed effect: re-run at n, or said to be out of reach."""
     from repatt_ros.tools.experiments.reproduction.report import (evaluate_claims, HOLM_FAMILY, load_claims,
                                                                   load_tables)
-    from repatt_ros.tools.experiments.reproduction.precision import attach_precision
+    from repatt_ros.tools.experiments.reproduction.precision import attach_precision, MIN_N
     tables, _, extras = load_tables(ROOT / "reports")
     results = evaluate_claims(load_claims(), tables)
     assert extras["precision"] is not None, "run `repatt-experiments run precision` and commit it"
-    attach_precision(results, extras["precision"][1], HOLM_FAMILY)
+    attach_precision(results, extras["precision"][1], HOLM_FAMILY, tables)
     exp = load_experiment("precision")
     shown = [c for r in results for _, cs in r["parts"] for c in cs if c.outcome == "not shown"]
     assert shown
     for c in shown:
-        assert c.power is not None and c.power["n80"] is not None
-        assert c.power["n80"] <= exp.repetitions, f"{c.label}: n80 {c.power['n80']} > {exp.repetitions}"
+        assert c.plan is not None
+        if c.plan["n"] is None:                    # out of reach: said so, never re-run with fewer
+            assert c.precision is None and c.precision_why.startswith("out of reach"), c.label
+            continue
+        assert c.plan["n"] >= MIN_N
+        assert c.plan["n"] <= exp.repetitions, f"{c.label}: n {c.plan['n']} > {exp.repetitions}"
         assert c.precision is not None, f"{c.label}: its cells are not in the precision run"
+        assert c.precision.outcome_holm is not None        # Holm over the re-run checks

@@ -165,9 +165,12 @@ def test_censored_runs_are_kept_as_survival_data():
     """Dropping the censored (slowest) runs made a slow side look fast; the log-rank test keeps them."""
     quick = [100.0, 101.0, 99.0, 100.5, 100.2, 99.8]
     mixed = [90.0, 91.0, 89.0, None, None, None]             # half censored at the 5000-s cap
-    check = evaluate(_spec("faster"), _tables(mixed, quick))
+    check = evaluate(_spec("faster", censored_max=0.5), _tables(mixed, quick))
     assert check.outcome == "not shown"                      # Welch on the reached runs said "holds"
     assert "censored 3/0" in check.test
+    # beyond 20 % censored (the rules' limit) no decision is taken on restricted means at all
+    heavy = evaluate(_spec("faster"), _tables(mixed, quick))
+    assert heavy.outcome == "not decidable (censored)" and "censored 3/6 (50 %) and 0/6 (0 %)" in heavy.test
     # the ratio is of restricted means to the cap: (90 + 91 + 89 + 3 * 5000) / 6 over 100.083
     assert check.effect[0] == pytest.approx(((90 + 91 + 89 + 15000) / 6) / np.mean(quick), rel=1e-9)
     reached = evaluate(_spec("faster"), _tables([90.0, 91.0, 89.0], quick))
@@ -185,8 +188,10 @@ def test_value_and_bound_check_outcomes():
     # the band: 0.5 +- 1 % is narrower than the CI (about 0.49 to 0.51): neither inside nor outside
     narrow = evaluate(_spec("ratio_value", paper=0.5, tolerance=0.01), tables)
     assert narrow.outcome == "not shown" and "TOST against [0.495, 0.505]" in narrow.test
-    # a bound the estimate keeps but the CI crosses is not shown (it held on the estimate before)
-    assert evaluate(_spec("ratio_bound", paper=0.5025), tables).outcome == "not shown"
+    # a bound the estimate keeps but the CI crosses is not shown (it held on the estimate before);
+    # with no tolerance: the rules give a bound its value's band, whose top 0.5025 * 1.1 the CI is below
+    assert evaluate(_spec("ratio_bound", paper=0.5025, tolerance=0.0), tables).outcome == "not shown"
+    assert evaluate(_spec("ratio_bound", paper=0.5025), tables).outcome == "holds"
 
 
 def test_a_wide_ci_is_never_agreement():
@@ -242,7 +247,7 @@ def test_missing_tables_are_not_yet_run_and_robustness_is_used(tmp_path):
     text = out.read_text()
     assert "not yet run (exp2_noise_queue)" in text
     assert "| layout=seed_a |" in text and "| layout=seed_b |" in text
-    assert "uniform: Rep-Att < Random Walk: not shown" in text        # seed_b: equal times
+    assert "uniform: Rep-Att < Random Walk: no difference (equivalent within ±10 %)" in text   # seed_b: equal
     assert [c for c, _ in conditions(layout)] == ["layout=seed_a", "layout=seed_b"]
 
 

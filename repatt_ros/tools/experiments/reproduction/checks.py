@@ -11,15 +11,21 @@ Kinds of spec (``kind``) and the test that decides each (:data:`ALPHA` two-sided
 :data:`ALPHA_ONE` one-sided, so that every outcome can be read off the printed 95 % CI):
 
 =============== =================================================================
-faster          ``a`` faster than ``b``: Welch's t-test, two-sided p < 0.05
-ratio_value     ratio a / b equal to the paper's number within ``tolerance`` (relative,
-                default :data:`TOLERANCE`): holds when TOST (two one-sided t-tests on
-                log a / b, each at 0.025) puts the ratio inside the band, differs when
-                a one-sided test puts it outside
-ratio_bound     ratio a / b at most the paper's bound: holds when the one-sided test
-                puts it below, opposite when the one-sided test puts it above
+faster          ``a`` faster than ``b``: Welch's t-test, two-sided p < 0.05; when not
+                significant, TOST inside 1 +- ``equivalence`` (:data:`EQUIVALENCE`)
+                gives ``no difference``
+ratio_value     the paper's number within its band (``tolerance``, relative, on the
+                quantity the paper quotes: ``band_on`` / ``show`` ``percent`` (100 (r -
+                1)), ``reduction`` (100 (1 - r)) or ``ratio``; :func:`band_edges`):
+                holds when TOST (two one-sided t-tests on log a / b, each at 0.025)
+                puts the ratio inside the band, differs when a one-sided test puts it
+                outside
+ratio_bound     ratio a / b at most the paper's bound, with the same tolerance as the
+                value of that number (the bound is the top of its band): holds when the
+                one-sided test puts it below that edge, opposite when above
 grows           ratio a / b in ``second`` above the one in ``first`` (ratio of ratios,
-                delta method, z-test, two-sided p < 0.05)
+                delta method, z-test, two-sided p < 0.05; equivalence as ``faster``)
+no_growth       that ratio of ratios at most 1 within ``tolerance`` (a bound on a growth)
 within          band fraction within 1 m: ``a`` above ``b`` (Welch, bands experiments)
 untested        no data can test it (``reason``)
 =============== =================================================================
@@ -27,14 +33,19 @@ untested        no data can test it (``reason``)
 Censored runs (no T90 by the cap) are never dropped: where a side has one, ``faster`` is
 decided by the log-rank test and the ratios are of restricted mean times up to the cap
 (:mod:`repatt_ros.tools.experiments.stats.survival`; normal quantiles), else of mean T90 (delta
-method on the log, Welch-Satterthwaite df).
+method on the log, Welch-Satterthwaite df).  Where a side is censored beyond
+``censored_max`` (:data:`CENSORED_MAX`) of its runs, no decision is taken on restricted
+means: the outcome is :data:`NOT_DECIDABLE`, printed with the censored shares, the
+log-rank p and the ratio over the finished runs.
 
 Outcomes of a check (:data:`OUTCOMES`): ``holds``, ``differs`` (another size: outside a
-value's band), ``not shown`` (no test decided), ``opposite`` (decided the other way: the
-other direction, a bound exceeded, a value on the other side of 1), ``untested``.  Each
-:class:`Check` keeps the p of the test that decided it (for ``not shown``: the nearest)
-and its threshold ``alpha``, so that :func:`holm_outcomes` can correct a family of them.
-Labels of parts and claims: :func:`part_verdict`, :func:`claim_verdict` (:data:`LABELS`).
+value's band), ``no difference`` (a claimed difference the data bound inside the
+equivalence band), ``not shown`` (no test decided), :data:`NOT_DECIDABLE`, ``opposite``
+(decided the other way: the other direction, a bound exceeded, a value on the other side
+of 1), ``untested``.  Each :class:`Check` keeps the p of the test that decided it (for
+``not shown``: the nearest) and its threshold ``alpha``, so that :func:`holm_outcomes` can
+correct a family of them.  Labels of parts and claims: :func:`part_verdict`,
+:func:`claim_verdict` (:data:`LABELS`).
 """
 from __future__ import annotations
 
@@ -49,14 +60,20 @@ from repatt_ros.tools.experiments.stats.multiple import holm
 from repatt_ros.tools.experiments.stats.summary import (
     _log_mean_var, ratio_ci, ratio_of_ratios, reached_t90, same, summarise, welch_test)
 
-OUTCOMES = ("holds", "differs", "not shown", "opposite", "untested")
+NOT_DECIDABLE = "not decidable (censored)"
+OUTCOMES = ("holds", "differs", "no difference", "not shown", NOT_DECIDABLE, "opposite", "untested")
 #: outcomes that contradict the paper (any of them shows in a part's label)
-CONTRA = ("differs", "opposite")
+CONTRA = ("differs", "opposite", "no difference")
 LABELS = ("reproduced", "reproduced in part", "not shown", "contradicted in part", "contradicted",
           "untested")
 ALPHA = 0.05            # two-sided tests
 ALPHA_ONE = ALPHA / 2   # one-sided tests: the side of the two-sided 95 % CI
-TOLERANCE = 0.10        # a value check's default band: the paper's number +- 10 % (relative)
+TOLERANCE = 0.10        # a value check's default band: the quoted number +- 10 % (relative)
+EQUIVALENCE = 0.10      # a directional check's equivalence band: the ratio within 1 +- 10 %
+CENSORED_MAX = 0.20     # above this share of censored runs on a side, no decision on restricted means
+#: the kinds whose outcome depends on the band, and the spec key that holds it
+BAND_KEY = {"ratio_value": "tolerance", "ratio_bound": "tolerance", "no_growth": "tolerance",
+            "faster": "equivalence", "grows": "equivalence"}
 
 
 @dataclass
@@ -67,7 +84,9 @@ class Check:
     the paper's ratio where it quotes one; ``censored``: censored runs on (a, b); ``p``:
     the p of the test that decided the outcome (for ``not shown``: of the nearest one),
     ``alpha`` its threshold; ``p_holm`` (compared with :data:`ALPHA`) / ``outcome_holm``:
-    after :func:`holm_outcomes`.
+    after :func:`holm_outcomes`; ``band``: the band the outcome was judged on, in the
+    paper's terms ("" for none); ``p_difference``: a directional check's two-sided p of
+    the difference (``p`` itself unless TOST decided "no difference").
     """
 
     label: str
@@ -84,6 +103,21 @@ class Check:
     p_holm: float | None = None
     outcome_holm: str | None = None
     se_log: float | None = None     # standard error of log(effect), for the power of the check
+    band: str = ""
+    p_difference: float | None = None   # a directional check's two-sided p of the difference
+
+    @property
+    def shown(self) -> str:
+        """Return the outcome as the tables print it ("no difference (equivalent within +-10 %)")."""
+        return outcome_text(self.outcome, self.spec)
+
+
+def outcome_text(outcome: str, spec: dict | None = None) -> str:
+    """Return ``outcome`` with its band where the words need it (``no difference``)."""
+    if outcome == "no difference":
+        e = float((spec or {}).get("equivalence", EQUIVALENCE))
+        return f"no difference (equivalent within ±{100 * e:g} %)"
+    return outcome
 
 
 def _label(items, full: str, contra_full: set, contra_any: set, holding: set) -> str:
@@ -103,10 +137,10 @@ def _label(items, full: str, contra_full: set, contra_any: set, holding: set) ->
 def part_verdict(outcomes) -> str:
     """Label of a part from its checks' outcomes (one of :data:`LABELS`).
 
-    untested: no check tested; contradicted: every tested check differs or is opposite;
-    contradicted in part: some do; reproduced: every check holds (none untested);
-    reproduced in part: some hold (the others not shown or untested); not shown: none
-    decided.
+    untested: no check tested; contradicted: every tested check differs, is opposite or
+    shows no difference where one is claimed; contradicted in part: some do; reproduced:
+    every check holds (none untested); reproduced in part: some hold (the others not
+    shown, not decidable or untested); not shown: none decided.
     """
     return _label(list(outcomes), "holds", set(CONTRA), set(CONTRA), {"holds"})
 
@@ -129,15 +163,16 @@ def untested_parts(parts, part_verdicts) -> list[str]:
 
 
 def holm_outcomes(checks) -> None:
-    """Holm-correct the p of every tested check in ``checks`` as one family; set ``p_holm``, ``outcome_holm``.
+    """Holm-correct the p of the decidable checks in ``checks``, one family; set ``p_holm``, ``outcome_holm``.
 
     A one-sided p (threshold :data:`ALPHA_ONE`) enters the family doubled, so that every
     adjusted p, ``p_holm``, compares with :data:`ALPHA`.  A decided outcome whose adjusted
-    p is not below :data:`ALPHA` becomes ``not shown``.
+    p is not below :data:`ALPHA` becomes ``not shown``.  Untested and not decidable checks
+    (no p) stay out of the family.
     """
     checks = list(checks)
-    scaled = [None if c.outcome == "untested" or c.p is None else min(1.0, c.p * ALPHA / c.alpha)
-              for c in checks]
+    scaled = [None if c.outcome in ("untested", NOT_DECIDABLE) or c.p is None
+              else min(1.0, c.p * ALPHA / c.alpha) for c in checks]
     for c, q in zip(checks, holm(scaled)):
         if q is None:
             c.p_holm, c.outcome_holm = None, c.outcome
@@ -172,17 +207,25 @@ def select(rows, where=None, sel=None) -> list:
     return [r for r in rows or [] if ok(r)]
 
 
+def _sides(tables, part: dict):
+    """Return (rows of a, rows of b) of ``part`` ({table, where, a, b}) in ``tables``, or why not."""
+    rows = tables.get(part["table"])
+    if rows is None:
+        return f"not yet run ({part['table']})"
+    where = part.get("where")
+    return select(rows, where, part["a"]), select(rows, where, part["b"])
+
+
 def _pair(tables, part: dict) -> "Pair | str":
     """Compare the two sides ``a``, ``b`` of ``part`` ({table, where, a, b}) in ``tables``.
 
     Returns a :class:`Pair`, or the reason it is untested: the table is not run, or a side
     has too few runs (:func:`compare_pair`).
     """
-    rows = tables.get(part["table"])
-    if rows is None:
-        return f"not yet run ({part['table']})"
-    where = part.get("where")
-    pair = compare_pair(select(rows, where, part["a"]), select(rows, where, part["b"]))
+    sides = _sides(tables, part)
+    if isinstance(sides, str):
+        return sides
+    pair = compare_pair(*sides)
     return pair if pair is not None else "fewer than 2 runs reached 90 % (or no variance)"
 
 
@@ -221,7 +264,8 @@ class Pair:
 
     ``ratio``: a / b with ``lo``, ``hi`` (95 % CI), ``se_log``, ``df``; ``faster``: (p
     two-sided, p that a is sooner, p that a is later, its text); ``basis``: the words for
-    what the ratio is of; ``logs``: (log mean, var of that log) per side for a growth.
+    what the ratio is of; ``logs``: (log mean, var of that log) per side for a growth;
+    ``censored``: censored runs per side; ``n``: runs per side.
     """
 
     ratio: dict
@@ -229,6 +273,7 @@ class Pair:
     basis: str
     logs: tuple
     censored: tuple
+    n: tuple = (0, 0)
 
 
 def compare_pair(rows_a, rows_b) -> Pair | None:
@@ -239,6 +284,7 @@ def compare_pair(rows_a, rows_b) -> Pair | None:
     largest censoring time (the cap) of either side, every run counted.
     """
     cens = (summarise(rows_a)["n_censored"], summarise(rows_b)["n_censored"])
+    n = (len(rows_a), len(rows_b))
     if any(cens):
         both = survival.compare_rows(rows_a, rows_b)
         if both is None or min(both["n"]) < 2 or cens[0] == len(rows_a) or cens[1] == len(rows_b):
@@ -250,24 +296,64 @@ def compare_pair(rows_a, rows_b) -> Pair | None:
                 f"{cens[0]}/{cens[1]} (kept: restricted mean to the cap, {cap:g} s)")
         logs = tuple((math.log(m["rmst"]), m["var"] / m["rmst"] ** 2) for m in (ma, mb))
         return Pair(survival.rmst_ratio(ma, mb), (lr["p"], lr["p_sooner"], lr["p_later"], text),
-                    "restricted mean time", logs, cens)
+                    "restricted mean time", logs, cens, n)
     a, b = reached_t90(rows_a), reached_t90(rows_b)
     w = welch_test(a, b)
     if w is None:
         return None
     return Pair(ratio_ci(a, b), (w["p"], w["p_less"], 1.0 - w["p_less"], _welch_text(w)),
-                "mean T90", (_log_mean_var(a), _log_mean_var(b)), cens)
+                "mean T90", (_log_mean_var(a), _log_mean_var(b)), cens, n)
 
 
 def one_sided(r: dict, bound: float) -> tuple[float, float]:
     """(p that the ratio is below ``bound``, p that it is above): t-tests on log r (df ``r['df']``)."""
     t = (math.log(r["ratio"]) - math.log(bound)) / r["se_log"]
-    dist = _st.norm if math.isinf(r["df"]) else _st.t(r["df"])
+    df = r.get("df", math.inf)
+    dist = _st.norm if math.isinf(df) else _st.t(df)
     return float(dist.cdf(t)), float(dist.sf(t))
 
 
-def value_outcome(r: dict, paper: float, tol: float) -> tuple[str, float, str]:
-    """(outcome, p, test text) of a value check: TOST inside paper * (1 +- tol), else outside.
+# --------------------------------------------------------------------------- bands
+def band_edges(spec: dict, tol: float | None = None) -> tuple[float, float]:
+    """(lower, upper) edge on the ratio a / b of the band around the paper's number.
+
+    The band is ``tol`` (default the spec's ``tolerance``, else :data:`TOLERANCE`) relative
+    to the quantity the paper quotes (``band_on``, default ``show``): ``percent`` 100 (r -
+    1) (C3's 17.77 % more time: 15.99 to 19.55 %), ``reduction`` 100 (1 - r) (C5's 10.38 %
+    less time: 9.34 to 11.42 %), ``ratio`` r itself (C4's about 5x: 4.5 to 5.5).
+    """
+    tol = float(spec.get("tolerance", TOLERANCE) if tol is None else tol)
+    paper = float(spec["paper"])
+    on = spec.get("band_on", spec.get("show", "ratio"))
+    if on == "percent":
+        q = paper - 1.0
+        edges = (1.0 + q * (1.0 - tol), 1.0 + q * (1.0 + tol))
+    elif on == "reduction":
+        q = 1.0 - paper
+        edges = (1.0 - q * (1.0 + tol), 1.0 - q * (1.0 - tol))
+    else:
+        edges = (paper * (1.0 - tol), paper * (1.0 + tol))
+    return min(edges), max(edges)
+
+
+def band_text(spec: dict, tol: float | None = None, bound: bool = False) -> str:
+    """Return the band of a value (or, ``bound``, the edge of a bound) in the paper's terms."""
+    tol = float(spec.get("tolerance", TOLERANCE) if tol is None else tol)
+    lo, hi = band_edges(spec, tol)
+    on = spec.get("band_on", spec.get("show", "ratio"))
+    pm = f"±{100 * tol:g} %"
+    if bound:
+        edge = {"percent": f"{100 * (hi - 1):+.2f} %", "reduction": f"{100 * (1 - hi):.2f} % less time"}
+        return f"at most {edge.get(on, f'{hi:.4g}x')} (the bound {pm})"
+    if on == "percent":
+        return f"{100 * (lo - 1):+.2f} to {100 * (hi - 1):+.2f} % ({pm})"
+    if on == "reduction":
+        return f"{100 * (1 - hi):.2f} to {100 * (1 - lo):.2f} % less time ({pm})"
+    return f"{lo:.4g} to {hi:.4g}x ({pm})"
+
+
+def value_outcome_edges(r: dict, lo_edge: float, hi_edge: float, paper: float) -> tuple[str, float, str]:
+    """(outcome, p, test text) of a value check against the band [lo_edge, hi_edge] on the ratio.
 
     holds: both one-sided tests (ratio above the lower edge, below the upper) at
     :data:`ALPHA_ONE` (the 95 % CI inside the band); differs: a one-sided test puts it
@@ -275,11 +361,10 @@ def value_outcome(r: dict, paper: float, tol: float) -> tuple[str, float, str]:
     is moreover on the other side of 1 from ``paper``; not shown otherwise (a wide CI never
     counts as agreement).
     """
-    lo_edge, hi_edge = paper * (1.0 - tol), paper * (1.0 + tol)
     below_lo, above_lo = one_sided(r, lo_edge)
     below_hi, above_hi = one_sided(r, hi_edge)
     p_tost, p_out = max(above_lo, below_hi), min(below_lo, above_hi)
-    band = f"[{lo_edge:.3g}, {hi_edge:.3g}]"
+    band = f"[{lo_edge:.4g}, {hi_edge:.4g}]"
     if p_tost < ALPHA_ONE:
         return "holds", p_tost, f"TOST against {band}: p = {fmt_p(p_tost)}"
     if p_out < ALPHA_ONE:
@@ -287,6 +372,11 @@ def value_outcome(r: dict, paper: float, tol: float) -> tuple[str, float, str]:
         return ("opposite" if other else "differs"), p_out, f"outside {band}: one-sided p = {fmt_p(p_out)}"
     return "not shown", min(p_tost, p_out), (f"TOST against {band}: p = {fmt_p(p_tost)}; "
                                              f"outside: one-sided p = {fmt_p(p_out)}")
+
+
+def value_outcome(r: dict, paper: float, tol: float) -> tuple[str, float, str]:
+    """(outcome, p, test text) of a value check with its band on the ratio: paper * (1 +- tol)."""
+    return value_outcome_edges(r, paper * (1.0 - tol), paper * (1.0 + tol), paper)
 
 
 def bound_outcome(r: dict, bound: float) -> tuple[str, float, str]:
@@ -299,6 +389,59 @@ def bound_outcome(r: dict, bound: float) -> tuple[str, float, str]:
     return "not shown", min(below, above), f"one-sided p (below {bound:.4g}) = {fmt_p(below)}"
 
 
+def equivalence_outcome(r: dict, e: float) -> tuple[bool, float, str]:
+    """(equivalent, TOST p, text): TOST of the ratio inside [1 - e, 1 + e] (each one-sided at ALPHA_ONE)."""
+    _, above_lo = one_sided(r, 1.0 - e)
+    below_hi, _ = one_sided(r, 1.0 + e)
+    p = max(above_lo, below_hi)
+    return p < ALPHA_ONE, p, f"TOST within ±{100 * e:g} % ([{1 - e:.3g}, {1 + e:.3g}]): p = {fmt_p(p)}"
+
+
+# --------------------------------------------------------------------------- censoring
+def _share(k: int, n: int) -> str:
+    return f"{k}/{n} ({100.0 * k / n:.0f} %)" if n else "0/0"
+
+
+def _censored_over(spec, sides) -> bool:
+    limit = float(spec.get("censored_max", CENSORED_MAX))
+    return any(summarise(rows)["n_censored"] > limit * len(rows) for pair in sides for rows in pair if rows)
+
+
+def _finished_text(rows_a, rows_b) -> str:
+    """Return the ratio of mean T90 over the runs that finished (reached 90 %), or why there is none."""
+    r = ratio_ci(reached_t90(rows_a), reached_t90(rows_b))
+    if r is None:
+        return "n/a (fewer than 2 finished runs on a side)"
+    return f"{fmt(r['ratio'])} ({fmt(r['lo'])} to {fmt(r['hi'])})"
+
+
+def _undecidable(spec, label, paper, sides) -> Check:
+    """Return the check "not decidable (censored)" of ``sides`` ([(rows a, rows b)]: a pair, a growth's two).
+
+    Printed: the censored shares of every side, the log-rank p and the ratio over the
+    finished runs of each pair, and the restricted-mean ratio (not used to decide).
+    """
+    limit = float(spec.get("censored_max", CENSORED_MAX))
+    project, tests, cens, effect = [], [], [0, 0], None
+    for rows_a, rows_b in sides:
+        ca, cb = summarise(rows_a)["n_censored"], summarise(rows_b)["n_censored"]
+        cens = [cens[0] + ca, cens[1] + cb]
+        project.append(f"finished runs: {_finished_text(rows_a, rows_b)}")
+        both = survival.compare_rows(rows_a, rows_b) if rows_a and rows_b else None
+        lr = both and both["logrank"]
+        text = f"censored {_share(ca, len(rows_a))} and {_share(cb, len(rows_b))}"
+        text += f"; log-rank p = {fmt_p(lr['p']) if lr else 'n/a'}"
+        if both and min(both["a"]["rmst"], both["b"]["rmst"]) > 0:
+            rm = survival.rmst_ratio(both["a"], both["b"])
+            text += f"; restricted means {fmt(rm['ratio'])} ({fmt(rm['lo'])} to {fmt(rm['hi'])}), not used"
+            if len(sides) == 1:
+                effect = (rm["ratio"], rm["lo"], rm["hi"])
+        tests.append(text)
+    test = "; ".join(tests) + f" (over {100 * limit:g} % censored: no decision)"
+    return Check(label, paper, "; ".join(project), test, NOT_DECIDABLE, spec, effect,
+                 float(spec["paper"]) if "paper" in spec else None, tuple(cens), None, ALPHA)
+
+
 # --------------------------------------------------------------------------- evaluation
 def evaluate(spec: dict, tables: dict) -> Check:
     """Evaluate one check ``spec`` against ``tables`` ({name: rows or None})."""
@@ -308,31 +451,51 @@ def evaluate(spec: dict, tables: dict) -> Check:
         return _untested(spec, label, paper, spec.get("reason", "no data"))
     if kind == "within":
         return _within(spec, tables, label, paper)
-    if kind == "grows":
+    if kind in ("grows", "no_growth"):
         return _grows(spec, tables, label, paper)
-    pair = _pair(tables, spec)
-    if isinstance(pair, str):
-        return _untested(spec, label, paper, pair)
+    sides = _sides(tables, spec)
+    if isinstance(sides, str):
+        return _untested(spec, label, paper, sides)
+    if min(len(sides[0]), len(sides[1])) < 2:
+        return _untested(spec, label, paper, "fewer than 2 runs on a side")
+    if _censored_over(spec, [sides]):
+        return _undecidable(spec, label, paper, [sides])
+    pair = compare_pair(*sides)
+    if pair is None:
+        return _untested(spec, label, paper, "fewer than 2 runs reached 90 % (or no variance)")
     r = pair.ratio
     effect = (r["ratio"], r["lo"], r["hi"])
     if kind == "faster":
         p, p_sooner, p_later, test = pair.faster
-        outcome = ("holds" if p_sooner < p_later else "opposite") if p < ALPHA else "not shown"
         project = f"{fmt(r['ratio'])} ({fmt(r['lo'])} to {fmt(r['hi'])})"
+        e = float(spec.get("equivalence", EQUIVALENCE))
+        p_diff = p
+        if p < ALPHA:
+            outcome, alpha = ("holds" if p_sooner < p_later else "opposite"), ALPHA
+        else:
+            same_, p_eq, eq_text = equivalence_outcome(r, e)
+            test += f"; {eq_text}"
+            outcome, alpha = ("no difference", ALPHA_ONE) if same_ else ("not shown", ALPHA)
+            p = p_eq if same_ else p
         return Check(label, paper or "a < b, p < 0.05", project, test, outcome, spec, effect, None,
-                     pair.censored, p, ALPHA, se_log=r["se_log"])
+                     pair.censored, p, alpha, se_log=r["se_log"],
+                     band="" if p_diff < ALPHA else f"equivalence: ratio 1 ±{100 * e:g} %",
+                     p_difference=p_diff)
     show = spec.get("show", "ratio")
     paper_ratio = float(spec["paper"])
+    lo_edge, hi_edge = band_edges(spec)
     if kind == "ratio_value":
-        outcome, p, test = value_outcome(r, paper_ratio, float(spec.get("tolerance", TOLERANCE)))
+        outcome, p, test = value_outcome_edges(r, lo_edge, hi_edge, paper_ratio)
+        band = band_text(spec)
     elif kind == "ratio_bound":
-        outcome, p, test = bound_outcome(r, paper_ratio)
+        outcome, p, test = bound_outcome(r, hi_edge)
+        band = band_text(spec, bound=True)
     else:
         raise ValueError(f"unknown check kind {kind!r}")
     if pair.basis != "mean T90":
         test += f"; {pair.faster[3]}"
     return Check(label, paper, _show(r, show), test, outcome, spec, effect, paper_ratio, pair.censored,
-                 p, ALPHA_ONE, se_log=r["se_log"])
+                 p, ALPHA_ONE, se_log=r["se_log"], band=band)
 
 
 def _show(r, show) -> str:
@@ -346,24 +509,50 @@ def _show(r, show) -> str:
 
 
 def _grows(spec, tables, label, paper) -> Check:
-    """Ratio a / b of ``second`` over that of ``first`` above 1 (delta method on logs, z-test)."""
-    logs, cens = [], [0, 0]
+    """Ratio a / b of ``second`` over that of ``first``: above 1 (grows), or at most 1 (no_growth)."""
+    sides = []
     for which in ("first", "second"):
-        pair = _pair(tables, spec[which])
-        if isinstance(pair, str):
-            return _untested(spec, label, paper, pair)
+        s = _sides(tables, spec[which])
+        if isinstance(s, str):
+            return _untested(spec, label, paper, s)
+        if min(len(s[0]), len(s[1])) < 2:
+            return _untested(spec, label, paper, "fewer than 2 runs on a side")
+        sides.append(s)
+    if _censored_over(spec, sides):
+        return _undecidable(spec, label, paper, sides)
+    logs, cens = [], [0, 0]
+    for s in sides:
+        pair = compare_pair(*s)
+        if pair is None:
+            return _untested(spec, label, paper, "fewer than 2 runs reached 90 % (or no variance)")
         logs += list(pair.logs)
         cens = [cens[0] + pair.censored[0], cens[1] + pair.censored[1]]
-    rr = ratio_of_ratios(*logs, from_logs=True)
-    sig = rr["p"] < ALPHA
-    outcome = ("holds" if rr["ratio"] > 1 else "opposite") if sig else "not shown"
+    rr = dict(ratio_of_ratios(*logs, from_logs=True), df=math.inf)
     project = (f"{fmt(rr['ratio'])} ({fmt(rr['lo'])} to {fmt(rr['hi'])}); "
                f"{fmt(rr['ratio_1'], 2)} -> {fmt(rr['ratio_2'], 2)}")
-    test = f"delta method on log means, z = {rr['z']:.2f}, p = {fmt_p(rr['p'])}"
+    effect = (rr["ratio"], rr["lo"], rr["hi"])
+    if spec["kind"] == "no_growth":
+        bound_spec = {"paper": 1.0, "show": "ratio", **{k: v for k, v in spec.items() if k == "tolerance"}}
+        outcome, p, test = bound_outcome(rr, band_edges(bound_spec)[1])
+        test = f"delta method on log means, z = {rr['z']:.2f}; {test}"
+        alpha, band = ALPHA_ONE, band_text(bound_spec, bound=True)
+    else:
+        test = f"delta method on log means, z = {rr['z']:.2f}, p = {fmt_p(rr['p'])}"
+        e = float(spec.get("equivalence", EQUIVALENCE))
+        band, p, alpha = f"equivalence: ratio 1 ±{100 * e:g} %", rr["p"], ALPHA
+        if rr["p"] < ALPHA:
+            outcome, band = ("holds" if rr["ratio"] > 1 else "opposite"), ""
+        else:
+            same_, p_eq, eq_text = equivalence_outcome(rr, e)
+            test += f"; {eq_text}"
+            outcome = "no difference" if same_ else "not shown"
+            if same_:
+                p, alpha = p_eq, ALPHA_ONE
     if any(cens):
         test += f"; censored {cens[0]}/{cens[1]} (kept: restricted means to the cap)"
-    return Check(label, paper or "ratio of ratios > 1", project, test, outcome, spec,
-                 (rr["ratio"], rr["lo"], rr["hi"]), None, tuple(cens), rr["p"], ALPHA, se_log=rr["se_log"])
+    return Check(label, paper or "ratio of ratios > 1", project, test, outcome, spec, effect,
+                 1.0 if spec["kind"] == "no_growth" else None, tuple(cens), p, alpha,
+                 se_log=rr["se_log"], band=band, p_difference=rr["p"])
 
 
 def _within(spec, tables, label, paper) -> Check:

@@ -1,12 +1,14 @@
 """The checks of each of the paper's claims C1 ... C8, as specs of :mod:`reproduction_checks`.
 
-Each builder takes the claim's paper numbers and the tolerances of its value checks
-(``paper`` and ``tolerance`` of ``config/claims.yaml``, both keyed by the number's name;
-a value check without one uses :data:`reproduction_checks.TOLERANCE`) and returns the
-claim's parts, ``[(part name, [check spec, ...])]``.  The algorithms are picked by
-selectors on the standard columns (see :data:`ALGORITHMS`), the experiments by the names
-of their committed tables (``reports/NAME/results.csv``).  Times are T90 in seconds; the
-worlds are 50 m and 100 m squares, the distributions the paper's five
+Each builder takes the claim's paper numbers and the bands of the numbers it judges
+(``paper`` of ``config/claims.yaml`` and ``rules.bands`` there, both keyed by the number's
+name: a band is a relative band, or ``{"tolerance": ..., "band_on": the quantity}``; a
+number without one uses :data:`reproduction_checks.TOLERANCE` on the quantity the check
+shows) and returns the claim's parts, ``[(part name, [check spec, ...])]``.  A bound and
+a value of the same number take the same band (issue 32 item 3).  The algorithms are
+picked by selectors on the standard columns (see :data:`ALGORITHMS`), the experiments by
+the names of their committed tables (``reports/NAME/results.csv``).  Times are T90 in
+seconds; the worlds are 50 m and 100 m squares, the distributions the paper's five
 (:data:`sim_world.layouts.PAPER_DISTRIBUTIONS`, not the layout registry: a registered
 layout is no part of the paper's claims).
 """
@@ -94,8 +96,14 @@ def c2(paper, tol=None) -> list:
 
 
 def _tol(tol, key) -> dict:
-    """``{"tolerance": t}`` when ``config/claims.yaml`` states one for the number ``key``, else {}."""
-    return {"tolerance": float(tol[key])} if tol and key in tol else {}
+    """Return the band keys of the number ``key`` (``tolerance``, ``band_on``) where the rules give one."""
+    if not tol or key not in tol:
+        return {}
+    band = tol[key]
+    if isinstance(band, dict):
+        return {k: (float(v) if k == "tolerance" else v) for k, v in band.items()
+                if k in ("tolerance", "band_on")}
+    return {"tolerance": float(band)}
 
 
 def c3(paper, tol=None) -> list:
@@ -124,7 +132,9 @@ def c5(paper, tol=None) -> list:
     bound = paper["worse_than_noiseless_max"]
     worse = [pair("ratio_bound", EXP3, d, "rep_att_noisy_q40", "rep_att_noiseless", show="percent",
                   paper=1 + bound / 100.0, paper_text=f"at most +{bound:.2f} %",
-                  label=f"{DIST_NAMES[d]}: noisy Q40 over noiseless Q1") for d in PAPER_DISTRIBUTIONS]
+                  label=f"{DIST_NAMES[d]}: noisy Q40 over noiseless Q1",
+                  **_tol(tol, "worse_than_noiseless_max"))
+             for d in PAPER_DISTRIBUTIONS]
     worse.append(pair("ratio_value", EXP3, "one_cluster", "rep_att_noisy_q40", "rep_att_noiseless",
                       show="percent", paper=1 + bound / 100.0, paper_text=f"+{bound:.2f} %",
                       label="one cluster: the paper's maximum", **_tol(tol, "worse_than_noiseless_max")))
@@ -153,9 +163,15 @@ def c6(paper, tol=None) -> list:
                           "second": _advantage(EXP4, d, 100, alg),
                           "label": f"{DIST_NAMES[d]}: advantage of {NAMES[alg]}, 100 m / 50 m",
                           "paper_text": "grows (> 1)"})
+    but = [{"kind": "no_growth", "first": _advantage(EXP3, "uniform", 50, alg),
+            "second": _advantage(EXP4, "uniform", 100, alg),
+            "label": f"uniform: advantage of {NAMES[alg]}, 100 m / 50 m, no growth",
+            "paper_text": "no growth (at most 1)", **_tol(tol, "no_growth_on_uniform")}
+           for alg in ("rep_att_noiseless", "rep_att_noisy_q40")]
     beats = [faster(EXP4, d, "rep_att_noisy_q40", "rep_att_noiseless", world=100)
              for d in ("four_clusters", "uniform")]
-    return [("advantage grows with the world", grows), ("noisy Q40 beats noiseless Q1 at 100 m", beats)]
+    return [("advantage grows with the world", grows), ("but not on uniform", but),
+            ("noisy Q40 beats noiseless Q1 at 100 m", beats)]
 
 
 def c7(paper, tol=None) -> list:

@@ -7,7 +7,11 @@
   forest plot), coloured by outcome, with the paper's number where it quotes one;
 - ``reproduction/censored_km_NAME.png``: Kaplan-Meier curves (the share of runs not yet
   at 90 % against time) of every cell of a sensitivity table NAME with censored runs,
-  beside the default's.
+  beside the default's;
+- ``reproduction/paper_EXP.png``: one figure per experiment laid out like the paper's
+  (:mod:`.paper_figures`).
+
+Each is drawn again alone by the command the report prints under it (:mod:`.draw`).
 
 Figures use matplotlib's object API (Agg canvas) and carry no date, like the report.
 """
@@ -19,13 +23,17 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
 from repatt_ros.tools.experiments.reproduction import claims as rc
+from repatt_ros.tools.experiments.reproduction import paper_figures
 from repatt_ros.tools.experiments.reproduction.checks import (compare_pair, evaluate, fmt, fmt_p, md_table,
-                                                              select)
+                                                              NOT_DECIDABLE, select)
 from repatt_ros.tools.experiments.stats import survival
 from repatt_ros.tools.experiments.stats.summary import (
     q_value, ratio_ci, reached_t90, restricted_mean, summarise, welch_test)
 
-COLOURS = {"holds": "#1a9850", "differs": "#fdae61", "not shown": "#878787", "opposite": "#d73027"}
+COLOURS = {"holds": "#1a9850", "differs": "#fdae61", "no difference": "#9970ab", "not shown": "#878787",
+           NOT_DECIDABLE: "#c7c7c7", "opposite": "#d73027"}
+#: the module whose ``python -m`` draws one figure (:mod:`.draw`; named here, not imported: it imports this)
+DRAW = "repatt_ros.tools.experiments.reproduction.draw"
 
 
 def _save(fig, path: Path) -> Path:
@@ -48,10 +56,11 @@ def _t90(rows, dist, name, world=50):
 
 # --------------------------------------------------------------------------- tables
 def c1_lines(result) -> list[str]:
-    """Largest p of each part against the paper's largest p (0.028)."""
+    """Largest p of each part (of the difference, Welch) against the paper's largest p (0.028)."""
     lines = []
     for name, checks in result["parts"]:
-        ps = [(c.p, c.label) for c in checks if c.p is not None]
+        ps = [(c.p_difference if c.p_difference is not None else c.p, c.label) for c in checks
+              if c.p is not None]
         if ps:
             p, label = max(ps)
             lines.append(f"Largest p {name}: {fmt_p(p)} ({label.split(':')[0]}); the paper's: "
@@ -326,30 +335,51 @@ def censored_figure(rows, name="sens_choices"):
     return fig
 
 
-def draw_figures(results, tables, fig_dir: Path, report_dir: Path, draw=True, extras=None):
-    """Draw the figures into ``fig_dir`` (only list them unless ``draw``).
+def draw_figures(results, tables, fig_dir: Path, report_dir: Path, draw=True, extras=None, only=None,
+                 claims=None):
+    """Draw the figures into ``fig_dir`` (only list them unless ``draw``; only those named in ``only``).
 
-    Returns ([(caption, path relative to report_dir)], [written paths]).
+    ``only``: figure names (file stems, e.g. ``paper_exp1_idealised``), None for all;
+    ``claims``: ``config/claims.yaml``'s claims (the paper's numbers the paper-style figures
+    mark; default: each result's ``paper``).  Returns ([(caption, path relative to
+    report_dir, the command that draws it alone)], [written paths]).
     """
     fig_dir = Path(fig_dir)
     figs, written = [], []
+
+    def wanted(p):
+        return only is None or p.stem in only
+
     paper_q1 = next((r["paper"].get("q1_ratio") for r in results if r["id"] == "C4"), 5.0)
     if tables.get(rc.EXP2) is not None and _queue_stats(tables[rc.EXP2]):
         p = fig_dir / "c4_queue.png"
-        if draw:
-            written.append(_save(queue_figure(tables[rc.EXP2], paper_q1), p))
-        figs.append(("C4: noisy Rep-Att T90 / Random Walk T90 against Q, with the paper's marks", p))
+        if wanted(p):
+            if draw:
+                written.append(_save(queue_figure(tables[rc.EXP2], paper_q1), p))
+            figs.append(("C4: noisy Rep-Att T90 / Random Walk T90 against Q, with the paper's marks "
+                         "(experiment 2 as the paper lays it out)", p))
+    paper = {cid: (c.get("paper") or {}) for cid, c in (claims or {}).items()} or \
+        {r["id"]: r.get("paper") or {} for r in results}
+    names = [n for n in paper_figures.FIGURES if wanted(fig_dir / f"paper_{n}.png")]
+    if names:
+        drawn, more = paper_figures.draw(tables, paper, fig_dir, _save, names, draw_them=draw)
+        figs += [(caption, p) for _, caption, p in drawn]
+        written += more
     if any(c.effect for r in results for _, checks in r["parts"] for c in checks):
         p = fig_dir / "effects.png"
-        if draw:
-            written.append(_save(effects_figure(results), p))
-        figs.append(("Every check's ratio with its 95 % CI, coloured by outcome (x: the paper's number)", p))
+        if wanted(p):
+            if draw:
+                written.append(_save(effects_figure(results), p))
+            figs.append(("Every check's ratio with its 95 % CI, coloured by outcome (x: the paper's number)",
+                         p))
     for found in (extras or {}).values():
         if not found or found[0] == "precision" or not censored_cells(found[1]):
             continue
         p = fig_dir / f"censored_km_{found[0]}.png"
-        if draw:
-            written.append(_save(censored_figure(found[1], found[0]), p))
-        figs.append((f"Kaplan-Meier curves of every `{found[0]}` cell with censored runs, beside the "
-                     "default's", p))
-    return [(cap, p.relative_to(report_dir).as_posix()) for cap, p in figs], written
+        if wanted(p):
+            if draw:
+                written.append(_save(censored_figure(found[1], found[0]), p))
+            figs.append((f"Kaplan-Meier curves of every `{found[0]}` cell with censored runs, beside the "
+                         "default's", p))
+    listed = [(cap, p.relative_to(report_dir).as_posix(), f"python -m {DRAW} {p.stem}") for cap, p in figs]
+    return listed, written

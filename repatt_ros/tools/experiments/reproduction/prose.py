@@ -13,9 +13,13 @@ Conditions (keys of a fact besides ``says``):
 ``check: L, estimate: S``           its point estimate is ``above 1``, ``below 1``,
                                     ``below paper`` or ``above paper`` (the paper's number)
 ``check: L, ci_contains: x``        its 95 % CI contains x
+``check: L, ci: S``                 its whole 95 % CI is ``below paper``, ``above paper``,
+                                    ``below 1`` or ``above 1``
 ``part: P, verdict: V``             part P is labelled V (or one of a list)
 ``part: P, none: O``                no check of part P has outcome O
 ``part: P, holds: n``               exactly n checks of part P hold
+``part: P, largest_p_at: D``        the check of part P with the largest p is on distribution D
+                                    (its label starts with D's name)
 ``claim: V``                        the claim is labelled V (or one of a list)
 ``compare: [a, b], distribution: d, ``a`` against ``b`` (names of
 outcome: O``                        :data:`reproduction_claims.ALGORITHMS`) in exp 1's d,
@@ -41,11 +45,21 @@ outcome: O``                        :data:`reproduction_claims.ALGORITHMS`) in e
 ``under: R, check: L, below_default: [C, ...]`` its estimate is below the default's under each C
 ``under: R, same_as_default: [C, ...]`` each condition C's rows have the T90 of the default's,
                                     repetition by repetition (a control that cannot act)
+``under: R, check: L, vs_default: [C, ...], significant: B`` the check's estimate under each C
+                                    differs from the default's significantly (B true) or not
+                                    (two-sided z-test of the log of their ratio, p < 0.05, the
+                                    two taken as independent samples)
+``under: R, none_all: O``           under no condition of R is every check of the claim that
+                                    has runs there at outcome O
+``sensitivity_worlds: [w, ...]``    the world sizes (m) the sensitivity study ran
 =================================== ==========================================================
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from scipy import stats as _st
 
 from repatt_ros.core.gradient_filter import filter_update, make_filter_state
 from repatt_ros.core.options import FILTER_CODES
@@ -86,6 +100,14 @@ def _fact_check(fact, result) -> str | None:
         return f"{c.label}: outcome {c.outcome}, not {fact['outcome']}"
     if "estimate" in fact and not _estimate(c, fact["estimate"]):
         return f"{c.label}: estimate {c.effect and round(c.effect[0], 4)} is not {fact['estimate']}"
+    if "ci" in fact:
+        side = fact["ci"]
+        ref = c.paper_effect if side.endswith("paper") else 1.0
+        ok = c.effect is not None and ref is not None and (
+            c.effect[2] < ref if side.startswith("below") else c.effect[1] > ref)
+        if not ok:
+            ci = c.effect and (round(c.effect[1], 4), round(c.effect[2], 4))
+            return f"{c.label}: 95 % CI {ci} is not wholly {side}"
     if "ci_contains" in fact:
         x = float(fact["ci_contains"])
         if c.effect is None or not c.effect[1] <= x <= c.effect[2]:
@@ -102,6 +124,12 @@ def _fact_part(fact, result) -> str | None:
             return f"part {name!r} is {verdict}, not {fact['verdict']}"
         if "none" in fact and any(c.outcome == fact["none"] for c in checks):
             return f"part {name!r} has a check that is {fact['none']}"
+        if "largest_p_at" in fact:
+            ps = [(c.p_difference if c.p_difference is not None else c.p, c) for c in checks]
+            top = max((x for x in ps if x[0] is not None), key=lambda x: x[0], default=(None, None))[1]
+            want = rc.DIST_NAMES.get(fact["largest_p_at"], fact["largest_p_at"])
+            if top is None or not top.label.startswith(f"{want}:"):
+                return f"part {name!r}: the largest p is {top and top.label!r}'s, not {want}'s"
         held = sum(c.outcome == "holds" for c in checks)
         if "holds" in fact and held != int(fact["holds"]):
             return f"part {name!r}: {held} checks hold, not {fact['holds']}"
@@ -198,9 +226,37 @@ def _same_as_default(fact, extras) -> str | None:
     return None
 
 
+def _vs_default(fact, per) -> str | None:
+    ref = next((c for lab, c in per.items() if lab.endswith("=default")), None)
+    if ref is None or ref.se_log is None:
+        return f"{fact['check']}: no default to compare with"
+    want = bool(fact.get("significant", False))
+    for lab in fact["vs_default"]:
+        c = per.get(lab)
+        if c is None or c.se_log is None:
+            return f"{fact['check']}: no estimate under {lab}"
+        z = (math.log(c.effect[0]) - math.log(ref.effect[0])) / math.hypot(c.se_log, ref.se_log)
+        p = float(2.0 * _st.norm.sf(abs(z)))
+        if (p < ALPHA) != want:
+            return f"{fact['check']} under {lab} against the default: p = {p:.3g}"
+    return None
+
+
+def _none_all(fact, result, extras) -> str | None:
+    found = (extras or {}).get(fact["under"])
+    if not found:
+        return f"no table for {fact['under']!r}"
+    for r in reevaluate(result, found[1]):
+        if r["outcomes"] and all(_one_of(o, fact["none_all"]) for _, o in r["outcomes"]):
+            return f"under {r['condition']} every check is {fact['none_all']}"
+    return None
+
+
 def _fact_under(fact, result, extras) -> str | None:
     if "same_as_default" in fact:
         return _same_as_default(fact, extras)
+    if "none_all" in fact:
+        return _none_all(fact, result, extras)
     if _check(result, fact["check"]) is None:
         return f"no check labelled {fact['check']!r}"
     per = _conditions(fact, result, extras)
@@ -218,6 +274,8 @@ def _fact_under(fact, result, extras) -> str | None:
     if "largest_at" in fact:
         top = max(per, key=lambda lab: per[lab].effect[0])
         return None if top == fact["largest_at"] else f"{fact['check']}: largest under {top}"
+    if "vs_default" in fact:
+        return _vs_default(fact, per)
     if "below_default" in fact:
         ref = next((c for lab, c in per.items() if lab.endswith("=default")), None)
         bad = [lab for lab in fact["below_default"] if lab not in per or ref is None
@@ -243,6 +301,11 @@ def fact_problem(fact: dict, result: dict, tables: dict, extras: dict) -> str | 
         qs = _sensitivity_queues(extras)
         want = sorted(float(q) for q in fact["sensitivity_queues"])
         return None if qs == want else f"the sensitivity study runs noisy Rep-Att at Q = {qs}, not {want}"
+    if "sensitivity_worlds" in fact:
+        found = (extras or {}).get("sensitivity")
+        worlds = sorted({number(r.get("world_size")) for r in found[1]}) if found else None
+        want = sorted(float(w) for w in fact["sensitivity_worlds"])
+        return None if worlds == want else f"the sensitivity study ran worlds of {worlds} m, not {want}"
     if "filter_costs_more" in fact:
         return _filter_costs_more(extras)
     if "noise_costs_more" in fact:
