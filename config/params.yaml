@@ -74,6 +74,8 @@ world:
   target_claims: false     # the Global Detector's reading [choice]: false, every robot sees the nearest remaining target
                            # (SPEC); true, robots in index order each claim the nearest target they see, hidden from the
                            # robots after them that step (a robot processing or full claims none); other variants ignore it
+  obstacles: []            # walls and boxes in the arena (m, world frame), e.g. [{box: [x0, y0, x1, y1]},
+                           # {segment: [x0, y0, x1, y1], thickness: T}, {disc: [x, y, r]}]; [] is the paper's arena
 
 # The pybullet world only (sim_world/bullet/world.py); the fast engine moves kinematically.
 bullet:

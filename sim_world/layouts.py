@@ -60,6 +60,7 @@ import numpy as np
 
 from repatt_ros.core import plugins
 from repatt_ros.core.params import load_params, set_distribution_choices
+from sim_world.rules import nearest_obstacle
 
 #: the paper's five distributions, in its order: what the claims and their tables compare
 PAPER_DISTRIBUTIONS = ("one_cluster", "two_clusters", "four_clusters", "uniform", "half_cluster")
@@ -71,7 +72,9 @@ REFERENCE_TARGETS = 200
 #: the environment variable naming the folder of the generated world files
 CACHE_ENV = "REPATT_WORLD_CACHE"
 #: world keys that shape no layout (left out of a cached world file's key; any other key is in it)
-_NOT_LAYOUT_KEYS = ("size", "targets", "robots", "distribution", "redraw_layout", "target_claims")
+#: (the obstacles among them: clear_of_obstacles moves targets off them after the layout is drawn)
+_NOT_LAYOUT_KEYS = ("size", "targets", "robots", "distribution", "redraw_layout", "target_claims",
+                    "obstacles", "obstacles_block_sight", "obstacles_block_sound")
 _NOT_LAYOUT_PREFIXES = ("start_", "source_")
 
 
@@ -389,6 +392,47 @@ def layout_for(world, seed=None, options=None):
         if same_recipe and data["seed"] == world.layout_seed:
             return data["targets"], f"world file {world_file(name).name}"
     return draw_layout(name, world.targets, world, world.layout_seed, options), "generated"
+
+
+#: draws of a whole layout :func:`clear_of_obstacles` takes its replacement targets from, at most
+MAX_CLEARING_DRAWS = 200
+
+
+def blocked_targets(targets, rows, reach) -> np.ndarray:
+    """Return bool [m]: the targets in one of the obstacle ``rows`` (float [o, 6]) or ``reach`` m near one."""
+    return np.array([nearest_obstacle(rows, x, y)[0] < reach for x, y in np.asarray(targets).reshape(-1, 2)],
+                    dtype=bool)
+
+
+def clear_of_obstacles(targets, source, rows, reach, world, seed=None, options=None):
+    """Return ``(targets, source)``, every target inside an obstacle or within ``reach`` m of one replaced.
+
+    ``reach``: the robot's pick-up reach (``robot.radius + controller.pickup_margin``): a
+    target that far clear of every obstacle can be picked up.  A replaced target keeps its
+    index and takes the next clear target of fresh draws of the same layout (the
+    distribution's own shape, its stream ``[layout_seed, 31, k]``, with the run's ``seed``
+    after ``layout_seed`` for a redrawn layout), so the clear targets stay where they were;
+    ``source`` then says how many moved.  ValueError in one line when the layout cannot
+    place its targets in :data:`MAX_CLEARING_DRAWS` draws.
+    """
+    targets = np.array(targets, dtype=float).reshape(-1, 2)
+    bad = blocked_targets(targets, rows, reach)
+    moved = int(bad.sum())
+    if not moved:
+        return targets, source
+    base = [world.layout_seed, int(seed)] if world.redraw_layout and seed is not None else [world.layout_seed]
+    for k in range(MAX_CLEARING_DRAWS):
+        fresh = draw_layout(world.distribution, len(targets), world, base + [31, k], options)
+        clear = fresh[~blocked_targets(fresh, rows, reach)]
+        slots = np.flatnonzero(bad)[:len(clear)]
+        targets[slots] = clear[:len(slots)]
+        bad[slots] = False
+        if not bad.any():
+            return targets, f"{source}, {moved} targets moved clear of world.obstacles"
+    placed = len(targets) - int(bad.sum())
+    raise ValueError(f"layout {world.distribution!r} places {placed} of {len(targets)} targets clear of "
+                     f"world.obstacles (a pick-up reach, {reach:g} m) in {MAX_CLEARING_DRAWS} draws: the "
+                     "obstacles cover its area; move them, or choose another layout")
 
 
 def write_world_files(params):

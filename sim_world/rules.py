@@ -52,7 +52,7 @@ import numpy as np
 
 from repatt_ros.core.jit import njit
 from repatt_ros.core.options import HOMING
-from repatt_ros.core.shapes import SHAPE_BOX, SHAPE_DISC
+from repatt_ros.core.shapes import closest_point, SHAPE_BOX  # noqa: F401 - closest_point: the rules' too
 
 #: m, slack of the touching tests of the kinematic worlds (pick-up, deposit)
 CONTACT_EPS = 1e-9
@@ -231,24 +231,6 @@ def emitter_table(n_robots: int, sources):
 
 
 @njit(inline="always")
-def closest_point(code, x0, y0, x1, y1, x, y):
-    """Return the point (m) of an obstacle row's core nearest (x, y).
-
-    ``code``: the row's shape code; a disc's core is its centre (x0, y0), a segment's the
-    segment (x0, y0)-(x1, y1), a box's the box [x0, x1] x [y0, y1] (a point inside is its own).
-    """
-    if code == SHAPE_DISC:
-        return x0, y0
-    if code == SHAPE_BOX:
-        return min(max(x, x0), x1), min(max(y, y0), y1)
-    ux = x1 - x0
-    uy = y1 - y0
-    t = ((x - x0) * ux + (y - y0) * uy) / (ux * ux + uy * uy)
-    t = min(max(t, 0.0), 1.0)
-    return x0 + t * ux, y0 + t * uy
-
-
-@njit(inline="always")
 def obstacle_contact(code, x0, y0, x1, y1, inflation, radius, x, y, nx, ny):
     """Return ``(blocked, normal)`` of a robot of ``radius`` m moving from (x, y) to (nx, ny).
 
@@ -335,12 +317,16 @@ def any_blocked(rows, ax, ay, bx, by):
     return False
 
 
-def scenario_rows(scn):
-    """Return a scenario's obstacle rows, float [o, 6] (its discs as rows without ``obstacles``)."""
-    rows = getattr(scn, "obstacles", None)
-    if rows is None:
-        xyr = np.asarray(scn.obstacle_xyr, dtype=float).reshape(-1, 3)
-        rows = np.zeros((len(xyr), 6))
-        rows[:, 0] = SHAPE_DISC
-        rows[:, 1:] = xyr[:, [0, 1, 0, 1, 2]]
-    return np.ascontiguousarray(np.asarray(rows, dtype=float).reshape(-1, 6))
+def nearest_obstacle(rows, x, y):
+    """Return ``(clearance m, index)`` of the obstacle row (float [o, 6]) nearest (x, y).
+
+    ``(inf, -1)`` without rows.  Plain Python over :func:`clearance` (the set-up's checks:
+    starts and targets clear of the obstacles).
+    """
+    fn = getattr(clearance, "py_func", clearance)
+    best, index = math.inf, -1
+    for o, row in enumerate(np.asarray(rows, dtype=float).reshape(-1, 6)):
+        d = fn(row[0], row[1], row[2], row[3], row[4], row[5], float(x), float(y))
+        if d < best:
+            best, index = d, o
+    return best, index

@@ -35,6 +35,7 @@ from repatt_ros.core import plugins
 from repatt_ros.core.options import (AVOID_CODES, COMBINE_CODES, FILTER_CODES, HOMING_CODES, NOISE_CODES,
                                      RESTART_CODES, SIGNAL_MODEL_CODES, SIGNAL_TYPE_CODES,
                                      SOUND_MODEL_CODES, STATE_NAMES)
+from repatt_ros.core.shapes import ALLOWED as SHAPES_ALLOWED, check_shape, placement_problems
 from repatt_ros.core.spec import ParamError, Spec, UNSET  # noqa: F401 - the schema's types, re-exported
 from repatt_ros.core.variants import (COMM_MODELS, on_registry_change, variant_flags, variant_overrides,
                                       VARIANTS)
@@ -111,6 +112,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "source_y": Spec(float, "m"),
         "source_radius": Spec(float, "m", lo=0.0, hi=100.0),
         "target_claims": Spec(bool, neutral=False),
+        # a list of shapes (repatt_ros.core.shapes); the empty list is the paper's arena
+        "obstacles": Spec(list, "m", item=check_shape, item_text=SHAPES_ALLOWED, neutral=[]),
     },
     "run": {
         "seed": Spec(int, "", lo=0, hi=2**63 - 1),
@@ -281,8 +284,8 @@ class Params:
             setattr(self, sec, cls(**self._values[sec]))
 
     def as_dict(self) -> dict[str, dict[str, Any]]:
-        """Nested plain dict (a copy), as YAML would hold it (tuples as lists)."""
-        return {sec: {k: list(x) if isinstance(x, tuple) else x for k, x in v.items()}
+        """Nested plain dict (a copy), as YAML would hold it (tuples as lists, a list of shapes copied)."""
+        return {sec: {k: copy.deepcopy(list(x)) if isinstance(x, (tuple, list)) else x for k, x in v.items()}
                 for sec, v in self._values.items()}
 
     def get(self, key: str) -> Any:
@@ -467,7 +470,24 @@ def apply_overrides(params: Params, overrides: Mapping[str, Any] | Iterable[str]
     for key, value in overrides.items():
         sec, name = resolve_key(key)
         values[sec][name] = SCHEMA[sec][name].check(f"{sec}.{name}", value)
+    check_obstacles(values)
     return Params(values)
+
+
+def check_obstacles(values: Mapping[str, Mapping[str, Any]]) -> None:
+    """Refuse ``world.obstacles`` outside the arena or over the nest: ParamError, one line per shape.
+
+    ``values``: the sections of a run (:meth:`Params.as_dict`); the arena and the nest are
+    its ``world.size``, ``world.arena_height``, ``world.nest_radius``, the nest's margin a
+    robot's diameter (``robot.radius``).
+    """
+    w = values["world"]
+    if w.get("obstacles"):
+        half_y = (w["arena_height"] or w["size"]) / 2.0
+        problems = placement_problems("world.obstacles", w["obstacles"], w["size"] / 2.0, half_y,
+                                      w["nest_radius"], values["robot"]["radius"])
+        if problems:
+            raise ParamError("\n".join(problems))
 
 
 def load_params(config_file: str | os.PathLike | None = None,

@@ -19,13 +19,15 @@ is one line naming the shape's index, its key and what is allowed.
 The worlds see a shape as one row of :func:`obstacle_rows` (float ``[o, 6]``: code, four
 numbers, the inflation): a *core* (a point, a segment or a box) and the distance around
 it that still belongs to the shape; the geometry and the contact rule are in
-:mod:`sim_world.rules`.  No numba, no numpy import at module level: the parameter loading
-imports this.
+:mod:`sim_world.rules`; :func:`closest_point` (compiled, the rules inline it) is the one
+piece of geometry both share.
 """
 from __future__ import annotations
 
 import math
 from typing import Any, Mapping
+
+from repatt_ros.core.jit import njit
 
 #: codes of the shapes in an obstacle row (column 0)
 SHAPE_DISC = 0
@@ -90,6 +92,25 @@ def check_shape(value: Any) -> dict:
     return out
 
 
+@njit(inline="always")
+def closest_point(code, x0, y0, x1, y1, x, y):
+    """Return the point (m) of an obstacle row's core nearest (x, y).
+
+    ``code``: the row's shape code (:data:`SHAPE_DISC`, ...); a disc's core is its centre
+    (x0, y0), a segment's the segment (x0, y0)-(x1, y1), a box's the box [x0, x1] x [y0, y1]
+    (a point inside is its own).
+    """
+    if code == SHAPE_DISC:
+        return x0, y0
+    if code == SHAPE_BOX:
+        return min(max(x, x0), x1), min(max(y, y0), y1)
+    ux = x1 - x0
+    uy = y1 - y0
+    t = ((x - x0) * ux + (y - y0) * uy) / (ux * ux + uy * uy)
+    t = min(max(t, 0.0), 1.0)
+    return x0 + t * ux, y0 + t * uy
+
+
 def _core(shape: Mapping) -> tuple[int, tuple[float, float, float, float], float]:
     """(code, core numbers x0 y0 x1 y1, inflation m) of a canonical shape."""
     if "box" in shape:
@@ -109,13 +130,7 @@ def bounds(shape: Mapping) -> tuple[float, float, float, float]:
 def distance_to(shape: Mapping, x: float, y: float) -> float:
     """Distance (m) from (x, y) to a canonical shape (0 inside it)."""
     code, (x0, y0, x1, y1), e = _core(shape)
-    if code == SHAPE_BOX:
-        qx, qy = min(max(x, x0), x1), min(max(y, y0), y1)
-    else:
-        ux, uy = x1 - x0, y1 - y0
-        t = ((x - x0) * ux + (y - y0) * uy) / (ux * ux + uy * uy) if ux or uy else 0.0
-        t = min(max(t, 0.0), 1.0)
-        qx, qy = x0 + t * ux, y0 + t * uy
+    qx, qy = getattr(closest_point, "py_func", closest_point)(code, x0, y0, x1, y1, x, y)
     return max(0.0, math.hypot(x - qx, y - qy) - e)
 
 

@@ -39,8 +39,8 @@ class Spec:
     ``item(value)`` (it returns the item's canonical form or raises ValueError saying what
     is wrong; ``item_text`` says in words what an item may be): a list with bad items is
     refused with one line per bad item, naming the key, its index and ``item_text``;
-    ``None`` (a YAML key with no value) is the empty list.  Its value is a tuple of the
-    canonical items.
+    ``None`` (a YAML key with no value) is the empty list.  Its value is a list of the
+    canonical items (as :meth:`repatt_ros.core.params.Params.as_dict` and YAML hold it).
 
     ``neutral``: for a key added after experiment results were committed, the value that is
     the behaviour from before the key existed; at that value the key stays out of an
@@ -123,10 +123,10 @@ class Spec:
             raise ParamError(f"{key}: {value!r} is out of range; expected {allowed}")
         return value
 
-    def _check_items(self, key: str, value: Any) -> tuple:
-        """Return a list of ``item`` values checked, as a tuple; ParamError with one line per bad item."""
+    def _check_items(self, key: str, value: Any) -> list:
+        """Return a list of ``item`` values checked (canonical); ParamError with one line per bad item."""
         if value is None:
-            return ()
+            return []
         if not isinstance(value, (list, tuple)):
             raise ParamError(f"{key}: {value!r} is not a list; expected {self.describe()}")
         out, bad = [], []
@@ -137,4 +137,4 @@ class Spec:
                 bad.append(f"{key}[{i}] {exc}; {self.item_text}")
         if bad:
             raise ParamError("\n".join(bad))
-        return tuple(out)
+        return out

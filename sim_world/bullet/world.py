@@ -36,7 +36,9 @@ nest           a static cylinder centred at the origin: an obstacle for every
                its centre at ``nest_radius + p.radius - NEST_CONTACT_INSET``: within
                the controller's touching distance ``nest_radius + p.radius`` (the
                URDF body is 0.178 m, the controller's disc ``robot.radius``).
-obstacles      the static-source discs of the scenario, static cylinders
+obstacles      ``world.obstacles`` and the static-source disc of the scenario, static
+               bodies of their shapes (:meth:`BulletWorld._make_obstacle`): a bump on
+               one is a bumper press as on any body, its side from the contact's bearing
 robots         :class:`BulletRobot` bodies; they collide with everything above
                and with each other
 targets        points, not bodies: positions ``float [m, 2]``, on-ground flags
@@ -108,6 +110,7 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
+from repatt_ros.core.shapes import SHAPE_BOX, SHAPE_DISC
 from repatt_ros.core.signals import sense_intensities
 from sim_world.bullet.robot import (  # noqa: F401 - re-exported: the world's public names
     BulletRobot, BUMP_DISTANCE, BUMP_MIN_HORIZONTAL, BUMPER_CENTER_HALF_WIDTH, bumper_for_bearing,
@@ -145,7 +148,7 @@ CONTACT_BREAKING_THRESHOLD = 1e-3   # m, Bullet keeps a contact point while the 
 GROUND_FRICTION = 1.0         # lateral friction of the ground (Bullet multiplies the pair's values)
 WALL_THICKNESS = 0.2          # m
 WALL_HEIGHT = 0.3             # m
-OBSTACLE_HEIGHT = 0.3         # m, height of the nest and the obstacle discs
+OBSTACLE_HEIGHT = 0.3         # m, height of the nest and the obstacles
 
 #: the settings before issue 10 (1/240 s, 20 iterations, Bullet's contact distances), finer and
 #: twice as slow: BulletWorld(**FINE_PHYSICS) is what the fidelity tests compare the defaults with
@@ -233,8 +236,8 @@ class BulletWorld:
         nest_body = scn.nest_radius + self.p.radius - body_radius - NEST_CONTACT_INSET
         if scn.nest_radius > 0.0 and nest_body > 0.0:
             self.nest_id = self._make_cylinder(0.0, 0.0, nest_body)
-        self.obstacle_ids = [self._make_cylinder(float(ox), float(oy), float(r))
-                             for ox, oy, r in scn.obstacle_xyr]
+        self.obstacle_rows = scn.obstacles     # float [o, 6], as the kinematic worlds see them
+        self.obstacle_ids = [self._make_obstacle(row) for row in self.obstacle_rows]
         n, m = len(self.robots), len(scn.targets)
         self.target_xy = np.asarray(scn.targets, dtype=float).reshape(m, 2).copy()
         self.on_ground = np.ones(m, dtype=bool)
@@ -275,6 +278,32 @@ class BulletWorld:
         shape = c.createCollisionShape(pybullet.GEOM_CYLINDER, radius=radius, height=OBSTACLE_HEIGHT)
         return c.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape,
                                  basePosition=[x, y, OBSTACLE_HEIGHT / 2])
+
+    def _make_obstacle(self, row) -> int:
+        """One static body of an obstacle row (:func:`repatt_ros.core.shapes.obstacle_rows`), the shape's.
+
+        A disc is a cylinder, a box a box, a thick segment a box of its length and thickness
+        along it with a cylinder of half its thickness at each end (one compound body).
+        """
+        code, x0, y0, x1, y1, e = (float(v) for v in row)
+        c, h = self.client, OBSTACLE_HEIGHT
+        if int(code) == SHAPE_DISC:
+            return self._make_cylinder(x0, y0, e)
+        if int(code) == SHAPE_BOX:
+            shape = c.createCollisionShape(pybullet.GEOM_BOX,
+                                           halfExtents=[(x1 - x0) / 2, (y1 - y0) / 2, h / 2])
+            return c.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape,
+                                     basePosition=[(x0 + x1) / 2, (y0 + y1) / 2, h / 2])
+        length = math.hypot(x1 - x0, y1 - y0)
+        yaw = math.atan2(y1 - y0, x1 - x0)
+        half = length / 2
+        shape = c.createCollisionShapeArray(
+            [pybullet.GEOM_BOX, pybullet.GEOM_CYLINDER, pybullet.GEOM_CYLINDER],
+            halfExtents=[[half, e, h / 2], [0, 0, 0], [0, 0, 0]], radii=[0, e, e], lengths=[0, h, h],
+            collisionFramePositions=[[0, 0, 0], [-half, 0, 0], [half, 0, 0]])
+        return c.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape,
+                                 basePosition=[(x0 + x1) / 2, (y0 + y1) / 2, h / 2],
+                                 baseOrientation=c.getQuaternionFromEuler([0.0, 0.0, yaw]))
 
     # ------------------------------------------------------------------ access
     @property

@@ -45,7 +45,7 @@ from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_
 from sim_world.engine.targets import bucket, nearest_fine, nearest_target
 from sim_world.rules import (add_band_time, claims_target, CONTACT_EPS, deposit_allowed, emitter_table,
                              finish_allowed, nest_is_obstacle, nest_reach, obstacle_contact, pickup_allowed,
-                             pickup_reach, scenario_rows, seen_count)
+                             pickup_reach, seen_count)
 
 # indices of World.counters
 C_STEP = 0        # control steps done
@@ -207,7 +207,7 @@ def make_world(scn, p):
         cos_h=np.cos(heading), sin_h=np.sin(heading), trig_stale=np.zeros(n, dtype=np.bool_),
         rg_size=float(rg_size), rg_ncx=rg_ncx,
         rg_ncy=rg_ncy, rg_head=rg_head, rg_next=rg_next, rg_prev=rg_prev, rg_cell=rg_cell,
-        obstacles=scenario_rows(scn),
+        obstacles=scn.obstacles,
         ex=ex, ey=ey, e_on=e_on, counters=counters,
         ev_time=np.zeros(m + 1), ev_delivered=np.zeros(m + 1, dtype=np.int64),
         band_source=(np.asarray(scn.sources[0, :2], dtype=float).copy() if s

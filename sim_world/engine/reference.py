@@ -22,7 +22,7 @@ from repatt_ros.core.signals import sense_intensities
 from repatt_ros.core.variants import ext_state_for
 from sim_world.rules import (claims_target, CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed,
                              nearest_within, nest_is_obstacle, nest_reach, obstacle_contact, pickup_allowed,
-                             pickup_reach, run_goal, scenario_rows, seen_count)
+                             pickup_reach, run_goal, seen_count)
 from sim_world.scenario import build_scenario
 
 
@@ -47,7 +47,7 @@ class ReferenceWorld:
         self.tx = np.asarray(scn.targets, dtype=float).reshape(-1, 2)[:, 0].copy()  # m
         self.ty = np.asarray(scn.targets, dtype=float).reshape(-1, 2)[:, 1].copy()  # m
         self.on_ground = np.ones(len(self.tx), dtype=np.bool_)
-        self.obstacles = [tuple(map(float, o)) for o in scenario_rows(scn)]   # rows: code, x0, y0, x1, y1, e
+        self.obstacles = [tuple(map(float, o)) for o in scn.obstacles]   # rows: code, x0, y0, x1, y1, e
         self.sources = scn.sources                                     # float [s, 3]: x, y, type k
         self.ex, self.ey, self.e_on = emitter_table(n, scn.sources)   # robots' rows set each step
         self.delivered = 0

@@ -5,9 +5,6 @@ against the arena and the nest, one line per bad shape naming its index, its key
 what is allowed, exit status 2 from the command line, and the config hash of the empty
 list (the paper's arena) unchanged.
 """
-import subprocess
-import sys
-
 import pytest
 
 from repatt_ros.core.params import load_params, ParamError
@@ -20,10 +17,10 @@ GOOD = [{"box": [1, 2, 3, 4]}, {"segment": [0, 5, 6, 5], "thickness": 0.2}, {"di
 
 def test_good_shapes_come_back_canonical():
     got = SHAPES.check("world.obstacles", GOOD)
-    assert got == ({"box": [1.0, 2.0, 3.0, 4.0]}, {"segment": [0.0, 5.0, 6.0, 5.0], "thickness": 0.2},
-                   {"disc": [-4.0, -4.0, 1.0]})
+    assert got == [{"box": [1.0, 2.0, 3.0, 4.0]}, {"segment": [0.0, 5.0, 6.0, 5.0], "thickness": 0.2},
+                   {"disc": [-4.0, -4.0, 1.0]}]
     assert all(isinstance(v, float) for s in got for v in s[next(iter(s))])
-    assert SHAPES.check("world.obstacles", []) == () == SHAPES.check("world.obstacles", None)
+    assert SHAPES.check("world.obstacles", []) == [] == SHAPES.check("world.obstacles", None)
 
 
 @pytest.mark.parametrize("shape, words", [
@@ -58,7 +55,7 @@ def test_every_bad_shape_has_its_own_line():
 
 
 def test_not_a_list_is_refused():
-    with pytest.raises(ParamError, match=r"world.obstacles: \{'box'.* is not a list; expected a list of items"):
+    with pytest.raises(ParamError, match=r"world.obstacles: \{'box'.* is not a list; expected a list of"):
         SHAPES.check("world.obstacles", {"box": [0, 0, 1, 1]})
 
 
@@ -78,3 +75,25 @@ def test_placement_in_the_arena_and_clear_of_the_nest(shape, words):
 def test_touching_a_wall_and_the_margin_is_allowed():
     ok = [{"box": [20, 20, 25, 25]}, {"disc": [0.854 + 1.0, 0, 1.0]}]
     assert placement_problems("world.obstacles", [check_shape(s) for s in ok], 25.0, 25.0, 0.5, 0.177) == []
+
+
+def test_the_empty_list_leaves_the_config_hash():
+    from repatt_ros.tools.experiments.definitions import config_hash
+    base = config_hash(load_params())
+    assert load_params().world.obstacles == []
+    for same in (["world.obstacles=[]"],):
+        assert config_hash(load_params(overrides=same)) == base
+    for other in (["world.obstacles=[{box: [1, 2, 3, 4]}]"],):
+        assert config_hash(load_params(overrides=other)) != base
+
+
+def test_a_params_file_round_trip_keeps_the_shapes(tmp_path):
+    from repatt_ros.core.run_params import write_params_file
+    p = load_params(overrides={"world.obstacles": GOOD})
+    q = load_params(write_params_file(p, tmp_path / "p.yaml"))
+    assert q == p and q.world.obstacles == SHAPES.check("k", GOOD)
+
+
+def test_a_bad_shape_from_set_names_it():
+    with pytest.raises(ParamError, match=r"^world.obstacles\[0\] disc: radius 0 is not > 0; allowed"):
+        load_params(overrides=["world.obstacles=[{disc: [3, 3, 0]}]"])
