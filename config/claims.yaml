@@ -124,7 +124,7 @@ history:
     labels: {C1: reproduced in part, C2: reproduced, C3: not shown, C4: contradicted in part,
              C5: contradicted in part, C6: contradicted in part, C7: reproduced in part, C8: untested}
   - set: 3
-    commit: issue 32
+    commit: bb2afd8
     hash: 3ffe0ea8f456bc3d66aa8bf4b895092b8d144186260f68394db4298a08cb2384
     written: after every committed table, the precision run included
     changed: >-
@@ -141,6 +141,45 @@ history:
       directional check had no equivalence outcome (C1 uniform against Repeller), restricted
       means under heavy censoring decided checks (sens_gd, sens_choices), the precision plan
       mixed the paper's and the observed effect and was not corrected for its own tests
+
+
+# The deviations from the paper's method the committed runs take (issue 32 item 9): every
+# [choice] of config/params.yaml (where the paper is silent or ambiguous) at bb2afd8, with
+# its default, which every committed run ran with (the runs of 6340ff8 predate
+# world.target_claims, whose default is their behaviour); the report's head lists them.
+# test/tools/test_reproduction_rules.py checks that each is still a [choice] of
+# config/params.yaml with this default.
+deviations:
+  - {key: robot.turn_rate, default: "1.57",
+     meaning: "rad/s, rotations in place; .inf turns in one control step"}
+  - {key: controller.combine, default: "override",
+     meaning: "override (Algorithm 1 literally) or multiply"}
+  - {key: controller.homing_rule, default: "full_or_timeout",
+     meaning: "full or full_or_empty_view or full_or_timeout"}
+  - {key: controller.avoid_turn, default: "normal",
+     meaning: "normal (outward normal + U(-spread, spread)) or random_turn (heading + N(turn_mean, turn_std))"}
+  - {key: controller.pickup_margin, default: "0.0",
+     meaning: "m, a target is reached within robot.radius + this of the robot's centre (0: it touches the disc); the worlds grant the pick-up within the same reach"}
+  - {key: signal.noise_kind, default: "std",
+     meaning: "std (1 - N(0, noise_std)) or bound (1 - U(-noise_std, noise_std))"}
+  - {key: signal.sound_model, default: "literal",
+     meaning: "literal (ambient per source, cut at c_max) or physical (ambient once, no cut-off, noise on the total)"}
+  - {key: signal.filter, default: "block",
+     meaning: "block (non-overlapping queues) or sliding or adjacent (last Q vs the Q before, every step)"}
+  - {key: signal.filter_restart, default: "search",
+     meaning: "search (queues restart on entering searching) or search_and_turn (also when each random turn ends)"}
+  - {key: world.nest_radius, default: "0.5",
+     meaning: "m"}
+  - {key: world.cluster_radius, default: "3.0",
+     meaning: "m, radius of a target cluster"}
+  - {key: world.cluster_distance, default: "17.0",
+     meaning: "m, distance of the cluster centres from the nest"}
+  - {key: world.uniform_margin, default: "2.0",
+     meaning: "m, uniform targets keep this clear of the nest and the walls"}
+  - {key: world.target_claims, default: "false",
+     meaning: "the Global Detector's reading: false, every robot sees the nearest remaining target (SPEC); true, robots in index order each claim the nearest target they see, hidden from the robots after them that step (a robot processing or full claims none); other variants ignore it"}
+  - {key: run.idealized_form, default: "per_trip",
+     meaning: "eq 6: per_trip (hops counted on every trip) or printed (as printed: once)"}
 
 claims:
   C1:

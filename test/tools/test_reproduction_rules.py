@@ -248,3 +248,17 @@ def test_each_declared_band_is_on_the_quantity_its_check_judges():
     wrong["bands"]["C3"]["two_clusters"]["quantity"] = "ratio"      # the old reading: +-10 % of 1.1777
     found = quantity_problems(wrong, doc["claims"], specs_of(wrong))
     assert found == ["rules.bands.C3.two_clusters: no check judges 17.77 on the ratio"]
+
+
+def test_the_declared_deviations_are_the_params_choices(tmp_path):
+    """The head's deviations: each a [choice] of config/params.yaml with the default the runs took."""
+    from repatt_ros.tools.experiments.reproduction.header import choices, deviation_problems
+    declared = load_doc()["deviations"]
+    assert deviation_problems(declared) == []
+    assert {"controller.homing_rule", "signal.filter", "world.target_claims"} <= {d["key"] for d in declared}
+    params = ROOT / "config" / "params.yaml"
+    edited = tmp_path / "params.yaml"
+    edited.write_text(params.read_text().replace("filter: block ", "filter: sliding "))
+    assert ("signal.filter", "sliding") in [(k, v) for k, v, _ in choices(edited)]
+    assert deviation_problems(declared, edited) == ["signal.filter: default block here, sliding in "
+                                                    "config/params.yaml"]

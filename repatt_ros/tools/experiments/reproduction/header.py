@@ -4,10 +4,11 @@ One table of the [Re] / [¬Re] verdict per claim, the environment the committed 
 were run in (what their ``run_meta.json`` records, and the pinned packages of the
 requirements files of ``make setup``), the commits of the runs, the commands that
 regenerate every table and figure, and the deviations from the paper's method: every
-[choice] of ``config/params.yaml`` (where the paper is silent or ambiguous) with its
-default, and the readings the report itself takes.  Everything is read from files of
-the repository, so the head, like the report, does not depend on the machine that
-writes it.
+[choice] the committed runs took (``deviations`` of ``config/claims.yaml``: the
+[choice]s of ``config/params.yaml``, where the paper is silent or ambiguous, with their
+defaults; :func:`deviation_problems` checks them against ``config/params.yaml``), and
+the readings the report itself takes.  Everything is read from files of the repository,
+so the head, like the report, does not depend on the machine that writes it.
 """
 from __future__ import annotations
 
@@ -103,7 +104,19 @@ def choices(params: Path | None = None) -> list[tuple[str, str, str]]:
     return out
 
 
-def header_lines(results, sources, rules_hash: str, reports_dir=None) -> list[str]:
+def deviation_problems(deviations, params: Path | None = None) -> list[str]:
+    """Name every declared deviation that is no [choice] of ``config/params.yaml`` or has another default."""
+    now = {k: v for k, v, _ in choices(params)}
+    out = []
+    for d in deviations or []:
+        if d["key"] not in now:
+            out.append(f"{d['key']}: no [choice] of config/params.yaml")
+        elif str(d["default"]) != now[d["key"]]:
+            out.append(f"{d['key']}: default {d['default']} here, {now[d['key']]} in config/params.yaml")
+    return out
+
+
+def header_lines(results, sources, rules_hash: str, reports_dir=None, deviations=()) -> list[str]:
     """Return the head of the report: verdicts as [Re] / [¬Re], environment, commits, commands, deviations."""
     lines = ["## [Re] summary", "",
              "In the manner of ReScience C: each claim's verdict as [Re] (reproduced), [¬Re] "
@@ -153,11 +166,12 @@ def header_lines(results, sources, rules_hash: str, reports_dir=None) -> list[st
               "| this report, its figures and the README's verdicts | `repatt-experiments reproduce` |",
               "| one figure of this report | the command under it (section Figures) |", ""]
     lines += ["### Deviations from the paper's method", "",
-              "Every [choice] of `config/params.yaml`: where the paper is silent or ambiguous, the project "
-              "chose the default given (SPEC marks each one; the sensitivity studies `sens_choices`, "
-              "`sens_q1` and `sens_gd` vary them), then the readings this report takes where the paper's "
-              "text allows two.", ""]
-    body = [[f"`{k}`", f"`{v}`", w or "-"] for k, v, w in choices()]
+              "Every [choice] the committed runs took (`deviations` of `config/claims.yaml`, the [choice]s "
+              "of `config/params.yaml`): where the paper is silent or ambiguous, the project chose the "
+              "default given (SPEC marks each one; the sensitivity studies `sens_choices`, `sens_q1` and "
+              "`sens_gd` vary them), then the readings this report takes where the paper's text allows "
+              "two.", ""]
+    body = [[f"`{d['key']}`", f"`{d['default']}`", d.get("meaning") or "-"] for d in deviations]
     lines += md_table(["[choice]", "default", "options, meaning"], body) + [""]
     lines += md_table(["reading", "taken here", "the other"], [list(x) for x in READINGS]) + [""]
     return lines
