@@ -6,10 +6,13 @@ Each folder of ``test/`` is one layer and gets its marker (registered in setup.c
 """
 import os
 from pathlib import Path
+import tempfile
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
 os.environ.setdefault("MPLBACKEND", "Agg")
+# generated world files of the tests' layouts stay out of the user's ~/.cache (sim_world.layouts)
+os.environ.setdefault("REPATT_WORLD_CACHE", tempfile.mkdtemp(prefix="repatt-test-worlds-"))
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
