@@ -262,3 +262,18 @@ def test_the_declared_deviations_are_the_params_choices(tmp_path):
     assert ("signal.filter", "sliding") in [(k, v) for k, v, _ in choices(edited)]
     assert deviation_problems(declared, edited) == ["signal.filter: default block here, sliding in "
                                                     "config/params.yaml"]
+
+
+def test_c3_readings_are_one_declared_table():
+    """Every reading of C3 declared in config/claims.yaml is a row, both layouts beside each other."""
+    text = (ROOT / "reports" / "REPRODUCTION.md").read_text()
+    c3 = text.split("## C3:")[1].split("## C4:")[0]
+    head = ("| reading | what it is | two clusters: Rep-Att over Global Detector | four clusters: "
+            "Rep-Att over Global Detector |")
+    assert head in c3
+    rows = [line for line in c3.split(head)[1].split("\n\n")[0].splitlines() if line.startswith("| ")]
+    declared = load_doc()["claims"]["C3"]["readings"]
+    assert [r.split(" | ")[0] for r in rows] == (["| headline (the main experiment)"]
+                                                 + [f"| `{c}` (sens_gd)" for c in declared]
+                                                 + ["| all runs of the default pooled (secondary)"])
+    assert "`choice=homing_empty_view` (sens_gd)" in c3 and "not decidable (censored)" in c3
