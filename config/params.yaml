@@ -76,6 +76,8 @@ world:
                            # robots after them that step (a robot processing or full claims none); other variants ignore it
   obstacles: []            # walls and boxes in the arena (m, world frame), e.g. [{box: [x0, y0, x1, y1]},
                            # {segment: [x0, y0, x1, y1], thickness: T}, {disc: [x, y, r]}]; [] is the paper's arena
+  obstacles_block_sight: false  # true: an obstacle hides the targets behind it from a robot [choice]
+  obstacles_block_sound: false  # true: an obstacle stops the signals between speaker and microphone [choice]
 
 # The pybullet world only (sim_world/bullet/world.py); the fast engine moves kinematically.
 bullet:

@@ -51,8 +51,10 @@ import math
 import numpy as np
 
 from repatt_ros.core.jit import njit
-from repatt_ros.core.options import HOMING
+from repatt_ros.core.options import HOMING, NOISE_STD, SIGNAL_LINEAR, SOUND_LITERAL
 from repatt_ros.core.shapes import closest_point, SHAPE_BOX  # noqa: F401 - closest_point: the rules' too
+from repatt_ros.core.signals import (noise_draw, noisy_amplitude, noisy_total, sound_amplitude,
+                                     source_amplitude)
 
 #: m, slack of the touching tests of the kinematic worlds (pick-up, deposit)
 CONTACT_EPS = 1e-9
@@ -315,6 +317,72 @@ def any_blocked(rows, ax, ay, bx, by):
                         ax, ay, bx, by):
             return True
     return False
+
+
+@njit(inline="always")
+def nearest_visible(tx, ty, on_ground, x, y, reach, rows):
+    """(count, index) as :func:`nearest_within`, of the targets no obstacle row hides from (x, y).
+
+    ``world.obstacles_block_sight``: a ground target within ``reach`` counts only when the
+    line from (x, y) to it passes through none of ``rows`` (float [o, 6], :func:`path_blocked`).
+    """
+    count = 0
+    best = -1
+    best_d2 = math.inf
+    r2 = reach * reach
+    for t in range(len(tx)):
+        if not on_ground[t]:
+            continue
+        dx = tx[t] - x
+        dy = ty[t] - y
+        d2 = dx * dx + dy * dy
+        if d2 <= r2 and not any_blocked(rows, x, y, tx[t], ty[t]):
+            count += 1
+            if d2 < best_d2:
+                best_d2 = d2
+                best = t
+    return count, best
+
+
+@njit
+def sense_blocked(rx, ry, ex, ey, e_on, skip_self, p, rng, out, rows):
+    """Eq 2 with ``world.obstacles_block_sound``: a speaker an obstacle row hides adds nothing.
+
+    The arguments of :func:`repatt_ros.core.signals.sense_intensities` and ``rows`` (float
+    [o, 6], :func:`path_blocked` on the line from speaker to microphone).  Its models and
+    draws: each reading's terms in emitter order; ``noise_kind: std``, one N(0, 1) per
+    reading with a source in range (:func:`repatt_ros.core.signals.noisy_total`), in
+    receiver then type order; ``bound``, a draw per source; the physical model ambient once,
+    no cut-off, one draw per reading.  Every pair of every reading is looked at (no grid):
+    the worlds call it only when the option is on.  Nothing is allocated.
+    """
+    physical = p.signal_model != SIGNAL_LINEAR and p.sound_model != SOUND_LITERAL
+    per_source = p.noisy and p.noise_kind != NOISE_STD
+    for i in range(rx.shape[0]):
+        for k in range(2):
+            total = 0.0
+            sum_sq = 0.0
+            for j in range(ex.shape[0]):
+                if not e_on[j, k] or (skip_self and j == i) or any_blocked(rows, ex[j], ey[j], rx[i], ry[i]):
+                    continue
+                dx = ex[j] - rx[i]
+                dy = ey[j] - ry[i]
+                d = math.sqrt(dx * dx + dy * dy)
+                if physical:
+                    total += sound_amplitude(d, p.a0, p.alpha, 0.0)
+                elif d <= p.c_max:
+                    a = source_amplitude(d, p)
+                    if per_source:
+                        a = noisy_amplitude(a, noise_draw(rng, p.noise_kind), p.noise_std)
+                    total += a
+                    sum_sq += a * a
+            if physical:
+                total = p.ambient + total
+                if p.noisy:
+                    total = noisy_amplitude(total, noise_draw(rng, p.noise_kind), p.noise_std)
+            elif p.noisy and not per_source and sum_sq > 0.0:
+                total = noisy_total(total, sum_sq, rng.standard_normal(), p.noise_std)
+            out[i, k] = total
 
 
 def nearest_obstacle(rows, x, y):

@@ -114,6 +114,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "target_claims": Spec(bool, neutral=False),
         # a list of shapes (repatt_ros.core.shapes); the empty list is the paper's arena
         "obstacles": Spec(list, "m", item=check_shape, item_text=SHAPES_ALLOWED, neutral=[]),
+        "obstacles_block_sight": Spec(bool, neutral=False),
+        "obstacles_block_sound": Spec(bool, neutral=False),
     },
     "run": {
         "seed": Spec(int, "", lo=0, hi=2**63 - 1),
@@ -269,6 +271,8 @@ class CoreParams(NamedTuple):
     avoid_turn: int           # AVOID_CODES
     pickup_margin: float      # m, a target is reached within radius + this of the robot's centre
     target_claims: bool       # the Global Detector (infinite view) only: robots claim targets
+    block_sight: bool         # world.obstacles hide the targets behind them
+    block_sound: bool         # world.obstacles stop the sound between the speakers and microphones
 
 
 class Params:
@@ -321,6 +325,8 @@ class Params:
             filter_mode=FILTER_CODES[s.filter], filter_restart=RESTART_CODES[s.filter_restart],
             noise_kind=NOISE_CODES[s.noise_kind], avoid_turn=AVOID_CODES[c.avoid_turn],
             pickup_margin=c.pickup_margin, target_claims=bool(w.target_claims) and math.isinf(view),
+            block_sight=bool(w.obstacles_block_sight) and len(w.obstacles) > 0,
+            block_sound=bool(w.obstacles_block_sound) and len(w.obstacles) > 0,
         )
 
     def __eq__(self, other: object) -> bool:

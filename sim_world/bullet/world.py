@@ -116,9 +116,9 @@ from sim_world.bullet.robot import (  # noqa: F401 - re-exported: the world's pu
     BulletRobot, BUMP_DISTANCE, BUMP_MIN_HORIZONTAL, BUMPER_CENTER_HALF_WIDTH, bumper_for_bearing,
     BUMPER_FRONT_HALF_WIDTH, CONTACT_PROCESSING_THRESHOLD, MAX_WHEEL_TORQUE, PLACE_CLEARANCE, URDF_PATH)
 from sim_world.engine.simulation import ConservationError
-from sim_world.rules import (add_band_time, band_fractions, claims_target, deposit_allowed, emitter_table,
-                             finish_allowed, nearest_within, nest_is_obstacle, nest_reach, pickup_allowed,
-                             pickup_reach)
+from sim_world.rules import (add_band_time, any_blocked, band_fractions, claims_target, deposit_allowed,
+                             emitter_table, finish_allowed, nearest_within, nest_is_obstacle, nest_reach,
+                             pickup_allowed, pickup_reach, sense_blocked)
 from sim_world.scenario import build_scenario
 
 
@@ -238,6 +238,7 @@ class BulletWorld:
             self.nest_id = self._make_cylinder(0.0, 0.0, nest_body)
         self.obstacle_rows = scn.obstacles     # float [o, 6], as the kinematic worlds see them
         self.obstacle_ids = [self._make_obstacle(row) for row in self.obstacle_rows]
+        self.blockers = np.ascontiguousarray(scn.shapes, dtype=float).reshape(-1, 6)   # world.obstacles
         n, m = len(self.robots), len(scn.targets)
         self.target_xy = np.asarray(scn.targets, dtype=float).reshape(m, 2).copy()
         self.on_ground = np.ones(m, dtype=bool)
@@ -530,7 +531,11 @@ class BulletWorld:
         self._ey[:n] = y
         self._e_on[:n] = self.speaker
         intensity = np.zeros((n, 2))
-        sense_intensities(x, y, self._ex, self._ey, self._e_on, True, self.p, self.rng, intensity)
+        if self.p.block_sound:          # world.obstacles_block_sound (sim_world.rules.sense_blocked)
+            sense_blocked(x, y, self._ex, self._ey, self._e_on, True, self.p, self.rng, intensity,
+                          self.blockers)
+        else:
+            sense_intensities(x, y, self._ex, self._ey, self._e_on, True, self.p, self.rng, intensity)
         targets, ids = self._claimed(*self._visible_targets(x, y, yaw))
         return BulletObservation(
             x=x, y=y, yaw=yaw, bumpers=tuple(tuple(sorted(b)) for b in self._bumpers),
@@ -569,6 +574,10 @@ class BulletWorld:
         dy = gy[None, :] - y[:, None]
         d2 = dx * dx + dy * dy
         seen = d2 <= self.p.view_range * self.p.view_range
+        if self.p.block_sight:          # world.obstacles_block_sight: what an obstacle hides is not seen
+            hidden = getattr(any_blocked, "py_func", any_blocked)
+            for i, t in zip(*np.nonzero(seen)):
+                seen[i, t] = not hidden(self.blockers, x[i], y[i], gx[t], gy[t])
         none_xy, none_ids = np.empty((0, 2)), ground[:0]
         targets, ids = [none_xy] * len(x), [none_ids] * len(x)
         for i in np.flatnonzero(seen.any(axis=1)):

@@ -44,8 +44,8 @@ from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
 from sim_world.engine.targets import bucket, nearest_fine, nearest_target
 from sim_world.rules import (add_band_time, claims_target, CONTACT_EPS, deposit_allowed, emitter_table,
-                             finish_allowed, nest_is_obstacle, nest_reach, obstacle_contact, pickup_allowed,
-                             pickup_reach, seen_count)
+                             finish_allowed, nearest_visible, nest_is_obstacle, nest_reach, obstacle_contact,
+                             pickup_allowed, pickup_reach, seen_count, sense_blocked)
 
 # indices of World.counters
 C_STEP = 0        # control steps done
@@ -100,6 +100,7 @@ class World(NamedTuple):
     rg_prev: np.ndarray      # int [n], previous robot in the same cell (-1: it is the head)
     rg_cell: np.ndarray      # int [n], cell of each robot
     obstacles: np.ndarray    # float [o, 6], obstacle rows (core.shapes.obstacle_rows; nest excluded)
+    blockers: np.ndarray     # float [k, 6], the rows of world.obstacles (what hides targets and sound)
     ex: np.ndarray           # float [n + s], emitter positions (robots, then static sources)
     ey: np.ndarray           # float [n + s]
     e_on: np.ndarray         # bool [n + s, 2]
@@ -207,7 +208,7 @@ def make_world(scn, p):
         cos_h=np.cos(heading), sin_h=np.sin(heading), trig_stale=np.zeros(n, dtype=np.bool_),
         rg_size=float(rg_size), rg_ncx=rg_ncx,
         rg_ncy=rg_ncy, rg_head=rg_head, rg_next=rg_next, rg_prev=rg_prev, rg_cell=rg_cell,
-        obstacles=scn.obstacles,
+        obstacles=scn.obstacles, blockers=np.ascontiguousarray(scn.shapes, dtype=float).reshape(-1, 6),
         ex=ex, ey=ey, e_on=e_on, counters=counters,
         ev_time=np.zeros(m + 1), ev_delivered=np.zeros(m + 1, dtype=np.int64),
         band_source=(np.asarray(scn.sources[0, :2], dtype=float).copy() if s
@@ -283,6 +284,28 @@ def nearest_claimed(w, p, o_seen, nearest):
         w.alive[claimed[j]] = True
 
 
+@njit
+def nearest_unhidden(w, p, o_seen, nearest):
+    """Run the targets' search with ``world.obstacles_block_sight`` (:func:`sim_world.rules.nearest_visible`).
+
+    Every ground target within V_r that no obstacle hides (no grid: the option costs a
+    look at each target per robot); with ``world.target_claims`` the robots claim as in
+    :func:`nearest_claimed`.  A function of its own, as that one.
+    """
+    claimed = w.claimed
+    k = 0
+    for i in range(w.px.shape[0]):
+        seen, nearest[i] = nearest_visible(w.tx, w.ty, w.alive, w.px[i], w.py[i], p.view_range, w.blockers)
+        o_seen[i] = seen_count(seen, p.capacity)
+        claims = p.target_claims and claims_target(True, w.processing[i], w.carried[i], p.capacity)
+        if claims and nearest[i] >= 0:
+            w.alive[nearest[i]] = False
+            claimed[k] = nearest[i]
+            k += 1
+    for j in range(k):                    # back on the ground for the rest of the step
+        w.alive[claimed[j]] = True
+
+
 @njit(inline="always")
 def observe_targets(w, obs, p):
     """Observation part 2: ground targets within V_r, their count and the nearest one's position."""
@@ -291,7 +314,9 @@ def observe_targets(w, obs, p):
     nearest = w.nearest
     n = px.shape[0]
     view = p.view_range
-    if math.isfinite(view):
+    if p.block_sight:
+        nearest_unhidden(w, p, o_seen, nearest)
+    elif math.isfinite(view):
         nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
                      w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
                      px, py, view, p.capacity + 1, o_seen, nearest)
@@ -312,8 +337,14 @@ def observe_targets(w, obs, p):
 
 @njit(inline="always")
 def observe_sound(w, obs, p, rng):
-    """Observation part 3: the microphones, from the robots' and static speakers of the previous step."""
-    sense_intensities(w.px, w.py, w.ex, w.ey, w.e_on, True, p, rng, obs.intensity, w.sound)
+    """Observation part 3: the microphones, from the robots' and static speakers of the previous step.
+
+    With ``world.obstacles_block_sound``: :func:`sim_world.rules.sense_blocked`.
+    """
+    if p.block_sound:
+        sense_blocked(w.px, w.py, w.ex, w.ey, w.e_on, True, p, rng, obs.intensity, w.blockers)
+    else:
+        sense_intensities(w.px, w.py, w.ex, w.ey, w.e_on, True, p, rng, obs.intensity, w.sound)
 
 
 @njit(inline="always")

@@ -21,8 +21,8 @@ from repatt_ros.core.shapes import SHAPE_DISC
 from repatt_ros.core.signals import sense_intensities
 from repatt_ros.core.variants import ext_state_for
 from sim_world.rules import (claims_target, CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed,
-                             nearest_within, nest_is_obstacle, nest_reach, obstacle_contact, pickup_allowed,
-                             pickup_reach, run_goal, seen_count)
+                             nearest_visible, nearest_within, nest_is_obstacle, nest_reach, obstacle_contact,
+                             pickup_allowed, pickup_reach, run_goal, seen_count, sense_blocked)
 from sim_world.scenario import build_scenario
 
 
@@ -48,6 +48,7 @@ class ReferenceWorld:
         self.ty = np.asarray(scn.targets, dtype=float).reshape(-1, 2)[:, 1].copy()  # m
         self.on_ground = np.ones(len(self.tx), dtype=np.bool_)
         self.obstacles = [tuple(map(float, o)) for o in scn.obstacles]   # rows: code, x0, y0, x1, y1, e
+        self.blockers = np.ascontiguousarray(scn.shapes, dtype=float).reshape(-1, 6)  # world.obstacles
         self.sources = scn.sources                                     # float [s, 3]: x, y, type k
         self.ex, self.ey, self.e_on = emitter_table(n, scn.sources)   # robots' rows set each step
         self.delivered = 0
@@ -66,8 +67,12 @@ class ReferenceWorld:
             o.x[i], o.y[i], o.heading[i] = self.x[i], self.y[i], self.heading[i]
             o.bumped[i], o.bump_normal[i] = self.bumped[i], self.bump_normal[i]
             o.carried[i], o.processing[i] = self.carried[i], self.processing[i]
-            count, best = nearest_within(self.tx, self.ty, visible, self.x[i], self.y[i],
-                                         self.p.view_range)
+            if self.p.block_sight:
+                count, best = nearest_visible(self.tx, self.ty, visible, self.x[i], self.y[i],
+                                              self.p.view_range, self.blockers)
+            else:
+                count, best = nearest_within(self.tx, self.ty, visible, self.x[i], self.y[i],
+                                             self.p.view_range)
             o.n_seen[i] = seen_count(count, self.p.capacity)
             if best >= 0:
                 o.target_x[i], o.target_y[i] = self.tx[best], self.ty[best]
@@ -75,8 +80,12 @@ class ReferenceWorld:
                     visible[best] = False
         self.ex[:n] = self.x
         self.ey[:n] = self.y
-        sense_intensities(self.ex[:n].copy(), self.ey[:n].copy(), self.ex, self.ey, self.e_on, True,
-                          self.p, self.rng, o.intensity)
+        if self.p.block_sound:
+            sense_blocked(self.ex[:n].copy(), self.ey[:n].copy(), self.ex, self.ey, self.e_on, True,
+                          self.p, self.rng, o.intensity, self.blockers)
+        else:
+            sense_intensities(self.ex[:n].copy(), self.ey[:n].copy(), self.ex, self.ey, self.e_on, True,
+                              self.p, self.rng, o.intensity)
 
     def _requests(self):
         c, p = self.cmd, self.p
