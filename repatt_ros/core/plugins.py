@@ -232,24 +232,77 @@ def load_plugin(path: str | os.PathLike) -> Loaded:
     return _install(module.PLUGIN, source, sha)
 
 
+def _metadata_stamp() -> list:
+    """Return what the installed packages' entry points depend on: per ``sys.path`` folder, its dist-infos.
+
+    ``[folder, [[dist-info name, mtime of its entry_points.txt or 0], ...]]`` for every folder of
+    ``sys.path``: an install, an uninstall or an edited entry_points.txt changes it.  About
+    2 ms for 170 packages, against about 115 ms for ``importlib.metadata.entry_points()``.
+    """
+    out = []
+    for folder in sys.path:
+        try:
+            with os.scandir(folder or ".") as entries:
+                infos = sorted(e.name for e in entries if e.name.endswith((".dist-info", ".egg-info")))
+        except OSError:
+            continue
+        stamps = []
+        for name in infos:
+            try:
+                stamps.append([name, os.stat(os.path.join(folder or ".", name,
+                                                          "entry_points.txt")).st_mtime_ns])
+            except OSError:
+                stamps.append([name, 0])
+        out.append([folder, stamps])
+    return out
+
+
+def _entry_point_specs() -> list[tuple[str, str, str]]:
+    """Return ``(name, value, distribution)`` of the group's entry points, kept per :func:`_metadata_stamp`.
+
+    The answer is kept in ``$XDG_CACHE_HOME/repatt_ros/entry_points.json`` (or
+    ``~/.cache/...``); a cache that cannot be read or written is passed over.
+    """
+    import json  # lazy: only at the first parameter loading
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    cache = base / "repatt_ros" / "entry_points.json"
+    stamp = _metadata_stamp()
+    try:
+        data = json.loads(cache.read_text())
+        if data.get("stamp") == stamp and data.get("group") == ENTRY_POINT_GROUP:
+            return [tuple(e) for e in data["entry_points"]]
+    except (OSError, ValueError, AttributeError, TypeError):
+        pass
+    from importlib.metadata import entry_points  # lazy: only when the installed packages changed
+    found = []
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        dist = getattr(ep, "dist", None)
+        found.append((ep.name, ep.value, f"{dist.name} {dist.version}" if dist is not None else ""))
+    try:
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        tmp = cache.with_name(f"{cache.name}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps({"group": ENTRY_POINT_GROUP, "stamp": stamp, "entry_points": found}))
+        os.replace(tmp, cache)
+    except OSError:
+        pass
+    return found
+
+
 def _load_entry_points() -> None:
     global _ENTRY_POINTS_DONE
     if _ENTRY_POINTS_DONE:
         return
     _ENTRY_POINTS_DONE = True
-    from importlib.metadata import entry_points  # lazy: only at the first parameter loading
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        source = f"entry point {ep.name} ({ep.value})"
+    for name, value, version in _entry_point_specs():
+        source = f"entry point {name} ({value})"
         if source in LOADED:
             continue
+        from importlib.metadata import EntryPoint  # lazy: only with an installed plugin
         try:
-            obj = ep.load()
+            obj = EntryPoint(name, value, ENTRY_POINT_GROUP).load()
         except Exception as exc:  # noqa: BLE001 - an installed plugin's error, in one line
             raise PluginError(f"plugin {source}: does not import: {_one_line(exc)}") from None
-        plugin = getattr(obj, "PLUGIN", obj)
-        dist = getattr(ep, "dist", None)
-        version = f"{dist.name} {dist.version}" if dist is not None else ""
-        _install(plugin, source, version)
+        _install(getattr(obj, "PLUGIN", obj), source, version)
 
 
 def env_paths() -> list[str]:

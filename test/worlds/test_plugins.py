@@ -232,3 +232,21 @@ def test_a_variant_of_flags_only_is_one_entry_in_one_file():
     finally:
         plugins.unload(loaded.source)
     assert "loud_rep_att" not in VARIANTS and "loud_rep_att" not in SCHEMA["controller"]["variant"].choices
+
+
+def test_the_entry_points_are_scanned_again_only_when_the_installed_packages_change(tmp_path, monkeypatch):
+    import importlib.metadata
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    calls = []
+    real = importlib.metadata.entry_points
+    monkeypatch.setattr(importlib.metadata, "entry_points", lambda **kw: calls.append(kw) or real(**kw))
+    site = tmp_path / "site"
+    site.mkdir()
+    monkeypatch.syspath_prepend(str(site))
+    assert plugins._entry_point_specs() == [] and len(calls) == 1
+    assert plugins._entry_point_specs() == [] and len(calls) == 1          # from the cache
+    info = site / "mine-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: mine\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[repatt_ros.plugins]\nwalk = my_repatt_plugin\n")
+    assert plugins._entry_point_specs() == [("walk", "my_repatt_plugin", "mine 0.1")] and len(calls) == 2
