@@ -33,6 +33,8 @@ controller:
   heading_tolerance: 0.01  # rad, heading error accepted before driving towards a target or the nest
   pickup_margin: 0.0       # m, a target is reached within robot.radius + this of the robot's centre (0: it touches
                            # the disc); the worlds grant the pick-up within the same reach [choice]
+  homing_avoidance: straight  # straight (the paper's: a bump is avoided as in any state, then straight home) |
+                           # follow (Bug-style: follow the obstacle until the nest bearing is free again) [choice]
 
 signal:
   comm: ideal              # ideal (eq 1) | sound (eq 4) | noisy_sound (eq 4 + 5)

@@ -35,6 +35,10 @@ RESTART_TURN = 1     # also when each random turn ends
 NOISE_STD = 0        # 1 - N(0, noise_std): a standard deviation
 NOISE_BOUND = 1      # 1 - U(-noise_std, noise_std): a bound
 
+# controller.homing_avoidance: what a homing robot does on a bump
+HOMING_STRAIGHT = 0  # the paper's: avoid it as in any state (AVOIDING), then straight to the nest again
+HOMING_FOLLOW = 1    # Bug-style: follow the obstacle until the nest bearing is free again
+
 # controller.avoid_turn: the escape heading after a bump
 AVOID_NORMAL = 0     # the obstacle's outward normal + U(-avoid_spread, avoid_spread)
 AVOID_RANDOM = 1     # a random turn: heading + N(turn_mean, turn_std)
@@ -65,6 +69,7 @@ FILTER_CODES = {"block": FILTER_BLOCK, "sliding": FILTER_SLIDING, "adjacent": FI
 RESTART_CODES = {"search": RESTART_SEARCH, "search_and_turn": RESTART_TURN}
 NOISE_CODES = {"std": NOISE_STD, "bound": NOISE_BOUND}
 AVOID_CODES = {"normal": AVOID_NORMAL, "random_turn": AVOID_RANDOM}
+HOMING_AVOIDANCE_CODES = {"straight": HOMING_STRAIGHT, "follow": HOMING_FOLLOW}
 SIGNAL_MODEL_CODES = {"linear": SIGNAL_LINEAR, "sound": SIGNAL_SOUND}
 SOUND_MODEL_CODES = {"literal": SOUND_LITERAL, "physical": SOUND_PHYSICAL}
 SIGNAL_TYPE_CODES = {"repulsion": REPULSION, "attraction": ATTRACTION}

@@ -32,9 +32,9 @@ from typing import Any, Iterable, Mapping, NamedTuple
 import yaml
 
 from repatt_ros.core import plugins
-from repatt_ros.core.options import (AVOID_CODES, COMBINE_CODES, FILTER_CODES, HOMING_CODES, NOISE_CODES,
-                                     RESTART_CODES, SIGNAL_MODEL_CODES, SIGNAL_TYPE_CODES,
-                                     SOUND_MODEL_CODES, STATE_NAMES)
+from repatt_ros.core.options import (AVOID_CODES, COMBINE_CODES, FILTER_CODES, HOMING_AVOIDANCE_CODES,
+                                     HOMING_CODES, NOISE_CODES, RESTART_CODES, SIGNAL_MODEL_CODES,
+                                     SIGNAL_TYPE_CODES, SOUND_MODEL_CODES, STATE_NAMES)
 from repatt_ros.core.shapes import ALLOWED as SHAPES_ALLOWED, check_shape, placement_problems
 from repatt_ros.core.spec import ParamError, Spec, UNSET  # noqa: F401 - the schema's types, re-exported
 from repatt_ros.core.variants import (COMM_MODELS, on_registry_change, variant_flags, variant_overrides,
@@ -72,6 +72,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "avoid_turn": Spec(str, choices=tuple(AVOID_CODES)),
         "heading_tolerance": Spec(float, "rad", **_POS, hi=math.pi),
         "pickup_margin": Spec(float, "m", **_NONNEG, hi=100.0),
+        "homing_avoidance": Spec(str, choices=tuple(HOMING_AVOIDANCE_CODES), neutral="straight"),
     },
     "signal": {
         "comm": Spec(str, choices=tuple(COMM_MODELS)),
@@ -271,6 +272,7 @@ class CoreParams(NamedTuple):
     avoid_turn: int           # AVOID_CODES
     pickup_margin: float      # m, a target is reached within radius + this of the robot's centre
     target_claims: bool       # the Global Detector (infinite view) only: robots claim targets
+    homing_avoidance: int     # HOMING_AVOIDANCE_CODES
     block_sight: bool         # world.obstacles hide the targets behind them
     block_sound: bool         # world.obstacles stop the sound between the speakers and microphones
 
@@ -325,6 +327,7 @@ class Params:
             filter_mode=FILTER_CODES[s.filter], filter_restart=RESTART_CODES[s.filter_restart],
             noise_kind=NOISE_CODES[s.noise_kind], avoid_turn=AVOID_CODES[c.avoid_turn],
             pickup_margin=c.pickup_margin, target_claims=bool(w.target_claims) and math.isinf(view),
+            homing_avoidance=HOMING_AVOIDANCE_CODES[c.homing_avoidance],
             block_sight=bool(w.obstacles_block_sight) and len(w.obstacles) > 0,
             block_sound=bool(w.obstacles_block_sound) and len(w.obstacles) > 0,
         )

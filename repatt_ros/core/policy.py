@@ -21,7 +21,10 @@ SEARCHING  no target in view: random walk; every step not spent rotating, start
 ACQUIRING  targets in view (within V_r): rotate to the nearest, drive to it,
            request a pick-up when it is within ``radius + pickup_margin`` (it touches
            the disc), stand still T_p for it.
-HOMING     rotate to the nest, drive to it, deposit on touching it.
+HOMING     rotate to the nest, drive to it, deposit on touching it.  With
+           ``controller.homing_avoidance: follow`` a bump while homing is no avoidance:
+           the robot follows the obstacle (:func:`_following`, a Bug-style rule on
+           bumpers, odometry and the nest bearing) until the nest bearing is free again.
 AVOIDING   after a bump: rotate to the obstacle's outward normal plus
            U(-spread, spread) (``controller.avoid_turn: random_turn``: to the heading
            plus N(turn_mean, turn_std), as a random turn), drive straight
@@ -52,7 +55,7 @@ from repatt_ros.core.gradient_filter import (block_step, filter_reset, filter_up
 from repatt_ros.core.jit import HAVE_NUMBA, njit
 from repatt_ros.core.options import (ACQUIRING, AVOID_NORMAL, AVOIDING, COMBINE_OVERRIDE,  # noqa: F401
                                      FILTER_BLOCK,
-                                     HOMING, HOMING_FULL_OR_EMPTY_VIEW, HOMING_FULL_OR_TIMEOUT,
+                                     HOMING, HOMING_FOLLOW, HOMING_FULL_OR_EMPTY_VIEW, HOMING_FULL_OR_TIMEOUT,
                                      RESTART_TURN, SEARCHING, STATE_NAMES)
 from repatt_ros.core.streams import rng_at
 
@@ -99,6 +102,12 @@ class ControllerState(NamedTuple):
     process_steps: np.ndarray  # int [n], steps spent processing the current target
     just_picked: np.ndarray   # bool [n], a pick-up finished on the previous step
     search_time: np.ndarray   # float [n], s with a partial load and no target in view
+    follow_side: np.ndarray   # int8 [n], homing round an obstacle: 0 not, +1 / -1 the way round (ccw / cw)
+    follow_hit: np.ndarray    # float [n], m from the nest where the robot met the obstacle
+    follow_normal: np.ndarray  # float [n], rad, outward normal of the last contact
+    follow_leg: np.ndarray    # int [n], 0: sliding along the obstacle; k >= 1: the k-th probe towards it
+    leg_x: np.ndarray         # float [n], m, where the current leg's straight started
+    leg_y: np.ndarray         # float [n], m
     filt: FilterState
     ext: ExtState             # a variant's own state and hooks (repatt_ros.core.extension)
 
@@ -134,7 +143,9 @@ def make_controller_state(n: int, queue: int, ext: ExtState = NO_EXTENSION) -> C
         goal_heading=np.zeros(n), avoid_x=np.zeros(n), avoid_y=np.zeros(n),
         avoid_length=np.zeros(n), avoid_driving=np.zeros(n, dtype=np.bool_),
         process_steps=np.zeros(n, dtype=np.int64), just_picked=np.zeros(n, dtype=np.bool_),
-        search_time=np.zeros(n), filt=make_filter_state(n, queue), ext=ext,
+        search_time=np.zeros(n), follow_side=np.zeros(n, dtype=np.int8), follow_hit=np.zeros(n),
+        follow_normal=np.zeros(n), follow_leg=np.zeros(n, dtype=np.int64), leg_x=np.zeros(n),
+        leg_y=np.zeros(n), filt=make_filter_state(n, queue), ext=ext,
     )
 
 
@@ -234,6 +245,7 @@ def _enter(s, filt, i, mode):
     s.mode[i] = mode
     s.rotating[i] = False
     s.avoid_driving[i] = False
+    s.follow_side[i] = 0
     if mode == SEARCHING:
         filter_reset(filt, i)
 
@@ -295,6 +307,81 @@ def _homing(x, y, heading, carried, p):
     if abs(wrap_angle(bearing - heading)) > p.heading_tolerance:
         return _STAY, 0.0, rotate_towards(bearing, heading, p), False
     return _STAY, p.speed, 0.0, False
+
+
+#: homing round an obstacle (``controller.homing_avoidance: follow``, :func:`_following`)
+FOLLOW_AWAY = 0.1           # rad, a slide leans this far away from the obstacle (exactly along it, a
+#                             rounding error presses into it and every step is a bump)
+FOLLOW_TURN = math.pi / 4   # rad, each probe turns this far further towards the obstacle
+FOLLOW_LEG = 2.0            # robot radii, the straight of a slide and of a probe
+FOLLOW_PROBES = 8           # probes without a contact (a full turn) before the obstacle counts as lost
+
+
+@njit(inline="always")
+def _follow_contact(s, i, x, y, normal, p):
+    """Return True when a bump of homing robot ``i`` starts or goes on following the obstacle.
+
+    Only with ``homing_avoidance: follow`` and in HOMING (else False: the bump is avoided as
+    in any state).  On a new obstacle the robot remembers its distance from the nest and
+    takes the way round whose tangent is nearer the nest bearing (+1: counter-clockwise
+    from the outward ``normal``); every contact starts a slide: rotate to the normal plus
+    ``side * (pi / 2 - FOLLOW_AWAY)``, drive FOLLOW_LEG radii.  No random draw.
+    """
+    if p.homing_avoidance != HOMING_FOLLOW or s.mode[i] != HOMING:
+        return False
+    side = s.follow_side[i]
+    if side == 0:
+        s.follow_hit[i] = math.sqrt(x * x + y * y)
+        side = 1 if wrap_angle(math.atan2(-y, -x) - normal) >= 0.0 else -1
+        s.follow_side[i] = side
+    s.follow_normal[i] = normal
+    s.follow_leg[i] = 0
+    s.goal_heading[i] = wrap_angle(normal + side * (0.5 * math.pi - FOLLOW_AWAY))
+    s.rotating[i] = True
+    return True
+
+
+@njit(inline="always")
+def _following(s, i, x, y, heading, carried, p):
+    """HOMING round an obstacle, from bumpers, odometry and the nest bearing: ``(next, v, w, deposit)``.
+
+    Straight homing again (:func:`_homing`, ``follow_side`` 0) once the robot is closer to
+    the nest than where it met the obstacle and the nest bearing points away from the last
+    contact (``cos(bearing - normal) > 0``), or after FOLLOW_PROBES probes without contact.
+    Else the leg under way: rotate to its heading, drive FOLLOW_LEG radii; after a slide
+    each probe turns FOLLOW_TURN further towards the obstacle (the side ``follow_side``),
+    so the robot keeps touching it and turns round its corners; a bump starts a new slide
+    (:func:`_follow_contact`).
+    """
+    d = math.sqrt(x * x + y * y)
+    free = d < s.follow_hit[i] and math.cos(math.atan2(-y, -x) - s.follow_normal[i]) > 0.0
+    if carried == 0 or d <= p.nest_radius + p.radius or free or s.follow_leg[i] > FOLLOW_PROBES:
+        s.follow_side[i] = 0
+        return _homing(x, y, heading, carried, p)
+    goal = s.goal_heading[i]
+    if s.rotating[i]:
+        if abs(wrap_angle(goal - heading)) > p.heading_tolerance:
+            return _STAY, 0.0, rotate_towards(goal, heading, p), False
+        s.rotating[i] = False
+        s.leg_x[i] = x
+        s.leg_y[i] = y
+    dx = x - s.leg_x[i]
+    dy = y - s.leg_y[i]
+    if math.sqrt(dx * dx + dy * dy) < FOLLOW_LEG * p.radius:
+        return _STAY, p.speed, 0.0, False
+    s.follow_leg[i] += 1
+    goal = wrap_angle(heading + s.follow_side[i] * FOLLOW_TURN)
+    s.goal_heading[i] = goal
+    s.rotating[i] = True
+    return _STAY, 0.0, rotate_towards(goal, heading, p), False
+
+
+@njit(inline="always")
+def _home(s, i, x, y, heading, carried, p):
+    """HOMING: :func:`_following` while following an obstacle, else :func:`_homing`."""
+    if p.homing_avoidance == HOMING_FOLLOW and s.follow_side[i] != 0:
+        return _following(s, i, x, y, heading, carried, p)
+    return _homing(x, y, heading, carried, p)
 
 
 @njit(inline="always")
@@ -412,9 +499,9 @@ def controller_step(s, obs, cmd, p, rng):
     a plugin's hooks have their places in it, and the draws are made in it):
 
     1. **bookkeeping** (:func:`_count_search_time`): time searching with a partial load;
-    2. **bump** (:func:`_escape`): a bump while not processing enters AVOIDING; draws U(0,1)
-       for the escape angle (``avoid_turn: random_turn``: N(0,1)), then U(0,1) for the
-       straight's length;
+    2. **bump** (:func:`_escape`): a bump while not processing enters AVOIDING (homing with
+       ``homing_avoidance: follow``: :func:`_follow_contact`, no draw); draws U(0,1) for the
+       escape angle (``avoid_turn: random_turn``: N(0,1)), then U(0,1) for the straight's length;
     3. **state**: the function of the robot's state (``_avoiding``, ``_homing``,
        ``_acquiring``, ``_leaves_search``); a state change is entered at once and the step
        goes on in the new state (at most 4 times).  Staying in SEARCHING: the readings
@@ -462,7 +549,7 @@ def controller_step(s, obs, cmd, p, rng):
         # 1. bookkeeping
         s_search[i] = _count_search_time(s_search[i], s_mode[i], carried, n_seen, p)
         # 2. bump
-        if o_bumped[i] and not o_processing[i]:
+        if o_bumped[i] and not o_processing[i] and not _follow_contact(s, i, x, y, o_normal[i], p):
             _enter(s, filt, i, AVOIDING)
             s_goal[i], s_avoid_length[i] = _escape(heading, o_normal[i], p, r)
             s_rotating[i] = True
@@ -480,7 +567,7 @@ def controller_step(s, obs, cmd, p, rng):
                 s_avoid_x[i] = ax
                 s_avoid_y[i] = ay
             elif mode == HOMING:
-                nxt, v, w, dep = _homing(x, y, heading, carried, p)
+                nxt, v, w, dep = _home(s, i, x, y, heading, carried, p)
                 if dep:
                     c_deposit[i] = True
             elif mode == ACQUIRING:

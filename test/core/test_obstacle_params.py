@@ -77,15 +77,15 @@ def test_touching_a_wall_and_the_margin_is_allowed():
     assert placement_problems("world.obstacles", [check_shape(s) for s in ok], 25.0, 25.0, 0.5, 0.177) == []
 
 
-def test_the_empty_list_and_no_blocking_leave_the_config_hash():
+def test_the_empty_list_and_the_new_choices_at_their_defaults_leave_the_config_hash():
     from repatt_ros.tools.experiments.definitions import config_hash
     base = config_hash(load_params())
     assert load_params().world.obstacles == []
     for same in (["world.obstacles=[]"], ["world.obstacles_block_sight=false"],
-                 ["world.obstacles_block_sound=false"]):
+                 ["world.obstacles_block_sound=false"], ["controller.homing_avoidance=straight"]):
         assert config_hash(load_params(overrides=same)) == base
     for other in (["world.obstacles=[{box: [1, 2, 3, 4]}]"], ["world.obstacles_block_sight=true"],
-                  ["world.obstacles_block_sound=true"]):
+                  ["world.obstacles_block_sound=true"], ["controller.homing_avoidance=follow"]):
         assert config_hash(load_params(overrides=other)) != base
 
 
