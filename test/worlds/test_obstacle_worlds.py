@@ -182,3 +182,19 @@ def test_obstacle_rows_of_the_scenario_are_the_sources_then_the_shapes():
     scn = build_scenario(p, np.random.default_rng(0))
     assert scn.obstacles.tolist() == [[0.0, -1.5, 0.0, -1.5, 0.0, 0.093], [0.0, -5.0, -5.0, -5.0, -5.0, 0.5]]
     assert np.array_equal(scn.shapes, obstacle_rows(p.world.obstacles))
+
+
+def test_the_engines_snapshot_draws_every_shape(tmp_path):
+    """Each shape's area is filled in the obstacles' colour (#555555) at its place in the PNG."""
+    from PIL import Image
+    from sim_world.engine.simulation import Simulation
+    from sim_world.snapshots import draw_snapshot
+
+    def grey(params, name):
+        png = draw_snapshot(Simulation(params, seed=0), tmp_path / name)
+        rgb = np.asarray(Image.open(png).convert("RGB")).astype(int)
+        return int((np.abs(rgb - 0x55).max(axis=2) < 8).sum())
+
+    # the box alone is 1.5 x 1.5 m of a 12 m arena drawn ~550 px wide: ~1000 px
+    assert grey(every_shape(world__targets=0), "shapes.png") > grey(small(world__size=12.0, world__targets=0),
+                                                                    "empty.png") + 1000

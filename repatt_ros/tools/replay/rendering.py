@@ -16,7 +16,7 @@ from typing import Iterator
 import numpy as np
 
 from repatt_ros.core.params import load_params
-from repatt_ros.ros.markers import apply_markers, arena_half_sizes, ground_targets, nest_disc
+from repatt_ros.ros.markers import apply_markers, arena_half_sizes, ground_targets, nest_disc, obstacle_rows
 from repatt_ros.ros.wire import protocol, topics
 from repatt_ros.tools.mcap.reading import damage_warnings
 from repatt_ros.tools.replay.log import (channels, open_log, open_reader, ReplayError, robots_in,
@@ -44,7 +44,8 @@ class Geometry:
     """What is drawn besides the robots.
 
     Arena half sizes, nest radius and centre, robot radius (m; default config/params.yaml's
-    robot.radius) and the number of targets.
+    robot.radius), the number of targets and the obstacles (rows float [o, 6] of the
+    "obstacles" markers, :func:`repatt_ros.ros.markers.obstacle_rows`; None: none).
     """
 
     half_x: float
@@ -53,6 +54,7 @@ class Geometry:
     nest: tuple = (0.0, 0.0)
     radius: float = field(default_factory=_robot_radius)
     total: int | None = None
+    obstacles: object = None
 
 
 def geometry(path, meta: dict | None = None) -> Geometry:
@@ -164,6 +166,8 @@ def _geometry_from_markers(geo: Geometry, markers: dict) -> None:
     nest = nest_disc(markers)
     if nest is not None:
         geo.nest_radius, geo.nest = nest
+    if any(ns == "obstacles" for ns, _ in markers):
+        geo.obstacles = obstacle_rows(markers)
 
 
 def output_kind(out) -> str:
@@ -212,7 +216,8 @@ def render(path, out, fps: float = 10.0, every: float = 1.0, dpi: int = 110,
             total = f"/{frame.total}" if frame.total is not None else ""
             done = f", delivered {frame.delivered}{total}" if frame.delivered is not None else ""
             draw_arena(ax, geo.half_x, geo.half_y, geo.nest_radius, geo.nest, frame.targets,
-                       frame.robots, geo.radius, title=f"t = {frame.time_s:.1f} s{done}")
+                       frame.robots, geo.radius, title=f"t = {frame.time_s:.1f} s{done}",
+                       obstacles=geo.obstacles)
             if n == 0:
                 fig.tight_layout()
             if kind == "dir":
