@@ -198,3 +198,27 @@ def test_the_engines_snapshot_draws_every_shape(tmp_path):
     # the box alone is 1.5 x 1.5 m of a 12 m arena drawn ~550 px wide: ~1000 px
     assert grey(every_shape(world__targets=0), "shapes.png") > grey(small(world__size=12.0, world__targets=0),
                                                                     "empty.png") + 1000
+
+
+def test_the_wall_scenario_puts_a_wall_between_the_nest_and_one_cluster():
+    """config/scenarios/wall.yaml: the paper's layout untouched, the wall across the way to (17, 0)."""
+    from repatt_ros.core.run_params import layered_params, scenario_file
+    from sim_world.rules import any_blocked
+    from sim_world.scenario import build_scenario
+    p = layered_params([scenario_file("wall")])
+    paper = layered_params([scenario_file("paper")])
+    assert p.replace(world__obstacles=[], controller__homing_avoidance="straight") == paper
+    scn = build_scenario(p, np.random.default_rng(0))
+    assert scn.layout_source == "world file two_clusters.json"       # no target moved
+    blocked = [any_blocked(scn.shapes, 0.0, 0.0, x, y) for x, y in scn.targets]
+    assert sum(blocked[:100]) > 90 and not any(blocked[100:])        # the cluster at bearing 0 only
+
+
+def test_the_wall_experiment_has_its_eight_cells():
+    from repatt_ros.tools.experiments.definitions import load_experiment
+    exp = load_experiment("wall_obstacles")
+    cells = exp.cells()
+    assert len(cells) == 8 and exp.repetitions == 30
+    walls = {c.key: exp.params(c).world.obstacles for c in cells}
+    assert sum(bool(w) for w in walls.values()) == 4
+    assert {exp.params(c).controller.homing_avoidance for c in cells} == {"straight", "follow"}
