@@ -131,24 +131,10 @@ def nearest_within(tx, ty, on_ground, x, y, reach):
     How many, and the nearest (ties to the lower index; -1 when none).
 
     ``tx``, ``ty``: target positions [m] (arrays or lists); ``on_ground``: bool [m];
-    ``reach`` may be infinite (every ground target counts).
+    ``reach`` may be infinite (every ground target counts).  :func:`nearest_visible` with no
+    obstacle row.
     """
-    count = 0
-    best = -1
-    best_d2 = math.inf
-    r2 = reach * reach
-    for t in range(len(tx)):
-        if not on_ground[t]:
-            continue
-        dx = tx[t] - x
-        dy = ty[t] - y
-        d2 = dx * dx + dy * dy
-        if d2 <= r2:
-            count += 1
-            if d2 < best_d2:
-                best_d2 = d2
-                best = t
-    return count, best
+    return nearest_visible(tx, ty, on_ground, x, y, reach, _NO_ROWS)
 
 
 @njit(inline="always")
@@ -309,6 +295,10 @@ def path_blocked(code, x0, y0, x1, y1, inflation, ax, ay, bx, by):
     return lo < hi
 
 
+#: no obstacle row (float [0, 6]): :func:`nearest_within` is :func:`nearest_visible` with these
+_NO_ROWS = np.zeros((0, 6))
+
+
 @njit(inline="always")
 def any_blocked(rows, ax, ay, bx, by):
     """Return True when one of the obstacle ``rows`` (float [o, 6]) blocks the line (ax, ay)-(bx, by)."""
@@ -324,7 +314,8 @@ def nearest_visible(tx, ty, on_ground, x, y, reach, rows):
     """(count, index) as :func:`nearest_within`, of the targets no obstacle row hides from (x, y).
 
     ``world.obstacles_block_sight``: a ground target within ``reach`` counts only when the
-    line from (x, y) to it passes through none of ``rows`` (float [o, 6], :func:`path_blocked`).
+    line from (x, y) to it passes through none of ``rows`` (float [o, 6], :func:`path_blocked`;
+    none: :data:`_NO_ROWS`, every target within ``reach``).
     """
     count = 0
     best = -1
