@@ -127,3 +127,29 @@ def test_runs_record_the_commit_and_reports_ignore_it_as_an_axis(tmp_path):
     session = json.loads((tmp_path / "run_meta.json").read_text())["sessions"][-1]
     assert (session["commit"], session["tree_clean"]) == (state["commit"], state["tree_clean"])
     assert axis_columns(rows) == ["algorithm", "q"]
+
+
+def test_a_censored_group_gets_kaplan_meier_curves_and_an_uncensored_report_none(tmp_path):
+    from repatt_ros.tools.experiments.reports.survival_figure import censored_groups, survival_figure
+    rows = rows_of({("uniform", "random_walk"): [100.0, 200.0, None, None],  # two censored at 5000 s
+                    ("uniform", "rep_att"): [50.0, 60.0, 70.0, 80.0],
+                    ("two_clusters", "random_walk"): [100.0, 110.0],
+                    ("two_clusters", "rep_att"): [50.0, 60.0]})
+    assert censored_groups(rows, ("distribution",)) == [("uniform",)]        # only the group with one
+    fig = survival_figure(rows, "algorithm", ["random_walk", "rep_att"], ("distribution",), "t")
+    (ax,) = [a for a in fig.axes if a.get_visible()]
+    curves = {line.get_label().split(" ")[0]: line for line in ax.get_lines()
+              if not line.get_label().startswith("_")}
+    rw, ra = curves["random_walk"], curves["rep_att"]
+    assert rw.get_label() == "random_walk (2/4 cens.)" and ra.get_label() == "rep_att (0/4 cens.)"
+    # Kaplan-Meier by hand: RW 1 -> 3/4 at 100 s -> 1/2 at 200 s, then flat (two censored at the cap)
+    assert list(rw.get_ydata()) == [1.0, 0.75, 0.5, 0.5] and list(rw.get_xdata())[:3] == [0.0, 100.0, 200.0]
+    assert list(ra.get_ydata()) == [1.0, 0.75, 0.5, 0.25, 0.0]
+    assert [line.get_xdata()[0] for line in ax.get_lines() if line.get_label().startswith("_")] == [5000.0]
+    text = write_report("k", rows, tmp_path, definition={"reference": "random_walk"})[0].read_text()
+    assert "![Kaplan-Meier curves of T90" in text and (tmp_path / "k_survival.png").is_file()
+    assert (tmp_path / "k_survival.svg").is_file()
+    clean = rows_of({("uniform", "random_walk"): [100.0, 110.0], ("uniform", "rep_att"): [50.0, 60.0]})
+    assert survival_figure(clean, "algorithm", ["random_walk", "rep_att"], ("distribution",), "t") is None
+    text = write_report("n", clean, tmp_path / "n", definition={"reference": "random_walk"})[0].read_text()
+    assert "Kaplan-Meier curves" not in text and not (tmp_path / "n" / "n_survival.png").exists()

@@ -8,7 +8,10 @@ counts and Welch t-tests), ``cell_stats.csv`` and figures in PNG and SVG:
   error bars, plus an "idealized" bar where eq 6 values are given;
 - ``<name>_queue`` (only for a queue-size axis: levels ``q1``, ``q5``, ... or a
   numeric ``q`` column): normalised T90 vs Q with reference lines for Random Walk
-  and noiseless Rep-Att.
+  and noiseless Rep-Att;
+- ``<name>_survival`` (only where a run is censored): Kaplan-Meier curves of T90 per
+  level in each x group holding a censored run
+  (:mod:`repatt_ros.tools.experiments.reports.survival_figure`).
 
 Censored runs never enter a mean and are never hidden: every table gives their count,
 a normalised mean resting on survivors only (censored runs in the cell or in its
@@ -32,6 +35,7 @@ from matplotlib.figure import Figure
 from scipy.stats import fisher_exact
 
 from repatt_ros.tools.experiments.reports.platform_section import platform_section
+from repatt_ros.tools.experiments.reports.survival_figure import survival_figure
 from repatt_ros.tools.experiments.stats.multiple import holm
 from repatt_ros.tools.experiments.stats.summary import (
     axis_columns, cell_stats, check_one_cell, compare, group_rows, is_q_level, normalise, number,
@@ -541,7 +545,7 @@ def _ttest_section(cells: _Cells, definition) -> list[str]:
 
 
 def _figures_section(name, cells: _Cells, idealized, out_dir: Path) -> tuple[list[str], list[Path]]:
-    """Draw the bar figure (and the queue figure where there is a Q axis) into ``out_dir``.
+    """Draw the bar figure, the queue figure (a Q axis) and the survival figure (a censored run).
 
     Returns the "Figures" lines and the written PNG and SVG paths.
     """
@@ -554,6 +558,11 @@ def _figures_section(name, cells: _Cells, idealized, out_dir: Path) -> tuple[lis
         fig = _queue_figure(cells.rows, cells.level_key, cells.reference, f"{name}: T90 vs queue size")
         figures.append(("T90 vs queue size Q, with reference levels",
                         _save(fig, out_dir, f"{name}_queue")))
+    fig = survival_figure(cells.rows, cells.level_key, cells.levels, cells.x_keys,
+                          f"{name}: Kaplan-Meier curves of T90")
+    if fig is not None:
+        figures.append(("Kaplan-Meier curves of T90 (the share of runs not yet at 90 %) in every group "
+                        "with a censored run", _save(fig, out_dir, f"{name}_survival")))
     lines, written = ["## Figures", ""], []
     for caption, (png, svg) in figures:
         lines += [f"![{caption}]({png.name})", "", f"{caption}: `{png.name}`, vector `{svg.name}` "
