@@ -1,13 +1,16 @@
 name: precision
 description: >
-  The precision run of the reproduction report (issue 25): the cells of every check of
-  C1-C6 that is "not shown" at the paper's 30 repetitions, run again on new seeds with
-  the repetitions that give each check 80 % power (at the paper's effect where it states
-  one, else at the effect observed in the 30-run tables; repatt_ros/tools/experiments/stats/power.py).
-  REPRODUCTION.md evaluates each such check on the first n80 repetitions of its cells and
-  gives that verdict in a second column; the paper's n stays the headline. repetitions is
-  the largest n80 (82, C1 uniform against Repeller, computed from the tables committed at
-  6340ff8; test_power checks that it still covers every check). Arms name the experiment
+  The precision run of the reproduction report: the cells of every check of C1-C6 that was
+  "not shown" at the paper's 30 repetitions under any rule set so far, run again on new
+  seeds. The plan (rule set 3, issue 32): each check not shown is planned at the effect
+  observed in the 30-run tables, n for 80 % power, at least 30
+  (repatt_ros/tools/experiments/stats/power.py); a check needing more than 500 a side is
+  out of reach and is not re-run with fewer. REPRODUCTION.md evaluates each planned check
+  on the first n repetitions of its cells (Holm over the re-run checks) and every check with
+  cells here on all runs pooled, as a secondary reading; the paper's n stays the headline.
+  repetitions (82) covers every planned n (64 and 73 at the tables committed at 6340ff8;
+  test_power checks that it still does); the cells of the checks no longer planned (C1
+  uniform against Repeller, C3, C5) stay for the pooled reading. Arms name the experiment
   whose cell they repeat: exp1 idealised (ideal comm), exp3 realistic sound (50 m), exp4
   the 100 m world.
 repetitions: 82
