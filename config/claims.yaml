@@ -126,7 +126,9 @@ history:
   - set: 3
     commit: bb2afd8
     hash: 3ffe0ea8f456bc3d66aa8bf4b895092b8d144186260f68394db4298a08cb2384
-    written: after every committed table, the precision run included
+    written: >-
+      after every committed table, the precision run included (its first run, at 5ea10e9;
+      rerun from empty under this plan at 1b46c2d: all 1,476 rows the same but their speed)
     changed: >-
       bands on the quantity the paper quotes (a percentage on the percentage), per check; a
       bound judged against the top of its number's band (one tolerance per number); "no
