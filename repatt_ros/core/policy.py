@@ -448,16 +448,6 @@ def _searching(heading, rotating, goal, grad_rep, grad_att, p, rng):
 
 
 @njit(inline="always")
-def _count_search_time(search_time, mode, carried, n_seen, p):
-    """Phase 1, bookkeeping: s with a partial load and nothing in view (``full_or_timeout``)."""
-    if carried >= 1 and n_seen == 0 and (mode == SEARCHING or mode == AVOIDING):
-        return search_time + p.dt
-    if n_seen > 0 or carried == 0:
-        return 0.0
-    return search_time
-
-
-@njit(inline="always")
 def _escape(heading, normal, p, r):
     """Phase 2, a bump: the escape heading (rad) and the straight's length (m); draws 2 numbers.
 
@@ -498,7 +488,7 @@ def controller_step(s, obs, cmd, p, rng):
     Each robot's step runs these phases, in this order (the order is part of the interface:
     a plugin's hooks have their places in it, and the draws are made in it):
 
-    1. **bookkeeping** (:func:`_count_search_time`): time searching with a partial load;
+    1. **bookkeeping**: s searching with a partial load, nothing in view (``full_or_timeout``);
     2. **bump** (:func:`_escape`): a bump while not processing enters AVOIDING (homing with
        ``homing_avoidance: follow``: :func:`_follow_contact`, no draw); draws U(0,1) for the
        escape angle (``avoid_turn: random_turn``: N(0,1)), then U(0,1) for the straight's length;
@@ -511,15 +501,13 @@ def controller_step(s, obs, cmd, p, rng):
        for the turn decision, then N(0,1) for the turn angle when a turn starts.  With
        ``filter_restart: search_and_turn`` the filter's queues restart at the step a
        random turn ends;
-    4. **after**: the plugin's **after hook** (:func:`repatt_ros.core.extension.after_hook`)
-       sees the step's decisions;
+    4. **after**: the plugin's **after hook** (``extension.after_hook``) sees the step's decisions;
     5. **broadcast** (:func:`broadcasts`): the speakers of the next step's readings.
 
     All of the controller's draws come from ``rng_at(rng, i)``; a plugin draws from its own
     stream (``s.ext.rng``), so a built-in run's numbers never move.
     """
-    # Arrays taken out of the tuples once: an attribute look-up on a tuple of arrays
-    # per robot costs an atomic reference-count pair, more than the robot's step.
+    # Arrays out of the tuples once: a tuple's attribute per robot costs an atomic refcount pair.
     filt = s.filt
     ext = s.ext
     f_sum, f_fill, f_primed, f_prev, f_grad = (filt.block_sum, filt.fill, filt.primed, filt.prev_mean,
@@ -546,8 +534,11 @@ def controller_step(s, obs, cmd, p, rng):
         c_deposit[i] = False
         c_pt[i] = np.nan
         r = rng_at(rng, i)
-        # 1. bookkeeping
-        s_search[i] = _count_search_time(s_search[i], s_mode[i], carried, n_seen, p)
+        # 1. bookkeeping: s with a partial load and nothing in view (full_or_timeout)
+        if carried >= 1 and n_seen == 0 and (s_mode[i] == SEARCHING or s_mode[i] == AVOIDING):
+            s_search[i] += p.dt
+        elif n_seen > 0 or carried == 0:
+            s_search[i] = 0.0
         # 2. bump
         if o_bumped[i] and not o_processing[i] and not _follow_contact(s, i, x, y, o_normal[i], p):
             _enter(s, filt, i, AVOIDING)
