@@ -287,20 +287,24 @@ def test_play_republishes_the_recorded_messages_in_order(log):
                                      raw=True)
         ex = SingleThreadedExecutor(context=context)
         ex.add_node(node)
+        want = sum(len(v) for v in recorded.values())
         env = dict(os.environ, PYTHONPATH=str(ROOT))
         env.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)               # play sets LOCALHOST itself
         proc = subprocess.Popen(
             [sys.executable, "-m", "repatt_ros.tools.replay.cli", "play", str(log), "--rate", "0",
-             "--topics", "/robot_0/odom", "/robot_1/cmd_vel", "--wait-for-subscribers", "20",
+             "--topics", "/robot_0/odom", "/robot_1/cmd_vel", "--wait-for-subscribers", "120",
+             "--queue", str(10 * want), "--ack-timeout", "120",
              "--domain-id", os.environ["ROS_DOMAIN_ID"], "--json"],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-        want = sum(len(v) for v in recorded.values())
-        deadline = time.monotonic() + 40
+        # conditions, not the clock: play waits for every subscriber (/clock's too) and for the
+        # acknowledgements, each returning as soon as it holds; a queue deeper than the log
+        # drops nothing on a loaded machine; the limits only end a run that hangs
+        deadline = time.monotonic() + 300
         while time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.05)
             if proc.poll() is not None and sum(map(len, got.values())) >= want:
                 break
-        out, err = proc.communicate(timeout=30)
+        out, err = proc.communicate(timeout=300)
         assert proc.returncode == 0, err[-2000:]
         assert json.loads(out) == {**json.loads(out), "messages": want - len(recorded["/clock"]),
                                    "clock": len(recorded["/clock"])}

@@ -52,6 +52,9 @@ def build_parser() -> OneLineParser:
     p.add_argument("--wait-for-subscribers", type=float, default=1.0, metavar="S",
                    help="wait up to S s for every topic to have a subscriber (default 1)")
     p.add_argument("--queue", type=int, default=1000, help="publisher queue depth (default 1000)")
+    p.add_argument("--ack-timeout", type=float, default=30.0, metavar="S",
+                   help="at the end, wait up to S s for the subscribers to acknowledge every "
+                        "message (default 30; it returns as soon as they have)")
     p.add_argument("--json", action="store_true")
     _verify_option(p)
 
@@ -198,7 +201,7 @@ def _play(args) -> int:
     from repatt_ros.tools.replay.playback import play  # lazy: start-up, each verb imports its own
     r = play(args.log, rate=args.rate, topics=args.topics, clock=not args.no_clock,
              wait_for_subscribers=args.wait_for_subscribers, depth=args.queue,
-             domain_id=args.domain_id, verify=args.verify)
+             domain_id=args.domain_id, ack_timeout=args.ack_timeout, verify=args.verify)
     if args.json:
         print(json.dumps(r))
     else:

@@ -64,15 +64,16 @@ def paced(items: Iterable[tuple[str, int, bytes]], rate: float,
 
 def play(path, rate: float = 1.0, topics: Iterable[str] | None = None, clock: bool = True,
          wait_for_subscribers: float = 1.0, depth: int = 1000, domain_id: int | None = None,
-         ack_timeout: float = 5.0, verify: bool = False) -> dict:
+         ack_timeout: float = 30.0, verify: bool = False) -> dict:
     """Republish the log onto ROS topics (raw CDR through publishers of the recorded types).
 
     ``topics``: only these (default all); ``/clock`` is republished from the log when
     played, else (``clock``) generated from the log time, one message per new log
     time.  Before the first message it waits up to ``wait_for_subscribers`` s for every
-    publisher to have a subscriber, and at the end up to ``ack_timeout`` s for the
-    reliable deliveries.  DDS stays on loopback unless ``ROS_AUTOMATIC_DISCOVERY_RANGE``
-    is set.  ``verify``: every chunk of the log checked whole at the end (its damage named).
+    publisher (the generated ``/clock``'s too) to have a subscriber, and at the end up to
+    ``ack_timeout`` s for the reliable deliveries (both return as soon as the condition
+    holds).  DDS stays on loopback unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is set.
+    ``verify``: every chunk of the log checked whole at the end (its damage named).
     Returns ``{"messages", "clock", "topics", "duration_s"}``.
     """
     path = open_log(path)
@@ -106,9 +107,9 @@ def play(path, rate: float = 1.0, topics: Iterable[str] | None = None, clock: bo
         if clock and CLOCK_TOPIC not in pubs:
             clock_pub = node.create_publisher(message_types()[CLOCK_TOPIC], CLOCK_TOPIC,
                                               qos_profile("", depth))
+        every = list(pubs.values()) + ([clock_pub] if clock_pub is not None else [])
         deadline = time.monotonic() + max(0.0, wait_for_subscribers)
-        while time.monotonic() < deadline and \
-                any(p.get_subscription_count() < 1 for p in pubs.values()):
+        while time.monotonic() < deadline and any(p.get_subscription_count() < 1 for p in every):
             time.sleep(0.02)
         last_t = None
         for topic, t, data in paced(messages(path, topics=topics, decode=False, verify=verify), rate):
@@ -119,7 +120,7 @@ def play(path, rate: float = 1.0, topics: Iterable[str] | None = None, clock: bo
             pubs[topic].publish(bytes(data))
             sent += 1
         from rclpy.duration import Duration  # lazy: rclpy (play only)
-        for p in list(pubs.values()) + ([clock_pub] if clock_pub is not None else []):
+        for p in every:
             if p.get_subscription_count() > 0:
                 p.wait_for_all_acked(Duration(seconds=ack_timeout))
     finally:
