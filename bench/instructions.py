@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 from pathlib import Path
 import re
 import shutil
@@ -33,8 +32,7 @@ import subprocess
 import sys
 import tempfile
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import ab  # noqa: E402 - the sibling bench: the same export of a revision
+import ab  # bench/ab.py, beside this file: the same export of a revision and the same child env
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ["--distribution", "two_clusters", "--robots", "36", "--targets", "200",
@@ -57,9 +55,9 @@ def jit_instructions(out_files: list[Path]) -> int:
 
 
 def _env(tree: Path) -> dict:
-    env = dict(os.environ, PYTHONPATH=str(tree), REPATT_NUMBA_CACHE=str(tree / ".numba-generic"),
-               NUMBA_CPU_NAME="generic", NUMBA_NUM_THREADS="1")
-    env.pop("REPATT_CONFIG_DIR", None)
+    """Return the child environment of ``bench/ab.py`` for ``tree``, its kernels for a generic CPU."""
+    env = ab.Revision(tree.name, "", tree, tree / ".numba-generic", None, False).env()
+    env["NUMBA_CPU_NAME"] = "generic"
     return env
 
 
