@@ -31,6 +31,29 @@ AVOIDING   after a bump: rotate to the obstacle's outward normal plus
            U(0, avoid_distance_max) m, then go to whichever state the situation calls for.
 ========== =====================================================================
 
+A robot's step
+==============
+:func:`controller_step` runs each robot's step in these phases, in this order (the order
+is part of the interface: a plugin's hooks have their places in it, and the draws are
+made in it):
+
+1. **bookkeeping**: the time (s) searching with a partial load and nothing in view
+   (``full_or_timeout``);
+2. **bump** (:func:`_escape`): a bump while not processing enters AVOIDING (homing with
+   ``homing_avoidance: follow``: :func:`_follow_contact`, no draw); draws U(0,1) for the
+   escape angle (``avoid_turn: random_turn``: N(0,1)), then U(0,1) for the straight's length;
+3. **state**: the function of the robot's state (``_avoiding``, ``_homing``,
+   ``_acquiring``, ``_leaves_search``); a state change is entered at once and the step
+   goes on in the new state (at most 4 times).  Staying in SEARCHING: the readings
+   enter the filter, then the plugin's **search hook**
+   (:func:`repatt_ros.core.extension.search_hook`; it may drive the robot instead of
+   the random walk), then the random walk (``_searching``): when not rotating, U(0,1)
+   for the turn decision, then N(0,1) for the turn angle when a turn starts.  With
+   ``filter_restart: search_and_turn`` the filter's queues restart at the step a
+   random turn ends;
+4. **after**: the plugin's **after hook** (``extension.after_hook``) sees the step's decisions;
+5. **broadcast** (:func:`broadcasts`): the speakers of the next step's readings.
+
 World protocol (what the world does with a Command, before the next step)
 =========================================================================
 * ``pickup[i]``: robot i touches its nearest visible target; the world takes the
@@ -317,7 +340,7 @@ FOLLOW_LEG = 2.0            # robot radii, the straight of a slide and of a prob
 FOLLOW_PROBES = 8           # probes without a contact (a full turn) before the obstacle counts as lost
 
 
-@njit(inline="always")
+@njit(cache=False)  # a rare path out of the step loop; uncached: its type may name a plugin's state
 def _follow_contact(s, i, x, y, normal, p):
     """Return True when a bump of homing robot ``i`` starts or goes on following the obstacle.
 
@@ -341,7 +364,7 @@ def _follow_contact(s, i, x, y, normal, p):
     return True
 
 
-@njit(inline="always")
+@njit(cache=False)  # a rare path out of the step loop; uncached: its type may name a plugin's state
 def _following(s, i, x, y, heading, carried, p):
     """HOMING round an obstacle, from bumpers, odometry and the nest bearing: ``(next, v, w, deposit)``.
 
@@ -462,48 +485,13 @@ def _escape(heading, normal, p, r):
     return goal, p.avoid_distance_max * r.random()
 
 
-@njit(inline="always")
-def _search_gradients(f_sum, f_fill, f_primed, f_prev, f_grad, filt, i, reading_rep, reading_att, q, p):
-    """Phase 3 in SEARCHING: the readings enter the filter; return the two gradients (0 without signals)."""
-    if p.filter_mode == FILTER_BLOCK and (p.repel or p.attract):
-        (f_sum[i, 0], f_fill[i, 0], f_primed[i, 0], f_prev[i, 0], f_grad[i, 0]) = block_step(
-            f_sum[i, 0], f_fill[i, 0], f_primed[i, 0], f_prev[i, 0], f_grad[i, 0], reading_rep, q)
-        (f_sum[i, 1], f_fill[i, 1], f_primed[i, 1], f_prev[i, 1], f_grad[i, 1]) = block_step(
-            f_sum[i, 1], f_fill[i, 1], f_primed[i, 1], f_prev[i, 1], f_grad[i, 1], reading_att, q)
-        return f_grad[i, 0], f_grad[i, 1]
-    if p.repel or p.attract:   # Random Walk and the Global Detector use no gradient
-        return (filter_update(filt, i, 0, reading_rep, p.filter_mode),
-                filter_update(filt, i, 1, reading_att, p.filter_mode))
-    return 0.0, 0.0
-
-
 @njit
 def controller_step(s, obs, cmd, p, rng):
-    """One control step of every robot, in index order.
+    """One control step of every robot, in index order, in the phases of "A robot's step" above.
 
     ``s``: ControllerState (updated in place); ``obs``: Observation; ``cmd``: Command
     (written); ``p``: CoreParams; ``rng``: numpy Generator, or one per robot
     (:func:`repatt_ros.core.streams.robot_streams`: robot i draws from the i-th).
-
-    Each robot's step runs these phases, in this order (the order is part of the interface:
-    a plugin's hooks have their places in it, and the draws are made in it):
-
-    1. **bookkeeping**: s searching with a partial load, nothing in view (``full_or_timeout``);
-    2. **bump** (:func:`_escape`): a bump while not processing enters AVOIDING (homing with
-       ``homing_avoidance: follow``: :func:`_follow_contact`, no draw); draws U(0,1) for the
-       escape angle (``avoid_turn: random_turn``: N(0,1)), then U(0,1) for the straight's length;
-    3. **state**: the function of the robot's state (``_avoiding``, ``_homing``,
-       ``_acquiring``, ``_leaves_search``); a state change is entered at once and the step
-       goes on in the new state (at most 4 times).  Staying in SEARCHING: the readings
-       enter the filter (:func:`_search_gradients`), then the plugin's **search hook**
-       (:func:`repatt_ros.core.extension.search_hook`; it may drive the robot instead of
-       the random walk), then the random walk (``_searching``): when not rotating, U(0,1)
-       for the turn decision, then N(0,1) for the turn angle when a turn starts.  With
-       ``filter_restart: search_and_turn`` the filter's queues restart at the step a
-       random turn ends;
-    4. **after**: the plugin's **after hook** (``extension.after_hook``) sees the step's decisions;
-    5. **broadcast** (:func:`broadcasts`): the speakers of the next step's readings.
-
     All of the controller's draws come from ``rng_at(rng, i)``; a plugin draws from its own
     stream (``s.ext.rng``), so a built-in run's numbers never move.
     """
@@ -574,8 +562,20 @@ def controller_step(s, obs, cmd, p, rng):
             else:
                 nxt = _leaves_search(carried, n_seen, s_search[i], p)
                 if nxt == _STAY:  # the readings enter the filter only while searching
-                    g_rep, g_att = _search_gradients(f_sum, f_fill, f_primed, f_prev, f_grad, filt, i,
-                                                     o_intensity[i, 0], o_intensity[i, 1], q, p)
+                    g_rep = 0.0   # the readings enter the filter (inline: bench/instructions.py)
+                    g_att = 0.0
+                    if p.filter_mode == FILTER_BLOCK and (p.repel or p.attract):
+                        (f_sum[i, 0], f_fill[i, 0], f_primed[i, 0], f_prev[i, 0], f_grad[i, 0]) = block_step(
+                            f_sum[i, 0], f_fill[i, 0], f_primed[i, 0], f_prev[i, 0], f_grad[i, 0],
+                            o_intensity[i, 0], q)
+                        (f_sum[i, 1], f_fill[i, 1], f_primed[i, 1], f_prev[i, 1], f_grad[i, 1]) = block_step(
+                            f_sum[i, 1], f_fill[i, 1], f_primed[i, 1], f_prev[i, 1], f_grad[i, 1],
+                            o_intensity[i, 1], q)
+                        g_rep = f_grad[i, 0]
+                        g_att = f_grad[i, 1]
+                    elif p.repel or p.attract:   # Random Walk and the Global Detector use no gradient
+                        g_rep = filter_update(filt, i, 0, o_intensity[i, 0], p.filter_mode)
+                        g_att = filter_update(filt, i, 1, o_intensity[i, 1], p.filter_mode)
                     handled, v, w, rot, goal = search_hook(ext, i, x, y, heading, s_rotating[i], s_goal[i], p)
                     if not handled:
                         v, w, rot, goal, pt, turned = _searching(heading, rot, goal, g_rep, g_att, p, r)
