@@ -18,16 +18,16 @@ tree gets a numba cache of its own (``REPATT_NUMBA_CACHE``), ``REPATT_CONFIG_DIR
 removed, ``NUMBA_NUM_THREADS=1``, and every child is pinned to one CPU (the last one
 this process may use).
 
-Order: first the cold start (empty cache, the first ``repatt-sim --json`` of the tree,
-the process's whole wall time) ``--cold-rounds`` times, revisions alternating; then one
-warm-up run of every case per revision (compiles or loads the case's kernels); then
-``--rounds`` rounds, in each of which every case runs each of ``--seeds`` seeds on every
-revision in turn, the order rotated by one each round and each seed (A B C, B C A, C A B,
-...; the same seeds for every revision): a revision run in the same slot every time read
-4-6 % slower than its own copy in the first slot, so no revision keeps a slot.  A case's sample
-of one round is its real-time factor over the round's seeds: total simulated seconds /
-total engine wall seconds (``wall_time`` of ``repatt-sim --json``: the stepping only,
-not the process start).
+Order: first the cold start (empty cache, the first ``repatt-sim --json`` of the tree, the
+process's whole wall time, or CPU time with ``--clock cpu``) ``--cold-rounds`` times,
+revisions alternating; then one warm-up run of every case per revision (compiles or loads
+the case's kernels); then ``--rounds`` rounds, in each of which every case runs each of
+``--seeds`` seeds on every revision in turn, the order rotated by one each round and each
+seed (A B C, B C A, C A B, ...; the same seeds for every revision): a revision run in the
+same slot every time read 4-6 % slower than its own copy in the first slot, so no revision
+keeps a slot. A case's sample of one round is its real-time factor over the round's seeds:
+total simulated seconds / total engine wall seconds (``wall_time`` of ``repatt-sim --json``:
+the stepping only, not the process start).
 
 Cases (``--cases``): the three of ``bench/engine.py`` on the paper scenario (two
 clusters, 36 robots, 200 targets, 50 m, to T90): ``random_walk``, ``rep_att_ideal``,
@@ -67,7 +67,8 @@ the first revision's median (the first that has the case: its ``baseline``; ``ra
 is faster for a real-time factor; for ``cold_start`` the ratio is first / this, so > 1 is
 faster too), and the CPU model.
 ``--clock cpu`` makes the engine's timer read the child's CPU time instead of the wall
-clock (for a machine shared with other work; the cold start is always wall time).
+clock (for a machine shared with other work), and the cold start the process's user +
+system CPU time instead of its wall time.
 ``--json`` keys: ``cpu``, ``cores``, ``pinned_cpu``, ``python``, ``clock``, ``rounds``, ``seeds``,
 ``log`` (``path``, ``bytes``, ``recorded_by``: a revision's name, or None for ``--log``; absent
 without a reader case), ``ros`` (``domain_id``, ``sim_time``, ``scale_sim_time``),
@@ -313,17 +314,24 @@ class Revision:
         return env
 
     def run(self, args: list) -> tuple:
-        """Run the tree's ``repatt-sim ARGS --json``; return (result dict, process wall seconds)."""
+        """Run the tree's ``repatt-sim ARGS --json``; return (result dict, process seconds).
+
+        Process seconds: its wall time, or with ``--clock cpu`` its user + system CPU time.
+        """
         cpu = self.cpu
 
         def pin():
             if cpu is not None:
                 os.sched_setaffinity(0, {cpu})
 
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         proc = subprocess.run([sys.executable, "-c", BOOT, *args, "--json"], cwd=self.tree,
                               env=self.env(), capture_output=True, text=True, preexec_fn=pin)
         wall = time.perf_counter() - t0
+        if self.clock == "cpu":
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            wall = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
         mods = None
         for line in proc.stderr.splitlines():
             if line.startswith("AB_MODULES "):

@@ -165,3 +165,19 @@ def test_the_reader_cases_read_one_log_through_each_trees_own_modules(recorded_r
             assert v["module"] == module and len(v["samples"]) == 2 and v["median"] > 0
             mods = out["modules"][name]
             assert mods[module] == module.replace(".", "/") + ".py"      # from its own tree
+
+
+def test_the_cold_start_reads_the_process_cpu_time_with_the_cpu_clock(tmp_path):
+    """A child that sleeps 1.5 s: its wall time is >= 1.5 s, its CPU time (``--clock cpu``) far less."""
+    ab = _ab_module()
+    tree = tmp_path / "tree"
+    (tree / "sim_world").mkdir(parents=True)
+    (tree / "sim_world" / "__init__.py").write_text("")
+    (tree / "sim_world" / "cli.py").write_text("import time\ntime.sleep(1.5)\nprint('{\"sim_time\": 1.0}')\n")
+    seconds = {}
+    for clock in ("wall", "cpu"):
+        rev = ab.Revision(clock, "0" * 40, tree, tmp_path / f"{clock}-cache", None, True, clock=clock)
+        res, seconds[clock] = rev.run(["--seed", "1"])
+        assert res == {"sim_time": 1.0}
+    assert seconds["wall"] >= 1.5
+    assert 0 < seconds["cpu"] < 1.0        # a Python start and a sleep: a fraction of a second of CPU
