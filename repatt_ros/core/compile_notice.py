@@ -7,14 +7,20 @@ machine here and over a minute on a loaded one; without a word that looks like a
 object), once per process and kind of kernels, and only when none of them is cached.
 
 Kept out of :mod:`repatt_ros.core.jit` on purpose: the jit module is one of the kernels'
-sources, so an edit there would itself recompile every kernel.
+sources, so an edit there would itself recompile every kernel.  This module imports names
+from it, none that compiles, so it is no kernel source itself (:func:`jit.kernel_sources`).
+
+:func:`announce_call` says the same for any one compiled function about to be called
+(the controller of a ROS node or of ``repatt-replay check``, the composed controllers, the
+pybullet world's microphones, the sound fit): it asks numba whether that call will compile,
+in memory or from the kernel cache's index for exactly those argument types.
 """
 from __future__ import annotations
 
 from pathlib import Path
 import sys
 
-from repatt_ros.core import jit
+from repatt_ros.core.jit import cache_dir, HAVE_NUMBA  # names only: no compiling name, so not a kernel source
 
 #: kinds of kernels already announced in this process
 _SAID: set[str] = set()
@@ -27,7 +33,7 @@ def cached(prefix: str, folder: Path | str | None = None) -> bool:
     ``pkg_<hash>`` of :func:`repatt_ros.core.jit.cache_dir`, one ``*.nbi`` index per kernel;
     ``prefix`` is that folder's name before the hash (``engine``, ``core``, ``sound_fit``).
     """
-    folder = Path(folder) if folder is not None else jit.cache_dir()
+    folder = Path(folder) if folder is not None else cache_dir()
     try:
         return any(p.suffix == ".nbi" for d in folder.glob(prefix + "_*") if d.is_dir()
                    for p in d.iterdir())
@@ -42,12 +48,12 @@ def announce(prefix: str, what: str, about: str, folder: Path | str | None = Non
     Only with numba, only when no kernel of ``prefix`` is cached (:func:`cached`), once per
     ``what`` per process.  Return whether the line was written.
     """
-    if (not jit.HAVE_NUMBA and folder is None) or what in _SAID or cached(prefix, folder):
+    if (not HAVE_NUMBA and folder is None) or what in _SAID or cached(prefix, folder):
         return False
     _SAID.add(what)
     out = stream or sys.stderr
     out.write(f"compiling {what}, once per install or update: about {about} "
-              f"(cache: {folder or jit.cache_dir()})\n")
+              f"(cache: {folder or cache_dir()})\n")
     out.flush()
     return True
 
@@ -59,10 +65,58 @@ def announce_uncached(what: str, about: str, stream=None) -> bool:
     (:func:`repatt_ros.core.policy.step_function`), so every process that runs one pays it.
     Only with numba.  Return whether the line was written.
     """
-    if not jit.HAVE_NUMBA or what in _SAID:
+    if not HAVE_NUMBA or what in _SAID:
         return False
     _SAID.add(what)
     out = stream or sys.stderr
     out.write(f"compiling {what} (a plugin's: in each process, not cached): about {about}\n")
+    out.flush()
+    return True
+
+
+def will_compile(fn, args) -> bool:
+    """Tell whether calling numba dispatcher ``fn`` with ``args`` will compile.
+
+    False when ``fn`` is not compiled code (no numba) or already holds, in this process or
+    in its on-disk cache index, a version for the types of ``args`` on this CPU.  Reads the
+    index as numba's own cache lookup does (its key: argument types, the code generator's
+    CPU and the function's bytecode); where that cannot be read, it says whether ``fn``
+    holds no compiled version at all.
+    """
+    if not HAVE_NUMBA or not hasattr(fn, "overloads"):
+        return False
+    try:
+        sig = tuple(fn.typeof_pyval(a) for a in args)
+        if sig in fn.overloads:
+            return False
+        cache = fn._cache
+        index_file = getattr(cache, "_cache_file", None)
+        if index_file is None:         # not cached on disk (cache=False): compiled in each process
+            return True
+        key = cache._index_key(sig, fn.targetctx.codegen())
+        return key not in index_file._load_index()
+    except Exception:  # noqa: BLE001 - numba's internals moved: the coarse answer
+        return not fn.overloads
+
+
+def announce_call(fn, args, what: str, about: str, stream=None) -> bool:
+    """Write "compiling WHAT, once per install or update: about ABOUT" when ``fn(*args)`` will compile.
+
+    Asked once per ``what`` per process (later calls return False at once, so a caller may
+    ask on every call); the line goes to stderr; see :func:`will_compile`.  A function
+    compiled apart from the cache (a plugin variant's) is said to be so, as
+    :func:`announce_uncached` does.  Return whether the line was written.
+    """
+    if what in _SAID:                  # asked once per process: later calls cost a set lookup
+        return False
+    _SAID.add(what)
+    if not will_compile(fn, args):
+        return False
+    if getattr(getattr(fn, "_cache", None), "_cache_file", None) is None:
+        line = f"compiling {what} (a plugin's: in each process, not cached): about {about}"
+    else:
+        line = f"compiling {what}, once per install or update: about {about} (cache: {cache_dir()})"
+    out = stream or sys.stderr
+    out.write(line + "\n")
     out.flush()
     return True

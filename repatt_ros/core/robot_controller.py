@@ -25,13 +25,16 @@ from typing import NamedTuple
 
 import numpy as np
 
-from repatt_ros.core import frames
+from repatt_ros.core import compile_notice, frames
 from repatt_ros.core.extension import ExtState
 from repatt_ros.core.plugins import compile_errors_named
 from repatt_ros.core.policy import (make_command, make_controller_state, make_observation, STATE_NAMES,
                                     step_function)
 from repatt_ros.core.streams import robot_streams
 from repatt_ros.core.variants import ext_state_for
+
+#: what the compile notice says the controller's first step costs when it compiles
+ABOUT = "10 s here, more on a loaded machine"
 
 
 class Decision(NamedTuple):
@@ -106,8 +109,10 @@ class RobotController:
         """One control step at the odom pose (x, y in m, heading in rad)."""
         self.prepare(x, y, heading)
         if self.steps == 0:   # the first step compiles (a plugin's hooks: errors name its file)
+            args = (self.state, self.obs, self.cmd, self.core, self.rng)
+            compile_notice.announce_call(self.controller_step, args, "the controller's kernels", ABOUT)
             with compile_errors_named(self.state.ext):
-                self.controller_step(self.state, self.obs, self.cmd, self.core, self.rng)
+                self.controller_step(*args)
         else:
             self.controller_step(self.state, self.obs, self.cmd, self.core, self.rng)
         return self.finish()
@@ -210,6 +215,7 @@ class ControllerBatch:
         self.cmd = _stack([c.cmd for c in self.controllers])
         self.rngs = robot_streams(c.rng for c in self.controllers)
         self.controller_step = step_function(self.state.ext)
+        self.stepped = False
         for k, c in enumerate(self.controllers):
             c.state, c.obs, c.cmd = _rows(self.state, k), _rows(self.obs, k), _rows(self.cmd, k)
 
@@ -223,7 +229,12 @@ class ControllerBatch:
 
         None for a controller no longer held (:meth:`holds`): its row was stepped, not it.
         """
+        args = (self.state, self.obs, self.cmd, self.core, self.rngs)
+        if not self.stepped:
+            compile_notice.announce_call(self.controller_step, args, "the composed controllers' kernels",
+                                         ABOUT)
+            self.stepped = True
         with compile_errors_named(self.state.ext):
-            self.controller_step(self.state, self.obs, self.cmd, self.core, self.rngs)
+            self.controller_step(*args)
         mode = self.state.mode
         return [c.finish() if c.state.mode.base is mode else None for c in self.controllers]

@@ -110,6 +110,7 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
+from repatt_ros.core import compile_notice
 from repatt_ros.core.shapes import SHAPE_BOX, SHAPE_DISC
 from repatt_ros.core.signals import sense_intensities
 from sim_world.bullet.robot import (  # noqa: F401 - re-exported: the world's public names
@@ -155,6 +156,8 @@ OBSTACLE_HEIGHT = 0.3         # m, height of the nest and the obstacles
 FINE_PHYSICS = {"physics_dt": 1.0 / 240.0, "solver_iterations": 20, "contact_breaking_threshold": 0.02,
                 "contact_processing_threshold": None}
 
+#: what the compile notice says the microphones' first call costs when it compiles
+MICS_ABOUT = "5 s here, more on a loaded machine"
 DEPOSIT_SLACK = 5e-3          # m, slack of the deposit rule (a body resting against the nest)
 NEST_CONTACT_INSET = 2e-3     # m, see the module docstring
 
@@ -531,11 +534,13 @@ class BulletWorld:
         self._ey[:n] = y
         self._e_on[:n] = self.speaker
         intensity = np.zeros((n, 2))
+        args = (x, y, self._ex, self._ey, self._e_on, True, self.p, self.rng, intensity)
         if self.p.block_sound:          # world.obstacles_block_sound (sim_world.rules.sense_blocked)
-            sense_blocked(x, y, self._ex, self._ey, self._e_on, True, self.p, self.rng, intensity,
-                          self.blockers)
+            sense, args = sense_blocked, args + (self.blockers,)
         else:
-            sense_intensities(x, y, self._ex, self._ey, self._e_on, True, self.p, self.rng, intensity)
+            sense = sense_intensities
+        compile_notice.announce_call(sense, args, "the pybullet world's microphones", MICS_ABOUT)
+        sense(*args)
         targets, ids = self._claimed(*self._visible_targets(x, y, yaw))
         return BulletObservation(
             x=x, y=y, yaw=yaw, bumpers=tuple(tuple(sorted(b)) for b in self._bumpers),

@@ -1,4 +1,4 @@
-"""The first run after an install says on stderr that it compiles the engine (issue 33 item 4, issue 30).
+"""The first run after an install says on stderr that it compiles (issue 33 item 4, issue 30 item 4).
 
 A wait of 20 s to a minute with nothing on the screen looks like a hang; the line comes at
 once, on stderr (``--json`` keeps stdout one JSON object), only when the kernels are not
@@ -11,6 +11,7 @@ from pathlib import Path
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from repatt_ros.core import compile_notice, jit
@@ -54,3 +55,132 @@ def test_a_first_run_in_an_empty_cache_says_it_compiles_on_stderr_and_json_stays
     assert first.stderr.startswith("compiling the engine's kernels, once per install or update")
     again = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=900)
     assert again.returncode == 0 and "compiling" not in again.stderr
+
+
+# --- announce_call: any one compiled function about to be called (issue 30 item 4) ------------
+
+_TINY = """
+from repatt_ros.core.jit import njit
+
+
+@njit
+def plus_one(x):
+    return x + 1
+
+
+@njit(cache=False)
+def uncached(x):
+    return x + 2
+"""
+
+_ASK = """
+import sys
+sys.path.insert(0, sys.argv[1])
+from repatt_ros.core.compile_notice import will_compile
+import tiny_kernel as t
+before = [will_compile(t.plus_one, (1.0,)), will_compile(t.plus_one, (1,)), will_compile(t.uncached, (1.0,))]
+t.plus_one(1.0)
+t.uncached(1.0)
+after = [will_compile(t.plus_one, (1.0,)), will_compile(t.plus_one, (1,)), will_compile(t.uncached, (1.0,))]
+print(before, after)
+"""
+
+
+@pytest.mark.skipif(not jit.HAVE_NUMBA, reason="numba is not installed: nothing compiles")
+def test_will_compile_reads_memory_and_the_cache_index_for_exactly_those_argument_types(tmp_path):
+    """A float call compiles once per cache: in a second process it is in the index; an int call is not."""
+    (tmp_path / "mod").mkdir()
+    (tmp_path / "mod" / "tiny_kernel.py").write_text(_TINY)
+    env = dict(os.environ, REPATT_NUMBA_CACHE=str(tmp_path / "cache"))
+    runs = [subprocess.run([sys.executable, "-c", _ASK, str(tmp_path / "mod")], capture_output=True,
+                           text=True, env=env, cwd=ROOT, timeout=600) for _ in range(2)]
+    for r in runs:
+        assert r.returncode == 0, r.stderr[-2000:]
+    # first process: nothing cached; after the calls the float version is in memory
+    assert runs[0].stdout.split() == "[True, True, True] [False, True, False]".split()
+    # second process: the float version is read from the cache's index, the int one never compiled,
+    # the uncached function compiles in every process
+    assert runs[1].stdout.split() == "[False, True, True] [False, True, False]".split()
+
+
+def test_announce_call_asks_once_per_what_and_names_an_uncached_kernel_as_a_plugins(monkeypatch):
+    monkeypatch.setattr(compile_notice, "_SAID", set())
+    asked = []
+    monkeypatch.setattr(compile_notice, "will_compile", lambda fn, args: asked.append(args) or True)
+
+    class Cached:               # what numba's dispatchers hold: a cache with an index file, or a null cache
+        _cache = type("C", (), {"_cache_file": object()})()
+
+    class Uncached:
+        _cache = type("N", (), {})()
+
+    out = io.StringIO()
+    assert compile_notice.announce_call(Cached(), (1,), "the controller's kernels", "10 s", stream=out)
+    assert not compile_notice.announce_call(Cached(), (2,), "the controller's kernels", "10 s", stream=out)
+    assert asked == [(1,)]                      # the second call is a set lookup: no question asked
+    assert out.getvalue().startswith(
+        "compiling the controller's kernels, once per install or update: about 10 s")
+    out = io.StringIO()
+    assert compile_notice.announce_call(Uncached(), (1,), "a plugin's controller", "10 s", stream=out)
+    assert out.getvalue() == (
+        "compiling a plugin's controller (a plugin's: in each process, not cached): about 10 s\n")
+    monkeypatch.setattr(compile_notice, "will_compile", lambda fn, args: False)
+    out = io.StringIO()
+    assert not compile_notice.announce_call(Cached(), (1,), "the microphones", "5 s", stream=out)
+    assert out.getvalue() == ""
+
+
+def _said_on_first_use(monkeypatch, capsys, use):
+    """Run ``use`` twice as if nothing were compiled; return the compile lines it wrote to stderr."""
+    monkeypatch.setattr(compile_notice, "_SAID", set())
+    monkeypatch.setattr(compile_notice, "will_compile", lambda fn, args: True)
+    capsys.readouterr()
+    use()
+    use()
+    return [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("compiling")]
+
+
+def test_the_controller_the_composed_controllers_and_the_sound_fit_say_so_on_their_first_call(monkeypatch,
+                                                                                              capsys):
+    from repatt_ros.core.params import load_params
+    from repatt_ros.core.robot_controller import ControllerBatch, RobotController
+    from repatt_ros.tools.sound_fit.fit import model
+    p = load_params()
+    robot = RobotController(p, seed=1, robot_id=0)
+    said = _said_on_first_use(monkeypatch, capsys, lambda: robot.step(0.0, 0.0, 0.0))
+    assert len(said) == 1 and said[0].startswith("compiling the controller's kernels, once per install")
+    robots = [RobotController(p, seed=1, robot_id=i) for i in range(2)]
+    batch = ControllerBatch(robots)
+
+    def batch_step():
+        for r in robots:
+            r.prepare(0.0, 0.0, 0.0)
+        batch.step()
+    said = _said_on_first_use(monkeypatch, capsys, batch_step)
+    assert len(said) == 1 and said[0].startswith("compiling the composed controllers' kernels")
+    said = _said_on_first_use(monkeypatch, capsys, lambda: model(np.array([1.0, 2.0]), 1.0, 1.0, 0.0))
+    assert len(said) == 1 and said[0].startswith("compiling the sound model's kernel")
+
+
+def test_the_pybullet_worlds_microphones_say_so_on_their_first_observation(monkeypatch, capsys):
+    pytest.importorskip("pybullet")
+    from repatt_ros.core.params import load_params
+    from sim_world.bullet.world import BulletWorld
+    small = {"world.robots": 2, "world.targets": 4, "world.size": 10.0}
+    w = BulletWorld(load_params(overrides=small), seed=3)
+    try:
+        said = _said_on_first_use(monkeypatch, capsys, w.observe)
+    finally:
+        w.close()
+    assert len(said) == 1 and said[0].startswith("compiling the pybullet world's microphones")
+
+
+@pytest.mark.skipif(not jit.HAVE_NUMBA, reason="numba is not installed: nothing compiles")
+def test_a_compiled_controller_is_not_announced_again():
+    """After a step the controller's version for its arguments is in memory: no line."""
+    from repatt_ros.core.params import load_params
+    from repatt_ros.core.robot_controller import RobotController
+    robot = RobotController(load_params(), seed=1, robot_id=0)
+    robot.step(0.0, 0.0, 0.0)
+    assert not compile_notice.will_compile(robot.controller_step,
+                                           (robot.state, robot.obs, robot.cmd, robot.core, robot.rng))

@@ -154,7 +154,10 @@ def _noisy_amplitudes(amplitude, z, noise_std):
 def model(distance, a0: float, alpha: float, ae: float) -> np.ndarray:
     """Eq 4 at every distance (m, shape [n]): intensity, shape [n]."""
     d = np.ascontiguousarray(distance, dtype=np.float64).reshape(-1)
-    return _sound_amplitudes(d, float(a0), float(alpha), float(ae))
+    args = (d, float(a0), float(alpha), float(ae))
+    from repatt_ros.core import compile_notice  # lazy: kept out of the kernels' numba cache key
+    compile_notice.announce_call(_sound_amplitudes, args, "the sound model's kernel", "2 s")
+    return _sound_amplitudes(*args)
 
 
 def _jacobian(distance, a0, alpha, ae):
