@@ -66,9 +66,8 @@ Printed per case: each revision's median, min and max over the rounds and its ra
 the first revision's median (the first that has the case: its ``baseline``; ``ratio``: > 1
 is faster for a real-time factor; for ``cold_start`` the ratio is first / this, so > 1 is
 faster too), and the CPU model.
-``--clock cpu`` makes the engine's timer read the child's CPU time instead of the wall
-clock (for a machine shared with other work), and the cold start the process's user +
-system CPU time instead of its wall time.
+``--clock cpu``: the engine's timer reads the child's CPU time, the cold start the process's
+user + system CPU time (for a machine shared with other work), instead of the wall clock.
 ``--json`` keys: ``cpu``, ``cores``, ``pinned_cpu``, ``python``, ``clock``, ``rounds``, ``seeds``,
 ``log`` (``path``, ``bytes``, ``recorded_by``: a revision's name, or None for ``--log``; absent
 without a reader case), ``ros`` (``domain_id``, ``sim_time``, ``scale_sim_time``),
