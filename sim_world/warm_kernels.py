@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from repatt_ros.core import compile_notice
 from repatt_ros.core.jit import cache_dir, HAVE_NUMBA
 from repatt_ros.core.params import load_params
 from repatt_ros.core.policy import controller_step, make_command, make_controller_state, make_observation
@@ -72,6 +73,7 @@ def main(argv=None) -> int:
             print(json.dumps({}))
         return 0
     times = {}
+    compile_notice.quiet()       # each "warm: KERNEL ... N s" line says it (a notice would split it)
     print(f"warm: numba cache {cache_dir()}", file=sys.stderr)
     for name, make in KERNELS:
         print(f"warm: {name} ...", end=" ", file=sys.stderr, flush=True)

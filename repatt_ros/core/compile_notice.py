@@ -24,6 +24,14 @@ from repatt_ros.core.jit import cache_dir, HAVE_NUMBA  # names only: no compilin
 
 #: kinds of kernels already announced in this process
 _SAID: set[str] = set()
+#: set by :func:`quiet`: a caller that says what it compiles itself (``sim_world.warm_kernels``)
+_QUIET = False
+
+
+def quiet() -> None:
+    """Write no compile line in this process from now on (the caller says it in its own words)."""
+    global _QUIET
+    _QUIET = True
 
 
 def cached(prefix: str, folder: Path | str | None = None) -> bool:
@@ -48,7 +56,7 @@ def announce(prefix: str, what: str, about: str, folder: Path | str | None = Non
     Only with numba, only when no kernel of ``prefix`` is cached (:func:`cached`), once per
     ``what`` per process.  Return whether the line was written.
     """
-    if (not HAVE_NUMBA and folder is None) or what in _SAID or cached(prefix, folder):
+    if _QUIET or (not HAVE_NUMBA and folder is None) or what in _SAID or cached(prefix, folder):
         return False
     _SAID.add(what)
     out = stream or sys.stderr
@@ -65,7 +73,7 @@ def announce_uncached(what: str, about: str, stream=None) -> bool:
     (:func:`repatt_ros.core.policy.step_function`), so every process that runs one pays it.
     Only with numba.  Return whether the line was written.
     """
-    if not HAVE_NUMBA or what in _SAID:
+    if _QUIET or not HAVE_NUMBA or what in _SAID:
         return False
     _SAID.add(what)
     out = stream or sys.stderr
@@ -107,7 +115,7 @@ def announce_call(fn, args, what: str, about: str, stream=None) -> bool:
     compiled apart from the cache (a plugin variant's) is said to be so, as
     :func:`announce_uncached` does.  Return whether the line was written.
     """
-    if what in _SAID:                  # asked once per process: later calls cost a set lookup
+    if _QUIET or what in _SAID:        # asked once per process: later calls cost a set lookup
         return False
     _SAID.add(what)
     if not will_compile(fn, args):

@@ -184,3 +184,24 @@ def test_a_compiled_controller_is_not_announced_again():
     robot.step(0.0, 0.0, 0.0)
     assert not compile_notice.will_compile(robot.controller_step,
                                            (robot.state, robot.obs, robot.cmd, robot.core, robot.rng))
+
+
+def test_warm_kernels_says_it_in_its_own_lines_without_a_notice_splitting_them(monkeypatch, capsys):
+    """The ``warm: KERNEL ... N s`` lines of make setup stay whole: warm_kernels silences the notices."""
+    if not jit.HAVE_NUMBA:
+        pytest.skip("numba is not installed: warm_kernels compiles nothing")
+    from sim_world import warm_kernels
+    monkeypatch.setattr(compile_notice, "_SAID", set())
+    monkeypatch.setattr(compile_notice, "_QUIET", False)
+    monkeypatch.setattr(compile_notice, "will_compile", lambda fn, args: True)
+
+    class Cached:
+        _cache = type("C", (), {"_cache_file": object()})()
+
+    said = []
+    monkeypatch.setattr(warm_kernels, "KERNELS", (
+        ("fake kernel", lambda: said.append(compile_notice.announce_call(Cached(), (1,), "fake", "1 s"))),))
+    assert warm_kernels.main([]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert said == [False] and not any(ln.startswith("compiling") for ln in err)
+    assert err[-1].startswith("warm: fake kernel ... ") and err[-1].endswith(" s")
