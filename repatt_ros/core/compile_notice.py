@@ -87,13 +87,21 @@ def will_compile(fn, args) -> bool:
 
     False when ``fn`` is not compiled code (no numba) or already holds, in this process or
     in its on-disk cache index, a version for the types of ``args`` on this CPU.  Reads the
-    index as numba's own cache lookup does (its key: argument types, the code generator's
-    CPU and the function's bytecode); where that cannot be read, it says whether ``fn``
-    holds no compiled version at all.
+    index as numba's own cache lookup does (its key: argument types, an argument left to its
+    default typed ``Omitted(default)``, the code generator's CPU and the function's
+    bytecode); where that cannot be read, it says whether ``fn`` holds no compiled version
+    at all.
     """
     if not HAVE_NUMBA or not hasattr(fn, "overloads"):
         return False
     try:
+        import inspect  # lazy: only when numba compiles
+        # numba is loaded (fn is its dispatcher); no import statement of numba here, as one
+        # would make this module a kernel source (jit.kernel_sources) and key the cache on it
+        OmittedArg = sys.modules["numba.core.dispatcher"].OmittedArg
+        params = list(inspect.signature(fn.py_func).parameters.values())[len(args):]
+        # an argument left to its default is typed as numba's dispatcher types it: Omitted(default)
+        args = tuple(args) + tuple(OmittedArg(q.default) for q in params if q.default is not q.empty)
         sig = tuple(fn.typeof_pyval(a) for a in args)
         if sig in fn.overloads:
             return False

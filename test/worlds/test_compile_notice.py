@@ -71,6 +71,11 @@ def plus_one(x):
 @njit(cache=False)
 def uncached(x):
     return x + 2
+
+
+@njit
+def with_default(x, y=None):
+    return x if y is None else x + y
 """
 
 _ASK = """
@@ -78,17 +83,25 @@ import sys
 sys.path.insert(0, sys.argv[1])
 from repatt_ros.core.compile_notice import will_compile
 import tiny_kernel as t
-before = [will_compile(t.plus_one, (1.0,)), will_compile(t.plus_one, (1,)), will_compile(t.uncached, (1.0,))]
+def ask():
+    return [will_compile(t.plus_one, (1.0,)), will_compile(t.plus_one, (1,)),
+            will_compile(t.uncached, (1.0,)), will_compile(t.with_default, (1.0,)),
+            will_compile(t.with_default, (1.0, 2.0))]
+before = ask()
 t.plus_one(1.0)
 t.uncached(1.0)
-after = [will_compile(t.plus_one, (1.0,)), will_compile(t.plus_one, (1,)), will_compile(t.uncached, (1.0,))]
-print(before, after)
+t.with_default(1.0)
+print(before, ask())
 """
 
 
 @pytest.mark.skipif(not jit.HAVE_NUMBA, reason="numba is not installed: nothing compiles")
 def test_will_compile_reads_memory_and_the_cache_index_for_exactly_those_argument_types(tmp_path):
-    """A float call compiles once per cache: in a second process it is in the index; an int call is not."""
+    """A float call compiles once per cache: in a second process it is in the index; an int call is not.
+
+    A call leaving an argument to its default is found too (the pybullet world's microphones
+    call ``sense_intensities`` so: before that was handled every run said it compiled).
+    """
     (tmp_path / "mod").mkdir()
     (tmp_path / "mod" / "tiny_kernel.py").write_text(_TINY)
     env = dict(os.environ, REPATT_NUMBA_CACHE=str(tmp_path / "cache"))
@@ -96,11 +109,14 @@ def test_will_compile_reads_memory_and_the_cache_index_for_exactly_those_argumen
                            text=True, env=env, cwd=ROOT, timeout=600) for _ in range(2)]
     for r in runs:
         assert r.returncode == 0, r.stderr[-2000:]
-    # first process: nothing cached; after the calls the float version is in memory
-    assert runs[0].stdout.split() == "[True, True, True] [False, True, False]".split()
-    # second process: the float version is read from the cache's index, the int one never compiled,
+    # first process: nothing cached; after the calls the float versions are in memory (with_default's
+    # with y left to its default, typed Omitted(None) as numba types it, not with y given)
+    first = "[True, True, True, True, True] [False, True, False, False, True]"
+    assert runs[0].stdout.split() == first.split()
+    # second process: the float versions are read from the cache's index, the int one never compiled,
     # the uncached function compiles in every process
-    assert runs[1].stdout.split() == "[False, True, True] [False, True, False]".split()
+    second = "[False, True, True, False, True] [False, True, False, False, True]"
+    assert runs[1].stdout.split() == second.split()
 
 
 def test_announce_call_asks_once_per_what_and_names_an_uncached_kernel_as_a_plugins(monkeypatch):
