@@ -167,17 +167,27 @@ def test_the_reader_cases_read_one_log_through_each_trees_own_modules(recorded_r
             assert mods[module] == module.replace(".", "/") + ".py"      # from its own tree
 
 
-def test_the_cold_start_reads_the_process_cpu_time_with_the_cpu_clock(tmp_path):
-    """A child that sleeps 1.5 s: its wall time is >= 1.5 s, its CPU time (``--clock cpu``) far less."""
+def test_the_cold_start_reads_the_process_cpu_time_with_the_cpu_clock(tmp_path, monkeypatch):
+    """The process's seconds: its wall time, or with ``--clock cpu`` its children's user + system time.
+
+    The clocks are the test's own (the wall clock reads 0 then 10 s, the children's rusage
+    grows by 1.25 s user + 0.5 s system), so nothing here depends on how fast the machine is.
+    """
+    import resource
     ab = _ab_module()
     tree = tmp_path / "tree"
     (tree / "sim_world").mkdir(parents=True)
     (tree / "sim_world" / "__init__.py").write_text("")
-    (tree / "sim_world" / "cli.py").write_text("import time\ntime.sleep(1.5)\nprint('{\"sim_time\": 1.0}')\n")
+    (tree / "sim_world" / "cli.py").write_text("print('{\"sim_time\": 1.0}')\n")
     seconds = {}
     for clock in ("wall", "cpu"):
+        walls = iter([0.0, 10.0])
+        usage = iter([(2.0, 1.0), (3.25, 1.5)])
+        monkeypatch.setattr(ab.time, "perf_counter", lambda: next(walls))
+        monkeypatch.setattr(ab.resource, "getrusage", lambda who: resource.struct_rusage(
+            next(usage) + (0,) * 14) if who == resource.RUSAGE_CHILDREN else None)
         rev = ab.Revision(clock, "0" * 40, tree, tmp_path / f"{clock}-cache", None, True, clock=clock)
         res, seconds[clock] = rev.run(["--seed", "1"])
+        monkeypatch.undo()
         assert res == {"sim_time": 1.0}
-    assert seconds["wall"] >= 1.5
-    assert 0 < seconds["cpu"] < 1.0        # a Python start and a sleep: a fraction of a second of CPU
+    assert seconds == {"wall": 10.0, "cpu": 1.75}
