@@ -59,11 +59,8 @@ def announce(prefix: str, what: str, about: str, folder: Path | str | None = Non
     if _QUIET or (not HAVE_NUMBA and folder is None) or what in _SAID or cached(prefix, folder):
         return False
     _SAID.add(what)
-    out = stream or sys.stderr
-    out.write(f"compiling {what}, once per install or update: about {about} "
-              f"(cache: {folder or cache_dir()})\n")
-    out.flush()
-    return True
+    return _say(f"compiling {what}, once per install or update: about {about} "
+                f"(cache: {folder or cache_dir()})", stream)
 
 
 def announce_uncached(what: str, about: str, stream=None) -> bool:
@@ -76,8 +73,17 @@ def announce_uncached(what: str, about: str, stream=None) -> bool:
     if _QUIET or not HAVE_NUMBA or what in _SAID:
         return False
     _SAID.add(what)
+    return _say(_uncached_line(what, about), stream)
+
+
+def _uncached_line(what: str, about: str) -> str:
+    return f"compiling {what} (a plugin's: in each process, not cached): about {about}"
+
+
+def _say(line: str, stream) -> bool:
+    """Write ``line`` to ``stream`` (default stderr) at once; return True."""
     out = stream or sys.stderr
-    out.write(f"compiling {what} (a plugin's: in each process, not cached): about {about}\n")
+    out.write(line + "\n")
     out.flush()
     return True
 
@@ -129,10 +135,5 @@ def announce_call(fn, args, what: str, about: str, stream=None) -> bool:
     if not will_compile(fn, args):
         return False
     if getattr(getattr(fn, "_cache", None), "_cache_file", None) is None:
-        line = f"compiling {what} (a plugin's: in each process, not cached): about {about}"
-    else:
-        line = f"compiling {what}, once per install or update: about {about} (cache: {cache_dir()})"
-    out = stream or sys.stderr
-    out.write(line + "\n")
-    out.flush()
-    return True
+        return _say(_uncached_line(what, about), stream)
+    return _say(f"compiling {what}, once per install or update: about {about} (cache: {cache_dir()})", stream)
