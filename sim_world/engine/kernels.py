@@ -42,7 +42,7 @@ from repatt_ros.core.extension import is_builtin
 from repatt_ros.core.jit import HAVE_NUMBA, njit
 from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
-from sim_world.engine.targets import bucket, nearest_fine, nearest_target
+from sim_world.engine.targets import bucket, nearest_fine, nearest_fine_skipping, nearest_target
 from sim_world.rules import (add_band_time, claims_target, CONTACT_EPS, deposit_allowed, emitter_table,
                              finish_allowed, nearest_visible, nest_is_obstacle, nest_reach, obstacle_contact,
                              pickup_allowed, pickup_reach, seen_count, sense_blocked)
@@ -88,6 +88,9 @@ class World(NamedTuple):
     fine_id: np.ndarray      # int [m], target index in each slot
     slot_of: np.ndarray      # int [m], slot of each target
     nearest: np.ndarray      # int [n], scratch: nearest visible target of each robot (-1: none)
+    clear_x: np.ndarray      # float [n], m, where each robot's clearance was measured (nearest_fine_skipping)
+    clear_y: np.ndarray      # float [n], m
+    clear2: np.ndarray       # float [n], m^2, how far (squared) it may move from there blind (< 0: search)
     claimed: np.ndarray      # int [n], scratch: targets claimed this step (world.target_claims)
     cos_h: np.ndarray        # float [n], cos(heading), recomputed when a robot drives on a changed heading
     sin_h: np.ndarray        # float [n], sin(heading)
@@ -204,6 +207,7 @@ def make_world(scn, p):
         fine_x=t[fine_id, 0].astype(float).copy() if m else np.zeros(0),
         fine_y=t[fine_id, 1].astype(float).copy() if m else np.zeros(0),
         fine_id=fine_id, slot_of=slot_of, nearest=np.full(n, -1, dtype=np.int64),
+        clear_x=np.zeros(n), clear_y=np.zeros(n), clear2=np.full(n, -1.0),
         claimed=np.zeros(n, dtype=np.int64),
         cos_h=np.cos(heading), sin_h=np.sin(heading), trig_stale=np.zeros(n, dtype=np.bool_),
         rg_size=float(rg_size), rg_ncx=rg_ncx,
@@ -317,9 +321,10 @@ def observe_targets(w, obs, p):
     if p.block_sight:
         nearest_unhidden(w, p, o_seen, nearest)
     elif math.isfinite(view):
-        nearest_fine(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
-                     w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
-                     px, py, view, p.capacity + 1, o_seen, nearest)
+        nearest_fine_skipping(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
+                              w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
+                              px, py, view, p.capacity + 1, o_seen, nearest,
+                              tx, ty, w.alive, w.cell_start, w.cell_items, w.clear_x, w.clear_y, w.clear2)
     elif p.target_claims:
         nearest_claimed(w, p, o_seen, nearest)
     else:

@@ -170,6 +170,45 @@ def test_fine_grid_search_equals_brute_force(enough):
             assert bb == (int(np.argmin(d2)) if c else -1)
 
 
+def test_skipping_search_equals_brute_force_while_walkers_step_and_targets_leave():
+    """nearest_fine_skipping answers as a full search every step; far walkers are answered without one."""
+    p = small(world__targets=300, world__distribution="half_cluster")
+    w = Simulation(p, seed=0).world
+    rng = np.random.default_rng(8)
+    n = 200
+    xs = rng.uniform(-9.5, 9.5, n)
+    ys = rng.uniform(-9.5, 9.5, n)
+    cx, cy, c2 = np.zeros(n), np.zeros(n), np.full(n, -1.0)
+    count = np.zeros(n, dtype=np.int64)
+    best = np.zeros(n, dtype=np.int64)
+    skipped = 0
+    blind = 0
+    for step in range(300):
+        heading = rng.uniform(-np.pi, np.pi, n)
+        xs = np.clip(xs + 0.015 * np.cos(heading), -9.9, 9.9)   # 1.5 cm a step, as a robot
+        ys = np.clip(ys + 0.015 * np.sin(heading), -9.9, 9.9)
+        if step % 10 == 0:
+            for t in np.flatnonzero(w.alive & (rng.random(len(w.alive)) < 0.05)):
+                engine._take_target(w, int(t))
+        skipped += int(((xs - cx) ** 2 + (ys - cy) ** 2 < c2).sum())
+        targets.nearest_fine_skipping(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
+                                      w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
+                                      xs, ys, 3.0, 6, count, best, w.tx, w.ty, w.alive, w.cell_start,
+                                      w.cell_items, cx, cy, c2)
+        d2 = np.where(w.alive[None, :],
+                      (w.tx[None, :] - xs[:, None]) ** 2 + (w.ty[None, :] - ys[:, None]) ** 2, np.inf)
+        seen = (d2 <= 9.0).sum(axis=1)
+        blind += int((seen == 0).sum())
+        assert np.array_equal(count, np.minimum(seen, 6)), step
+        assert np.array_equal(best, np.where(seen > 0, np.argmin(d2, axis=1), -1)), step
+        # a clearance never promises more room than there is around where it was measured
+        far = c2 > 0
+        room = np.sqrt(np.where(w.alive[None, :], (w.tx[None, :] - cx[far, None]) ** 2
+                                + (w.ty[None, :] - cy[far, None]) ** 2, np.inf).min(axis=1)) - 3.0
+        assert np.all(np.sqrt(c2[far]) < room), step
+    assert blind > 1000 and skipped > 0.8 * blind      # most searches that find nothing are skipped
+
+
 def single_robot(**kw):
     from repatt_ros.core.params import load_params
     base = {"world.size": 5.0, "world.arena_height": 3.0, "world.robots": 1, "world.targets": 0,
