@@ -254,20 +254,15 @@ def _robot_pairs(rx, ry, e_on, c_max, c2, p, noisy, out, sum_sq, amp):
                 amp[i, j] = a
                 amp[j, i] = a
     for j in range(n_r):
-        b0 = e_on[j, 0]
-        b1 = e_on[j, 1]
-        if not (b0 or b1):
-            continue
-        for i in range(n_r):
-            a = amp[i, j]
-            if b0:
-                out[i, 0] += a
+        # row j: amp[j, i] is amp[i, j], so the receivers' loops read consecutive numbers (and vectorise)
+        for k in range(2):
+            if e_on[j, k]:
+                for i in range(n_r):
+                    out[i, k] += amp[j, i]
                 if noisy:
-                    sum_sq[i, 0] += a * a
-            if b1:
-                out[i, 1] += a
-                if noisy:
-                    sum_sq[i, 1] += a * a
+                    for i in range(n_r):
+                        a = amp[j, i]
+                        sum_sq[i, k] += a * a
 
 
 @njit(inline="always")
