@@ -102,6 +102,11 @@ class World(NamedTuple):
     rg_next: np.ndarray      # int [n], next robot in the same cell (-1: none)
     rg_prev: np.ndarray      # int [n], previous robot in the same cell (-1: it is the head)
     rg_cell: np.ndarray      # int [n], cell of each robot
+    rc_x: np.ndarray         # float [n], m, where each robot's room among the robots was measured
+    rc_y: np.ndarray         # float [n], m
+    rc_room: np.ndarray      # float [n], m, how far it may move from there touching no robot (<= 0: none)
+    rc_at: np.ndarray        # float [n], m, the odometer before the step it was measured in
+    odometer: np.ndarray     # float [1], m, the sum over the steps of the farthest any robot may move in it
     obstacles: np.ndarray    # float [o, 6], obstacle rows (core.shapes.obstacle_rows; nest excluded)
     blockers: np.ndarray     # float [k, 6], the rows of world.obstacles (what hides targets and sound)
     ex: np.ndarray           # float [n + s], emitter positions (robots, then static sources)
@@ -119,6 +124,7 @@ class World(NamedTuple):
 
 
 ROBOT_CELL_MIN = 0.5  # m, smallest side of the robot grid's cells
+ROOM_SLACK = 1e-6     # m, a robot's room is this much short of the measured distance (the moves' rounding)
 
 
 @njit(inline="always")
@@ -152,6 +158,20 @@ def _unlink(head, nxt, prev, cell, i):
         head[cell[i]] = b
     if b >= 0:
         prev[b] = a
+
+
+@njit(inline="always")
+def _room(x, y, low2, gx, gy, hx, hy, size):
+    """Return a lower bound (m) on the distance from (x, y), in the robot grid cell (gx, gy), to the others.
+
+    ``low2``: the least squared distance (m^2) to the robots of the 3 x 3 cells around it
+    (inf: none); every other robot is farther than a cell side plus the point's gap to its
+    cell's edges.
+    """
+    x0 = gx * size - hx
+    y0 = gy * size - hy
+    gap = min(min(x - x0, x0 + size - x), min(y - y0, y0 + size - y))
+    return math.sqrt(min(low2, (size + max(gap, 0.0)) ** 2))
 
 
 def make_world(scn, p):
@@ -212,6 +232,7 @@ def make_world(scn, p):
         cos_h=np.cos(heading), sin_h=np.sin(heading), trig_stale=np.zeros(n, dtype=np.bool_),
         rg_size=float(rg_size), rg_ncx=rg_ncx,
         rg_ncy=rg_ncy, rg_head=rg_head, rg_next=rg_next, rg_prev=rg_prev, rg_cell=rg_cell,
+        rc_x=np.zeros(n), rc_y=np.zeros(n), rc_room=np.full(n, -1.0), rc_at=np.zeros(n), odometer=np.zeros(1),
         obstacles=scn.obstacles, blockers=np.ascontiguousarray(scn.shapes, dtype=float).reshape(-1, 6),
         ex=ex, ey=ey, e_on=e_on, counters=counters,
         ev_time=np.zeros(m + 1), ev_delivered=np.zeros(m + 1, dtype=np.int64),
@@ -410,7 +431,11 @@ def move(w, cmd, p):
     drives after its heading changed (the same values: ``math.cos`` of the same heading).  The robots
     that might block a move are found in the robot grid (cells of side >= 2 r around
     the new position); the first blocking robot in index order gives the normal, as a
-    scan over every robot would.
+    scan over every robot would.  The scan also measures the robot's room (:func:`_room`, a
+    lower bound on the distance to the others less the contact distance); while its new
+    position stays within that room of where it was measured, less what the others may
+    have moved since (the odometer), no robot can be within the contact distance there,
+    and the scan, which would find none, is skipped.
     """
     px, py, heading, bumped, bump_normal = w.px, w.py, w.heading, w.bumped, w.bump_normal
     cos_h, sin_h = w.cos_h, w.sin_h
@@ -425,6 +450,13 @@ def move(w, cmd, p):
     r = p.radius
     contact2 = (2.0 * r) * (2.0 * r)
     trig_stale = w.trig_stale
+    rc_x, rc_y, rc_room, rc_at = w.rc_x, w.rc_y, w.rc_room, w.rc_at
+    odo_before = w.odometer[0]
+    farthest = 0.0
+    for i in range(n):
+        farthest = max(farthest, abs(linear[i]))
+    odo = odo_before + farthest * dt      # no robot moves farther than this step's share of it
+    w.odometer[0] = odo
     for i in range(n):
         bumped[i] = False
         old = heading[i]
@@ -465,24 +497,33 @@ def move(w, cmd, p):
                                                    r, x, y, nx, ny)
                 if blocked:
                     break
-        if not blocked:
+        room = rc_room[i] - (odo - rc_at[i])   # the others moved at most odo - rc_at since it was measured
+        dxr = nx - rc_x[i]
+        dyr = ny - rc_y[i]
+        if not blocked and not (room > 0.0 and dxr * dxr + dyr * dyr < room * room):
             first = n
+            low2 = math.inf
             gx = min(max(int((nx + half_x) / rg_size), 0), rg_ncx - 1)
             gy = min(max(int((ny + half_y) / rg_size), 0), rg_ncy - 1)
             for cy in range(max(gy - 1, 0), min(gy + 2, rg_ncy)):
                 for cx in range(max(gx - 1, 0), min(gx + 2, rg_ncx)):
                     j = rg_head[cy * rg_ncx + cx]
                     while j >= 0:
-                        if j != i and j < first:
+                        if j != i:
                             dxn = nx - px[j]
                             dyn = ny - py[j]
                             d2_new = dxn * dxn + dyn * dyn
-                            if d2_new < contact2:
+                            low2 = min(low2, d2_new)
+                            if j < first and d2_new < contact2:
                                 dxo = x - px[j]
                                 dyo = y - py[j]
                                 if d2_new < dxo * dxo + dyo * dyo:
                                     first = j
                         j = rg_next[j]
+            rc_x[i] = nx
+            rc_y[i] = ny
+            rc_room[i] = _room(nx, ny, low2, gx, gy, half_x, half_y, rg_size) - 2.0 * r - ROOM_SLACK
+            rc_at[i] = odo_before
             if first < n:
                 blocked, normal = True, math.atan2(y - py[first], x - px[first])
         if blocked:

@@ -1,4 +1,5 @@
 """The pure-Python reference world and the fast engine, side by side: identical trajectories."""
+import numpy as np
 import pytest
 
 from helpers import assert_engine_matches_reference, small
@@ -49,3 +50,30 @@ def test_crowded_swarm_through_the_grids_matches_reference():
               signal__c_max=4.0, signal__queue=2)
     assert p.world.robots >= GRID_MIN_RECEIVERS
     assert_engine_matches_reference(p, seed=5, steps=200)
+
+
+def test_robots_with_room_skip_the_contact_scan_and_still_match_the_reference():
+    """A robot's room among the robots (its contact scan measures it) skips later scans, bit-exactly.
+
+    40 robots in a 15 m arena for 1,500 steps: robots bump into robots, and most moves of a
+    robot in the open are made on a known room (rc_room > 0 and the new position within it).
+    """
+    from sim_world.engine.reference import ReferenceWorld
+    from sim_world.engine.simulation import Simulation
+    p = small(world__robots=40, world__size=15.0, world__targets=60, world__start_mode="uniform",
+              world__distribution="uniform", controller__variant="random_walk")
+    sim = Simulation(p, seed=4)
+    ref = ReferenceWorld(p, seed=4)
+    w = sim.world
+    robot_bumps = known = 0
+    for k in range(1, 1501):
+        before = np.column_stack([w.px, w.py])
+        sim.advance_to(k * sim.core.dt)
+        a = ref.step()
+        assert np.array_equal(a, np.column_stack([w.px, w.py, w.heading])), f"diverged at step {k}"
+        known += int((w.rc_room > 0).sum())
+        d = np.hypot(before[:, None, 0] - before[None, :, 0], before[:, None, 1] - before[None, :, 1])
+        np.fill_diagonal(d, np.inf)
+        robot_bumps += int((w.bumped & (d.min(axis=1) < 2 * sim.core.radius + 0.05)).sum())
+    assert robot_bumps >= 10
+    assert known > 0.5 * 40 * 1500
