@@ -6,8 +6,9 @@ Each control step (``p.dt`` = 0.025 s at 40 Hz), in this order:
    from the speakers of the previous step (:func:`repatt_ros.core.signals.sense_intensities`,
    positions at the start of the step), bumps of the previous move, ground targets
    within V_r (a coarse grid of cells of side >= V_r answers "none near" in one look-up,
-   a fine grid of half that side is scanned row by row otherwise; all ground targets for
-   the Global Detector), load and processing flags;
+   a fine grid of a sixth of that side is scanned row by row otherwise, and a robot that
+   saw none drives its clearance blind, :func:`sim_world.engine.targets.nearest_fine_skipping`;
+   all ground targets for the Global Detector), load and processing flags;
 2. **decide**: :func:`repatt_ros.core.policy.controller_step`, the controller the ROS
    node runs;
 3. **requests** (:func:`apply_requests`, the rules of :mod:`sim_world.rules`):
@@ -19,7 +20,8 @@ Each control step (``p.dt`` = 0.025 s at 40 Hz), in this order:
    a wall, the nest (unless homing), an obstacle (:func:`sim_world.rules.obstacle_contact`:
    a box, a thick segment, a disc) or a robot already placed this step (closer than the
    contact distance *and* closer than before) is refused and the robot reports a bump
-   with the obstacle's outward normal.
+   with the obstacle's outward normal (the robots near are found in a grid, and a robot
+   within its known room among the robots skips that look, :func:`move`).
 
 The world is differential-drive kinematics with no slip; robots are discs of
 radius ``p.radius``; targets are points.  Randomness: one ``numpy.random.Generator``
