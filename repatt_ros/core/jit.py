@@ -14,9 +14,14 @@ stale): an edit there compiles afresh into a new folder, an edit anywhere else (
 a report, a test helper, a docstring outside the kernels) keeps the compiled kernels.
 Stale folders are pruned at import (:func:`prune_cache`, the newest :data:`CACHE_KEEP`
 stay).  This module only reads the sources of :mod:`sim_world`, it never imports them.
+
+With numba loaded, :func:`install_inline_copy` makes numba's IR inliner copy a callee's
+scope once per inlined call instead of once per block (a quarter of a cold compile; the
+same compiled code, see the comment there).
 """
 from __future__ import annotations
 
+import copy
 import hashlib
 import os
 from pathlib import Path
@@ -292,6 +297,96 @@ except ImportError:  # pragma: no cover
 
 if HAVE_NUMBA:  # pragma: no cover - depends on the install
     prune_cache(cache_base(), cache_dir())
+
+
+# --- numba's IR inliner, cheaper: a callee's blocks copied with one shared memo per inlined call
+#
+# Why: ``InlineWorker.inline_ir`` (``numba/core/inline_closurecall.py``, numba 0.68) copies
+# the callee's IR block by block, each with a ``copy.deepcopy`` of its own.  Every ``ir.Var``
+# refers to the function's one ``ir.Scope``, which holds every variable of the function, so
+# each block's copy copies the whole scope again: for the engine's ``advance`` (every helper
+# inlined, some at many call sites) that was 2.1 million ``ir.Var`` copies and about a
+# quarter of a cold compile (numba issue #8989 describes the same cost; open at the time
+# of writing).
+#
+# What: while one ``inline_ir`` runs, the block copies made from one source scope share one
+# ``deepcopy`` memo, so that scope (and each variable) is copied once per inlined call and
+# the copied blocks share their scope, as the blocks of a function compiled from its source
+# do.  Nothing else changes: the same statements, a fresh copy at every call (a memo never
+# outlives its ``inline_ir`` call).  The compiled code computes the same: the engine's
+# fingerprint (45 runs) and the ROS stack's (7 runs) are bit-identical with and without it
+# (docs/performance.md, "Cold start and compile time").  ``REPATT_NUMBA_INLINE_COPY=plain``
+# leaves numba as it is; where numba's inliner no longer has the expected shape (another
+# numba), nothing is hooked.
+
+#: the environment variable that, set to ``plain``, leaves numba's inliner as it is
+INLINE_COPY_ENV = "REPATT_NUMBA_INLINE_COPY"
+_memos: list = []   # one dict per running inline_ir: id(source scope) -> deepcopy memo
+_inline_copy_installed = False
+
+
+class _SharedMemoCopy:
+    """Stands for the :mod:`copy` module inside numba's inliner module.
+
+    ``deepcopy(block)`` of an ``ir.Block`` without a memo, while an ``inline_ir`` runs,
+    uses the memo of that block's scope for this call; everything else is
+    :func:`copy.deepcopy` (and every other name is the :mod:`copy` module's).
+    """
+
+    def __init__(self, block_type):
+        self._block = block_type
+
+    def deepcopy(self, x, memo=None, _nil=[]):  # noqa: B006 - copy.deepcopy's own signature
+        """Copy ``x`` as :func:`copy.deepcopy` does, sharing the scope's memo inside ``inline_ir``."""
+        if memo is None and _memos and isinstance(x, self._block):
+            # the source IR (so its scope, whose id is the key) lives while inline_ir runs
+            memo = _memos[-1].setdefault(id(x.scope), {})
+        return copy.deepcopy(x, memo, _nil)
+
+    def __getattr__(self, name):
+        return getattr(copy, name)
+
+
+def _with_shared_memos(inline_ir):
+    def inline_ir_shared_copies(self, *args, **kwargs):
+        _memos.append({})
+        try:
+            return inline_ir(self, *args, **kwargs)
+        finally:
+            _memos.pop()
+    inline_ir_shared_copies.__wrapped__ = inline_ir
+    inline_ir_shared_copies.__doc__ = inline_ir.__doc__
+    return inline_ir_shared_copies
+
+
+def inline_copy_installed() -> bool:
+    """Return True when numba's inliner copies with shared memos (:func:`install_inline_copy` did it)."""
+    return _inline_copy_installed
+
+
+def install_inline_copy() -> bool:
+    """Put the shared-memo copy into numba's inliner; return True when it is in place.
+
+    Idempotent.  Does nothing (and returns False) with ``REPATT_NUMBA_INLINE_COPY=plain``,
+    without numba, or where numba's inliner module does not look as expected: it must
+    use the :mod:`copy` module by the name ``copy`` and have ``InlineWorker.inline_ir``.
+    """
+    global _inline_copy_installed
+    if _inline_copy_installed:
+        return True
+    if os.environ.get(INLINE_COPY_ENV, "") == "plain" or _numba_njit is None:
+        return False
+    from numba.core import inline_closurecall as icc, ir  # lazy: optional dependency (numba)
+    worker = getattr(icc, "InlineWorker", None)
+    if getattr(icc, "copy", None) is not copy or not callable(getattr(worker, "inline_ir", None)):
+        return False  # pragma: no cover - another numba
+    icc.copy = _SharedMemoCopy(ir.Block)
+    worker.inline_ir = _with_shared_memos(worker.inline_ir)
+    _inline_copy_installed = True
+    return True
+
+
+install_inline_copy()
 
 
 def njit(*args, **kwargs):
