@@ -389,16 +389,53 @@ def install_inline_copy() -> bool:
 install_inline_copy()
 
 
+#: ``njit`` options of a function that only compiled code calls: numba builds no Python (nor C)
+#: entry point for it.  That entry point unboxes every argument, field by field: for a
+#: function taking the engine's World or a ControllerState (tuples of dozens of arrays) it
+#: was a second or more of a cold compile each, for code that no run uses.  The compiled
+#: function is the same; called from Python it raises :class:`CompiledCallersOnlyError`
+#: (numba itself would crash the process): call ``fn.py_func`` there.
+COMPILED_CALLERS_ONLY = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+
+
+class CompiledCallersOnlyError(TypeError):
+    """A function compiled with :data:`COMPILED_CALLERS_ONLY` was called from Python."""
+
+
+_COMPILED_ONLY_CLASSES: dict = {}
+
+
+def _compiled_callers_only(disp):
+    """Return numba dispatcher ``disp`` made to refuse calls from Python (compiled callers are unchanged)."""
+    base = type(disp)
+    cls = _COMPILED_ONLY_CLASSES.get(base)
+    if cls is None:
+        def __call__(self, *args, **kwargs):
+            raise CompiledCallersOnlyError(
+                f"{self.py_func.__module__}.{self.py_func.__qualname__} is compiled for compiled callers "
+                "only (jit.COMPILED_CALLERS_ONLY), no Python entry point: call its .py_func from Python")
+        cls = _COMPILED_ONLY_CLASSES[base] = type("CompiledCallersOnly" + base.__name__, (base,),
+                                                  {"__call__": __call__, "__module__": __name__})
+    disp.__class__ = cls
+    return disp
+
+
 def njit(*args, **kwargs):
-    """Compile with numba (bare, or with options such as ``cache=True``); the identity without numba."""
+    """Compile with numba (bare, or with options such as ``cache=True``); the identity without numba.
+
+    With :data:`COMPILED_CALLERS_ONLY`, the dispatcher refuses calls from Python with
+    :class:`CompiledCallersOnlyError`.
+    """
     if _numba_njit is None:
         if args and callable(args[0]):
             return args[0]
         return lambda fn: fn
     kwargs.setdefault("cache", True)
+    finish = _compiled_callers_only if kwargs.get("no_cpython_wrapper") else (lambda disp: disp)
     if args and callable(args[0]):
-        return _numba_njit(**kwargs)(args[0])
-    return _numba_njit(*args, **kwargs)
+        return finish(_numba_njit(**kwargs)(args[0]))
+    decorate = _numba_njit(*args, **kwargs)
+    return lambda fn: finish(decorate(fn))
 
 
 def typed_list(items) -> list:

@@ -75,7 +75,7 @@ import numpy as np
 from repatt_ros.core.extension import after_hook, ExtState, is_builtin, NO_EXTENSION, search_hook
 from repatt_ros.core.gradient_filter import (block_step, filter_reset, filter_update,  # noqa: F401
                                              FilterState, make_filter_state)
-from repatt_ros.core.jit import HAVE_NUMBA, njit
+from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, HAVE_NUMBA, njit
 from repatt_ros.core.options import (ACQUIRING, AVOID_NORMAL, AVOIDING, COMBINE_OVERRIDE,  # noqa: F401
                                      FILTER_BLOCK,
                                      HOMING, HOMING_FOLLOW, HOMING_FULL_OR_EMPTY_VIEW, HOMING_FULL_OR_TIMEOUT,
@@ -340,7 +340,8 @@ FOLLOW_LEG = 2.0            # robot radii, the straight of a slide and of a prob
 FOLLOW_PROBES = 8           # probes without a contact (a full turn) before the obstacle counts as lost
 
 
-@njit(cache=False)  # a rare path out of the step loop; uncached: its type may name a plugin's state
+# a rare path out of the step loop; uncached: its type may name a plugin's state
+@njit(cache=False, **COMPILED_CALLERS_ONLY)
 def _follow_contact(s, i, x, y, normal, p):
     """Return True when a bump of homing robot ``i`` starts or goes on following the obstacle.
 
@@ -364,7 +365,8 @@ def _follow_contact(s, i, x, y, normal, p):
     return True
 
 
-@njit(cache=False)  # a rare path out of the step loop; uncached: its type may name a plugin's state
+# a rare path out of the step loop; uncached: its type may name a plugin's state
+@njit(cache=False, **COMPILED_CALLERS_ONLY)
 def _following(s, i, x, y, heading, carried, p):
     """HOMING round an obstacle, from bumpers, odometry and the nest bearing: ``(next, v, w, deposit)``.
 

@@ -34,7 +34,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from repatt_ros.core.jit import njit, overload as _overload, types as _types
+from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, njit, overload as _overload, types as _types
 from repatt_ros.core.options import NOISE_STD, SIGNAL_LINEAR, SOUND_LITERAL
 
 
@@ -287,7 +287,7 @@ def _min_max(a):
     return lo, hi
 
 
-@njit
+@njit(**COMPILED_CALLERS_ONLY)
 def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
     """Eq 2's sums (literal and linear models), emitter by emitter in index order.
 

@@ -41,7 +41,7 @@ from typing import NamedTuple
 import numpy as np
 
 from repatt_ros.core.extension import is_builtin
-from repatt_ros.core.jit import HAVE_NUMBA, njit
+from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, HAVE_NUMBA, njit
 from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
 from sim_world.engine.targets import bucket, nearest_fine, nearest_fine_skipping, nearest_target
@@ -249,7 +249,7 @@ def make_world(scn, p):
     )
 
 
-@njit
+@njit(**COMPILED_CALLERS_ONLY)
 def _take_target(w, t):
     """Target ``t`` leaves the ground (``alive``, the coarse counts, the fine slots)."""
     w.alive[t] = False
@@ -287,7 +287,7 @@ def observe_poses(w, obs):
         o_processing[i] = processing[i]
 
 
-@njit
+@njit(**COMPILED_CALLERS_ONLY)
 def nearest_claimed(w, p, o_seen, nearest):
     """Run the Global Detector's search with ``world.target_claims`` (:func:`sim_world.rules.claims_target`).
 
@@ -311,7 +311,7 @@ def nearest_claimed(w, p, o_seen, nearest):
         w.alive[claimed[j]] = True
 
 
-@njit
+@njit(**COMPILED_CALLERS_ONLY)
 def nearest_unhidden(w, p, o_seen, nearest):
     """Run the targets' search with ``world.obstacles_block_sight`` (:func:`sim_world.rules.nearest_visible`).
 

@@ -15,6 +15,7 @@ import subprocess
 import sys
 import textwrap
 
+import numpy as np
 import pytest
 
 numba = pytest.importorskip("numba")
@@ -110,3 +111,25 @@ def test_compiled_values_are_the_python_values(both):
     # helper(1.75, 3) = 1.75 + 0.75 + 0.5 = 3.0; 9 + 2 * 9.5 + 3.0 = 31
     assert shared["values"][0] == 31.0
     assert shared["values"] == plain["values"]
+
+
+def test_compiled_callers_only_has_no_python_entry_and_computes_the_same():
+    """jit.COMPILED_CALLERS_ONLY: no Python entry point is built; compiled callers get the same function."""
+    from repatt_ros.core import jit
+    if not jit.HAVE_NUMBA:
+        pytest.skip("REPATT_NO_JIT: njit is the identity")
+
+    def inner(a, k):
+        return a[k] * 2.0 + 1.0
+
+    inner_c = jit.njit(cache=False, **jit.COMPILED_CALLERS_ONLY)(inner)
+
+    @jit.njit(cache=False)
+    def outer(a):
+        return inner_c(a, 0) + inner_c(a, 1)
+
+    a = np.array([1.5, -4.0])
+    assert outer(a) == (1.5 * 2.0 + 1.0) + (-4.0 * 2.0 + 1.0) == -3.0
+    with pytest.raises(jit.CompiledCallersOnlyError, match="inner.*py_func"):
+        inner_c(a, 0)   # no Python entry: only compiled code calls it (numba alone would crash)
+    assert inner_c.py_func(a, 1) == -7.0

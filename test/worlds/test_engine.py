@@ -10,6 +10,9 @@ from sim_world.engine import targets
 from sim_world.engine.simulation import Simulation
 from sim_world.rules import goal_count
 
+#: _take_target has no Python entry point when compiled (jit.COMPILED_CALLERS_ONLY): its source runs here
+take_target = getattr(engine._take_target, "py_func", engine._take_target)
+
 
 def trajectory(params, seed, seconds, every=1.0):
     sim = Simulation(params, seed)
@@ -152,7 +155,7 @@ def test_fine_grid_search_equals_brute_force(enough):
     w = sim.world
     rng = np.random.default_rng(5)
     for t in np.flatnonzero(rng.random(len(w.alive)) < 0.3):
-        engine._take_target(w, int(t))          # keeps coarse and fine grids in step
+        take_target(w, int(t))          # keeps coarse and fine grids in step
     pts = rng.uniform(-10, 10, size=(500, 2))
     # points exactly between two targets: the tie goes to the lower index
     ground = np.flatnonzero(w.alive)
@@ -189,7 +192,7 @@ def test_skipping_search_equals_brute_force_while_walkers_step_and_targets_leave
         ys = np.clip(ys + 0.015 * np.sin(heading), -9.9, 9.9)
         if step % 10 == 0:
             for t in np.flatnonzero(w.alive & (rng.random(len(w.alive)) < 0.05)):
-                engine._take_target(w, int(t))
+                take_target(w, int(t))
         skipped += int(((xs - cx) ** 2 + (ys - cy) ** 2 < c2).sum())
         targets.nearest_fine_skipping(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
                                       w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,

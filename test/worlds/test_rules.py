@@ -141,7 +141,7 @@ def test_engine_grid_searches_equal_the_rule(view):
     w = sim.world
     rng = np.random.default_rng(2)
     for t in rng.choice(len(w.tx), 30, replace=False):
-        kernels._take_target(w, t)
+        getattr(kernels._take_target, "py_func", kernels._take_target)(w, t)   # no Python entry compiled
     # points on and near targets (ties and edge cases) and anywhere in the arena
     xs = np.concatenate([w.tx[:40] + rng.normal(0, 0.1, 40), rng.uniform(-w.half_x, w.half_x, 200)])
     ys = np.concatenate([w.ty[:40] + rng.normal(0, 0.1, 40), rng.uniform(-w.half_y, w.half_y, 200)])
