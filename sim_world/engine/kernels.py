@@ -44,7 +44,7 @@ from repatt_ros.core.extension import is_builtin
 from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, HAVE_NUMBA, njit
 from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
-from sim_world.engine.targets import bucket, nearest_fine, nearest_fine_skipping, nearest_target
+from sim_world.engine.targets import block_reach2, bucket, nearest_fine, nearest_fine_skipping, nearest_target
 from sim_world.rules import (add_band_time, claims_target, CONTACT_EPS, deposit_allowed, emitter_table,
                              finish_allowed, nearest_visible, nest_is_obstacle, nest_reach, obstacle_contact,
                              pickup_allowed, pickup_reach, seen_count, sense_blocked)
@@ -167,13 +167,9 @@ def _room(x, y, low2, gx, gy, hx, hy, size):
     """Return a lower bound (m) on the distance from (x, y), in the robot grid cell (gx, gy), to the others.
 
     ``low2``: the least squared distance (m^2) to the robots of the 3 x 3 cells around it
-    (inf: none); every other robot is farther than a cell side plus the point's gap to its
-    cell's edges.
+    (inf: none); every other robot is farther than :func:`sim_world.engine.targets.block_reach2`.
     """
-    x0 = gx * size - hx
-    y0 = gy * size - hy
-    gap = min(min(x - x0, x0 + size - x), min(y - y0, y0 + size - y))
-    return math.sqrt(min(low2, (size + max(gap, 0.0)) ** 2))
+    return math.sqrt(min(low2, block_reach2(x, y, gx, gy, size, hx, hy)))
 
 
 def make_world(scn, p):

@@ -171,20 +171,32 @@ def _search_fine(fx, fy, fid, fstart, near_count, cs, fs, hx, hy, ncx, ncy, fncx
 
 
 @njit(inline="always")
+def block_reach2(x, y, cx, cy, side, hx, hy):
+    """Return the squared distance (m^2) from (x, y) beyond which lies all outside its 3 x 3 cells.
+
+    (x, y) is in cell (cx, cy) of a grid of square cells of ``side`` m whose corner is
+    (-hx, -hy); anything outside the 3 x 3 block of cells around it is farther than a cell
+    side plus the point's gap to its own cell's edges.  The target search's clearance
+    (:func:`_clearance`) and the contact scan's room (``kernels._room``) both stand on it.
+    """
+    x0 = cx * side - hx
+    y0 = cy * side - hy
+    gap = min(min(x - x0, x0 + side - x), min(y - y0, y0 + side - y))
+    return (side + max(gap, 0.0)) ** 2
+
+
+@njit(inline="always")
 def _clearance(tx, ty, alive, cell_start, cell_items, near_count, cs, hx, hy, ncx, ncy, x, y):
     """Return a lower bound (m) on the distance from (x, y) to every ground target.
 
     Targets outside the 3 x 3 block of coarse cells around the point's cell are farther
-    than ``cs`` plus the point's gap to its cell's edges; those inside (``near_count``
+    than :func:`block_reach2` says; those inside (``near_count``
     says whether there are any) are measured.  SEARCH_SLACK below the exact figure, so
     the rounding of the cells and of the distances cannot make it too large.
     """
     cx = min(max(int((x + hx) / cs), 0), ncx - 1)
     cy = min(max(int((y + hy) / cs), 0), ncy - 1)
-    x0 = cx * cs - hx
-    y0 = cy * cs - hy
-    gap = min(min(x - x0, x0 + cs - x), min(y - y0, y0 + cs - y))
-    low2 = (cs + max(gap, 0.0)) ** 2
+    low2 = block_reach2(x, y, cx, cy, cs, hx, hy)
     if near_count[cy * ncx + cx] > 0:
         for gy in range(max(cy - 1, 0), min(cy + 2, ncy)):
             for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):

@@ -239,3 +239,22 @@ def test_single_robot_world_bands_and_walls():
         assert np.hypot(x + 1.5, y) >= 0.27 - 1e-9                       # the speaker is an obstacle
     res = sim.result()
     assert sum(res.band_fractions) == pytest.approx(1.0)
+
+
+def test_block_reach_bounds_everything_outside_the_3x3_cells():
+    """targets.block_reach2: a cell side plus the gap to the cell's edges, squared (clearance and room)."""
+    # cells of 2 m from (-5, -5): (0.5, -0.2) is in cell (2, 2) = [-1, 1] x [-1, 1]; the nearest
+    # edge is x = 1, 0.5 away: 2 + 0.5 = 2.5 m, squared 6.25
+    assert targets.block_reach2(0.5, -0.2, 2, 2, 2.0, 5.0, 5.0) == 6.25
+    rng = np.random.default_rng(3)
+    side, h = 1.5, 6.0
+    for _ in range(300):
+        x, y = rng.uniform(-h, h, 2)
+        cx, cy = int((x + h) / side), int((y + h) / side)
+        reach2 = targets.block_reach2(x, y, cx, cy, side, h, h)
+        px, py = rng.uniform(-h, h, (2, 400))
+        outside = (np.abs(((px + h) // side) - cx) > 1) | (np.abs(((py + h) // side) - cy) > 1)
+        d2 = (px - x) ** 2 + (py - y) ** 2
+        assert np.all(d2[outside] >= reach2)
+        # never less than one cell side (a gap is never negative)
+        assert reach2 >= side ** 2
