@@ -41,7 +41,7 @@ from typing import NamedTuple
 import numpy as np
 
 from repatt_ros.core.extension import is_builtin
-from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, HAVE_NUMBA, njit
+from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, HAVE_NUMBA, njit, overload, types
 from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
 from sim_world.engine.targets import block_reach2, bucket, nearest_fine, nearest_fine_skipping, nearest_target
@@ -110,7 +110,7 @@ class World(NamedTuple):
     rc_at: np.ndarray        # float [n], m, the odometer before the step it was measured in
     odometer: np.ndarray     # float [1], m, the sum over the steps of the farthest any robot may move in it
     obstacles: np.ndarray    # float [o, 6], obstacle rows (core.shapes.obstacle_rows; nest excluded)
-    blockers: np.ndarray     # float [k, 6], the rows of world.obstacles (what hides targets and sound)
+    blockers: object         # float [k, 6], world.obstacles' rows if they hide targets or stop sound, or None
     ex: np.ndarray           # float [n + s], emitter positions (robots, then static sources)
     ey: np.ndarray           # float [n + s]
     e_on: np.ndarray         # bool [n + s, 2]
@@ -231,7 +231,10 @@ def make_world(scn, p):
         rg_size=float(rg_size), rg_ncx=rg_ncx,
         rg_ncy=rg_ncy, rg_head=rg_head, rg_next=rg_next, rg_prev=rg_prev, rg_cell=rg_cell,
         rc_x=np.zeros(n), rc_y=np.zeros(n), rc_room=np.full(n, -1.0), rc_at=np.zeros(n), odometer=np.zeros(1),
-        obstacles=scn.obstacles, blockers=np.ascontiguousarray(scn.shapes, dtype=float).reshape(-1, 6),
+        obstacles=scn.obstacles,
+        # None without obstacles that block: the step loop compiled for it has no blocked paths
+        blockers=(np.ascontiguousarray(scn.shapes, dtype=float).reshape(-1, 6)
+                  if p.block_sight or p.block_sound else None),
         ex=ex, ey=ey, e_on=e_on, counters=counters,
         ev_time=np.zeros(m + 1), ev_delivered=np.zeros(m + 1, dtype=np.int64),
         band_source=(np.asarray(scn.sources[0, :2], dtype=float).copy() if s
@@ -329,6 +332,50 @@ def nearest_unhidden(w, p, o_seen, nearest):
         w.alive[claimed[j]] = True
 
 
+def blocked_paths(blockers) -> bool:
+    """Return True when ``blockers`` (``World.blockers``) is an array: obstacles hide targets or stop sound.
+
+    A World without such obstacles has ``blockers`` None, and compiled, the answer comes from
+    that type: the step loop compiled for it holds neither :func:`nearest_unhidden` nor
+    :func:`sim_world.rules.sense_blocked` (their compile is paid by the runs that use them,
+    a kernel of their own: docs/performance.md, "Cold start").
+    """
+    return blockers is not None
+
+
+def unhidden_search(w, p, o_seen, nearest, blockers):
+    """Run :func:`nearest_unhidden` (``blockers`` an array); compiled for ``blockers`` None, nothing."""
+    if blockers is not None:
+        nearest_unhidden(w, p, o_seen, nearest)
+
+
+def blocked_sound(rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers):
+    """Run :func:`sim_world.rules.sense_blocked` (``blockers`` an array); compiled for None, nothing."""
+    if blockers is not None:
+        sense_blocked(rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers)
+
+
+if overload is not None:  # pragma: no branch - depends on the install
+    @overload(blocked_paths, inline="always")
+    def _blocked_paths_compiled(blockers):
+        if isinstance(blockers, types.NoneType):
+            return lambda blockers: False
+        return lambda blockers: True
+
+    @overload(unhidden_search, inline="always")
+    def _unhidden_search_compiled(w, p, o_seen, nearest, blockers):
+        if isinstance(blockers, types.NoneType):
+            return lambda w, p, o_seen, nearest, blockers: None
+        return lambda w, p, o_seen, nearest, blockers: nearest_unhidden(w, p, o_seen, nearest)
+
+    @overload(blocked_sound, inline="always")
+    def _blocked_sound_compiled(rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers):
+        if isinstance(blockers, types.NoneType):
+            return lambda rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers: None
+        return lambda rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers: sense_blocked(
+            rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers)
+
+
 @njit(inline="always")
 def observe_targets(w, obs, p):
     """Observation part 2: ground targets within V_r, their count and the nearest one's position."""
@@ -337,8 +384,8 @@ def observe_targets(w, obs, p):
     nearest = w.nearest
     n = px.shape[0]
     view = p.view_range
-    if p.block_sight:
-        nearest_unhidden(w, p, o_seen, nearest)
+    if blocked_paths(w.blockers) and p.block_sight:
+        unhidden_search(w, p, o_seen, nearest, w.blockers)
     elif math.isfinite(view):
         nearest_fine_skipping(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
                               w.fine_size, w.half_x, w.half_y, w.ncx, w.ncy, w.fncx, w.fncy,
@@ -365,8 +412,8 @@ def observe_sound(w, obs, p, rng):
 
     With ``world.obstacles_block_sound``: :func:`sim_world.rules.sense_blocked`.
     """
-    if p.block_sound:
-        sense_blocked(w.px, w.py, w.ex, w.ey, w.e_on, True, p, rng, obs.intensity, w.blockers)
+    if blocked_paths(w.blockers) and p.block_sound:
+        blocked_sound(w.px, w.py, w.ex, w.ey, w.e_on, True, p, rng, obs.intensity, w.blockers)
     else:
         sense_intensities(w.px, w.py, w.ex, w.ey, w.e_on, True, p, rng, obs.intensity, w.sound)
 
