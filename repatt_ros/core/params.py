@@ -33,8 +33,8 @@ import yaml
 
 from repatt_ros.core import plugins
 from repatt_ros.core.options import (AVOID_CODES, COMBINE_CODES, FILTER_CODES, HOMING_AVOIDANCE_CODES,
-                                     HOMING_CODES, NOISE_CODES, RESTART_CODES, SIGNAL_MODEL_CODES,
-                                     SIGNAL_TYPE_CODES, SOUND_MODEL_CODES, STATE_NAMES)
+                                     HOMING_CODES, HOMING_FOLLOW, NOISE_CODES, RESTART_CODES,
+                                     SIGNAL_MODEL_CODES, SIGNAL_TYPE_CODES, SOUND_MODEL_CODES, STATE_NAMES)
 from repatt_ros.core.shapes import ALLOWED as SHAPES_ALLOWED, check_shape, placement_problems
 from repatt_ros.core.spec import ParamError, Spec, UNSET  # noqa: F401 - the schema's types, re-exported
 from repatt_ros.core.variants import (COMM_MODELS, on_registry_change, variant_flags, variant_overrides,
@@ -275,6 +275,7 @@ class CoreParams(NamedTuple):
     homing_avoidance: int     # HOMING_AVOIDANCE_CODES
     block_sight: bool         # world.obstacles hide the targets behind them
     block_sound: bool         # world.obstacles stop the sound between the speakers and microphones
+    follow_rule: object       # True with homing_avoidance: follow, else None (policy.follow_contact)
 
 
 class Params:
@@ -330,6 +331,7 @@ class Params:
             homing_avoidance=HOMING_AVOIDANCE_CODES[c.homing_avoidance],
             block_sight=bool(w.obstacles_block_sight) and len(w.obstacles) > 0,
             block_sound=bool(w.obstacles_block_sound) and len(w.obstacles) > 0,
+            follow_rule=True if HOMING_AVOIDANCE_CODES[c.homing_avoidance] == HOMING_FOLLOW else None,
         )
 
     def __eq__(self, other: object) -> bool:

@@ -75,7 +75,7 @@ import numpy as np
 from repatt_ros.core.extension import after_hook, ExtState, is_builtin, NO_EXTENSION, search_hook
 from repatt_ros.core.gradient_filter import (block_step, filter_reset, filter_update,  # noqa: F401
                                              FilterState, make_filter_state)
-from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, HAVE_NUMBA, njit
+from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, HAVE_NUMBA, njit, overload, types
 from repatt_ros.core.options import (ACQUIRING, AVOID_NORMAL, AVOIDING, COMBINE_OVERRIDE,  # noqa: F401
                                      FILTER_BLOCK,
                                      HOMING, HOMING_FOLLOW, HOMING_FULL_OR_EMPTY_VIEW, HOMING_FULL_OR_TIMEOUT,
@@ -401,11 +401,43 @@ def _following(s, i, x, y, heading, carried, p):
     return _STAY, 0.0, rotate_towards(goal, heading, p), False
 
 
+def follow_contact(s, i, x, y, normal, p):
+    """Return :func:`_follow_contact` with ``p.follow_rule`` True; with None, False (compiled, no rule)."""
+    return p.follow_rule is not None and _follow_contact(s, i, x, y, normal, p)
+
+
+def following(s, i, x, y, heading, carried, p):
+    """Return :func:`_following` with ``p.follow_rule`` True; with None a constant (never reached)."""
+    # without the rule follow_side stays 0 (only _follow_contact sets it): _home never calls this
+    if p.follow_rule is not None:
+        return _following(s, i, x, y, heading, carried, p)
+    return _STAY, 0.0, 0.0, False
+
+
+def _without_follow_rule(p) -> bool:
+    """Return True when CoreParams type ``p`` has ``follow_rule`` None: its step compiles no follow rule."""
+    return isinstance(p.types[p.fields.index("follow_rule")], types.NoneType)
+
+
+if HAVE_NUMBA:  # pragma: no branch - depends on the install
+    @overload(follow_contact, inline="always")
+    def _follow_contact_compiled(s, i, x, y, normal, p):
+        if _without_follow_rule(p):
+            return lambda s, i, x, y, normal, p: False
+        return lambda s, i, x, y, normal, p: _follow_contact(s, i, x, y, normal, p)
+
+    @overload(following, inline="always")
+    def _following_compiled(s, i, x, y, heading, carried, p):
+        if _without_follow_rule(p):
+            return lambda s, i, x, y, heading, carried, p: (_STAY, 0.0, 0.0, False)
+        return lambda s, i, x, y, heading, carried, p: _following(s, i, x, y, heading, carried, p)
+
+
 @njit(inline="always")
 def _home(s, i, x, y, heading, carried, p):
     """HOMING: :func:`_following` while following an obstacle, else :func:`_homing`."""
     if p.homing_avoidance == HOMING_FOLLOW and s.follow_side[i] != 0:
-        return _following(s, i, x, y, heading, carried, p)
+        return following(s, i, x, y, heading, carried, p)
     return _homing(x, y, heading, carried, p)
 
 
@@ -530,7 +562,7 @@ def controller_step(s, obs, cmd, p, rng):
         elif n_seen > 0 or carried == 0:
             s_search[i] = 0.0
         # 2. bump
-        if o_bumped[i] and not o_processing[i] and not _follow_contact(s, i, x, y, o_normal[i], p):
+        if o_bumped[i] and not o_processing[i] and not follow_contact(s, i, x, y, o_normal[i], p):
             _enter(s, filt, i, AVOIDING)
             s_goal[i], s_avoid_length[i] = _escape(heading, o_normal[i], p, r)
             s_rotating[i] = True

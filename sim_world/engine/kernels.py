@@ -41,13 +41,13 @@ from typing import NamedTuple
 import numpy as np
 
 from repatt_ros.core.extension import is_builtin
-from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, HAVE_NUMBA, njit, overload, types
+from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, HAVE_NUMBA, njit
 from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
+from sim_world.engine.optional import blocked_sound, claims_search, obstacle_hit, unhidden_search
 from sim_world.engine.targets import block_reach2, bucket, nearest_fine, nearest_fine_skipping, nearest_target
-from sim_world.rules import (add_band_time, claims_target, CONTACT_EPS, deposit_allowed, emitter_table,
-                             finish_allowed, nearest_visible, nest_is_obstacle, nest_reach, obstacle_contact,
-                             pickup_allowed, pickup_reach, seen_count, sense_blocked)
+from sim_world.rules import (add_band_time, CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed,
+                             nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach, seen_count)
 
 # indices of World.counters
 C_STEP = 0        # control steps done
@@ -109,8 +109,10 @@ class World(NamedTuple):
     rc_room: np.ndarray      # float [n], m, how far it may move from there touching no robot (<= 0: none)
     rc_at: np.ndarray        # float [n], m, the odometer before the step it was measured in
     odometer: np.ndarray     # float [1], m, the sum over the steps of the farthest any robot may move in it
-    obstacles: np.ndarray    # float [o, 6], obstacle rows (core.shapes.obstacle_rows; nest excluded)
+    # the optional parts' fields: None when the option is off (sim_world.engine.optional)
+    obstacles: object        # float [o, 6], obstacle rows (core.shapes.obstacle_rows; nest excluded), or None
     blockers: object         # float [k, 6], world.obstacles' rows if they hide targets or stop sound, or None
+    claims: object           # int [n], ``claimed`` with world.target_claims, or None
     ex: np.ndarray           # float [n + s], emitter positions (robots, then static sources)
     ey: np.ndarray           # float [n + s]
     e_on: np.ndarray         # bool [n + s, 2]
@@ -209,6 +211,7 @@ def make_world(scn, p):
     for i in range(n - 1, -1, -1):
         link(rg_head, rg_next, rg_prev, rg_cell, i,
              cell_of(px[i], py[i], scn.half_x, scn.half_y, rg_size, rg_ncx, rg_ncy))
+    claimed = np.zeros(n, dtype=np.int64)
     counters = np.zeros(5, dtype=np.int64)
     counters[C_GROUND] = m
     counters[C_GOAL_STEP] = -1
@@ -226,15 +229,16 @@ def make_world(scn, p):
         fine_y=t[fine_id, 1].astype(float).copy() if m else np.zeros(0),
         fine_id=fine_id, slot_of=slot_of, nearest=np.full(n, -1, dtype=np.int64),
         clear_x=np.zeros(n), clear_y=np.zeros(n), clear2=np.full(n, -1.0),
-        claimed=np.zeros(n, dtype=np.int64),
+        claimed=claimed,
         cos_h=np.cos(heading), sin_h=np.sin(heading), trig_stale=np.zeros(n, dtype=np.bool_),
         rg_size=float(rg_size), rg_ncx=rg_ncx,
         rg_ncy=rg_ncy, rg_head=rg_head, rg_next=rg_next, rg_prev=rg_prev, rg_cell=rg_cell,
         rc_x=np.zeros(n), rc_y=np.zeros(n), rc_room=np.full(n, -1.0), rc_at=np.zeros(n), odometer=np.zeros(1),
-        obstacles=scn.obstacles,
-        # None without obstacles that block: the step loop compiled for it has no blocked paths
+        # None without the option: the step loop compiled for that World has none of its code
+        obstacles=np.ascontiguousarray(scn.obstacles, dtype=float) if len(scn.obstacles) else None,
         blockers=(np.ascontiguousarray(scn.shapes, dtype=float).reshape(-1, 6)
                   if p.block_sight or p.block_sound else None),
+        claims=claimed if p.target_claims else None,
         ex=ex, ey=ey, e_on=e_on, counters=counters,
         ev_time=np.zeros(m + 1), ev_delivered=np.zeros(m + 1, dtype=np.int64),
         band_source=(np.asarray(scn.sources[0, :2], dtype=float).copy() if s
@@ -286,96 +290,6 @@ def observe_poses(w, obs):
         o_processing[i] = processing[i]
 
 
-@njit(**COMPILED_CALLERS_ONLY)
-def nearest_claimed(w, p, o_seen, nearest):
-    """Run the Global Detector's search with ``world.target_claims`` (:func:`sim_world.rules.claims_target`).
-
-    Robots in index order: each sees the nearest ground target not claimed before it this
-    step and, unless processing or full, claims it (hidden by ``alive`` False until the
-    loop ends; ``w.claimed`` holds them).  A function of its own, not inlined: the other
-    searches' step loop stays as it was without the option.
-    """
-    claimed = w.claimed
-    k = 0
-    for i in range(w.px.shape[0]):
-        seen, nearest[i] = nearest_target(
-            w.tx, w.ty, w.alive, w.cell_start, w.cell_items, w.near_count, w.cell_size,
-            w.half_x, w.half_y, w.ncx, w.ncy, w.px[i], w.py[i], p.view_range)
-        o_seen[i] = seen_count(seen, p.capacity)
-        if nearest[i] >= 0 and claims_target(True, w.processing[i], w.carried[i], p.capacity):
-            w.alive[nearest[i]] = False
-            claimed[k] = nearest[i]
-            k += 1
-    for j in range(k):                    # back on the ground for the rest of the step
-        w.alive[claimed[j]] = True
-
-
-@njit(**COMPILED_CALLERS_ONLY)
-def nearest_unhidden(w, p, o_seen, nearest):
-    """Run the targets' search with ``world.obstacles_block_sight`` (:func:`sim_world.rules.nearest_visible`).
-
-    Every ground target within V_r that no obstacle hides (no grid: the option costs a
-    look at each target per robot); with ``world.target_claims`` the robots claim as in
-    :func:`nearest_claimed`.  A function of its own, as that one.
-    """
-    claimed = w.claimed
-    k = 0
-    for i in range(w.px.shape[0]):
-        seen, nearest[i] = nearest_visible(w.tx, w.ty, w.alive, w.px[i], w.py[i], p.view_range, w.blockers)
-        o_seen[i] = seen_count(seen, p.capacity)
-        claims = p.target_claims and claims_target(True, w.processing[i], w.carried[i], p.capacity)
-        if claims and nearest[i] >= 0:
-            w.alive[nearest[i]] = False
-            claimed[k] = nearest[i]
-            k += 1
-    for j in range(k):                    # back on the ground for the rest of the step
-        w.alive[claimed[j]] = True
-
-
-def blocked_paths(blockers) -> bool:
-    """Return True when ``blockers`` (``World.blockers``) is an array: obstacles hide targets or stop sound.
-
-    A World without such obstacles has ``blockers`` None, and compiled, the answer comes from
-    that type: the step loop compiled for it holds neither :func:`nearest_unhidden` nor
-    :func:`sim_world.rules.sense_blocked` (their compile is paid by the runs that use them,
-    a kernel of their own: docs/performance.md, "Cold start").
-    """
-    return blockers is not None
-
-
-def unhidden_search(w, p, o_seen, nearest, blockers):
-    """Run :func:`nearest_unhidden` (``blockers`` an array); compiled for ``blockers`` None, nothing."""
-    if blockers is not None:
-        nearest_unhidden(w, p, o_seen, nearest)
-
-
-def blocked_sound(rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers):
-    """Run :func:`sim_world.rules.sense_blocked` (``blockers`` an array); compiled for None, nothing."""
-    if blockers is not None:
-        sense_blocked(rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers)
-
-
-if overload is not None:  # pragma: no branch - depends on the install
-    @overload(blocked_paths, inline="always")
-    def _blocked_paths_compiled(blockers):
-        if isinstance(blockers, types.NoneType):
-            return lambda blockers: False
-        return lambda blockers: True
-
-    @overload(unhidden_search, inline="always")
-    def _unhidden_search_compiled(w, p, o_seen, nearest, blockers):
-        if isinstance(blockers, types.NoneType):
-            return lambda w, p, o_seen, nearest, blockers: None
-        return lambda w, p, o_seen, nearest, blockers: nearest_unhidden(w, p, o_seen, nearest)
-
-    @overload(blocked_sound, inline="always")
-    def _blocked_sound_compiled(rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers):
-        if isinstance(blockers, types.NoneType):
-            return lambda rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers: None
-        return lambda rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers: sense_blocked(
-            rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers)
-
-
 @njit(inline="always")
 def observe_targets(w, obs, p):
     """Observation part 2: ground targets within V_r, their count and the nearest one's position."""
@@ -384,7 +298,7 @@ def observe_targets(w, obs, p):
     nearest = w.nearest
     n = px.shape[0]
     view = p.view_range
-    if blocked_paths(w.blockers) and p.block_sight:
+    if p.block_sight:
         unhidden_search(w, p, o_seen, nearest, w.blockers)
     elif math.isfinite(view):
         nearest_fine_skipping(w.fine_x, w.fine_y, w.fine_id, w.fine_start, w.near_count, w.cell_size,
@@ -392,7 +306,7 @@ def observe_targets(w, obs, p):
                               px, py, view, p.capacity + 1, o_seen, nearest,
                               tx, ty, w.alive, w.cell_start, w.cell_items, w.clear_x, w.clear_y, w.clear2)
     elif p.target_claims:
-        nearest_claimed(w, p, o_seen, nearest)
+        claims_search(w, p, o_seen, nearest, w.claims)
     else:
         for i in range(n):
             seen, nearest[i] = nearest_target(
@@ -412,7 +326,7 @@ def observe_sound(w, obs, p, rng):
 
     With ``world.obstacles_block_sound``: :func:`sim_world.rules.sense_blocked`.
     """
-    if blocked_paths(w.blockers) and p.block_sound:
+    if p.block_sound:
         blocked_sound(w.px, w.py, w.ex, w.ey, w.e_on, True, p, rng, obs.intensity, w.blockers)
     else:
         sense_intensities(w.px, w.py, w.ex, w.ey, w.e_on, True, p, rng, obs.intensity, w.sound)
@@ -488,7 +402,6 @@ def move(w, cmd, p):
     rg_size, rg_ncx, rg_ncy = w.rg_size, w.rg_ncx, w.rg_ncy
     linear, angular, state = cmd.linear, cmd.angular, cmd.state
     obstacles = w.obstacles
-    n_obst = obstacles.shape[0]
     half_x, half_y, nest_radius = w.half_x, w.half_y, w.nest_radius
     dt = p.dt
     n = px.shape[0]
@@ -536,12 +449,7 @@ def move(w, cmd, p):
             if d2_new < reach * reach and d2_new < x * x + y * y:
                 blocked, normal = True, math.atan2(y, x)
         if not blocked:
-            for o in range(n_obst):
-                blocked, normal = obstacle_contact(obstacles[o, 0], obstacles[o, 1], obstacles[o, 2],
-                                                   obstacles[o, 3], obstacles[o, 4], obstacles[o, 5],
-                                                   r, x, y, nx, ny)
-                if blocked:
-                    break
+            blocked, normal = obstacle_hit(obstacles, r, x, y, nx, ny)
         room = rc_room[i] - (odo - rc_at[i])   # the others moved at most odo - rc_at since it was measured
         dxr = nx - rc_x[i]
         dyr = ny - rc_y[i]

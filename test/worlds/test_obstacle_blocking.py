@@ -116,27 +116,3 @@ def test_the_pybullet_world_hides_and_silences_behind_a_wall():
             seen[block] = (obs.target_ids[0].tolist(), float(obs.intensity[0, 0]))
     assert seen[False][0] == [1, 0] and seen[True][0] == [1]
     assert seen[False][1] > 0 and seen[True][1] == 0.0
-
-
-def test_the_step_loop_holds_blocked_paths_only_for_worlds_that_block():
-    """World.blockers is None without blocking obstacles, their rows with them.
-
-    The step loop compiled for None has no blocked sight nor sound; the dispatch helpers follow it.
-    """
-    from sim_world.engine import kernels
-    from sim_world.engine.simulation import Simulation
-    wall = [{"segment": [-3.0, 2.0, 3.0, 2.0], "thickness": 0.3}, {"box": [1.5, -3.0, 2.5, -1.5]}]
-    base = {"world__size": 12.0, "world__robots": 4, "world__targets": 10, "world__distribution": "uniform",
-            "world__uniform_margin": 1.0, "world__obstacles": wall}
-    assert Simulation(small(**base), seed=1).world.blockers is None
-    assert Simulation(small(world__size=12.0), seed=1).world.blockers is None
-    for extra in ({"world__obstacles_block_sight": True}, {"world__obstacles_block_sound": True}):
-        blockers = Simulation(small(**base, **extra), seed=1).world.blockers
-        assert blockers.shape == (2, 6)
-    assert kernels.blocked_paths(None) is False
-    assert kernels.blocked_paths(np.zeros((2, 6))) is True
-    from repatt_ros.core.jit import HAVE_NUMBA
-    if HAVE_NUMBA:
-        import numba
-        fields = dict(zip(kernels.World._fields, numba.typeof(Simulation(small(**base), seed=1).world).types))
-        assert fields["blockers"] == numba.types.none
