@@ -290,6 +290,7 @@ def _situation(carried, search_time, n_seen, p):
 # the speeds (m/s, rad/s) and the new values of what the state changes, which
 # ``controller_step`` writes back.  World frame, m, rad.
 _STAY = -1
+_REP, _ATT = np.int64(0), np.int64(1)   # signal types as int64, not literals: one filter_update compile
 
 
 @njit(inline="always")
@@ -407,8 +408,7 @@ def follow_contact(s, i, x, y, normal, p):
 
 
 def following(s, i, x, y, heading, carried, p):
-    """Return :func:`_following` with ``p.follow_rule`` True; with None a constant (never reached)."""
-    # without the rule follow_side stays 0 (only _follow_contact sets it): _home never calls this
+    """Return :func:`_following` with ``p.follow_rule`` True; with None a constant (follow_side stays 0)."""
     if p.follow_rule is not None:
         return _following(s, i, x, y, heading, carried, p)
     return _STAY, 0.0, 0.0, False
@@ -608,8 +608,8 @@ def controller_step(s, obs, cmd, p, rng):
                         g_rep = f_grad[i, 0]
                         g_att = f_grad[i, 1]
                     elif p.repel or p.attract:   # Random Walk and the Global Detector use no gradient
-                        g_rep = filter_update(filt, i, 0, o_intensity[i, 0], p.filter_mode)
-                        g_att = filter_update(filt, i, 1, o_intensity[i, 1], p.filter_mode)
+                        g_rep = filter_update(filt, i, _REP, o_intensity[i, 0], p.filter_mode)
+                        g_att = filter_update(filt, i, _ATT, o_intensity[i, 1], p.filter_mode)
                     handled, v, w, rot, goal = search_hook(ext, i, x, y, heading, s_rotating[i], s_goal[i], p)
                     if not handled:
                         v, w, rot, goal, pt, turned = _searching(heading, rot, goal, g_rep, g_att, p, r)

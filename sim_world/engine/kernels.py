@@ -41,7 +41,7 @@ from typing import NamedTuple
 import numpy as np
 
 from repatt_ros.core.extension import is_builtin
-from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, HAVE_NUMBA, njit
+from repatt_ros.core.jit import HAVE_NUMBA, njit
 from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
 from sim_world.engine.optional import blocked_sound, claims_search, obstacle_hit, unhidden_search
@@ -252,9 +252,13 @@ def make_world(scn, p):
     )
 
 
-@njit(**COMPILED_CALLERS_ONLY)
+@njit(inline="always")
 def _take_target(w, t):
-    """Target ``t`` leaves the ground (``alive``, the coarse counts, the fine slots)."""
+    """Target ``t`` leaves the ground (``alive``, the coarse counts, the fine slots).
+
+    Inlined: compiled apart, a function taking the World (dozens of arrays, hundreds of
+    arguments once flattened) cost more to compile than its few lines.
+    """
     w.alive[t] = False
     w.counters[C_GROUND] -= 1
     cx = min(max(int((w.tx[t] + w.half_x) / w.cell_size), 0), w.ncx - 1)
