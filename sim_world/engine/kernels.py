@@ -41,13 +41,14 @@ from typing import NamedTuple
 import numpy as np
 
 from repatt_ros.core.extension import is_builtin
-from repatt_ros.core.jit import HAVE_NUMBA, njit
+from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, HAVE_NUMBA, njit
 from repatt_ros.core.policy import controller_step, wrap_angle
 from repatt_ros.core.signals import grid_cells_bound, make_sound_scratch, sense_intensities, SoundScratch
-from sim_world.engine.optional import blocked_sound, claims_search, obstacle_hit, unhidden_search
+from sim_world.engine.optional import blocked_sound, claims_search, unhidden_search
 from sim_world.engine.targets import block_reach2, bucket, nearest_fine, nearest_fine_skipping, nearest_target
 from sim_world.rules import (add_band_time, CONTACT_EPS, deposit_allowed, emitter_table, finish_allowed,
-                             nest_is_obstacle, nest_reach, pickup_allowed, pickup_reach, seen_count)
+                             nest_is_obstacle, nest_reach, obstacle_contact, pickup_allowed, pickup_reach,
+                             seen_count)
 
 # indices of World.counters
 C_STEP = 0        # control steps done
@@ -109,8 +110,8 @@ class World(NamedTuple):
     rc_room: np.ndarray      # float [n], m, how far it may move from there touching no robot (<= 0: none)
     rc_at: np.ndarray        # float [n], m, the odometer before the step it was measured in
     odometer: np.ndarray     # float [1], m, the sum over the steps of the farthest any robot may move in it
+    obstacles: np.ndarray    # float [o, 6], obstacle rows (core.shapes.obstacle_rows; nest excluded)
     # the optional parts' fields: None when the option is off (sim_world.engine.optional)
-    obstacles: object        # float [o, 6], obstacle rows (core.shapes.obstacle_rows; nest excluded), or None
     blockers: object         # float [k, 6], world.obstacles' rows if they hide targets or stop sound, or None
     claims: object           # int [n], ``claimed`` with world.target_claims, or None
     ex: np.ndarray           # float [n + s], emitter positions (robots, then static sources)
@@ -234,8 +235,8 @@ def make_world(scn, p):
         rg_size=float(rg_size), rg_ncx=rg_ncx,
         rg_ncy=rg_ncy, rg_head=rg_head, rg_next=rg_next, rg_prev=rg_prev, rg_cell=rg_cell,
         rc_x=np.zeros(n), rc_y=np.zeros(n), rc_room=np.full(n, -1.0), rc_at=np.zeros(n), odometer=np.zeros(1),
+        obstacles=scn.obstacles,
         # None without the option: the step loop compiled for that World has none of its code
-        obstacles=np.ascontiguousarray(scn.obstacles, dtype=float) if len(scn.obstacles) else None,
         blockers=(np.ascontiguousarray(scn.shapes, dtype=float).reshape(-1, 6)
                   if p.block_sight or p.block_sound else None),
         claims=claimed if p.target_claims else None,
@@ -252,13 +253,9 @@ def make_world(scn, p):
     )
 
 
-@njit(inline="always")
+@njit(**COMPILED_CALLERS_ONLY)
 def _take_target(w, t):
-    """Target ``t`` leaves the ground (``alive``, the coarse counts, the fine slots).
-
-    Inlined: compiled apart, a function taking the World (dozens of arrays, hundreds of
-    arguments once flattened) cost more to compile than its few lines.
-    """
+    """Target ``t`` leaves the ground (``alive``, the coarse counts, the fine slots)."""
     w.alive[t] = False
     w.counters[C_GROUND] -= 1
     cx = min(max(int((w.tx[t] + w.half_x) / w.cell_size), 0), w.ncx - 1)
@@ -453,7 +450,12 @@ def move(w, cmd, p):
             if d2_new < reach * reach and d2_new < x * x + y * y:
                 blocked, normal = True, math.atan2(y, x)
         if not blocked:
-            blocked, normal = obstacle_hit(obstacles, r, x, y, nx, ny)
+            for o in range(obstacles.shape[0]):
+                blocked, normal = obstacle_contact(obstacles[o, 0], obstacles[o, 1], obstacles[o, 2],
+                                                   obstacles[o, 3], obstacles[o, 4], obstacles[o, 5],
+                                                   r, x, y, nx, ny)
+                if blocked:
+                    break
         room = rc_room[i] - (odo - rc_at[i])   # the others moved at most odo - rc_at since it was measured
         dxr = nx - rc_x[i]
         dyr = ny - rc_y[i]

@@ -1,22 +1,22 @@
 """The step loop's optional parts, compiled only into the kernels of the worlds that use them.
 
 A World field that an option needs is None when the option is off
-(:func:`sim_world.engine.kernels.make_world`):
-``World.obstacles`` without obstacle rows, ``World.blockers`` without obstacles that hide
-targets or stop sound, ``World.claims`` without ``world.target_claims``.  numba compiles
-one step loop per World type, and the functions here, called by that loop, compile from the
-field's type: for None to nothing (or to the answer "no contact"), for an array to the
-option's code.  So the default run's kernel never compiles the obstacle contacts, the
-claims search, the blocked sight or the blocked sound (the cold start: docs/performance.md,
-"Cold start"), and a run with an option compiles (and caches) the kernel of its type.  Run
-from Python (the reference world, tests, ``REPATT_NO_JIT``), the same test is made on the
-value; the results are the same.
+(:func:`sim_world.engine.kernels.make_world`): ``World.blockers`` without obstacles that hide
+targets or stop sound, ``World.claims`` without ``world.target_claims``.  numba compiles one
+step loop per World type, and the functions here, called by that loop, compile from the
+field's type: for None to nothing, for an array to the option's code.  So the default run's
+kernel never compiles the claims search, the blocked sight or the blocked sound (the cold
+start: docs/performance.md, "Cold start"), and a run with an option compiles (and caches)
+the kernel of its type.  Run from Python (the reference world, tests, ``REPATT_NO_JIT``), the
+same test is made on the value; the results are the same.  (The obstacle contacts stay in
+every kernel: compiled out of the move, they left the engine at 0.85-0.95 of its speed with
+them in; docs/performance.md, "Cold start: the optional parts".)
 """
 from __future__ import annotations
 
 from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, njit, overload, types
 from sim_world.engine.targets import nearest_target
-from sim_world.rules import claims_target, nearest_visible, obstacle_contact, seen_count, sense_blocked
+from sim_world.rules import claims_target, nearest_visible, seen_count, sense_blocked
 
 
 @njit(**COMPILED_CALLERS_ONLY)
@@ -82,28 +82,6 @@ def blocked_sound(rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers):
         sense_blocked(rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers)
 
 
-@njit(inline="always")
-def _first_contact(rows, r, x, y, nx, ny):
-    """Return ``(blocked, normal)`` of the first row of ``rows`` (float [o, 6]) the move presses into."""
-    for o in range(rows.shape[0]):
-        blocked, normal = obstacle_contact(rows[o, 0], rows[o, 1], rows[o, 2], rows[o, 3], rows[o, 4],
-                                           rows[o, 5], r, x, y, nx, ny)
-        if blocked:
-            return True, normal
-    return False, 0.0
-
-
-def obstacle_hit(rows, r, x, y, nx, ny):
-    """Return ``(blocked, normal rad)`` of a robot of radius ``r`` moving from (x, y) to (nx, ny), m.
-
-    ``rows``: ``World.obstacles`` (float [o, 6] rows of :func:`repatt_ros.core.shapes.obstacle_rows`,
-    :func:`sim_world.rules.obstacle_contact` in row order), or None: no obstacle, ``(False, 0.0)``.
-    """
-    if rows is None:
-        return False, 0.0
-    return _first_contact(rows, r, x, y, nx, ny)
-
-
 if overload is not None:  # pragma: no branch - depends on the install
     @overload(claims_search, inline="always")
     def _claims_search_compiled(w, p, o_seen, nearest, claims):
@@ -123,9 +101,3 @@ if overload is not None:  # pragma: no branch - depends on the install
             return lambda rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers: None
         return lambda rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers: sense_blocked(
             rx, ry, ex, ey, e_on, skip_self, p, rng, out, blockers)
-
-    @overload(obstacle_hit, inline="always")
-    def _obstacle_hit_compiled(rows, r, x, y, nx, ny):
-        if isinstance(rows, types.NoneType):
-            return lambda rows, r, x, y, nx, ny: (False, 0.0)
-        return lambda rows, r, x, y, nx, ny: _first_contact(rows, r, x, y, nx, ny)

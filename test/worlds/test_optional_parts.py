@@ -7,18 +7,13 @@ from the type compiled; the runs with the options are checked step for step agai
 reference world in their own tests (test_obstacle_*.py, test_target_claims.py,
 test_homing_avoidance.py).
 """
-import math
-
-import numpy as np
 import pytest
 
 from helpers import small
 from repatt_ros.core.jit import HAVE_NUMBA
 from repatt_ros.core.options import HOMING
 from repatt_ros.core.policy import follow_contact, following, make_controller_state
-from repatt_ros.core.shapes import check_shape, obstacle_rows
 from sim_world.engine import kernels
-from sim_world.engine.optional import obstacle_hit
 from sim_world.engine.simulation import Simulation
 
 WALL = [{"segment": [-3.0, 2.0, 3.0, 2.0], "thickness": 0.3}, {"box": [1.5, -3.0, 2.5, -1.5]}]
@@ -32,14 +27,14 @@ def _world(**over):
 
 def test_each_optional_field_is_none_exactly_without_its_option():
     plain = _world()
-    assert plain.obstacles is None and plain.blockers is None and plain.claims is None
+    assert plain.blockers is None and plain.claims is None and plain.obstacles.shape == (0, 6)
     walls = _world(world__obstacles=WALL)
     assert walls.obstacles.shape == (2, 6) and walls.blockers is None and walls.claims is None
     for extra in ({"world__obstacles_block_sight": True}, {"world__obstacles_block_sound": True}):
         w = _world(world__obstacles=WALL, **extra)
         assert w.obstacles.shape == (2, 6) and w.blockers.shape == (2, 6)
     claims = _world(controller__variant="global_detector", world__target_claims=True)
-    assert claims.claims is claims.claimed and claims.obstacles is None
+    assert claims.claims is claims.claimed and claims.blockers is None
     # claims only with the Global Detector's infinite view (CoreParams.target_claims)
     assert _world(world__target_claims=True).claims is None
     assert small().core().follow_rule is None
@@ -50,25 +45,12 @@ def test_each_optional_field_is_none_exactly_without_its_option():
 def test_the_kernel_of_a_plain_world_is_compiled_for_none():
     import numba
     fields = dict(zip(kernels.World._fields, numba.typeof(_world()).types))
-    assert fields["obstacles"] == fields["blockers"] == fields["claims"] == numba.types.none
-    walls = dict(zip(kernels.World._fields, numba.typeof(_world(world__obstacles=WALL)).types))
-    assert walls["obstacles"] == numba.types.float64[:, ::1] and walls["claims"] == numba.types.none
+    assert fields["blockers"] == fields["claims"] == numba.types.none
+    blocking = _world(world__obstacles=WALL, world__obstacles_block_sight=True)
+    fields = dict(zip(kernels.World._fields, numba.typeof(blocking).types))
+    assert fields["blockers"] == numba.types.float64[:, ::1] and fields["claims"] == numba.types.none
     p = small().core()
     assert numba.typeof(p).types[p._fields.index("follow_rule")] == numba.types.none
-
-
-def test_obstacle_hit_is_the_first_contact_in_row_order_and_none_is_no_contact():
-    disc = obstacle_rows([check_shape({"disc": [1.0, 0.0, 0.4]})])
-    box = obstacle_rows([check_shape({"box": [0.3, -1.0, 0.6, 1.0]})])
-    # radius 0.2 from (0, 0) to (0.5, 0): 0.5 m from the disc's centre < 0.4 + 0.2, and nearer than before
-    assert obstacle_hit(disc, 0.2, 0.0, 0.0, 0.5, 0.0) == (True, math.pi)
-    assert obstacle_hit(disc, 0.2, 0.0, 0.0, -0.5, 0.0) == (False, 0.0)      # moving away
-    assert obstacle_hit(None, 0.2, 0.0, 0.0, 0.5, 0.0) == (False, 0.0)
-    # the box first: its face x = 0.3 is 0.3 m from the old centre, the normal points back at it
-    both = np.vstack([box, disc])
-    assert obstacle_hit(both, 0.2, 0.0, 0.0, 0.15, 0.0) == (True, math.pi)
-    assert obstacle_hit(both[::-1].copy(), 0.2, 0.0, 0.0, 0.15, 0.0) == (True, math.pi)
-    assert obstacle_hit(both, 0.2, 0.0, 0.0, 0.05, 0.0) == (False, 0.0)      # 0.25 m from the face
 
 
 def test_without_the_follow_rule_a_bump_is_never_followed():
