@@ -130,7 +130,7 @@ def test_the_memo_answers_for_its_tree_only(tree, tmp_path):
     assert jit.kernel_sources(tree, memo) == fresh    # from the memo
     assert jit.kernel_source_digest(tree, memo) == jit.kernel_source_digest(tree)
     # a new import in a kernel module is seen although the memo knows this tree
-    line = b"from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, HAVE_NUMBA, njit\n"
+    line = b"import numpy as np\n"   # a line of policy.py (a kernel module) to add an import after
     edit(tree, "repatt_ros/core/policy.py", line, line +
          b"from repatt_ros.core import params  # noqa: F401\n")
     assert "repatt_ros/core/params.py" in jit.kernel_sources(tree, memo)
