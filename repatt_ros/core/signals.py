@@ -34,6 +34,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from repatt_ros.core import fast_exp
 from repatt_ros.core.jit import COMPILED_CALLERS_ONLY, njit, overload as _overload, types as _types
 from repatt_ros.core.options import NOISE_STD, SIGNAL_LINEAR, SOUND_LITERAL
 
@@ -48,8 +49,12 @@ def linear_amplitude(d, c_max):
 
 @njit(inline="always")
 def sound_amplitude(d, a0, alpha, ambient):
-    """Eq 4: sound intensity at distance ``d`` (m): ``a0 * exp(-alpha * d) + ambient``."""
-    return a0 * math.exp(-alpha * d) + ambient
+    """Eq 4: sound intensity at distance ``d`` (m): ``a0 * exp(-alpha * d) + ambient``.
+
+    ``exp`` is :func:`repatt_ros.core.fast_exp.exp` (within 1 ulp of the C library's; it
+    vectorises, and gives the same bits on every machine).
+    """
+    return a0 * fast_exp.exp(-alpha * d) + ambient
 
 
 @njit(inline="always")
@@ -109,12 +114,11 @@ class SoundScratch(NamedTuple):
     """
 
     sum_sq: np.ndarray   # float [n_r, 2], sums of the squared amplitudes (noisy readings)
-    arow: np.ndarray     # float [n_r], one emitter's amplitudes at every receiver
     order: np.ndarray    # int [n_r], receivers sorted by grid cell
     cell: np.ndarray     # int [n_r], grid cell of each receiver
     start: np.ndarray    # int [cells + 1], CSR offsets of the cells' runs in ``order``
     fill: np.ndarray     # int [cells], next free slot of each cell while sorting
-    amp: np.ndarray      # float [n_r, n_r] (empty from GRID_MIN_RECEIVERS on), robot-to-robot amplitudes
+    rows: np.ndarray     # float [n_r * n_r] (empty from GRID_MIN_RECEIVERS on), emitters' amplitude rows
 
 
 def grid_cells_bound(width, height, c_max) -> int:
@@ -131,9 +135,9 @@ def grid_cells_bound(width, height, c_max) -> int:
 def make_sound_scratch(n_r: int, cells: int) -> SoundScratch:
     """Work arrays for ``n_r`` receivers and a receiver grid of at most ``cells`` cells."""
     m = n_r if n_r < GRID_MIN_RECEIVERS else 0
-    return SoundScratch(sum_sq=np.zeros((n_r, 2)), arow=np.zeros(n_r), order=np.zeros(n_r, dtype=np.int64),
+    return SoundScratch(sum_sq=np.zeros((n_r, 2)), order=np.zeros(n_r, dtype=np.int64),
                         cell=np.zeros(n_r, dtype=np.int64), start=np.zeros(cells + 1, dtype=np.int64),
-                        fill=np.zeros(cells, dtype=np.int64), amp=np.zeros((m, m)))
+                        fill=np.zeros(cells, dtype=np.int64), rows=np.zeros(m * m))
 
 
 def _scratch_for(scratch, rx, ry, c_max):
@@ -160,9 +164,9 @@ if _overload is not None:  # pragma: no branch - depends on the install
     def _make_sound_scratch_compiled(n_r, cells):
         def impl(n_r, cells):
             m = n_r if n_r < GRID_MIN_RECEIVERS else 0
-            return SoundScratch(np.zeros((n_r, 2)), np.zeros(n_r), np.zeros(n_r, dtype=np.int64),
+            return SoundScratch(np.zeros((n_r, 2)), np.zeros(n_r, dtype=np.int64),
                                 np.zeros(n_r, dtype=np.int64), np.zeros(cells + 1, dtype=np.int64),
-                                np.zeros(cells, dtype=np.int64), np.zeros((m, m)))
+                                np.zeros(cells, dtype=np.int64), np.zeros(m * m))
         return impl
 
     @_overload(_scratch_for)
@@ -211,58 +215,75 @@ def _add_run(j, xj, yj, b0, b1, rx, ry, order, lo, hi, skip_self, c_max, c2, p, 
 
 
 @njit(inline="always")
-def _pairs_once(rx, ry, ex, ey, skip_self, amp):
-    """Return True when the receivers are the first emitters (robots hearing robots) and ``amp`` fits them.
+def _sum_rows(rx, ry, ex, ey, e_on, skip_self, p, noisy, out, sum_sq, rows, emitters):
+    """Add every broadcasting emitter's terms of eq 2, its amplitudes at all receivers computed as one row.
 
-    Then robot j's amplitude at robot i is robot i's at robot j (the same distance, bit
-    for bit: the coordinate differences are exact negatives), so each pair is computed once.
+    The emitters are taken in index order, as many at a time as ``rows`` (float [>= n_r]) holds
+    rows of ``n_r``; ``emitters`` (int [>= that many]) keeps the broadcasting ones' indices.
+    Three loops without a branch on the data, each of which LLVM vectorises: the distances of a
+    row, the amplitudes of
+    all rows at once (:func:`source_amplitude`'s values, 0 beyond ``c_max``; the sound model's
+    ``exp`` is :func:`repatt_ros.core.fast_exp.exp` for that), and each receiver's sums, in
+    emitter order (a receiver out of range, or the emitter itself, adds exactly +0.0, which
+    changes no bit of a sum of non-negative terms that starts at +0.0).  ``out`` and ``sum_sq``
+    (float [n_r, 2]) start at 0.
     """
     n_r = rx.shape[0]
-    if not skip_self or amp.shape[0] != n_r or ex.shape[0] < n_r:
-        return False
-    for i in range(n_r):
-        if rx[i] != ex[i] or ry[i] != ey[i]:
-            return False
-    return True
-
-
-@njit(inline="always")
-def _robot_pairs(rx, ry, e_on, c_max, c2, p, noisy, out, sum_sq, amp):
-    """Add the robots' terms of eq 2 when every robot is a receiver and an emitter (:func:`_pairs_once`).
-
-    The amplitude of each pair of robots of which one broadcasts is computed once into ``amp``
-    (``source_amplitude``; 0 beyond ``c_max`` and on the diagonal); then each receiver adds its
-    terms in emitter index order, as :func:`_add_run` does (a pair out of range adds exactly
-    +0.0 to a sum of non-negative terms: the same bits as skipping it).
-    """
-    n_r = rx.shape[0]
-    for i in range(n_r):
-        amp[i, i] = 0.0
-        on_i = e_on[i, 0] or e_on[i, 1]
-        xi = rx[i]
-        yi = ry[i]
-        for j in range(i + 1, n_r):
-            if on_i or e_on[j, 0] or e_on[j, 1]:
-                dx = rx[j] - xi
-                dy = ry[j] - yi
-                d2 = dx * dx + dy * dy
-                a = 0.0
-                if d2 <= c2:
-                    d = math.sqrt(d2)
-                    if d <= c_max:
-                        a = source_amplitude(d, p)
-                amp[i, j] = a
-                amp[j, i] = a
-    for j in range(n_r):
-        # row j: amp[j, i] is amp[i, j], so the receivers' loops read consecutive numbers (and vectorise)
-        for k in range(2):
-            if e_on[j, k]:
+    n_e = ex.shape[0]
+    c_max = p.c_max
+    linear = p.signal_model == SIGNAL_LINEAR
+    cap = rows.shape[0] // n_r
+    for j0 in range(0, n_e, cap):
+        m = 0
+        for j in range(j0, min(j0 + cap, n_e)):
+            if e_on[j, 0] or e_on[j, 1]:
+                emitters[m] = j
+                xj = ex[j]
+                yj = ey[j]
+                base = m * n_r
                 for i in range(n_r):
-                    out[i, k] += amp[j, i]
+                    dx = xj - rx[i]
+                    dy = yj - ry[i]
+                    rows[base + i] = math.sqrt(dx * dx + dy * dy)
+                m += 1
+        # the amplitude at min(d, c_max), computed for every receiver, then 0 beyond c_max: no
+        # branch around the arithmetic, so that the loop vectorises (the same values in range)
+        if linear:
+            for q in range(m * n_r):
+                d = rows[q]
+                a = linear_amplitude(min(d, c_max), c_max)
+                rows[q] = a if d <= c_max else 0.0
+        else:
+            a0 = p.a0
+            alpha = p.alpha
+            ambient = p.ambient
+            for q in range(m * n_r):
+                d = rows[q]
+                a = sound_amplitude(min(d, c_max), a0, alpha, ambient)
+                rows[q] = a if d <= c_max else 0.0
+        for t in range(m):
+            e = emitters[t]
+            base = t * n_r
+            if skip_self and e < n_r:
+                rows[base + e] = 0.0   # a robot does not hear itself
+            if e_on[e, 0]:
                 if noisy:
                     for i in range(n_r):
-                        a = amp[j, i]
-                        sum_sq[i, k] += a * a
+                        a = rows[base + i]
+                        out[i, 0] += a
+                        sum_sq[i, 0] += a * a
+                else:
+                    for i in range(n_r):
+                        out[i, 0] += rows[base + i]
+            if e_on[e, 1]:
+                if noisy:
+                    for i in range(n_r):
+                        a = rows[base + i]
+                        out[i, 1] += a
+                        sum_sq[i, 1] += a * a
+                else:
+                    for i in range(n_r):
+                        out[i, 1] += rows[base + i]
 
 
 @njit(inline="always")
@@ -292,10 +313,12 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
     """Eq 2's sums (literal and linear models), emitter by emitter in index order.
 
     Each receiver's sum gets its terms in emitter index order, as a loop over the
-    emitters per receiver would add them (the same bits).  Noise-free linear signals
-    take branch-free loops over the receivers, which vectorise (a receiver out of range,
-    or the emitter itself, adds exactly +0.0, which changes no bit of a sum of
-    non-negative terms that starts at +0.0).  With at least GRID_MIN_RECEIVERS receivers
+    emitters per receiver would add them (the same bits).  Below GRID_MIN_RECEIVERS
+    receivers the sums take branch-free loops over the receivers, which vectorise (a
+    receiver out of range, or the emitter itself, adds exactly +0.0, which changes no bit
+    of a sum of non-negative terms that starts at +0.0): one emitter at a time for
+    noise-free linear signals, else the rows of many emitters at once (:func:`_sum_rows`;
+    without room in ``ws.rows``, :func:`_add_run` per emitter).  With at least GRID_MIN_RECEIVERS receivers
     the receivers are sorted into square cells of side >= ``c_max`` (counting sort) and
     each emitter visits only the (at most 3 x 3) cells within ``c_max`` of it: the cost
     per receiver stays flat as the swarm grows at a fixed density (a grid larger than
@@ -333,8 +356,8 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
         grid = ncx * ncy <= ws.fill.shape[0]
     order = ws.order
     if not grid:
-        if p.signal_model == SIGNAL_LINEAR and not noisy:
-            arow = ws.arow
+        if p.signal_model == SIGNAL_LINEAR and not noisy and ws.rows.shape[0] >= n_r:
+            arow = ws.rows   # its first n_r places: one emitter's amplitudes at every receiver
             for j in range(ex.shape[0]):
                 b0 = e_on[j, 0]
                 b1 = e_on[j, 1]
@@ -356,13 +379,12 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
                     for i in range(n_r):
                         out[i, 1] += arow[i]
             return
+        if ws.rows.shape[0] >= n_r:
+            _sum_rows(rx, ry, ex, ey, e_on, skip_self, p, noisy, out, sum_sq, ws.rows, order)
+            return
         for i in range(n_r):
             order[i] = i
-        first = 0
-        if _pairs_once(rx, ry, ex, ey, skip_self, ws.amp):
-            _robot_pairs(rx, ry, e_on, c_max, c2, p, noisy, out, sum_sq, ws.amp)
-            first = n_r
-        for j in range(first, ex.shape[0]):
+        for j in range(ex.shape[0]):
             if e_on[j, 0] or e_on[j, 1]:
                 _add_run(j, ex[j], ey[j], e_on[j, 0], e_on[j, 1], rx, ry, order, 0, n_r, skip_self,
                          c_max, c2, p, noisy, out, sum_sq)
