@@ -10,8 +10,10 @@ its value depends on no C library: the same bits on every machine and libc.
 Method (the textbook one, e.g. Muller, *Elementary Functions*, ch. 11): ``x = k ln2 + r``
 with ``k = floor(x / ln2 + 1/2)``, so ``|r| <= ln2 / 2``; ``ln2`` is split into a high part
 with trailing zero bits and a low part (Cody and Waite), so ``k * LN2_HI`` is exact for
-``|k| <= 2^11``; ``exp(r)`` is the Taylor polynomial of degree 13 in Horner's form
-(truncation below 5e-18 relative, under a twentieth of a unit in the last place); then
+``|k| <= 2^11``; ``exp(r)`` is the Taylor polynomial of degree 13, its terms of degree 4 to 13 by Estrin's
+scheme (short chains of operations, which the scalar loops need too) and the last four
+steps by Horner's (truncation below 5e-18 relative, under a twentieth of a unit in the
+last place); then
 ``exp(x) = 2^k exp(r)``, ``2^k`` from a table.  Against the C library: at most 1 unit in the
 last place apart, the same value for about 9 in 10 arguments
 (``test/core/test_fast_exp.py``).
@@ -49,16 +51,13 @@ def exp(x):
     x = min(max(x, X_MIN), X_MAX)
     k = math.floor(x * INV_LN2 + 0.5)
     r = (x - k * LN2_HI) - k * LN2_LO
-    q = _C13 * r + _C12
-    q = q * r + _C11
-    q = q * r + _C10
-    q = q * r + _C9
-    q = q * r + _C8
-    q = q * r + _C7
-    q = q * r + _C6
-    q = q * r + _C5
-    q = q * r + _C4
-    q = q * r + _C3
+    # the terms of degree 4..13 by Estrin's scheme (short chains of operations), then
+    # the last four steps by Horner's, which keep the rounding of the result within 1 ulp
+    r2 = r * r
+    r4 = r2 * r2
+    t = ((_C4 + _C5 * r) + (_C6 + _C7 * r) * r2) + ((_C8 + _C9 * r) + (_C10 + _C11 * r) * r2) * r4
+    t = t + (_C12 + _C13 * r) * (r4 * r4)
+    q = t * r + _C3
     q = q * r + _C2
     q = q * r + 1.0
     q = q * r + 1.0

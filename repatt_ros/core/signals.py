@@ -118,7 +118,8 @@ class SoundScratch(NamedTuple):
     cell: np.ndarray     # int [n_r], grid cell of each receiver
     start: np.ndarray    # int [cells + 1], CSR offsets of the cells' runs in ``order``
     fill: np.ndarray     # int [cells], next free slot of each cell while sorting
-    rows: np.ndarray     # float [n_r * n_r] (empty from GRID_MIN_RECEIVERS on), emitters' amplitude rows
+    rows: np.ndarray     # float [n_r * n_r] (from GRID_MIN_RECEIVERS on [n_r]), emitters' amplitude rows
+    near: np.ndarray     # int [n_r], the receivers in reach of one emitter (the receiver grid)
 
 
 def grid_cells_bound(width, height, c_max) -> int:
@@ -134,10 +135,11 @@ def grid_cells_bound(width, height, c_max) -> int:
 
 def make_sound_scratch(n_r: int, cells: int) -> SoundScratch:
     """Work arrays for ``n_r`` receivers and a receiver grid of at most ``cells`` cells."""
-    m = n_r if n_r < GRID_MIN_RECEIVERS else 0
+    m = n_r if n_r < GRID_MIN_RECEIVERS else 1
     return SoundScratch(sum_sq=np.zeros((n_r, 2)), order=np.zeros(n_r, dtype=np.int64),
                         cell=np.zeros(n_r, dtype=np.int64), start=np.zeros(cells + 1, dtype=np.int64),
-                        fill=np.zeros(cells, dtype=np.int64), rows=np.zeros(m * m))
+                        fill=np.zeros(cells, dtype=np.int64), rows=np.zeros(m * n_r),
+                        near=np.zeros(n_r, dtype=np.int64))
 
 
 def _scratch_for(scratch, rx, ry, c_max):
@@ -163,10 +165,11 @@ if _overload is not None:  # pragma: no branch - depends on the install
     @_overload(make_sound_scratch)
     def _make_sound_scratch_compiled(n_r, cells):
         def impl(n_r, cells):
-            m = n_r if n_r < GRID_MIN_RECEIVERS else 0
+            m = n_r if n_r < GRID_MIN_RECEIVERS else 1
             return SoundScratch(np.zeros((n_r, 2)), np.zeros(n_r, dtype=np.int64),
                                 np.zeros(n_r, dtype=np.int64), np.zeros(cells + 1, dtype=np.int64),
-                                np.zeros(cells, dtype=np.int64), np.zeros(m * m))
+                                np.zeros(cells, dtype=np.int64), np.zeros(m * n_r),
+                                np.zeros(n_r, dtype=np.int64))
         return impl
 
     @_overload(_scratch_for)
@@ -189,7 +192,8 @@ def _add_run(j, xj, yj, b0, b1, rx, ry, order, lo, hi, skip_self, c_max, c2, p, 
     ``out[i, k] += A`` and, when ``noisy``, ``sum_sq[i, k] += A^2`` for the types k it
     broadcasts, for each receiver i within ``c_max`` m (not itself when ``skip_self``).
     ``c2`` is a bound just above ``c_max^2``: pairs beyond it are skipped before the
-    square root; the cut-off itself is ``d <= c_max``.
+    square root; the cut-off itself is ``d <= c_max``.  One pair at a time: the loop for
+    work arrays too small for :func:`_sum_rows` and :func:`_add_near`.
     """
     for q in range(lo, hi):
         i = order[q]
@@ -212,6 +216,83 @@ def _add_run(j, xj, yj, b0, b1, rx, ry, order, lo, hi, skip_self, c_max, c2, p, 
             out[i, 1] += a
             if noisy:
                 sum_sq[i, 1] += a * a
+
+
+@njit(inline="always")
+def _near_run(j, xj, yj, rx, ry, order, lo, hi, skip_self, c2, d2s, near, m):
+    """Append the receivers ``order[lo:hi]`` within ``sqrt(c2)`` of emitter j; return the new count.
+
+    ``near`` (int) gets the receivers, ``d2s`` (float) their squared distances, from place ``m`` on.
+    Branch-free: each receiver is written at place ``m``, which moves on only for one in reach
+    (and not the emitter itself when ``skip_self``).
+    """
+    for q in range(lo, hi):
+        i = order[q]
+        dx = xj - rx[i]
+        dy = yj - ry[i]
+        d2 = dx * dx + dy * dy
+        d2s[m] = d2
+        near[m] = i
+        m += 1 if (d2 <= c2 and not (skip_self and i == j)) else 0
+    return m
+
+
+@njit(inline="always")
+def _add_near(b0, b1, m, c_max, p, noisy, out, sum_sq, d2s, near):
+    """Add one emitter's sound amplitude at the ``m`` receivers ``near[:m]`` (squared distances ``d2s[:m]``).
+
+    The amplitudes first, in a loop that vectorises (eq 4's values, 0 beyond
+    ``c_max``: a pair just outside adds +0.0, the same bits as skipping it), then each
+    receiver's sums, ``out[i, k] += A`` and, when ``noisy``, ``sum_sq[i, k] += A^2``.
+    """
+    a0 = p.a0
+    alpha = p.alpha
+    ambient = p.ambient
+    for t in range(m):
+        d = math.sqrt(d2s[t])
+        a = sound_amplitude(min(d, c_max), a0, alpha, ambient)
+        d2s[t] = a if d <= c_max else 0.0
+    for t in range(m):
+        i = near[t]
+        a = d2s[t]
+        if b0:
+            out[i, 0] += a
+            if noisy:
+                sum_sq[i, 0] += a * a
+        if b1:
+            out[i, 1] += a
+            if noisy:
+                sum_sq[i, 1] += a * a
+
+
+@njit(inline="always")
+def _linear_rows(rx, ry, ex, ey, e_on, skip_self, c_max, out, arow):
+    """Add every broadcasting emitter's eq 1 terms (noise-free linear signals), one emitter at a time.
+
+    ``arow`` (float [>= n_r]): its first n_r places hold one emitter's amplitudes at every
+    receiver (a loop that vectorises), then added to the receivers' sums ``out`` (float [n_r, 2]).
+    """
+    n_r = rx.shape[0]
+    for j in range(ex.shape[0]):
+        b0 = e_on[j, 0]
+        b1 = e_on[j, 1]
+        if not (b0 or b1):
+            continue
+        xj = ex[j]
+        yj = ey[j]
+        for i in range(n_r):
+            dx = xj - rx[i]
+            dy = yj - ry[i]
+            d = math.sqrt(dx * dx + dy * dy)
+            arow[i] = linear_amplitude(d, c_max) if d <= c_max else 0.0
+        if skip_self and j < n_r:
+            arow[j] = 0.0   # a robot does not hear itself
+        if b0:
+            for i in range(n_r):
+                out[i, 0] += arow[i]
+        if b1:
+            for i in range(n_r):
+                out[i, 1] += arow[i]
 
 
 @njit(inline="always")
@@ -357,27 +438,7 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
     order = ws.order
     if not grid:
         if p.signal_model == SIGNAL_LINEAR and not noisy and ws.rows.shape[0] >= n_r:
-            arow = ws.rows   # its first n_r places: one emitter's amplitudes at every receiver
-            for j in range(ex.shape[0]):
-                b0 = e_on[j, 0]
-                b1 = e_on[j, 1]
-                if not (b0 or b1):
-                    continue
-                xj = ex[j]
-                yj = ey[j]
-                for i in range(n_r):
-                    dx = xj - rx[i]
-                    dy = yj - ry[i]
-                    d = math.sqrt(dx * dx + dy * dy)
-                    arow[i] = linear_amplitude(d, c_max) if d <= c_max else 0.0
-                if skip_self and j < n_r:
-                    arow[j] = 0.0   # a robot does not hear itself
-                if b0:
-                    for i in range(n_r):
-                        out[i, 0] += arow[i]
-                if b1:
-                    for i in range(n_r):
-                        out[i, 1] += arow[i]
+            _linear_rows(rx, ry, ex, ey, e_on, skip_self, c_max, out, ws.rows)
             return
         if ws.rows.shape[0] >= n_r:
             _sum_rows(rx, ry, ex, ey, e_on, skip_self, p, noisy, out, sum_sq, ws.rows, order)
@@ -405,6 +466,8 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
     for i in range(n_r):
         order[fill[cell[i]]] = i
         fill[cell[i]] += 1
+    # the sound model's exp vectorises in batches; linear signals, or too small work arrays: pair by pair
+    batch = p.signal_model != SIGNAL_LINEAR and ws.rows.shape[0] >= n_r and ws.near.shape[0] >= n_r
     for j in range(ex.shape[0]):
         b0 = e_on[j, 0]
         b1 = e_on[j, 1]
@@ -418,8 +481,17 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
         gx1 = min(int(math.floor((xj - x0) * inv + reach)), ncx - 1)
         gy0 = max(int(math.floor((yj - y0) * inv - reach)), 0)
         gy1 = min(int(math.floor((yj - y0) * inv + reach)), ncy - 1)
+        if batch:
+            m = 0
+            for cy in range(gy0, gy1 + 1):
+                row = cy * ncx   # the cells gx0..gx1 of a row are one run of ``order``
+                if gx0 <= gx1:
+                    m = _near_run(j, xj, yj, rx, ry, order, start[row + gx0], start[row + gx1 + 1],
+                                  skip_self, c2, ws.rows, ws.near, m)
+            _add_near(b0, b1, m, c_max, p, noisy, out, sum_sq, ws.rows, ws.near)
+            continue
         for cy in range(gy0, gy1 + 1):
-            row = cy * ncx   # the cells gx0..gx1 of a row are one run of ``order``
+            row = cy * ncx
             if gx0 <= gx1:
                 _add_run(j, xj, yj, b0, b1, rx, ry, order, start[row + gx0], start[row + gx1 + 1],
                          skip_self, c_max, c2, p, noisy, out, sum_sq)

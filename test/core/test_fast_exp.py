@@ -111,3 +111,26 @@ def test_row_sums_by_hand(defaults):
     assert out[1, 0] == pytest.approx(a(3.0), rel=1e-14)            # robot 0's (not its own)
     assert out[0, 1] == pytest.approx(a(3.0) + a(14.0), rel=1e-14)  # robot 1 and the source
     assert out[1, 1] == pytest.approx(a(math.hypot(3.0, 14.0)), rel=1e-14)   # 14.32 m < c_max 15
+
+
+@pytest.mark.parametrize("comm", ["sound", "noisy_sound"])
+def test_receiver_grid_batches_give_the_bits_of_pair_by_pair(defaults, comm):
+    """From GRID_MIN_RECEIVERS on, an emitter's receivers in reach are batched (_near_run, _add_near)."""
+    p = defaults.replace(signal__comm=comm, signal__c_max=8.0).core()
+    rng = np.random.default_rng(21)
+    n = signals.GRID_MIN_RECEIVERS + 50
+    x = rng.uniform(-30, 30, n)
+    y = rng.uniform(-30, 30, n)
+    on = rng.random((n, 2)) < 0.6
+    cells = signals.grid_cells_bound(60.0, 60.0, p.c_max)
+    sums = []
+    for empty in (False, True):
+        scratch = signals.make_sound_scratch(n, cells)
+        assert scratch.rows.shape == (n,) and scratch.near.shape == (n,)
+        if empty:                                  # no room to batch: _add_run, pair by pair
+            scratch = scratch._replace(rows=np.zeros(0), near=np.zeros(0, dtype=np.int64))
+        out = np.zeros((n, 2))
+        signals.sense_intensities(x, y, x, y, on, True, p, np.random.default_rng(8), out, scratch)
+        sums.append((out, scratch.sum_sq.copy()))
+    assert np.array_equal(sums[0][0], sums[1][0]) and np.array_equal(sums[0][1], sums[1][1])
+    assert (sums[0][0] > 0).any() and (sums[0][0] == 0).any()
