@@ -31,11 +31,10 @@ the stepping only, not the process start).
 
 Cases (``--cases``): the three of ``bench/engine.py`` on the paper scenario (two
 clusters, 36 robots, 200 targets, 50 m, to T90): ``random_walk``, ``rep_att_ideal``,
-``rep_att_noisy_q40``; ``scale_1000`` (Rep-Att ideal, 1,000 robots at the paper's
-density, ``world.start_mode: uniform``, 20 simulated seconds; only for revisions whose
-``config/params.yaml`` has that start mode; ``scale_1000_noisy``: the same with noisy sound,
-Q 40: the receiver grid's sound sums); ``cold_start`` (seconds, lower is
-better); ``tiny`` (8 robots, 30 simulated seconds: for the tests).
+``rep_att_noisy_q40``; ``scale_1000`` (Rep-Att ideal, 1,000 robots at the paper's density,
+``world.start_mode: uniform``, 20 simulated seconds; only for revisions whose ``config/params.yaml``
+has that start mode; ``scale_1000_noisy``: the same with noisy sound, Q 40: the receiver grid's
+sound sums); ``cold_start`` (seconds, lower is better); ``tiny`` (8 robots, 30 s: for the tests).
 
 Cases of the other paths a user waits on (``--cases reader``, ``--cases ros``, or by name),
 each run once per round and revision (no seeds), the order rotated the same way:
@@ -96,20 +95,16 @@ import tempfile
 import time
 
 WORKTREE = "WORKTREE"
-PAPER = ["--distribution", "two_clusters", "--robots", "36", "--targets", "200",
-         "--world-size", "50"]
+PAPER = ["--distribution", "two_clusters", "--robots", "36", "--targets", "200", "--world-size", "50"]
+SCALE = ["--distribution", "uniform", "--robots", "1000", "--targets", "5556", "--world-size", "263.5231",
+         "--variant", "rep_att", "--time-cap", "20", "--set", "world.start_mode=uniform"]
 #: case -> (command-line arguments, unit); every case but cold_start takes a --seed per run
 CASES = {
     "random_walk": (PAPER + ["--variant", "random_walk"], "rtf"),
     "rep_att_ideal": (PAPER + ["--variant", "rep_att", "--comm", "ideal"], "rtf"),
-    "rep_att_noisy_q40": (PAPER + ["--variant", "rep_att", "--comm", "noisy_sound", "--queue", "40"],
-                          "rtf"),
-    "scale_1000": (["--distribution", "uniform", "--robots", "1000", "--targets", "5556",
-                    "--world-size", "263.5231", "--variant", "rep_att", "--comm", "ideal",
-                    "--time-cap", "20", "--set", "world.start_mode=uniform"], "rtf"),
-    "scale_1000_noisy": (["--distribution", "uniform", "--robots", "1000", "--targets", "5556",
-                          "--world-size", "263.5231", "--variant", "rep_att", "--comm", "noisy_sound",
-                          "--queue", "40", "--time-cap", "20", "--set", "world.start_mode=uniform"], "rtf"),
+    "rep_att_noisy_q40": (PAPER + ["--variant", "rep_att", "--comm", "noisy_sound", "--queue", "40"], "rtf"),
+    "scale_1000": (SCALE + ["--comm", "ideal"], "rtf"),
+    "scale_1000_noisy": (SCALE + ["--comm", "noisy_sound", "--queue", "40"], "rtf"),
     "cold_start": ([], "s"),
     "tiny": (["--distribution", "uniform", "--robots", "8", "--targets", "20", "--world-size", "20",
               "--variant", "random_walk", "--time-cap", "30"], "rtf"),
@@ -146,8 +141,8 @@ read_messages = importlib.import_module(MODULE).read_messages
 print(sum(1 for _ in read_messages(sys.argv[1], topics=[sys.argv[2]], decode=False)))
 """
 #: case -> (a pattern of a line of the tree's config/params.yaml it needs, what it says)
-NEEDS = {"scale_1000": (r"^\s*start_mode:.*\buniform\b", "world.start_mode: uniform")}
-NEEDS["scale_1000_noisy"] = NEEDS["scale_1000"]
+NEEDS = dict.fromkeys(("scale_1000", "scale_1000_noisy"),
+                      (r"^\s*start_mode:.*\buniform\b", "world.start_mode: uniform"))
 
 # Runs sim_world.cli of the working directory as __main__; afterwards (also on an exit) writes
 # the files of the project's imported modules to stderr.

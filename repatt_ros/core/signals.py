@@ -186,14 +186,14 @@ if _overload is not None:  # pragma: no branch - depends on the install
 
 
 @njit(inline="always")
-def _add_run(j, xj, yj, b0, b1, rx, ry, order, lo, hi, skip_self, c_max, c2, p, noisy, out, sum_sq):
-    """Add emitter j's amplitude at the receivers ``order[lo:hi]`` to their sums (literal/linear).
+def _add_run(j, xj, yj, b0, b1, rx, ry, order, lo, hi, skip_self, c_max, c2, noisy, out, sum_sq):
+    """Add emitter j's eq 1 amplitude (linear signals) at the receivers ``order[lo:hi]`` to their sums.
 
     ``out[i, k] += A`` and, when ``noisy``, ``sum_sq[i, k] += A^2`` for the types k it
     broadcasts, for each receiver i within ``c_max`` m (not itself when ``skip_self``).
     ``c2`` is a bound just above ``c_max^2``: pairs beyond it are skipped before the
-    square root; the cut-off itself is ``d <= c_max``.  One pair at a time: the loop for
-    work arrays too small for :func:`_sum_rows` and :func:`_add_near`.
+    square root; the cut-off itself is ``d <= c_max``.  One pair at a time (the receiver
+    grid's linear sums; the sound model's: :func:`_near_run` and :func:`_add_near`).
     """
     for q in range(lo, hi):
         i = order[q]
@@ -207,7 +207,7 @@ def _add_run(j, xj, yj, b0, b1, rx, ry, order, lo, hi, skip_self, c_max, c2, p, 
         d = math.sqrt(d2)
         if d > c_max:
             continue
-        a = source_amplitude(d, p)
+        a = linear_amplitude(d, c_max)
         if b0:
             out[i, 0] += a
             if noisy:
@@ -398,16 +398,18 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
     receivers the sums take branch-free loops over the receivers, which vectorise (a
     receiver out of range, or the emitter itself, adds exactly +0.0, which changes no bit
     of a sum of non-negative terms that starts at +0.0): one emitter at a time for
-    noise-free linear signals, else the rows of many emitters at once (:func:`_sum_rows`;
-    without room in ``ws.rows``, :func:`_add_run` per emitter).  With at least GRID_MIN_RECEIVERS receivers
+    noise-free linear signals, else the rows of many emitters at once (:func:`_sum_rows`).
+    With at least GRID_MIN_RECEIVERS receivers
     the receivers are sorted into square cells of side >= ``c_max`` (counting sort) and
     each emitter visits only the (at most 3 x 3) cells within ``c_max`` of it: the cost
     per receiver stays flat as the swarm grows at a fixed density (a grid larger than
-    ``ws`` holds takes the loop over every receiver instead: the same sums).  When
+    ``ws`` holds takes the rows instead: the same sums).  When
     ``noisy``, ``ws.sum_sq`` gets the sums of the squared amplitudes.  ``ws``:
     :class:`SoundScratch`; nothing is allocated.
     """
     n_r = rx.shape[0]
+    if ws.rows.shape[0] < n_r or ws.near.shape[0] < n_r or ws.order.shape[0] < n_r:
+        raise ValueError("SoundScratch too small for the receivers: make it by make_sound_scratch")
     c_max = p.c_max
     c2 = c_max * c_max * (1.0 + 1e-12) + 1e-300
     sum_sq = ws.sum_sq
@@ -437,18 +439,10 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
         grid = ncx * ncy <= ws.fill.shape[0]
     order = ws.order
     if not grid:
-        if p.signal_model == SIGNAL_LINEAR and not noisy and ws.rows.shape[0] >= n_r:
+        if p.signal_model == SIGNAL_LINEAR and not noisy:
             _linear_rows(rx, ry, ex, ey, e_on, skip_self, c_max, out, ws.rows)
             return
-        if ws.rows.shape[0] >= n_r:
-            _sum_rows(rx, ry, ex, ey, e_on, skip_self, p, noisy, out, sum_sq, ws.rows, order)
-            return
-        for i in range(n_r):
-            order[i] = i
-        for j in range(ex.shape[0]):
-            if e_on[j, 0] or e_on[j, 1]:
-                _add_run(j, ex[j], ey[j], e_on[j, 0], e_on[j, 1], rx, ry, order, 0, n_r, skip_self,
-                         c_max, c2, p, noisy, out, sum_sq)
+        _sum_rows(rx, ry, ex, ey, e_on, skip_self, p, noisy, out, sum_sq, ws.rows, order)
         return
     reach = c_max * inv + 1e-9   # c_max in cells, with a margin for the rounding of the floors
     cell = ws.cell
@@ -466,8 +460,7 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
     for i in range(n_r):
         order[fill[cell[i]]] = i
         fill[cell[i]] += 1
-    # the sound model's exp vectorises in batches; linear signals, or too small work arrays: pair by pair
-    batch = p.signal_model != SIGNAL_LINEAR and ws.rows.shape[0] >= n_r and ws.near.shape[0] >= n_r
+    linear = p.signal_model == SIGNAL_LINEAR   # pair by pair; the sound model's exp in batches
     for j in range(ex.shape[0]):
         b0 = e_on[j, 0]
         b1 = e_on[j, 1]
@@ -481,7 +474,7 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
         gx1 = min(int(math.floor((xj - x0) * inv + reach)), ncx - 1)
         gy0 = max(int(math.floor((yj - y0) * inv - reach)), 0)
         gy1 = min(int(math.floor((yj - y0) * inv + reach)), ncy - 1)
-        if batch:
+        if not linear:
             m = 0
             for cy in range(gy0, gy1 + 1):
                 row = cy * ncx   # the cells gx0..gx1 of a row are one run of ``order``
@@ -494,7 +487,7 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
             row = cy * ncx
             if gx0 <= gx1:
                 _add_run(j, xj, yj, b0, b1, rx, ry, order, start[row + gx0], start[row + gx1 + 1],
-                         skip_self, c_max, c2, p, noisy, out, sum_sq)
+                         skip_self, c_max, c2, noisy, out, sum_sq)
 
 
 @njit

@@ -58,14 +58,14 @@ def test_compiled_exp_gives_the_python_bits():
 
 
 def _scratch(n, rows):
-    """Work arrays for n receivers whose row buffer holds ``rows`` values (0: the per-run loop)."""
+    """Work arrays for n receivers whose row buffer holds ``rows`` values (>= n)."""
     s = signals.make_sound_scratch(n, 0)
     return s._replace(rows=np.zeros(rows))
 
 
 @pytest.mark.parametrize("comm", ["sound", "noisy_sound", "ideal_noisy"])
-def test_row_sums_in_chunks_give_the_bits_of_the_per_emitter_loop(defaults, comm):
-    """_sum_rows (all rows at once, or a few emitters at a time) against _add_run's loop: same bits."""
+def test_row_sums_in_chunks_give_the_same_bits(defaults, comm):
+    """_sum_rows with every emitter's row at once, a few at a time or one at a time: the same sums."""
     if comm == "ideal_noisy":
         p = defaults.replace(signal__comm="ideal").core()._replace(noisy=True)
     else:
@@ -81,16 +81,37 @@ def test_row_sums_in_chunks_give_the_bits_of_the_per_emitter_loop(defaults, comm
     on[:n] = rng.random((n, 2)) < 0.5
     on[n:, 1] = True
     results = {}
-    for label, rows in (("loop", 0), ("all", (n + 3) * n), ("chunks of 4", 4 * n), ("one", n)):
+    for label, rows in (("all", (n + 3) * n), ("chunks of 4", 4 * n), ("one", n)):
         out = np.zeros((n, 2))
         scratch = _scratch(n, rows)
         signals.sense_intensities(x, y, ex, ey, on, True, p, np.random.default_rng(2), out, scratch)
         results[label] = (out, scratch.sum_sq.copy())
-    for label in ("all", "chunks of 4", "one"):
-        assert np.array_equal(results[label][0], results["loop"][0]), label
-        assert np.array_equal(results[label][1], results["loop"][1]), label
+    for label in ("all", "chunks of 4"):
+        assert np.array_equal(results[label][0], results["one"][0]), label
+        assert np.array_equal(results[label][1], results["one"][1]), label
     out = results["all"][0]
     assert (out > 0).any() and (out == 0).any()
+    # and each receiver's noise-free sum is the sum of its sources' amplitudes, in emitter order
+    clean = p._replace(noisy=False)
+    out = np.zeros((n, 2))
+    signals.sense_intensities(x, y, ex, ey, on, True, clean, np.random.default_rng(2), out,
+                              _scratch(n, 4 * n))
+    for i in (0, 3, 17):
+        for k in (0, 1):
+            want = 0.0
+            for j in range(n + 3):
+                if on[j, k] and j != i:
+                    want += signals.source_amplitude(math.hypot(ex[j] - x[i], ey[j] - y[i]), clean)
+            assert out[i, k] == want
+
+
+def test_too_small_work_arrays_are_refused(defaults):
+    p = defaults.replace(signal__comm="sound").core()
+    x = np.zeros(4)
+    on = np.ones((4, 2), dtype=bool)
+    with pytest.raises(ValueError, match="SoundScratch too small"):
+        signals.sense_intensities(x, x, x, x, on, True, p, np.random.default_rng(0), np.zeros((4, 2)),
+                                  _scratch(4, 0))
 
 
 def test_row_sums_by_hand(defaults):
@@ -114,21 +135,18 @@ def test_row_sums_by_hand(defaults):
 
 
 @pytest.mark.parametrize("comm", ["sound", "noisy_sound"])
-def test_receiver_grid_batches_give_the_bits_of_pair_by_pair(defaults, comm):
-    """From GRID_MIN_RECEIVERS on, an emitter's receivers in reach are batched (_near_run, _add_near)."""
+def test_receiver_grid_batches_give_the_bits_of_the_rows(defaults, comm):
+    """From GRID_MIN_RECEIVERS on, each emitter's receivers in reach are batched (_near_run, _add_near)."""
     p = defaults.replace(signal__comm=comm, signal__c_max=8.0).core()
     rng = np.random.default_rng(21)
     n = signals.GRID_MIN_RECEIVERS + 50
     x = rng.uniform(-30, 30, n)
     y = rng.uniform(-30, 30, n)
     on = rng.random((n, 2)) < 0.6
-    cells = signals.grid_cells_bound(60.0, 60.0, p.c_max)
     sums = []
-    for empty in (False, True):
+    for cells in (signals.grid_cells_bound(60.0, 60.0, p.c_max), 0):   # 0: no room for the grid
         scratch = signals.make_sound_scratch(n, cells)
         assert scratch.rows.shape == (n,) and scratch.near.shape == (n,)
-        if empty:                                  # no room to batch: _add_run, pair by pair
-            scratch = scratch._replace(rows=np.zeros(0), near=np.zeros(0, dtype=np.int64))
         out = np.zeros((n, 2))
         signals.sense_intensities(x, y, x, y, on, True, p, np.random.default_rng(8), out, scratch)
         sums.append((out, scratch.sum_sq.copy()))
