@@ -61,7 +61,10 @@ def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     swarm_args = argv[argv.index("--") + 1:] if "--" in argv else []
     own = argv[:argv.index("--")] if "--" in argv else argv
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0],
+                                 epilog="After --: repatt-swarm's own arguments, for example --robots 100 "
+                                        "--world-size 100 --targets 556 --time-cap 20 --workers 0 "
+                                        "--seed 1 --json")
     ap.add_argument("--settings", default="all",
                     help="comma-separated, of " + ", ".join(CHOICES) + " (default: all)")
     args = ap.parse_args(own)
