@@ -186,6 +186,45 @@ if _overload is not None:  # pragma: no branch - depends on the install
 
 
 @njit(inline="always")
+def _add_term(i, a, b0, b1, noisy, out, sum_sq):
+    """Add one source's amplitude ``a`` to receiver i's sums of the types it broadcasts (``b0``, ``b1``).
+
+    ``out[i, k] += a`` and, when ``noisy``, ``sum_sq[i, k] += a^2``.
+    """
+    if b0:
+        out[i, 0] += a
+        if noisy:
+            sum_sq[i, 0] += a * a
+    if b1:
+        out[i, 1] += a
+        if noisy:
+            sum_sq[i, 1] += a * a
+
+
+@njit(inline="always")
+def _add_row(rows, base, n_r, k, noisy, out, sum_sq):
+    """Add one emitter's row ``rows[base:base + n_r]`` to each receiver's sums of type k (vectorises)."""
+    if noisy:
+        for i in range(n_r):
+            a = rows[base + i]
+            out[i, k] += a
+            sum_sq[i, k] += a * a
+    else:
+        for i in range(n_r):
+            out[i, k] += rows[base + i]
+
+
+@njit(inline="always")
+def _sound_within(d, c_max, a0, alpha, ambient):
+    """Eq 4 at ``d`` m, 0 beyond ``c_max``: computed at ``min(d, c_max)`` then selected, no branch around it.
+
+    So that a loop of it vectorises; in range the value is :func:`sound_amplitude`'s.
+    """
+    a = sound_amplitude(min(d, c_max), a0, alpha, ambient)
+    return a if d <= c_max else 0.0
+
+
+@njit(inline="always")
 def _add_run(j, xj, yj, b0, b1, rx, ry, order, lo, hi, skip_self, c_max, c2, noisy, out, sum_sq):
     """Add emitter j's eq 1 amplitude (linear signals) at the receivers ``order[lo:hi]`` to their sums.
 
@@ -207,15 +246,7 @@ def _add_run(j, xj, yj, b0, b1, rx, ry, order, lo, hi, skip_self, c_max, c2, noi
         d = math.sqrt(d2)
         if d > c_max:
             continue
-        a = linear_amplitude(d, c_max)
-        if b0:
-            out[i, 0] += a
-            if noisy:
-                sum_sq[i, 0] += a * a
-        if b1:
-            out[i, 1] += a
-            if noisy:
-                sum_sq[i, 1] += a * a
+        _add_term(i, linear_amplitude(d, c_max), b0, b1, noisy, out, sum_sq)
 
 
 @njit(inline="always")
@@ -249,20 +280,9 @@ def _add_near(b0, b1, m, c_max, p, noisy, out, sum_sq, d2s, near):
     alpha = p.alpha
     ambient = p.ambient
     for t in range(m):
-        d = math.sqrt(d2s[t])
-        a = sound_amplitude(min(d, c_max), a0, alpha, ambient)
-        d2s[t] = a if d <= c_max else 0.0
+        d2s[t] = _sound_within(math.sqrt(d2s[t]), c_max, a0, alpha, ambient)
     for t in range(m):
-        i = near[t]
-        a = d2s[t]
-        if b0:
-            out[i, 0] += a
-            if noisy:
-                sum_sq[i, 0] += a * a
-        if b1:
-            out[i, 1] += a
-            if noisy:
-                sum_sq[i, 1] += a * a
+        _add_term(near[t], d2s[t], b0, b1, noisy, out, sum_sq)
 
 
 @njit(inline="always")
@@ -339,32 +359,16 @@ def _sum_rows(rx, ry, ex, ey, e_on, skip_self, p, noisy, out, sum_sq, rows, emit
             alpha = p.alpha
             ambient = p.ambient
             for q in range(m * n_r):
-                d = rows[q]
-                a = sound_amplitude(min(d, c_max), a0, alpha, ambient)
-                rows[q] = a if d <= c_max else 0.0
+                rows[q] = _sound_within(rows[q], c_max, a0, alpha, ambient)
         for t in range(m):
             e = emitters[t]
             base = t * n_r
             if skip_self and e < n_r:
                 rows[base + e] = 0.0   # a robot does not hear itself
             if e_on[e, 0]:
-                if noisy:
-                    for i in range(n_r):
-                        a = rows[base + i]
-                        out[i, 0] += a
-                        sum_sq[i, 0] += a * a
-                else:
-                    for i in range(n_r):
-                        out[i, 0] += rows[base + i]
+                _add_row(rows, base, n_r, 0, noisy, out, sum_sq)
             if e_on[e, 1]:
-                if noisy:
-                    for i in range(n_r):
-                        a = rows[base + i]
-                        out[i, 1] += a
-                        sum_sq[i, 1] += a * a
-                else:
-                    for i in range(n_r):
-                        out[i, 1] += rows[base + i]
+                _add_row(rows, base, n_r, 1, noisy, out, sum_sq)
 
 
 @njit(inline="always")
