@@ -322,10 +322,10 @@ def _sum_rows(rx, ry, ex, ey, e_on, skip_self, p, noisy, out, sum_sq, rows, emit
     The emitters are taken in index order, as many at a time as ``rows`` (float [>= n_r]) holds
     rows of ``n_r``; ``emitters`` (int [>= that many]) keeps the broadcasting ones' indices.
     Three loops without a branch on the data, each of which LLVM vectorises: the distances of a
-    row, the amplitudes of
-    all rows at once (:func:`source_amplitude`'s values, 0 beyond ``c_max``; the sound model's
-    ``exp`` is :func:`repatt_ros.core.fast_exp.exp` for that), and each receiver's sums, in
-    emitter order (a receiver out of range, or the emitter itself, adds exactly +0.0, which
+    row, the amplitudes of all rows at once (:func:`source_amplitude`'s values, 0 beyond
+    ``c_max``: :func:`_sound_within` for the sound model, whose ``exp`` is
+    :func:`repatt_ros.core.fast_exp.exp` for that), and each receiver's sums, in emitter order
+    (:func:`_add_row`; a receiver out of range, or the emitter itself, adds exactly +0.0, which
     changes no bit of a sum of non-negative terms that starts at +0.0).  ``out`` and ``sum_sq``
     (float [n_r, 2]) start at 0.
     """
@@ -403,13 +403,13 @@ def _sum_by_emitter(rx, ry, ex, ey, e_on, skip_self, p, out, noisy, ws):
     receiver out of range, or the emitter itself, adds exactly +0.0, which changes no bit
     of a sum of non-negative terms that starts at +0.0): one emitter at a time for
     noise-free linear signals, else the rows of many emitters at once (:func:`_sum_rows`).
-    With at least GRID_MIN_RECEIVERS receivers
-    the receivers are sorted into square cells of side >= ``c_max`` (counting sort) and
-    each emitter visits only the (at most 3 x 3) cells within ``c_max`` of it: the cost
-    per receiver stays flat as the swarm grows at a fixed density (a grid larger than
-    ``ws`` holds takes the rows instead: the same sums).  When
-    ``noisy``, ``ws.sum_sq`` gets the sums of the squared amplitudes.  ``ws``:
-    :class:`SoundScratch`; nothing is allocated.
+    With at least GRID_MIN_RECEIVERS receivers the receivers are sorted into square cells of
+    side >= ``c_max`` (counting sort) and each emitter visits only the (at most 3 x 3) cells
+    within ``c_max`` of it: the cost per receiver stays flat as the swarm grows at a fixed
+    density (a grid larger than ``ws`` holds takes the rows instead: the same sums); there the
+    linear sums go pair by pair (:func:`_add_run`), the sound model's by batches
+    (:func:`_near_run`, :func:`_add_near`).  When ``noisy``, ``ws.sum_sq`` gets the sums of the
+    squared amplitudes.  ``ws``: :class:`SoundScratch`; nothing is allocated.
     """
     n_r = rx.shape[0]
     if ws.rows.shape[0] < n_r or ws.near.shape[0] < n_r or ws.order.shape[0] < n_r:
